@@ -1,0 +1,12 @@
+"""repetita: robot motions that are learned once and then run open-loop.
+
+The package is organised along the data flow of ``docs/architecture.md``:
+arm models (:mod:`repetita.models`) give periodic cycles (:mod:`repetita.cycles`),
+whose stability is analysed (:mod:`repetita.floquet`), certified against model
+error (:mod:`repetita.robust`), designed (:mod:`repetita.design`) and learned on a
+plant (:mod:`repetita.learning`).
+"""
+
+__version__ = "0.1.0"
+
+__all__ = ["__version__"]

@@ -1,0 +1,69 @@
+"""Argument handling shared by the sub-commands."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from repetita.errors import InputError
+from repetita.io import to_jsonable
+
+__all__ = [
+    "add_cycle_arguments",
+    "console",
+    "load_cycle_or_system",
+    "print_json",
+]
+
+
+def console(stderr: bool = False):
+    """A rich console on stdout (tables) or stderr (progress and notes)."""
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False)
+
+
+def print_json(obj) -> None:
+    """Print one strict JSON object on stdout."""
+    sys.stdout.write(json.dumps(to_jsonable(obj), allow_nan=False) + "\n")
+
+
+def add_cycle_arguments(parser, *, system: bool = True) -> None:
+    """``CYCLE.csv --model M [--period T]`` and, with ``system``, ``--system SYS.npz``."""
+    parser.add_argument("cycle", nargs="?", type=Path, help="cycle CSV (t,q… or t,u…)")
+    parser.add_argument("--model", default=None, help="preset name or model TOML (default: scara)")
+    parser.add_argument(
+        "--period", type=float, default=None, help="period in s (overrides the file)"
+    )
+    if system:
+        parser.add_argument("--system", type=Path, default=None, help="periodic linear system .npz")
+
+
+def load_cycle_or_system(args, *, allow_system: bool = True):
+    """``(cycle, system, extra)`` from the parsed arguments.
+
+    ``cycle`` is None for an ``--system`` file; ``extra`` holds the other arrays
+    of the .npz (``Delta``, ``bounds``) or is empty.
+    """
+    from repetita.floquet import PeriodicSystem
+    from repetita.formats import load_system_npz, read_cycle_csv
+    from repetita.models.loader import load_arm
+
+    sys_path = getattr(args, "system", None) if allow_system else None
+    if sys_path is not None and args.cycle is not None:
+        raise InputError("give either a cycle CSV or --system, not both")
+    if sys_path is not None:
+        if args.model is not None:
+            raise InputError("--model applies to a cycle CSV, not to --system")
+        system, extra = load_system_npz(sys_path)
+        return None, system, extra
+    if args.cycle is None:
+        raise InputError(
+            "no cycle given: pass CYCLE.csv" + (" or --system SYS.npz" if allow_system else "")
+        )
+    if args.period is not None and not args.period > 0:
+        raise InputError(f"--period must be positive, got {args.period:g}")
+    arm = load_arm(args.model or "scara")
+    cycle = read_cycle_csv(args.cycle, arm, period=args.period)
+    return cycle, PeriodicSystem.from_cycle(cycle), {}

@@ -1,0 +1,77 @@
+"""``repetita simulate``: run a cycle's input (or a periodic input) from a state."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from repetita.cli._common import add_cycle_arguments, console
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="simulate a cycle's input from an initial state and write the trajectory CSV",
+    )
+    add_cycle_arguments(p, system=False)
+    p.add_argument("--cycles", type=int, default=3, help="number of periods to run (default 3)")
+    p.add_argument(
+        "--x0",
+        default=None,
+        help="initial joint angles and velocities 'q1,..,qn,qd1,..,qdn' (default: on the cycle)",
+    )
+    p.add_argument(
+        "--rate", type=float, default=None, help="sampled mode: ZOH input at this rate, Hz"
+    )
+    p.add_argument("-o", "--output", type=Path, default=Path("simulation.csv"), help="output CSV")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from repetita.cli._common import load_cycle_or_system
+    from repetita.errors import InputError
+    from repetita.io import atomic_write_text
+    from repetita.simulate import simulate, simulate_sampled
+
+    cycle, _, _ = load_cycle_or_system(args, allow_system=False)
+    arm = cycle.arm
+    if args.cycles < 1:
+        raise InputError(f"--cycles must be at least 1, got {args.cycles}")
+    if args.x0 is None:
+        x0 = cycle.x[0]
+    else:
+        try:
+            vals = np.array([float(v) for v in args.x0.split(",")])
+        except ValueError:
+            raise InputError(f"--x0: not a list of numbers: {args.x0!r}") from None
+        if vals.size != 2 * arm.n or not np.all(np.isfinite(vals)):
+            raise InputError(f"--x0 needs {2 * arm.n} finite values (q1..q{arm.n}, qd1..qd{arm.n})")
+        x0 = arm.state(vals[: arm.n], vals[arm.n :])
+    T = cycle.period * args.cycles
+    if args.rate is not None:
+        if not args.rate > 0:
+            raise InputError(f"--rate must be positive, got {args.rate:g}")
+        dt = 1.0 / args.rate
+        k = round(T / dt)
+        u = cycle.input_at(np.arange(k) * dt)
+        res = simulate_sampled(arm, x0, u, dt)
+    else:
+        t = np.linspace(0.0, T, round(T / 1e-3) + 1)
+        bps = np.concatenate([cycle.t + j * cycle.period for j in range(args.cycles)])
+        res = simulate(
+            arm, x0, cycle.input_at, t, breakpoints=bps if cycle.kind == "input" else None
+        )
+    q, qd = arm.split(res.x)
+    n, m = arm.n, arm.m
+    header = ["t", *[f"q{j}" for j in range(1, n + 1)], *[f"qd{j}" for j in range(1, n + 1)]]
+    header += [f"u{j}" for j in range(1, m + 1)]
+    rows = np.column_stack([res.t, q, qd, res.u])
+    text = (
+        ",".join(header) + "\n" + "\n".join(",".join(f"{v:.10g}" for v in r) for r in rows) + "\n"
+    )
+    atomic_write_text(args.output, text)
+    console().print(f"wrote {args.output} ({len(rows)} samples, {args.cycles} periods)")
+    return 0

@@ -1,0 +1,61 @@
+"""Strict TOML loading: unknown keys are errors, with the file and key named."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from repetita.errors import InputError
+
+__all__ = ["check_keys", "dataclass_from_mapping", "load_toml", "require_finite"]
+
+
+def load_toml(path: str | os.PathLike) -> dict[str, Any]:
+    """Read a TOML file, raising :class:`InputError` on a missing or malformed file."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: invalid TOML ({exc})") from None
+
+
+def check_keys(mapping: Mapping[str, Any], allowed, where: str) -> None:
+    """Raise :class:`InputError` naming the first key of ``mapping`` not in ``allowed``."""
+    allowed = set(allowed)
+    for key in mapping:
+        if key not in allowed:
+            known = ", ".join(sorted(allowed))
+            raise InputError(f"{where}: unknown key '{key}' (known: {known})")
+
+
+def require_finite(value: Any, where: str) -> float:
+    """Return ``value`` as a finite float, or raise :class:`InputError`."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: expected a number, got {value!r}") from None
+    if out != out or out in (float("inf"), float("-inf")):
+        raise InputError(f"{where}: expected a finite number, got {value!r}")
+    return out
+
+
+def dataclass_from_mapping(cls, mapping: Mapping[str, Any], where: str, **overrides):
+    """Build the frozen dataclass ``cls`` from a mapping, rejecting unknown keys.
+
+    Lists are turned into tuples so that the result stays hashable.
+    """
+    names = {f.name for f in dataclasses.fields(cls)}
+    check_keys(mapping, names, where)
+    kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in mapping.items()}
+    kwargs.update(overrides)
+    try:
+        return cls(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}: {exc}") from None

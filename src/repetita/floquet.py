@@ -1,0 +1,323 @@
+"""Floquet analysis of periodic linear systems ``ẋ = A(t) x``, ``A(t + T) = A(t)``.
+
+The transition matrix ``Φ(t)`` (``Φ̇ = A Φ``, ``Φ(0) = I``; seed 000, eq. 7) is
+built as a product of step transition matrices on a grid:
+
+* on intervals where ``A`` is constant (the arm at rest), one exact
+  ``expm(A h)``;
+* on moving intervals, fourth-order Magnus steps
+  ``expm(h/2 (A₁ + A₂) + √3/12 h² [A₂, A₁])`` with ``A₁, A₂`` at the two Gauss
+  points. Each step is a matrix exponential, so strongly damped directions
+  (the SCARA joint 1 decays about 25× per second) are not lost the way a
+  single long integration loses them.
+
+The monodromy ``Φ(T)`` gives the Floquet multipliers (eigenvalues), the
+spectral radius and the characteristic exponents ``log(μ)/T``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "FloquetResult",
+    "PeriodicSystem",
+    "expm_batch",
+    "floquet",
+    "interpolate_periodic",
+    "transition_matrices",
+]
+
+_SQ3 = np.sqrt(3.0)
+
+
+def interpolate_periodic(t_samples, values, period, t) -> np.ndarray:
+    """Linear interpolation of periodic samples, wrapping from the last sample to the first.
+
+    Parameters
+    ----------
+    t_samples : ndarray, shape (N,)
+        Increasing times in [0, period).
+    values : ndarray, shape (N, ...)
+    period : float
+    t : array_like, shape (K,)
+
+    Returns
+    -------
+    ndarray, shape (K, ...)
+    """
+    t_samples = np.asarray(t_samples, float)
+    values = np.asarray(values, float)
+    knots = np.append(t_samples, period)
+    vals = np.concatenate([values, values[:1]], axis=0)
+    tau = np.mod(np.atleast_1d(np.asarray(t, float)), period)
+    idx = np.clip(np.searchsorted(knots, tau, side="right") - 1, 0, len(t_samples) - 1)
+    w = (tau - knots[idx]) / (knots[idx + 1] - knots[idx])
+    w = w.reshape((-1,) + (1,) * (values.ndim - 1))
+    return (1 - w) * vals[idx] + w * vals[idx + 1]
+
+
+@dataclass(frozen=True, eq=False)
+class PeriodicSystem:
+    """A periodic linear system ``ẋ = A(t) x``.
+
+    Attributes
+    ----------
+    period : float
+        Period T, s.
+    A_fn : callable
+        ``A_fn(t)`` with ``t`` of shape (K,) returns ``A`` of shape (K, n, n).
+    n : int
+        State dimension.
+    rest : tuple of (float, float)
+        Intervals on which ``A`` is constant.
+    breakpoints : tuple of float
+        Times where ``A`` is not smooth (for example sample times of a linearly
+        interpolated ``A``); integration steps end on them.
+    state_fn : callable, optional
+        ``state_fn(t)`` gives the states of the underlying cycle, (K, nx), for
+        uncertainties that depend on the state.
+    """
+
+    period: float
+    A_fn: Callable[[np.ndarray], np.ndarray]
+    n: int
+    rest: tuple[tuple[float, float], ...] = ()
+    breakpoints: tuple[float, ...] = ()
+    state_fn: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def A(self, t) -> np.ndarray:
+        """``A(t)`` for times ``t`` (K,), shape (K, n, n)."""
+        return self.A_fn(np.atleast_1d(np.asarray(t, float)))
+
+    @classmethod
+    def from_cycle(cls, cycle) -> PeriodicSystem:
+        """The linearisation ``A(t) = ∂f/∂x`` along a :class:`~repetita.cycles.Cycle` (eq. 4)."""
+        arm = cycle.arm
+
+        def A_fn(t):
+            return arm.jacobian(cycle.state_at(t))
+
+        return cls(cycle.period, A_fn, arm.nx, tuple(cycle.rest), (), cycle.state_at)
+
+    @classmethod
+    def from_samples(cls, t, A, period) -> PeriodicSystem:
+        """``A(t)`` linearly interpolated between samples, wrapping around (the .npz form).
+
+        Parameters
+        ----------
+        t : ndarray, shape (N,)
+            Sample times from 0, increasing, below ``period``.
+        A : ndarray, shape (N, n, n)
+        period : float
+        """
+        t = np.asarray(t, float)
+        A = np.asarray(A, float)
+        knots = np.append(t, period)
+        wrapped = np.concatenate([A, A[:1]], axis=0)
+        same = np.all(wrapped[1:] == wrapped[:-1], axis=(1, 2))
+        rest = tuple((float(knots[k]), float(knots[k + 1])) for k in np.nonzero(same)[0])
+        return cls(
+            float(period),
+            lambda tq: interpolate_periodic(t, A, period, tq),
+            A.shape[1],
+            _merge_intervals(rest),
+            tuple(float(k) for k in knots),
+        )
+
+
+def _merge_intervals(intervals):
+    out: list[list[float]] = []
+    for a, b in sorted(intervals):
+        if out and abs(out[-1][1] - a) < 1e-12:
+            out[-1][1] = b
+        else:
+            out.append([a, b])
+    return tuple((a, b) for a, b in out)
+
+
+def _default_max_step(period: float) -> float:
+    # 500 steps per period: the Magnus-4 error (O(h⁴) globally) is then about
+    # 1e-8 in the multipliers of the seed cycle (benchmarks/bench_floquet.py),
+    # far below what any use of them needs.
+    return period / 500.0
+
+
+#: Norm below which the batched Taylor exponential needs no scaling.
+_TAYLOR_THETA = 0.5
+_TAYLOR_DEGREE = 14
+
+
+def expm_batch(omega: np.ndarray) -> np.ndarray:
+    """Matrix exponentials of a stack of small matrices, shape (K, n, n).
+
+    Scaling and squaring around a degree-14 Taylor polynomial, vectorised over
+    the stack. For ‖Ω‖₁ ≤ 0.5 the truncation error is below 0.5¹⁵/15! ≈ 2e-17
+    relative, i.e. round-off; larger norms are scaled down by powers of two and
+    squared back. scipy's ``expm`` gives the same result to round-off
+    (tests/unit/test_floquet_expm.py) but costs about 30 µs per 4×4 matrix of a
+    stack and, measured here, 12 ms for the two long rest steps of the seed
+    cycle, against 0.1 ms for this function (docs/architecture.md).
+    """
+    omega = np.asarray(omega, float)
+    if omega.shape[0] == 0:
+        return omega.copy()
+    norm = np.abs(omega).sum(axis=1).max(axis=1).max()
+    s = max(0, int(np.ceil(np.log2(norm / _TAYLOR_THETA)))) if norm > _TAYLOR_THETA else 0
+    X = omega / 2.0**s
+    n = omega.shape[-1]
+    eye = np.broadcast_to(np.eye(n), omega.shape)
+    # Horner: I + X(I + X/2(I + X/3(...)))
+    E = eye + X / _TAYLOR_DEGREE
+    for k in range(_TAYLOR_DEGREE - 1, 0, -1):
+        E = eye + (X @ E) / k
+    for _ in range(s):
+        E = E @ E
+    return E
+
+
+def time_grid(system: PeriodicSystem, max_step: float | None = None):
+    """The integration grid: ``(t (K+1,), constant (K,) bool)``.
+
+    Rest intervals are one step each; the rest is split into steps of at most
+    ``max_step`` that end on every breakpoint.
+    """
+    T = system.period
+    h_max = _default_max_step(T) if max_step is None else float(max_step)
+    rest = [(max(0.0, a), min(T, b)) for a, b in system.rest if b > a]
+    cuts = {0.0, T}
+    for a, b in rest:
+        cuts.update((a, b))
+    cuts.update(float(b) for b in np.asarray(system.breakpoints) if 0 < b < T)
+    cuts = np.array(sorted(cuts))
+    grid, const = [0.0], []
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        if b - a <= 1e-14:
+            continue
+        if any(ra - 1e-12 <= a and b <= rb + 1e-12 for ra, rb in rest):
+            grid.append(b)
+            const.append(True)
+            continue
+        k = int(np.ceil((b - a) / h_max - 1e-9))
+        grid.extend(np.linspace(a, b, k + 1)[1:])
+        const.extend([False] * k)
+    return np.array(grid), np.array(const, dtype=bool)
+
+
+def step_matrices(system: PeriodicSystem, t: np.ndarray, constant: np.ndarray) -> np.ndarray:
+    """Transition matrices of each grid step, shape (K, n, n)."""
+    h = np.diff(t)
+    t0 = t[:-1]
+    ga = t0 + h * (0.5 - _SQ3 / 6)
+    gb = t0 + h * (0.5 + _SQ3 / 6)
+    A = system.A(np.concatenate([ga, gb]))
+    A1, A2 = A[: len(h)], A[len(h) :]
+    hh = h[:, None, None]
+    omega = 0.5 * hh * (A1 + A2) + (_SQ3 / 12) * hh**2 * (A2 @ A1 - A1 @ A2)
+    # On rest intervals A is constant: one exact exponential per interval.
+    if np.any(constant):
+        Am = system.A(0.5 * (t0[constant] + t[1:][constant]))
+        omega[constant] = Am * hh[constant]
+    return expm_batch(omega)
+
+
+def transition_matrices(system: PeriodicSystem, max_step: float | None = None):
+    """Transition matrices ``Φ(t_k)`` on the grid of :func:`time_grid` (seed 000, eq. 7).
+
+    Returns
+    -------
+    t : ndarray, shape (K+1,)
+        Grid times from 0 to the period.
+    Phi : ndarray, shape (K+1, n, n)
+        ``Φ(t_k)``, with ``Phi[0] = I`` and ``Phi[-1]`` the monodromy.
+    """
+    t, constant = time_grid(system, max_step)
+    steps = step_matrices(system, t, constant)
+    Phi = np.empty((len(t), system.n, system.n))
+    Phi[0] = np.eye(system.n)
+    for k, S in enumerate(steps):
+        Phi[k + 1] = S @ Phi[k]
+    return t, Phi
+
+
+@dataclass(frozen=True, eq=False)
+class FloquetResult:
+    """Floquet analysis of one cycle.
+
+    Attributes
+    ----------
+    period : float
+        s.
+    t : ndarray, shape (K+1,)
+        Grid times, s.
+    Phi : ndarray, shape (K+1, n, n)
+        Transition matrices on the grid.
+    monodromy : ndarray, shape (n, n)
+        ``Φ(T)``.
+    multipliers : ndarray, shape (n,), complex
+        Eigenvalues of the monodromy, sorted by modulus, largest first.
+    spectral_radius : float
+        Largest multiplier modulus.
+    exponents : ndarray, shape (n,), complex
+        Characteristic exponents ``log(μ)/T``, 1/s (``-inf`` for μ = 0).
+    stable : bool
+        ``spectral_radius < 1``: disturbances die out with no feedback.
+    success : bool
+    message : str
+    """
+
+    period: float
+    t: np.ndarray
+    Phi: np.ndarray
+    monodromy: np.ndarray
+    multipliers: np.ndarray
+    spectral_radius: float
+    exponents: np.ndarray
+    stable: bool
+    success: bool
+    message: str
+
+    def to_dict(self) -> dict:
+        """The JSON summary: multipliers as ``[re, im]`` pairs, largest modulus first."""
+        return {
+            "multipliers": [[float(m.real), float(m.imag)] for m in self.multipliers],
+            "spectral_radius": float(self.spectral_radius),
+            "stable": bool(self.stable),
+        }
+
+    def plot(self, ax=None):
+        """The multipliers in the complex plane with the unit circle."""
+        from repetita.plots.floquet import multipliers_plot
+
+        return multipliers_plot(self, ax=ax)
+
+
+def floquet(obj, max_step: float | None = None) -> FloquetResult:
+    """Floquet multipliers of a cycle or a periodic linear system.
+
+    Parameters
+    ----------
+    obj : Cycle or PeriodicSystem
+    max_step : float, optional
+        Largest step on moving intervals, s (default: period / 500).
+    """
+    system = obj if isinstance(obj, PeriodicSystem) else PeriodicSystem.from_cycle(obj)
+    t, Phi = transition_matrices(system, max_step)
+    mono = Phi[-1]
+    mu = np.linalg.eigvals(mono)
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    rho = float(np.abs(mu[0]))
+    with np.errstate(divide="ignore"):
+        exps = np.log(mu.astype(complex)) / system.period
+    finite = bool(np.all(np.isfinite(mono)))
+    stable = finite and rho < 1.0
+    if not finite:
+        msg = "the transition matrix overflowed"
+    elif stable:
+        msg = f"open-loop stable: spectral radius {rho:.4g} < 1"
+    else:
+        msg = f"not open-loop stable: spectral radius {rho:.4g} >= 1"
+    return FloquetResult(system.period, t, Phi, mono, mu, rho, exps, stable, finite, msg)

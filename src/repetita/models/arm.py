@@ -1,0 +1,346 @@
+"""Planar serial arms in momentum form, written once as a Hamiltonian.
+
+The state is ``x = (q, p)`` with generalised coordinates ``q`` (rad) and
+momenta ``p = M(q) q̇``. The dynamics are
+
+    q̇ = ∂H/∂p,    ṗ = −∂H/∂q − D q̇ + G u,
+
+with ``H(q, p) = ½ pᵀ M(q)⁻¹ p + V(q)`` (kinetic plus spring and gravity
+energy), a constant diagonal damping ``D`` and a constant input gain ``G``.
+So ``ẋ = f(x) + B u`` with the constant ``B = [0; G]``: the linearisation
+along a cycle does not depend on the input (seed 000, eqs. 3–4).
+
+Everything (``f``, ``∂f/∂x``, inverse dynamics, energy, kinematics) is derived
+from this one definition by CasADi's automatic differentiation, so the
+derivatives are exact and cannot disagree with the model.
+
+Springs, dampers and motors act on the coordinate ``q_j`` that the arm uses:
+with ``angles="absolute"`` and a parallelogram drive (the SCARA of seed 000)
+motor 2 turns the absolute angle of link 2; with ``angles="relative"`` each
+acts on its joint angle.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Literal
+
+import casadi as cs
+import numpy as np
+
+__all__ = ["Arm", "ArmParams", "Link", "Motor"]
+
+
+@dataclass(frozen=True)
+class Motor:
+    """A voltage-driven DC motor with a gearbox.
+
+    Attributes
+    ----------
+    kt : float
+        Torque constant, Nm/A.
+    gear : float
+        Gear ratio (motor rad per joint rad).
+    resistance : float
+        Terminal resistance R, Ω.
+    damping : float, optional
+        Back-EMF damping on the joint, Nms/rad. If None it is ``kt² gear² / R``.
+    """
+
+    kt: float
+    gear: float
+    resistance: float
+    damping: float | None = None
+
+    def __post_init__(self):
+        if self.kt <= 0 or self.gear <= 0 or self.resistance <= 0:
+            raise ValueError("motor kt, gear and resistance must be positive")
+
+    @property
+    def voltage_gain(self) -> float:
+        """Joint torque per volt at stall, ``kt gear / R``, Nm/V."""
+        return self.kt * self.gear / self.resistance
+
+    @property
+    def back_emf_damping(self) -> float:
+        """Damping of the joint caused by the back-EMF, Nms/rad."""
+        if self.damping is not None:
+            return float(self.damping)
+        return self.kt**2 * self.gear**2 / self.resistance
+
+
+@dataclass(frozen=True)
+class Link:
+    """One rigid link and the joint that drives it.
+
+    Attributes
+    ----------
+    mass : float
+        Link mass, kg.
+    length : float
+        Joint-to-joint length, m.
+    com : float
+        Distance of the centre of mass from the link's joint axis, m.
+    inertia : float
+        Moment of inertia about the centre of mass, kg m².
+    stiffness : float
+        Joint spring stiffness, Nm/rad (0 for none).
+    rest_angle : float
+        Spring rest angle, rad.
+    damping : float
+        Viscous joint damping, Nms/rad, on top of any motor back-EMF.
+    motor : Motor, optional
+        Voltage-driven motor; None means the input is the joint torque, Nm.
+    """
+
+    mass: float
+    length: float
+    com: float
+    inertia: float
+    stiffness: float = 0.0
+    rest_angle: float = 0.0
+    damping: float = 0.0
+    motor: Motor | None = None
+
+    def __post_init__(self):
+        if self.mass <= 0 or self.length <= 0 or self.inertia < 0:
+            raise ValueError("link mass and length must be positive, inertia non-negative")
+        if self.stiffness < 0 or self.damping < 0:
+            raise ValueError("link stiffness and damping must be non-negative")
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """Constant data of a planar serial arm of revolute joints.
+
+    Attributes
+    ----------
+    links : tuple of Link
+        From the base outwards.
+    angles : {"absolute", "relative"}
+        ``q_i`` is the angle of link i to the world x-axis, or to link i−1.
+    gravity : float
+        Gravity along −y of the plane, m/s²; 0 for a horizontal plane.
+    name : str
+        Label used in outputs.
+    """
+
+    links: tuple[Link, ...]
+    angles: Literal["absolute", "relative"] = "absolute"
+    gravity: float = 0.0
+    name: str = "arm"
+
+    def __post_init__(self):
+        if len(self.links) < 1:
+            raise ValueError("an arm needs at least one link")
+        if self.angles not in ("absolute", "relative"):
+            raise ValueError(f"angles must be 'absolute' or 'relative', not {self.angles!r}")
+        object.__setattr__(self, "links", tuple(self.links))
+        motors = [lk.motor is None for lk in self.links]
+        if any(motors) and not all(motors):
+            raise ValueError("either every joint has a motor or none has (torque input)")
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.links)
+
+    @property
+    def input_kind(self) -> str:
+        """``"voltage"`` when every joint has a motor, else ``"torque"``."""
+        return "voltage" if self.links[0].motor is not None else "torque"
+
+    def with_link(self, j: int, **changes) -> ArmParams:
+        """A copy with link ``j`` (0-based) changed, e.g. ``with_link(1, stiffness=0.3)``."""
+        links = list(self.links)
+        links[j] = dataclasses.replace(links[j], **changes)
+        return dataclasses.replace(self, links=tuple(links))
+
+
+def _link_angles(params: ArmParams, q):
+    """Absolute link angles as CasADi expressions."""
+    if params.angles == "absolute":
+        return [q[i] for i in range(params.n)]
+    out, acc = [], 0
+    for i in range(params.n):
+        acc = acc + q[i]
+        out.append(acc)
+    return out
+
+
+class Arm:
+    """An arm model: ``ẋ = f(x) + B u`` with exact derivatives.
+
+    Parameters
+    ----------
+    params : ArmParams
+        The arm's constant data. An uncertain or perturbed arm is
+        ``Arm(dataclasses.replace(params, ...))``, never a separate code path.
+
+    Notes
+    -----
+    Array methods accept one point (``q`` of shape (n,)) or a batch (shape
+    (N, n)) and return arrays with the matching leading dimension.
+    """
+
+    def __init__(self, params: ArmParams):
+        self.params = params
+        self.n = params.n
+        self.nx = 2 * params.n
+        self.m = params.n
+        self._build()
+        self._maps: dict[tuple[str, int], cs.Function] = {}
+
+    def __repr__(self) -> str:
+        return f"Arm({self.params.name!r}, n={self.n}, input={self.params.input_kind})"
+
+    # -- construction ------------------------------------------------------------------
+    def _build(self):
+        P, n = self.params, self.n
+        q = cs.SX.sym("q", n)
+        p = cs.SX.sym("p", n)
+        qd = cs.SX.sym("qd", n)
+        qdd = cs.SX.sym("qdd", n)
+        u = cs.SX.sym("u", n)
+        x = cs.vertcat(q, p)
+
+        phi = _link_angles(P, q)
+        joints = [cs.SX.zeros(2)]
+        coms = []
+        for i, lk in enumerate(P.links):
+            e = cs.vertcat(cs.cos(phi[i]), cs.sin(phi[i]))
+            coms.append(joints[-1] + lk.com * e)
+            joints.append(joints[-1] + lk.length * e)
+        M = cs.SX.zeros(n, n)
+        V = 0
+        for i, lk in enumerate(P.links):
+            Jc = cs.jacobian(coms[i], q)
+            Jphi = cs.jacobian(phi[i], q)
+            M += lk.mass * (Jc.T @ Jc) + lk.inertia * (Jphi.T @ Jphi)
+            V += 0.5 * lk.stiffness * (q[i] - lk.rest_angle) ** 2
+            V += lk.mass * P.gravity * coms[i][1]
+        damping = [lk.damping + (lk.motor.back_emf_damping if lk.motor else 0.0) for lk in P.links]
+        gain = [lk.motor.voltage_gain if lk.motor else 1.0 for lk in P.links]
+        D = np.diag(damping)
+        G = np.diag(gain)
+
+        qdot = cs.solve(M, p)
+        H = 0.5 * cs.dot(p, qdot) + V
+        dHdq = cs.gradient(H, q)
+        f = cs.vertcat(qdot, -dHdq - D @ qdot)
+        A = cs.jacobian(f, x)
+
+        # Inverse dynamics: ṗ = d/dt(M q̇) = (∂(M q̇)/∂q) q̇ + M q̈, then solve G u.
+        p_of = M @ qd
+        pdot = cs.jacobian(p_of, q) @ qd + M @ qdd
+        dHdq_at = cs.substitute(dHdq, p, p_of)
+        u_inv = cs.solve(cs.DM(G), pdot + dHdq_at + D @ qd)
+
+        # Forward dynamics in joint space: q̈ = d/dt(M⁻¹ p) along ẋ = f + B u.
+        xdot = f + cs.vertcat(cs.SX.zeros(n), G @ u)
+        qddot = cs.jtimes(qdot, x, xdot)
+
+        ee = joints[-1]
+        Jtask = cs.jacobian(ee, q)
+        pts = cs.horzcat(*joints).T  # (n+1, 2)
+
+        self.D = D
+        self.G = G
+        self.B = np.vstack([np.zeros((n, n)), G])
+        self.cs_f = cs.Function("f", [x], [f], ["x"], ["f"])
+        self.cs_dynamics = cs.Function("xdot", [x, u], [xdot])
+        self.cs_acceleration = cs.Function("qdd", [x, u], [qddot])
+        self.cs_A = cs.Function("A", [x], [A], ["x"], ["A"])
+        self.cs_mass = cs.Function("M", [q], [M])
+        self.cs_momentum = cs.Function("p", [q, qd], [p_of])
+        self.cs_velocity = cs.Function("qd", [q, p], [qdot])
+        self.cs_inverse_dynamics = cs.Function("u", [q, qd, qdd], [u_inv])
+        self.cs_energy = cs.Function("H", [x], [H])
+        self.cs_end_effector = cs.Function("ee", [q], [ee])
+        self.cs_task_jacobian = cs.Function("J", [q], [Jtask])
+        self.cs_points = cs.Function("points", [q], [pts])
+
+    # -- batched evaluation -------------------------------------------------------------
+    def _call(self, fn: cs.Function, *args):
+        """Evaluate ``fn`` on one point or on a batch along the first axis."""
+        arrs = [np.asarray(a, dtype=float) for a in args]
+        if arrs[0].ndim == 1:
+            out = fn(*arrs)
+            return np.array(out.full()).squeeze(axis=-1) if out.size2() == 1 else out.full()
+        N = arrs[0].shape[0]
+        key = (fn.name(), N)
+        mapped = self._maps.get(key)
+        if mapped is None:
+            mapped = fn.map(N, "serial")
+            self._maps[key] = mapped
+        out = mapped(*[a.T for a in arrs]).full()  # (rows, cols*N)
+        rows, cols = fn.size_out(0)
+        if cols == 1:
+            return out.T.copy()
+        return out.reshape(rows, N, cols).transpose(1, 0, 2).copy()
+
+    # -- public API -------------------------------------------------------------------------
+    def f(self, x) -> np.ndarray:
+        """Drift ``f(x)``, shape (2n,) or (N, 2n)."""
+        return self._call(self.cs_f, x)
+
+    def dynamics(self, x, u) -> np.ndarray:
+        """``ẋ = f(x) + B u``, shape (2n,) or (N, 2n)."""
+        return self._call(self.cs_dynamics, x, u)
+
+    def acceleration(self, x, u) -> np.ndarray:
+        """Joint accelerations ``q̈`` at state ``x`` and input ``u``, rad/s²."""
+        return self._call(self.cs_acceleration, x, u)
+
+    def jacobian(self, x) -> np.ndarray:
+        """Exact ``∂f/∂x``, shape (2n, 2n) or (N, 2n, 2n)."""
+        return self._call(self.cs_A, x)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Inertia matrix ``M(q)``, kg m², shape (n, n) or (N, n, n)."""
+        return self._call(self.cs_mass, q)
+
+    def momentum(self, q, qd) -> np.ndarray:
+        """Momenta ``p = M(q) q̇``, shape (n,) or (N, n)."""
+        return self._call(self.cs_momentum, q, qd)
+
+    def velocity(self, q, p) -> np.ndarray:
+        """Joint velocities ``q̇ = M(q)⁻¹ p``, rad/s."""
+        return self._call(self.cs_velocity, q, p)
+
+    def state(self, q, qd) -> np.ndarray:
+        """The state ``x = (q, p)`` from positions and velocities."""
+        q = np.asarray(q, float)
+        return np.concatenate([q, self.momentum(q, qd)], axis=-1)
+
+    def split(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Positions and velocities ``(q, q̇)`` from states ``x``."""
+        x = np.asarray(x, float)
+        q, p = x[..., : self.n], x[..., self.n :]
+        return q, self.velocity(q, p)
+
+    def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
+        """The input ``u`` (V or Nm) that gives ``q̈`` at ``(q, q̇)``, shape (m,) or (N, m)."""
+        return self._call(self.cs_inverse_dynamics, q, qd, qdd)
+
+    def energy(self, x) -> np.ndarray | float:
+        """Hamiltonian ``H(q, p)``, J."""
+        out = self._call(self.cs_energy, x)
+        return float(out) if np.ndim(out) == 0 else np.asarray(out).reshape(-1)
+
+    def end_effector(self, q) -> np.ndarray:
+        """End-effector position in the plane, m, shape (2,) or (N, 2)."""
+        return self._call(self.cs_end_effector, q)
+
+    def task_jacobian(self, q) -> np.ndarray:
+        """``∂(end effector)/∂q``, shape (2, n) or (N, 2, n)."""
+        return self._call(self.cs_task_jacobian, q)
+
+    def link_points(self, q) -> np.ndarray:
+        """Base, joints and end effector in the plane, shape (n+1, 2) or (N, n+1, 2)."""
+        return self._call(self.cs_points, q)
+
+    def with_params(self, **changes) -> Arm:
+        """A new arm with ``dataclasses.replace(self.params, **changes)``."""
+        return Arm(dataclasses.replace(self.params, **changes))

@@ -1,0 +1,105 @@
+"""Load an arm from a preset name or a TOML file.
+
+A model TOML file looks like::
+
+    name = "my-arm"
+    angles = "absolute"      # or "relative"
+    gravity = 0.0            # m/s², along −y; 0 for a horizontal plane
+
+    [[links]]
+    mass = 0.8
+    length = 0.41
+    com = 0.07
+    inertia = 0.0233
+    stiffness = 1.6          # optional, Nm/rad
+    rest_angle = 0.0         # optional, rad
+    damping = 0.0            # optional, Nms/rad
+    motor = { kt = 0.0259, gear = 82.5, resistance = 0.611 }   # optional
+
+Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from repetita.config import check_keys, dataclass_from_mapping, load_toml, require_finite
+from repetita.errors import InputError
+from repetita.models.arm import Arm, ArmParams, Link, Motor
+from repetita.models.presets import PRESETS
+
+__all__ = ["load_arm", "load_params", "params_from_mapping", "params_to_mapping"]
+
+
+def params_from_mapping(data: Mapping[str, Any], where: str = "model") -> ArmParams:
+    """Build :class:`ArmParams` from a TOML-like mapping (see module docstring)."""
+    check_keys(data, {"name", "angles", "gravity", "links"}, where)
+    links_data = data.get("links")
+    if not isinstance(links_data, list) or not links_data:
+        raise InputError(f"{where}: 'links' must be a non-empty array of tables")
+    links = []
+    for i, lk in enumerate(links_data, start=1):
+        lw = f"{where}: links[{i}]"
+        if not isinstance(lk, Mapping):
+            raise InputError(f"{lw}: must be a table")
+        lk = dict(lk)
+        motor = lk.pop("motor", None)
+        for key, value in lk.items():
+            if key in {"mass", "length", "com", "inertia", "stiffness", "rest_angle", "damping"}:
+                lk[key] = require_finite(value, f"{lw}.{key}")
+        for key in ("mass", "length", "com", "inertia"):
+            if key not in lk:
+                raise InputError(f"{lw}: key '{key}' is missing")
+        if motor is not None:
+            if not isinstance(motor, Mapping):
+                raise InputError(f"{lw}.motor: must be a table")
+            motor = dataclass_from_mapping(Motor, motor, f"{lw}.motor")
+        links.append(dataclass_from_mapping(Link, lk, lw, motor=motor))
+    kwargs = {k: data[k] for k in ("name", "angles") if k in data}
+    if "gravity" in data:
+        kwargs["gravity"] = require_finite(data["gravity"], f"{where}.gravity")
+    try:
+        return ArmParams(links=tuple(links), **kwargs)
+    except ValueError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def params_to_mapping(params: ArmParams) -> dict[str, Any]:
+    """The inverse of :func:`params_from_mapping`, for writing resolved settings."""
+    links = []
+    for lk in params.links:
+        d = {
+            "mass": lk.mass,
+            "length": lk.length,
+            "com": lk.com,
+            "inertia": lk.inertia,
+            "stiffness": lk.stiffness,
+            "rest_angle": lk.rest_angle,
+            "damping": lk.damping,
+        }
+        if lk.motor is not None:
+            m = {"kt": lk.motor.kt, "gear": lk.motor.gear, "resistance": lk.motor.resistance}
+            if lk.motor.damping is not None:
+                m["damping"] = lk.motor.damping
+            d["motor"] = m
+        links.append(d)
+    return {"name": params.name, "angles": params.angles, "gravity": params.gravity, "links": links}
+
+
+def load_params(spec: str | os.PathLike) -> ArmParams:
+    """Parameters from a preset name (``scara``, ``deluca3r``) or a ``.toml`` path."""
+    spec_s = str(spec)
+    if spec_s in PRESETS:
+        return PRESETS[spec_s]()
+    if spec_s.endswith(".toml") or Path(spec_s).exists():
+        return params_from_mapping(load_toml(spec_s), where=spec_s)
+    known = ", ".join(sorted(PRESETS))
+    raise InputError(f"unknown model '{spec_s}' (presets: {known}; or give a .toml file)")
+
+
+def load_arm(spec: str | os.PathLike) -> Arm:
+    """An :class:`Arm` from a preset name or a TOML file."""
+    return Arm(load_params(spec))

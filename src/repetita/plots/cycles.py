@@ -1,0 +1,90 @@
+"""Plots of cycles: joint motion over the period and the path in the workspace."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from repetita.plots._common import draw_arm, figure_axes
+
+__all__ = ["cycle_plot", "input_plot", "workspace_plot"]
+
+
+def cycle_plot(cycle, axes=None, *, label="cycle", style="-", others=()):
+    """Joint positions and velocities over one period (as in seed 000, Fig. 3).
+
+    Parameters
+    ----------
+    cycle : Cycle
+    axes : array of Axes, shape (2, n), optional
+    others : sequence of (Cycle, label, style)
+        Further cycles drawn on the same axes, e.g. a learned one.
+    """
+    n = cycle.n
+    if axes is None:
+        fig, axes = plt.subplots(2, n, figsize=(4.0 * n, 5.0), sharex=True, squeeze=False)
+    else:
+        axes = np.asarray(axes).reshape(2, n)
+        fig = axes[0, 0].figure
+    for cyc, lab, sty in ((cycle, label, style), *others):
+        for j in range(n):
+            axes[0, j].plot(cyc.t, cyc.q[:, j], sty, label=lab)
+            axes[1, j].plot(cyc.t, cyc.qd[:, j], sty, label=lab)
+    for j in range(n):
+        axes[0, j].set_ylabel(f"q{j + 1} [rad]")
+        axes[1, j].set_ylabel(f"q̇{j + 1} [rad/s]")
+        axes[1, j].set_xlabel("t [s]")
+        for a in (axes[0, j], axes[1, j]):
+            for t0, t1 in cycle.rest:
+                a.axvspan(t0, t1, color="0.9", zorder=0)
+            a.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def workspace_plot(cycle, ax=None, *, poses=None, label="end effector", others=()):
+    """End-effector path in the plane, with the arm drawn at given times (seed 000, Fig. 4).
+
+    Parameters
+    ----------
+    cycle : Cycle
+    poses : sequence of float, optional
+        Times at which to draw the arm; default: the middle of each rest interval.
+    others : sequence of (xy (K, 2), label, style)
+        Further paths, e.g. a measured one.
+    """
+    fig, ax = figure_axes(ax, figsize=(5.5, 5.5))
+    ee = cycle.end_effector()
+    closed = np.vstack([ee, ee[:1]])
+    ax.plot(closed[:, 0], closed[:, 1], "-", color="C3", label=label)
+    for xy, lab, sty in others:
+        ax.plot(xy[:, 0], xy[:, 1], sty, label=lab)
+    if poses is None:
+        poses = [0.5 * (a + b) for a, b in cycle.rest] or [0.0]
+    shades = np.linspace(0.15, 0.55, max(len(poses), 1))
+    for t, g in zip(poses, shades):
+        q, _, _ = cycle.joint_at([t])
+        draw_arm(ax, cycle.arm.link_points(q[0]), color=str(g), label=f"arm at t = {t:.2f} s")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    return fig
+
+
+def input_plot(cycle, ax=None, *, bound=None):
+    """The input over one period, with an optional symmetric bound drawn."""
+    fig, ax = figure_axes(ax)
+    unit = "V" if cycle.arm.params.input_kind == "voltage" else "Nm"
+    for j in range(cycle.u.shape[1]):
+        ax.plot(cycle.t, cycle.u[:, j], label=f"u{j + 1}")
+    if bound is not None:
+        for s in (-1, 1):
+            ax.axhline(s * bound, color="k", ls="--", lw=0.8)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"u [{unit}]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig

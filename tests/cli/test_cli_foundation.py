@@ -1,0 +1,131 @@
+"""``repetita floquet``, ``simulate`` and ``demo`` through the real command."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tests.cli.helpers import assert_bad_input, run_cli, run_json
+
+
+@pytest.fixture(scope="module")
+def cycle_files(tmp_path_factory, seed_cycle):
+    from repetita.formats import write_cycle_csv
+
+    folder = tmp_path_factory.mktemp("cycles")
+    write_cycle_csv(folder / "full.csv", seed_cycle)
+    write_cycle_csv(folder / "input.csv", seed_cycle, input_only=True)
+    return folder
+
+
+def test_floquet_json_on_both_cycle_forms(cycle_files, seed_cycle):
+    from repetita.floquet import floquet
+
+    expected = floquet(seed_cycle)
+    full = run_json("floquet", cycle_files / "full.csv", "--model", "scara", "--json")
+    assert set(full) == {"multipliers", "spectral_radius", "stable"}
+    # The same computation in another process: identical up to round-off.
+    assert full["spectral_radius"] == pytest.approx(expected.spectral_radius, rel=1e-12)
+    assert full["stable"] is True
+    mods = [abs(complex(*m)) for m in full["multipliers"]]
+    assert mods == sorted(mods, reverse=True)
+    only_u = run_json("floquet", cycle_files / "input.csv", "--json")
+    # Orbit from shooting a 1 ms piecewise-linear input: within 1e-5 (see test_cycles).
+    assert only_u["spectral_radius"] == pytest.approx(expected.spectral_radius, abs=1e-5)
+
+
+def test_floquet_table_output(cycle_files):
+    proc = run_cli("floquet", cycle_files / "full.csv")
+    assert proc.returncode == 0, proc.stderr
+    assert "Floquet multipliers" in proc.stdout
+    assert "open-loop stable" in proc.stdout
+
+
+def test_floquet_on_an_npz_system(tmp_path):
+    from scipy.linalg import expm
+
+    A = np.array([[0.0, 1.0], [-2.0, -0.5]])
+    t = np.linspace(0, 1.5, 30, endpoint=False)
+    np.savez(tmp_path / "sys.npz", t=t, A=np.repeat(A[None], 30, axis=0), period=1.5)
+    out = run_json("floquet", "--system", tmp_path / "sys.npz", "--json")
+    mu = np.linalg.eigvals(expm(1.5 * A))
+    # Constant A: the product of exact exponentials is expm(A T) to round-off.
+    assert out["spectral_radius"] == pytest.approx(np.abs(mu).max(), rel=1e-10)
+
+
+def test_simulate_writes_a_trajectory(tmp_path, cycle_files):
+    out = tmp_path / "sim.csv"
+    proc = run_cli(
+        "simulate", cycle_files / "full.csv", "--cycles", "2", "--rate", "500", "-o", out
+    )
+    assert proc.returncode == 0, proc.stderr
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert data.shape == (2 * 1600 + 1, 7)  # 2 periods of 3.2 s at 500 Hz
+    # Started on the cycle with a 500 Hz ZOH version of its input: after two
+    # periods the arm is back at the pick position to within the ZOH error.
+    np.testing.assert_allclose(data[-1, 1:3], [0.4, 0.1], atol=2e-3)
+
+
+def test_simulate_from_a_perturbed_state_converges(tmp_path, cycle_files):
+    out = tmp_path / "sim.csv"
+    proc = run_cli(
+        "simulate", cycle_files / "full.csv", "--cycles", "4", "--x0", "0.2,0.5,0,0", "-o", out
+    )
+    assert proc.returncode == 0, proc.stderr
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    # Open-loop stable with ρ ≈ 0.62: a 0.4 rad error shrinks below 0.4·0.62⁴ ≈ 0.06.
+    assert np.abs(data[-1, 1:3] - [0.4, 0.1]).max() < 0.06
+    assert np.abs(data[0, 1:3] - [0.2, 0.5]).max() < 1e-12
+
+
+def test_demo_writes_results(tmp_path):
+    proc = run_cli("demo", "-o", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert 0 < summary["floquet"]["spectral_radius"] < 1
+    for name in ("cycle.csv", "multipliers.png", "cycle.png", "workspace.png"):
+        assert (tmp_path / "out" / name).stat().st_size > 1000
+
+
+@pytest.fixture()
+def bad_files(tmp_path):
+    files = {
+        "missing": "# period = 1\nt,q1\n0,0\n0.5,0\n",
+        "time": "# period = 1\nt,q1,q2\n0,0,0\n0.5,0,0\n0.4,0,0\n0.7,0,0\n",
+        "nan": "# period = 1\nt,q1,q2\n0,0,0\n0.25,nan,0\n0.5,0,0\n0.75,0,0\n",
+        "open": "# period = 1\nt,q1,q2\n" + "".join(f"{k / 8},{k / 100},0\n" for k in range(8)),
+    }
+    for name, text in files.items():
+        (tmp_path / f"{name}.csv").write_text(text)
+    np.savez(tmp_path / "extra.npz", t=[0.0], A=np.zeros((1, 2, 2)), period=1.0, B=np.ones(2))
+    return tmp_path
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("floquet", "{d}/missing.csv"), "column 'q2' is missing"),
+        (("floquet", "{d}/time.csv"), "time does not increase"),
+        (("floquet", "{d}/nan.csv"), "NaN"),
+        (("floquet", "{d}/open.csv"), "not periodic"),
+        (("floquet", "{d}/time.csv", "--model", "puma"), "unknown model 'puma'"),
+        (("floquet", "--system", "{d}/extra.npz"), "unknown key 'B'"),
+        (("floquet", "{d}/nothere.csv"), "file not found"),
+        (("floquet",), "no cycle given"),
+        (("simulate", "{d}/time.csv", "--cycles", "0"), "time does not increase"),
+        (("floquet", "--bogus"), "unrecognized arguments"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(bad_files, args, fragment):
+    proc = run_cli(*[a.format(d=bad_files) for a in args])
+    assert_bad_input(proc, fragment)
+
+
+def test_bad_input_does_not_overwrite_output(tmp_path, bad_files, cycle_files):
+    out = tmp_path / "keep.csv"
+    out.write_text("good result\n")
+    proc = run_cli("simulate", bad_files / "nan.csv", "-o", out)
+    assert proc.returncode == 2
+    assert out.read_text() == "good result\n"
