@@ -35,6 +35,7 @@ __all__ = [
     "joint_trajectory",
     "rest_to_rest",
     "seed_cycle",
+    "step_grid",
 ]
 
 #: The pick-and-place task of seed 000, §3.2: pick and place (rad), dwell and move (s).
@@ -433,6 +434,19 @@ class PeriodicInput:
         return np.append(self.t, self.period)
 
 
+def step_grid(knots, max_step: float) -> np.ndarray:
+    """Split each interval between ``knots`` into equal steps of at most ``max_step``.
+
+    Returns the step edges (K+1,), which include every knot.
+    """
+    knots = np.asarray(knots, float)
+    parts = [knots[:1]]
+    for a, b in zip(knots[:-1], knots[1:]):
+        k = max(1, int(np.ceil((b - a) / max_step - 1e-9)))
+        parts.append(np.linspace(a, b, k + 1)[1:])
+    return np.concatenate(parts)
+
+
 def _input_grid(inp: PeriodicInput, max_step: float):
     """Sub-steps of one period that end on every input sample.
 
@@ -440,15 +454,8 @@ def _input_grid(inp: PeriodicInput, max_step: float):
     start, middle and end of each step (K, 3m): on each step the input is
     linear (or constant), so a Runge–Kutta step is not spoilt by a kink.
     """
-    knots = inp.breakpoints
-    starts, lengths = [], []
-    for a, b in zip(knots[:-1], knots[1:]):
-        k = max(1, int(np.ceil((b - a) / max_step - 1e-9)))
-        edges = np.linspace(a, b, k + 1)
-        starts.append(edges[:-1])
-        lengths.append(np.diff(edges))
-    t0 = np.concatenate(starts)
-    h = np.concatenate(lengths)
+    edges = step_grid(inp.breakpoints, max_step)
+    t0, h = edges[:-1], np.diff(edges)
     if inp.hold == "zoh":
         ua = inp(t0)
         um = ub = ua

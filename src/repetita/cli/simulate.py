@@ -32,9 +32,10 @@ def run(args) -> int:
     import numpy as np
 
     from repetita.cli._common import load_cycle_or_system
+    from repetita.cycles import step_grid
     from repetita.errors import InputError
     from repetita.io import atomic_write_text
-    from repetita.simulate import simulate, simulate_sampled
+    from repetita.simulate import simulate_fixed_step, simulate_sampled
 
     cycle, _, _ = load_cycle_or_system(args, allow_system=False)
     arm = cycle.arm
@@ -59,11 +60,11 @@ def run(args) -> int:
         u = cycle.input_at(np.arange(k) * dt)
         res = simulate_sampled(arm, x0, u, dt)
     else:
-        t = np.linspace(0.0, T, round(T / 1e-3) + 1)
-        bps = np.concatenate([cycle.t + j * cycle.period for j in range(args.cycles)])
-        res = simulate(
-            arm, x0, cycle.input_at, t, breakpoints=bps if cycle.kind == "input" else None
-        )
+        # RK4 steps of at most 1 ms ending on every input sample: the input is
+        # linear inside each step, so its kinks cost no accuracy.
+        one = step_grid(np.append(cycle.t, cycle.period), 1e-3)[:-1]
+        t = np.append(np.concatenate([one + j * cycle.period for j in range(args.cycles)]), T)
+        res = simulate_fixed_step(arm, x0, cycle.input_at, t)
     q, qd = arm.split(res.x)
     n, m = arm.n, arm.m
     header = ["t", *[f"q{j}" for j in range(1, n + 1)], *[f"qd{j}" for j in range(1, n + 1)]]

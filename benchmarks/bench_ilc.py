@@ -1,0 +1,123 @@
+"""Benchmarks of Cartesian ILC (seed 002): speed and the learning targets.
+
+Run: ``python benchmarks/bench_ilc.py``. Prints
+
+1. the wall time of 10 trials of example 1 (eq. 31) with the learner of eq. 19:
+   the compiled CasADi trial against a plain ``scipy.integrate.solve_ivp`` run of
+   the same closed loop and learner, with the ratio and the largest state
+   difference between the two;
+2. the RMS error of trial 10 over trial 1 for examples 1 and 2 and a 1 s circle
+   with the seed's data (28)-(30), for every learning law, and the trials
+   norm-optimal ILC needs to reach 1/100 (exact model and a model whose link
+   masses and inertias are 20 % low).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from repetita.learning.api import run_learning
+from repetita.learning.cartesian import feedback_function
+from repetita.learning.ilc import DeLucaLearner
+from repetita.learning.paths import circle_path, parabola_path, straight_path
+from repetita.learning.redundant import RedundantArmPlant, make_learner, run_ilc
+from repetita.models import Arm, deluca3r
+
+
+class ScipyPlant:
+    """The same closed loop integrated by solve_ivp (RK45), one call per trial."""
+
+    resets = True
+
+    def __init__(self, fast: RedundantArmPlant, rtol=1e-8, atol=1e-10):
+        self.fast, self.rtol, self.atol = fast, rtol, atol
+        self.law = feedback_function(fast.arm, fast.gains, fast.avoidance)
+
+    @property
+    def t(self):
+        return self.fast.t
+
+    def initial_feedforward(self):
+        return self.fast.initial_feedforward()
+
+    def run(self, feedforward, index=0):
+        arm, path, t = self.fast.arm, self.fast.path, self.fast.t
+        v = np.asarray(feedforward, float)
+
+        def rhs(tt, x):
+            p, pd, _, phi = path.sample([tt])
+            vv = np.array([np.interp(tt, t, v[:, 0]), np.interp(tt, t, v[:, 1])])
+            u = np.asarray(self.law(x, p[0], pd[0], phi[0], vv)[0]).ravel()
+            return arm.dynamics(x, u)
+
+        sol = solve_ivp(rhs, (0, t[-1]), self.fast.x0, t_eval=t, rtol=self.rtol, atol=self.atol)
+        return self.fast._record(sol.y.T, v, index)
+
+
+def bench_speed(trials=10):
+    arm = deluca3r()
+    t0 = time.perf_counter()
+    plant = RedundantArmPlant(arm, straight_path())
+    plant.run(plant.initial_feedforward())  # builds and compiles the graph
+    t_build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fast = run_learning(plant, DeLucaLearner(), trials)
+    t_fast = time.perf_counter() - t0
+    slow_plant = ScipyPlant(plant)
+    t0 = time.perf_counter()
+    slow = run_learning(slow_plant, DeLucaLearner(), trials)
+    t_slow = time.perf_counter() - t0
+    dx = max(np.abs(a.x - b.x).max() for a, b in zip(fast.trials, slow.trials))
+    print(f"cores available: {os.cpu_count()}")
+    print(f"{trials} trials of example 1, compiled RK4 (8 steps / 25 ms): {t_fast:.3f} s")
+    print(f"  one-time graph construction + first trial:            {t_build:.3f} s")
+    print(f"{trials} trials, scipy solve_ivp RK45 (rtol 1e-8):          {t_slow:.3f} s")
+    print(f"speed-up: {t_slow / t_fast:.0f}x; largest state difference {dx:.2e}")
+    print(f"target <= 1 s for 10 trials: {'met' if t_fast <= 1.0 else 'NOT met'}")
+
+
+def _mismatched(arm: Arm, factor: float) -> Arm:
+    P = arm.params
+    links = tuple(
+        dataclasses.replace(lk, mass=lk.mass * factor, inertia=lk.inertia * factor)
+        for lk in P.links
+    )
+    return Arm(dataclasses.replace(P, links=links))
+
+
+def bench_targets(trials=10):
+    arm = deluca3r()
+    low_model = _mismatched(arm, 0.8)
+    paths = {"example 1": straight_path(), "example 2": parabola_path(), "circle": circle_path()}
+    print()
+    print(f"RMS error of trial {trials} / trial 1 (target <= 0.01), seed data (28)-(30)")
+    print(
+        f"{'path':<10} {'deluca':>8} {'p':>8} {'pd':>8} {'norm-opt':>8}  norm-opt trials to 1/100"
+    )
+    for name, path in paths.items():
+        plant = RedundantArmPlant(arm, path)
+        ratios = {m: run_ilc(plant, m, trials).final_over_initial for m in ("deluca", "p", "pd")}
+        exact = run_ilc(plant, "norm-optimal", trials)
+        low = run_ilc(
+            plant, "norm-optimal", trials, learner=make_learner("norm-optimal", plant, low_model)
+        )
+        print(
+            f"{name:<10} {ratios['deluca']:8.4f} {ratios['p']:8.4f} {ratios['pd']:8.4f} "
+            f"{exact.final_over_initial:8.4f}  {exact.trials_to(0.01)} (exact model), "
+            f"{low.trials_to(0.01)} (masses -20 %)"
+        )
+    print("deluca limit (40 trials, eq. 11 floor):", end="")
+    for name, path in paths.items():
+        res = run_ilc(RedundantArmPlant(arm, path), "deluca", 40)
+        print(f"  {name} {res.rms_error.min() / res.rms_error[0]:.4f}", end="")
+    print()
+
+
+if __name__ == "__main__":
+    bench_speed()
+    bench_targets()

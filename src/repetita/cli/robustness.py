@@ -1,0 +1,163 @@
+"""``repetita robustness``: certify a cycle or a periodic system against model error, and audit it.
+
+Exit status 0 for a sound result, 3 when the audit refutes the certificate
+(an unstable system inside the certified box), 2 for bad input.
+"""
+
+from __future__ import annotations
+
+from repetita.cli._common import add_cycle_arguments, console, load_cycle_or_system, print_json
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "robustness",
+        help="certify robust open-loop stability (seed 000, Algorithm 1) and audit it",
+        description=(
+            "Certified margin eps_x against uncertain stiffness, damping or matrix entries, "
+            "checked by the Floquet multipliers of vertex and random systems."
+        ),
+    )
+    add_cycle_arguments(p)
+    p.add_argument("--uncertainty", default=None, help="uncertainty TOML ([[parameters]] tables)")
+    p.add_argument(
+        "--stiffness",
+        action="append",
+        default=[],
+        metavar="J=B",
+        help="uncertain stiffness on joint J (1-based), bound B in Nm/rad; repeatable",
+    )
+    p.add_argument(
+        "--damping",
+        action="append",
+        default=[],
+        metavar="J=B",
+        help="uncertain damping on joint J (1-based), bound B in Nms/rad; repeatable",
+    )
+    p.add_argument(
+        "--method",
+        choices=("paper", "lyapunov", "optimized"),
+        default="optimized",
+        help="certificate (default: optimized)",
+    )
+    p.add_argument(
+        "--tol",
+        type=float,
+        default=1e-8,
+        help="singular values of Φ(T) below this are dropped (paper method)",
+    )
+    p.add_argument("--segments", type=int, default=8, help="time segments of Q(t) (optimized)")
+    p.add_argument("--no-audit", action="store_true", help="skip the Floquet audit")
+    p.add_argument("--eps-max", type=float, default=10.0, help="largest eps the audit tries")
+    p.add_argument("--random", type=int, default=16, help="random systems in the audit")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random systems")
+    p.add_argument("--max-step", type=float, default=None, help="largest time step, s")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", default=None, help="write the plot of eps_bar(t) to this file")
+    p.set_defaults(func=run)
+
+
+def _uncertainty(args, n_joints):
+    from repetita.robust.uncertainty import (
+        SEED_UNCERTAINTY,
+        Uncertainty,
+        load_uncertainty,
+        parse_joint_bound,
+    )
+
+    given = [parse_joint_bound(s, "stiffness") for s in args.stiffness]
+    given += [parse_joint_bound(s, "damping") for s in args.damping]
+    if args.uncertainty is not None and given:
+        from repetita.errors import InputError
+
+        raise InputError("give either --uncertainty or --stiffness/--damping, not both")
+    if args.uncertainty is not None:
+        return load_uncertainty(args.uncertainty)
+    if given:
+        return Uncertainty(tuple(given))
+    if n_joints == 2 and (args.model in (None, "scara")):
+        return SEED_UNCERTAINTY  # the seed's own case, §3.3
+    return None
+
+
+def _check_args(args):
+    from repetita.errors import InputError
+
+    for name in ("tol", "eps_max", "max_step"):
+        value = getattr(args, name)
+        if value is not None and not value > 0:
+            raise InputError(f"--{name.replace('_', '-')} must be positive, got {value:g}")
+    if args.segments < 1:
+        raise InputError(f"--segments must be at least 1, got {args.segments}")
+    if args.random < 0:
+        raise InputError(f"--random must be non-negative, got {args.random}")
+
+
+def run(args) -> int:
+    from repetita.errors import EXIT_UNSOUND, InputError
+    from repetita.robust.api import certify
+    from repetita.robust.system import UncertainSystem, load_system_npz
+
+    _check_args(args)
+    if args.system is not None:
+        if args.stiffness or args.damping:
+            raise InputError("--stiffness/--damping need an arm; a --system takes 'matrix' entries")
+        if args.cycle is not None:
+            raise InputError("give either a cycle CSV or --system, not both")
+        if args.model is not None:
+            raise InputError("--model applies to a cycle CSV, not to --system")
+        unc = _uncertainty(args, None) if args.uncertainty else None
+        usys = load_system_npz(args.system, unc)
+    else:
+        cycle, _, _ = load_cycle_or_system(args, allow_system=False)
+        unc = _uncertainty(args, cycle.arm.n)
+        if unc is None:
+            raise InputError("no uncertainty given: pass --uncertainty U.toml or --stiffness J=B")
+        unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "uncertainty")
+        usys = UncertainSystem.from_cycle(cycle, unc)
+    err = console(stderr=True)
+    with err.status(f"certifying ({args.method}) and auditing…", spinner="dots"):
+        result = certify(
+            usys,
+            method=args.method,
+            run_audit=not args.no_audit,
+            tol=args.tol,
+            segments=args.segments,
+            eps_max=args.eps_max,
+            n_random=args.random,
+            seed=args.seed,
+            max_step=args.max_step,
+        )
+    if args.plot:
+        from repetita.io import save_figure
+
+        save_figure(result.plot(), args.plot)
+    status = EXIT_UNSOUND if result.sound is False else 0
+    if args.json:
+        print_json(result.to_dict())
+        return status
+    _print_table(result)
+    return status
+
+
+def _print_table(result) -> None:
+    from rich.table import Table
+
+    out = console()
+    table = Table(title=f"Robustness certificate ({result.method})")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("eps_x (fraction of the bounds)", f"{result.eps_x:.5g}")
+    table.add_row("smallest at t (s)", f"{result.certificate.t_min:.4g}")
+    for name, b in zip(result.labels, result.bounds):
+        table.add_row(f"  certified |{name}|", f"{b * result.eps_x:.4g} (bound {b:g})")
+    table.add_row("spectral radius (nominal)", f"{result.spectral_radius:.5g}")
+    if result.audit is not None:
+        eu = result.audit.eps_unstable
+        table.add_row("audit: eps_unstable", "none found" if eu is None else f"{eu:.5g}")
+        table.add_row("audit: systems checked", str(result.audit.systems_checked))
+        table.add_row("sound", "yes" if result.sound else "NO")
+    out.print(table)
+    out.print(result.message)

@@ -1,0 +1,34 @@
+"""Cycle design: tasks, the two parametrisations, and the optimisation (seed 000, §3.2–3.3)."""
+
+from repetita.design.joint_space import JointSpaceMoves
+from repetita.design.optimize import DesignResult, IterationReport, optimize_cycle
+from repetita.design.piecewise_input import PiecewiseLinearInput
+from repetita.design.run import certify_design, design, run_design, write_design
+from repetita.design.task import (
+    DesignOptions,
+    Task,
+    Waypoint,
+    default_task,
+    inverse_kinematics,
+    load_task,
+    task_from_mapping,
+)
+
+__all__ = [
+    "DesignOptions",
+    "DesignResult",
+    "IterationReport",
+    "JointSpaceMoves",
+    "PiecewiseLinearInput",
+    "Task",
+    "Waypoint",
+    "certify_design",
+    "default_task",
+    "design",
+    "inverse_kinematics",
+    "load_task",
+    "optimize_cycle",
+    "run_design",
+    "task_from_mapping",
+    "write_design",
+]

@@ -1,0 +1,226 @@
+"""Parametrisation (b): smooth joint-space moves with free shape coefficients.
+
+Each move from waypoint ``a`` to waypoint ``b`` over ``τ`` seconds is, in the
+normalised time ``s = (t − t0)/τ ∈ [0, 1]``,
+
+    q(s) = a + (b − a) h(s) + 64 s³ (1 − s)³ Σ_k c_k P_k(2s − 1),
+
+with the minimum-jerk blend ``h(s) = 10s³ − 15s⁴ + 6s⁵`` and Legendre
+polynomials ``P_k``. The bump ``s³(1 − s)³`` has zero value, slope and
+curvature at both ends, so every choice of the coefficients ``c`` starts and
+ends at rest with zero acceleration: the rest at pick and place holds exactly,
+by construction, and the input (from inverse dynamics, the arm being fully
+actuated) is continuous. With ``c = 0`` the move is the quintic of
+:func:`repetita.cycles.rest_to_rest`. The factor 64 makes ``c_0`` the
+deviation at mid-move, rad.
+
+This replaces seed 000's piecewise-linear input (§3.3), for which the rest
+constraints are equality constraints on a simulated orbit (see
+:mod:`repetita.design.piecewise_input`).
+"""
+
+from __future__ import annotations
+
+import casadi as cs
+import numpy as np
+from scipy.linalg import expm
+
+from repetita.cycles import Cycle, joint_trajectory
+from repetita.design.spectral import magnus4_step
+from repetita.design.task import Task
+
+__all__ = ["JointSpaceMoves"]
+
+
+def _legendre(x, count: int) -> list:
+    """``P_0(x) … P_{count−1}(x)`` by Bonnet's recursion (works on CasADi symbols)."""
+    P = [1.0 + 0 * x, x]
+    for j in range(1, count - 1):
+        P.append(((2 * j + 1) * x * P[j] - j * P[j - 1]) / (j + 1))
+    return P[:count]
+
+
+class JointSpaceMoves:
+    """Parametrisation (b) of a task's cycle.
+
+    Parameters
+    ----------
+    task : Task
+    coefficients : int
+        Shape coefficients ``K`` per joint and move; ``θ`` has ``moves × n × K`` entries,
+        ordered move by move, joint by joint.
+    steps_per_move : int
+        Magnus steps per move for the monodromy inside the optimisation.
+    input_points : int
+        ``P``: the input bound is imposed at ``s = 1/P, …, (P−1)/P`` of every move
+        (17.5 ms apart on the seed task). The optimal input rides the bound with
+        sharp turns, which can poke through between grid points; the optimiser
+        checks a much finer grid afterwards and tightens the bound of the NLP.
+    """
+
+    name = "joint"
+
+    def __init__(
+        self,
+        task: Task,
+        coefficients: int = 6,
+        steps_per_move: int = 30,
+        input_points: int = 80,
+    ):
+        self.task = task
+        self.arm = arm = task.arm
+        self.K = int(coefficients)
+        self.steps = int(steps_per_move)
+        self.input_points = int(input_points)
+        self.moves = [(t0, d, a, b) for kind, t0, d, a, b in task.segments() if kind == "move"]
+        n, K = arm.n, self.K
+        self.n_params = len(self.moves) * n * K
+
+        C = cs.SX.sym("C", n, K)
+        qa = cs.SX.sym("qa", n)
+        qb = cs.SX.sym("qb", n)
+        tau = cs.SX.sym("tau")
+        s = cs.SX.sym("s")
+        blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+        basis = cs.vertcat(*_legendre(2 * s - 1, K))
+        q = qa + (qb - qa) * blend + 64 * s**3 * (1 - s) ** 3 * (C @ basis)
+        qd = cs.jacobian(q, s) / tau
+        qdd = cs.jacobian(qd, s) / tau
+        x = cs.vertcat(q, arm.cs_momentum(q, qd))
+        args = [C, qa, qb, tau, s]
+        self._joint = cs.Function("joint", args, [q, qd, qdd])
+        self._input = cs.Function("u", args, [arm.cs_inverse_dynamics(q, qd, qdd)])
+        A_of = cs.Function("A", args, [arm.cs_A(x)])
+        ds = 1.0 / self.steps
+        g1, g2 = s + (0.5 - np.sqrt(3) / 6) * ds, s + (0.5 + np.sqrt(3) / 6) * ds
+        h = tau * ds  # step length, s; magnus4_step takes h A so that h stays symbolic
+        self._step = cs.Function(
+            "step", args, [magnus4_step(A_of(*args[:4], g1) * h, A_of(*args[:4], g2) * h, 1.0)]
+        )
+        self._steps_map = self._step.map(self.steps)
+        self._input_map = self._input.map(self.input_points - 1)
+        self._maps: dict[int, cs.Function] = {}
+
+    # -- parameters ---------------------------------------------------------------------
+    def blocks(self, theta):
+        """The coefficient matrices ``(n, K)`` of each move (NumPy or CasADi ``θ``)."""
+        n, K = self.arm.n, self.K
+        out = []
+        for m in range(len(self.moves)):
+            part = theta[m * n * K : (m + 1) * n * K]
+            if isinstance(part, np.ndarray):
+                out.append(part.reshape(n, K))
+            else:
+                out.append(cs.reshape(part, K, n).T)
+        return out
+
+    def initial_guess(self) -> np.ndarray:
+        """``θ = 0``: the quintic rest-to-rest cycle."""
+        return np.zeros(self.n_params)
+
+    def random_guess(self, rng: np.random.Generator) -> np.ndarray:
+        """A random start: mid-move deviations of a few hundredths of a radian."""
+        return rng.normal(0.0, 0.05, self.n_params)
+
+    def bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
+        """Box bounds on ``θ``: none, the input bound keeps the shapes in check."""
+        return np.full(self.n_params, -np.inf), np.full(self.n_params, np.inf)
+
+    # -- symbolic pieces of the NLP ----------------------------------------------------------
+    def _move_args(self, m: int, Cm):
+        _, d, a, b = self.moves[m]
+        return Cm, self.task.q[a], self.task.q[b], d
+
+    def transition_steps(self, theta, dwell_steps: int = 1) -> list[tuple]:
+        """Step transition matrices over one period, in order: ``[(E_k, h_k), …]``.
+
+        Dwells are ``dwell_steps`` exact exponentials each; moves are the
+        ``steps_per_move`` Magnus steps. ``E_k`` are CasADi expressions of ``theta``.
+        """
+        nx = self.arm.nx
+        blocks = self.blocks(theta)
+        s0 = cs.DM(np.arange(self.steps) / self.steps).T
+        out, m = [], 0
+        for kind, _t0, d, k, _ in self.task.segments():
+            if kind == "dwell":
+                xk = self.arm.state(self.task.q[k], np.zeros(self.arm.n))
+                E = cs.DM(expm(self.arm.jacobian(xk) * (d / dwell_steps)))
+                out += [(E, d / dwell_steps)] * dwell_steps
+                continue
+            E = self._steps_map(*self._move_args(m, blocks[m]), s0)
+            out += [(E[:, i * nx : (i + 1) * nx], d / self.steps) for i in range(self.steps)]
+            m += 1
+        return out
+
+    def monodromy(self, theta):
+        """Symbolic monodromy ``Φ(T)``, (2n, 2n): dwells exact, moves by Magnus steps."""
+        Phi = cs.MX.eye(self.arm.nx) if isinstance(theta, cs.MX) else cs.DM.eye(self.arm.nx)
+        for E, _ in self.transition_steps(theta):
+            Phi = E @ Phi
+        return Phi
+
+    def nlp(self, theta):
+        """Symbolic ``(Φ(T), g)`` with ``g`` the inputs on the constraint grid.
+
+        ``g`` stacks, move by move and point by point, the m inputs at
+        ``s = k/P``, ``k = 1 … P−1``. At ``s = 0, 1`` the input is the holding
+        input of the waypoint, which the task check covers.
+        """
+        blocks = self.blocks(theta)
+        s = cs.DM(np.arange(1, self.input_points) / self.input_points).T
+        parts = [
+            cs.vec(self._input_map(*self._move_args(m, blocks[m]), s)) for m in range(len(blocks))
+        ]
+        return self.monodromy(theta), cs.vertcat(*parts)
+
+    def constraint_bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
+        """``−ū ≤ g ≤ ū`` joint by joint, matching the order of :meth:`nlp`."""
+        b = np.tile(np.asarray(bound, float), (self.input_points - 1) * len(self.moves))
+        return -b, b
+
+    # -- numeric results ---------------------------------------------------------------------
+    def joint_at(self, theta: np.ndarray, t: np.ndarray):
+        """``(q, q̇, q̈)`` at times ``t`` in one period, each (len(t), n)."""
+        t = np.mod(np.atleast_1d(np.asarray(t, float)), self.task.period)
+        n = self.arm.n
+        q = np.empty((len(t), n))
+        qd = np.zeros((len(t), n))
+        qdd = np.zeros((len(t), n))
+        blocks = self.blocks(np.asarray(theta, float))
+        assigned = np.zeros(len(t), bool)
+        m = 0
+        for kind, t0, d, k, _ in self.task.segments():
+            sel = (t >= t0 - 1e-12) & (t < t0 + d - 1e-12) & ~assigned
+            if kind == "dwell":
+                q[sel] = self.task.q[k]
+            else:
+                if np.any(sel):
+                    s = np.clip((t[sel] - t0) / d, 0.0, 1.0)
+                    fn = self._joint_map(int(sel.sum()))
+                    Q, Qd, Qdd = fn(*self._move_args(m, blocks[m]), s[None, :])
+                    q[sel], qd[sel], qdd[sel] = Q.full().T, Qd.full().T, Qdd.full().T
+                m += 1
+            assigned |= sel
+        # Times within 1e-12 s of the period belong to the start of the cycle.
+        q[~assigned] = self.task.q[0]
+        return q, qd, qdd
+
+    def _joint_map(self, count: int) -> cs.Function:
+        """``self._joint`` mapped over ``count`` points, cached (an integrator asks for 1)."""
+        fn = self._maps.get(count)
+        if fn is None:
+            fn = self._maps[count] = self._joint if count == 1 else self._joint.map(count)
+        return fn
+
+    def input_at(self, theta: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The exact input ``u(t)`` of the design (inverse dynamics), (len(t), m)."""
+        q, qd, qdd = self.joint_at(theta, t)
+        return self.arm.inverse_dynamics(q, qd, qdd)
+
+    def cycle(self, theta: np.ndarray, dt: float = 1e-3) -> Cycle:
+        """The designed cycle sampled every ``dt`` s (``kind="trajectory"``)."""
+        period = self.task.period
+        N = max(round(period / dt), 8)
+        t = np.arange(N) * (period / N)
+        q, qd, qdd = self.joint_at(theta, t)
+        return joint_trajectory(self.arm, t, q, qd, qdd, period=period, where="design")

@@ -1,0 +1,449 @@
+"""Cycle optimisation for open-loop stability (seed 000, §3.3).
+
+The decision variables are the parameters ``θ`` of a parametrisation
+(:class:`~repetita.design.joint_space.JointSpaceMoves` or
+:class:`~repetita.design.piecewise_input.PiecewiseLinearInput`). The NLP
+
+    minimise   J(Φ(T; θ))        (the smooth spectral stand-in of repetita.design.spectral)
+    subject to |u_j(t; θ)| ≤ ū_j, and the parametrisation's rest constraints
+
+is solved by IPOPT through CasADi with exact first derivatives and a
+limited-memory quasi-Newton Hessian. The first start is the quintic
+rest-to-rest cycle; further starts are random, with a settable seed. The best
+start (by the spectral radius of its discretised monodromy) is turned into a
+:class:`~repetita.cycles.Cycle`, and ρ is then evaluated exactly with
+:func:`repetita.floquet.floquet`.
+
+The input bound of the joint-space design is imposed on a grid. If the final
+cycle, checked on a grid 25 times finer, still exceeds the bound between grid
+points, the bound used in the NLP is lowered by the excess and the solve is
+repeated from the solution (at most three times).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import casadi as cs
+import numpy as np
+
+from repetita.cycles import Cycle
+from repetita.design.joint_space import JointSpaceMoves
+from repetita.design.piecewise_input import PiecewiseLinearInput
+from repetita.design.spectral import spectral_surrogate
+from repetita.design.task import Task
+from repetita.floquet import FloquetResult, floquet
+
+__all__ = [
+    "DesignResult",
+    "IterationReport",
+    "check_task",
+    "optimize_cycle",
+    "parametrization_for",
+]
+
+#: IPOPT statuses that count as a converged solve.
+SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+#: Relative slack on the input bound when checking a design (rounding only).
+_BOUND_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class IterationReport:
+    """One progress event of the optimisation.
+
+    Attributes
+    ----------
+    stage : str
+        ``"start 1/3"``, ``"tighten"``, ``"robust"``, ``"evaluate"``, ...
+    iteration : int
+        IPOPT iteration within the stage (0 for stage events).
+    value : float
+        ``exp`` of the current NLP objective: the spectral stand-in ``exp(J) ≥ ρ`` for
+        ρ designs, ``1/ε_proxy`` for the robust design; NaN for stage events.
+    """
+
+    stage: str
+    iteration: int
+    value: float
+
+
+Progress = Callable[[IterationReport], None]
+
+
+@dataclass(frozen=True, eq=False)
+class DesignResult:
+    """An optimised cycle and how it was found.
+
+    Attributes
+    ----------
+    task : Task
+    parametrization : str
+        ``"joint"`` or ``"pwl"``.
+    objective : str
+        ``"spectral_radius"`` or ``"robust"``.
+    cycle : Cycle
+        The designed cycle.
+    floquet : FloquetResult
+        Exact Floquet analysis of ``cycle`` (:func:`repetita.floquet.floquet`).
+    theta : ndarray
+        The parameters of the parametrisation.
+    spectral_radius : float
+        ``floquet.spectral_radius``.
+    surrogate : float
+        ``exp(J)`` at the optimum, the stand-in that was minimised (≥ ρ of the
+        discretised monodromy).
+    max_abs_input : ndarray, shape (m,)
+        ``max_t |u_j(t)|`` of the design on a fine grid, V or Nm.
+    rest_error : float
+        Largest ``|q − q_waypoint|`` (rad) or ``|q̇|`` (rad/s) during the dwells.
+    eps_x : float or None
+        Certified robustness (``repetita.robust``, optimised method), when computed.
+    elapsed_s : float
+        Wall time of the optimisation including the exact evaluation, s.
+    iterations : int
+        IPOPT iterations over all starts and stages.
+    starts : tuple of dict
+        Per start: ``status``, ``iterations``, ``rho`` (discretised), ``surrogate``.
+    success : bool
+    message : str
+    certificate : object, optional
+        The robustness certificate, when computed.
+    """
+
+    task: Task
+    parametrization: str
+    objective: str
+    cycle: Cycle
+    floquet: FloquetResult
+    theta: np.ndarray
+    spectral_radius: float
+    surrogate: float
+    max_abs_input: np.ndarray
+    rest_error: float
+    eps_x: float | None
+    elapsed_s: float
+    iterations: int
+    starts: tuple[dict, ...]
+    success: bool
+    message: str
+    certificate: Any = field(default=None, repr=False)
+
+    def to_dict(self) -> dict:
+        """The JSON summary (``spectral_radius``, ``eps_x``, ``max_abs_input``, ...)."""
+        return {
+            "spectral_radius": float(self.spectral_radius),
+            "eps_x": None if self.eps_x is None else float(self.eps_x),
+            "max_abs_input": [float(v) for v in self.max_abs_input],
+            "parametrization": self.parametrization,
+            "elapsed_s": float(self.elapsed_s),
+            "objective": self.objective,
+            "input_bound": list(self.task.input_bound),
+            "rest_error": float(self.rest_error),
+            "surrogate": float(self.surrogate),
+            "iterations": int(self.iterations),
+            "starts": list(self.starts),
+            "multipliers": self.floquet.to_dict()["multipliers"],
+            "period": float(self.cycle.period),
+            "success": bool(self.success),
+            "message": self.message,
+        }
+
+    def plot(self, ax=None):
+        """Joint positions and velocities over the cycle (seed 000, Fig. 3)."""
+        from repetita.plots.design import joint_plot
+
+        return joint_plot(self, ax=ax)
+
+
+class _IterationCallback(cs.Callback):
+    """Forwards IPOPT's iterations to a progress function."""
+
+    def __init__(self, nx: int, ng: int, report: Callable[[int, float], None]):
+        cs.Callback.__init__(self)
+        self.nx, self.ng, self.report = nx, ng, report
+        self.k = 0
+        self.construct("iterations", {})
+
+    def get_n_in(self):
+        return cs.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return cs.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        name = cs.nlpsol_out(i)
+        if name == "f":
+            return cs.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return cs.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return cs.Sparsity.dense(self.ng)
+        return cs.Sparsity(0, 0)
+
+    def eval(self, arg):
+        self.k += 1
+        self.report(self.k, float(arg[1]))  # outputs of nlpsol: x, f, g, ...
+        return [0]
+
+
+def parametrization_for(task: Task, name: str | None = None):
+    """The parametrisation object named in ``task.design`` (or ``name``)."""
+    name = name or task.design.parametrization
+    if name == "joint":
+        return JointSpaceMoves(task, coefficients=task.design.coefficients)
+    if name == "pwl":
+        return PiecewiseLinearInput(task, pieces=task.design.pieces)
+    raise ValueError(f"unknown parametrization {name!r} (known: joint, pwl)")
+
+
+class _Solver:
+    """The IPOPT problem of a parametrisation, reusable across starts and bounds.
+
+    A second instance of the same NLP is warm-started from a previous solution
+    (its multipliers and a small barrier parameter) for the re-solves with a
+    tightened input bound.
+    """
+
+    def __init__(self, par, objective_fn, g_extra=None, max_iter=300):
+        theta = cs.MX.sym("theta", par.n_params)
+        Phi, g = par.nlp(theta)
+        self.theta = theta
+        self.Phi_fn = cs.Function("Phi", [theta], [Phi])
+        f = objective_fn(theta, Phi)
+        # Extra constraints ``lo <= c(θ, Φ) <= hi`` after the parametrisation's own.
+        self.extra_lbg = self.extra_ubg = np.zeros(0)
+        if g_extra is not None:
+            c, self.extra_lbg, self.extra_ubg = g_extra(theta, Phi)
+            g = cs.vertcat(g, c)
+        self.ng = g.shape[0]
+        self._report: Callable[[int, float], None] = lambda k, v: None
+        self._cb = _IterationCallback(par.n_params, self.ng, lambda k, v: self._report(k, v))
+        opts = {
+            "print_time": False,
+            "iteration_callback": self._cb,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.hessian_approximation": "limited-memory",
+            "ipopt.tol": 1e-6,
+            # The stand-in is flat near its minimum and L-BFGS crawls along it (hundreds
+            # of iterations for the last 1e-4 of ρ); stop when J changes by less than
+            # 1e-5 (relative) for three iterations in a row.
+            "ipopt.acceptable_tol": 1e-3,
+            "ipopt.acceptable_obj_change_tol": 1e-5,
+            "ipopt.acceptable_iter": 3,
+            "ipopt.max_iter": int(max_iter),
+        }
+        nlp = {"x": theta, "f": f, "g": g}
+        self.solver = cs.nlpsol("design", "ipopt", nlp, opts)
+        warm = dict(opts, **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5})
+        self.warm_solver = cs.nlpsol("design_warm", "ipopt", nlp, warm)
+        self.last = None
+
+    def solve(self, x0, lbx, ubx, lbg, ubg, report, warm: bool = False):
+        """Run IPOPT; returns ``(theta, J, status, iterations)``."""
+        self._cb.k = 0
+        self._report = report
+        lbg = np.concatenate([lbg, self.extra_lbg])
+        ubg = np.concatenate([ubg, self.extra_ubg])
+        args = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        solver = self.solver
+        if warm and self.last is not None:
+            solver = self.warm_solver
+            args.update(lam_x0=self.last["lam_x"], lam_g0=self.last["lam_g"])
+        sol = solver(**args)
+        self.last = sol
+        stats = solver.stats()
+        return (
+            np.array(sol["x"]).ravel(),
+            float(sol["f"]),
+            stats["return_status"],
+            stats["iter_count"],
+        )
+
+    def rho(self, theta) -> float:
+        """Spectral radius of the discretised monodromy at ``theta``."""
+        return float(np.max(np.abs(np.linalg.eigvals(self.Phi_fn(theta).full()))))
+
+
+def _rest_error(task: Task, cycle: Cycle) -> float:
+    """Largest deviation from rest at the waypoints over the dwells (rad or rad/s)."""
+    err = 0.0
+    for kind, t0, d, k, _ in task.segments():
+        if kind != "dwell":
+            continue
+        tt = t0 + d * np.linspace(0.0, 1.0, 21)[:-1]
+        q, qd, _ = cycle.joint_at(tt)
+        err = max(err, float(np.max(np.abs(q - task.q[k]))), float(np.max(np.abs(qd))))
+    return err
+
+
+def _max_abs_input(par, theta, task: Task, per_move: int = 4000) -> np.ndarray:
+    """``max |u_j|`` of the design on a fine uniform grid (4000 points per waypoint)."""
+    n_t = per_move * len(task.waypoints)
+    t = np.arange(n_t) * (task.period / n_t)
+    return np.max(np.abs(par.input_at(theta, t)), axis=0)
+
+
+def check_task(task: Task) -> None:
+    """Raise :class:`InputError` if a waypoint cannot be held within the input bound."""
+    from repetita.errors import InputError
+
+    arm = task.arm
+    hold = arm.inverse_dynamics(task.q, np.zeros_like(task.q), np.zeros_like(task.q))
+    bound = np.asarray(task.input_bound)
+    for k, w in enumerate(task.waypoints):
+        over = np.abs(hold[k]) > bound
+        if np.any(over):
+            j = int(np.argmax(over))
+            raise InputError(
+                f"waypoint {w.name!r}: holding it needs |u{j + 1}| = {abs(hold[k, j]):.3g}, "
+                f"above the bound {bound[j]:g}"
+            )
+
+
+def optimize_cycle(
+    task: Task,
+    *,
+    parametrization: str | None = None,
+    starts: int | None = None,
+    seed: int | None = None,
+    progress: Progress | None = None,
+    dt: float = 1e-3,
+) -> DesignResult:
+    """Minimise the spectral radius of a task's cycle (seed 000, §3.3).
+
+    Parameters
+    ----------
+    task : Task
+    parametrization : {"joint", "pwl"}, optional
+        Overrides ``task.design.parametrization``.
+    starts, seed : int, optional
+        Override ``task.design.starts`` / ``task.design.seed``.
+    progress : callable, optional
+        Called with an :class:`IterationReport` at every IPOPT iteration.
+    dt : float
+        Sample spacing of the returned cycle, s.
+
+    Returns
+    -------
+    DesignResult
+        ``objective = "spectral_radius"``, ``eps_x = None``.
+    """
+    t_start = time.perf_counter()
+    opts = task.design
+    name = parametrization or opts.parametrization
+    n_starts = opts.starts if starts is None else int(starts)
+    rng = np.random.default_rng(opts.seed if seed is None else seed)
+    report = progress or (lambda r: None)
+    check_task(task)
+    par = parametrization_for(task, name)
+    solver = _Solver(par, lambda theta, Phi: spectral_surrogate(Phi), max_iter=opts.max_iter)
+    bound = np.asarray(task.input_bound, float)
+
+    records, best, iterations = [], None, 0
+    for i in range(n_starts):
+        x0 = par.initial_guess() if i == 0 else par.random_guess(rng)
+        stage = f"start {i + 1}/{n_starts}"
+        report(IterationReport(stage, 0, float("nan")))
+        theta, f, status, its = solver.solve(
+            x0, *par.bounds(bound), *par.constraint_bounds(bound), _relay(report, stage)
+        )
+        iterations += its
+        rho_d = solver.rho(theta)
+        records.append(
+            {"status": status, "iterations": its, "rho": rho_d, "surrogate": float(np.exp(f))}
+        )
+        ok = status in SOLVED
+        if best is None or (ok, -rho_d) > (best[0], -best[1]):
+            best = (ok, rho_d, theta, f, status, solver.last)
+    _, _, theta, f, status, solver.last = best
+    theta, f, status, its, umax = _enforce_bound(par, solver, task, theta, f, status, report)
+    iterations += its
+
+    if hasattr(par, "polish"):
+        report(IterationReport("polish", 0, float("nan")))
+        theta = par.polish(theta)
+    report(IterationReport("evaluate", 0, float("nan")))
+    cycle = par.cycle(theta, dt=dt)
+    result = floquet(cycle)
+    rest_error = _rest_error(task, cycle)
+    within = bool(np.all(umax <= bound * (1 + _BOUND_RTOL)))
+    success = status in SOLVED and within and result.stable
+    if success:
+        message = f"{result.message}; |u| within the bound"
+    elif not within:
+        message = f"the input exceeds its bound: max |u| = {np.array2string(umax, precision=4)}"
+    elif not result.stable:
+        message = result.message
+    else:
+        message = f"IPOPT: {status}"
+    return DesignResult(
+        task=task,
+        parametrization=par.name,
+        objective="spectral_radius",
+        cycle=cycle,
+        floquet=result,
+        theta=theta,
+        spectral_radius=result.spectral_radius,
+        surrogate=float(np.exp(f)),
+        max_abs_input=umax,
+        rest_error=rest_error,
+        eps_x=None,
+        elapsed_s=time.perf_counter() - t_start,
+        iterations=iterations,
+        starts=tuple(records),
+        success=bool(success),
+        message=message,
+    )
+
+
+def _relay(report: Progress, stage: str) -> Callable[[int, float], None]:
+    """IPOPT iteration ``(k, J)`` → an :class:`IterationReport` with ``exp(J)``."""
+    return lambda k, v: report(IterationReport(stage, k, float(np.exp(v))))
+
+
+def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5):
+    """Re-solve until the input bound holds on the fine grid, not just on the NLP grid.
+
+    The optimal input rides the bound with sharp turns that can poke through
+    between the grid points of the NLP. Each round lowers the bound in the NLP
+    by 1.2 times the excess found on the fine grid and re-solves warm-started.
+
+    Returns ``(theta, f, status, iterations, max_abs_input)``.
+    """
+    bound = np.asarray(task.input_bound, float)
+    nlp_bound = bound.copy()
+    umax = _max_abs_input(par, theta, task)
+    iterations = 0
+    for k in range(rounds):
+        excess = umax - bound
+        if np.all(excess <= _BOUND_RTOL * bound):
+            break
+        nlp_bound = np.where(excess > 0, nlp_bound - 1.2 * excess, nlp_bound)
+        stage = f"input bound {k + 1}"
+        report(IterationReport(stage, 0, float("nan")))
+        theta, f, status, its = solver.solve(
+            theta,
+            *par.bounds(nlp_bound),
+            *par.constraint_bounds(nlp_bound),
+            _relay(report, stage),
+            warm=True,
+        )
+        iterations += its
+        umax = _max_abs_input(par, theta, task)
+    return theta, f, status, iterations, umax
+
+
+def _with_eps(result: DesignResult, eps_x, certificate, elapsed) -> DesignResult:
+    return replace(result, eps_x=eps_x, certificate=certificate, elapsed_s=elapsed)

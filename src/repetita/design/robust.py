@@ -1,0 +1,313 @@
+"""Robust design: a cycle with a larger certified ε_x at a bounded spectral radius.
+
+The figure to raise is the certified robustness ε_x of the optimised
+certificate of :mod:`repetita.robust` (``certify(..., method="optimized")``),
+which is itself an optimisation (a sequence of SDPs over ``Q(t)``) and has no
+derivative with respect to the cycle. The design therefore maximises a smooth
+stand-in with exact CasADi derivatives and reports ε_x from
+:mod:`repetita.robust` at the start and at the end.
+
+The stand-in is the robustness that the quadratic certificate with ``Q = I``
+gives on the NLP's step grid (seed 000, §2.3, constraint C4 with the periodic
+Lyapunov matrix):
+
+* ``M(t)`` is the periodic solution of ``Ṁ + Aᵀ M + M A = −I``: with the step
+  transition matrices ``E_k`` of the grid, ``M_k = E_kᵀ M_{k+1} E_k + h_k (I +
+  E_kᵀ E_k)/2`` backwards from ``M_K = M_0``, and ``M_0`` from the Stein
+  equation ``M_0 = Φ(T)ᵀ M_0 Φ(T) + W``;
+* C4 at a vertex ``Δ_v = Σ_j s_j b_j Δ_j`` then reads ``−I + ε (Δ_vᵀ M_k + M_k Δ_v)
+  ≺ 0`` for both signs, i.e. ``ε ‖S_{k,v}‖₂ < 1`` with ``S = Δ_vᵀ M + M Δ_v``;
+* the spectral norms are bounded by Frobenius norms and their maximum over
+  samples and vertices by a p-norm (p = 8), which gives the smooth lower bound
+
+      ε_proxy = (Σ_{k,v} ‖S_{k,v}‖_F^{2p})^{−1/(2p)}  ≤  min_k 1/max_v ‖S_{k,v}‖₂.
+
+The NLP maximises ``log ε_proxy`` subject to the spectral stand-in of
+:mod:`repetita.design.spectral` being at most the target (so the discretised
+ρ is below the target too) and the input bounds, starting from the ρ-optimal
+cycle. Because the stand-in is not the optimised certificate, the result keeps
+whichever of the two cycles has the larger certified ε_x.
+
+Only constant ``Δ_j`` (``stiffness`` and ``matrix`` uncertainties) and the
+joint-space parametrisation are supported.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import casadi as cs
+import numpy as np
+
+from repetita.design.optimize import (
+    SOLVED,
+    DesignResult,
+    IterationReport,
+    Progress,
+    _enforce_bound,
+    _relay,
+    _rest_error,
+    _Solver,
+    optimize_cycle,
+)
+from repetita.design.spectral import spectral_surrogate, surrogate_value
+from repetita.design.task import Task
+from repetita.errors import InputError
+from repetita.floquet import floquet
+
+__all__ = ["robust_design", "robustness_proxy", "vertex_matrices"]
+
+
+def vertex_matrices(task: Task) -> np.ndarray:
+    """``Δ_v = Σ_j s_j b_j Δ_j`` for one sign pattern of each ± pair, (V, 2n, 2n)."""
+    from repetita.robust.uncertainty import vertex_signs
+
+    unc = task.uncertainty
+    arm = task.arm
+    n, nx = arm.n, arm.nx
+    D = np.zeros((unc.m, nx, nx))
+    for j, p in enumerate(unc.parameters):
+        if p.kind == "stiffness":
+            D[j, n + p.joint, p.joint] = -1.0
+        elif p.kind == "matrix":
+            D[j, p.row, p.col] = 1.0
+        else:
+            raise InputError(
+                f"robust design supports stiffness and matrix uncertainties, not {p.kind!r}"
+            )
+    signs = vertex_signs(unc.m)
+    return np.einsum("vj,j,jab->vab", signs, unc.bounds, D)
+
+
+def robustness_proxy(steps, Delta_v: np.ndarray, power: int = 8, Q=None):
+    """``log ε_proxy`` of the module docstring from symbolic step matrices.
+
+    Parameters
+    ----------
+    steps : list of (E_k, h_k)
+        Step transition matrices over one period (CasADi) and step lengths, s.
+    Delta_v : ndarray, shape (V, n, n)
+    power : int
+        ``p`` of the p-norm over samples and vertices.
+    Q : ndarray, shape (K+1, n, n), optional
+        A fixed positive definite ``Q(t_k)`` on the step grid (default ``I``). With
+        ``Q ≠ I`` C4 reads ``ε ‖L_k S L_kᵀ‖₂ < 1`` with ``L_k = chol(Q_k)⁻¹``.
+    """
+    n = Delta_v.shape[1]
+    K = len(steps)
+    if Q is None:
+        Q = np.broadcast_to(np.eye(n), (K + 1, n, n))
+    Qd = [cs.DM(Qk) for Qk in Q]
+    L = [cs.DM(np.linalg.inv(np.linalg.cholesky(Qk))) for Qk in Q]
+    # Backwards with M_K = 0: W_k, and P_k = Φ(T, t_k); trapezoidal rule for the
+    # integral of Φ(s, t_k)ᵀ Q(s) Φ(s, t_k) over each step.
+    W = [None] * (K + 1)
+    P = [None] * (K + 1)
+    W[-1] = cs.MX.zeros(n, n)
+    P[-1] = cs.MX.eye(n)
+    for k in range(K - 1, -1, -1):
+        E, h = steps[k]
+        W[k] = E.T @ W[k + 1] @ E + 0.5 * h * (Qd[k] + E.T @ Qd[k + 1] @ E)
+        P[k] = P[k + 1] @ E
+    Phi = P[0]
+    # Stein equation M0 = Φᵀ M0 Φ + W0, in vectorised form.
+    A = cs.DM.eye(n * n) - cs.kron(Phi.T, Phi.T)
+    M0 = cs.reshape(cs.solve(A, cs.vec(W[0])), n, n)
+    M0 = 0.5 * (M0 + M0.T)
+    terms = []
+    for k in range(K):
+        Mk = W[k] + P[k].T @ M0 @ P[k]
+        for D in Delta_v:
+            S = cs.DM(D).T @ Mk + Mk @ cs.DM(D)
+            terms.append(cs.sumsqr(L[k] @ S @ L[k].T))
+    terms = cs.vertcat(*terms)
+    # log of (Σ t^p)^(-1/(2p)), written with a shift for numerical range.
+    logs = cs.log(terms)
+    top = cs.mmax(logs)
+    return -(top + cs.log(cs.sum1(cs.exp(power * (logs - top)))) / power) / 2.0
+
+
+def certificate_Q(certificate, t: np.ndarray, period: float) -> np.ndarray | None:
+    """``Q(t)`` of an optimised certificate of :mod:`repetita.robust` at times ``t``.
+
+    Rebuilt from the certificate's parameters (hat functions in time times a
+    symmetric basis, :mod:`repetita.robust.optimize`); None when it has none.
+    """
+    from repetita.robust.optimize import hat_basis, symmetric_basis
+
+    info = certificate.info
+    if "theta" not in info or "segments" not in info:
+        return None
+    segments = int(info["segments"])
+    n = certificate.M.shape[-1]
+    E = symmetric_basis(n)
+    nodes = np.tensordot(np.asarray(info["theta"]).reshape(segments, len(E)), E, axes=1)
+    Q = np.tensordot(hat_basis(t, period, segments).T, nodes, axes=1)
+    Q = 0.5 * (Q + np.swapaxes(Q, -1, -2))
+    if np.any(np.linalg.eigvalsh(Q)[:, 0] <= 0):
+        return None
+    return Q
+
+
+def robust_design(
+    task: Task,
+    start: DesignResult | None = None,
+    progress: Progress | None = None,
+    *,
+    power: int = 8,
+    rounds: int = 3,
+) -> DesignResult:
+    """Maximise the certified ε_x subject to ρ ≤ ``task.target_spectral_radius``.
+
+    Parameters
+    ----------
+    task : Task
+        With an ``uncertainty`` (stiffness or matrix entries) and a target.
+    start : DesignResult, optional
+        The ρ-optimal joint-space design to start from (computed if None).
+    progress : callable, optional
+    power : int
+        ``p`` of the stand-in.
+    rounds : int
+        Rounds of (fix ``Q(t)`` from the current certificate, re-optimise the cycle,
+        certify); they stop early when ε_x does not grow.
+
+    Returns
+    -------
+    DesignResult
+        ``objective = "robust"``; ``eps_x`` and ``certificate`` from
+        ``repetita.robust.certify(method="optimized")``. ``starts`` records the
+        ρ-optimal start and the robust solve with their certified ε_x.
+    """
+    from repetita.robust import certify
+
+    if task.uncertainty is None:
+        raise InputError("robust design needs an uncertainty in the task")
+    target = task.target_spectral_radius
+    if target is None:
+        raise InputError("robust design needs target_spectral_radius in the task")
+    report = progress or (lambda r: None)
+    t0 = time.perf_counter()
+    Delta_v = vertex_matrices(task)
+    if start is None or start.parametrization != "joint":
+        start = optimize_cycle(task, parametrization="joint", progress=progress)
+    report(IterationReport("certify start", 0, float("nan")))
+    cert0 = certify(start.cycle, task.uncertainty, "optimized", run_audit=False)
+    from repetita.design.optimize import parametrization_for
+
+    par = parametrization_for(task, "joint")
+    h = np.array([hk for _, hk in par.transition_steps(np.zeros(par.n_params), dwell_steps=4)])
+    t_grid = np.concatenate([[0.0], np.cumsum(h)])
+    bound = np.asarray(task.input_bound, float)
+
+    def rho_constraint(theta, Phi):
+        return spectral_surrogate(Phi), np.array([-np.inf]), np.array([np.log(target)])
+
+    best = {
+        "theta": start.theta,
+        "cert": cert0,
+        "cycle": start.cycle,
+        "floquet": start.floquet,
+        "umax": start.max_abs_input,
+        "status": "start",
+        "f": np.nan,
+    }
+    records = [
+        {
+            "stage": "rho-optimal start",
+            "rho": start.spectral_radius,
+            "eps_x": float(cert0.eps_x),
+            "iterations": start.iterations,
+        }
+    ]
+    iterations = start.iterations
+    for r in range(rounds):
+        # Fix Q(t) at the optimised certificate of the current best cycle: the stand-in
+        # then matches that certificate's C4 at the start of the round.
+        Q = certificate_Q(best["cert"].certificate, t_grid, task.period)
+
+        def objective(theta, Phi, Q=Q):
+            steps = par.transition_steps(theta, dwell_steps=4)
+            return -robustness_proxy(steps, Delta_v, power, Q)
+
+        solver = _Solver(par, objective, rho_constraint, max_iter=task.design.max_iter)
+        stage = f"robust {r + 1}/{rounds}"
+        report(IterationReport(stage, 0, float("nan")))
+        theta, f, status, its = solver.solve(
+            best["theta"], *par.bounds(bound), *par.constraint_bounds(bound), _relay(report, stage)
+        )
+        theta, f, status, its2, umax = _enforce_bound(par, solver, task, theta, f, status, report)
+        iterations += its + its2
+        report(IterationReport(f"certify {r + 1}/{rounds}", 0, float("nan")))
+        cycle = par.cycle(theta)
+        fl = floquet(cycle)
+        cert = certify(cycle, task.uncertainty, "optimized", run_audit=False)
+        records.append(
+            {
+                "stage": stage,
+                "status": status,
+                "iterations": its + its2,
+                "rho": fl.spectral_radius,
+                "eps_x": float(cert.eps_x),
+                "eps_proxy": float(np.exp(-f)),
+            }
+        )
+        good = (
+            status in SOLVED
+            and bool(np.all(umax <= bound * (1 + 1e-9)))
+            and fl.spectral_radius <= target
+        )
+        if not (good and cert.eps_x > best["cert"].eps_x):
+            break
+        best = {
+            "theta": theta,
+            "cert": cert,
+            "cycle": cycle,
+            "floquet": fl,
+            "umax": umax,
+            "status": status,
+            "f": f,
+            "solver": solver,
+        }
+    records = tuple(records)
+    elapsed = time.perf_counter() - t0
+    cert, fl, cycle, theta, umax = (best[k] for k in ("cert", "floquet", "cycle", "theta", "umax"))
+    if best["status"] != "start":
+        message = (
+            f"robust design: eps_x {cert.eps_x:.4g} (rho-optimal cycle: {cert0.eps_x:.4g}) "
+            f"at spectral radius {fl.spectral_radius:.4g} <= {target:g}"
+        )
+        return DesignResult(
+            task=task,
+            parametrization="joint",
+            objective="robust",
+            cycle=cycle,
+            floquet=fl,
+            theta=theta,
+            spectral_radius=fl.spectral_radius,
+            surrogate=surrogate_value(best["solver"].Phi_fn(theta).full()),
+            max_abs_input=umax,
+            rest_error=_rest_error(task, cycle),
+            eps_x=float(cert.eps_x),
+            elapsed_s=elapsed,
+            iterations=iterations,
+            starts=records,
+            success=True,
+            message=message,
+            certificate=cert,
+        )
+    message = (
+        f"kept the rho-optimal cycle: the robust solve did not raise the certified eps_x "
+        f"({records[-1]['eps_x']:.4g} <= {cert0.eps_x:.4g})"
+    )
+    return replace(
+        start,
+        objective="robust",
+        eps_x=float(cert0.eps_x),
+        certificate=cert0,
+        elapsed_s=elapsed,
+        starts=records,
+        message=message,
+        iterations=iterations,
+    )

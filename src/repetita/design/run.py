@@ -1,0 +1,140 @@
+"""Design a task's cycle and write everything a user needs into one folder.
+
+:func:`run_design` is what ``repetita optimize`` and ``repetita demo`` call:
+optimise (spectral radius, or robust), certify the result when the task has an
+uncertainty, and write
+
+* ``<stem>.csv`` — the cycle (``t, q, q̇, q̈, u``), readable by every command;
+* ``<stem>.json`` — the summary (``spectral_radius``, ``eps_x``, ``max_abs_input``,
+  ``parametrization``, ``elapsed_s``, ...);
+* ``<stem>.task.toml`` — the resolved task, model written out in full;
+* ``<stem>.joints.png``, ``<stem>.workspace.png``, ``<stem>.multipliers.png``,
+  ``<stem>.input.png`` — seed 000 Figs. 3 and 4, the multipliers and the input.
+
+Every file is written atomically, and only after the design succeeded: a failed
+run leaves any earlier result in place.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from pathlib import Path
+
+from repetita.design.optimize import DesignResult, Progress, optimize_cycle
+from repetita.design.task import Task
+
+__all__ = ["certify_design", "design", "run_design", "write_design"]
+
+
+def certify_design(result: DesignResult, *, run_audit: bool = False) -> DesignResult:
+    """Add the certified ε_x (``repetita.robust``, optimised method) to a design.
+
+    Without an uncertainty in the task the result is returned unchanged.
+    """
+    task = result.task
+    if task.uncertainty is None:
+        return result
+    from repetita.robust import certify
+
+    rob = certify(result.cycle, task.uncertainty, "optimized", run_audit=run_audit)
+    return replace(result, eps_x=float(rob.eps_x), certificate=rob)
+
+
+def design(task: Task, progress: Progress | None = None, **overrides) -> DesignResult:
+    """Optimise the task's cycle with its objective and certify it.
+
+    ``overrides`` go to :func:`~repetita.design.optimize.optimize_cycle`
+    (``parametrization``, ``starts``, ``seed``). With ``objective = "robust"`` the
+    ρ-optimal cycle is designed first and then made robust
+    (:func:`repetita.design.robust.robust_design`).
+    """
+    result = optimize_cycle(task, progress=progress, **overrides)
+    if task.design.objective == "robust":
+        from repetita.design.robust import robust_design
+
+        result = robust_design(task, start=result, progress=progress)
+        return result
+    if not result.success:
+        return result
+    # elapsed_s stays the optimisation time; certify_design keeps it as it is.
+    return certify_design(result)
+
+
+def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "cycle") -> dict:
+    """Write the cycle CSV, JSON summary, resolved task and plots; returns the paths."""
+    import tomli_w
+
+    from repetita.formats import write_cycle_csv
+    from repetita.io import atomic_write_text, save_figure, write_json
+    from repetita.plots.design import (
+        design_input_plot,
+        design_multipliers_plot,
+        design_workspace_plot,
+        joint_plot,
+    )
+
+    out = Path(outdir)
+    paths = {
+        "cycle": out / f"{stem}.csv",
+        "summary": out / f"{stem}.json",
+        "task": out / f"{stem}.task.toml",
+        "joints": out / f"{stem}.joints.png",
+        "workspace": out / f"{stem}.workspace.png",
+        "multipliers": out / f"{stem}.multipliers.png",
+        "input": out / f"{stem}.input.png",
+    }
+    write_cycle_csv(paths["cycle"], result.cycle)
+    summary = result.to_dict()
+    if result.certificate is not None:
+        summary["robustness"] = result.certificate.to_dict()
+    write_json(paths["summary"], summary)
+    atomic_write_text(paths["task"], tomli_w.dumps(_toml_safe(result.task.to_mapping())))
+    save_figure(joint_plot(result), paths["joints"])
+    save_figure(design_workspace_plot(result), paths["workspace"])
+    save_figure(design_multipliers_plot(result), paths["multipliers"])
+    save_figure(design_input_plot(result), paths["input"])
+    return paths
+
+
+def _toml_safe(obj):
+    """TOML has no null: drop None values (optional settings left unset)."""
+    if isinstance(obj, dict):
+        return {k: _toml_safe(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list | tuple):
+        return [_toml_safe(v) for v in obj]
+    return obj
+
+
+def run_design(
+    task: Task,
+    outdir: str | os.PathLike,
+    progress: Progress | None = None,
+    *,
+    stem: str = "cycle",
+    **overrides,
+) -> DesignResult:
+    """Design the task's cycle and write all results into ``outdir``.
+
+    Parameters
+    ----------
+    task : Task
+        For example :func:`repetita.design.task.default_task` (seed 000).
+    outdir : path-like
+        Folder for the files (created if needed).
+    progress : callable, optional
+        Receives an :class:`~repetita.design.optimize.IterationReport` per IPOPT iteration.
+    stem : str
+        File name stem: ``<stem>.csv``, ``<stem>.json``, ...
+    **overrides
+        ``parametrization``, ``starts``, ``seed`` for this run.
+
+    Returns
+    -------
+    DesignResult
+        Files are written only when ``result.success``.
+    """
+    result = design(task, progress=progress, **overrides)
+    if result.success:
+        write_design(result, outdir, stem)
+    return result

@@ -1,0 +1,409 @@
+"""The task of a cycle design: where to stand still, for how long, and within which bounds.
+
+A task TOML file looks like (the built-in default is seed 000, §3.2–3.3)::
+
+    model = "scara"                  # preset name, or a model .toml (relative to this file)
+    input_bound = 5.0                # |u_j| <= bound (V or Nm); a list gives one per joint
+    target_spectral_radius = 0.70    # optional: the robust design keeps rho at or below it
+
+    [[waypoints]]                    # two or more, visited in order, then back to the first
+    name = "pick"
+    q = [0.4, 0.1]                   # joint space, rad ...
+    dwell = 0.2                      # s at rest
+    move = 1.4                       # s to the next waypoint
+
+    [[waypoints]]
+    name = "place"
+    xy = [0.45, -0.35]               # ... or Cartesian, m (2-link arms), through inverse
+    elbow = "negative"               # kinematics with the elbow angle's sign chosen
+    dwell = 0.2
+    move = 1.4
+
+    [uncertainty]                    # optional, the form of repetita.robust.uncertainty
+    parameters = [{ kind = "stiffness", joint = 1, bound = 0.3 }]
+
+    [design]                         # optional, see DesignOptions
+    parametrization = "joint"
+
+Unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from repetita.config import check_keys, load_toml, require_finite
+from repetita.errors import InputError
+from repetita.models.arm import Arm, ArmParams
+from repetita.models.loader import load_params, params_to_mapping
+
+__all__ = [
+    "DesignOptions",
+    "Task",
+    "Waypoint",
+    "default_task",
+    "inverse_kinematics",
+    "load_task",
+    "task_from_mapping",
+]
+
+PARAMETRIZATIONS = ("joint", "pwl")
+OBJECTIVES = ("spectral_radius", "robust")
+ELBOWS = ("positive", "negative")
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A place where the arm stands still.
+
+    Attributes
+    ----------
+    name : str
+    q : tuple of float
+        Joint positions, rad (the arm's own coordinates, absolute or relative angles).
+    dwell : float
+        Time at rest, s (0 allowed).
+    move : float
+        Duration of the move to the next waypoint, s (> 0).
+    """
+
+    name: str
+    q: tuple[float, ...]
+    dwell: float
+    move: float
+
+
+@dataclass(frozen=True)
+class DesignOptions:
+    """How the cycle is optimised.
+
+    Attributes
+    ----------
+    parametrization : {"joint", "pwl"}
+        ``"joint"``: smooth joint-space moves with free shape coefficients, input from
+        inverse dynamics (rest exact). ``"pwl"``: seed 000's piecewise-linear input,
+        its orbit constrained to the waypoints.
+    objective : {"spectral_radius", "robust"}
+        Minimise the spectral radius, or maximise the certified ε_x subject to
+        ρ ≤ ``Task.target_spectral_radius``.
+    coefficients : int
+        Shape coefficients per joint and move (``"joint"``).
+    pieces : int
+        Linear pieces of the input, shared evenly by the moves (``"pwl"``, seed: 20).
+    starts : int
+        Number of starts: the first is the quintic rest-to-rest cycle, the others random.
+    seed : int
+        Seed of the random starts.
+    max_iter : int
+        Iteration limit of each IPOPT run.
+    """
+
+    parametrization: Literal["joint", "pwl"] = "joint"
+    objective: Literal["spectral_radius", "robust"] = "spectral_radius"
+    coefficients: int = 6
+    pieces: int = 20
+    starts: int = 1
+    seed: int = 0
+    max_iter: int = 300
+
+    def __post_init__(self):
+        if self.parametrization not in PARAMETRIZATIONS:
+            raise ValueError(
+                f"parametrization must be one of {', '.join(PARAMETRIZATIONS)}, "
+                f"not {self.parametrization!r}"
+            )
+        if self.objective not in OBJECTIVES:
+            raise ValueError(
+                f"objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}"
+            )
+        for name in ("coefficients", "pieces", "starts", "max_iter"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ValueError(f"seed must be an integer, got {self.seed!r}")
+
+
+@lru_cache(maxsize=8)
+def _arm(params: ArmParams) -> Arm:
+    # Building an Arm derives its CasADi graph; tasks with the same model share one.
+    return Arm(params)
+
+
+@dataclass(frozen=True)
+class Task:
+    """A cyclic pick-and-place task (seed 000, §3.2).
+
+    Attributes
+    ----------
+    params : ArmParams
+        The model.
+    waypoints : tuple of Waypoint
+        Visited in order; the cycle starts with the dwell at the first one.
+    input_bound : tuple of float
+        ``|u_j| ≤ input_bound[j]``, V or Nm.
+    target_spectral_radius : float or None
+        Upper bound on ρ in the robust design.
+    uncertainty : Uncertainty or None
+        The model error the robust design certifies against (``repetita.robust``).
+    design : DesignOptions
+    model : str
+        How the model was given (preset name or file), for the resolved settings.
+    """
+
+    params: ArmParams
+    waypoints: tuple[Waypoint, ...]
+    input_bound: tuple[float, ...]
+    target_spectral_radius: float | None = None
+    uncertainty: Any = None
+    design: DesignOptions = field(default_factory=DesignOptions)
+    model: str = ""
+
+    def __post_init__(self):
+        n = self.params.n
+        if len(self.waypoints) < 2:
+            raise ValueError("a task needs at least two waypoints")
+        for w in self.waypoints:
+            if len(w.q) != n:
+                raise ValueError(f"waypoint {w.name!r} has {len(w.q)} joint angles, the arm {n}")
+            if w.dwell < 0 or w.move <= 0:
+                raise ValueError(f"waypoint {w.name!r}: dwell must be >= 0 and move > 0")
+        if len(self.input_bound) != n or min(self.input_bound) <= 0:
+            raise ValueError(f"input_bound needs {n} positive values")
+
+    @property
+    def arm(self) -> Arm:
+        """The arm model (shared between tasks with equal parameters)."""
+        return _arm(self.params)
+
+    @property
+    def period(self) -> float:
+        """Cycle time, s: all dwells and moves."""
+        return math.fsum([w.dwell for w in self.waypoints] + [w.move for w in self.waypoints])
+
+    @property
+    def q(self) -> np.ndarray:
+        """Waypoint joint positions, shape (K, n), rad."""
+        return np.array([w.q for w in self.waypoints], float)
+
+    def segments(self) -> list[tuple[str, float, float, int, int]]:
+        """The cycle in order: ``(kind, t0, duration, from_index, to_index)``.
+
+        ``kind`` is ``"dwell"`` or ``"move"``; dwells of zero length are left out.
+        """
+        out, t0 = [], 0.0
+        K = len(self.waypoints)
+        for k, w in enumerate(self.waypoints):
+            if w.dwell > 0:
+                out.append(("dwell", t0, w.dwell, k, k))
+            t0 = math.fsum([t0, w.dwell])
+            out.append(("move", t0, w.move, k, (k + 1) % K))
+            t0 = math.fsum([t0, w.move])
+        return out
+
+    def rest_intervals(self) -> tuple[tuple[float, float], ...]:
+        """The dwell intervals ``(t0, t1)``, s."""
+        return tuple((t0, t0 + d) for kind, t0, d, _, _ in self.segments() if kind == "dwell")
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The resolved task in its TOML form (model written out in full)."""
+        out: dict[str, Any] = {
+            "model": params_to_mapping(self.params),
+            "input_bound": list(self.input_bound),
+            "waypoints": [
+                {"name": w.name, "q": list(w.q), "dwell": w.dwell, "move": w.move}
+                for w in self.waypoints
+            ],
+            "design": {
+                "parametrization": self.design.parametrization,
+                "objective": self.design.objective,
+                "coefficients": self.design.coefficients,
+                "pieces": self.design.pieces,
+                "starts": self.design.starts,
+                "seed": self.design.seed,
+                "max_iter": self.design.max_iter,
+            },
+        }
+        if self.target_spectral_radius is not None:
+            out["target_spectral_radius"] = self.target_spectral_radius
+        if self.uncertainty is not None:
+            out["uncertainty"] = self.uncertainty.to_mapping()
+        return out
+
+
+def inverse_kinematics(params: ArmParams, xy, elbow: str) -> np.ndarray:
+    """Joint positions of a 2-link arm that put the end effector at ``xy``.
+
+    Parameters
+    ----------
+    params : ArmParams
+        A 2-link arm; its ``angles`` convention decides whether ``q2`` is absolute.
+    xy : array_like, shape (2,)
+        End-effector position, m, in the base frame.
+    elbow : {"positive", "negative"}
+        Sign of the angle of link 2 relative to link 1 (the two solutions).
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        ``q``, rad.
+
+    Raises
+    ------
+    InputError
+        For an arm that is not 2-link, an unknown elbow, or an unreachable point.
+    """
+    if params.n != 2:
+        raise InputError(f"Cartesian waypoints need a 2-link arm; this one has {params.n} links")
+    if elbow not in ELBOWS:
+        raise InputError(f"elbow must be one of {', '.join(ELBOWS)}, not {elbow!r}")
+    x, y = (float(v) for v in xy)
+    l1, l2 = params.links[0].length, params.links[1].length
+    c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2 * l1 * l2)
+    if not -1.0 <= c2 <= 1.0:
+        reach = f"{abs(l1 - l2):.3g} m to {l1 + l2:.3g} m"
+        raise InputError(f"point ({x:g}, {y:g}) m is out of reach (distance from the base {reach})")
+    rel = math.acos(c2) * (1.0 if elbow == "positive" else -1.0)
+    q1 = math.atan2(y, x) - math.atan2(l2 * math.sin(rel), l1 + l2 * math.cos(rel))
+    q2 = q1 + rel if params.angles == "absolute" else rel
+    return np.array([q1, q2])
+
+
+def _vector(value, n: int, where: str) -> tuple[float, ...]:
+    if not isinstance(value, list) or len(value) != n:
+        raise InputError(f"{where}: expected a list of {n} numbers, got {value!r}")
+    return tuple(require_finite(v, f"{where}[{i + 1}]") for i, v in enumerate(value))
+
+
+def _waypoint(item, k: int, params: ArmParams, where: str) -> Waypoint:
+    w = f"{where}: waypoints[{k}]"
+    if not isinstance(item, Mapping):
+        raise InputError(f"{w}: must be a table")
+    check_keys(item, {"name", "q", "xy", "elbow", "dwell", "move"}, w)
+    name = str(item.get("name", f"waypoint {k}"))
+    if ("q" in item) == ("xy" in item):
+        raise InputError(f"{w}: give exactly one of 'q' (rad) or 'xy' (m)")
+    if "q" in item:
+        if "elbow" in item:
+            raise InputError(f"{w}: 'elbow' only applies to Cartesian 'xy' waypoints")
+        q = _vector(item["q"], params.n, f"{w}.q")
+    else:
+        if "elbow" not in item:
+            raise InputError(f"{w}: a Cartesian waypoint needs 'elbow' ({' or '.join(ELBOWS)})")
+        xy = _vector(item["xy"], 2, f"{w}.xy")
+        q = tuple(float(v) for v in inverse_kinematics(params, xy, item["elbow"]))
+    for key in ("dwell", "move"):
+        if key not in item:
+            raise InputError(f"{w}: key '{key}' is missing")
+    dwell = require_finite(item["dwell"], f"{w}.dwell")
+    move = require_finite(item["move"], f"{w}.move")
+    if dwell < 0:
+        raise InputError(f"{w}.dwell: must be >= 0 s, got {dwell:g}")
+    if move <= 0:
+        raise InputError(f"{w}.move: must be > 0 s, got {move:g}")
+    return Waypoint(name, q, dwell, move)
+
+
+def _design_options(data, where: str) -> DesignOptions:
+    if not isinstance(data, Mapping):
+        raise InputError(f"{where}: [design] must be a table")
+    names = {
+        "parametrization",
+        "objective",
+        "coefficients",
+        "pieces",
+        "starts",
+        "seed",
+        "max_iter",
+    }
+    check_keys(data, names, f"{where}: design")
+    try:
+        return DesignOptions(**dict(data))
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{where}: design: {exc}") from None
+
+
+def task_from_mapping(
+    data: Mapping[str, Any], where: str = "task", base_dir: str | os.PathLike | None = None
+) -> Task:
+    """Build a :class:`Task` from its TOML form (see the module docstring).
+
+    Parameters
+    ----------
+    data : mapping
+    where : str
+        Name for error messages (the file).
+    base_dir : path-like, optional
+        Folder that a relative model path is resolved against.
+    """
+    from repetita.models.loader import params_from_mapping
+
+    allowed = {"model", "input_bound", "target_spectral_radius", "waypoints", "uncertainty"}
+    check_keys(data, allowed | {"design"}, where)
+    model = data.get("model", "scara")
+    if isinstance(model, Mapping):
+        params = params_from_mapping(model, where=f"{where}: model")
+        model_label = str(model.get("name", "inline"))
+    elif isinstance(model, str):
+        spec = model
+        if base_dir is not None and model.endswith(".toml") and not Path(model).is_absolute():
+            spec = str(Path(base_dir) / model)
+        params = load_params(spec)
+        model_label = model
+    else:
+        raise InputError(f"{where}: model must be a preset name or a .toml path")
+    n = params.n
+    if "input_bound" not in data:
+        raise InputError(f"{where}: key 'input_bound' is missing")
+    bound = data["input_bound"]
+    if isinstance(bound, list):
+        bounds = _vector(bound, n, f"{where}.input_bound")
+    else:
+        bounds = (require_finite(bound, f"{where}.input_bound"),) * n
+    if min(bounds) <= 0:
+        raise InputError(f"{where}.input_bound: must be positive")
+    items = data.get("waypoints")
+    if not isinstance(items, list) or len(items) < 2:
+        raise InputError(f"{where}: 'waypoints' must be an array of at least 2 tables")
+    waypoints = tuple(_waypoint(it, k, params, where) for k, it in enumerate(items, start=1))
+    target = data.get("target_spectral_radius")
+    if target is not None:
+        target = require_finite(target, f"{where}.target_spectral_radius")
+        if not 0 < target < 1:
+            raise InputError(f"{where}.target_spectral_radius: must lie in (0, 1), got {target:g}")
+    uncertainty = None
+    if "uncertainty" in data:
+        from repetita.robust.uncertainty import uncertainty_from_mapping
+
+        uncertainty = uncertainty_from_mapping(data["uncertainty"], where=f"{where}: uncertainty")
+        uncertainty.check(2 * n, n, where=f"{where}: uncertainty")
+    design = _design_options(data.get("design", {}), where)
+    try:
+        return Task(params, waypoints, bounds, target, uncertainty, design, model_label)
+    except ValueError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def load_task(path: str | os.PathLike | None = None) -> Task:
+    """Read a task TOML file; ``None`` gives the built-in seed task (:func:`default_task`)."""
+    if path is None:
+        return default_task()
+    path = Path(path)
+    return task_from_mapping(load_toml(path), where=str(path), base_dir=path.parent)
+
+
+def default_task() -> Task:
+    """The pick-and-place task of seed 000, §3.2–3.3 (``repetita/data/seed_task.toml``)."""
+    import tomllib
+
+    text = resources.files("repetita").joinpath("data", "seed_task.toml").read_text("utf-8")
+    return task_from_mapping(tomllib.loads(text), where="seed_task.toml")

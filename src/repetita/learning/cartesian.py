@@ -1,0 +1,189 @@
+"""Cartesian feedback for redundant arms (seed 002, De Luca & Mataloni).
+
+The on-line law is eq. 18 with the task rotation of Fig. 3 and eq. 25,
+
+    u = Jᵀ(q) Rᵀ [K_P R e + K_V R ė + v_{k−1}] − K_D q̇  (+ K_S(q) ∇H(q), eq. 33),
+
+with ``e = p_d − p`` and ``R = R(p_d)`` the rotation into the tangential and
+normal directions of the desired path (``R = I`` without rotation). ``v`` is
+the learned feedforward force in the same task frame, and
+``u' = K_P R e + K_V R ė`` is the feedback force that the learning moves into
+the feedforward. ``u`` is the generalised force in absolute angles; the motor
+torques are ``u_θ = Tᵀ u`` (eq. 20, :func:`repetita.models.motor_torques`).
+
+The law is built once as a CasADi function, so the same expression serves the
+compiled trial simulation and the per-sample evaluation of the recorded
+signals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as cs
+import numpy as np
+
+from repetita.models import Arm
+
+__all__ = [
+    "CartesianGains",
+    "SingularityAvoidance",
+    "feedback_function",
+    "joint_damping_matrix",
+    "manipulability",
+    "manipulability_function",
+    "task_rotation",
+]
+
+
+def joint_damping_matrix(damping) -> np.ndarray:
+    """``K_D`` in absolute angles for diagonal dampings ``D_i`` on the joint angles θ (eq. 24).
+
+    A damping torque ``u_θ = −diag(D) θ̇`` with ``θ = T⁻¹ q`` gives
+    ``u = T⁻ᵀ u_θ = −T⁻ᵀ diag(D) T⁻¹ q̇``; for three joints this is the
+    tridiagonal matrix of eq. 24.
+
+    Parameters
+    ----------
+    damping : sequence of float, length n
+        Joint dampings ``D_i``, N m s/rad.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+    """
+    D = np.asarray(damping, float)
+    if D.ndim != 1 or np.any(D <= 0) or not np.all(np.isfinite(D)):
+        raise ValueError("joint dampings must be a 1-D sequence of positive numbers")
+    Tinv = np.linalg.inv(np.tril(np.ones((D.size, D.size))))
+    return Tinv.T @ np.diag(D) @ Tinv
+
+
+@dataclass(frozen=True)
+class CartesianGains:
+    """Gains of the stabilising feedback, eqs. 18, 24 and 29.
+
+    Attributes
+    ----------
+    kp : tuple of float
+        Diagonal of K_P in the task frame, N/m (eq. 29: 200, 200).
+    kv : tuple of float
+        Diagonal of K_V, N s/m (eq. 29: 40, 40).
+    damping : tuple of float
+        Joint dampings D_i giving K_D by eq. 24, N m s/rad (eq. 29: 30, 30, 20).
+    rotate : bool
+        Use the task rotation R(p_d) into tangential/normal components (Fig. 3).
+        The feedforward and feedback forces are then in that frame.
+    """
+
+    kp: tuple[float, ...] = (200.0, 200.0)
+    kv: tuple[float, ...] = (40.0, 40.0)
+    damping: tuple[float, ...] = (30.0, 30.0, 20.0)
+    rotate: bool = True
+
+    def __post_init__(self):
+        for name in ("kp", "kv", "damping"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        if len(self.kp) != 2 or len(self.kv) != 2:
+            raise ValueError("kp and kv need two entries (planar task)")
+        if min(self.kp) <= 0 or min(self.kv) < 0:
+            raise ValueError("the Theorem of seed 002 needs K_P > 0 and K_V >= 0")
+        joint_damping_matrix(self.damping)  # validates D > 0
+
+    @property
+    def KD(self) -> np.ndarray:
+        """Joint damping matrix in absolute angles (eq. 24), shape (n, n)."""
+        return joint_damping_matrix(self.damping)
+
+
+@dataclass(frozen=True)
+class SingularityAvoidance:
+    """The avoidance term ``K_S(q) ∇H(q)`` of eqs. 33–34.
+
+    ``H(q) = sqrt(det J Jᵀ)`` and ``K_S = gain / H(q) · I``, so the term is
+    ``gain · ∇ ln H``: a push away from configurations where the task
+    Jacobian loses rank.
+
+    Attributes
+    ----------
+    gain : float
+        The numerator of K_S, N m (eq. 34: 0.025).
+    """
+
+    gain: float = 0.025
+
+    def __post_init__(self):
+        if not np.isfinite(self.gain) or self.gain < 0:
+            raise ValueError("avoidance gain must be finite and non-negative")
+
+
+def task_rotation(phi):
+    """Rotation from world to task frame, ``R e = (e·t, e·n)`` with tangent angle ``phi``.
+
+    Works on CasADi symbols and on numpy arrays of shape (N,) (giving (N, 2, 2)).
+    """
+    if isinstance(phi, cs.SX | cs.MX | cs.DM):
+        c, s = cs.cos(phi), cs.sin(phi)
+        return cs.vertcat(cs.horzcat(c, s), cs.horzcat(-s, c))
+    phi = np.asarray(phi, float)
+    c, s = np.cos(phi), np.sin(phi)
+    return np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)
+
+
+def manipulability_function(arm: Arm) -> cs.Function:
+    """CasADi function ``q -> (H, ∇H)`` with ``H = sqrt(det J Jᵀ)`` (eq. 34)."""
+    q = cs.SX.sym("q", arm.n)
+    J = arm.cs_task_jacobian(q)
+    H = cs.sqrt(cs.det(J @ J.T))
+    # ∇H from ∇(H²) / (2H): the square root itself has no derivative at H = 0.
+    grad = cs.gradient(cs.det(J @ J.T), q) / (2 * H)
+    return cs.Function("manipulability", [q], [H, grad], ["q"], ["H", "grad"])
+
+
+def manipulability(arm: Arm, q) -> np.ndarray | float:
+    """``H(q) = sqrt(det J Jᵀ)`` (eq. 34) for ``q`` of shape (n,) or (N, n), m²."""
+    J = arm.task_jacobian(q)
+    det = np.linalg.det(J @ np.swapaxes(J, -1, -2))
+    H = np.sqrt(np.maximum(det, 0.0))
+    return float(H) if np.ndim(H) == 0 else H
+
+
+def feedback_function(
+    arm: Arm, gains: CartesianGains, avoidance: SingularityAvoidance | None = None
+) -> cs.Function:
+    """The law of eq. 18 (+ eq. 33) as a CasADi function.
+
+    Inputs ``(x, pd, pd_dot, phi, v)``: state ``x = (q, p)`` (2n,), desired
+    position and velocity (2,), path tangent angle (rad, ignored without
+    rotation) and feedforward force in the task frame (2,).
+
+    Outputs ``(u, uprime, e, edot, H)``: generalised force in absolute angles
+    (n,), feedback force ``u' = K_P R e + K_V R ė`` (2,), task-frame error and
+    error rate (2,), manipulability (1,).
+    """
+    n = arm.n
+    if len(gains.damping) != n:
+        raise ValueError(f"{n} joint dampings needed, got {len(gains.damping)}")
+    x = cs.SX.sym("x", 2 * n)
+    pd = cs.SX.sym("pd", 2)
+    pd_dot = cs.SX.sym("pd_dot", 2)
+    phi = cs.SX.sym("phi")
+    v = cs.SX.sym("v", 2)
+    q, p = x[:n], x[n:]
+    qd = arm.cs_velocity(q, p)
+    J = arm.cs_task_jacobian(q)
+    R = task_rotation(phi) if gains.rotate else cs.SX.eye(2)
+    e = R @ (pd - arm.cs_end_effector(q))
+    edot = R @ (pd_dot - J @ qd)
+    uprime = cs.diag(cs.DM(gains.kp)) @ e + cs.diag(cs.DM(gains.kv)) @ edot
+    u = J.T @ (R.T @ (uprime + v)) - cs.DM(gains.KD) @ qd
+    H, gradH = manipulability_function(arm)(q)
+    if avoidance is not None and avoidance.gain > 0:
+        u = u + (avoidance.gain / H) * gradH
+    return cs.Function(
+        "cartesian_feedback",
+        [x, pd, pd_dot, phi, v],
+        [u, uprime, e, edot, H],
+        ["x", "pd", "pd_dot", "phi", "v"],
+        ["u", "uprime", "e", "edot", "H"],
+    )

@@ -1,0 +1,339 @@
+"""Desired end-effector paths for Cartesian learning (seed 002, §5).
+
+A :class:`CartesianPath` gives the desired position, velocity, acceleration
+and tangent direction at any time in ``[0, duration]``. The seed's paths are
+the straight line of eq. 31 (bang-coast-bang), the parabola of eq. 32
+(sinusoidal speed) and the straight line of the singularity example; a circle
+and any path read from a ``t,x,y`` CSV file are also provided.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as cs
+import numpy as np
+
+from repetita.errors import InputError
+from repetita.models import Arm
+
+__all__ = [
+    "EXAMPLES",
+    "CartesianPath",
+    "bang_coast_bang",
+    "circle_path",
+    "csv_path",
+    "example_path",
+    "parabola_path",
+    "rest_configuration",
+    "singular_path",
+    "straight_line",
+    "straight_path",
+]
+
+
+@dataclass(frozen=True)
+class CartesianPath:
+    """A desired planar end-effector motion over one trial.
+
+    Attributes
+    ----------
+    name : str
+    duration : float
+        Trial length T, s.
+    position, velocity, acceleration : callable
+        ``f(t)`` for ``t`` of shape (N,), returning (N, 2) in m, m/s, m/s².
+    tangent_angle : callable
+        ``f(t)`` -> (N,) angle of the path tangent, rad; defined also where
+        the path is at rest (from the path's geometry).
+    q0 : tuple of float, optional
+        The start configuration the seed gives for this path (absolute
+        angles, rad), or None.
+    """
+
+    name: str
+    duration: float
+    position: Callable[[np.ndarray], np.ndarray]
+    velocity: Callable[[np.ndarray], np.ndarray]
+    acceleration: Callable[[np.ndarray], np.ndarray]
+    tangent_angle: Callable[[np.ndarray], np.ndarray]
+    q0: tuple[float, ...] | None = None
+
+    def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(p, ṗ, p̈, φ)`` at times ``t`` (N,), clipped to ``[0, duration]``.
+
+        After the end the path is held at rest at its final point.
+        """
+        t = np.atleast_1d(np.asarray(t, float))
+        tc = np.clip(t, 0.0, self.duration)
+        moving = (t >= 0) & (t <= self.duration)
+        p = self.position(tc)
+        v = self.velocity(tc) * moving[:, None]
+        a = self.acceleration(tc) * moving[:, None]
+        return p, v, a, self.tangent_angle(tc)
+
+
+def bang_coast_bang(length: float, duration: float = 1.0, accel_fraction: float = 0.2):
+    """Arc length ``s(t)`` with constant acceleration, coast, constant deceleration (eq. 31).
+
+    The acceleration phases last ``accel_fraction · duration`` each. Returns
+    a function ``t -> (s, ṡ, s̈)``. With length 0.4√2 m, 1 s and 0.2 this is
+    eq. 31: s̈ = ±2.5√2 m/s².
+    """
+    if not 0 < accel_fraction <= 0.5:
+        raise ValueError("accel_fraction must be in (0, 0.5]")
+    ta = accel_fraction * duration
+    acc = length / (ta * (duration - ta))
+
+    def profile(t):
+        t = np.asarray(t, float)
+        t1, t2 = ta, duration - ta
+        s = np.where(
+            t < t1,
+            0.5 * acc * t**2,
+            np.where(
+                t < t2,
+                0.5 * acc * t1**2 + acc * t1 * (t - t1),
+                length - 0.5 * acc * (duration - t) ** 2,
+            ),
+        )
+        sd = np.where(t < t1, acc * t, np.where(t < t2, acc * t1, acc * (duration - t)))
+        sdd = np.where(t < t1, acc, np.where(t < t2, 0.0, -acc))
+        return s, sd, sdd
+
+    return profile
+
+
+def straight_line(p0, p1, duration: float = 1.0, accel_fraction: float = 0.2, name="line", q0=None):
+    """A straight line from ``p0`` to ``p1`` with a bang-coast-bang law (eq. 31)."""
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    d = p1 - p0
+    length = float(np.linalg.norm(d))
+    if length <= 0:
+        raise ValueError("a straight line needs two distinct points")
+    u = d / length
+    prof = bang_coast_bang(length, duration, accel_fraction)
+    angle = float(np.arctan2(u[1], u[0]))
+    return CartesianPath(
+        name=name,
+        duration=duration,
+        position=lambda t: p0 + np.multiply.outer(prof(t)[0], u),
+        velocity=lambda t: np.multiply.outer(prof(t)[1], u),
+        acceleration=lambda t: np.multiply.outer(prof(t)[2], u),
+        tangent_angle=lambda t: np.full(np.shape(t), angle),
+        q0=q0,
+    )
+
+
+def straight_path() -> CartesianPath:
+    """Example 1 of seed 002 (eq. 31): (0.5, 0) to (0.1, 0.4) in 1 s from q = (−π/2, 0, π/2)."""
+    return straight_line(
+        (0.5, 0.0), (0.1, 0.4), 1.0, 0.2, name="straight", q0=(-np.pi / 2, 0.0, np.pi / 2)
+    )
+
+
+def singular_path() -> CartesianPath:
+    """Example 3 of seed 002 (§5): (−0.25, 0.567) to (0.15, 0.567), bang-coast-bang.
+
+    The seed gives neither the duration nor the acceleration phases; this
+    uses those of eq. 31 (1 s, 0.2 s phases). Start q = (−2π/3, π/2, π/2).
+    """
+    y = 0.5 * (2.0 - np.sqrt(3.0) / 2.0)  # the seed's 0.567, exact for its q0
+    return straight_line(
+        (-0.25, y), (0.15, y), 1.0, 0.2, name="singular", q0=(-2 * np.pi / 3, np.pi / 2, np.pi / 2)
+    )
+
+
+def _sinusoidal_speed(duration: float):
+    """``s(t) = (1 − cos(π t/T))/2``: ṡ = (π/2T) sin(π t/T), as in eq. 32 (T = 1)."""
+    w = np.pi / duration
+
+    def profile(t):
+        t = np.asarray(t, float)
+        return 0.5 * (1 - np.cos(w * t)), 0.5 * w * np.sin(w * t), 0.5 * w**2 * np.cos(w * t)
+
+    return profile
+
+
+def parabola_path(duration: float = 1.0) -> CartesianPath:
+    """Example 2 of seed 002 (eq. 32): p = (0.5 s, 0.5 + 0.5 s⁴), s from 0 to 1.
+
+    Speed ṡ = 0.5π sin(πt) for T = 1 s; start q = (0, π/2, π).
+    """
+    prof = _sinusoidal_speed(duration)
+
+    def pos(t):
+        s = prof(t)[0]
+        return np.stack([0.5 * s, 0.5 + 0.5 * s**4], -1)
+
+    def vel(t):
+        s, sd, _ = prof(t)
+        return np.stack([0.5 * sd, 2.0 * s**3 * sd], -1)
+
+    def acc(t):
+        s, sd, sdd = prof(t)
+        return np.stack([0.5 * sdd, 6.0 * s**2 * sd**2 + 2.0 * s**3 * sdd], -1)
+
+    def tangent(t):
+        s = prof(t)[0]
+        return np.arctan2(2.0 * s**3, 0.5 * np.ones_like(s))
+
+    return CartesianPath("parabola", duration, pos, vel, acc, tangent, q0=(0.0, np.pi / 2, np.pi))
+
+
+def circle_path(
+    center=(0.6, 0.4), radius: float = 0.2, duration: float = 1.0, start_angle: float = -np.pi / 2
+) -> CartesianPath:
+    """A full counter-clockwise circle in ``duration`` s, at rest at both ends.
+
+    The angle follows the sinusoidal-speed law of eq. 32:
+    ``θ = θ₀ + 2π (1 − cos(π t/T))/2``. Not in the seed; the start
+    configuration comes from :func:`rest_configuration`.
+    """
+    c = np.asarray(center, float)
+    prof = _sinusoidal_speed(duration)
+
+    def ang(t):
+        s, sd, sdd = prof(t)
+        return start_angle + 2 * np.pi * s, 2 * np.pi * sd, 2 * np.pi * sdd
+
+    def pos(t):
+        th = ang(t)[0]
+        return c + radius * np.stack([np.cos(th), np.sin(th)], -1)
+
+    def vel(t):
+        th, w, _ = ang(t)
+        return radius * w[:, None] * np.stack([-np.sin(th), np.cos(th)], -1)
+
+    def acc(t):
+        th, w, a = ang(t)
+        tang = np.stack([-np.sin(th), np.cos(th)], -1)
+        rad = np.stack([np.cos(th), np.sin(th)], -1)
+        return radius * (a[:, None] * tang - (w**2)[:, None] * rad)
+
+    return CartesianPath("circle", duration, pos, vel, acc, lambda t: ang(t)[0] + np.pi / 2)
+
+
+def csv_path(path: str | os.PathLike) -> CartesianPath:
+    """A path read from a CSV file with header ``t,x,y`` (s, m, m).
+
+    Times must start at 0 and increase strictly; at least 4 rows. The samples
+    are interpolated by a not-a-knot cubic spline, which gives velocity and
+    acceleration. The tangent is the direction of the spline velocity; where
+    the path is at rest (speed below 1e-6 of its peak) the nearest moving
+    sample's direction is used.
+
+    Raises
+    ------
+    InputError
+        For a missing file or column, a non-number, too few rows or bad times.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read ({exc})") from None
+    if not rows:
+        raise InputError(f"{path}: empty file")
+    header = [h.strip().lower() for h in rows[0]]
+    for col in ("t", "x", "y"):
+        if col not in header:
+            raise InputError(f"{path}: column '{col}' is missing (header must be t,x,y)")
+    idx = [header.index(c) for c in ("t", "x", "y")]
+    data = []
+    for lineno, row in enumerate(rows[1:], start=2):
+        try:
+            vals = [float(row[i]) for i in idx]
+        except (ValueError, IndexError):
+            raise InputError(f"{path}: row {lineno} is not three numbers t,x,y") from None
+        if not all(np.isfinite(vals)):
+            raise InputError(f"{path}: row {lineno} has a non-finite value")
+        data.append(vals)
+    if len(data) < 4:
+        raise InputError(f"{path}: a path needs at least 4 rows, got {len(data)}")
+    arr = np.array(data)
+    t, xy = arr[:, 0], arr[:, 1:]
+    if abs(t[0]) > 1e-12:
+        raise InputError(f"{path}: t must start at 0, got {t[0]:g}")
+    if np.any(np.diff(t) <= 0):
+        raise InputError(f"{path}: t must increase strictly")
+    from scipy.interpolate import CubicSpline  # imported here: slow, and only CSV paths need it
+
+    spline = CubicSpline(t, xy, axis=0)
+    dspl, ddspl = spline.derivative(1), spline.derivative(2)
+
+    def tangent(tt):
+        v = dspl(tt)
+        speed = np.linalg.norm(v, axis=1)
+        ref = np.linalg.norm(dspl(np.linspace(0, t[-1], 512)), axis=1).max()
+        ok = speed > 1e-6 * max(ref, 1e-300)
+        ang = np.arctan2(v[:, 1], v[:, 0])
+        if not ok.any():
+            return np.zeros_like(tt)
+        good = np.flatnonzero(ok)
+        nearest = good[np.abs(np.arange(len(tt))[:, None] - good[None, :]).argmin(axis=1)]
+        return ang[nearest]
+
+    return CartesianPath(path.stem, float(t[-1]), spline, dspl, ddspl, tangent)
+
+
+#: The seed's examples by CLI name.
+EXAMPLES: dict[str, Callable[[], CartesianPath]] = {
+    "straight": straight_path,
+    "parabola": parabola_path,
+    "singular": singular_path,
+    "circle": circle_path,
+}
+
+
+def example_path(name: str) -> CartesianPath:
+    """The path of a named example (``straight``, ``parabola``, ``singular``, ``circle``)."""
+    try:
+        return EXAMPLES[name]()
+    except KeyError:
+        raise InputError(f"unknown example {name!r} (known: {', '.join(EXAMPLES)})") from None
+
+
+def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
+    """The documented inverse-kinematics choice for a path's first point.
+
+    Among all configurations that put the end effector at ``point``, take
+    the one of largest manipulability ``H(q)²= det J Jᵀ`` (eq. 34) near
+    ``guess``: the start posture farthest from a singularity, which a
+    learning law without a model can use safely. Solved by IPOPT from
+    ``guess`` (default: the links fanned around the direction of ``point``,
+    elbows to the left, ``angle + (−1, 0, 1)`` rad), which fixes the branch.
+
+    Raises
+    ------
+    InputError
+        When ``point`` is out of reach (IPOPT finds no configuration).
+    """
+    point = np.asarray(point, float)
+    q = cs.SX.sym("q", arm.n)
+    J = arm.cs_task_jacobian(q)
+    if guess is None:
+        a = float(np.arctan2(point[1], point[0]))
+        guess = a + np.linspace(-1.0, 1.0, arm.n)
+    nlp = {"x": q, "f": -cs.det(J @ J.T), "g": arm.cs_end_effector(q) - point}
+    solver = cs.nlpsol(
+        "ik",
+        "ipopt",
+        nlp,
+        {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12},
+    )
+    sol = solver(x0=np.asarray(guess, float), lbg=0, ubg=0)
+    qs = np.array(sol["x"]).ravel()
+    if not solver.stats()["success"] or np.linalg.norm(arm.end_effector(qs) - point) > 1e-8:
+        reach = sum(lk.length for lk in arm.params.links)
+        raise InputError(
+            f"no configuration reaches the path's first point {tuple(point)} (reach {reach:g} m)"
+        )
+    return qs

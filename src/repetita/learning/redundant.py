@@ -1,0 +1,794 @@
+"""A simulated redundant arm under Cartesian feedback, as an ILC plant (seed 002).
+
+:class:`RedundantArmPlant` runs one trial of the arm of :mod:`repetita.models`
+(normally :func:`repetita.models.deluca3r`) from rest at ``q0`` under the law
+of eq. 18 (:mod:`repetita.learning.cartesian`) with a learned task-space
+feedforward ``v``. Every trial starts from the same state (``resets=True``).
+
+The whole trial is one compiled CasADi graph: fixed-step RK4 with the
+feedback inside the step, unrolled over ``substeps`` steps per sample
+interval and chained over the trial by ``mapaccum``. The feedforward is
+interpolated linearly between its samples; the desired path is evaluated
+exactly at every RK4 stage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as cs
+import numpy as np
+
+from repetita.learning.api import Trial
+from repetita.learning.cartesian import (
+    CartesianGains,
+    SingularityAvoidance,
+    feedback_function,
+    task_rotation,
+)
+from repetita.learning.paths import CartesianPath, rest_configuration
+from repetita.models import Arm, motor_torques
+
+__all__ = [
+    "METHODS",
+    "ConvergenceAnalysis",
+    "ILCResult",
+    "LinearisedLoop",
+    "RedundantArmPlant",
+    "convergence_analysis",
+    "linearised_loop",
+    "make_learner",
+    "predicted_limit_error",
+    "run_ilc",
+    "run_redundant_demo",
+]
+
+
+@dataclass(frozen=True)
+class _Grid:
+    t: np.ndarray  # (N,) sample times
+    stage: np.ndarray  # (N-1, 2S+1) RK4 stage times per interval
+
+
+class RedundantArmPlant:
+    """The closed loop of eq. 18 on a simulated arm, one trial per :meth:`run`.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm (input: generalised forces in absolute angles).
+    path : CartesianPath
+        Desired end-effector motion; the trial lasts ``path.duration``.
+    gains : CartesianGains
+        Feedback gains (eq. 29 by default) and the task rotation switch.
+    q0 : array_like, shape (n,), optional
+        Start configuration, at rest. Default ``path.q0``, else
+        :func:`~repetita.learning.paths.rest_configuration` of the first point.
+    dt : float
+        Learning sample time T_c, s (seed: 0.025).
+    substeps : int
+        RK4 steps per sample interval.
+    avoidance : SingularityAvoidance, optional
+        Add the term of eqs. 33–34.
+
+    Attributes
+    ----------
+    resets : bool
+        True: every trial starts at rest at ``q0``.
+    t : ndarray, shape (N,)
+        Sample times 0, T_c, ..., T.
+
+    Notes
+    -----
+    The trial's signals are recorded at the sample times. :meth:`run`
+    returns a :class:`~repetita.learning.api.Trial` whose ``feedforward`` and
+    ``feedback`` are the task-frame forces ``v`` and ``u'`` (N, 2), ``y`` and
+    ``y_ref`` the actual and desired end-effector positions (N, 2), and whose
+    ``extras`` hold ``path_error`` (tangential and normal components of the
+    error, with or without rotation in the law), ``task_error`` and
+    ``task_error_rate`` (rotated like the
+    forces), ``q``, ``qd``, ``u`` (generalised forces), ``torques``
+    (``u_θ = Tᵀ u``), ``manipulability`` and ``tangent_angle``.
+    """
+
+    resets = True
+
+    def __init__(
+        self,
+        arm: Arm,
+        path: CartesianPath,
+        gains: CartesianGains | None = None,
+        q0=None,
+        *,
+        dt: float = 0.025,
+        substeps: int = 8,
+        avoidance: SingularityAvoidance | None = None,
+    ):
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError("dt must be positive")
+        if substeps < 1:
+            raise ValueError("substeps must be at least 1")
+        self.arm = arm
+        self.path = path
+        self.gains = gains or CartesianGains()
+        self.avoidance = avoidance
+        self.dt = float(dt)
+        self.substeps = int(substeps)
+        n_int = round(path.duration / dt)
+        if n_int < 2 or abs(n_int * dt - path.duration) > 1e-9 * max(1.0, path.duration):
+            raise ValueError(
+                f"the trial length {path.duration:g} s must be a multiple (≥ 2) of dt = {dt:g} s"
+            )
+        if q0 is None:
+            q0 = (
+                path.q0 if path.q0 is not None else rest_configuration(arm, path.position([0.0])[0])
+            )
+        self.q0 = np.asarray(q0, float)
+        if self.q0.shape != (arm.n,):
+            raise ValueError(f"q0 needs {arm.n} angles")
+        t = np.arange(n_int + 1) * self.dt
+        h = self.dt / self.substeps
+        stage = t[:-1, None] + 0.5 * h * np.arange(2 * self.substeps + 1)[None, :]
+        self._grid = _Grid(t, stage)
+        p, v, _, phi = path.sample(stage.ravel())
+        S2 = 2 * self.substeps + 1
+        # Reference per interval: rows (pd_x, pd_y, vd_x, vd_y, phi) at each stage time.
+        # Flattened stage-major so that CasADi's column-major reshape reads (5, S2).
+        ref = np.concatenate([p, v, phi[:, None]], axis=1).reshape(n_int, S2 * 5)
+        self._ref = ref.T  # (5*S2, N-1)
+        self.p_ref, self.v_ref, _, self.phi_ref = path.sample(t)
+
+    # -- the protocol -------------------------------------------------------------------
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times of one trial, shape (N,), s."""
+        return self._grid.t
+
+    @property
+    def x0(self) -> np.ndarray:
+        """Initial state ``(q0, 0)``."""
+        return np.concatenate([self.q0, np.zeros(self.arm.n)])
+
+    def initial_feedforward(self) -> np.ndarray:
+        """``v_0 = 0`` (seed 002, §5), shape (N, 2)."""
+        return np.zeros((self.t.size, 2))
+
+    def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
+        """Run one trial from rest at ``q0`` with task-frame feedforward ``v`` (N, 2)."""
+        v = np.asarray(feedforward, float)
+        if v.shape != (self.t.size, 2):
+            raise ValueError(f"feedforward must have shape ({self.t.size}, 2), got {v.shape}")
+        X = self.simulate(v)
+        return self._record(X, v, index)
+
+    # -- simulation ---------------------------------------------------------------------
+    def simulate(self, feedforward: np.ndarray) -> np.ndarray:
+        """States at the sample times, shape (N, 2n), for feedforward (N, 2)."""
+        v = np.asarray(feedforward, float)
+        Xs = self._trial_function(self.x0, self._ref, v[:-1].T, v[1:].T)
+        X = np.asarray(Xs.full()).T
+        return np.vstack([self.x0, X])
+
+    @cached_property
+    def _law(self) -> cs.Function:
+        return feedback_function(self.arm, self.gains, self.avoidance)
+
+    @cached_property
+    def _trial_function(self) -> cs.Function:
+        """``(x0, REF, V0, V1) -> X``: the compiled trial (RK4 + feedback, mapaccum)."""
+        return self._step.mapaccum("trial", self.t.size - 1, [0], [0])
+
+    @cached_property
+    def _step(self) -> cs.Function:
+        """``(x, ref, v0, v1) -> x⁺``: ``substeps`` RK4 steps over one sample interval."""
+        arm, S = self.arm, self.substeps
+        nx = arm.nx
+        h = self.dt / S
+        x = cs.SX.sym("x", nx)
+        ref = cs.SX.sym("ref", 5 * (2 * S + 1))
+        v0 = cs.SX.sym("v0", 2)
+        v1 = cs.SX.sym("v1", 2)
+        R = cs.reshape(ref, 5, 2 * S + 1)
+
+        def rhs(xx, j):
+            # j indexes half-steps within the interval; v is linear in time.
+            lam = j / (2.0 * S)
+            v = (1 - lam) * v0 + lam * v1
+            u = self._law(xx, R[0:2, j], R[2:4, j], R[4, j], v)[0]
+            return arm.cs_dynamics(xx, u)
+
+        xk = x
+        for i in range(S):
+            j = 2 * i
+            k1 = rhs(xk, j)
+            k2 = rhs(xk + 0.5 * h * k1, j + 1)
+            k3 = rhs(xk + 0.5 * h * k2, j + 1)
+            k4 = rhs(xk + h * k3, j + 2)
+            xk = xk + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        return cs.Function("interval", [x, ref, v0, v1], [xk])
+
+    # -- recorded signals --------------------------------------------------------------
+    def _record(self, X: np.ndarray, v: np.ndarray, index: int) -> Trial:
+        N = self.t.size
+        law = self._law.map(N)
+        u, up, e, edot, H = (
+            np.asarray(o.full()).T
+            for o in law(X.T, self.p_ref.T, self.v_ref.T, self.phi_ref[None, :], v.T)
+        )
+        q, qd = self.arm.split(X)
+        y = self.arm.end_effector(q)
+        extras = {
+            "task_error": e,
+            "task_error_rate": edot,
+            "q": q,
+            "qd": qd,
+            "u": u,
+            "torques": motor_torques(u),
+            "manipulability": H.ravel(),
+            "tangent_angle": self.phi_ref.copy(),
+            # Tangential and normal error whether or not the law rotates (Fig. 6).
+            "path_error": np.einsum("kij,kj->ki", task_rotation(self.phi_ref), self.p_ref - y),
+        }
+        return Trial(index, self.t.copy(), v.copy(), up, y, self.p_ref.copy(), X, extras)
+
+    # -- linearisation for norm-optimal ILC -----------------------------------------------
+    def lifted_jacobian(self, feedforward: np.ndarray | None = None) -> np.ndarray:
+        """``∂ vec(R e) / ∂ vec(v)`` of the trial map along the trial driven by ``feedforward``.
+
+        The lifted linearisation of the closed loop (default: the trial without
+        feedforward). Rows are the task-frame error samples, columns the
+        feedforward samples, both time-major (sample k, component j at
+        ``2k + j``); shape (2N, 2N). Exact: the per-interval sensitivities
+        of the compiled RK4 step come from CasADi's automatic differentiation
+        and are chained along the trajectory. Used by norm-optimal ILC.
+        """
+        N, nx = self.t.size, self.arm.nx
+        v = self.initial_feedforward() if feedforward is None else np.asarray(feedforward, float)
+        X = self.simulate(v)
+        A, B0, B1 = self._step_sensitivities(X[:-1].T, self._ref, v[:-1].T, v[1:].T)
+        A = np.asarray(A.full()).reshape(nx, N - 1, nx).transpose(1, 0, 2)
+        B0 = np.asarray(B0.full()).reshape(nx, N - 1, 2).transpose(1, 0, 2)
+        B1 = np.asarray(B1.full()).reshape(nx, N - 1, 2).transpose(1, 0, 2)
+        Cx = self._error_sensitivity(
+            X.T, self.p_ref.T, self.v_ref.T, self.phi_ref[None, :], v.T
+        ).full()
+        Cx = np.asarray(Cx).reshape(2, N, nx).transpose(1, 0, 2)
+        G = np.zeros((2 * N, 2 * N))
+        S = np.zeros((nx, 2 * N))  # ∂x_k/∂vec(v); x_0 does not depend on v
+        for k in range(1, N):
+            S = A[k - 1] @ S
+            S[:, 2 * (k - 1) : 2 * k] += B0[k - 1]
+            S[:, 2 * k : 2 * k + 2] += B1[k - 1]
+            G[2 * k : 2 * k + 2] = Cx[k] @ S
+        return G
+
+    @cached_property
+    def _step_sensitivities(self) -> cs.Function:
+        """Mapped ``(∂x⁺/∂x, ∂x⁺/∂v0, ∂x⁺/∂v1)`` of one sample interval."""
+        x, ref, v0, v1 = (cs.SX.sym(n, *self._step.size_in(i)) for i, n in enumerate("xrab"))
+        xn = self._step(x, ref, v0, v1)
+        jac = cs.Function(
+            "step_jac",
+            [x, ref, v0, v1],
+            [cs.jacobian(xn, x), cs.jacobian(xn, v0), cs.jacobian(xn, v1)],
+        )
+        return jac.map(self.t.size - 1)
+
+    @cached_property
+    def _error_sensitivity(self) -> cs.Function:
+        """Mapped ``∂(R e)/∂x`` of the feedback law's error output."""
+        ins = [cs.SX.sym(f"i{i}", *self._law.size_in(i)) for i in range(5)]
+        e = self._law(*ins)[2]
+        return cs.Function("de_dx", ins, [cs.jacobian(e, ins[0])]).map(self.t.size)
+
+    def rotation(self) -> np.ndarray:
+        """World-to-task rotations at the samples, shape (N, 2, 2) (identity without rotation)."""
+        if not self.gains.rotate:
+            return np.broadcast_to(np.eye(2), (self.t.size, 2, 2)).copy()
+        return task_rotation(self.phi_ref)
+
+
+# -- linearised closed loop and convergence analysis (seed 002, eqs. 10–11, 25–26) -------
+
+
+@dataclass(frozen=True)
+class LinearisedLoop:
+    """The closed loop of eq. 25 linearised at rest at ``q̄`` (seed 002, eq. 26).
+
+    Attributes
+    ----------
+    q : ndarray, shape (n,)
+        Linearisation configuration q̄, rad.
+    J : ndarray, shape (2, n)
+        J̄ = J(q̄).
+    B : ndarray, shape (n, n)
+        B̄ = B(q̄), the inertia matrix.
+    R : ndarray, shape (2, 2)
+        Task rotation R̄ (identity without rotation).
+    KP, KV : ndarray, shape (2, 2)
+        Diagonal task-frame gains.
+    KD : ndarray, shape (n, n)
+        Joint damping in absolute angles (eq. 24).
+    """
+
+    q: np.ndarray
+    J: np.ndarray
+    B: np.ndarray
+    R: np.ndarray
+    KP: np.ndarray
+    KV: np.ndarray
+    KD: np.ndarray
+
+    def _z(self, s):
+        KPh = self.R.T @ self.KP @ self.R
+        KVh = self.R.T @ self.KV @ self.R
+        Z = (
+            np.multiply.outer(s**2, self.B)
+            + np.multiply.outer(s, self.J.T @ KVh @ self.J + self.KD)
+            + self.J.T @ KPh @ self.J
+        )
+        return Z, KPh, KVh
+
+    def W(self, omega) -> np.ndarray:
+        """``W(jω)`` from Δp_d to Δp in world axes (eq. 26), shape (K, 2, 2)."""
+        s = 1j * np.atleast_1d(np.asarray(omega, float))
+        Z, KPh, KVh = self._z(s)
+        rhs = self.J.T @ (np.multiply.outer(s, KVh) + KPh)
+        return self.J @ np.linalg.solve(Z, rhs)
+
+    def W_task(self, omega) -> np.ndarray:
+        """``R̄ W R̄ᵀ``: task-frame reference to task-frame position, shape (K, 2, 2)."""
+        return self.R @ self.W(omega) @ self.R.T
+
+    def P_task(self, omega) -> np.ndarray:
+        """Task-frame feedforward force ``v`` to task-frame position, shape (K, 2, 2), m/N."""
+        s = 1j * np.atleast_1d(np.asarray(omega, float))
+        Z, _, _ = self._z(s)
+        return self.R @ self.J @ np.linalg.solve(Z, self.J.T @ self.R.T)
+
+    def C_task(self, omega) -> np.ndarray:
+        """Feedback ``K_P + jω K_V`` in the task frame, shape (K, 2, 2), N/m."""
+        s = 1j * np.atleast_1d(np.asarray(omega, float))
+        return np.multiply.outer(s, self.KV) + self.KP
+
+
+def linearised_loop(arm: Arm, gains: CartesianGains, q, phi: float = 0.0) -> LinearisedLoop:
+    """Linearise the law of eq. 25 on ``arm`` at rest at ``q`` (eq. 26).
+
+    ``phi`` is the path tangent angle at the linearisation point, rad
+    (ignored without rotation).
+    """
+    q = np.asarray(q, float)
+    R = task_rotation(np.array([phi]))[0] if gains.rotate else np.eye(2)
+    return LinearisedLoop(
+        q=q,
+        J=arm.task_jacobian(q),
+        B=arm.mass_matrix(q),
+        R=R,
+        KP=np.diag(gains.kp),
+        KV=np.diag(gains.kv),
+        KD=gains.KD,
+    )
+
+
+@dataclass(frozen=True)
+class ConvergenceAnalysis:
+    """Condition (10) of seed 002 for the learner of eq. 19 on a linearised loop.
+
+    Attributes
+    ----------
+    omega : ndarray, shape (K,)
+        Frequencies from near 0 to Nyquist π/T_c, rad/s.
+    w : ndarray, shape (K, 2), complex
+        Diagonal elements of the task-frame ``W(jω)`` (eq. 26), the scalar
+        loops the filters are designed for (seed 002, §4).
+    alpha : ndarray, shape (K, 2), complex
+        α̂_j as implemented (discrete, with the shift).
+    beta, smoothing : ndarray, shape (K,)
+        β̂ and the outer W⁽ⁿ⁾ (real, zero phase); smoothing is 1 without it.
+    contraction : ndarray, shape (K, 2), complex
+        ``β̂ − α̂_j w_jj``, the Nyquist curve of condition (10).
+    filtered : ndarray, shape (K, 2), complex
+        ``W⁽ⁿ⁾ (β̂ − α̂_j w_jj)``: the per-trial factor of the implemented eq. 19.
+    spectral : ndarray, shape (K,)
+        Spectral radius of ``W⁽ⁿ⁾ (β̂ I − diag(α̂) W(jω))``, the full 2×2 loop.
+    max_contraction, max_filtered : ndarray, shape (2,)
+        Maxima over frequency of ``|contraction|`` and ``|filtered|``.
+    success : bool
+        True when condition (10) holds for the implemented update, i.e.
+        ``max_filtered < 1`` in both directions and the coupled spectral
+        radius stays below 1.
+    message : str
+    names : pair of str
+        Names of the two task directions.
+    """
+
+    omega: np.ndarray
+    w: np.ndarray
+    alpha: np.ndarray
+    beta: np.ndarray
+    smoothing: np.ndarray
+    contraction: np.ndarray
+    filtered: np.ndarray
+    spectral: np.ndarray
+    max_contraction: np.ndarray
+    max_filtered: np.ndarray
+    success: bool
+    message: str
+    names: tuple[str, str] = ("tangential", "normal")
+
+    def plot(self, ax=None):
+        """Nyquist plot of ``β̂ − α̂ w`` per task direction with the unit circle."""
+        from repetita.plots.ilc import nyquist_plot
+
+        return nyquist_plot(self, ax=ax)
+
+
+def _learner_responses(learner, omega, dt):
+    """(alpha (K,2), beta (K,), smoothing (K,)) of a DeLucaLearner at ``omega``."""
+    alphas = learner._alphas(2)
+    alpha = np.column_stack([a.response(omega, dt) for a in alphas])
+    beta = learner.beta.response(omega, dt)
+    F = (
+        learner.smoothing.response(omega, dt)
+        if learner.smoothing is not None
+        else np.ones_like(omega)
+    )
+    return alpha, beta, F
+
+
+def convergence_analysis(
+    loop: LinearisedLoop, learner, dt: float, omega=None, names=("tangential", "normal")
+) -> ConvergenceAnalysis:
+    """Check condition (10), ``|β̂ − α̂ w| < 1``, for ``learner`` on ``loop``.
+
+    Parameters
+    ----------
+    loop : LinearisedLoop
+        From :func:`linearised_loop` (eq. 26).
+    learner : DeLucaLearner
+        Gives α̂, β̂ and the outer WCAM filter.
+    dt : float
+        Sample time T_c, s.
+    omega : array_like, optional
+        Frequencies, rad/s; default 2000 points from 1e-3 to π/T_c.
+    names : pair of str
+        Names of the two task directions in the message.
+
+    Returns
+    -------
+    ConvergenceAnalysis
+    """
+    if omega is None:
+        omega = np.linspace(1e-3, np.pi / dt, 2000)
+    omega = np.asarray(omega, float)
+    Wt = loop.W_task(omega)
+    w = np.stack([Wt[:, 0, 0], Wt[:, 1, 1]], -1)
+    alpha, beta, F = _learner_responses(learner, omega, dt)
+    contraction = beta[:, None] - alpha * w
+    filtered = F[:, None] * contraction
+    M = F[:, None, None] * (beta[:, None, None] * np.eye(2) - alpha[:, :, None] * Wt)
+    spectral = np.abs(np.linalg.eigvals(M)).max(axis=1)
+    max_c = np.abs(contraction).max(axis=0)
+    max_f = np.abs(filtered).max(axis=0)
+    ok = bool(np.all(max_f < 1) and spectral.max() < 1)
+    msg = (
+        f"max |β̂ − α̂w| = {max_c[0]:.3f} ({names[0]}), {max_c[1]:.3f} ({names[1]}); "
+        f"with the outer WCAM {max_f[0]:.3f}, {max_f[1]:.3f}; coupled {spectral.max():.3f}: "
+        + ("condition (10) holds" if ok else "condition (10) fails")
+    )
+    return ConvergenceAnalysis(
+        omega, w, alpha, beta, F, contraction, filtered, spectral, max_c, max_f, ok, msg, names
+    )
+
+
+def predicted_limit_error(loop: LinearisedLoop, learner, t, p_ref) -> np.ndarray:
+    """The limit error of eq. 11 for a reference sampled on ``t``, task frame, shape (N, 2).
+
+    The trial is treated as one period of a repeated motion, as the seed's
+    frequency-domain analysis does. To make that period continuous the
+    deviation ``p_d − p_d(0)`` is extended by its mirror image (there and
+    back); the result is the first half. Per frequency, with the task-frame
+    maps of eq. 26 and the implemented filters (F the outer WCAM):
+
+        v = F (α̂ C e + β̂ v),   e = (I − W) r − P v
+        ⇒ e∞ = [I + P diag(α̂) C F / (1 − F β̂)]⁻¹ (I − W) r,
+
+    which is eq. 11 with ``β → Fβ̂``, ``α → Fα̂`` (``P C = W``, ``1/(1+pc) = I − W``).
+    """
+    t = np.asarray(t, float)
+    dt = float(t[1] - t[0])
+    r = (np.asarray(p_ref, float) - p_ref[0]) @ loop.R.T
+    ext = np.concatenate([r, r[-2:0:-1]], axis=0)
+    M = ext.shape[0]
+    spec = np.fft.rfft(ext, axis=0)
+    omega = 2 * np.pi * np.fft.rfftfreq(M, dt)
+    om = np.maximum(omega, 1e-9)  # W(0) is the limit s → 0; evaluate just above it
+    Wt, P, C = loop.W_task(om), loop.P_task(om), loop.C_task(om)
+    alpha, beta, F = _learner_responses(learner, om, dt)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gain = F / (1 - F * beta + 0j)
+        K = P @ (alpha[:, :, None] * C) * gain[:, None, None]
+    out = np.zeros_like(spec)
+    for k in range(len(om)):
+        if not np.isfinite(gain[k]):
+            continue  # 1 − Fβ̂ = 0: the learning is exact there (eq. 12), e∞ = 0
+        out[k] = np.linalg.solve(np.eye(2) + K[k], (np.eye(2) - Wt[k]) @ spec[k])
+    e = np.fft.irfft(out, n=M, axis=0)
+    return e[: r.shape[0]]
+
+
+# -- running a Cartesian ILC experiment ---------------------------------------------------
+
+#: Learning laws by CLI name.
+METHODS = ("deluca", "p", "pd", "norm-optimal")
+
+
+def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None):
+    """The learner ``method`` for ``plant``, with documented defaults.
+
+    ``deluca``: eq. 19 with the data of eq. 30; ``p``/``pd``: gains equal to
+    the feedback's K_P (and K_V), one sample of lead; ``norm-optimal``: the
+    lifted linearisation along the trial without feedforward, q = 1,
+    r = 1e-8 N⁻², computed on ``model`` (an arm with the same kinematics;
+    default the plant's own arm, i.e. an exact model).
+    """
+    from repetita.learning.ilc import DeLucaLearner, NormOptimalLearner, PDLearner, PLearner
+
+    g = plant.gains
+    if method == "deluca":
+        return DeLucaLearner()
+    if method == "p":
+        return PLearner(gain=g.kp)
+    if method == "pd":
+        return PDLearner(kp=g.kp, kd=g.kv)
+    if method == "norm-optimal":
+        nominal = plant
+        if model is not None:
+            nominal = RedundantArmPlant(
+                model,
+                plant.path,
+                plant.gains,
+                plant.q0,
+                dt=plant.dt,
+                substeps=plant.substeps,
+                avoidance=plant.avoidance,
+            )
+        return NormOptimalLearner(-nominal.lifted_jacobian(), weight=1.0, effort=1e-8)
+    raise ValueError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+
+
+@dataclass(frozen=True)
+class ILCResult:
+    """The outcome of :func:`run_ilc`.
+
+    Attributes
+    ----------
+    name : str
+        Path name.
+    method : str
+    plant : RedundantArmPlant
+    history : LearningHistory
+    rms_error, rms_tangential, rms_normal : ndarray, shape (n_trials,)
+        RMS over the trial of the error norm and of its task-frame components, m.
+    final_over_initial : float
+        RMS error of the last trial over that of the first.
+    success : bool
+    message : str
+    learner : Learner
+        The learning law that was run.
+    """
+
+    name: str
+    method: str
+    plant: RedundantArmPlant
+    history: object
+    rms_error: np.ndarray
+    rms_tangential: np.ndarray
+    rms_normal: np.ndarray
+    final_over_initial: float
+    success: bool
+    message: str
+    learner: object = None
+
+    def convergence(self) -> dict | None:
+        """Eqs. 10–11 for a :class:`~repetita.learning.ilc.DeLucaLearner` run, else None.
+
+        Condition (10) on the loop linearised at the start configuration
+        (``analysis``), and the limit error of eq. 11 on the loop linearised
+        at mid-path of the last trial, against the last trial's RMS error.
+        """
+        from repetita.learning.ilc import DeLucaLearner
+
+        if not isinstance(self.learner, DeLucaLearner):
+            return None
+        pl = self.plant
+        start = linearised_loop(pl.arm, pl.gains, pl.q0, pl.phi_ref[0])
+        names = ("tangential", "normal") if pl.gains.rotate else ("x", "y")
+        analysis = convergence_analysis(start, self.learner, pl.dt, names=names)
+        mid = (pl.t.size - 1) // 2
+        q_mid = self.history.trials[-1].extras["q"][mid]
+        e = predicted_limit_error(
+            linearised_loop(pl.arm, pl.gains, q_mid, pl.phi_ref[mid]), self.learner, pl.t, pl.p_ref
+        )
+        return {
+            "analysis": analysis,
+            "max_contraction": analysis.max_contraction,
+            "max_filtered": analysis.max_filtered,
+            "condition_10": analysis.success,
+            "predicted_limit_rms": float(np.sqrt(np.mean(np.sum(e**2, axis=1)))),
+            "last_trial_rms": float(self.rms_error[-1]),
+        }
+
+    def trials_to(self, factor: float = 0.01) -> int | None:
+        """Trials run until the RMS error first fell to ``factor`` × trial 1 (None if never)."""
+        hit = np.flatnonzero(self.rms_error <= factor * self.rms_error[0])
+        return int(hit[0]) + 1 if hit.size else None
+
+    def summary(self) -> dict:
+        """The JSON summary of the CLI."""
+        return {
+            "rms_error": self.rms_error,
+            "rms_tangential": self.rms_tangential,
+            "rms_normal": self.rms_normal,
+            "final_over_initial": self.final_over_initial,
+        }
+
+    def plot(self, ax=None):
+        """RMS tangential and normal error per trial (Fig. 6); returns the figure."""
+        from repetita.plots.ilc import ilc_rms_plot
+
+        return ilc_rms_plot(self.history, ax=ax)
+
+    def figures(self) -> dict:
+        """All figures of the seed for this run, by file stem."""
+        from repetita.plots import ilc as P
+
+        h, arm = self.history, self.plant.arm
+        first, last = h.trials[0], h.trials[-1]
+        names = ("tangential", "normal") if self.plant.gains.rotate else ("x", "y")
+        return {
+            "rms": P.ilc_rms_plot(h),
+            "paths": P.ilc_paths_plot(h),
+            "arm_first": P.arm_motion_plot(arm, first),
+            "arm_last": P.arm_motion_plot(arm, last),
+            "feedback_tangential": P.force_plot(h, "feedback", 0, names=names),
+            "feedback_normal": P.force_plot(h, "feedback", 1, names=names),
+            "learned_tangential": P.force_plot(h, "feedforward", 0, names=names),
+            "learned_normal": P.force_plot(h, "feedforward", 1, names=names),
+            "torques": P.joint_torque_plot(last),
+        } | ({"nyquist": conv["analysis"].plot()} if (conv := self.convergence()) else {})
+
+
+class _ProgressPlant:
+    """Advances a rich progress bar (on stderr) after every trial of ``plant``."""
+
+    def __init__(self, plant, bar, task):
+        self._plant, self._bar, self._task = plant, bar, task
+        self.resets = plant.resets
+
+    @property
+    def t(self):
+        return self._plant.t
+
+    def initial_feedforward(self):
+        return self._plant.initial_feedforward()
+
+    def run(self, feedforward, index=0):
+        trial = self._plant.run(feedforward, index)
+        self._bar.update(
+            self._task, advance=1, description=f"trial {index + 1} rms={trial.rms_error:.3g}"
+        )
+        return trial
+
+
+def run_ilc(
+    plant: RedundantArmPlant,
+    method: str = "deluca",
+    trials: int = 10,
+    *,
+    learner=None,
+    progress: bool = False,
+    name: str | None = None,
+) -> ILCResult:
+    """Run ``trials`` trials of Cartesian ILC on ``plant``.
+
+    Parameters
+    ----------
+    plant : RedundantArmPlant
+    method : {"deluca", "p", "pd", "norm-optimal"}
+        Learning law (see :func:`make_learner`); ignored when ``learner`` is given.
+    trials : int
+    learner : Learner, optional
+    progress : bool
+        Show a progress bar over the trials on stderr.
+    name : str, optional
+        Label; default the path name.
+
+    Returns
+    -------
+    ILCResult
+    """
+    from repetita.learning.api import run_learning
+
+    learner = learner if learner is not None else make_learner(method, plant)
+    if progress:
+        from rich.console import Console
+        from rich.progress import Progress
+
+        with Progress(console=Console(stderr=True), transient=False) as bar:
+            task = bar.add_task("learning", total=trials)
+            hist = run_learning(_ProgressPlant(plant, bar, task), learner, trials)
+    else:
+        hist = run_learning(plant, learner, trials)
+    comp = np.array([np.sqrt(np.mean(tr.extras["path_error"] ** 2, axis=0)) for tr in hist.trials])
+    rms = hist.rms_error
+    return ILCResult(
+        name=name or plant.path.name,
+        method=method,
+        plant=plant,
+        history=hist,
+        rms_error=rms,
+        rms_tangential=comp[:, 0],
+        rms_normal=comp[:, 1],
+        final_over_initial=float(rms[-1] / rms[0]),
+        success=hist.success,
+        message=hist.message,
+        learner=learner,
+    )
+
+
+def run_redundant_demo(outdir, trials: int = 10, progress: bool = False) -> dict:
+    """Run the three examples of seed 002 and save their figures under ``outdir``.
+
+    Examples: the straight line (eq. 31, Figs. 5–13), the parabola (eq. 32,
+    Figs. 14–16) and the singularity case (§5, Figs. 17–18) without and with
+    the avoidance term (33)–(34). Each run writes ``<example>/*.png`` and
+    ``<example>/result.json``.
+
+    Parameters
+    ----------
+    outdir : path-like
+    trials : int
+    progress : bool
+        Progress bars on stderr.
+
+    Returns
+    -------
+    dict
+        Per run (plain JSON types): the CLI JSON summary plus
+        ``min_manipulability`` and ``peak_joint_speed`` of the last trial.
+    """
+    from pathlib import Path
+
+    from repetita.io import save_figure, to_jsonable, write_json
+    from repetita.learning.paths import example_path
+    from repetita.models import deluca3r
+
+    arm = deluca3r()
+    runs = {
+        "straight": (example_path("straight"), None),
+        "parabola": (example_path("parabola"), None),
+        "singular_off": (example_path("singular"), None),
+        "singular_on": (example_path("singular"), SingularityAvoidance()),
+    }
+    out = {}
+    for key, (path, avoid) in runs.items():
+        res = run_ilc(
+            RedundantArmPlant(arm, path, avoidance=avoid),
+            trials=trials,
+            progress=progress,
+            name=key,
+        )
+        d = Path(outdir) / key
+        for stem, fig in res.figures().items():
+            save_figure(fig, d / f"{stem}.png")
+        last = res.history.trials[-1]
+        summary = res.summary() | {
+            "min_manipulability": float(last.extras["manipulability"].min()),
+            "peak_joint_speed": float(np.abs(last.extras["qd"]).max()),
+        }
+        write_json(d / "result.json", summary)
+        out[key] = to_jsonable(summary)
+    return out

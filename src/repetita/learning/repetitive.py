@@ -1,0 +1,877 @@
+"""Repetitive control of the open-loop input (seed 000 §2.4, §3.4) and a
+model-based learner on the cycle's own linearisation.
+
+Both learners implement :class:`~repetita.learning.api.Learner` and run
+against a plant with ``resets = False`` through
+:func:`~repetita.learning.api.run_learning`: after each cycle, the input of
+the next cycle is computed from the errors the sensors saw.
+
+:class:`SeedRC` is the law of eqs. 13–20 with the gains of Table 2.
+:class:`ModelRC` is a norm-optimal update on the lifted cycle map: the
+zero-order-hold discretisation of the linearisation ``A(t) = ∂f/∂x`` along the
+desired cycle (:mod:`repetita.floquet`) gives the response of one cycle's
+sampled positions to an input change and to the state the cycle starts in.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from dataclasses import dataclass, field
+
+import casadi as cs
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve
+
+from repetita.cycles import Cycle
+from repetita.floquet import PeriodicSystem, step_matrices
+from repetita.learning.api import LearningHistory, Trial
+from repetita.learning.windows import apply_window, parabolic_window
+from repetita.models.arm import Arm
+
+__all__ = [
+    "DEFAULT_PERTURBATION",
+    "LiftedCycle",
+    "MismatchEstimate",
+    "ModelRC",
+    "ModelRCSettings",
+    "RepetitiveResult",
+    "SeedRC",
+    "SeedRCGains",
+    "identify_mismatch",
+    "lifted_cycle",
+    "make_learner",
+    "run_repetitive",
+    "run_repetitive_demo",
+    "write_repetitive",
+]
+
+
+def _table2_p() -> np.ndarray:
+    # Seed 000, Table 2 with the structure of eq. 17; columns (q1, q2, q̇1, q̇2).
+    return np.array([[1.5, 0.0, 0.3, 0.0], [0.0, 0.6, 0.0, 0.4]])
+
+
+def _table2_d() -> np.ndarray:
+    # Seed 000, Table 2 with the structure of eq. 18: only D22 is non-zero.
+    return np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.4, 0.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class SeedRCGains:
+    """Gains of the repetitive controller of seed 000 (eqs. 17–20, Table 2).
+
+    Attributes
+    ----------
+    P : ndarray, shape (m, 2n)
+        Proportional learning gain on the errors ``(q, q̇)``, V/rad and Vs/rad.
+    D : ndarray, shape (m, 2n)
+        Gain on the change of the errors between two cycles (the "damping
+        between iterations").
+    t_final : float
+        ``t_RCfinal``: the learning rate α falls linearly from 1 at t = 0 to
+        0 at ``t_final`` s (§3.4: 300 s).
+    window : int
+        Length of the parabolic window φ = σ, samples (eq. 19: 50).
+    scale : float
+        Factor on P and D (1 for Table 2). Seed 000 warns that the law is
+        stable only for gains that are not too high; ``scale`` explores that.
+    """
+
+    P: np.ndarray = field(default_factory=_table2_p)
+    D: np.ndarray = field(default_factory=_table2_d)
+    t_final: float = 300.0
+    window: int = 50
+    scale: float = 1.0
+
+    def __post_init__(self):
+        P = np.atleast_2d(np.asarray(self.P, float))
+        D = np.atleast_2d(np.asarray(self.D, float))
+        if P.shape != D.shape:
+            raise ValueError(f"P {P.shape} and D {D.shape} must have the same shape")
+        if not (np.all(np.isfinite(P)) and np.all(np.isfinite(D))):
+            raise ValueError("P and D must be finite")
+        if self.t_final <= 0 or self.window < 3 or self.scale < 0:
+            raise ValueError("t_final must be positive, window at least 3, scale non-negative")
+        object.__setattr__(self, "P", P)
+        object.__setattr__(self, "D", D)
+
+
+class SeedRC:
+    """The repetitive controller of seed 000, eqs. 13–16 with 17–20.
+
+    ``u(k) = u(k − p) + α(k) (Δu_P(k) + Δu_D(k))`` with
+
+    * ``Δu_P(k) = Σ_i φ(i) P e(k − p + i)`` (eq. 14),
+    * ``Δu_D(k) = Σ_i σ(i) D (e(k − p + i) − e(k − 2p + i))`` (eq. 15),
+    * ``e = x* − x`` the error of the measured ``(q, q̇)`` (eq. 16),
+    * ``φ = σ`` the 50-sample parabolic window (eq. 19, normalised; see
+      :func:`~repetita.learning.windows.parabolic_window`),
+    * ``α(k) = max(0, 1 − t_k / t_RCfinal)``, ``t_k`` the time since learning
+      began (§3.4).
+
+    Eq. 15 is garbled in the extracted text (``e(k−p+i) − x̄(k−2p+i)``); since
+    ``x̄`` and ``e`` both denote the error (eq. 16), it is read as the change of
+    the error between the last two cycles. For the first cycle there is no
+    earlier one and the D term is zero. The state is ``(q, q̇)`` with
+    velocities: Table 2 gives P13 and P24 in Vs/rad.
+
+    Parameters
+    ----------
+    dt : float
+        Sample time, s.
+    gains : SeedRCGains
+    """
+
+    def __init__(self, dt: float, gains: SeedRCGains | None = None):
+        self.dt = float(dt)
+        self.gains = SeedRCGains() if gains is None else gains
+        self.window = parabolic_window(self.gains.window)
+        self._last_error: np.ndarray | None = None
+
+    def alpha(self, index: int, n_samples: int) -> np.ndarray:
+        """α at the samples of cycle ``index`` (0-based), shape (N,)."""
+        t = (index * n_samples + np.arange(n_samples)) * self.dt
+        return np.clip(1.0 - t / self.gains.t_final, 0.0, 1.0)
+
+    def update(self, trial: Trial) -> np.ndarray:
+        """The input of the next cycle, shape (N, m) (eq. 13)."""
+        e = np.asarray(trial.error, float)
+        g = self.gains
+        du = apply_window(e, self.window) @ (g.scale * g.P).T
+        if self._last_error is not None and np.any(g.D):
+            du += apply_window(e - self._last_error, self.window) @ (g.scale * g.D).T
+        self._last_error = e
+        a = self.alpha(trial.index + 1, len(e))
+        return trial.feedforward + a[:, None] * du
+
+
+@dataclass(frozen=True, eq=False)
+class LiftedCycle:
+    """The sampled linearisation of a cycle: one cycle as a linear map.
+
+    With the input held over each sample (zero-order hold), deviations from
+    the desired cycle obey ``δx_{k+1} = Φ_k δx_k + Γ_k δu_k``. Over one cycle
+    of ``N`` samples, the sampled joint positions are
+
+        δq = O δx_0 + G δw,      δx_N = Φ_N δx_0 + Γ_N δw,
+
+    where ``δu = basis @ δw`` (per joint) is an input change spanned by
+    periodic hat functions.
+
+    Attributes
+    ----------
+    dt : float
+        Sample time, s.
+    x_ref : ndarray, shape (N+1, nx)
+        Desired states at the sample instants (``x_ref[N] = x_ref[0]``).
+    Phi, Gamma : ndarray, shapes (N, nx, nx), (N, nx, m)
+        Step transition and zero-order-hold input matrices.
+    basis : ndarray, shape (N, K)
+        Hat functions of the input change, one column per knot.
+    O : ndarray, shape (N, n, nx)
+        Position response to the initial state deviation.
+    G : ndarray, shape (N, n, K·m)
+        Position response to the knot weights (columns ordered knot-major:
+        ``(knot 0, input 0), (knot 0, input 1), …``).
+    monodromy : ndarray, shape (nx, nx)
+        ``Φ_{N−1} ⋯ Φ_0``; equals the Floquet monodromy of the cycle.
+    Gamma_N : ndarray, shape (nx, K·m)
+        End-state response to the knot weights.
+    """
+
+    dt: float
+    x_ref: np.ndarray
+    Phi: np.ndarray
+    Gamma: np.ndarray
+    basis: np.ndarray
+    O: np.ndarray
+    G: np.ndarray
+    monodromy: np.ndarray
+    Gamma_N: np.ndarray
+
+
+def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
+    """Periodic piecewise-linear hat functions with knots every ``spacing`` samples, (N, K)."""
+    n_knots = int(np.ceil(n_samples / spacing))
+    k = np.arange(n_samples)
+    basis = np.zeros((n_samples, n_knots))
+    for j in range(n_knots):
+        # Distance to knot j on the circle of N samples.
+        dist = np.abs((k - j * spacing + n_samples / 2) % n_samples - n_samples / 2)
+        basis[:, j] = np.clip(1.0 - dist / spacing, 0.0, None)
+    return basis / basis.sum(axis=1, keepdims=True)
+
+
+def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle:
+    """Lift the linearisation of ``cycle`` on the nominal model to a cycle map.
+
+    The step matrices come from :func:`repetita.floquet.step_matrices` (exact
+    ``expm`` at rest, fourth-order Magnus while moving) applied to the
+    augmented system ``[[A(t), B], [0, 0]]``, whose transition matrix over one
+    sample holds both ``Φ_k`` and the zero-order-hold ``Γ_k = ∫ Φ(t_{k+1}, s) B ds``.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        Desired cycle with its nominal arm.
+    dt : float
+        Sample time, s; the period must be a whole number of samples.
+    knot_spacing : int
+        Samples between the knots of the input change (default 10: 20 ms at
+        500 Hz, well above the bandwidth the arm's damping lets through).
+    """
+    arm = cycle.arm
+    n_samples = round(cycle.period / dt)
+    nx, m, n = arm.nx, arm.m, arm.n
+    system = PeriodicSystem.from_cycle(cycle)
+    B = arm.B
+
+    def aug(t):
+        A = system.A(t)
+        out = np.zeros((len(A), nx + m, nx + m))
+        out[:, :nx, :nx] = A
+        out[:, :nx, nx:] = B
+        return out
+
+    aug_system = PeriodicSystem(cycle.period, aug, nx + m, tuple(cycle.rest))
+    t_grid = np.arange(n_samples + 1) * dt
+    # Steps inside a rest interval have a constant A: one exact expm each.
+    constant = np.array(
+        [
+            any(a - 1e-12 <= t0 and t1 <= b + 1e-12 for a, b in cycle.rest)
+            for t0, t1 in itertools.pairwise(t_grid)
+        ]
+    )
+    S = step_matrices(aug_system, t_grid, constant)
+    Phi, Gamma = S[:, :nx, :nx], S[:, :nx, nx:]
+    basis = _hat_basis(n_samples, knot_spacing)
+    n_knots = basis.shape[1]
+    n_w = n_knots * m
+    # Input change per sample for every basis column: (N, m, n_w).
+    U = np.zeros((n_samples, m, n_w))
+    for i in range(m):
+        U[:, i, i::m] = basis
+    X = np.zeros((nx, n_w))
+    F = np.eye(nx)
+    G = np.empty((n_samples, n, n_w))
+    O = np.empty((n_samples, n, nx))
+    for k in range(n_samples):
+        G[k], O[k] = X[:n], F[:n]
+        X = Phi[k] @ X + Gamma[k] @ U[k]
+        F = Phi[k] @ F
+    x_ref = cycle.state_at(t_grid)
+    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, F, X)
+
+
+@dataclass(frozen=True)
+class MismatchEstimate:
+    """Per-joint mismatch of the plant against the nominal model, from data.
+
+    Attributes
+    ----------
+    gain_scale : ndarray, shape (n,)
+        Factor on the motor gain ``kt g / R``.
+    extra_stiffness : ndarray, shape (n,)
+        Added joint stiffness, Nm/rad (the uncertainty of seed 000 §3.3).
+    extra_damping : ndarray, shape (n,)
+        Added viscous damping, Nms/rad.
+    coulomb : ndarray, shape (n,)
+        Coulomb friction, Nm.
+    residual : ndarray, shape (n,)
+        RMS of the regression residual per joint, V.
+    """
+
+    gain_scale: np.ndarray
+    extra_stiffness: np.ndarray
+    extra_damping: np.ndarray
+    coulomb: np.ndarray
+    residual: np.ndarray
+
+    def arm(self, nominal: Arm) -> Arm:
+        """The nominal arm with this mismatch (Coulomb friction has no place in it and is left out).
+
+        The estimates are clipped to a physical range: a gain factor in
+        [0.5, 2], a total stiffness and damping that stay non-negative.
+        """
+        links = []
+        for j, lk in enumerate(nominal.params.links):
+            mot = lk.motor
+            gain = float(np.clip(self.gain_scale[j], 0.5, 2.0))
+            damping = max(
+                mot.back_emf_damping + float(self.extra_damping[j]), 0.1 * mot.back_emf_damping
+            )
+            stiffness = max(lk.stiffness + float(self.extra_stiffness[j]), 0.0)
+            new_motor = dataclasses.replace(mot, kt=mot.kt * gain, damping=damping)
+            links.append(dataclasses.replace(lk, stiffness=stiffness, motor=new_motor))
+        return Arm(dataclasses.replace(nominal.params, links=tuple(links)))
+
+
+def identify_mismatch(
+    arm: Arm,
+    records,
+    dt: float,
+    delay: int = 0,
+    *,
+    window: int = 41,
+    friction_velocity: float = 0.01,
+) -> MismatchEstimate:
+    """Least-squares estimate of gain, stiffness, damping and friction errors.
+
+    On the plant, ``s_g G u = M q̈ + c + (K + δ) q + (D + ΔD) q̇ + F tanh(q̇/v)``;
+    the nominal inverse dynamics gives ``G u_ID = M q̈ + c + K q + D q̇`` from the
+    same measured motion. Per joint therefore
+
+        u_ID = s_g u − (δ/G) q − (ΔD/G) q̇ − (F/G) tanh(q̇/v) + b,
+
+    linear in the unknowns. ``q``, ``q̇``, ``q̈`` come from the encoder angles
+    (delay undone) by a periodic Savitzky–Golay filter (cubic, ``window``
+    samples); ``u`` is the mean of the two held inputs around each sample.
+    This uses the arm being fully actuated, as the cycle design does.
+
+    Parameters
+    ----------
+    arm : Arm
+        The nominal (voltage-driven) model.
+    records : sequence of (q_meas (N, n), u (N, m))
+        Recorded cycles: measured angles and the applied feedforward.
+    dt : float
+        Sample time, s.
+    delay : int
+        Measurement delay, samples.
+    window : int
+        Savitzky–Golay window, samples (odd).
+    friction_velocity : float
+        Velocity scale of the friction sign, rad/s.
+    """
+    from scipy.signal import savgol_filter
+
+    rows = {j: ([], []) for j in range(arm.n)}
+    for q_meas, u in records:
+        q = np.roll(np.asarray(q_meas, float), -delay, axis=0)
+        # The last `delay` rows wrap to the cycle's start: drop them below.
+        qs = savgol_filter(q, window, 3, axis=0, mode="wrap")
+        qd = savgol_filter(q, window, 3, deriv=1, delta=dt, axis=0, mode="wrap")
+        qdd = savgol_filter(q, window, 3, deriv=2, delta=dt, axis=0, mode="wrap")
+        u_id = arm.inverse_dynamics(qs, qd, qdd)
+        um = 0.5 * (u + np.roll(u, 1, axis=0))
+        keep = slice(window, len(q) - window - delay)
+        for j in range(arm.n):
+            X = np.column_stack(
+                [
+                    um[:, j],
+                    qs[:, j],
+                    qd[:, j],
+                    np.tanh(qd[:, j] / friction_velocity),
+                    np.ones(len(q)),
+                ]
+            )
+            rows[j][0].append(X[keep])
+            rows[j][1].append(u_id[keep, j])
+    g = np.diag(arm.G)
+    out = np.zeros((5, arm.n))
+    for j in range(arm.n):
+        X, y = np.vstack(rows[j][0]), np.concatenate(rows[j][1])
+        coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+        a, b, c, d, _ = coef
+        out[:, j] = [a, -b * g[j], -c * g[j], -d * g[j], np.sqrt(np.mean((X @ coef - y) ** 2))]
+    return MismatchEstimate(*out)
+
+
+@dataclass(frozen=True)
+class ModelRCSettings:
+    """Settings of :class:`ModelRC`.
+
+    Attributes
+    ----------
+    gain : float
+        Fraction β of the norm-optimal step taken per cycle (default 1).
+    regularisation : float
+        Weight of ``‖δw‖²`` relative to the mean diagonal of ``GᵀG`` (default
+        2e-3); it keeps the input change small in the directions the model
+        barely sees, where a model error would otherwise be amplified.
+    knot_spacing : int
+        Samples between the knots of the input change (default 10).
+    delay : int
+        Measurement delay to undo, samples (a known property of the sensor
+        chain; default 0).
+    fit_samples : int
+        Samples used to estimate the state at the start and end of the first
+        cycle from the measured positions (default 10).
+    fit_order : int
+        Order of the polynomial fitted to those samples (default 2).
+    identify_after : tuple of int
+        Cycle indices after which the mismatch is estimated from the cycles
+        recorded so far (:func:`identify_mismatch`) and the cycle is re-lifted
+        on the corrected model (default ``(0,)``: once, after the first
+        cycle; ``()`` keeps the nominal model throughout).
+    horizon : {"periodic", "next", "both"}
+        Which prediction the update minimises: the settled periodic error
+        (default), the next cycle's error, or both stacked.
+    """
+
+    gain: float = 1.0
+    regularisation: float = 2e-3
+    knot_spacing: int = 10
+    delay: int = 0
+    fit_samples: int = 10
+    fit_order: int = 2
+    identify_after: tuple[int, ...] = (0,)
+    horizon: str = "periodic"
+
+    def __post_init__(self):
+        if not 0 < self.gain <= 2:
+            raise ValueError("gain must lie in (0, 2]")
+        if self.regularisation < 0 or self.knot_spacing < 1 or self.delay < 0:
+            raise ValueError("regularisation, knot_spacing and delay must be non-negative")
+        if self.fit_samples < 2:
+            raise ValueError("fit_samples must be at least 2")
+        object.__setattr__(self, "identify_after", tuple(int(i) for i in self.identify_after))
+        if self.horizon not in ("next", "periodic", "both"):
+            raise ValueError("horizon must be 'next', 'periodic' or 'both'")
+
+
+class ModelRC:
+    """Norm-optimal repetitive control on the lifted cycle map, with identified mismatch.
+
+    After cycle ``c`` with sampled position deviations ``δq_c`` (encoders,
+    delay undone), the learned input is predicted to give
+
+    * next cycle (``horizon="next"``):
+      ``δq_{c+1} = δq_c + O Δx_{c+1} + G δw``;
+    * once the start state has settled with no further update
+      (``horizon="periodic"``, the default):
+      ``δq_∞ = δq_c + O S Δx_{c+1} + (G + O S Γ_N) δw``, ``S = (I − M)⁻¹``.
+
+    ``Δx_{c+1} = δx_{c+1} − δx_c`` is the change of the start state (the next
+    cycle starts where this one ended: no reset) and ``M`` the monodromy. The
+    update minimises ``‖δq‖² + λ ‖δw‖²`` and takes the fraction β of it:
+    ``u_{c+1} = u_c + β basis δw*``. The periodic horizon also accounts for the
+    way the inputs near the end of a cycle set the start of the next one. With
+    the one-cycle horizon a 1 mm error stayed at the start of the cycle (the
+    fast joint-1 momentum), because no input of the same cycle can remove it.
+
+    ``Δx_{c+1}`` is not measured directly. From the second cycle on, the
+    change of the position deviations between two cycles is
+    ``O Δx_c + G δw_{c−1}``, and the last update ``δw_{c−1}`` is known. So
+    ``Δx_c`` is a least-squares fit over all N samples, and
+    ``Δx_{c+1} = M Δx_c + Γ_N δw_{c−1}``. For the first cycle it comes from
+    polynomial fits to a few samples at both ends. Fitting boundary samples
+    every cycle was tried first: the quantised velocities it implies made the
+    update diverge on the default plant.
+
+    The lifted map is first that of the nominal model. After the cycles in
+    ``identify_after``, the gain, stiffness, damping and friction errors are
+    estimated by :func:`identify_mismatch` from the recorded cycles, and the
+    cycle is re-lifted on the corrected model. Without this step the extra
+    joint-2 stiffness of the default plant leaves the nominal map
+    qualitatively wrong at low frequencies (nominal joint 2 has no spring), and
+    the learning needs about twice as many cycles.
+
+    Only positions are used: the encoder velocity is a filtered difference of
+    the same positions, so it adds lag and no information.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle (nominal model).
+    dt : float
+        Sample time, s.
+    settings : ModelRCSettings
+    lifted : LiftedCycle, optional
+        Reuse a lifted map built before.
+    """
+
+    def __init__(
+        self, cycle: Cycle, dt: float, settings: ModelRCSettings | None = None, lifted=None
+    ):
+        self.settings = ModelRCSettings() if settings is None else settings
+        s = self.settings
+        self.cycle = cycle
+        self.dt = float(dt)
+        self.n = cycle.arm.n
+        self.estimate: MismatchEstimate | None = None
+        self._records: list[tuple[np.ndarray, np.ndarray]] = []
+        self._last = None
+        self._set_model(
+            cycle, lifted_cycle(cycle, dt, s.knot_spacing) if lifted is None else lifted
+        )
+
+    def _set_model(self, cycle: Cycle, lifted: LiftedCycle) -> None:
+        """Build the update gains from the lifted map of ``cycle`` (its arm is the model)."""
+        s = self.settings
+        self.model_cycle = cycle
+        self.lifted = L = lifted
+        n_samples = L.G.shape[0]
+        self.N = n_samples
+        valid = n_samples - s.delay
+        self._valid = valid
+        G = L.G[:valid].reshape(valid * self.n, -1)
+        O = L.O[:valid].reshape(valid * self.n, -1)
+        # Without further updates, the start states approach a periodic
+        # motion: summing Δx over all later cycles gives (I − M)⁻¹.
+        S = np.linalg.inv(np.eye(len(L.monodromy)) - L.monodromy)
+        G_per = G + O @ S @ L.Gamma_N
+        O_per = O @ S
+        if s.horizon == "next":
+            Gs, Os = G, O
+        elif s.horizon == "periodic":
+            Gs, Os = G_per, O_per
+        else:
+            Gs, Os = np.vstack([G, G_per]), np.vstack([O, O_per])
+        self._stack = 2 if s.horizon == "both" else 1
+        H = Gs.T @ Gs
+        lam = s.regularisation * float(np.mean(np.diag(H)))
+        factor = cho_factor(H + lam * np.eye(H.shape[0]))
+        self._K = cho_solve(factor, Gs.T)  # (n_w, rows)
+        self._KO = self._K @ Os
+        self._G = G
+        self._O_pinv = np.linalg.pinv(O)
+        self._q_ref = L.x_ref[:n_samples, : self.n]
+        arm = cycle.arm
+        q, qd = cs.SX.sym("q", self.n), cs.SX.sym("qd", self.n)
+        p = arm.cs_momentum(q, qd)
+        jac = cs.Function("dp", [q, qd], [cs.jacobian(p, q), cs.jacobian(p, qd)])
+        qs, qds, _ = cycle.joint_at(np.array([0.0]))
+        self._dp = [a.full() for a in jac(qs[0], qds[0])]
+
+    def _identify(self) -> None:
+        """Estimate the mismatch from the cycles so far and re-lift on the corrected model."""
+        s = self.settings
+        est = identify_mismatch(self.cycle.arm, self._records, self.dt, s.delay)
+        self.estimate = est
+        arm = est.arm(self.cycle.arm)
+        c = self.cycle
+        corrected = Cycle(arm, c.period, c.t, c.q, c.qd, c.qdd, c.u, c.rest, c.kind, c.input_hold)
+        self._set_model(corrected, lifted_cycle(corrected, self.dt, s.knot_spacing))
+
+    def _state_deviation(self, dq: np.ndarray, k: float, rows: slice) -> np.ndarray:
+        """``δx = (δq, δp)`` at sample ``k`` from a line fit to ``dq[rows]``."""
+        idx = np.arange(len(dq))[rows]
+        tk = (idx - k) * self.lifted.dt
+        A = np.vander(tk, self.settings.fit_order + 1, increasing=True)
+        coef, *_ = np.linalg.lstsq(A, dq[rows], rcond=None)
+        d_q, d_qd = coef[0], coef[1]
+        d_p = self._dp[0] @ d_q + self._dp[1] @ d_qd
+        return np.concatenate([d_q, d_p])
+
+    def update(self, trial: Trial) -> np.ndarray:
+        """The input of the next cycle, shape (N, m)."""
+        s = self.settings
+        q_meas = np.asarray(trial.y, float)[:, : self.n]
+        if s.identify_after:
+            self._records.append((q_meas, np.asarray(trial.feedforward, float)))
+            if trial.index in s.identify_after:
+                self._identify()
+                self._records = self._records[-3:]
+        n, valid = self.n, self._valid
+        dq = (q_meas[s.delay :] - self._q_ref[:valid]).reshape(-1)
+        if self._last is None:
+            # First cycle: no earlier one to compare with; fit the boundaries.
+            dq2 = dq.reshape(valid, n)
+            fit = min(s.fit_samples, valid)
+            x_start = self._state_deviation(dq2, 0.0, slice(0, fit))
+            x_end = self._state_deviation(dq2, float(self.N), slice(valid - fit, valid))
+            step_next = x_end - x_start
+        else:
+            last_dq, last_dw = self._last
+            # The change of the start state since the last cycle, from the
+            # whole cycle: Δy = O Δx0 + G δw with δw the last update (known).
+            step_now = self._O_pinv @ (dq - last_dq - self._G @ last_dw)
+            step_next = self.lifted.monodromy @ step_now + self.lifted.Gamma_N @ last_dw
+        dq_rows = np.tile(dq, self._stack)
+        dw = -s.gain * (self._K @ dq_rows + self._KO @ step_next)
+        self._last = (dq, dw)
+        m = trial.feedforward.shape[1]
+        return trial.feedforward + self.lifted.basis @ dw.reshape(-1, m)
+
+
+# -- the whole experiment: learn, then run open-loop ------------------------------------------
+#: Default perturbation of the open-loop check (seed 000 Fig. 4): the arm starts
+#: at rest 0.1 rad off on both joints (about 6 cm at the gripper).
+DEFAULT_PERTURBATION = (0.1, -0.1, 0.0, 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class RepetitiveResult:
+    """Learning by repetitive control, then the open-loop check (seed 000 §4.2).
+
+    Attributes
+    ----------
+    law : str
+        ``"seed"`` or ``"model"``.
+    history : LearningHistory
+        Every learning cycle.
+    feedforward : ndarray, shape (N, m)
+        The learned input (the last good one if learning was stopped).
+    t : ndarray, shape (N,)
+        Sample times of one cycle, s.
+    reference : ndarray, shape (N, 2n)
+        Desired ``(q, q̇)``.
+    reference_end_effector : ndarray, shape (N, 2)
+        Desired gripper path, m.
+    pick_error, place_error : ndarray, shape (n_learn,)
+        Gripper distance from the desired pick and place per learning cycle, m.
+    open_loop : tuple of Trial
+        The learned input run with learning off, from the perturbed start.
+    open_loop_pick_error, open_loop_place_error : ndarray, shape (n_open,)
+        The same errors per open-loop cycle, m.
+    cycles_to_recover : int or None
+        Open-loop cycles completed before the gripper is back within
+        ``recover_tol`` of the unperturbed learned motion at both pick and
+        place and stays there; None if it never is.
+    recover_tol : float
+        m.
+    deviation : ndarray, shape (n_open, 2)
+        Pick and place distance from the unperturbed learned motion, m.
+    steady_error : ndarray, shape (2,)
+        Pick and place error of the learned input run open-loop without
+        perturbation, once settled, m: the accuracy the learning delivered.
+    perturbation : ndarray, shape (4,)
+        Start offset ``(Δq1, Δq2, Δq̇1, Δq̇2)``.
+    success : bool
+    message : str
+    """
+
+    law: str
+    history: LearningHistory
+    feedforward: np.ndarray
+    t: np.ndarray
+    reference: np.ndarray
+    reference_end_effector: np.ndarray
+    pick_error: np.ndarray
+    place_error: np.ndarray
+    open_loop: tuple
+    open_loop_pick_error: np.ndarray
+    open_loop_place_error: np.ndarray
+    cycles_to_recover: int | None
+    recover_tol: float
+    deviation: np.ndarray
+    steady_error: np.ndarray
+    perturbation: np.ndarray
+    success: bool
+    message: str
+
+    def to_dict(self) -> dict:
+        """The JSON summary (the ``repetita learn rc --json`` keys)."""
+        return {
+            "law": self.law,
+            "success": self.success,
+            "message": self.message,
+            "pick_error_m": self.pick_error,
+            "place_error_m": self.place_error,
+            "open_loop": {
+                "pick_error_m": self.open_loop_pick_error,
+                "place_error_m": self.open_loop_place_error,
+                "cycles_to_recover": self.cycles_to_recover,
+                "recover_tol_m": self.recover_tol,
+                "steady_pick_error_m": self.steady_error[0],
+                "steady_place_error_m": self.steady_error[1],
+                "perturbation": self.perturbation,
+            },
+        }
+
+    def plot(self, ax=None):
+        """Pick and place error against cycle (Fig. 5 style)."""
+        from repetita.plots.repetitive import error_plot
+
+        return error_plot(self, ax=ax)
+
+
+def make_learner(law: str, plant, cycle: Cycle, *, gains: SeedRCGains | None = None, settings=None):
+    """The learner for ``law`` (``"seed"`` or ``"model"``) on ``plant``."""
+    if law == "seed":
+        return SeedRC(plant.dt, gains)
+    if law == "model":
+        if settings is None:
+            settings = ModelRCSettings(delay=plant.params.sensor.delay)
+        return ModelRC(cycle, plant.dt, settings)
+    raise ValueError(f"unknown law {law!r} (known: seed, model)")
+
+
+def _recovery(deviation: np.ndarray, tol: float) -> int | None:
+    ok = np.all(deviation <= tol, axis=1)
+    for k in range(len(ok)):
+        if np.all(ok[k:]):
+            return k
+    return None
+
+
+def run_repetitive(
+    cycle: Cycle,
+    *,
+    law: str = "model",
+    plant_params=None,
+    cycles: int = 40,
+    open_loop_cycles: int = 6,
+    perturbation=DEFAULT_PERTURBATION,
+    recover_tol: float = 1e-3,
+    gains: SeedRCGains | None = None,
+    settings: ModelRCSettings | None = None,
+    progress: bool = False,
+) -> RepetitiveResult:
+    """Learn the open-loop input of ``cycle`` on the simulated SCARA, then run it open-loop.
+
+    1. Learning: ``cycles`` cycles of repetitive control with ``law`` through
+       :func:`~repetita.learning.api.run_learning` (stops on divergence and
+       keeps the best input).
+    2. Open loop, the feedback off: the learned input alone for
+       ``open_loop_cycles`` cycles, once continuing on the learned motion and
+       once from the start state offset by ``perturbation`` (seed 000 Fig. 4).
+
+    Parameters
+    ----------
+    cycle : Cycle
+        Desired cycle on the nominal model.
+    law : {"seed", "model"}
+    plant_params : ScaraPlantParams, optional
+        Default: the documented default mismatch and sensors.
+    cycles, open_loop_cycles : int
+    perturbation : sequence of 4 floats
+        ``(Δq1, Δq2, Δq̇1, Δq̇2)`` in rad and rad/s.
+    recover_tol : float
+        Distance from the unperturbed motion counted as recovered, m.
+    gains, settings
+        Learner settings (see :class:`SeedRCGains`, :class:`ModelRCSettings`).
+    progress : bool
+        Show a progress bar on stderr.
+    """
+    from repetita.learning.api import run_learning
+    from repetita.learning.scara_plant import ScaraPlant
+
+    if open_loop_cycles < 1:
+        raise ValueError("open_loop_cycles must be at least 1")
+    plant = ScaraPlant(cycle, plant_params)
+    learner = make_learner(law, plant, cycle, gains=gains, settings=settings)
+    history = run_learning(plant, learner, cycles, progress=progress, description=f"rc {law}")
+    errors = np.array([tr.extras["pick_place_error"] for tr in history.trials])
+    ff = history.feedforward
+    # Open loop, unperturbed: continue from where learning left the arm; the
+    # first cycles settle any transient left by the last update.
+    settle = [plant.run(ff, i) for i in range(open_loop_cycles + 2)]
+    steady = settle[-1]
+    pert = np.asarray(perturbation, float)
+    plant.reset(plant.reference[0] + pert)
+    runs = tuple(plant.run(ff, i) for i in range(open_loop_cycles))
+    ref_ee = plant.reference_end_effector
+    idx = [plant.pick_index, plant.place_index]
+    deviation = np.array(
+        [
+            np.linalg.norm(
+                tr.extras["end_effector"][idx] - steady.extras["end_effector"][idx], axis=1
+            )
+            for tr in runs
+        ]
+    )
+    ol = np.array([tr.extras["pick_place_error"] for tr in runs])
+    recovered = _recovery(deviation, recover_tol)
+    message = history.message
+    if recovered is None:
+        message += f"; open loop not back within {recover_tol:g} m in {open_loop_cycles} cycles"
+    else:
+        message += f"; open loop back within {recover_tol:g} m after {recovered} cycles"
+    return RepetitiveResult(
+        law=law,
+        history=history,
+        feedforward=ff,
+        t=plant.t,
+        reference=plant.reference,
+        reference_end_effector=ref_ee,
+        pick_error=errors[:, 0],
+        place_error=errors[:, 1],
+        open_loop=runs,
+        open_loop_pick_error=ol[:, 0],
+        open_loop_place_error=ol[:, 1],
+        cycles_to_recover=recovered,
+        recover_tol=float(recover_tol),
+        deviation=deviation,
+        steady_error=np.asarray(steady.extras["pick_place_error"]),
+        perturbation=pert,
+        success=history.success,
+        message=message,
+    )
+
+
+def write_repetitive(
+    result: RepetitiveResult, outdir, cycle: Cycle, plant_params=None, *, plots=True
+):
+    """Write the learned input, the history and the figures to ``outdir``, atomically.
+
+    Files: ``learned_input.csv`` (a cycle CSV with the learned input, zero-order
+    hold at the sample rate), ``history.json`` and ``history.csv`` (pick and
+    place error per cycle, learning and open loop), ``settings.json`` (the
+    resolved plant settings), and with ``plots`` ``tracking.png`` (Fig. 3),
+    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png``.
+
+    Returns
+    -------
+    list of Path
+    """
+    import dataclasses
+    import io as _io
+    from pathlib import Path
+
+    from repetita.formats import write_cycle_csv
+    from repetita.io import atomic_write_text, save_figure, write_json
+    from repetita.learning.scara_plant import ScaraPlantParams
+
+    out = Path(outdir)
+    params = ScaraPlantParams() if plant_params is None else plant_params
+    q, qd, qdd = cycle.joint_at(result.t)
+    learned = Cycle(
+        cycle.arm,
+        cycle.period,
+        result.t,
+        q,
+        qd,
+        qdd,
+        result.feedforward,
+        cycle.rest,
+        "input",
+        "zoh",
+    )
+    files = [write_cycle_csv(out / "learned_input.csv", learned, input_only=True)]
+    summary = result.to_dict()
+    summary["rms_error"] = result.history.rms_error
+    files.append(write_json(out / "history.json", summary))
+    buf = _io.StringIO()
+    buf.write("cycle,phase,pick_error_m,place_error_m\n")
+    n = len(result.pick_error)
+    for k in range(n):
+        buf.write(f"{k + 1},learning,{result.pick_error[k]!r},{result.place_error[k]!r}\n")
+    for k in range(len(result.open_loop_pick_error)):
+        buf.write(
+            f"{n + k + 1},open_loop,{result.open_loop_pick_error[k]!r},"
+            f"{result.open_loop_place_error[k]!r}\n"
+        )
+    files.append(atomic_write_text(out / "history.csv", buf.getvalue()))
+    files.append(
+        write_json(out / "settings.json", {"law": result.law, "plant": dataclasses.asdict(params)})
+    )
+    if plots:
+        from repetita.plots.repetitive import error_plot, input_plot, tracking_plot, workspace_plot
+
+        files.append(save_figure(tracking_plot(result), out / "tracking.png"))
+        files.append(save_figure(workspace_plot(result), out / "workspace.png"))
+        files.append(save_figure(error_plot(result), out / "errors.png"))
+        files.append(save_figure(input_plot(result), out / "input.png"))
+    return files
+
+
+def run_repetitive_demo(cycle: Cycle, outdir, progress: bool = False, *, cycles: int = 40):
+    """The learning part of ``repetita demo``: both laws on the default plant.
+
+    Runs :func:`run_repetitive` with the seed law and with the model law (same
+    plant, same sensor noise) for ``cycles`` cycles each, writes each one's
+    files with :func:`write_repetitive` to ``outdir/rc-seed`` and
+    ``outdir/rc-model``, and returns ``{"seed": result, "model": result}``.
+    """
+    from pathlib import Path
+
+    out = Path(outdir)
+    results = {}
+    for law in ("seed", "model"):
+        res = run_repetitive(cycle, law=law, cycles=cycles, progress=progress)
+        write_repetitive(res, out / f"rc-{law}", cycle)
+        results[law] = res
+    return results

@@ -1,0 +1,488 @@
+"""A realistic simulated SCARA: the stand-in for the hardware of seed 000.
+
+The plant is *not* the nominal model. It has deliberate, configurable
+mismatch and the sensors of a 500 Hz real-time target (see
+:mod:`repetita.learning.sensors`), and it implements the
+:class:`~repetita.learning.api.Plant` protocol with ``resets = False``: each
+:meth:`ScaraPlant.run` is one cycle that starts where the last one ended
+(repetitive control, seed 000 §2.4).
+
+Dynamics (absolute angles, momentum form, as :class:`~repetita.models.Arm`):
+
+    ṗ = −∂H/∂q − diag(s_μ μ) q̇_motor + diag(s_g G) sat(u) − F_c tanh(q̇_motor / v_c)
+        − k_b (q_b − q_2) − c_b (q̇_b − q̇_2)      (flexible link only)
+
+with ``H`` the kinetic energy plus the springs ``½ (k_1 + δ_1) q_1² + ½ δ_2 q_2²``.
+The extra stiffness ``δ_j`` is the uncertainty "stiffness on joint j" of
+seed 000 §3.3 (bounds ±0.3 and ±1.0 Nm/rad) and of DESIGN.md. With the
+flexible option link 2 is two rigid bodies joined by a torsional spring at
+``split`` of its length: the motor and encoder see the proximal part ``q_2``,
+the gripper moves with the distal part ``q_b``.
+
+The inputs are held constant over each 2 ms sample (zero-order hold) and the
+plant is advanced by classical RK4 sub-steps, compiled once with CasADi and
+unrolled over one cycle with ``mapaccum``: one call per cycle.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import shutil
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as cs
+import numpy as np
+
+from repetita.cycles import Cycle
+from repetita.learning.api import Trial
+from repetita.learning.sensors import SensorModel, SensorParams
+from repetita.models.arm import Arm, ArmParams, Link
+
+__all__ = [
+    "FlexibleLink",
+    "ScaraPlant",
+    "ScaraPlantParams",
+    "compile_function",
+    "pick_place_indices",
+    "plant_params_from_mapping",
+]
+
+#: No-load current of the Maxon RE30 60 W 24 V motor (catalogue no. 310007), A.
+#: Times the torque constant it is the motor's own friction torque, 2.2 mNm.
+RE30_NO_LOAD_CURRENT = 0.0856
+
+
+@dataclass(frozen=True)
+class FlexibleLink:
+    """Link 2 as two rigid bodies joined by a torsional spring (the bending of seed 000 §5.2).
+
+    Attributes
+    ----------
+    split : float
+        Where the hinge sits, as a fraction of link 2's length (default 0.5).
+    frequency : float
+        Natural frequency of the distal part on the hinge spring with the
+        proximal part held, Hz. Default 15 Hz: the 18 × 1.5 mm stainless tube
+        of seed 000 §3.1 (EI ≈ 515 N m²) as a 0.45 m cantilever with about
+        1 kg at its tip has its first bending mode near 21 Hz; the timing belt
+        and the parallelogram add compliance, so somewhat lower.
+    damping_ratio : float
+        Structural damping ratio of that mode (default 0.02, typical of a
+        bolted steel structure).
+    """
+
+    split: float = 0.5
+    frequency: float = 15.0
+    damping_ratio: float = 0.02
+
+    def __post_init__(self):
+        if not 0.05 <= self.split <= 0.95:
+            raise ValueError("flexible link split must lie in [0.05, 0.95]")
+        if self.frequency <= 0 or self.damping_ratio < 0:
+            raise ValueError("flexible link frequency must be positive and damping non-negative")
+
+
+@dataclass(frozen=True)
+class ScaraPlantParams:
+    """Mismatch, actuator and sensor settings of the simulated SCARA.
+
+    Every default is a plausible error of the seed-000 arm, not a fitted
+    value; the source of each is given.
+
+    Attributes
+    ----------
+    extra_stiffness : tuple of float
+        Added stiffness on joints 1 and 2, Nm/rad. Default (0.15, 0.5): half
+        of the uncertainty bounds ±0.3 and ±1.0 Nm/rad of seed 000 §3.3, with
+        the positive sign that the bending of joint 2 (§5.2) suggests.
+    damping_scale : tuple of float
+        Factor on the damping of each joint (Table 1: 7.48, 0.56 Nms/rad).
+        Default (0.95, 1.15): the back-EMF damping falls with the winding
+        resistance rising as the motor warms; joint 2's belt and parallelogram
+        add viscous loss that Table 1 leaves out.
+    gain_scale : tuple of float
+        Factor on the motor gain ``kt g / R`` (Nm/V). Default (0.93, 0.93): a
+        20 K warmer copper winding (+0.39 %/K) has an 8 % higher resistance.
+    coulomb : tuple of float
+        Coulomb friction on each joint, Nm. Default (0.18, 0.05): the RE30's
+        no-load friction ``I_0 kt`` = 2.2 mNm at the motor times the gear
+        ratios 82.5 and 22.5; seed 000 §3.1 neglects it as small.
+    coulomb_velocity : float
+        Velocity scale of the ``tanh`` that smooths the friction sign, rad/s
+        (default 0.01).
+    flexible : FlexibleLink or None
+        The optional bending degree of freedom of link 2 (default off).
+    voltage_limit : float
+        Saturation of the amplifier output, V (default 24: the motor's
+        nominal voltage).
+    dt : float
+        Sample time, s (default 0.002: the 500 Hz real-time target of seed
+        000 §2.4).
+    substeps : int
+        RK4 sub-steps per sample (default 2).
+    sensor : SensorParams
+        Encoder, velocity filter and delay.
+    """
+
+    extra_stiffness: tuple[float, float] = (0.15, 0.5)
+    damping_scale: tuple[float, float] = (0.95, 1.15)
+    gain_scale: tuple[float, float] = (0.93, 0.93)
+    coulomb: tuple[float, float] = (0.18, 0.05)
+    coulomb_velocity: float = 0.01
+    flexible: FlexibleLink | None = None
+    voltage_limit: float = 24.0
+    dt: float = 0.002
+    substeps: int = 2
+    sensor: SensorParams = field(default_factory=SensorParams)
+
+    def __post_init__(self):
+        for name in ("extra_stiffness", "damping_scale", "gain_scale", "coulomb"):
+            value = tuple(float(v) for v in getattr(self, name))
+            if len(value) != 2 or not np.all(np.isfinite(value)):
+                raise ValueError(f"{name} needs two finite values, one per joint")
+            object.__setattr__(self, name, value)
+        if min(self.damping_scale) <= 0 or min(self.gain_scale) <= 0:
+            raise ValueError("damping_scale and gain_scale must be positive")
+        if min(self.coulomb) < 0 or self.coulomb_velocity <= 0:
+            raise ValueError("coulomb must be non-negative and coulomb_velocity positive")
+        if self.voltage_limit <= 0 or self.dt <= 0 or self.substeps < 1:
+            raise ValueError("voltage_limit and dt must be positive, substeps at least 1")
+
+    @classmethod
+    def nominal(cls, **changes) -> ScaraPlantParams:
+        """No mismatch, ideal sensors: the nominal model sampled at 500 Hz."""
+        base = cls(
+            extra_stiffness=(0.0, 0.0),
+            damping_scale=(1.0, 1.0),
+            gain_scale=(1.0, 1.0),
+            coulomb=(0.0, 0.0),
+            sensor=SensorParams(counts_per_rev=0.0, delay=0),
+        )
+        return dataclasses.replace(base, **changes)
+
+
+def _split_link(link: Link, split: float) -> tuple[Link, Link]:
+    """Two rigid parts with the mass, first and second moment of ``link``.
+
+    Each part's centre of mass sits at its middle; the masses follow from the
+    total mass and first moment, and the remaining inertia is shared in
+    proportion to mass.
+    """
+    a = split * link.length
+    b = link.length - a
+    ca, cb = 0.5 * a, a + 0.5 * b
+    mb = link.mass * (link.com - ca) / (cb - ca)
+    ma = link.mass - mb
+    if ma <= 0 or mb <= 0:
+        raise ValueError("flexible link: the split leaves a part with no mass")
+    j_total = link.inertia + link.mass * link.com**2
+    j_rest = j_total - ma * ca**2 - mb * cb**2
+    if j_rest < 0:
+        raise ValueError("flexible link: the split cannot keep the link's inertia")
+    ja, jb = j_rest * ma / link.mass, j_rest * mb / link.mass
+    proximal = Link(mass=ma, length=a, com=ca, inertia=ja)
+    distal = Link(mass=mb, length=b, com=0.5 * b, inertia=jb)
+    return proximal, distal
+
+
+@dataclass(frozen=True, eq=False)
+class _PlantModel:
+    arm: Arm  # torque-input arm in absolute angles (2 or 3 coordinates)
+    xdot: cs.Function  # (x, u_voltage) -> ẋ
+    gear: np.ndarray  # motor gear ratios of the measured coordinates
+
+
+def _build_model(nominal: ArmParams, p: ScaraPlantParams) -> _PlantModel:
+    if nominal.n != 2 or nominal.input_kind != "voltage" or nominal.angles != "absolute":
+        raise ValueError("the SCARA plant needs a 2-joint voltage-driven arm in absolute angles")
+    links = []
+    gains = []
+    for j, lk in enumerate(nominal.links):
+        mot = lk.motor
+        damping = (lk.damping + mot.back_emf_damping) * p.damping_scale[j]
+        gains.append(mot.voltage_gain * p.gain_scale[j])
+        links.append(
+            dataclasses.replace(
+                lk, stiffness=lk.stiffness + p.extra_stiffness[j], damping=damping, motor=None
+            )
+        )
+    if p.flexible is not None:
+        prox, dist = _split_link(links[1], p.flexible.split)
+        prox = dataclasses.replace(prox, stiffness=links[1].stiffness, damping=links[1].damping)
+        links = [links[0], prox, dist]
+    params = dataclasses.replace(nominal, links=tuple(links), name=f"{nominal.name}-plant")
+    arm = Arm(params)
+    n = arm.n
+    x = cs.SX.sym("x", 2 * n)
+    u = cs.SX.sym("u", 2)
+    q, pm = x[:n], x[n:]
+    qd = arm.cs_velocity(q, pm)
+    us = cs.fmin(cs.fmax(u, -p.voltage_limit), p.voltage_limit)
+    tau = [gains[0] * us[0], gains[1] * us[1]] + [0] * (n - 2)
+    for j in range(2):
+        tau[j] = tau[j] - p.coulomb[j] * cs.tanh(qd[j] / p.coulomb_velocity)
+    if p.flexible is not None:
+        dist = links[2]
+        j_hinge = dist.inertia + dist.mass * dist.com**2
+        k_b = (2 * np.pi * p.flexible.frequency) ** 2 * j_hinge
+        c_b = 2 * p.flexible.damping_ratio * np.sqrt(k_b * j_hinge)
+        bend = k_b * (q[2] - q[1]) + c_b * (qd[2] - qd[1])
+        tau[1] = tau[1] + bend
+        tau[2] = tau[2] - bend
+    xdot = arm.cs_dynamics(x, cs.vertcat(*tau))
+    fn = cs.Function("plant_xdot", [x, u], [xdot], ["x", "u"], ["xdot"])
+    gear = np.array([lk.motor.gear for lk in nominal.links])
+    return _PlantModel(arm, fn, gear)
+
+
+def _rk4_step(xdot: cs.Function, nx: int, dt: float, substeps: int) -> cs.Function:
+    """One zero-order-hold sample of ``dt`` s by ``substeps`` RK4 steps."""
+    x = cs.SX.sym("x", nx)
+    u = cs.SX.sym("u", 2)
+    h = dt / substeps
+    y = x
+    for _ in range(substeps):
+        k1 = xdot(y, u)
+        k2 = xdot(y + 0.5 * h * k1, u)
+        k3 = xdot(y + 0.5 * h * k2, u)
+        k4 = xdot(y + h * k3, u)
+        y = y + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
+    return cs.Function("plant_step", [x, u], [y])
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get("REPETITA_CACHE_DIR", Path.home() / ".cache" / "repetita"))
+
+
+def compile_function(fn: cs.Function) -> tuple[cs.Function, bool]:
+    """``fn`` compiled to machine code with the C compiler, or ``fn`` itself.
+
+    The generated C code is hashed and the shared library kept in
+    ``$REPETITA_CACHE_DIR`` (default ``~/.cache/repetita``), so a plant with
+    the same parameters compiles once. Without a working C compiler (``$CC``
+    or ``cc``) the function runs in CasADi's virtual machine, about five
+    times slower; results are the same.
+
+    Returns
+    -------
+    (Function, bool)
+        The function to call and whether it is compiled.
+    """
+    compiler = shutil.which(os.environ.get("CC", "cc"))
+    if compiler is None or os.environ.get("REPETITA_NO_COMPILE"):
+        return fn, False
+    try:
+        cache = _cache_dir()
+        cache.mkdir(parents=True, exist_ok=True)
+        name = fn.name()
+        gen = cs.CodeGenerator(f"{name}.c", {"with_header": False})
+        gen.add(fn)
+        code = gen.dump()
+        digest = hashlib.sha256(code.encode()).hexdigest()[:16]
+        lib = cache / f"{name}_{digest}.so"
+        if not lib.exists():
+            # Process-private source and output, then an atomic rename: parallel
+            # test workers may compile the same function at once.
+            src = cache / f"{name}_{digest}.{os.getpid()}.c"
+            src.write_text(code)
+            tmp = lib.with_suffix(f".{os.getpid()}.tmp")
+            try:
+                subprocess.run(
+                    [compiler, "-O2", "-shared", "-fPIC", str(src), "-o", str(tmp), "-lm"],
+                    check=True,
+                    capture_output=True,
+                    timeout=120,
+                )
+                os.replace(tmp, lib)
+            finally:
+                src.unlink(missing_ok=True)
+                tmp.unlink(missing_ok=True)
+        return cs.external(name, str(lib)), True
+    except (OSError, subprocess.SubprocessError, RuntimeError):
+        return fn, False
+
+
+def pick_place_indices(cycle: Cycle, t: np.ndarray) -> tuple[int, int]:
+    """Sample indices of the pick and the place on the grid ``t``.
+
+    The pick and place happen while the arm stands still: the middles of the
+    cycle's first and second rest interval (seed 000 §3.2: a dwell of 0.2 s at
+    each). A cycle without two rest intervals falls back to the samples at 0
+    and half the period.
+    """
+    t = np.asarray(t, float)
+    if len(cycle.rest) >= 2:
+        times = [0.5 * (a + b) for a, b in cycle.rest[:2]]
+    else:
+        times = [0.0, 0.5 * cycle.period]
+    idx = [int(np.argmin(np.abs(t - tk))) for tk in times]
+    return idx[0], idx[1]
+
+
+class ScaraPlant:
+    """The simulated SCARA as a repetitive-control :class:`~repetita.learning.api.Plant`.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle, for the nominal model (``cycle.arm``).
+    params : ScaraPlantParams
+        Mismatch and sensors.
+    x0 : ndarray, shape (4,), optional
+        Initial ``(q1, q2, q̇1, q̇2)`` of the motor-side joints (rad, rad/s);
+        default: the cycle's state at t = 0 (the arm placed at the start).
+
+    Attributes
+    ----------
+    resets : bool
+        False: no reset between cycles.
+    reference : ndarray, shape (N, 4)
+        Desired ``(q, q̇)`` at the samples.
+    pick_index, place_index : int
+        Samples of the pick and the place (:func:`pick_place_indices`).
+    """
+
+    resets = False
+
+    def __init__(self, cycle: Cycle, params: ScaraPlantParams | None = None, x0=None):
+        self.cycle = cycle
+        self.params = ScaraPlantParams() if params is None else params
+        p = self.params
+        n_samples = round(cycle.period / p.dt)
+        if abs(n_samples * p.dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
+            raise ValueError(
+                f"the period {cycle.period:g} s is not a whole number of {p.dt:g} s samples"
+            )
+        self.dt = p.dt
+        self.N = n_samples
+        self._t = np.arange(n_samples) * p.dt
+        q, qd, _ = cycle.joint_at(self._t)
+        self.reference = np.hstack([q, qd])
+        self.reference_end_effector = cycle.arm.end_effector(q)
+        self.pick_index, self.place_index = pick_place_indices(cycle, self._t)
+        self.model = _build_model(cycle.arm.params, p)
+        self.nx = self.model.arm.nx
+        step = _rk4_step(self.model.xdot, self.nx, p.dt, p.substeps)
+        x0_sym = cs.MX.sym("x0", self.nx)
+        u_sym = cs.MX.sym("u", 2, n_samples)
+        roll = step.mapaccum("plant_cycle_map", n_samples)
+        X_sym = roll(x0_sym, u_sym)
+        # The gripper positions at the sample instants 0..N−1, in the same call.
+        n_q = self.model.arm.n
+        states = cs.horzcat(x0_sym, X_sym[:, :-1])
+        ee = self.model.arm.cs_end_effector.map(n_samples)(states[:n_q, :])
+        self._roll_vm = cs.Function("plant_cycle", [x0_sym, u_sym], [X_sym, ee])
+        self._roll, self.compiled = compile_function(self._roll_vm)
+        self.sensor = SensorModel(p.sensor, self.model.gear, p.dt)
+        self.reset(x0)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times of one cycle, s, shape (N,)."""
+        return self._t
+
+    @property
+    def state(self) -> np.ndarray:
+        """The plant's current state (its own coordinates), shape (nx,)."""
+        return self._x.copy()
+
+    def joint_state(self, q, qd) -> np.ndarray:
+        """Plant state from motor-side ``q``, ``q̇`` (2,), a flexible link undeflected."""
+        q, qd = np.asarray(q, float), np.asarray(qd, float)
+        if self.model.arm.n == 3:
+            q, qd = np.append(q, q[1]), np.append(qd, qd[1])
+        return self.model.arm.state(q, qd)
+
+    def reset(self, x0=None) -> None:
+        """Place the arm at ``x0 = (q1, q2, q̇1, q̇2)`` (default: the cycle's start)."""
+        x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
+        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+            raise ValueError("x0 must be four finite numbers (q1, q2, qd1, qd2)")
+        self._x = self.joint_state(x0[:2], x0[2:])
+        self.sensor.reset(x0[:2], x0[2:])
+        self._time = 0.0
+
+    def initial_feedforward(self) -> np.ndarray:
+        """The nominal model's input, held over each sample: its value mid-sample, (N, 2).
+
+        Taking the inverse-dynamics input at the middle of each hold interval
+        makes the zero-order hold second-order accurate in ``dt``.
+        """
+        q, qd, qdd = self.cycle.joint_at(self._t + 0.5 * self.dt)
+        return self.cycle.arm.inverse_dynamics(q, qd, qdd)
+
+    def simulate(self, feedforward: np.ndarray) -> np.ndarray:
+        """States at the N+1 instants of one cycle from the current state, which is kept."""
+        u = np.asarray(feedforward, float)
+        if u.shape != (self.N, 2):
+            raise ValueError(f"feedforward must have shape ({self.N}, 2), got {u.shape}")
+        X, _ = self._cycle(u)
+        return X
+
+    def _cycle(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        X, ee = self._roll(self._x, u.T)
+        return np.vstack([self._x[None], np.asarray(X).T]), np.asarray(ee).T
+
+    def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
+        """Run one cycle from the current state; see :class:`~repetita.learning.api.Trial`.
+
+        ``y`` is the measured ``(q, q̇)`` (N, 4) and ``y_ref`` the desired one.
+        ``extras`` holds the true motor-side ``q`` (N, 2), the true
+        ``end_effector`` (N, 2), the applied (saturated) input ``u`` (N, 2) and
+        ``pick_place_error`` (2,): the end-effector distance from the desired
+        one at the pick and the place, m.
+        """
+        u = np.asarray(feedforward, float)
+        if u.shape != (self.N, 2):
+            raise ValueError(f"feedforward must have shape ({self.N}, 2), got {u.shape}")
+        X, ee = self._cycle(u)
+        x = X[:-1]
+        q = x[:, :2]
+        q_meas, qd_meas = self.sensor.measure(q)
+        self._x = X[-1].copy()
+        self._time += self.N * self.dt
+        err = np.linalg.norm(ee - self.reference_end_effector, axis=1)
+        lim = self.params.voltage_limit
+        extras = {
+            "q": q,
+            "end_effector": ee,
+            "u": np.clip(u, -lim, lim),
+            "pick_place_error": np.array([err[self.pick_index], err[self.place_index]]),
+        }
+        return Trial(
+            index=int(index),
+            t=self._t,
+            feedforward=u.copy(),
+            feedback=np.zeros_like(u),
+            y=np.hstack([q_meas, qd_meas]),
+            y_ref=self.reference,
+            x=x,
+            extras=extras,
+        )
+
+
+def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams:
+    """:class:`ScaraPlantParams` from a TOML mapping; unknown keys are errors.
+
+    Top-level keys are the fields of :class:`ScaraPlantParams`; the tables
+    ``[sensor]`` and ``[flexible]`` hold :class:`SensorParams` and
+    :class:`FlexibleLink` (an empty ``[flexible]`` table switches the flexible
+    link on with its defaults).
+    """
+    from repetita.config import dataclass_from_mapping
+
+    data = dict(mapping)
+    overrides = {}
+    if "sensor" in data:
+        overrides["sensor"] = dataclass_from_mapping(
+            SensorParams, data.pop("sensor"), f"{where} [sensor]"
+        )
+    if "flexible" in data:
+        overrides["flexible"] = dataclass_from_mapping(
+            FlexibleLink, data.pop("flexible"), f"{where} [flexible]"
+        )
+    return dataclass_from_mapping(ScaraPlantParams, data, where, **overrides)

@@ -1,0 +1,130 @@
+"""Plots of Cartesian iterative learning control (seed 002, Figs. 5–18).
+
+Every function takes ``ax=None`` and returns the figure; none calls show().
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from repetita.plots._common import draw_arm, figure_axes
+
+__all__ = [
+    "arm_motion_plot",
+    "force_plot",
+    "ilc_paths_plot",
+    "ilc_rms_plot",
+    "joint_torque_plot",
+    "nyquist_plot",
+]
+
+_COMPONENTS = ("tangential", "normal")
+
+
+def _pick(history, trials):
+    n = len(history.trials)
+    if trials is None:
+        trials = [k for k in (0, 2, 4, 9) if k < n] or [0]
+        if n - 1 not in trials:
+            trials.append(n - 1)
+    return [history.trials[k] for k in trials if k < n]
+
+
+def ilc_rms_plot(history, ax=None):
+    """RMS tangential and normal error per trial, log scale (Fig. 6)."""
+    fig, ax = figure_axes(ax)
+    e = np.array([np.sqrt(np.mean(tr.extras["path_error"] ** 2, axis=0)) for tr in history.trials])
+    k = np.arange(1, len(e) + 1)
+    ax.semilogy(k, history.rms_error, "ko-", label="total")
+    for j, name in enumerate(_COMPONENTS):
+        ax.semilogy(k, e[:, j], "s--" if j else "^--", label=name)
+    ax.set_xlabel("trial")
+    ax.set_ylabel("RMS error, m")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def ilc_paths_plot(history, trials=None, ax=None):
+    """Desired and executed end-effector paths of selected trials (Figs. 5, 14)."""
+    fig, ax = figure_axes(ax)
+    sel = _pick(history, trials)
+    ref = sel[0].y_ref
+    ax.plot(ref[:, 0], ref[:, 1], "k-", lw=2.5, alpha=0.35, label="desired")
+    for tr in sel:
+        ax.plot(tr.y[:, 0], tr.y[:, 1], "-", label=f"trial {tr.index + 1}")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x, m")
+    ax.set_ylabel("y, m")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def arm_motion_plot(arm, trial, every: int = 2, ax=None):
+    """Stroboscopic view of the arm during one trial (Figs. 7, 8, 15, 17, 18)."""
+    fig, ax = figure_axes(ax)
+    q = trial.extras["q"]
+    pts = arm.link_points(q)
+    idx = list(range(0, len(q), max(1, every)))
+    if idx[-1] != len(q) - 1:
+        idx.append(len(q) - 1)
+    for j, k in enumerate(idx):
+        shade = 0.75 - 0.65 * j / max(1, len(idx) - 1)
+        draw_arm(ax, pts[k], color=str(round(shade, 3)), lw=1.5)
+    ax.plot(trial.y_ref[:, 0], trial.y_ref[:, 1], "r-", lw=1, label="desired")
+    ax.plot(trial.y[:, 0], trial.y[:, 1], "b-", lw=1, label="end effector")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x, m")
+    ax.set_ylabel("y, m")
+    ax.set_title(f"trial {trial.index + 1}", fontsize=9)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def force_plot(
+    history, signal: str = "feedback", component: int = 0, trials=None, names=_COMPONENTS, ax=None
+):
+    """Feedback force ``u'`` or learned force ``v`` of one task component (Figs. 9–12, 16).
+
+    ``signal`` is ``"feedback"`` or ``"feedforward"``; ``component`` 0 is
+    tangential (x without rotation), 1 normal (y); ``names`` labels them.
+    """
+    if signal not in ("feedback", "feedforward"):
+        raise ValueError("signal must be 'feedback' or 'feedforward'")
+    fig, ax = figure_axes(ax)
+    for tr in _pick(history, trials):
+        ax.plot(tr.t, getattr(tr, signal)[:, component], label=f"trial {tr.index + 1}")
+    name = "feedback force u'" if signal == "feedback" else "learned force v"
+    ax.set_xlabel("t, s")
+    ax.set_ylabel(f"{name} ({names[component]}), N")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def joint_torque_plot(trial, ax=None):
+    """Motor torques ``u_θ = Tᵀ u`` of one trial (Fig. 13)."""
+    fig, ax = figure_axes(ax)
+    tau = trial.extras["torques"]
+    for j in range(tau.shape[1]):
+        ax.plot(trial.t, tau[:, j], label=f"joint {j + 1}")
+    ax.set_xlabel("t, s")
+    ax.set_ylabel("motor torque, N m")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def nyquist_plot(analysis, ax=None):
+    """Nyquist curves of ``β̂ − α̂ w`` per task direction, with the unit circle (eq. 10)."""
+    fig, ax = figure_axes(ax, figsize=(5.0, 5.0))
+    th = np.linspace(0, 2 * np.pi, 361)
+    ax.plot(np.cos(th), np.sin(th), "k:", lw=1, label="|·| = 1")
+    for j, name in enumerate(analysis.names):
+        c = analysis.contraction[:, j]
+        ax.plot(c.real, c.imag, label=f"{name}: max {analysis.max_contraction[j]:.3f}")
+    ax.set_aspect("equal")
+    ax.set_xlabel("Re")
+    ax.set_ylabel("Im")
+    ax.legend(fontsize=8)
+    return fig

@@ -1,0 +1,58 @@
+"""Plots of robustness certificates."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from repetita.plots._common import figure_axes
+
+__all__ = ["eps_bar_plot"]
+
+
+def eps_bar_plot(result, ax=None, color="C0"):
+    """``ε̄(t)`` over the cycle, the certified ``ε_x`` and the time where it is reached.
+
+    Parameters
+    ----------
+    result : Certificate or RobustnessResult
+        A :class:`~repetita.robust.api.RobustnessResult` also draws the audit's
+        ``eps_unstable``.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    Figure
+    """
+    cert = getattr(result, "certificate", result)
+    audit = getattr(result, "audit", None)
+    fig, ax = figure_axes(ax, figsize=(7.0, 3.8))
+    eps = np.asarray(cert.eps_bar, float)
+    shown = np.where(np.isfinite(eps) & (eps > 0), eps, np.nan)
+    ax.semilogy(cert.t, shown, "-", color=color, lw=1.2, label=f"ε̄(t), {cert.method}")
+    if cert.eps_x > 0 and np.isfinite(cert.eps_x):
+        ax.axhline(cert.eps_x, color=color, ls="--", lw=0.8, label=f"ε_x = {cert.eps_x:.4g}")
+        ax.plot([cert.t_min], [cert.eps_x], "o", color=color, ms=6)
+        ax.annotate(
+            f"t = {cert.t_min:.3g} s",
+            (cert.t_min, cert.eps_x),
+            textcoords="offset points",
+            xytext=(6, -12),
+            fontsize=8,
+        )
+    if audit is not None and audit.eps_unstable is not None:
+        ax.axhline(
+            audit.eps_unstable,
+            color="C3",
+            ls=":",
+            lw=1.2,
+            label=f"audit: unstable at ε = {audit.eps_unstable:.4g}",
+        )
+    ax.set_xlim(cert.t[0], cert.t[-1])
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("largest ε meeting C4")
+    title = "Robustness certificate"
+    if getattr(result, "sound", None) is False:
+        title += " (UNSOUND)"
+    ax.set_title(title)
+    ax.legend(loc="best", fontsize=8)
+    return fig

@@ -1,0 +1,55 @@
+"""Robust open-loop stability: certificates of seed 000 §2.3 and their audit.
+
+* :mod:`~repetita.robust.uncertainty` — uncertain parameters and their ``Δ_j``;
+* :mod:`~repetita.robust.system` — a periodic system with its uncertainty;
+* :mod:`~repetita.robust.certificate` — Algorithm 1 (``paper``) and the
+  periodic Lyapunov certificate (``lyapunov``);
+* :mod:`~repetita.robust.optimize` — the optimised certificate (``optimized``);
+* :mod:`~repetita.robust.audit` — Floquet multipliers of systems in the box;
+* :mod:`~repetita.robust.api` — :func:`certify`, all of it in one call.
+"""
+
+from repetita.robust.api import METHODS, RobustnessResult, certify
+from repetita.robust.audit import AuditResult, audit
+from repetita.robust.certificate import (
+    Certificate,
+    lyapunov_certificate,
+    paper_certificate,
+    periodic_lyapunov,
+    sample_eps,
+)
+from repetita.robust.optimize import optimized_certificate
+from repetita.robust.system import (
+    CertificateGrid,
+    UncertainSystem,
+    certificate_grid,
+    load_system_npz,
+)
+from repetita.robust.uncertainty import (
+    SEED_UNCERTAINTY,
+    UncertainParameter,
+    Uncertainty,
+    load_uncertainty,
+)
+
+__all__ = [
+    "METHODS",
+    "SEED_UNCERTAINTY",
+    "AuditResult",
+    "Certificate",
+    "CertificateGrid",
+    "RobustnessResult",
+    "UncertainParameter",
+    "UncertainSystem",
+    "Uncertainty",
+    "audit",
+    "certificate_grid",
+    "certify",
+    "load_system_npz",
+    "load_uncertainty",
+    "lyapunov_certificate",
+    "optimized_certificate",
+    "paper_certificate",
+    "periodic_lyapunov",
+    "sample_eps",
+]

@@ -1,0 +1,180 @@
+"""One call to certify a cycle or a periodic system and audit the certificate.
+
+:func:`certify` runs one of the three methods (``"paper"``, ``"lyapunov"``,
+``"optimized"``) and, by default, the audit. A certified ``ε_x`` at or above
+the audit's ``eps_unstable`` makes the result **unsound** (CLI exit status 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from repetita.floquet import floquet
+from repetita.robust.audit import AuditResult, audit
+from repetita.robust.certificate import Certificate, lyapunov_certificate, paper_certificate
+from repetita.robust.optimize import optimized_certificate
+from repetita.robust.system import UncertainSystem, certificate_grid
+
+__all__ = ["METHODS", "RobustnessResult", "certify"]
+
+#: The certificate methods, default last.
+METHODS = ("paper", "lyapunov", "optimized")
+
+
+@dataclass(frozen=True, eq=False)
+class RobustnessResult:
+    """A certificate together with its audit.
+
+    Attributes
+    ----------
+    certificate : Certificate
+    audit : AuditResult or None
+        None when the audit was switched off.
+    spectral_radius : float
+        Of the nominal monodromy.
+    sound : bool or None
+        ``eps_x < eps_unstable`` (True if the audit found no unstable system);
+        None without an audit.
+    labels : tuple of str
+        The uncertain parameters.
+    bounds : ndarray, shape (m,)
+    success : bool
+        A certificate was found (``eps_x > 0``) and it is not refuted.
+    message : str
+    """
+
+    certificate: Certificate
+    audit: AuditResult | None
+    spectral_radius: float
+    sound: bool | None
+    labels: tuple[str, ...]
+    bounds: np.ndarray
+    success: bool
+    message: str
+
+    @property
+    def eps_x(self) -> float:
+        """The certified ε (fraction of the bounds)."""
+        return self.certificate.eps_x
+
+    @property
+    def method(self) -> str:
+        """The certificate method."""
+        return self.certificate.method
+
+    def to_dict(self) -> dict:
+        """The JSON form: ``eps_x``, ``method``, ``audit``, ``sound``, ``spectral_radius``, …"""
+        a = None
+        if self.audit is not None:
+            a = {
+                "eps_unstable": self.audit.eps_unstable,
+                "systems_checked": self.audit.systems_checked,
+                "eps_max": self.audit.eps_max,
+                "worst_delta": self.audit.worst_delta,
+            }
+        info = {
+            k: v
+            for k, v in self.certificate.info.items()
+            if k in ("rank", "tol", "eps_y", "segments", "iterations", "eps_start")
+        }
+        return {
+            "eps_x": self.eps_x,
+            "method": self.method,
+            "audit": a,
+            "sound": self.sound,
+            "spectral_radius": self.spectral_radius,
+            "t_min": self.certificate.t_min,
+            "parameters": [
+                {"name": n, "bound": float(b), "certified": float(b * self.eps_x)}
+                for n, b in zip(self.labels, self.bounds)
+            ],
+            "details": info,
+            "message": self.message,
+        }
+
+    def plot(self, ax=None):
+        """``ε̄(t)`` with ``ε_x``, the time where it is reached and the audit's ``eps_unstable``."""
+        from repetita.plots.robust import eps_bar_plot
+
+        return eps_bar_plot(self, ax=ax)
+
+
+def certify(
+    target,
+    uncertainty=None,
+    method: str = "optimized",
+    *,
+    run_audit: bool = True,
+    tol: float = 1e-8,
+    segments: int = 8,
+    eps_max: float = 10.0,
+    n_random: int = 16,
+    seed: int = 0,
+    max_step: float | None = None,
+) -> RobustnessResult:
+    """Certify robust stability of a cycle or a periodic system, and audit it.
+
+    Parameters
+    ----------
+    target : Cycle or UncertainSystem
+    uncertainty : Uncertainty, optional
+        Required for a cycle; ignored for an :class:`UncertainSystem`.
+    method : {"paper", "lyapunov", "optimized"}
+    run_audit : bool
+        Run the Floquet audit (default).
+    tol : float
+        Singular-value tolerance of the reduction (``paper`` only).
+    segments : int
+        Time segments of ``Q(t)`` (``optimized`` only).
+    eps_max : float
+        Largest ε the audit tries; raised to ``2 ε_x`` so that it covers the claim.
+    n_random : int
+        Random systems in the audit.
+    seed : int
+        Seed of the random systems.
+    max_step : float, optional
+        Largest time step of the sample grid and of the audit, s.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+    if isinstance(target, UncertainSystem):
+        usys = target
+    else:
+        if uncertainty is None:
+            raise ValueError("a cycle needs an uncertainty")
+        usys = UncertainSystem.from_cycle(target, uncertainty)
+    if method == "paper":
+        cert = paper_certificate(certificate_grid(usys, max_step, want="Phi"), tol=tol)
+    elif method == "lyapunov":
+        cert = lyapunov_certificate(certificate_grid(usys, max_step))
+    else:
+        cert = optimized_certificate(certificate_grid(usys, max_step), segments=segments)
+    result_audit = None
+    sound = None
+    if run_audit:
+        limit = eps_max
+        if np.isfinite(cert.eps_x):
+            limit = max(eps_max, 2.0 * cert.eps_x)
+        result_audit = audit(usys, eps_max=limit, n_random=n_random, seed=seed, max_step=max_step)
+        rho = result_audit.spectral_radius
+        eu = result_audit.eps_unstable
+        # Nothing certified (ε_x = 0, e.g. an unstable nominal cycle) claims nothing.
+        sound = bool(eu is None or cert.eps_x < eu or not cert.success)
+    else:
+        rho = floquet(usys.system, max_step=max_step).spectral_radius
+    success = bool(cert.success and sound is not False)
+    msg = cert.message
+    if sound is False:
+        msg = (
+            f"UNSOUND: certified eps_x = {cert.eps_x:.4g} but an unstable system exists at "
+            f"eps = {result_audit.eps_unstable:.4g}"
+        )
+    elif result_audit is not None and not result_audit.success:
+        msg = f"no certificate: {result_audit.message}"
+    elif result_audit is not None:
+        msg += f"; audit: {result_audit.message}"
+    return RobustnessResult(
+        cert, result_audit, float(rho), sound, usys.labels, np.asarray(usys.bounds), success, msg
+    )

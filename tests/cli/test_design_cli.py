@@ -1,0 +1,123 @@
+"""``repetita optimize`` run as a user would: a real subprocess."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+
+def _run(*args, cwd=None):
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    return subprocess.run(
+        [sys.executable, "-m", "repetita", "optimize", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=300,
+    )
+
+
+@pytest.fixture(scope="module")
+def seed_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("optimize")
+    proc = _run("-o", out / "seed.csv", "--json")
+    return proc, out
+
+
+def test_default_task_json_and_files(seed_run):
+    proc, out = seed_run
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)  # exactly one JSON object on stdout
+    for key in ("spectral_radius", "eps_x", "max_abs_input", "parametrization", "elapsed_s"):
+        assert key in summary
+    assert summary["parametrization"] == "joint"
+    assert summary["spectral_radius"] <= 0.62  # target of the issue (seed 000: 0.70)
+    assert max(summary["max_abs_input"]) <= 5.0
+    assert summary["eps_x"] > 0
+    for name in (
+        "seed.csv",
+        "seed.json",
+        "seed.task.toml",
+        "seed.joints.png",
+        "seed.workspace.png",
+        "seed.multipliers.png",
+        "seed.input.png",
+    ):
+        assert (out / name).stat().st_size > 0, name
+    header = [ln for ln in (out / "seed.csv").read_text().splitlines() if not ln.startswith("#")]
+    assert header[0] == "t,q1,q2,qd1,qd2,qdd1,qdd2,u1,u2"
+    # The progress display goes to stderr, not stdout.
+    assert "iter" in proc.stderr
+
+
+def test_written_cycle_is_accepted_by_floquet(seed_run):
+    proc, out = seed_run
+    flo = subprocess.run(
+        [sys.executable, "-m", "repetita", "floquet", str(out / "seed.csv"), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert flo.returncode == 0, flo.stderr
+    rho = json.loads(flo.stdout)["spectral_radius"]
+    # Same cycle, same Floquet routine, read back from the CSV's 1 ms samples.
+    assert rho == pytest.approx(json.loads(proc.stdout)["spectral_radius"], abs=1e-4)
+
+
+def _task(tmp_path, text):
+    path = tmp_path / "task.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+GOOD = """
+model = "scara"
+input_bound = 5.0
+[[waypoints]]
+q = [0.4, 0.1]
+dwell = 0.2
+move = 1.4
+[[waypoints]]
+q = [-0.2, -1.2]
+dwell = 0.2
+move = 1.4
+"""
+
+
+@pytest.mark.parametrize(
+    ("text", "extra", "message"),
+    [
+        (GOOD + "speed = 3\n", (), "unknown key 'speed'"),
+        (GOOD.replace("q = [0.4, 0.1]", 'xy = [3.0, 0.0]\nelbow = "positive"'), (), "out of reach"),
+        (GOOD.replace('"scara"', '"nosuch"'), (), "unknown model 'nosuch'"),
+        (GOOD.replace("input_bound = 5.0", "input_bound = 0.01"), (), "holding it needs"),
+        (GOOD, ("--objective", "robust"), "needs an [uncertainty]"),
+        (GOOD, ("--starts", "0"), "--starts must be at least 1"),
+        (GOOD, ("-o", "cycle.txt"), "must end in .csv"),
+        (GOOD + "[design]\nobjective = 'fast'\n", (), "objective must be one of"),
+    ],
+)
+def test_bad_input_one_line_exit_2_nothing_overwritten(tmp_path, text, extra, message):
+    good = tmp_path / "cycle.csv"
+    good.write_text("keep me\n", encoding="utf-8")
+    args = [_task(tmp_path, text), *extra]
+    if "-o" not in extra:
+        args += ["-o", good]
+    proc = _run(*args, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert proc.stdout == ""
+    assert good.read_text(encoding="utf-8") == "keep me\n"
+
+
+def test_missing_task_file(tmp_path):
+    proc = _run(tmp_path / "absent.toml", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "file not found" in proc.stderr and "Traceback" not in proc.stderr

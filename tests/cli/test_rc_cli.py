@@ -1,0 +1,85 @@
+"""``repetita learn rc`` as a real command."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def _run(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "repetita", "learn", "rc", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
+
+
+@pytest.fixture(scope="module")
+def json_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rc")
+    proc = _run(
+        "--law", "seed", "--cycles", "3", "--open-loop-cycles", "2", "-o", str(out), "--json"
+    )
+    return proc, out
+
+
+def test_rc_cli_json_keys(json_run):
+    proc, _ = json_run
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert len(data["pick_error_m"]) == 3 and len(data["place_error_m"]) == 3
+    ol = data["open_loop"]
+    assert len(ol["pick_error_m"]) == 2 and len(ol["place_error_m"]) == 2
+    assert "cycles_to_recover" in ol
+
+
+def test_rc_cli_writes_outputs(json_run):
+    _, out = json_run
+    for name in ("learned_input.csv", "history.json", "history.csv", "settings.json", "errors.png"):
+        assert (out / name).exists(), name
+    rows = (out / "history.csv").read_text().splitlines()
+    assert rows[0] == "cycle,phase,pick_error_m,place_error_m" and len(rows) == 1 + 3 + 2
+    lines = (out / "learned_input.csv").read_text().splitlines()
+    assert lines[0].startswith("# period") and lines[1] == "t,u1,u2" and len(lines) == 2 + 1600
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("--cycles", "0"), "--cycles"),
+        (("--plant", "missing.toml"), "missing.toml"),
+        (("--law", "fast"), "invalid choice"),
+        (("nope.csv",), "nope.csv"),
+    ],
+)
+def test_rc_cli_bad_input(args, needle, tmp_path):
+    proc = _run(*args, cwd=tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert proc.stdout == ""
+
+
+def test_rc_cli_unknown_plant_key(tmp_path):
+    toml = tmp_path / "plant.toml"
+    toml.write_text("extra_stiffness = [0.1, 0.2]\nbogus = 1\n[sensor]\ndelay = 2\n")
+    proc = _run("--plant", str(toml), "--cycles", "1", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "bogus" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_rc_cli_reads_a_cycle_csv(tmp_path):
+    from repetita.cycles import seed_cycle
+    from repetita.formats import write_cycle_csv
+
+    path = write_cycle_csv(tmp_path / "cycle.csv", seed_cycle(dt=0.004))
+    proc = _run(str(path), "--law", "seed", "--cycles", "2", "--open-loop-cycles", "1", "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    # The first cycle starts on the cycle at the pick: the pick error is small,
+    # the place error shows the plant's mismatch (tens of cm, as with the built-in cycle).
+    assert data["pick_error_m"][0] < 0.01 < data["place_error_m"][0]

@@ -1,0 +1,123 @@
+"""``repetita robustness`` as a user runs it: real subprocesses, good and bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+
+def run(*args, cwd=None):
+    return subprocess.run(
+        [sys.executable, "-m", "repetita", "robustness", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
+
+
+@pytest.fixture(scope="module")
+def seed_csv(tmp_path_factory, seed_cycle):
+    from repetita.formats import write_cycle_csv
+
+    path = tmp_path_factory.mktemp("robust") / "seed.csv"
+    write_cycle_csv(path, seed_cycle)
+    return path
+
+
+@pytest.fixture(scope="module")
+def mathieu_npz(tmp_path_factory):
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    A = np.zeros((400, 2, 2))
+    A[:, 0, 1] = 1.0
+    A[:, 1, 0] = -(1.0 + 0.4 * np.cos(t))
+    A[:, 1, 1] = -0.2
+    path = tmp_path_factory.mktemp("robust") / "mathieu.npz"
+    np.savez(path, t=t, A=A, period=2 * np.pi, Delta=np.array([[[0, 0], [-1.0, 0]]]), bounds=[1.0])
+    return path
+
+
+def test_json_keys_and_plot(seed_csv, tmp_path):
+    plot = tmp_path / "eps.png"
+    r = run(
+        seed_csv,
+        "--model",
+        "scara",
+        "--stiffness",
+        "1=0.3",
+        "--stiffness",
+        "2=1.0",
+        "--method",
+        "lyapunov",
+        "--random",
+        "2",
+        "--json",
+        "--plot",
+        plot,
+    )
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)  # exactly one JSON object on stdout
+    for key in ("eps_x", "method", "audit", "sound", "spectral_radius"):
+        assert key in out
+    assert set(out["audit"]) >= {"eps_unstable", "systems_checked"}
+    assert out["method"] == "lyapunov" and out["sound"] is True
+    assert 0 < out["eps_x"] < out["audit"]["eps_unstable"]
+    assert plot.stat().st_size > 1000
+
+
+def test_unsound_certificate_exits_3(seed_csv):
+    r = run(seed_csv, "--method", "paper", "--tol", "1e-2", "--random", "0", "--json")
+    assert r.returncode == 3, r.stderr
+    out = json.loads(r.stdout)
+    assert out["sound"] is False
+    assert out["eps_x"] > out["audit"]["eps_unstable"]
+
+
+def test_npz_system_human_output(mathieu_npz):
+    r = run("--system", mathieu_npz, "--method", "paper", "--random", "2", "--eps-max", "2")
+    assert r.returncode == 0, r.stderr
+    assert "eps_x" in r.stdout and "sound" in r.stdout
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["--stiffness", "5=0.3"], "joint 5"),
+        (["--stiffness", "1:0.3"], "JOINT=BOUND"),
+        (["--stiffness", "1=0.3", "--uncertainty", "u.toml"], "not both"),
+        (["--tol", "-1"], "--tol"),
+        (["--uncertainty", "missing.toml"], "not found"),
+    ],
+)
+def test_bad_cycle_options(seed_csv, args, fragment):
+    r = run(seed_csv, *args)
+    assert r.returncode == 2
+    assert fragment in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert r.stdout == ""
+
+
+def test_bad_system_inputs(tmp_path, mathieu_npz):
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, t=[0.0, 0.5], A=-np.ones((2, 2, 2)), period=1.0)  # no Delta, no uncertainty
+    for args, fragment in (
+        (["--system", bad], "no 'Delta'"),
+        (["--system", tmp_path / "none.npz"], "not found"),
+        (["--system", mathieu_npz, "--stiffness", "1=1"], "need an arm"),
+        (["--method", "magic", "--system", mathieu_npz], "invalid choice"),
+    ):
+        r = run(*args)
+        assert r.returncode == 2, (args, r.stderr)
+        assert fragment in r.stderr
+        assert "Traceback" not in r.stderr
+
+
+def test_unknown_key_in_uncertainty_toml(seed_csv, tmp_path):
+    u = tmp_path / "u.toml"
+    u.write_text('[[parameters]]\nkind = "stiffness"\njoint = 1\nbound = 0.3\nwhy = 1\n')
+    r = run(seed_csv, "--uncertainty", u)
+    assert r.returncode == 2 and "unknown key 'why'" in r.stderr

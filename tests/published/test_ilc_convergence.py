@@ -1,0 +1,61 @@
+"""Seed 002, eqs. 10-11 and 26: the convergence condition and the limit error.
+
+The linearised loop of eq. 26 at the start of example 1 predicts whether the
+learning of eq. 19 converges (condition 10) and what error remains (eq. 11);
+both are checked against the simulated nonlinear arm.
+"""
+
+import numpy as np
+import pytest
+
+from repetita.learning.filters import LeadLag
+from repetita.learning.ilc import DeLucaLearner
+from repetita.learning.paths import parabola_path, straight_path
+from repetita.learning.redundant import (
+    RedundantArmPlant,
+    convergence_analysis,
+    linearised_loop,
+    predicted_limit_error,
+    run_ilc,
+)
+from repetita.models import deluca3r
+
+
+@pytest.fixture(scope="module", params=[straight_path, parabola_path], ids=["ex1", "ex2"])
+def plant(request):
+    return RedundantArmPlant(deluca3r(), request.param())
+
+
+def _loop(plant, q=None, k=0):
+    q = plant.q0 if q is None else q
+    return linearised_loop(plant.arm, plant.gains, q, plant.phi_ref[k])
+
+
+def test_condition10_holds_for_eq30_and_learning_converges(plant):
+    ca = convergence_analysis(_loop(plant), DeLucaLearner(), plant.dt)
+    assert ca.success and np.all(ca.max_filtered < 1)
+    res = run_ilc(plant, trials=10)
+    assert res.success and np.all(np.diff(res.rms_error) < 0)
+
+
+def test_condition10_violated_predicts_divergence(plant):
+    # k_α = 3: at low frequency β̂ − α̂w ≈ 1 − 3 = −2, outside the unit circle.
+    bad = DeLucaLearner(alpha=LeadLag(gain=3.0))
+    ca = convergence_analysis(_loop(plant), bad, plant.dt)
+    assert not ca.success
+    rms = run_ilc(plant, learner=bad, trials=15).rms_error
+    assert rms[-1] > 2 * rms.min()
+
+
+def test_eq11_limit_error_against_simulation(plant):
+    # Eq. 11 with the loop linearised at mid-path on the converged (40th) trial, the
+    # motion eq. 11 speaks of. The seed uses eq. 26 only as a design support: the arm
+    # moves through configurations with other W(s), so a factor 2 either way is the
+    # agreement to expect (measured: 0.88 and 1.7).
+    sim = run_ilc(plant, trials=40)
+    mid = (plant.t.size - 1) // 2
+    q_mid = sim.history.trials[-1].extras["q"][mid]
+    loop = _loop(plant, q_mid, mid)
+    pred = predicted_limit_error(loop, DeLucaLearner(), plant.t, plant.p_ref)
+    rms_pred = np.sqrt(np.mean(np.sum(pred**2, axis=1)))
+    assert 0.5 < sim.rms_error[-1] / rms_pred < 2.0

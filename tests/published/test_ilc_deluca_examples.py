@@ -1,0 +1,125 @@
+"""Reproductions of seed 002 (De Luca & Mataloni), §5: examples 1-3.
+
+Fig. 6 (example 1, straight line eq. 31), Figs. 9-13 (effort transfer, torques),
+Figs. 14-16 (example 2, parabola eq. 32) and Figs. 17-18 (singularity
+avoidance, eqs. 33-34), all with the data of eqs. 28-30 and T_c = 0.025 s.
+"""
+
+import numpy as np
+import pytest
+
+from repetita.learning.cartesian import SingularityAvoidance, task_rotation
+from repetita.learning.paths import parabola_path, singular_path, straight_path
+from repetita.learning.redundant import RedundantArmPlant, run_ilc
+from repetita.models import deluca3r, motor_torques
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return deluca3r()
+
+
+@pytest.fixture(scope="module")
+def example1(arm):
+    return run_ilc(RedundantArmPlant(arm, straight_path()), "deluca", 10)
+
+
+@pytest.fixture(scope="module")
+def example2(arm):
+    return run_ilc(RedundantArmPlant(arm, parabola_path()), "deluca", 10)
+
+
+@pytest.fixture(scope="module")
+def singular_runs(arm):
+    off = run_ilc(RedundantArmPlant(arm, singular_path()), "deluca", 10)
+    on = run_ilc(
+        RedundantArmPlant(arm, singular_path(), avoidance=SingularityAvoidance()), "deluca", 10
+    )
+    return off, on
+
+
+def test_fig6_tangential_and_normal_rms_fall_every_trial(example1):
+    # Fig. 6: both RMS components decrease from trial to trial (no oscillation, the
+    # point of the WCAM filtering in §3.2).
+    assert example1.success
+    for series in (example1.rms_error, example1.rms_tangential, example1.rms_normal):
+        assert np.all(np.diff(series) < 0)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="Fig. 6 shows two orders of magnitude in ~10 trials; with eqs. 28-30 as printed "
+    "the simulation reaches 0.072 (trial 10 / trial 1), see docs/ilc.md",
+)
+def test_fig6_two_orders_of_magnitude_in_ten_trials(example1):
+    assert example1.final_over_initial <= 0.01
+
+
+def test_figs9_to_12_effort_moves_from_feedback_to_feedforward(example1):
+    # Figs. 9-12: the feedback force u' shrinks and the learned v grows trial by trial.
+    fb = [np.sqrt(np.mean(tr.feedback**2)) for tr in example1.history.trials]
+    ff = [np.sqrt(np.mean(tr.feedforward**2)) for tr in example1.history.trials]
+    assert np.all(np.diff(fb) < 0) and np.all(np.diff(ff) > 0)
+
+
+def test_fig13_torques_are_transposed_generalised_forces(example1):
+    # Fig. 13 plots u_θ = Tᵀ u (eq. 20): θ = T⁻¹ q, so u_θ · θ̇ = u · q̇ (same power).
+    tr = example1.history.trials[-1]
+    u, qd = tr.extras["u"], tr.extras["qd"]
+    th_dot = np.linalg.solve(np.tril(np.ones((3, 3))), qd.T).T
+    tau = tr.extras["torques"]
+    assert np.allclose(tau, motor_torques(u))
+    assert np.allclose(np.sum(tau * th_dot, 1), np.sum(u * qd, 1), atol=1e-9)
+
+
+def test_fig14_parabola_error_falls_every_trial(example2):
+    assert example2.success
+    assert np.all(np.diff(example2.rms_error) < 0)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="§5 says ten trials reduce the parabola's error to zero; the simulation with "
+    "eqs. 28-30 reaches 0.148 of trial 1, see docs/ilc.md",
+)
+def test_fig14_two_orders_of_magnitude_in_ten_trials(example2):
+    assert example2.final_over_initial <= 0.01
+
+
+def test_fig16_cartesian_forces_of_the_tenth_trial(example2):
+    # §5 on Fig. 16: "an initial push in the x-direction, followed by a much steeper
+    # increase in the y-direction ... with the lowering of the desired speed ... the
+    # force needed is reduced". Forces in world axes: Rᵀ (v + u').
+    tr = example2.history.trials[-1]
+    R = task_rotation(tr.extras["tangent_angle"])
+    F = np.einsum("kji,kj->ki", R, tr.u)
+    kx, ky = np.argmax(np.abs(F[:, 0])), np.argmax(np.abs(F[:, 1]))
+    assert kx < ky
+    assert np.abs(F[:, 1]).max() > 2 * np.abs(F[:, 0]).max()
+    assert np.linalg.norm(F[-1]) < 0.5 * np.linalg.norm(F, axis=1).max()
+
+
+def _measures(result):
+    H = np.concatenate([tr.extras["manipulability"] for tr in result.history.trials])
+    qd = np.concatenate([tr.extras["qd"] for tr in result.history.trials])
+    return H.min(), np.abs(qd).max()
+
+
+def test_figs17_18_avoidance_raises_the_minimum_manipulability(singular_runs):
+    # Eq. 33 pushes along ∇H; over all ten trials the smallest H(q) must be larger
+    # with it than without it.
+    off, on = singular_runs
+    h_off, _ = _measures(off)
+    h_on, _ = _measures(on)
+    assert h_on > h_off
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="Fig. 17 shows a collapse of manipulability without avoidance; in this simulation "
+    "min H is 0.094 (off) vs 0.094 (on) and the peak joint speed 0.71 rad/s in both",
+)
+def test_fig17_manipulability_collapses_without_avoidance(singular_runs):
+    off, on = singular_runs
+    (h_off, w_off), (h_on, w_on) = _measures(off), _measures(on)
+    assert h_off < 0.5 * h_on and w_off > 2 * w_on

@@ -1,0 +1,117 @@
+"""Repetitive control on the simulated SCARA against seed 000 §4.2 (Fig. 5) and §3.4.
+
+Both laws run on the default plant (documented mismatch, 2000-count encoders,
+filtered velocity, 2 ms delay), the same for both.
+"""
+
+import numpy as np
+import pytest
+
+from repetita.learning.api import run_learning
+from repetita.learning.repetitive import (
+    ModelRC,
+    ModelRCSettings,
+    SeedRC,
+    SeedRCGains,
+    run_repetitive,
+)
+from repetita.learning.scara_plant import ScaraPlant, ScaraPlantParams
+
+
+@pytest.fixture(scope="module")
+def seed_result(seed_cycle):
+    return run_repetitive(seed_cycle, law="seed", cycles=40, open_loop_cycles=6)
+
+
+@pytest.fixture(scope="module")
+def model_result(seed_cycle):
+    return run_repetitive(seed_cycle, law="model", cycles=12, open_loop_cycles=6)
+
+
+def test_rc_seed_law_reaches_seed_hardware_accuracy_within_40_cycles(seed_result):
+    """Seed 000 §4.2 / Fig. 5: about 1 cm at pick and 2.5 cm at place after about 40 cycles.
+
+    Checked on the 40th learning cycle and on the input learned in 40 cycles,
+    run open-loop until settled (what the seed reports after learning). While
+    α > 0 the per-cycle error still fluctuates by several mm.
+    """
+    assert seed_result.success
+    assert seed_result.pick_error[-1] <= 0.01
+    assert seed_result.place_error[-1] <= 0.025
+    assert seed_result.steady_error[0] <= 0.01
+    assert seed_result.steady_error[1] <= 0.025
+    # It did learn: the first cycles on the mismatched plant are far off.
+    assert seed_result.place_error[0] > 0.1
+
+
+def test_rc_model_law_1mm_within_10_cycles(model_result):
+    """Issue target: ≤ 1 mm at pick and place within 10 cycles, same plant and noise.
+
+    Checked on cycles 10 to 12, so it has to stay there.
+    """
+    assert model_result.success
+    assert np.max(model_result.pick_error[9:]) <= 1e-3
+    assert np.max(model_result.place_error[9:]) <= 1e-3
+    assert model_result.place_error[0] > 0.1
+
+
+def test_rc_model_law_beats_seed_law(seed_result, model_result):
+    """Same plant and noise: the model law after 10 cycles beats the seed law after 40."""
+    model10 = max(model_result.pick_error[9], model_result.place_error[9])
+    assert model10 < max(seed_result.steady_error)
+    assert max(model_result.steady_error) < max(seed_result.steady_error)
+
+
+def test_rc_model_law_identifies_the_mismatch(seed_cycle):
+    """The identified gain, stiffness and friction errors match the plant's defaults.
+
+    Tolerances: gain within 2 %, stiffness within 0.03 Nm/rad (a tenth of the
+    smaller uncertainty bound of seed 000 §3.3), friction within 0.02 Nm; the
+    estimate comes from one cycle of 2000-count encoder data.
+    """
+    p = ScaraPlantParams()
+    plant = ScaraPlant(seed_cycle, p)
+    learner = ModelRC(seed_cycle, plant.dt, ModelRCSettings(delay=p.sensor.delay))
+    learner.update(plant.run(plant.initial_feedforward()))
+    est = learner.estimate
+    np.testing.assert_allclose(est.gain_scale, p.gain_scale, rtol=0.02)
+    np.testing.assert_allclose(est.extra_stiffness, p.extra_stiffness, atol=0.03)
+    np.testing.assert_allclose(est.coulomb, p.coulomb, atol=0.02)
+
+
+@pytest.mark.xfail(
+    strict=True, reason="target not met: the cycle's multipliers (~0.5) bound the recovery"
+)
+def test_rc_open_loop_recovers_within_2_cycles(model_result):
+    """Issue target: back within 1 mm in ≤ 2 cycles from the Fig. 4 style perturbed start."""
+    assert model_result.cycles_to_recover is not None and model_result.cycles_to_recover <= 2
+
+
+def test_rc_open_loop_perturbation_dies_out(seed_result, model_result):
+    """Seed 000 Fig. 4: with the feedback off, the perturbed arm returns to the cycle.
+
+    The deviation from the unperturbed learned motion shrinks cycle after
+    cycle once the first transient has passed (open-loop stability).
+    """
+    for result in (seed_result, model_result):
+        dev = result.deviation.max(axis=1)
+        assert np.all(np.diff(dev[1:]) < 0)
+        assert dev[-1] < 0.25 * dev[0]
+
+
+def test_rc_too_high_gains_diverge_and_the_best_input_is_kept(seed_cycle):
+    """Seed 000 §3.4 warns the law is stable only for gains that are not too high.
+
+    Five times Table 2 diverges; run_learning stops and keeps the best input,
+    which here is that of the first cycle (the nominal model's input).
+    """
+    plant = ScaraPlant(seed_cycle)
+    ff0 = plant.initial_feedforward()
+    history = run_learning(plant, SeedRC(plant.dt, SeedRCGains(scale=5.0)), 30)
+    assert not history.success
+    assert len(history.trials) < 30
+    rms = history.rms_error
+    best = int(np.argmin(rms))
+    np.testing.assert_array_equal(history.feedforward, history.trials[best].feedforward)
+    assert rms[-1] > 10 * rms[best]
+    np.testing.assert_array_equal(history.trials[0].feedforward, ff0)

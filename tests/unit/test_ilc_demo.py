@@ -1,0 +1,29 @@
+"""The redundant-arm demo writes every figure of seed 002 and a summary per example."""
+
+import json
+
+from repetita.learning.redundant import run_redundant_demo
+
+STEMS = (
+    "rms",
+    "paths",
+    "arm_first",
+    "arm_last",
+    "feedback_tangential",
+    "feedback_normal",
+    "learned_tangential",
+    "learned_normal",
+    "torques",
+    "nyquist",
+)
+
+
+def test_demo_writes_all_examples(tmp_path):
+    out = run_redundant_demo(tmp_path, trials=2)
+    assert set(out) == {"straight", "parabola", "singular_off", "singular_on"}
+    for key, summary in out.items():
+        saved = json.loads((tmp_path / key / "result.json").read_text())
+        assert saved["rms_error"] == summary["rms_error"] and len(saved["rms_error"]) == 2
+        assert saved["min_manipulability"] > 0 and saved["peak_joint_speed"] > 0
+        for stem in STEMS:
+            assert (tmp_path / key / f"{stem}.png").stat().st_size > 0
