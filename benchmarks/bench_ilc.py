@@ -9,7 +9,11 @@ Run: ``python benchmarks/bench_ilc.py``. Prints
 2. the RMS error of trial 10 over trial 1 for examples 1 and 2 and a 1 s circle
    with the seed's data (28)-(30), for every learning law, and the trials
    norm-optimal ILC needs to reach 1/100 (exact model and a model whose link
-   masses and inertias are 20 % low).
+   masses and inertias are 20 % low);
+3. the readings of seed 002 examined for the learner of eq. 19 (which filter is
+   the outer W(n), β̂, the shift Δ, the discretisation of α̂, the task rotation,
+   the timing of the singular path): trial 10 / trial 1 for examples 1 and 2,
+   tangential and normal (Fig. 6), and min H / peak joint speed for Fig. 17.
 """
 
 from __future__ import annotations
@@ -22,9 +26,16 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from repetita.learning.api import run_learning
-from repetita.learning.cartesian import feedback_function
+from repetita.learning.cartesian import CartesianGains, SingularityAvoidance, feedback_function
+from repetita.learning.filters import LeadLag, WCAMFilter, wcam_eq16, wcam_order1
 from repetita.learning.ilc import DeLucaLearner
-from repetita.learning.paths import circle_path, parabola_path, straight_path
+from repetita.learning.paths import (
+    circle_path,
+    parabola_path,
+    singular_path,
+    straight_line,
+    straight_path,
+)
 from repetita.learning.redundant import RedundantArmPlant, make_learner, run_ilc
 from repetita.models import Arm, deluca3r
 
@@ -118,6 +129,62 @@ def bench_targets(trials=10):
     print()
 
 
+def _ratios(res):
+    return (
+        res.rms_error[-1] / res.rms_error[0],
+        res.rms_tangential[-1] / res.rms_tangential[0],
+        res.rms_normal[-1] / res.rms_normal[0],
+    )
+
+
+def bench_readings(trials=10):
+    """Trial 10 / trial 1 under each reading of eqs. 19 and 27 that the text allows."""
+    arm = deluca3r()
+    W1, W2, one = wcam_order1(), wcam_eq16(), WCAMFilter((1.0,))
+    readings = {
+        "n = 1: outer W(1), beta W(1) (eqs. 19 + 27; default)": DeLucaLearner(),
+        "outer eq. 17 W(2), beta W(1)": DeLucaLearner(smoothing=W2),
+        "outer and beta eq. 17 W(2) (eq. 19, n = 2)": DeLucaLearner(beta=W2, smoothing=W2),
+        "no outer filter, beta W(1)": DeLucaLearner(smoothing=None),
+        "no outer filter, beta 1 (eq. 12)": DeLucaLearner(beta=one, smoothing=None),
+        "Delta = 0": DeLucaLearner(alpha=LeadLag(lead=0.0), smoothing=W1),
+        "Delta = 2 T_c": DeLucaLearner(alpha=LeadLag(lead=0.05), smoothing=W1),
+        **{
+            f"alpha discretised by {m}": DeLucaLearner(alpha=LeadLag(discretisation=m))
+            for m in ("backward_diff", "foh", "zoh")
+        },
+    }
+    plants = {
+        "ex. 1": RedundantArmPlant(arm, straight_path()),
+        "ex. 2": RedundantArmPlant(arm, parabola_path()),
+    }
+    print()
+    print(f"Readings of eq. 19: RMS trial {trials} / trial 1 (norm, tangential, normal)")
+    for name, learner in readings.items():
+        row = [f"{name:<55}"]
+        for key, plant in plants.items():
+            n, t, m = _ratios(run_ilc(plant, trials=trials, learner=learner))
+            row.append(f"{key} {n:.4f} ({t:.4f}, {m:.4f})")
+        print("  ".join(row))
+    flat = RedundantArmPlant(arm, parabola_path(), CartesianGains(rotate=False))
+    n, t, m = _ratios(run_ilc(flat, trials=trials))
+    print(f"{'ex. 2 without the rotation R(p_d)':<55}  ex. 2 {n:.4f} ({t:.4f}, {m:.4f})")
+    print()
+    print("Fig. 17 (singular path): min H and peak |qd| over all trials, off / on (eq. 34)")
+    base = singular_path()
+    y = float(base.position([0.0])[0][1])
+    for duration, n_trials in ((1.0, 10), (1.0, 30), (0.7, 10), (0.5, 10)):
+        path = straight_line((-0.25, y), (0.15, y), duration, 0.2, name="singular", q0=base.q0)
+        row = [f"duration {duration} s, {n_trials} trials:"]
+        for avoid in (None, SingularityAvoidance()):
+            res = run_ilc(RedundantArmPlant(arm, path, avoidance=avoid), trials=n_trials)
+            H = min(tr.extras["manipulability"].min() for tr in res.history.trials)
+            w = max(np.abs(tr.extras["qd"]).max() for tr in res.history.trials)
+            row.append(f"{'on ' if avoid else 'off'} min H {H:.4f} peak {w:.2f} rad/s")
+        print("  ".join(row))
+
+
 if __name__ == "__main__":
     bench_speed()
     bench_targets()
+    bench_readings()

@@ -70,3 +70,22 @@ def test_robust_design_is_certified_sound_and_within_the_target(task):
     par = parametrization_for(task, "joint")
     assert np.max(_max_abs_input(par, result.theta, task)) <= 5.0 * (1 + 1e-9)
     assert result.rest_error <= 1e-9
+
+
+def test_certificate_Q_reproduces_the_optimised_certificate(task):
+    # The robust design rebuilds Q(t) of an optimised certificate from its parameters.
+    # Fed back to the plain periodic-Lyapunov certificate of repetita.robust on the
+    # same grid, that Q(t) must give the same eps_x (the optimised certificate is the
+    # Lyapunov certificate of its best Q); this guards the parameter layout.
+    from repetita.cycles import seed_cycle
+    from repetita.design.robust import certificate_Q
+    from repetita.robust import UncertainSystem, certificate_grid, lyapunov_certificate
+
+    cycle = seed_cycle()
+    opt = certify(cycle, task.uncertainty, "optimized", run_audit=False).certificate
+    grid = certificate_grid(UncertainSystem.from_cycle(cycle, task.uncertainty))
+    Q = certificate_Q(opt, grid.t, cycle.period)
+    assert Q is not None
+    again = lyapunov_certificate(grid, Q)
+    # Same grid, same M(t) up to rounding in the Stein solve.
+    assert again.eps_x == pytest.approx(opt.eps_x, rel=1e-6)

@@ -183,3 +183,22 @@ def test_lyapunov_m_solves_the_periodic_equation(mathieu):
     N = _fd_N(cert.M, mathieu.system.A(grid.t), grid.t)
     # Trapezoid + central differences, both O(h²) with h = 2π/500.
     np.testing.assert_allclose(N, np.broadcast_to(-np.eye(2), N.shape), atol=2e-3)
+
+
+def test_state_dependent_damping_certificates_are_sound(seed_cycle):
+    # Damping enters through q̇ = M(q)⁻¹p, so Δ_j(t) changes along the cycle; every
+    # method must still stay below what the audit finds.
+    unc = Uncertainty(
+        (UncertainParameter("damping", 1.0, joint=0), UncertainParameter("damping", 0.2, joint=1))
+    )
+    us = UncertainSystem.from_cycle(seed_cycle, unc)
+    found = audit(us, eps_max=10.0, n_random=4, seed=1)
+    assert found.eps_unstable is not None
+    grid = certificate_grid(us)
+    certs = [
+        lyapunov_certificate(grid),
+        optimized_certificate(grid),
+        paper_certificate(certificate_grid(us, want="Phi")),
+    ]
+    for cert in certs:
+        assert 0 < cert.eps_x < found.eps_unstable, cert.method

@@ -51,7 +51,7 @@ def test_eq11_limit_error_against_simulation(plant):
     # Eq. 11 with the loop linearised at mid-path on the converged (40th) trial, the
     # motion eq. 11 speaks of. The seed uses eq. 26 only as a design support: the arm
     # moves through configurations with other W(s), so a factor 2 either way is the
-    # agreement to expect (measured: 0.88 and 1.7).
+    # agreement to expect (measured: 0.92 and 1.77).
     sim = run_ilc(plant, trials=40)
     mid = (plant.t.size - 1) // 2
     q_mid = sim.history.trials[-1].extras["q"][mid]

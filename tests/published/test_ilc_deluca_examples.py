@@ -48,8 +48,10 @@ def test_fig6_tangential_and_normal_rms_fall_every_trial(example1):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="Fig. 6 shows two orders of magnitude in ~10 trials; with eqs. 28-30 as printed "
-    "the simulation reaches 0.072 (trial 10 / trial 1), see docs/ilc.md",
+    reason="Fig. 6 shows two orders of magnitude in ~10 trials; with eqs. 19, 27-30 as "
+    "printed the simulation reaches 0.070 (trial 10 / trial 1; tangential 0.050, normal "
+    "0.161) and levels off near 0.014; no reading of the text examined in docs/ilc.md "
+    "('Readings examined') reaches 0.01",
 )
 def test_fig6_two_orders_of_magnitude_in_ten_trials(example1):
     assert example1.final_over_initial <= 0.01
@@ -80,7 +82,8 @@ def test_fig14_parabola_error_falls_every_trial(example2):
 @pytest.mark.xfail(
     strict=True,
     reason="§5 says ten trials reduce the parabola's error to zero; the simulation with "
-    "eqs. 28-30 reaches 0.148 of trial 1, see docs/ilc.md",
+    "eqs. 19, 27-30 reaches 0.138 of trial 1 (tangential 0.076, normal 0.295), levelling "
+    "off near 0.046, see docs/ilc.md ('Readings examined')",
 )
 def test_fig14_two_orders_of_magnitude_in_ten_trials(example2):
     assert example2.final_over_initial <= 0.01
@@ -117,7 +120,8 @@ def test_figs17_18_avoidance_raises_the_minimum_manipulability(singular_runs):
 @pytest.mark.xfail(
     strict=True,
     reason="Fig. 17 shows a collapse of manipulability without avoidance; in this simulation "
-    "min H is 0.094 (off) vs 0.094 (on) and the peak joint speed 0.71 rad/s in both",
+    "min H is 0.0936 (off) vs 0.0937 (on), the peak joint speed 0.71 rad/s in both; over "
+    "30 trials min H rises to 0.125, and 0.5 s or 0.7 s timings do not collapse either",
 )
 def test_fig17_manipulability_collapses_without_avoidance(singular_runs):
     off, on = singular_runs

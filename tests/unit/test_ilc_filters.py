@@ -115,3 +115,28 @@ def test_lead_lag_rejects_bad_parameters():
         LeadLag(tau_p=0.0)
     with pytest.raises(ValueError):
         LeadLag(lead=-1.0)
+
+
+def test_lead_lag_zoh_is_step_invariant():
+    # The ZOH equivalent reproduces the continuous step response at the samples
+    # exactly: k[1 + (τz/τp − 1) e^{−t/τp}] (analytic). Rounding-level tolerance.
+    a = LeadLag(discretisation="zoh")
+    b_, a_ = a.discrete(DT)
+    k = np.arange(12)
+    y = signal.lfilter(b_, a_, np.ones(k.size))
+    expect = a.gain * (1 + (a.tau_z / a.tau_p - 1) * np.exp(-k * DT / a.tau_p))
+    assert np.allclose(y, expect, atol=1e-12)
+
+
+def test_lead_lag_backward_difference_coefficients():
+    # s = (1 − z⁻¹)/T in k(1 + sτz)/(1 + sτp), solved by hand; all methods keep the
+    # DC gain k.
+    a = LeadLag(discretisation="backward_diff")
+    cz, cp = a.tau_z / DT, a.tau_p / DT
+    b_, a_ = a.discrete(DT)
+    assert np.allclose(b_, a.gain * np.array([1 + cz, -cz]) / (1 + cp), rtol=1e-12)
+    assert np.allclose(a_, [1.0, -cp / (1 + cp)], rtol=1e-12)
+    for m in ("bilinear", "zoh", "foh", "backward_diff"):
+        assert np.isclose(LeadLag(discretisation=m).response(1e-9, DT), a.gain, rtol=1e-6)
+    with pytest.raises(ValueError, match="discretisation"):
+        LeadLag(discretisation="euler")

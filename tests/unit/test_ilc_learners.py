@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from repetita.learning.api import Learner, Trial
-from repetita.learning.filters import LeadLag, wcam_eq16
+from repetita.learning.filters import LeadLag, WCAMFilter, wcam_eq16
 from repetita.learning.ilc import DeLucaLearner, NormOptimalLearner, PDLearner, PLearner
 
 DT = 0.025
@@ -37,12 +37,20 @@ def test_deluca_update_is_the_eq19_composition():
     N, w = 800, 15.0
     t = DT * np.arange(N)
     up = np.column_stack([np.cos(w * t), 2 * np.cos(w * t)])
-    out = DeLucaLearner().update(_trial(np.zeros_like(up), up))
+    out = DeLucaLearner(smoothing=wcam_eq16()).update(_trial(np.zeros_like(up), up))
     r = wcam_eq16().response(w, DT) * LeadLag().response(w, DT)
     expect = np.abs(r) * np.cos(w * t + np.angle(r))
     sl = slice(100, -10)  # lead-lag start transient and the padded end cut off
     assert np.allclose(out[sl, 0], expect[sl], atol=1e-10)
     assert np.allclose(out[sl, 1], 2 * expect[sl], atol=1e-10)
+
+
+def test_deluca_default_filters_are_eq27_w1_for_both():
+    # Eq. 19 names the outer filter and β̂ by one symbol W(n); eq. 27 sets β̂ = W(1)
+    # = 1/2 + (e^{-sTc} + e^{sTc})/4, i.e. weights (1.5, 0.75) in eq. 13's convention.
+    lr = DeLucaLearner()
+    assert lr.beta == WCAMFilter((1.5, 0.75))
+    assert lr.smoothing == WCAMFilter((1.5, 0.75))
 
 
 def test_p_and_pd_updates():

@@ -9,10 +9,17 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
-from repetita import __version__
-from repetita.errors import EXIT_BAD_INPUT, InputError
+# The analyses work on stacks of small matrices; multi-threaded BLAS only adds
+# contention there (measured 100x slower batched expm on a loaded 2-core
+# machine). Set before numpy is first imported; the user's setting wins.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from repetita import __version__  # noqa: E402
+from repetita.errors import EXIT_BAD_INPUT, InputError  # noqa: E402
 
 __all__ = ["main"]
 
@@ -37,7 +44,10 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full parser, with every available sub-command registered."""
-    parser = _Parser(prog="repetita", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="repetita",
+        description="Robot motions that are learned once and then run open-loop.",
+    )
     parser.add_argument("--version", action="version", version=f"repetita {__version__}")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
     for name in COMMANDS:

@@ -1,7 +1,15 @@
-"""``repetita demo``: the seed-000 story on built-in defaults, written to one folder."""
+"""``repetita demo``: the whole seed-000 story on built-in defaults, in one folder.
+
+``repetita demo`` designs the seed task's cycle (seed 000 §3.3), certifies and
+audits its robustness (§2.3, Algorithm 1 and the optimised certificate),
+learns its input by repetitive control on the realistic simulated arm (§2.4,
+§3.4), and runs the learned input with the feedback off. ``repetita demo
+redundant`` runs the three examples of seed 002.
+"""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 from repetita.cli._common import console
@@ -10,10 +18,15 @@ __all__ = ["register"]
 
 
 def register(sub) -> None:
+    """Add the ``demo`` sub-command."""
     p = sub.add_parser(
         "demo",
         help="run the built-in demonstration and write its results to a folder",
-        description="Analyse the built-in SCARA pick-and-place cycle of seed 000.",
+        description=(
+            "scara: design the seed-000 pick-and-place cycle, certify and audit it, learn its "
+            "input by repetitive control on a simulated arm with model errors, then run it "
+            "open-loop. redundant: the three seed-002 examples of Cartesian ILC."
+        ),
     )
     p.add_argument(
         "which",
@@ -27,52 +40,166 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run the chosen demonstration; returns the exit status."""
     if args.which == "redundant":
-        return _redundant(args)
-    return _scara(args)
+        return _redundant(Path(args.output))
+    return _scara(Path(args.output))
 
 
-def _scara(args) -> int:
+def _stage(err, text):
+    err.print(f"[bold cyan]▸[/bold cyan] {text}")
+
+
+def _scara(out: Path) -> int:
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from repetita.design import default_task, run_design
+    from repetita.io import save_figure, write_json
+    from repetita.learning.repetitive import run_repetitive_demo
+    from repetita.robust import certify
+
+    err = console(stderr=True)
+    err.print(f"[bold]repetita demo[/bold]: the seed-000 pipeline -> {out}/")
+    started = time.perf_counter()
+    task = default_task()
+
+    _stage(err, "design: minimise the spectral radius of the pick-and-place cycle (IPOPT)")
+    with Progress(
+        TextColumn("  {task.description}"),
+        BarColumn(bar_width=None),
+        TextColumn("{task.fields[value]}"),
+        TimeElapsedColumn(),
+        console=err,
+        transient=True,
+    ) as bar:
+        task_id = bar.add_task("iterations", total=None, value="")
+
+        def report(it):
+            bar.update(task_id, advance=1, value=f"{it.stage}: {it.value:.4g}")
+
+        design = run_design(task, out / "design", progress=report)
+    if not design.success:
+        err.print(f"design failed: {design.message}")
+        return 1
+    cycle = design.cycle
+
+    robustness = {}
+    for method in ("paper", "optimized"):
+        _stage(err, f"certify: {method} certificate against joint stiffness errors, with audit")
+        res = certify(cycle, task.uncertainty, method)
+        robustness[method] = res
+        write_json(out / "robustness" / f"{method}.json", res.to_dict())
+        save_figure(res.plot(), out / "robustness" / f"{method}.png")
+
+    _stage(err, "learn: repetitive control on the simulated arm (seed law and model law)")
+    learning = run_repetitive_demo(cycle, out / "learning", progress=True)
+    elapsed = time.perf_counter() - started
+
+    summary = _summary(design, robustness, learning, elapsed)
+    write_json(out / "summary.json", summary)
+    _table(summary)
+    err.print(
+        f"wrote design/, robustness/, learning/ and summary.json to {out}/ in {elapsed:.1f} s"
+    )
+    sound = all(r.sound is not False for r in robustness.values())
+    return 0 if sound else 3
+
+
+def _summary(design, robustness, learning, elapsed) -> dict:
+    def at(arr, k):
+        return float(arr[min(k, len(arr)) - 1]) if len(arr) else None
+
+    rc = {}
+    for law, res in learning.items():
+        rc[law] = {
+            "pick_error_m_cycle10": at(res.pick_error, 10),
+            "place_error_m_cycle10": at(res.place_error, 10),
+            "pick_error_m_cycle40": at(res.pick_error, 40),
+            "place_error_m_cycle40": at(res.place_error, 40),
+            "open_loop_steady_error_m": res.steady_error,
+            "open_loop_cycles_to_recover": res.cycles_to_recover,
+            "message": res.message,
+        }
+    return {
+        "design": design.to_dict(),
+        "robustness": {m: r.to_dict() for m, r in robustness.items()},
+        "learning": rc,
+        "elapsed_s": elapsed,
+    }
+
+
+def _table(summary: dict) -> None:
     from rich.table import Table
 
-    from repetita.cycles import seed_cycle
-    from repetita.floquet import floquet
-    from repetita.formats import write_cycle_csv
-    from repetita.io import save_figure, write_json
-    from repetita.models.loader import params_to_mapping
-    from repetita.plots.cycles import cycle_plot, input_plot, workspace_plot
-
-    out = Path(args.output)
-    err = console(stderr=True)
-    err.print(f"[bold]repetita demo[/bold]: seed-000 SCARA pick-and-place cycle -> {out}/")
-    cycle = seed_cycle()
-    result = floquet(cycle)
-    write_cycle_csv(out / "cycle.csv", cycle)
-    summary = {
-        "model": params_to_mapping(cycle.arm.params),
-        "cycle": {"kind": "quintic rest-to-rest", "period_s": cycle.period, "rest": cycle.rest},
-        "floquet": result.to_dict(),
-        "max_abs_input": abs(cycle.u).max(axis=0),
-    }
-    write_json(out / "summary.json", summary)
-    save_figure(result.plot(), out / "multipliers.png")
-    save_figure(cycle_plot(cycle), out / "cycle.png")
-    save_figure(workspace_plot(cycle), out / "workspace.png")
-    save_figure(input_plot(cycle, bound=5.0), out / "input.png")
-
-    table = Table(title="seed-000 SCARA cycle")
+    d = summary["design"]
+    table = Table(title="seed-000 pipeline: SCARA pick and place")
+    table.add_column("stage")
     table.add_column("quantity")
     table.add_column("value", justify="right")
-    table.add_row("period", f"{cycle.period:g} s")
-    table.add_row("spectral radius", f"{result.spectral_radius:.4f}")
-    table.add_row("open-loop stable", "yes" if result.stable else "no")
-    table.add_row("max |u|", ", ".join(f"{v:.3f} V" for v in abs(cycle.u).max(axis=0)))
+    table.add_column("seed 000", justify="right")
+    table.add_row("design", "spectral radius", f"{d['spectral_radius']:.4f}", "0.70")
+    table.add_row("", "max |u| [V]", ", ".join(f"{v:.3f}" for v in d["max_abs_input"]), "≤ 5")
+    table.add_row("", "optimisation time", f"{d['elapsed_s']:.2f} s", "1 s")
+    for method, r in summary["robustness"].items():
+        audit = r["audit"] or {}
+        eu = audit.get("eps_unstable")
+        verdict = "sound" if r["sound"] else ("UNSOUND" if r["sound"] is False else "no audit")
+        table.add_row(
+            "certify",
+            f"ε_x ({method})",
+            f"{r['eps_x']:.4f} ({verdict})",
+            "0.038" if method == "paper" else "",
+        )
+        table.add_row("", "audit: unstable at ε", "none found" if eu is None else f"{eu:.4f}", "")
+    for law, r in summary["learning"].items():
+        mm = 1e3
+        table.add_row(
+            "learn",
+            f"{law} law: pick/place, cycle 10",
+            f"{r['pick_error_m_cycle10'] * mm:.2f} / {r['place_error_m_cycle10'] * mm:.2f} mm",
+            "",
+        )
+        table.add_row(
+            "",
+            f"{law} law: pick/place, cycle 40",
+            f"{r['pick_error_m_cycle40'] * mm:.2f} / {r['place_error_m_cycle40'] * mm:.2f} mm",
+            "10 / 25 mm" if law == "seed" else "",
+        )
+        rec = r["open_loop_cycles_to_recover"]
+        table.add_row(
+            "open loop",
+            f"{law} law: cycles to 1 mm",
+            "not within the run" if rec is None else str(rec),
+            "≈ 2",
+        )
     console().print(table)
-    err.print(f"wrote cycle.csv, summary.json and plots to {out}/")
+
+
+def _redundant(out: Path) -> int:
+    from rich.table import Table
+
+    from repetita.io import write_json
+    from repetita.learning.redundant import run_redundant_demo
+
+    err = console(stderr=True)
+    err.print(f"[bold]repetita demo redundant[/bold]: the seed-002 examples -> {out}/")
+    results = run_redundant_demo(out, trials=10, progress=True)
+    write_json(out / "summary.json", results)
+    table = Table(title="seed-002 examples: Cartesian ILC on the 3R arm (10 trials)")
+    table.add_column("example")
+    table.add_column("RMS error, trial 1", justify="right")
+    table.add_column("trial 10", justify="right")
+    table.add_column("ratio", justify="right")
+    table.add_column("min H(q)", justify="right")
+    for name, r in results.items():
+        rms = r["rms_error"]
+        table.add_row(
+            name,
+            f"{rms[0]:.3g} m",
+            f"{rms[-1]:.3g} m",
+            f"{r['final_over_initial']:.3g}",
+            f"{r['min_manipulability']:.3f}",
+        )
+    console().print(table)
+    err.print(f"wrote one folder per example and summary.json to {out}/")
     return 0
-
-
-def _redundant(args) -> int:
-    from repetita.errors import InputError
-
-    raise InputError("the redundant-arm demo is not available in this build")

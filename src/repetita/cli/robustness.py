@@ -48,7 +48,7 @@ def register(sub) -> None:
         default=1e-8,
         help="singular values of Φ(T) below this are dropped (paper method)",
     )
-    p.add_argument("--segments", type=int, default=8, help="time segments of Q(t) (optimized)")
+    p.add_argument("--segments", type=int, default=6, help="time segments of Q(t) (optimized)")
     p.add_argument("--no-audit", action="store_true", help="skip the Floquet audit")
     p.add_argument("--eps-max", type=float, default=10.0, help="largest eps the audit tries")
     p.add_argument("--random", type=int, default=16, help="random systems in the audit")

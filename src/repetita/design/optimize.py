@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as cs
@@ -244,11 +244,19 @@ class _Solver:
             "ipopt.acceptable_iter": 3,
             "ipopt.max_iter": int(max_iter),
         }
-        nlp = {"x": theta, "f": f, "g": g}
-        self.solver = cs.nlpsol("design", "ipopt", nlp, opts)
-        warm = dict(opts, **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5})
-        self.warm_solver = cs.nlpsol("design_warm", "ipopt", nlp, warm)
+        self._nlp = {"x": theta, "f": f, "g": g}
+        self._opts = opts
+        self.solver = cs.nlpsol("design", "ipopt", self._nlp, opts)
+        self._warm_solver = None
         self.last = None
+
+    @property
+    def warm_solver(self):
+        """The same NLP with IPOPT's warm start (built on first use)."""
+        if self._warm_solver is None:
+            warm = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-5}
+            self._warm_solver = cs.nlpsol("design_warm", "ipopt", self._nlp, self._opts | warm)
+        return self._warm_solver
 
     def solve(self, x0, lbx, ubx, lbg, ubg, report, warm: bool = False):
         """Run IPOPT; returns ``(theta, J, status, iterations)``."""
@@ -443,7 +451,3 @@ def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5)
         iterations += its
         umax = _max_abs_input(par, theta, task)
     return theta, f, status, iterations, umax
-
-
-def _with_eps(result: DesignResult, eps_x, certificate, elapsed) -> DesignResult:
-    return replace(result, eps_x=eps_x, certificate=certificate, elapsed_s=elapsed)

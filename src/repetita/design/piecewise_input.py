@@ -50,7 +50,7 @@ class PiecewiseLinearInput:
 
     name = "pwl"
 
-    def __init__(self, task: Task, pieces: int = 20, substeps: int = 8, polish_substeps: int = 64):
+    def __init__(self, task: Task, pieces: int = 20, substeps: int = 4, polish_substeps: int = 64):
         self.task = task
         self.arm = arm = task.arm
         self.moves = [(t0, d, a, b) for kind, t0, d, a, b in task.segments() if kind == "move"]

@@ -3,30 +3,35 @@
 The figure to raise is the certified robustness ε_x of the optimised
 certificate of :mod:`repetita.robust` (``certify(..., method="optimized")``),
 which is itself an optimisation (a sequence of SDPs over ``Q(t)``) and has no
-derivative with respect to the cycle. The design therefore maximises a smooth
-stand-in with exact CasADi derivatives and reports ε_x from
-:mod:`repetita.robust` at the start and at the end.
+derivative with respect to the cycle. The design therefore alternates, for a
+few rounds:
 
-The stand-in is the robustness that the quadratic certificate with ``Q = I``
-gives on the NLP's step grid (seed 000, §2.3, constraint C4 with the periodic
-Lyapunov matrix):
+1. certify the current cycle and take the certificate's ``Q(t)``
+   (:func:`certificate_Q`);
+2. with ``Q(t)`` fixed, maximise a smooth lower bound of what that ``Q``
+   certifies, with exact CasADi derivatives, subject to ρ ≤ target and the
+   input bounds;
+3. certify the new cycle; stop when ε_x no longer grows.
 
-* ``M(t)`` is the periodic solution of ``Ṁ + Aᵀ M + M A = −I``: with the step
-  transition matrices ``E_k`` of the grid, ``M_k = E_kᵀ M_{k+1} E_k + h_k (I +
-  E_kᵀ E_k)/2`` backwards from ``M_K = M_0``, and ``M_0`` from the Stein
+The stand-in (seed 000, §2.3, constraint C4 with the periodic Lyapunov matrix):
+
+* ``M(t)`` is the periodic solution of ``Ṁ + Aᵀ M + M A = −Q``: with the step
+  transition matrices ``E_k`` of the grid, ``M_k = E_kᵀ M_{k+1} E_k + h_k (Q_k +
+  E_kᵀ Q_{k+1} E_k)/2`` backwards from ``M_K = M_0``, and ``M_0`` from the Stein
   equation ``M_0 = Φ(T)ᵀ M_0 Φ(T) + W``;
-* C4 at a vertex ``Δ_v = Σ_j s_j b_j Δ_j`` then reads ``−I + ε (Δ_vᵀ M_k + M_k Δ_v)
-  ≺ 0`` for both signs, i.e. ``ε ‖S_{k,v}‖₂ < 1`` with ``S = Δ_vᵀ M + M Δ_v``;
-* the spectral norms are bounded by Frobenius norms and their maximum over
-  samples and vertices by a p-norm (p = 8), which gives the smooth lower bound
+* C4 at a vertex ``Δ_v = Σ_j s_j b_j Δ_j`` then reads ``−Q_k + ε S_{k,v} ≺ 0``
+  for both signs, ``S = Δ_vᵀ M_k + M_k Δ_v``, i.e. ``ε ‖L_k S L_kᵀ‖₂ < 1`` with
+  ``L_k = chol(Q_k)⁻¹``;
+* spectral norms are bounded by Frobenius norms, and their maximum over samples
+  and vertices by a p-norm (p = 8), which gives the smooth lower bound
 
-      ε_proxy = (Σ_{k,v} ‖S_{k,v}‖_F^{2p})^{−1/(2p)}  ≤  min_k 1/max_v ‖S_{k,v}‖₂.
+      ε_proxy = (Σ_{k,v} ‖L_k S_{k,v} L_kᵀ‖_F^{2p})^{−1/(2p)}  ≤  min_k 1/max_v ‖L_k S_{k,v} L_kᵀ‖₂.
 
-The NLP maximises ``log ε_proxy`` subject to the spectral stand-in of
-:mod:`repetita.design.spectral` being at most the target (so the discretised
-ρ is below the target too) and the input bounds, starting from the ρ-optimal
-cycle. Because the stand-in is not the optimised certificate, the result keeps
-whichever of the two cycles has the larger certified ε_x.
+ρ ≤ target is imposed through the spectral stand-in of
+:mod:`repetita.design.spectral` (an upper bound on the discretised ρ). The
+first round starts from the ρ-optimal cycle. Because the stand-in is not the
+optimised certificate itself, the result keeps whichever cycle has the larger
+certified ε_x, and the reported ε_x always comes from :mod:`repetita.robust`.
 
 Only constant ``Δ_j`` (``stiffness`` and ``matrix`` uncertainties) and the
 joint-space parametrisation are supported.
@@ -56,7 +61,7 @@ from repetita.design.task import Task
 from repetita.errors import InputError
 from repetita.floquet import floquet
 
-__all__ = ["robust_design", "robustness_proxy", "vertex_matrices"]
+__all__ = ["certificate_Q", "robust_design", "robustness_proxy", "vertex_matrices"]
 
 
 def vertex_matrices(task: Task) -> np.ndarray:

@@ -204,16 +204,31 @@ def apply_wcam(filt: WCAMFilter, x: np.ndarray) -> np.ndarray:
     return out
 
 
+_DISCRETISATIONS = ("bilinear", "zoh", "foh", "backward_diff")
+
+
 @dataclass(frozen=True)
 class LeadLag:
     """The learning gain α̂(s) = e^{sΔ} k (1 + s τ_z)/(1 + s τ_p) of seed 002, eq. 27.
 
-    The rational part is discretised at the sample time by the bilinear
-    (Tustin) transform, which maps the stable pole to a stable pole at every
-    sample time and keeps the high-frequency gain ``k τ_z/τ_p`` (at Nyquist)
-    instead of aliasing it. The lead ``e^{sΔ}`` is applied off line as a
+    The seed designs α̂ in continuous time and checks condition (10) on its
+    frequency response; it does not say how α̂ was discretised. The rational
+    part is discretised at the sample time by the bilinear (Tustin)
+    transform by default, because of the methods tried it keeps α̂(jω) best
+    where the error lives: within 2 % in gain and 0.3° in phase up to 20 rad/s,
+    and it maps the stable pole to a stable pole at every sample time. With
+    τ_p = 0.0083 s ≈ T_c/3 the pole 1/τ_p = 120 rad/s sits just below Nyquist
+    (126 rad/s), so the methods part ways above about 20 rad/s. The
+    zero-order-hold (step-invariant) equivalent, ``discretisation="zoh"``,
+    treats the record as a held input, which a sampled force record is not:
+    it raises |α̂| by 30 % at 3 rad/s and 2.3× at 10 rad/s. It speeds the
+    learning up (example 1: 0.031 of trial 1 after 10 trials against 0.070)
+    only because it is a larger gain than eq. 30's, so it is offered for
+    comparison, not used. The lead ``e^{sΔ}`` is applied off line as a
     backward shift of the filtered record by ``round(Δ / T_c)`` samples
-    (seed 002 §3.2); the last sample is held for the samples shifted in.
+    (§3.2: "a backward shifting of Δ future samples of the output of filter
+    α"), i.e. ``y(t + Δ)``, a time advance, as ``e^{sΔ}`` in eq. 19 says; the
+    last sample is held for the samples shifted in.
 
     Attributes
     ----------
@@ -223,14 +238,23 @@ class LeadLag:
         Zero and pole time constants, s (eq. 30: 0.1 and 0.0083).
     lead : float
         Δ, s (eq. 30: 0.025).
+    discretisation : {"bilinear", "zoh", "foh", "backward_diff"}
+        How the rational part is discretised: Tustin (default, closed form)
+        or one of scipy's ``cont2discrete`` methods.
     """
 
     gain: float = 0.5
     tau_z: float = 0.1
     tau_p: float = 0.0083
     lead: float = 0.025
+    discretisation: str = "bilinear"
 
     def __post_init__(self):
+        if self.discretisation not in _DISCRETISATIONS:
+            raise ValueError(
+                f"unknown discretisation {self.discretisation!r} "
+                f"(known: {', '.join(_DISCRETISATIONS)})"
+            )
         for name in ("gain", "tau_z", "tau_p", "lead"):
             if not np.isfinite(getattr(self, name)):
                 raise ValueError(f"lead-lag {name} must be finite")
@@ -242,11 +266,20 @@ class LeadLag:
         return round(self.lead / dt)
 
     def discrete(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Tustin coefficients ``(b, a)`` of the rational part at sample time ``dt``.
+        """Coefficients ``(b, a)`` of the discretised rational part at sample time ``dt``.
 
-        ``s = (2/dt)(z − 1)/(z + 1)`` in ``k (1 + s τ_z)/(1 + s τ_p)`` gives
-        ``(b0 + b1 z⁻¹)/(1 + a1 z⁻¹)``; returned as ``b = (b0, b1)``, ``a = (1, a1)``.
+        Tustin (default): ``s = (2/dt)(z − 1)/(z + 1)`` in
+        ``k (1 + s τ_z)/(1 + s τ_p)`` gives ``(b0 + b1 z⁻¹)/(1 + a1 z⁻¹)``;
+        returned as ``b = (b0, b1)``, ``a = (1, a1)``. Other methods come from
+        ``scipy.signal.cont2discrete`` in the same form.
         """
+        if self.discretisation != "bilinear":
+            from scipy.signal import cont2discrete
+
+            num = [self.gain * self.tau_z, self.gain]
+            b, a, _ = cont2discrete((num, [self.tau_p, 1.0]), dt, self.discretisation)
+            b, a = np.ravel(b), np.ravel(a)
+            return b / a[0], a / a[0]
         cz, cp = 2.0 * self.tau_z / dt, 2.0 * self.tau_p / dt
         d = cp + 1.0
         b = self.gain * np.array([cz + 1.0, 1.0 - cz]) / d

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
 from repetita.learning.api import Trial
-from repetita.learning.filters import LeadLag, WCAMFilter, wcam_eq16, wcam_order1
+from repetita.learning.filters import LeadLag, WCAMFilter, wcam_order1
 
 __all__ = [
     "DeLucaLearner",
@@ -63,27 +63,36 @@ class DeLucaLearner:
     """The learning update of seed 002, eq. 19, per task component.
 
     ``v_k = W⁽ⁿ⁾ [α̂ u′ + β̂ v_{k−1}]`` with ``α̂`` the lead-lag of eq. 27
-    (:class:`~repetita.learning.filters.LeadLag`), ``β̂ = W⁽¹⁾`` (eq. 27) and
-    the outer smoothing ``W⁽ⁿ⁾`` (eq. 19). ``u′`` is ``trial.feedback``, the
-    task-frame feedback force ``K_P R e + K_V R ė``.
+    (:class:`~repetita.learning.filters.LeadLag`), ``β̂`` and the outer
+    smoothing ``W⁽ⁿ⁾``. ``u′`` is ``trial.feedback``, the task-frame feedback
+    force ``K_P R e + K_V R ė``: §3.1 says u′ "is present only for a non-zero
+    output error", so the joint damping ``K_D q̇`` is not part of it.
 
-    Eq. 19 writes ``β̂ = W⁽ⁿ⁾`` and eq. 27 ``β̂ = W⁽¹⁾``; the defaults follow
-    eq. 27 for β̂ and use the non-negative second-order filter of eqs. 16–17
-    for the outer ``W⁽ⁿ⁾``, the one the seed designs for this purpose.
+    Reading of the filters. Eq. 19 uses one symbol for both filters: the outer
+    filter is ``W⁽ⁿ⁾_{j,WCAM}`` and ``β̂_j = W⁽ⁿ⁾_{j,WCAM}``. Eq. 27, the case
+    study, sets ``β̂_j = W⁽¹⁾_{j,WCAM}``. The only reading under which both
+    equations hold as printed is ``n = 1``, so both default to W⁽¹⁾ (weights
+    1.5, 0.75). The second-order filter of eqs. 16–17 is the seed's example of
+    a WCAM design (Fig. 2); the case study never assigns it a role. (It equals
+    ``(W⁽¹⁾)²``, so taking it as the outer filter with β̂ = W⁽¹⁾ would put
+    ``(W⁽¹⁾)³`` on the memory.) Measured on example 1 after 10
+    trials: 0.070 of trial 1 with ``n = 1``, 0.072 with the eq. 17 outer
+    filter, 0.074 with eq. 17 for both (docs/ilc.md, "Readings examined").
 
     Attributes
     ----------
     alpha : LeadLag or tuple of LeadLag
         α̂_j, one for all components or one per component (eq. 30).
     beta : WCAMFilter
-        β̂ (default W⁽¹⁾).
+        β̂ (default W⁽¹⁾, eq. 27).
     smoothing : WCAMFilter or None
-        The outer W⁽ⁿ⁾ (default eq. 17); None to leave it out.
+        The outer W⁽ⁿ⁾ of eq. 19 (default W⁽¹⁾, the same filter as β̂);
+        None to leave it out.
     """
 
     alpha: LeadLag | tuple[LeadLag, ...] = field(default_factory=LeadLag)
     beta: WCAMFilter = field(default_factory=wcam_order1)
-    smoothing: WCAMFilter | None = field(default_factory=wcam_eq16)
+    smoothing: WCAMFilter | None = field(default_factory=wcam_order1)
 
     def _alphas(self, m: int) -> tuple[LeadLag, ...]:
         if isinstance(self.alpha, LeadLag):

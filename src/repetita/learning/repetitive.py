@@ -858,11 +858,14 @@ def write_repetitive(
     return files
 
 
-def run_repetitive_demo(cycle: Cycle, outdir, progress: bool = False, *, cycles: int = 40):
+def run_repetitive_demo(
+    cycle: Cycle, outdir, progress: bool = False, *, cycles: int = 40, open_loop_cycles: int = 10
+):
     """The learning part of ``repetita demo``: both laws on the default plant.
 
     Runs :func:`run_repetitive` with the seed law and with the model law (same
-    plant, same sensor noise) for ``cycles`` cycles each, writes each one's
+    plant, same sensor noise) for ``cycles`` cycles each, then ``open_loop_cycles``
+    with the feedback off, writes each one's
     files with :func:`write_repetitive` to ``outdir/rc-seed`` and
     ``outdir/rc-model``, and returns ``{"seed": result, "model": result}``.
     """
@@ -871,7 +874,9 @@ def run_repetitive_demo(cycle: Cycle, outdir, progress: bool = False, *, cycles:
     out = Path(outdir)
     results = {}
     for law in ("seed", "model"):
-        res = run_repetitive(cycle, law=law, cycles=cycles, progress=progress)
+        res = run_repetitive(
+            cycle, law=law, cycles=cycles, open_loop_cycles=open_loop_cycles, progress=progress
+        )
         write_repetitive(res, out / f"rc-{law}", cycle)
         results[law] = res
     return results

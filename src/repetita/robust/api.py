@@ -108,7 +108,7 @@ def certify(
     *,
     run_audit: bool = True,
     tol: float = 1e-8,
-    segments: int = 8,
+    segments: int = 6,
     eps_max: float = 10.0,
     n_random: int = 16,
     seed: int = 0,

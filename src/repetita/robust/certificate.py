@@ -22,6 +22,7 @@ The optimised certificate (:mod:`repetita.robust.optimize`) maximises ε over
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -371,6 +372,16 @@ def paper_certificate(grid: CertificateGrid, tol: float = 1e-8) -> Certificate:
     Phih = Phit[:, :r, :]  # = U_χᵀ Φ U_χ
     # rcef(Φ̃) = Φ̃ (top block)⁻¹ while the top block is invertible: the pivot
     # rows stay the first r rows, as at t = 0 where Φ̃ = [I; 0].
+    cond = np.linalg.cond(Phih)
+    if not np.all(cond < 1e14):
+        # U_χᵀ Φ(t) U_χ singular: the echelon basis jumps there and L(t)⁻¹ does
+        # not exist, so Algorithm 1 has no certificate to offer.
+        k = int(np.argmax(np.where(np.isfinite(cond), cond, np.inf)))
+        info = {"rank": r, "n": n, "tol": tol, "singular_values": sv}
+        eps0 = np.zeros_like(t)
+        cert = _finish("paper", t, eps0, np.zeros((len(t), r, r)), info, "the reduced basis")
+        msg = f"no certificate: the reduced transition matrix is singular at t = {t[k]:.4g} s"
+        return dataclasses.replace(cert, t_min=float(t[k]), message=msg)
     R = Phit @ np.linalg.inv(Phih)
     P = U[None] @ R  # periodic basis, eq. 12
     PhihT = Phih[-1]

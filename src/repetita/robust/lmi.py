@@ -5,8 +5,10 @@
   parameters ``θ`` of ``Q(t)`` near the current ``θ_c`` that maximise the
   margin τ in
 
-      Q_k(θ) ∓ ε₀ S_{v,k}(θ) ⪰ τ I,   Q_i(θ) ⪰ τ I,   Σ_i tr Q_i = const,
-      ‖θ − θ_c‖ ≤ r.
+      Q_k(θ) ∓ ε₀ S_{v,k}(θ) ⪰ τ B_k,   Q_i(θ) ⪰ τ B_i,   Σ_i tr Q_i = const,
+      ‖θ − θ_c‖ ≤ r,
+
+  with margin matrices ``B`` (the identity, or the current ``Q``).
 
   The trust region keeps the step where the constraints left out of the
   working set still hold; ``Q_i ⪰ τ I`` at the nodes keeps ``Q(t)`` positive

@@ -12,7 +12,8 @@ With ``N = −Q`` exactly, C4 at the vertex v and sample k reads
 ``Q_k(θ) ∓ ε S_{v,k}(θ) ≻ 0``, linear in θ for fixed ε: maximising ε is a
 generalised eigenvalue problem. It is solved by a Dinkelbach-type iteration:
 given the best ε₀ so far, an SDP (:class:`~repetita.robust.lmi.SlotProblem`,
-cvxpy + Clarabel) maximises the margin at ε₀ on a working set of samples; the
+solved by Clarabel) maximises the margin at ε₀, measured relative to the
+current ``Q``, on a working set of samples and within a trust region; the
 new θ is then re-checked in closed form on every sample
 (:func:`~repetita.robust.certificate.sample_eps`), and the samples where it is
 tightest join the working set. Only closed-form values are ever reported, so
@@ -175,7 +176,7 @@ def _line_search(fam, theta0, theta1, e0, steps=(1.0, 0.5, 0.25)):
 
 def optimized_certificate(
     grid: CertificateGrid,
-    segments: int = 8,
+    segments: int = 6,
     n_slots: int = 16,
     max_iter: int = 40,
     rtol: float = 2e-3,
