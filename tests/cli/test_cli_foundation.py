@@ -80,13 +80,32 @@ def test_simulate_from_a_perturbed_state_converges(tmp_path, cycle_files):
     assert np.abs(data[0, 1:3] - [0.2, 0.5]).max() < 1e-12
 
 
-def test_demo_writes_results(tmp_path):
-    proc = run_cli("demo", "-o", tmp_path / "out")
+def test_demo_runs_the_seed000_pipeline(tmp_path):
+    out = tmp_path / "out"
+    proc = run_cli("demo", "-o", out)
     assert proc.returncode == 0, proc.stderr
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert 0 < summary["floquet"]["spectral_radius"] < 1
-    for name in ("cycle.csv", "multipliers.png", "cycle.png", "workspace.png"):
-        assert (tmp_path / "out" / name).stat().st_size > 1000
+    summary = json.loads((out / "summary.json").read_text())
+    design = summary["design"]
+    # Issue targets for the designed cycle (benchmarks/bench_design.py measures them).
+    assert design["spectral_radius"] <= 0.62
+    assert max(design["max_abs_input"]) <= 5.0
+    for method in ("paper", "optimized"):
+        cert = summary["robustness"][method]
+        assert cert["sound"] is True
+        assert 0 < cert["eps_x"] < cert["audit"]["eps_unstable"]
+    # The seed's hardware figures (1 cm pick, 2.5 cm place) within 40 cycles.
+    seed = summary["learning"]["seed"]
+    assert seed["pick_error_m_cycle40"] <= 0.01
+    assert seed["place_error_m_cycle40"] <= 0.025
+    for name in (
+        "design/cycle.csv",
+        "design/cycle.multipliers.png",
+        "robustness/optimized.png",
+        "learning/rc-model/learned_input.csv",
+        "learning/rc-seed/errors.png",
+    ):
+        assert (out / name).stat().st_size > 500, name
+    assert "seed-000 pipeline" in proc.stdout
 
 
 @pytest.fixture()
