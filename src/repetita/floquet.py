@@ -28,6 +28,8 @@ __all__ = [
     "expm_batch",
     "floquet",
     "interpolate_periodic",
+    "step_matrices",
+    "time_grid",
     "transition_matrices",
 ]
 

@@ -180,8 +180,9 @@ def load_system_npz(path: str | os.PathLike) -> tuple[PeriodicSystem, dict[str, 
     -------
     system : PeriodicSystem
         ``A(t)`` linearly interpolated between samples, wrapping around.
-    extra : dict
-        The other arrays of the file (``Delta``, ``bounds``, ...).
+    arrays : dict
+        Every array of the file as read (``t``, ``A``, ``period`` and, when
+        present, ``Delta`` and ``bounds``), for callers that need the samples.
     """
     where = str(path)
     try:
@@ -209,5 +210,4 @@ def load_system_npz(path: str | os.PathLike) -> tuple[PeriodicSystem, dict[str, 
             f"{where}: 'A' must have shape (N, n, n) with N = len(t) = {len(t)}, got {A.shape}"
         )
     check_samples(t, period, {"A": A}, where)
-    extra = {k: v for k, v in arrays.items() if k not in ("t", "A", "period")}
-    return PeriodicSystem.from_samples(t, A, period), extra
+    return PeriodicSystem.from_samples(t, A, period), arrays

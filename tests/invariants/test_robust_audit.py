@@ -139,12 +139,12 @@ def test_arm_deltas_equal_perturbed_jacobians(seed_cycle, kind):
 def test_npz_system_round_trip(tmp_path, mathieu):
     # The sampled (.npz) form of a system gives the same certificate as the function
     # form when the samples are dense: linear interpolation errs by O(h²) ≈ 1e-5.
-    from repetita.robust.system import load_system_npz
+    from repetita.robust.system import load_uncertain_system
 
     t = np.linspace(0, T, 2000, endpoint=False)
     path = tmp_path / "m.npz"
     np.savez(path, t=t, A=mathieu_A(t), period=T, Delta=D_STIFF[None], bounds=[1.0])
-    sampled = load_system_npz(path)
+    sampled = load_uncertain_system(path)
     a = lyapunov_certificate(certificate_grid(mathieu)).eps_x
     b = lyapunov_certificate(certificate_grid(sampled)).eps_x
     assert b == pytest.approx(a, rel=1e-3)

@@ -43,8 +43,8 @@ def add_cycle_arguments(parser, *, system: bool = True) -> None:
 def load_cycle_or_system(args, *, allow_system: bool = True):
     """``(cycle, system, extra)`` from the parsed arguments.
 
-    ``cycle`` is None for an ``--system`` file; ``extra`` holds the other arrays
-    of the .npz (``Delta``, ``bounds``) or is empty.
+    ``cycle`` is None for an ``--system`` file; ``extra`` holds the arrays of
+    the .npz (``t``, ``A``, ``period``, ``Delta``, ``bounds``) or is empty.
     """
     from repetita.floquet import PeriodicSystem
     from repetita.formats import load_system_npz, read_cycle_csv

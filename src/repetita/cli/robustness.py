@@ -98,7 +98,7 @@ def _check_args(args):
 def run(args) -> int:
     from repetita.errors import EXIT_UNSOUND, InputError
     from repetita.robust.api import certify
-    from repetita.robust.system import UncertainSystem, load_system_npz
+    from repetita.robust.system import UncertainSystem, load_uncertain_system
 
     _check_args(args)
     if args.system is not None:
@@ -109,7 +109,7 @@ def run(args) -> int:
         if args.model is not None:
             raise InputError("--model applies to a cycle CSV, not to --system")
         unc = _uncertainty(args, None) if args.uncertainty else None
-        usys = load_system_npz(args.system, unc)
+        usys = load_uncertain_system(args.system, unc)
     else:
         cycle, _, _ = load_cycle_or_system(args, allow_system=False)
         unc = _uncertainty(args, cycle.arm.n)

@@ -65,24 +65,22 @@ __all__ = ["certificate_Q", "robust_design", "robustness_proxy", "vertex_matrice
 
 
 def vertex_matrices(task: Task) -> np.ndarray:
-    """``Δ_v = Σ_j s_j b_j Δ_j`` for one sign pattern of each ± pair, (V, 2n, 2n)."""
-    from repetita.robust.uncertainty import vertex_signs
+    """``Δ_v = Σ_j s_j b_j Δ_j`` for one sign pattern of each ± pair, (V, 2n, 2n).
+
+    The ``Δ_j`` come from the task's uncertainty itself; only state-independent
+    ones (stiffness and matrix entries) can be held constant over the design.
+    """
+    from repetita.robust.certificate import vertex_perturbations
 
     unc = task.uncertainty
-    arm = task.arm
-    n, nx = arm.n, arm.nx
-    D = np.zeros((unc.m, nx, nx))
-    for j, p in enumerate(unc.parameters):
-        if p.kind == "stiffness":
-            D[j, n + p.joint, p.joint] = -1.0
-        elif p.kind == "matrix":
-            D[j, p.row, p.col] = 1.0
-        else:
+    for p in unc.parameters:
+        if p.kind not in ("stiffness", "matrix"):
             raise InputError(
                 f"robust design supports stiffness and matrix uncertainties, not {p.kind!r}"
             )
-    signs = vertex_signs(unc.m)
-    return np.einsum("vj,j,jab->vab", signs, unc.bounds, D)
+    arm = task.arm
+    Delta = unc.delta_function(arm)(np.zeros((1, arm.nx)))  # (m, 1, 2n, 2n), constant
+    return vertex_perturbations(Delta, unc.bounds)[:, 0]
 
 
 def robustness_proxy(steps, Delta_v: np.ndarray, power: int = 8, Q=None):

@@ -28,7 +28,11 @@ def eps_bar_plot(result, ax=None, color="C0"):
     fig, ax = figure_axes(ax, figsize=(7.0, 3.8))
     eps = np.asarray(cert.eps_bar, float)
     shown = np.where(np.isfinite(eps) & (eps > 0), eps, np.nan)
-    ax.semilogy(cert.t, shown, "-", color=color, lw=1.2, label=f"ε̄(t), {cert.method}")
+    ax.plot(cert.t, shown, "-", color=color, lw=1.2, label=f"ε̄(t), {cert.method}")
+    finite = shown[np.isfinite(shown)]
+    # ε̄(t) of the paper's method spans decades; an optimised one hugs ε_x.
+    if finite.size and finite.max() > 10 * finite.min():
+        ax.set_yscale("log")
     if cert.eps_x > 0 and np.isfinite(cert.eps_x):
         ax.axhline(cert.eps_x, color=color, ls="--", lw=0.8, label=f"ε_x = {cert.eps_x:.4g}")
         ax.plot([cert.t_min], [cert.eps_x], "o", color=color, ms=6)

@@ -23,7 +23,7 @@ from repetita.robust.system import (
     CertificateGrid,
     UncertainSystem,
     certificate_grid,
-    load_system_npz,
+    load_uncertain_system,
 )
 from repetita.robust.uncertainty import (
     SEED_UNCERTAINTY,
@@ -45,7 +45,7 @@ __all__ = [
     "audit",
     "certificate_grid",
     "certify",
-    "load_system_npz",
+    "load_uncertain_system",
     "load_uncertainty",
     "lyapunov_certificate",
     "optimized_certificate",

@@ -31,7 +31,7 @@ from repetita.floquet import (
     transition_matrices,
 )
 
-__all__ = ["CertificateGrid", "UncertainSystem", "certificate_grid", "load_system_npz"]
+__all__ = ["CertificateGrid", "UncertainSystem", "certificate_grid", "load_uncertain_system"]
 
 
 class _Memo:
@@ -176,7 +176,7 @@ class UncertainSystem:
         return dataclasses.replace(self.system, A_fn=A_fn_delta)
 
 
-def load_system_npz(path: str | os.PathLike, uncertainty=None) -> UncertainSystem:
+def load_uncertain_system(path: str | os.PathLike, uncertainty=None) -> UncertainSystem:
     """Read a generic uncertain periodic system from an ``.npz`` file.
 
     The file holds ``t`` (N,), ``A`` (N, n, n) and ``period`` (read and checked
@@ -189,8 +189,8 @@ def load_system_npz(path: str | os.PathLike, uncertainty=None) -> UncertainSyste
 
     where = str(path)
     system, extra = read_npz(path)
-    t = np.asarray(system.breakpoints[:-1], float)  # the sample times of the file
-    A = system.A(t)
+    t = np.asarray(extra["t"], float)
+    A = np.asarray(extra["A"], float)
     has = [k in extra for k in ("Delta", "bounds")]
     if any(has) and not all(has):
         raise InputError(f"{where}: 'Delta' and 'bounds' go together")

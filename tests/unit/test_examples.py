@@ -1,0 +1,101 @@
+"""The example scripts run and print sane figures (set ``REPETITA_RUN_EXAMPLES=1``).
+
+Each script runs in a subprocess, as a new user would run it. They take
+about 10 s and 1 s, so they are opt-in, as python-control's
+``examples/run_examples.sh``: CI sets the variable.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+pytestmark = pytest.mark.skipif(
+    os.environ.get("REPETITA_RUN_EXAMPLES") != "1",
+    reason="example scripts run only with REPETITA_RUN_EXAMPLES=1 (about 15 s)",
+)
+
+_NUMBER = r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?"
+
+
+def _run(script: str, *args: str) -> str:
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=os.environ | {"MPLBACKEND": "Agg"},
+    )
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
+
+
+def _figure(out: str, label: str) -> list[float]:
+    """The numbers printed after ``label =`` (``a / b`` or ``a, b``)."""
+    m = re.search(rf"{re.escape(label)} = (.*)", out)
+    assert m, f"{label!r} not printed:\n{out}"
+    text = m.group(1).split("(")[0]
+    return [float(v) for v in re.findall(_NUMBER, text)]
+
+
+def test_seed000_pipeline(tmp_path):
+    from repetita.design import default_task
+
+    out = _run("seed000_pipeline.py", str(tmp_path))
+    (rho,) = _figure(out, "spectral radius")
+    # Open-loop stable, and at least as good as the seed's own PWL optimum
+    # (ρ = 0.70, seed 000 §4.1): the optimiser must not lose to the paper.
+    assert 0.0 < rho <= 0.70
+    # The design respects the task's input bound (|u_j| ≤ 5 V, seed 000 §4);
+    # 1e-6 allows the rounding of the 3 printed decimals only from below.
+    bound = np.asarray(default_task().input_bound)
+    assert np.all(np.asarray(_figure(out, "max |u|")) <= bound + 1e-6)
+    (eps_x,) = _figure(out, "eps_x")
+    (eps_unstable,) = _figure(out, "audit eps_unstable")
+    # A certificate that claims something, and that the audit does not refute.
+    assert 0.0 < eps_x < eps_unstable
+    assert "sound = True" in out
+    pick = _figure(out, "pick error first/last")
+    place = _figure(out, "place error first/last")
+    # Learning reduces the place error by more than a factor 10 and ends
+    # below 1 mm (seed 000 §4.2 reports sub-millimetre accuracy after learning).
+    assert place[1] < 0.1 * place[0]
+    assert max(pick[1], place[1]) < 1e-3
+    steady = _figure(out, "steady pick/place error")
+    assert max(steady) < 1e-3
+    assert re.search(r"cycles to recover = \d+", out), out
+    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert pngs == ["design_joints.png", "eps_bar.png", "multipliers.png", "rc_errors.png"]
+    assert all((tmp_path / name).stat().st_size > 1000 for name in pngs)
+
+
+def test_redundant_ilc():
+    out = _run("redundant_ilc.py", "10")
+    rows = [
+        [float(v) for v in line.split()]
+        for line in out.splitlines()
+        if re.fullmatch(rf"\s*\d+(\s+{_NUMBER}){{2}}\s*", line)
+    ]
+    rms = np.array(rows)
+    assert rms.shape == (10, 3)
+    assert np.array_equal(rms[:, 0], np.arange(1, 11))
+    assert np.all(np.isfinite(rms[:, 1:])) and np.all(rms[:, 1:] > 0)
+    # Trial 1 runs the same plant with no feedforward under both laws: same error.
+    assert rms[0, 1] == rms[0, 2]
+    # Both laws learn; example 1 starts near 0.14 m (seed 002 Fig. 6 starts at
+    # about that size, the initial error of the feedback alone).
+    assert 0.05 < rms[0, 1] < 0.3
+    assert np.all(np.diff(rms[:, 1]) < 0)  # eq. 19 contracts every trial (condition 10)
+    assert rms[-1, 2] < rms[-1, 1]  # the exact lifted model learns faster
+    for method, col in (("deluca", 1), ("norm-optimal", 2)):
+        (ratio,) = _figure(out, f"{method}: trial 10 / trial 1")
+        # the printed ratio agrees with the table, to its 4 printed decimals
+        assert ratio == pytest.approx(rms[-1, col] / rms[0, col], abs=1e-4)
