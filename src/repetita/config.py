@@ -15,7 +15,18 @@ __all__ = ["check_keys", "dataclass_from_mapping", "load_toml", "require_finite"
 
 
 def load_toml(path: str | os.PathLike) -> dict[str, Any]:
-    """Read a TOML file, raising :class:`InputError` on a missing or malformed file."""
+    """Read a TOML file, raising :class:`InputError` on a missing or malformed file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file.
+
+    Returns
+    -------
+    dict
+        The parsed document (``tomllib``).
+    """
     path = Path(path)
     try:
         with path.open("rb") as fh:
@@ -27,7 +38,17 @@ def load_toml(path: str | os.PathLike) -> dict[str, Any]:
 
 
 def check_keys(mapping: Mapping[str, Any], allowed, where: str) -> None:
-    """Raise :class:`InputError` naming the first key of ``mapping`` not in ``allowed``."""
+    """Raise :class:`InputError` naming the first key of ``mapping`` not in ``allowed``.
+
+    Parameters
+    ----------
+    mapping : mapping
+        The table read from TOML.
+    allowed : iterable of str
+        The known keys; they are listed in the error message.
+    where : str
+        Location named in the message (file and table).
+    """
     allowed = set(allowed)
     for key in mapping:
         if key not in allowed:
@@ -36,7 +57,19 @@ def check_keys(mapping: Mapping[str, Any], allowed, where: str) -> None:
 
 
 def require_finite(value: Any, where: str) -> float:
-    """Return ``value`` as a finite float, or raise :class:`InputError`."""
+    """Return ``value`` as a finite float, or raise :class:`InputError`.
+
+    Parameters
+    ----------
+    value : object
+        Anything ``float()`` accepts; NaN and ±inf are rejected.
+    where : str
+        Location named in the message (file and key).
+
+    Returns
+    -------
+    float
+    """
     try:
         out = float(value)
     except (TypeError, ValueError):
@@ -50,6 +83,29 @@ def dataclass_from_mapping(cls, mapping: Mapping[str, Any], where: str, **overri
     """Build the frozen dataclass ``cls`` from a mapping, rejecting unknown keys.
 
     Lists are turned into tuples so that the result stays hashable.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass; its field names are the allowed keys.
+    mapping : mapping
+        The table read from TOML.
+    where : str
+        Location named in error messages.
+    **overrides
+        Fields set in code on top of ``mapping`` (for example an already
+        built nested dataclass). They pass through to ``cls``, so an unknown
+        name is an error like an unknown key.
+
+    Returns
+    -------
+    object
+        An instance of ``cls``.
+
+    Raises
+    ------
+    InputError
+        On an unknown key, or when ``cls`` rejects the values.
     """
     names = {f.name for f in dataclasses.fields(cls)}
     check_keys(mapping, names, where)

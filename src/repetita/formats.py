@@ -44,7 +44,22 @@ _PERIOD_RE = re.compile(r"^#\s*period\s*=\s*([^\s#]+)")
 
 
 def read_cycle_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray, float | None]:
-    """Read the header, the numeric rows and the ``# period`` comment of a cycle CSV."""
+    """Read the header, the numeric rows and the ``# period`` comment of a cycle CSV.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file (see the module docstring).
+
+    Returns
+    -------
+    header : list of str
+        Column names.
+    data : ndarray, shape (N, len(header))
+        The numeric rows.
+    period : float or None
+        From the ``# period = T`` line (s), None without one.
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -106,6 +121,21 @@ def read_cycle_csv(path: str | os.PathLike, arm: Arm, period: float | None = Non
     A file with only ``t,u…`` columns is a periodic input; its periodic orbit
     is found by shooting. ``period`` overrides the file's ``# period`` line.
 
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+    arm : Arm
+        The model the columns refer to (``n`` joints, ``m`` inputs).
+    period : float, optional
+        Period, s; default the file's ``# period`` line.
+
+    Returns
+    -------
+    Cycle
+        ``kind="trajectory"`` from ``q`` columns (missing ``qd``/``qdd`` are
+        differentiated), or ``kind="input"`` from the periodic orbit of ``u``.
+
     Raises
     ------
     InputError
@@ -154,7 +184,22 @@ def read_cycle_csv(path: str | os.PathLike, arm: Arm, period: float | None = Non
 
 
 def write_cycle_csv(path: str | os.PathLike, cycle: Cycle, *, input_only: bool = False) -> Path:
-    """Write a cycle as CSV (``t, q, qd, qdd, u``, or ``t, u`` with ``input_only``), atomically."""
+    """Write a cycle as CSV (``t, q, qd, qdd, u``, or ``t, u`` with ``input_only``), atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Final location.
+    cycle : Cycle
+        Written with a ``# period = T`` line, full float precision.
+    input_only : bool
+        Write only ``t`` and ``u``: a periodic input, read back by shooting.
+
+    Returns
+    -------
+    Path
+        The final path.
+    """
     n, m = cycle.n, cycle.u.shape[1]
     if input_only:
         header = ["t"] + [f"u{j}" for j in range(1, m + 1)]
@@ -175,6 +220,12 @@ def write_cycle_csv(path: str | os.PathLike, cycle: Cycle, *, input_only: bool =
 
 def load_system_npz(path: str | os.PathLike) -> tuple[PeriodicSystem, dict[str, np.ndarray]]:
     """Read a periodic linear system from .npz.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file with ``t`` (N,) s, ``A`` (N, n, n) 1/s and ``period`` s, and
+        optionally ``Delta`` (m, n, n) and ``bounds`` (m,).
 
     Returns
     -------

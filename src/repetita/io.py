@@ -56,7 +56,20 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (UTF-8)."""
+    """Write ``text`` to ``path`` atomically (UTF-8).
+
+    Parameters
+    ----------
+    path : path-like
+        Final location; its folder is created if needed.
+    text : str
+        The whole content.
+
+    Returns
+    -------
+    Path
+        The final path.
+    """
     return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))
 
 
@@ -65,6 +78,17 @@ def to_jsonable(obj: Any) -> Any:
 
     NaN and infinities become ``None`` (JSON ``null``) so that the output is
     strict JSON that any tool can read.
+
+    Parameters
+    ----------
+    obj : object
+        Nested dicts, lists and tuples of numbers, arrays, strings and paths;
+        other objects are returned unchanged.
+
+    Returns
+    -------
+    object
+        The same structure in plain Python types (dict keys become str).
     """
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
@@ -85,13 +109,41 @@ def to_jsonable(obj: Any) -> Any:
 
 
 def write_json(path: str | os.PathLike, obj: Any) -> Path:
-    """Write ``obj`` as indented strict JSON, atomically."""
+    """Write ``obj`` as indented strict JSON, atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        Final location.
+    obj : object
+        Anything :func:`to_jsonable` turns into JSON types.
+
+    Returns
+    -------
+    Path
+        The final path.
+    """
     text = json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n"
     return atomic_write_text(path, text)
 
 
 def save_figure(fig, path: str | os.PathLike, dpi: int = 120) -> Path:
-    """Save a matplotlib figure atomically and close it."""
+    """Save a matplotlib figure atomically and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        Closed afterwards, also when saving fails.
+    path : path-like
+        Final location; the suffix picks the format (default png).
+    dpi : int
+        Resolution, dots per inch.
+
+    Returns
+    -------
+    Path
+        The final path.
+    """
     import matplotlib.pyplot as plt
 
     path = Path(path)

@@ -152,7 +152,21 @@ class ArmParams:
         return "voltage" if self.links[0].motor is not None else "torque"
 
     def with_link(self, j: int, **changes) -> ArmParams:
-        """A copy with link ``j`` (0-based) changed, e.g. ``with_link(1, stiffness=0.3)``."""
+        """A copy with link ``j`` (0-based) changed, e.g. ``with_link(1, stiffness=0.3)``.
+
+        Parameters
+        ----------
+        j : int
+            Index of the link, 0-based from the base.
+        **changes
+            Fields of :class:`Link` to replace (``stiffness=...``, ``mass=...``);
+            an unknown field raises :class:`TypeError`.
+
+        Returns
+        -------
+        ArmParams
+            A new frozen parameter set; ``self`` is unchanged.
+        """
         links = list(self.links)
         links[j] = dataclasses.replace(links[j], **changes)
         return dataclasses.replace(self, links=tuple(links))
@@ -282,65 +296,237 @@ class Arm:
 
     # -- public API -------------------------------------------------------------------------
     def f(self, x) -> np.ndarray:
-        """Drift ``f(x)``, shape (2n,) or (N, 2n)."""
+        """Drift ``f(x) = (∂H/∂p, −∂H/∂q − D q̇)`` of ``ẋ = f(x) + B u``.
+
+        Parameters
+        ----------
+        x : array_like, shape (2n,) or (N, 2n)
+            State ``(q, p)``: rad and kg m²/s.
+
+        Returns
+        -------
+        ndarray, shape (2n,) or (N, 2n)
+        """
         return self._call(self.cs_f, x)
 
     def dynamics(self, x, u) -> np.ndarray:
-        """``ẋ = f(x) + B u``, shape (2n,) or (N, 2n)."""
+        """``ẋ = f(x) + B u`` (seed 000, eq. 3 in momentum form).
+
+        Parameters
+        ----------
+        x : array_like, shape (2n,) or (N, 2n)
+            State ``(q, p)``.
+        u : array_like, shape (m,) or (N, m)
+            Input, V (motors) or Nm (torque input).
+
+        Returns
+        -------
+        ndarray, shape (2n,) or (N, 2n)
+        """
         return self._call(self.cs_dynamics, x, u)
 
     def acceleration(self, x, u) -> np.ndarray:
-        """Joint accelerations ``q̈`` at state ``x`` and input ``u``, rad/s²."""
+        """Joint accelerations ``q̈ = d/dt(M(q)⁻¹ p)`` along ``ẋ = f(x) + B u``.
+
+        Parameters
+        ----------
+        x : array_like, shape (2n,) or (N, 2n)
+            State ``(q, p)``.
+        u : array_like, shape (m,) or (N, m)
+            Input, V or Nm.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (N, n)
+            rad/s².
+        """
         return self._call(self.cs_acceleration, x, u)
 
     def jacobian(self, x) -> np.ndarray:
-        """Exact ``∂f/∂x``, shape (2n, 2n) or (N, 2n, 2n)."""
+        """Exact ``A(x) = ∂f/∂x`` by automatic differentiation (seed 000, eq. 4).
+
+        ``B`` is constant, so this is also the Jacobian of the full dynamics.
+
+        Parameters
+        ----------
+        x : array_like, shape (2n,) or (N, 2n)
+            State ``(q, p)``.
+
+        Returns
+        -------
+        ndarray, shape (2n, 2n) or (N, 2n, 2n)
+        """
         return self._call(self.cs_A, x)
 
     def mass_matrix(self, q) -> np.ndarray:
-        """Inertia matrix ``M(q)``, kg m², shape (n, n) or (N, n, n)."""
+        """Inertia matrix ``M(q)``, kg m².
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Joint coordinates, rad.
+
+        Returns
+        -------
+        ndarray, shape (n, n) or (N, n, n)
+        """
         return self._call(self.cs_mass, q)
 
     def momentum(self, q, qd) -> np.ndarray:
-        """Momenta ``p = M(q) q̇``, shape (n,) or (N, n)."""
+        """Momenta ``p = M(q) q̇``, kg m²/s.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Joint coordinates, rad.
+        qd : array_like, shape (n,) or (N, n)
+            Joint velocities, rad/s.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (N, n)
+        """
         return self._call(self.cs_momentum, q, qd)
 
     def velocity(self, q, p) -> np.ndarray:
-        """Joint velocities ``q̇ = M(q)⁻¹ p``, rad/s."""
+        """Joint velocities ``q̇ = M(q)⁻¹ p = ∂H/∂p``, rad/s.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Joint coordinates, rad.
+        p : array_like, shape (n,) or (N, n)
+            Momenta, kg m²/s.
+
+        Returns
+        -------
+        ndarray, shape (n,) or (N, n)
+        """
         return self._call(self.cs_velocity, q, p)
 
     def state(self, q, qd) -> np.ndarray:
-        """The state ``x = (q, p)`` from positions and velocities."""
+        """The state ``x = (q, p)`` from positions and velocities.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Joint coordinates, rad.
+        qd : array_like, shape (n,) or (N, n)
+            Joint velocities, rad/s.
+
+        Returns
+        -------
+        ndarray, shape (2n,) or (N, 2n)
+        """
         q = np.asarray(q, float)
         return np.concatenate([q, self.momentum(q, qd)], axis=-1)
 
     def split(self, x) -> tuple[np.ndarray, np.ndarray]:
-        """Positions and velocities ``(q, q̇)`` from states ``x``."""
+        """Positions and velocities ``(q, q̇)`` from states ``x``.
+
+        Parameters
+        ----------
+        x : array_like, shape (2n,) or (N, 2n)
+            State ``(q, p)``.
+
+        Returns
+        -------
+        q, qd : ndarray, shape (n,) or (N, n)
+            rad and rad/s.
+        """
         x = np.asarray(x, float)
         q, p = x[..., : self.n], x[..., self.n :]
         return q, self.velocity(q, p)
 
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
-        """The input ``u`` (V or Nm) that gives ``q̈`` at ``(q, q̇)``, shape (m,) or (N, m)."""
+        """The input ``u`` that gives ``q̈`` at ``(q, q̇)``.
+
+        Solves ``G u = ṗ + ∂H/∂q + D q̇`` with ``ṗ = (∂(M q̇)/∂q) q̇ + M q̈``.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Joint coordinates, rad.
+        qd : array_like, shape (n,) or (N, n)
+            Joint velocities, rad/s.
+        qdd : array_like, shape (n,) or (N, n)
+            Joint accelerations, rad/s².
+
+        Returns
+        -------
+        ndarray, shape (m,) or (N, m)
+            V (motors) or Nm (torque input).
+        """
         return self._call(self.cs_inverse_dynamics, q, qd, qdd)
 
     def energy(self, x) -> np.ndarray | float:
-        """Hamiltonian ``H(q, p)``, J."""
+        """Hamiltonian ``H(q, p) = ½ pᵀ M(q)⁻¹ p + V(q)``, J.
+
+        Parameters
+        ----------
+        x : array_like, shape (2n,) or (N, 2n)
+            State ``(q, p)``.
+
+        Returns
+        -------
+        float or ndarray, shape (N,)
+        """
         out = self._call(self.cs_energy, x)
         return float(out) if np.ndim(out) == 0 else np.asarray(out).reshape(-1)
 
     def end_effector(self, q) -> np.ndarray:
-        """End-effector position in the plane, m, shape (2,) or (N, 2)."""
+        """End-effector position in the plane, m.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Joint coordinates, rad.
+
+        Returns
+        -------
+        ndarray, shape (2,) or (N, 2)
+        """
         return self._call(self.cs_end_effector, q)
 
     def task_jacobian(self, q) -> np.ndarray:
-        """``∂(end effector)/∂q``, shape (2, n) or (N, 2, n)."""
+        """Task Jacobian ``∂(end effector)/∂q``, m/rad.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Joint coordinates, rad.
+
+        Returns
+        -------
+        ndarray, shape (2, n) or (N, 2, n)
+        """
         return self._call(self.cs_task_jacobian, q)
 
     def link_points(self, q) -> np.ndarray:
-        """Base, joints and end effector in the plane, shape (n+1, 2) or (N, n+1, 2)."""
+        """Base, joints and end effector in the plane, m.
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Joint coordinates, rad.
+
+        Returns
+        -------
+        ndarray, shape (n+1, 2) or (N, n+1, 2)
+        """
         return self._call(self.cs_points, q)
 
     def with_params(self, **changes) -> Arm:
-        """A new arm with ``dataclasses.replace(self.params, **changes)``."""
+        """A new arm with ``dataclasses.replace(self.params, **changes)``.
+
+        Parameters
+        ----------
+        **changes
+            Fields of :class:`ArmParams` to replace (``links``, ``gravity``,
+            ``angles``, ``name``); an unknown field raises :class:`TypeError`.
+
+        Returns
+        -------
+        Arm
+        """
         return Arm(dataclasses.replace(self.params, **changes))

@@ -29,6 +29,7 @@ class CheckItem:
 
     @property
     def passed(self) -> bool:
+        """The value is finite and at most the tolerance."""
         return bool(np.isfinite(self.value) and self.value <= self.tolerance)
 
 
@@ -41,10 +42,12 @@ class ConformanceReport:
 
     @property
     def success(self) -> bool:
+        """Every check passed."""
         return all(item.passed for item in self.items)
 
     @property
     def message(self) -> str:
+        """``"all checks passed"`` or the names of the failed checks."""
         failed = [i.name for i in self.items if not i.passed]
         return "all checks passed" if not failed else "failed: " + ", ".join(failed)
 
@@ -71,6 +74,20 @@ def _random_states(arm: Arm, rng, k: int):
 
 def check_arm(arm: Arm, *, seed: int = 0, samples: int = 20) -> ConformanceReport:
     """Check an arm model against independent computations.
+
+    Parameters
+    ----------
+    arm : Arm
+        The model to check (any preset or a loaded TOML model).
+    seed : int
+        Seed of the random states, inputs and test trajectory.
+    samples : int
+        Number of random states for the pointwise checks.
+
+    Returns
+    -------
+    ConformanceReport
+        One :class:`CheckItem` per check below; ``success`` if all pass.
 
     Checks
     ------

@@ -35,7 +35,26 @@ __all__ = ["load_arm", "load_params", "params_from_mapping", "params_to_mapping"
 
 
 def params_from_mapping(data: Mapping[str, Any], where: str = "model") -> ArmParams:
-    """Build :class:`ArmParams` from a TOML-like mapping (see module docstring)."""
+    """Build :class:`ArmParams` from a TOML-like mapping (see module docstring).
+
+    Parameters
+    ----------
+    data : mapping
+        Keys ``name``, ``angles``, ``gravity`` (m/s²) and ``links`` (a list of
+        tables with ``mass`` kg, ``length`` m, ``com`` m, ``inertia`` kg m², and
+        optional ``stiffness``, ``rest_angle``, ``damping``, ``motor``).
+    where : str
+        Location named in error messages (file name or table).
+
+    Returns
+    -------
+    ArmParams
+
+    Raises
+    ------
+    InputError
+        On an unknown or missing key, a non-finite number or invalid data.
+    """
     check_keys(data, {"name", "angles", "gravity", "links"}, where)
     links_data = data.get("links")
     if not isinstance(links_data, list) or not links_data:
@@ -68,7 +87,17 @@ def params_from_mapping(data: Mapping[str, Any], where: str = "model") -> ArmPar
 
 
 def params_to_mapping(params: ArmParams) -> dict[str, Any]:
-    """The inverse of :func:`params_from_mapping`, for writing resolved settings."""
+    """The inverse of :func:`params_from_mapping`, for writing resolved settings.
+
+    Parameters
+    ----------
+    params : ArmParams
+
+    Returns
+    -------
+    dict
+        Plain TOML-ready types; every link field is written out in full.
+    """
     links = []
     for lk in params.links:
         d = {
@@ -90,7 +119,22 @@ def params_to_mapping(params: ArmParams) -> dict[str, Any]:
 
 
 def load_params(spec: str | os.PathLike) -> ArmParams:
-    """Parameters from a preset name (``scara``, ``deluca3r``) or a ``.toml`` path."""
+    """Parameters from a preset name (``scara``, ``deluca3r``) or a ``.toml`` path.
+
+    Parameters
+    ----------
+    spec : str or path-like
+        A preset name, or a model TOML file (see the module docstring).
+
+    Returns
+    -------
+    ArmParams
+
+    Raises
+    ------
+    InputError
+        On an unknown name, a missing file or an invalid model.
+    """
     spec_s = str(spec)
     if spec_s in PRESETS:
         return PRESETS[spec_s]()
@@ -101,5 +145,15 @@ def load_params(spec: str | os.PathLike) -> ArmParams:
 
 
 def load_arm(spec: str | os.PathLike) -> Arm:
-    """An :class:`Arm` from a preset name or a TOML file."""
+    """An :class:`Arm` from a preset name or a TOML file.
+
+    Parameters
+    ----------
+    spec : str or path-like
+        As for :func:`load_params`.
+
+    Returns
+    -------
+    Arm
+    """
     return Arm(load_params(spec))
