@@ -134,18 +134,54 @@ class Cycle:
         return idx, (tau - knots[idx]) / h, h
 
     def joint_at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(q, q̇, q̈)`` at times ``t`` (any real, wrapped into one period), each (K, n)."""
+        """``(q, q̇, q̈)`` at times ``t`` (any real, wrapped into one period).
+
+        Between samples the joints follow the quintic that matches ``q``,
+        ``q̇`` and ``q̈`` at both ends (so the interpolant is C² and exact for
+        the quintic moves of :func:`rest_to_rest`).
+
+        Parameters
+        ----------
+        t : float or array_like, shape (K,)
+            Times, s.
+
+        Returns
+        -------
+        q, qd, qdd : ndarray, shape (K, n)
+            rad, rad/s and rad/s².
+        """
         idx, s, h = self._locate(t)
         c = self._coef[:, idx]
         return tuple(_poly(c, s, h, k) for k in range(3))
 
     def state_at(self, t) -> np.ndarray:
-        """States ``(q, p)`` at times ``t``, shape (K, 2n)."""
+        """States ``(q, p)`` at times ``t`` (wrapped into one period).
+
+        Parameters
+        ----------
+        t : float or array_like, shape (K,)
+            Times, s.
+
+        Returns
+        -------
+        ndarray, shape (K, 2n)
+        """
         q, qd, _ = self.joint_at(t)
         return self.arm.state(q, qd)
 
     def input_at(self, t) -> np.ndarray:
-        """Input at times ``t`` (periodic), shape (K, m)."""
+        """Input at times ``t`` (periodic), held as ``input_hold`` says.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (K,)
+            Times, s.
+
+        Returns
+        -------
+        ndarray, shape (K, m)
+            V or Nm.
+        """
         return PeriodicInput(self.t, self.u, self.period, self.input_hold)(t)
 
     def end_effector(self) -> np.ndarray:
@@ -153,7 +189,20 @@ class Cycle:
         return self.arm.end_effector(self.q)
 
     def resampled(self, dt: float) -> Cycle:
-        """The same cycle on a uniform grid of step ``dt`` (s), e.g. a controller's rate."""
+        """The same cycle on a uniform grid of step ``dt`` (s), e.g. a controller's rate.
+
+        Parameters
+        ----------
+        dt : float
+            Requested step, s; rounded so that a whole number of steps fills
+            the period.
+
+        Returns
+        -------
+        Cycle
+            Joints from :meth:`joint_at`; the input re-sampled (``kind="input"``)
+            or recomputed by inverse dynamics (``kind="trajectory"``).
+        """
         n_samples = round(self.period / dt)
         t = np.arange(n_samples) * (self.period / n_samples)
         q, qd, qdd = self.joint_at(t)
@@ -186,6 +235,23 @@ def check_samples(t, period, arrays: dict[str, np.ndarray], where: str) -> np.nd
 
     ``t`` must start at 0, increase strictly and stay below ``period``; every
     array in ``arrays`` must be finite with one row per sample.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Sample times, s.
+    period : float
+        Period, s.
+    arrays : dict of str to ndarray or None
+        Signals by the name used in messages, each with N rows; None entries
+        are skipped.
+    where : str
+        Location named in messages (file name).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``t`` as floats.
     """
     t = np.asarray(t, float)
     if t.ndim != 1 or len(t) < 2:
@@ -379,6 +445,17 @@ def seed_cycle(arm: Arm | None = None, dt: float = 1e-3) -> Cycle:
 
     Pick at (0.4, 0.1) rad, place at (−0.2, −1.2) rad, 0.2 s dwell at each,
     1.4 s per move: a 3.2 s period. ``arm`` defaults to the ``scara`` preset.
+
+    Parameters
+    ----------
+    arm : Arm, optional
+        The model; default :func:`repetita.models.scara`.
+    dt : float
+        Sample spacing, s.
+
+    Returns
+    -------
+    Cycle
     """
     if arm is None:
         from repetita.models.presets import scara
@@ -437,7 +514,17 @@ class PeriodicInput:
 def step_grid(knots, max_step: float) -> np.ndarray:
     """Split each interval between ``knots`` into equal steps of at most ``max_step``.
 
-    Returns the step edges (K+1,), which include every knot.
+    Parameters
+    ----------
+    knots : array_like, shape (J,)
+        Increasing times that must be step edges, s.
+    max_step : float
+        Largest step, s.
+
+    Returns
+    -------
+    ndarray, shape (K+1,)
+        The step edges, which include every knot.
     """
     knots = np.asarray(knots, float)
     parts = [knots[:1]]

@@ -92,12 +92,34 @@ class PeriodicSystem:
     state_fn: Callable[[np.ndarray], np.ndarray] | None = None
 
     def A(self, t) -> np.ndarray:
-        """``A(t)`` for times ``t`` (K,), shape (K, n, n)."""
+        """The system matrix at the given times.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (K,)
+            Times, s.
+
+        Returns
+        -------
+        ndarray, shape (K, n, n)
+            ``A(t)``, 1/s.
+        """
         return self.A_fn(np.atleast_1d(np.asarray(t, float)))
 
     @classmethod
     def from_cycle(cls, cycle) -> PeriodicSystem:
-        """The linearisation ``A(t) = ∂f/∂x`` along a :class:`~repetita.cycles.Cycle` (eq. 4)."""
+        """The linearisation ``A(t) = ∂f/∂x`` along a :class:`~repetita.cycles.Cycle` (eq. 4).
+
+        Parameters
+        ----------
+        cycle : Cycle
+            Its rest intervals become the constant intervals of ``A`` and its
+            states the ``state_fn``.
+
+        Returns
+        -------
+        PeriodicSystem
+        """
         arm = cycle.arm
 
         def A_fn(t):
@@ -114,7 +136,15 @@ class PeriodicSystem:
         t : ndarray, shape (N,)
             Sample times from 0, increasing, below ``period``.
         A : ndarray, shape (N, n, n)
+            ``A`` at the samples, 1/s.
         period : float
+            Period, s.
+
+        Returns
+        -------
+        PeriodicSystem
+            Every sample time is a breakpoint; runs of equal samples are rest
+            intervals.
         """
         t = np.asarray(t, float)
         A = np.asarray(A, float)
@@ -163,6 +193,16 @@ def expm_batch(omega: np.ndarray) -> np.ndarray:
     (tests/unit/test_floquet_expm.py) but costs about 30 µs per 4×4 matrix of a
     stack and, measured here, 12 ms for the two long rest steps of the seed
     cycle, against 0.1 ms for this function (docs/architecture.md).
+
+    Parameters
+    ----------
+    omega : ndarray, shape (K, n, n)
+        The exponents (dimensionless, e.g. ``h A``).
+
+    Returns
+    -------
+    ndarray, shape (K, n, n)
+        ``exp(omega[k])`` for each k.
     """
     omega = np.asarray(omega, float)
     if omega.shape[0] == 0:
@@ -186,6 +226,19 @@ def time_grid(system: PeriodicSystem, max_step: float | None = None):
 
     Rest intervals are one step each; the rest is split into steps of at most
     ``max_step`` that end on every breakpoint.
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+    max_step : float, optional
+        Largest step on moving intervals, s (default: period / 500).
+
+    Returns
+    -------
+    t : ndarray, shape (K+1,)
+        Step edges from 0 to the period, s.
+    constant : ndarray of bool, shape (K,)
+        True for a step that is a whole rest interval.
     """
     T = system.period
     h_max = _default_max_step(T) if max_step is None else float(max_step)
@@ -210,7 +263,26 @@ def time_grid(system: PeriodicSystem, max_step: float | None = None):
 
 
 def step_matrices(system: PeriodicSystem, t: np.ndarray, constant: np.ndarray) -> np.ndarray:
-    """Transition matrices of each grid step, shape (K, n, n)."""
+    """Transition matrices of each grid step.
+
+    A moving step of length h uses the 4th-order Magnus expansion with the two
+    Gauss–Legendre nodes ``t₀ + h(½ ∓ √3/6)``:
+    ``Ω = h/2 (A₁ + A₂) + √3/12 h² [A₂, A₁]`` and ``exp(Ω)``. A rest step has
+    constant ``A`` and is exact: ``exp(h A)``.
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+    t : ndarray, shape (K+1,)
+        Step edges, s (from :func:`time_grid`).
+    constant : ndarray of bool, shape (K,)
+        Steps on which ``A`` is constant.
+
+    Returns
+    -------
+    ndarray, shape (K, n, n)
+        ``Φ(t_{k+1}, t_k)``.
+    """
     h = np.diff(t)
     t0 = t[:-1]
     ga = t0 + h * (0.5 - _SQ3 / 6)
@@ -228,6 +300,14 @@ def step_matrices(system: PeriodicSystem, t: np.ndarray, constant: np.ndarray) -
 
 def transition_matrices(system: PeriodicSystem, max_step: float | None = None):
     """Transition matrices ``Φ(t_k)`` on the grid of :func:`time_grid` (seed 000, eq. 7).
+
+    ``Φ(t_{k+1}) = Φ(t_{k+1}, t_k) Φ(t_k)`` with the steps of :func:`step_matrices`.
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+    max_step : float, optional
+        Largest step on moving intervals, s (default: period / 500).
 
     Returns
     -------
@@ -291,7 +371,17 @@ class FloquetResult:
         }
 
     def plot(self, ax=None):
-        """The multipliers in the complex plane with the unit circle."""
+        """The multipliers in the complex plane with the unit circle.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots.floquet import multipliers_plot
 
         return multipliers_plot(self, ax=ax)

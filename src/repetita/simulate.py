@@ -58,7 +58,17 @@ class SimulationResult:
         return self.arm.split(self.x)[1]
 
     def plot(self, ax=None):
-        """Joint positions over time."""
+        """Joint positions over time.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots._common import figure_axes
 
         fig, ax = figure_axes(ax)
@@ -91,8 +101,19 @@ def simulate(
         :class:`~repetita.cycles.PeriodicInput` fits.
     t_eval : ndarray, shape (K,)
         Output times, increasing, starting at the initial time.
+    rtol, atol : float
+        Relative and absolute tolerances of ``scipy.integrate.solve_ivp``.
     breakpoints : array_like, optional
         Times where ``u`` has kinks or jumps; the integration restarts there.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ConvergenceError
+        When the integrator fails.
     """
     t_eval = np.asarray(t_eval, float)
     y = np.asarray(x0, float)
@@ -127,6 +148,17 @@ def rk4_step_function(arm: Arm, with_phi: bool = False) -> cs.Function:
     augmented by the column-stacked transition matrix, so the step also
     propagates ``Φ̇ = ∂f/∂x Φ``. ``Function.mapaccum`` turns it into a compiled
     sweep over many steps.
+
+    Parameters
+    ----------
+    arm : Arm
+    with_phi : bool
+        Augment the state by ``vec(Φ)``, (2n)² entries.
+
+    Returns
+    -------
+    casadi.Function
+        ``y`` of size 2n (or 2n + 4n²) and ``par`` of size 1 + 3m.
     """
     n, m = arm.nx, arm.m
     y = cs.SX.sym("y", n + (n * n if with_phi else 0))
@@ -149,7 +181,22 @@ def rk4_step_function(arm: Arm, with_phi: bool = False) -> cs.Function:
 
 
 def rk4_sweep(arm: Arm, steps: int, with_phi: bool = False) -> cs.Function:
-    """``rk4_step_function`` accumulated over ``steps`` steps, cached on the arm."""
+    """``rk4_step_function`` accumulated over ``steps`` steps, cached on the arm.
+
+    Parameters
+    ----------
+    arm : Arm
+    steps : int
+        Number of RK4 steps of the sweep.
+    with_phi : bool
+        Also propagate the transition matrix (see :func:`rk4_step_function`).
+
+    Returns
+    -------
+    casadi.Function
+        ``Function.mapaccum`` of the step: inputs ``y₀`` and the (1 + 3m, steps)
+        step parameters, output the states after every step.
+    """
     key = ("rk4_sweep_phi" if with_phi else "rk4_sweep", steps)
     fn = arm._maps.get(key)
     if fn is None:

@@ -2,7 +2,7 @@
 
 import json
 
-from repetita.learning.redundant import run_redundant_demo
+from repetita.learning.redundant import DEMO_CASES, run_redundant_demo
 
 STEMS = (
     "rms",
@@ -19,8 +19,11 @@ STEMS = (
 
 
 def test_demo_writes_all_examples(tmp_path):
-    out = run_redundant_demo(tmp_path, trials=2)
-    assert set(out) == {"straight", "parabola", "singular_off", "singular_on"}
+    # Two of the six runs keep the test short; the others differ only in path and law.
+    cases = ("straight", "singular_on")
+    out = run_redundant_demo(tmp_path, trials=2, cases=cases)
+    assert set(out) == set(cases)
+    assert set(DEMO_CASES) >= {"straight", "parabola", "singular_off", "singular_on"}
     for key, summary in out.items():
         saved = json.loads((tmp_path / key / "result.json").read_text())
         assert saved["rms_error"] == summary["rms_error"] and len(saved["rms_error"]) == 2

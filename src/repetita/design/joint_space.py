@@ -103,7 +103,17 @@ class JointSpaceMoves:
 
     # -- parameters ---------------------------------------------------------------------
     def blocks(self, theta):
-        """The coefficient matrices ``(n, K)`` of each move (NumPy or CasADi ``θ``)."""
+        """The coefficient matrices ``(n, K)`` of each move (NumPy or CasADi ``θ``).
+
+        Parameters
+        ----------
+        theta : ndarray or casadi.SX/MX, shape (moves·n·K,)
+            Shape coefficients ``c``, rad, move by move, joint by joint.
+
+        Returns
+        -------
+        list of ndarray or casadi expression, each shape (n, K)
+        """
         n, K = self.arm.n, self.K
         out = []
         for m in range(len(self.moves)):
@@ -119,11 +129,33 @@ class JointSpaceMoves:
         return np.zeros(self.n_params)
 
     def random_guess(self, rng: np.random.Generator) -> np.ndarray:
-        """A random start: mid-move deviations of a few hundredths of a radian."""
+        """A random start: mid-move deviations of a few hundredths of a radian.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of the normal draws (standard deviation 0.05 rad).
+
+        Returns
+        -------
+        ndarray, shape (moves·n·K,)
+        """
         return rng.normal(0.0, 0.05, self.n_params)
 
     def bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
-        """Box bounds on ``θ``: none, the input bound keeps the shapes in check."""
+        """Box bounds on ``θ``: none, the input bound keeps the shapes in check.
+
+        Parameters
+        ----------
+        bound : array_like, shape (m,)
+            Input bound ``ū``, V or Nm. Unused here; the signature is shared with
+            :class:`~repetita.design.piecewise_input.PiecewiseLinearInput`.
+
+        Returns
+        -------
+        lower, upper : ndarray, shape (moves·n·K,)
+            ``−inf`` and ``inf``.
+        """
         return np.full(self.n_params, -np.inf), np.full(self.n_params, np.inf)
 
     # -- symbolic pieces of the NLP ----------------------------------------------------------
@@ -135,7 +167,21 @@ class JointSpaceMoves:
         """Step transition matrices over one period, in order: ``[(E_k, h_k), …]``.
 
         Dwells are ``dwell_steps`` exact exponentials each; moves are the
-        ``steps_per_move`` Magnus steps. ``E_k`` are CasADi expressions of ``theta``.
+        ``steps_per_move`` Magnus steps (4th order, two Gauss points,
+        :func:`~repetita.design.spectral.magnus4_step`). ``E_k`` are CasADi
+        expressions of ``theta``.
+
+        Parameters
+        ----------
+        theta : ndarray or casadi.SX/MX, shape (moves·n·K,)
+            Shape coefficients ``c``, rad, move by move, joint by joint.
+        dwell_steps : int
+            Equal steps per dwell (the exponential is exact for any number).
+
+        Returns
+        -------
+        list of (E, h)
+            ``E`` (2n, 2n) the step transition matrix, ``h`` its length, s.
         """
         nx = self.arm.nx
         blocks = self.blocks(theta)
@@ -153,7 +199,19 @@ class JointSpaceMoves:
         return out
 
     def monodromy(self, theta):
-        """Symbolic monodromy ``Φ(T)``, (2n, 2n): dwells exact, moves by Magnus steps."""
+        """Symbolic monodromy ``Φ(T)``, (2n, 2n): dwells exact, moves by Magnus steps.
+
+        The product of :meth:`transition_steps` (seed 000, eq. 7).
+
+        Parameters
+        ----------
+        theta : ndarray or casadi.SX/MX, shape (moves·n·K,)
+            Shape coefficients ``c``, rad, move by move, joint by joint.
+
+        Returns
+        -------
+        casadi.DM or casadi.MX, shape (2n, 2n)
+        """
         Phi = cs.MX.eye(self.arm.nx) if isinstance(theta, cs.MX) else cs.DM.eye(self.arm.nx)
         for E, _ in self.transition_steps(theta):
             Phi = E @ Phi
@@ -165,6 +223,17 @@ class JointSpaceMoves:
         ``g`` stacks, move by move and point by point, the m inputs at
         ``s = k/P``, ``k = 1 … P−1``. At ``s = 0, 1`` the input is the holding
         input of the waypoint, which the task check covers.
+
+        Parameters
+        ----------
+        theta : ndarray or casadi.SX/MX, shape (moves·n·K,)
+            Shape coefficients ``c``, rad, move by move, joint by joint.
+
+        Returns
+        -------
+        Phi : casadi expression, shape (2n, 2n)
+        g : casadi expression, shape (moves·(P−1)·m,)
+            Inputs, V or Nm.
         """
         blocks = self.blocks(theta)
         s = cs.DM(np.arange(1, self.input_points) / self.input_points).T
@@ -174,13 +243,36 @@ class JointSpaceMoves:
         return self.monodromy(theta), cs.vertcat(*parts)
 
     def constraint_bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
-        """``−ū ≤ g ≤ ū`` joint by joint, matching the order of :meth:`nlp`."""
+        """``−ū ≤ g ≤ ū`` joint by joint, matching the order of :meth:`nlp`.
+
+        Parameters
+        ----------
+        bound : array_like, shape (m,)
+            Input bound ``ū``, V or Nm.
+
+        Returns
+        -------
+        lower, upper : ndarray, shape (moves·(P−1)·m,)
+        """
         b = np.tile(np.asarray(bound, float), (self.input_points - 1) * len(self.moves))
         return -b, b
 
     # -- numeric results ---------------------------------------------------------------------
     def joint_at(self, theta: np.ndarray, t: np.ndarray):
-        """``(q, q̇, q̈)`` at times ``t`` in one period, each (len(t), n)."""
+        """``(q, q̇, q̈)`` at times ``t`` in one period, each (len(t), n).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (moves·n·K,)
+            Shape coefficients ``c``, rad.
+        t : array_like, shape (K,)
+            Times, s (wrapped into one period).
+
+        Returns
+        -------
+        q, qd, qdd : ndarray, shape (K, n)
+            rad, rad/s, rad/s².
+        """
         t = np.mod(np.atleast_1d(np.asarray(t, float)), self.task.period)
         n = self.arm.n
         q = np.empty((len(t), n))
@@ -213,12 +305,37 @@ class JointSpaceMoves:
         return fn
 
     def input_at(self, theta: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """The exact input ``u(t)`` of the design (inverse dynamics), (len(t), m)."""
+        """The exact input ``u(t)`` of the design (inverse dynamics), (len(t), m).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (moves·n·K,)
+            Shape coefficients ``c``, rad.
+        t : array_like, shape (K,)
+            Times, s.
+
+        Returns
+        -------
+        ndarray, shape (K, m)
+            V or Nm.
+        """
         q, qd, qdd = self.joint_at(theta, t)
         return self.arm.inverse_dynamics(q, qd, qdd)
 
     def cycle(self, theta: np.ndarray, dt: float = 1e-3) -> Cycle:
-        """The designed cycle sampled every ``dt`` s (``kind="trajectory"``)."""
+        """The designed cycle sampled every ``dt`` s (``kind="trajectory"``).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (moves·n·K,)
+            Shape coefficients ``c``, rad.
+        dt : float
+            Sample spacing, s (at least 8 samples per period).
+
+        Returns
+        -------
+        Cycle
+        """
         period = self.task.period
         N = max(round(period / dt), 8)
         t = np.arange(N) * (period / N)

@@ -154,7 +154,17 @@ class DesignResult:
         }
 
     def plot(self, ax=None):
-        """Joint positions and velocities over the cycle (seed 000, Fig. 3)."""
+        """Joint positions and velocities over the cycle (seed 000, Fig. 3).
+
+        Parameters
+        ----------
+        ax : array of matplotlib.axes.Axes, shape (2, n), optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots.design import joint_plot
 
         return joint_plot(self, ax=ax)
@@ -198,7 +208,19 @@ class _IterationCallback(cs.Callback):
 
 
 def parametrization_for(task: Task, name: str | None = None):
-    """The parametrisation object named in ``task.design`` (or ``name``)."""
+    """The parametrisation object named in ``task.design`` (or ``name``).
+
+    Parameters
+    ----------
+    task : Task
+    name : {"joint", "pwl"}, optional
+        Overrides ``task.design.parametrization``.
+
+    Returns
+    -------
+    JointSpaceMoves or PiecewiseLinearInput
+        Built with ``task.design.coefficients`` or ``task.design.pieces``.
+    """
     name = name or task.design.parametrization
     if name == "joint":
         return JointSpaceMoves(task, coefficients=task.design.coefficients)
@@ -304,7 +326,14 @@ def _max_abs_input(par, theta, task: Task, per_move: int = 4000) -> np.ndarray:
 
 
 def check_task(task: Task) -> None:
-    """Raise :class:`InputError` if a waypoint cannot be held within the input bound."""
+    """Raise :class:`InputError` if a waypoint cannot be held within the input bound.
+
+    Parameters
+    ----------
+    task : Task
+        Its holding inputs ``u = G⁻¹ ∂V/∂q`` at the waypoints are compared
+        with ``task.input_bound``.
+    """
     from repetita.errors import InputError
 
     arm = task.arm

@@ -97,7 +97,20 @@ class PiecewiseLinearInput:
 
     # -- parameters ---------------------------------------------------------------------
     def nodes(self, theta):
-        """Input nodes of each move, a list of (pieces_m + 1) rows of shape (m,)."""
+        """Input nodes of each move, a list of (pieces_m + 1) rows of shape (m,).
+
+        The first and last node of a move are the holding inputs of its waypoints.
+
+        Parameters
+        ----------
+        theta : ndarray or casadi.MX, shape (n_params,)
+            Interior input nodes, V or Nm, move by move, node by node.
+
+        Returns
+        -------
+        list of list
+            Per move, the ``pieces_m + 1`` nodes, V or Nm.
+        """
         m_in = self.arm.m
         out, i = [], 0
         for m, (_, _, a, b) in enumerate(self.moves):
@@ -130,20 +143,59 @@ class PiecewiseLinearInput:
         return np.clip(np.concatenate(theta), lo, hi)
 
     def random_guess(self, rng: np.random.Generator) -> np.ndarray:
-        """The initial guess plus noise of a tenth of the input bound."""
+        """The initial guess plus noise of a tenth of the input bound.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of the normal draws.
+
+        Returns
+        -------
+        ndarray, shape (n_params,)
+            Clipped to the input bound.
+        """
         bound = np.asarray(self.task.input_bound)
         scale = np.tile(0.1 * bound, self.n_params // self.arm.m)
         lo, hi = self.bounds(bound)
         return np.clip(self.initial_guess() + rng.normal(0.0, 1.0, self.n_params) * scale, lo, hi)
 
     def bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
-        """Box bounds on the nodes: ``|u_j| ≤ bound_j``; exact for a linear interpolant."""
+        """Box bounds on the nodes: ``|u_j| ≤ bound_j``; exact for a linear interpolant.
+
+        Parameters
+        ----------
+        bound : array_like, shape (m,)
+            Input bound ``ū``, V or Nm.
+
+        Returns
+        -------
+        lower, upper : ndarray, shape (n_params,)
+        """
         b = np.tile(np.asarray(bound, float), self.n_params // self.arm.m)
         return -b, b
 
     # -- symbolic pieces of the NLP ----------------------------------------------------------
     def nlp(self, theta, piece=None):
-        """Symbolic ``(Φ(T), g)``; ``g = 0`` are the arrivals at rest (2n per move)."""
+        """Symbolic ``(Φ(T), g)``; ``g = 0`` are the arrivals at rest (2n per move).
+
+        ``Φ(T)`` is the product of the exact dwell exponentials and the exact
+        Jacobians of the RK4 pieces (seed 000, eq. 7 on the discretised flow).
+
+        Parameters
+        ----------
+        theta : ndarray or casadi.MX, shape (n_params,)
+            Interior input nodes, V or Nm, move by move, node by node.
+        piece : casadi.Function, optional
+            The piece integrator ``(x, u0, u1, h) → (x⁺, ∂x⁺/∂x)``; default
+            the one with ``substeps`` RK4 sub-steps.
+
+        Returns
+        -------
+        Phi : casadi.MX, shape (2n, 2n)
+        g : casadi.MX, shape (moves·2n,)
+            Arrival state minus the rest state of the next waypoint.
+        """
         piece = piece or self._piece
         nx = self.arm.nx
         Phi = cs.MX.eye(nx)
@@ -164,7 +216,18 @@ class PiecewiseLinearInput:
         return Phi, cs.vertcat(*g)
 
     def constraint_bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
-        """``lbg = ubg = 0`` for the arrival constraints."""
+        """``lbg = ubg = 0`` for the arrival constraints.
+
+        Parameters
+        ----------
+        bound : array_like, shape (m,)
+            Input bound ``ū``, V or Nm. Unused: the input bound is a box bound here (:meth:`bounds`).
+
+        Returns
+        -------
+        lower, upper : ndarray, shape (moves·2n,)
+            Zeros.
+        """
         z = np.zeros(len(self.moves) * self.arm.nx)
         return z, z
 
@@ -177,6 +240,20 @@ class PiecewiseLinearInput:
         discretisation error only, so the iteration still contracts fast). Nodes at
         the input bound stay there. The change to ``θ`` is of the order of the
         NLP's integration error, so the multipliers barely move.
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n_params,)
+            Interior input nodes, V or Nm.
+        tol : float
+            Stop when every arrival residual is below this (rad, kg m²/s).
+        max_iter : int
+            Most chord iterations.
+
+        Returns
+        -------
+        ndarray, shape (n_params,)
+            The polished nodes.
         """
         theta = np.array(theta, float)
         th = cs.MX.sym("theta", self.n_params)
@@ -198,7 +275,17 @@ class PiecewiseLinearInput:
 
     # -- numeric results ---------------------------------------------------------------------
     def periodic_input(self, theta: np.ndarray) -> PeriodicInput:
-        """The input of the design as samples at its breakpoints (linear hold)."""
+        """The input of the design as samples at its breakpoints (linear hold).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n_params,)
+            Interior input nodes, V or Nm.
+
+        Returns
+        -------
+        PeriodicInput
+        """
         theta = np.asarray(theta, float)
         nodes = self.nodes(theta)
         t, u = [], []
@@ -215,10 +302,42 @@ class PiecewiseLinearInput:
         return PeriodicInput(np.array(t), np.array(u), self.task.period, "linear")
 
     def input_at(self, theta: np.ndarray, t) -> np.ndarray:
-        """The input at times ``t``, (len(t), m)."""
+        """The input at times ``t``, (len(t), m).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n_params,)
+            Interior input nodes, V or Nm.
+        t : array_like, shape (K,)
+            Times, s (periodic).
+
+        Returns
+        -------
+        ndarray, shape (K, m)
+            V or Nm.
+        """
         return self.periodic_input(theta)(t)
 
     def cycle(self, theta: np.ndarray, dt: float = 1e-3) -> Cycle:
-        """The periodic orbit of the designed input by shooting, from rest at waypoint 1."""
+        """The periodic orbit of the designed input by shooting, from rest at waypoint 1.
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n_params,)
+            Interior input nodes, V or Nm.
+        dt : float
+            Largest integration step of the shooting, s
+            (``max_step`` of :func:`repetita.cycles.find_periodic_orbit`).
+
+        Returns
+        -------
+        Cycle
+            ``kind="input"``.
+
+        Raises
+        ------
+        ConvergenceError
+            When the shooting does not converge.
+        """
         inp = self.periodic_input(theta)
         return find_periodic_orbit(self.arm, inp, self.rest_states[0], max_step=dt)

@@ -69,6 +69,21 @@ def vertex_matrices(task: Task) -> np.ndarray:
 
     The ``Δ_j`` come from the task's uncertainty itself; only state-independent
     ones (stiffness and matrix entries) can be held constant over the design.
+
+    Parameters
+    ----------
+    task : Task
+        With an uncertainty of stiffness or matrix parameters only.
+
+    Returns
+    -------
+    ndarray, shape (V, 2n, 2n)
+        The vertex perturbations, ``V = 2^(m−1)``.
+
+    Raises
+    ------
+    InputError
+        For an uncertainty that depends on the state.
     """
     from repetita.robust.certificate import vertex_perturbations
 
@@ -136,6 +151,22 @@ def certificate_Q(certificate, t: np.ndarray, period: float) -> np.ndarray | Non
 
     Rebuilt from the certificate's parameters (hat functions in time times a
     symmetric basis, :mod:`repetita.robust.optimize`); None when it has none.
+
+    Parameters
+    ----------
+    certificate : Certificate
+        From :func:`repetita.robust.optimized_certificate` (``info`` holds
+        ``theta`` and ``segments``).
+    t : ndarray, shape (K,)
+        Times, s.
+    period : float
+        Period of the cycle, s.
+
+    Returns
+    -------
+    ndarray, shape (K, n, n) or None
+        ``Q(t)`` symmetrised; None also when it is not positive definite at
+        every ``t``.
     """
     from repetita.robust.optimize import hat_basis, symmetric_basis
 

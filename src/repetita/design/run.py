@@ -31,6 +31,18 @@ def certify_design(result: DesignResult, *, run_audit: bool = False) -> DesignRe
     """Add the certified ε_x (``repetita.robust``, optimised method) to a design.
 
     Without an uncertainty in the task the result is returned unchanged.
+
+    Parameters
+    ----------
+    result : DesignResult
+        A design whose ``task.uncertainty`` names the uncertain parameters.
+    run_audit : bool
+        Also run the Floquet audit of the certificate (slower).
+
+    Returns
+    -------
+    DesignResult
+        With ``eps_x`` and ``certificate`` (a :class:`~repetita.robust.RobustnessResult`).
     """
     task = result.task
     if task.uncertainty is None:
@@ -48,6 +60,23 @@ def design(task: Task, progress: Progress | None = None, **overrides) -> DesignR
     (``parametrization``, ``starts``, ``seed``). With ``objective = "robust"`` the
     ρ-optimal cycle is designed first and then made robust
     (:func:`repetita.design.robust.robust_design`).
+
+    Parameters
+    ----------
+    task : Task
+        For example :func:`repetita.design.task.default_task` (seed 000).
+    progress : callable, optional
+        Receives an :class:`~repetita.design.optimize.IterationReport` per IPOPT iteration.
+    **overrides
+        ``parametrization``, ``starts``, ``seed`` or ``dt`` of
+        :func:`~repetita.design.optimize.optimize_cycle`; an unknown keyword
+        raises :class:`TypeError`.
+
+    Returns
+    -------
+    DesignResult
+        Certified (``eps_x``) when the task has an uncertainty and the design
+        succeeded.
     """
     result = optimize_cycle(task, progress=progress, **overrides)
     if task.design.objective == "robust":
@@ -62,7 +91,22 @@ def design(task: Task, progress: Progress | None = None, **overrides) -> DesignR
 
 
 def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "cycle") -> dict:
-    """Write the cycle CSV, JSON summary, resolved task and plots; returns the paths."""
+    """Write the cycle CSV, JSON summary, resolved task and plots; returns the paths.
+
+    Parameters
+    ----------
+    result : DesignResult
+    outdir : str or path-like
+        Folder for the files (created if needed).
+    stem : str
+        File name stem (module docstring lists the files).
+
+    Returns
+    -------
+    dict of str to Path
+        ``cycle``, ``summary``, ``task``, ``joints``, ``workspace``,
+        ``multipliers``, ``input``.
+    """
     import tomli_w
 
     from repetita.formats import write_cycle_csv

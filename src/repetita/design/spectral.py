@@ -64,6 +64,19 @@ def magnus4_step(A1, A2, h: float):
 
     ``expm(h/2 (A₁ + A₂) + √3/12 h² [A₂, A₁])`` with ``A₁, A₂`` at the Gauss
     points ``t0 + h (1/2 ∓ √3/6)``.
+
+    Parameters
+    ----------
+    A1, A2 : casadi SX or MX, shape (n, n)
+        ``A`` at the two Gauss points, 1/s. Callers may pass ``h A`` and
+        ``h = 1`` to keep a symbolic step length out of ``h``.
+    h : float
+        Step length, s.
+
+    Returns
+    -------
+    casadi SX or MX, shape (n, n)
+        The step transition matrix (Taylor exponential, :func:`expm_sx`).
     """
     omega = 0.5 * h * (A1 + A2) + (_SQ3 / 12.0) * h**2 * (A2 @ A1 - A1 @ A2)
     return expm_sx(omega)
@@ -89,6 +102,19 @@ def spectral_surrogate(Phi, squarings: int = 4):
 
 
 def surrogate_value(Phi: np.ndarray, squarings: int = 4) -> float:
-    """``exp(J)`` of :func:`spectral_surrogate` for a numeric monodromy (an upper bound on ρ)."""
+    """``exp(J)`` of :func:`spectral_surrogate` for a numeric monodromy (an upper bound on ρ).
+
+    Parameters
+    ----------
+    Phi : ndarray, shape (n, n)
+        Monodromy matrix.
+    squarings : int
+        ``k = 2^squarings``.
+
+    Returns
+    -------
+    float
+        ``‖Φ^k‖_F^(1/k) ≥ ρ(Φ)``.
+    """
     k = 2**squarings
     return float(np.linalg.norm(np.linalg.matrix_power(np.asarray(Phi, float), k)) ** (1.0 / k))

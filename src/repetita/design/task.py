@@ -394,7 +394,23 @@ def task_from_mapping(
 
 
 def load_task(path: str | os.PathLike | None = None) -> Task:
-    """Read a task TOML file; ``None`` gives the built-in seed task (:func:`default_task`)."""
+    """Read a task TOML file; ``None`` gives the built-in seed task (:func:`default_task`).
+
+    Parameters
+    ----------
+    path : str or path-like, optional
+        The task file (module docstring); a relative model path in it is
+        read relative to the file's folder.
+
+    Returns
+    -------
+    Task
+
+    Raises
+    ------
+    InputError
+        On a missing file, an unknown key or invalid values.
+    """
     if path is None:
         return default_task()
     path = Path(path)

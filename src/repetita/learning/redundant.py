@@ -31,6 +31,7 @@ from repetita.learning.paths import CartesianPath, rest_configuration
 from repetita.models import Arm, motor_torques
 
 __all__ = [
+    "DEMO_CASES",
     "METHODS",
     "ConvergenceAnalysis",
     "ILCResult",
@@ -739,13 +740,26 @@ def run_ilc(
     )
 
 
-def run_redundant_demo(outdir, trials: int = 10, progress: bool = False) -> dict:
+#: The runs of :func:`run_redundant_demo`, in order.
+DEMO_CASES = (
+    "straight",
+    "parabola",
+    "singular_off",
+    "singular_on",
+    "straight_norm_optimal",
+    "parabola_norm_optimal",
+)
+
+
+def run_redundant_demo(outdir, trials: int = 10, progress: bool = False, cases=DEMO_CASES) -> dict:
     """Run the three examples of seed 002 and save their figures under ``outdir``.
 
     Examples: the straight line (eq. 31, Figs. 5–13), the parabola (eq. 32,
     Figs. 14–16) and the singularity case (§5, Figs. 17–18) without and with
-    the avoidance term (33)–(34). Each run writes ``<example>/*.png`` and
-    ``<example>/result.json``.
+    the avoidance term (33)–(34), all with the seed's learner (eq. 19); then
+    the straight line and the parabola again with norm-optimal ILC on the
+    lifted linearisation, for comparison. Each run writes ``<example>/*.png``
+    and ``<example>/result.json``.
 
     Parameters
     ----------
@@ -753,6 +767,8 @@ def run_redundant_demo(outdir, trials: int = 10, progress: bool = False) -> dict
     trials : int
     progress : bool
         Progress bars on stderr.
+    cases : sequence of str
+        Which runs of :data:`DEMO_CASES` to make.
 
     Returns
     -------
@@ -768,15 +784,22 @@ def run_redundant_demo(outdir, trials: int = 10, progress: bool = False) -> dict
 
     arm = deluca3r()
     runs = {
-        "straight": (example_path("straight"), None),
-        "parabola": (example_path("parabola"), None),
-        "singular_off": (example_path("singular"), None),
-        "singular_on": (example_path("singular"), SingularityAvoidance()),
+        "straight": (example_path("straight"), None, "deluca"),
+        "parabola": (example_path("parabola"), None, "deluca"),
+        "singular_off": (example_path("singular"), None, "deluca"),
+        "singular_on": (example_path("singular"), SingularityAvoidance(), "deluca"),
+        "straight_norm_optimal": (example_path("straight"), None, "norm-optimal"),
+        "parabola_norm_optimal": (example_path("parabola"), None, "norm-optimal"),
     }
+    unknown = set(cases) - set(runs)
+    if unknown:
+        raise ValueError(f"unknown demo cases: {', '.join(sorted(unknown))}")
     out = {}
-    for key, (path, avoid) in runs.items():
+    for key in cases:
+        path, avoid, method = runs[key]
         res = run_ilc(
             RedundantArmPlant(arm, path, avoidance=avoid),
+            method,
             trials=trials,
             progress=progress,
             name=key,

@@ -22,7 +22,17 @@ __all__ = [
 
 
 def quintic_reference(task):
-    """The quintic rest-to-rest cycle of a task (the first start of the optimisation)."""
+    """The quintic rest-to-rest cycle of a task (the first start of the optimisation).
+
+    Parameters
+    ----------
+    task : Task
+
+    Returns
+    -------
+    Cycle
+        :func:`repetita.cycles.rest_to_rest` through the task's waypoints.
+    """
     from repetita.cycles import rest_to_rest
 
     return rest_to_rest(
@@ -54,6 +64,16 @@ def design_workspace_plot(result, ax=None):
     """End-effector path with the arm drawn at pick and place, as seed 000, Fig. 4.
 
     The arm is drawn in the middle of each dwell of the task.
+
+    Parameters
+    ----------
+    result : DesignResult
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     task = result.task
     poses = [0.5 * (a + b) for a, b in task.rest_intervals()] or [0.0]
@@ -68,7 +88,18 @@ def design_workspace_plot(result, ax=None):
 
 
 def design_input_plot(result, ax=None):
-    """The designed input over one period with the bound ±ū."""
+    """The designed input over one period with the bound ±ū.
+
+    Parameters
+    ----------
+    result : DesignResult
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     bound = np.asarray(result.task.input_bound, float)
     same = bool(np.all(bound == bound[0]))
     fig = input_plot(result.cycle, ax=ax, bound=float(bound[0]) if same else None)
@@ -84,5 +115,16 @@ def design_input_plot(result, ax=None):
 
 
 def design_multipliers_plot(result, ax=None):
-    """The Floquet multipliers of the design in the unit circle."""
+    """The Floquet multipliers of the design in the unit circle.
+
+    Parameters
+    ----------
+    result : DesignResult
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     return multipliers_plot(result.floquet, ax=ax, label=f"{result.parametrization} design")

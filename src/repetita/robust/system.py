@@ -96,7 +96,19 @@ class UncertainSystem:
 
     @classmethod
     def from_cycle(cls, cycle, uncertainty) -> UncertainSystem:
-        """The linearisation along ``cycle`` with the arm's ``Δ_j`` (seed 000, eqs. 4–5)."""
+        """The linearisation along ``cycle`` with the arm's ``Δ_j`` (seed 000, eqs. 4–5).
+
+        Parameters
+        ----------
+        cycle : Cycle
+            ``A(t) = ∂f/∂x`` along it (:meth:`PeriodicSystem.from_cycle`).
+        uncertainty : Uncertainty
+            Gives ``Δ_j(x(t))``, the bounds ``b_j`` and the labels.
+
+        Returns
+        -------
+        UncertainSystem
+        """
         nominal = PeriodicSystem.from_cycle(cycle)
         delta_x = uncertainty.delta_function(cycle.arm)
         system = dataclasses.replace(nominal, A_fn=_Memo(nominal.A_fn))
@@ -112,9 +124,26 @@ class UncertainSystem:
         t : ndarray, shape (N,)
             Increasing sample times in [0, period), s.
         A : ndarray, shape (N, n, n)
+            Nominal ``A`` at the samples, 1/s.
         period : float
+            s.
         Delta : ndarray, shape (m, n, n) (constant) or (m, N, n, n) (sampled)
+            ``Δ_j`` per unit of ``δ_j``.
         bounds : ndarray, shape (m,)
+            ``b_j > 0``.
+        labels : sequence of str, optional
+            Parameter names; default ``delta[1]``, ``delta[2]``, ...
+        where : str
+            Location named in error messages (file name).
+
+        Returns
+        -------
+        UncertainSystem
+
+        Raises
+        ------
+        InputError
+            On wrong shapes, non-finite values, bad times or non-positive bounds.
         """
         t = np.asarray(t, float).reshape(-1)
         A = np.asarray(A, float)
@@ -166,7 +195,17 @@ class UncertainSystem:
         return cls(system, delta_fn, bounds, tuple(labels))
 
     def perturbed(self, delta) -> PeriodicSystem:
-        """The system ``A(t) + Σ_j δ_j Δ_j(t)`` for one ``δ`` (m,), not scaled by ``b``."""
+        """The system ``A(t) + Σ_j δ_j Δ_j(t)`` for one ``δ`` (m,), not scaled by ``b``.
+
+        Parameters
+        ----------
+        delta : array_like, shape (m,)
+            Parameter errors ``δ_j`` in physical units (e.g. Nm/rad).
+
+        Returns
+        -------
+        PeriodicSystem
+        """
         delta = np.asarray(delta, float)
         A_fn, delta_fn = self.system.A_fn, self.delta_fn
 
@@ -183,7 +222,24 @@ def load_uncertain_system(path: str | os.PathLike, uncertainty=None) -> Uncertai
     by :func:`repetita.formats.load_system_npz`), and ``Delta`` (m, n, n) or
     (m, N, n, n) with ``bounds`` (m,). Without ``Delta``, ``uncertainty`` (an
     :class:`~repetita.robust.uncertainty.Uncertainty` of ``matrix`` entries)
-    gives it; with both, the file wins and giving both is an error.
+    gives it; giving both is an error.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.npz`` file.
+    uncertainty : Uncertainty, optional
+        Entries ``(row, col)`` of ``A`` that are uncertain, when the file has
+        no ``Delta``; each gives ``Δ_j = e_row e_colᵀ``.
+
+    Returns
+    -------
+    UncertainSystem
+
+    Raises
+    ------
+    InputError
+        On a bad file, or with neither or both of ``Delta`` and ``uncertainty``.
     """
     from repetita.formats import load_system_npz as read_npz
 
