@@ -28,6 +28,7 @@ __all__ = [
     "expm_batch",
     "floquet",
     "interpolate_periodic",
+    "magnus4_exponent",
     "step_matrices",
     "time_grid",
     "transition_matrices",
@@ -262,6 +263,24 @@ def time_grid(system: PeriodicSystem, max_step: float | None = None):
     return np.array(grid), np.array(const, dtype=bool)
 
 
+def magnus4_exponent(A1, A2, h):
+    """Exponent of one fourth-order Magnus step: ``h/2 (A₁ + A₂) + √3/12 h² [A₂, A₁]``.
+
+    ``A₁, A₂`` are ``A`` at the Gauss points ``t0 + h (1/2 ∓ √3/6)``. Works on
+    numpy stacks (shape (K, n, n) with ``h`` of shape (K, 1, 1)) and on CasADi
+    symbols alike, so the numeric analysis and the symbolic one inside the cycle
+    optimisation are the same formula.
+
+    Parameters
+    ----------
+    A1, A2 : ndarray or casadi SX/MX
+        1/s.
+    h : float or ndarray
+        Step length, s.
+    """
+    return 0.5 * h * (A1 + A2) + (_SQ3 / 12) * h**2 * (A2 @ A1 - A1 @ A2)
+
+
 def step_matrices(system: PeriodicSystem, t: np.ndarray, constant: np.ndarray) -> np.ndarray:
     """Transition matrices of each grid step.
 
@@ -290,7 +309,7 @@ def step_matrices(system: PeriodicSystem, t: np.ndarray, constant: np.ndarray) -
     A = system.A(np.concatenate([ga, gb]))
     A1, A2 = A[: len(h)], A[len(h) :]
     hh = h[:, None, None]
-    omega = 0.5 * hh * (A1 + A2) + (_SQ3 / 12) * hh**2 * (A2 @ A1 - A1 @ A2)
+    omega = magnus4_exponent(A1, A2, hh)
     # On rest intervals A is constant: one exact exponential per interval.
     if np.any(constant):
         Am = system.A(0.5 * (t0[constant] + t[1:][constant]))

@@ -24,6 +24,8 @@ from __future__ import annotations
 import casadi as cs
 import numpy as np
 
+from repetita.floquet import magnus4_exponent
+
 __all__ = [
     "expm_sx",
     "magnus4_step",
@@ -31,7 +33,6 @@ __all__ = [
     "surrogate_value",
 ]
 
-_SQ3 = np.sqrt(3.0)
 
 
 def expm_sx(X, squarings: int = 3, order: int = 8):
@@ -78,8 +79,7 @@ def magnus4_step(A1, A2, h: float):
     casadi SX or MX, shape (n, n)
         The step transition matrix (Taylor exponential, :func:`expm_sx`).
     """
-    omega = 0.5 * h * (A1 + A2) + (_SQ3 / 12.0) * h**2 * (A2 @ A1 - A1 @ A2)
-    return expm_sx(omega)
+    return expm_sx(magnus4_exponent(A1, A2, h))
 
 
 def spectral_surrogate(Phi, squarings: int = 4):

@@ -90,7 +90,19 @@ class Plant(Protocol):
         ...
 
     def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
-        """Run one trial with ``feedforward`` (N, m) and return what was seen."""
+        """Run one trial with ``feedforward`` (N, m) and return what was seen.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, m)
+            Learned input on the trial's sample times (plant units: V, Nm or N).
+        index : int
+            Trial (cycle) number, 0-based, recorded in the :class:`Trial`.
+
+        Returns
+        -------
+        Trial
+        """
         ...
 
 
@@ -99,7 +111,17 @@ class Learner(Protocol):
     """Turns the last trial into the next feedforward."""
 
     def update(self, trial: Trial) -> np.ndarray:
-        """Return the feedforward for the next trial, shape (N, m)."""
+        """Return the feedforward for the next trial, shape (N, m).
+
+        Parameters
+        ----------
+        trial : Trial
+            The trial just run, with the feedforward it applied.
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+        """
         ...
 
 
@@ -143,7 +165,17 @@ class LearningHistory:
         return not self.success
 
     def plot(self, ax=None):
-        """Plot the RMS error per trial on a log scale; returns the figure."""
+        """Plot the RMS error per trial on a log scale; returns the figure.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots.learning import learning_curve_plot
 
         return learning_curve_plot(self, ax=ax)
@@ -178,7 +210,9 @@ def run_learning(
         gains diverge (seed 000 §3.4 warns of it); this keeps the last good
         input instead of a blown-up one.
     progress : bool
-        Show a rich progress bar over the trials.
+        Show a rich progress bar over the trials (on stderr).
+    description : str
+        Label of the progress bar.
 
     Returns
     -------

@@ -130,12 +130,40 @@ class SeedRC:
         self._last_error: np.ndarray | None = None
 
     def alpha(self, index: int, n_samples: int) -> np.ndarray:
-        """α at the samples of cycle ``index`` (0-based), shape (N,)."""
+        """α at the samples of cycle ``index`` (0-based), shape (N,).
+
+        ``α(k) = max(0, 1 − t_k / t_RCfinal)`` with ``t_k`` the time since
+        learning began (seed 000 §3.4).
+
+        Parameters
+        ----------
+        index : int
+            Cycle number, 0-based.
+        n_samples : int
+            Samples per cycle, N.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            In [0, 1].
+        """
         t = (index * n_samples + np.arange(n_samples)) * self.dt
         return np.clip(1.0 - t / self.gains.t_final, 0.0, 1.0)
 
     def update(self, trial: Trial) -> np.ndarray:
-        """The input of the next cycle, shape (N, m) (eq. 13)."""
+        """The input of the next cycle, shape (N, m) (eq. 13).
+
+        Parameters
+        ----------
+        trial : Trial
+            The cycle just run: ``error`` is the measured ``(q, q̇)`` error
+            (rad, rad/s), ``feedforward`` the input it applied (V).
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+            V.
+        """
         e = np.asarray(trial.error, float)
         g = self.gains
         du = apply_window(e, self.window) @ (g.scale * g.P).T
@@ -293,6 +321,15 @@ class MismatchEstimate:
 
         The estimates are clipped to a physical range: a gain factor in
         [0.5, 2], a total stiffness and damping that stay non-negative.
+
+        Parameters
+        ----------
+        nominal : Arm
+            An arm with a motor on every joint (the ``scara`` preset).
+
+        Returns
+        -------
+        Arm
         """
         links = []
         for j, lk in enumerate(nominal.params.links):
@@ -556,7 +593,22 @@ class ModelRC:
         return np.concatenate([d_q, d_p])
 
     def update(self, trial: Trial) -> np.ndarray:
-        """The input of the next cycle, shape (N, m)."""
+        """The input of the next cycle, shape (N, m).
+
+        ``u_{c+1} = u_c + β basis δw*`` with ``δw*`` minimising
+        ``‖δq‖² + λ ‖δw‖²`` over the chosen horizon (class docstring).
+
+        Parameters
+        ----------
+        trial : Trial
+            The cycle just run: ``y`` holds the measured positions first
+            (rad), ``feedforward`` the input it applied (V).
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+            V.
+        """
         s = self.settings
         q_meas = np.asarray(trial.y, float)[:, : self.n]
         if s.identify_after:
@@ -672,14 +724,42 @@ class RepetitiveResult:
         }
 
     def plot(self, ax=None):
-        """Pick and place error against cycle (Fig. 5 style)."""
+        """Pick and place error against cycle (Fig. 5 style).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots.repetitive import error_plot
 
         return error_plot(self, ax=ax)
 
 
 def make_learner(law: str, plant, cycle: Cycle, *, gains: SeedRCGains | None = None, settings=None):
-    """The learner for ``law`` (``"seed"`` or ``"model"``) on ``plant``."""
+    """The learner for ``law`` (``"seed"`` or ``"model"``) on ``plant``.
+
+    Parameters
+    ----------
+    law : {"seed", "model"}
+        :class:`SeedRC` (seed 000, eqs. 13–20) or :class:`ModelRC`.
+    plant : ScaraPlant
+        Gives the sample time and, for ``"model"``, the sensor delay.
+    cycle : Cycle
+        The desired cycle (``"model"`` lifts it).
+    gains : SeedRCGains, optional
+        For ``"seed"``.
+    settings : ModelRCSettings, optional
+        For ``"model"``; default with the plant's sensor delay.
+
+    Returns
+    -------
+    SeedRC or ModelRC
+    """
     if law == "seed":
         return SeedRC(plant.dt, gains)
     if law == "model":
@@ -803,6 +883,18 @@ def write_repetitive(
     resolved plant settings), and with ``plots`` ``tracking.png`` (Fig. 3),
     ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png``.
 
+    Parameters
+    ----------
+    result : RepetitiveResult
+    outdir : str or path-like
+        Folder for the files (created if needed).
+    cycle : Cycle
+        The desired cycle; its joints are written with the learned input.
+    plant_params : ScaraPlantParams, optional
+        The plant that was run, for ``settings.json``; default the default plant.
+    plots : bool
+        Also write the figures.
+
     Returns
     -------
     list of Path
@@ -868,6 +960,23 @@ def run_repetitive_demo(
     with the feedback off, writes each one's
     files with :func:`write_repetitive` to ``outdir/rc-seed`` and
     ``outdir/rc-model``, and returns ``{"seed": result, "model": result}``.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle on the nominal model.
+    outdir : str or path-like
+        Parent folder of ``rc-seed`` and ``rc-model``.
+    progress : bool
+        Progress bars on stderr.
+    cycles : int
+        Learning cycles per law.
+    open_loop_cycles : int
+        Open-loop cycles after learning.
+
+    Returns
+    -------
+    dict of str to RepetitiveResult
     """
     from pathlib import Path
 

@@ -17,8 +17,17 @@ def cycle_plot(cycle, axes=None, *, label="cycle", style="-", others=()):
     ----------
     cycle : Cycle
     axes : array of Axes, shape (2, n), optional
+        Positions on the first row, velocities on the second; default a new figure.
+    label : str
+        Legend entry of ``cycle``.
+    style : str
+        Matplotlib line style of ``cycle``.
     others : sequence of (Cycle, label, style)
         Further cycles drawn on the same axes, e.g. a learned one.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     n = cycle.n
     if axes is None:
@@ -49,10 +58,18 @@ def workspace_plot(cycle, ax=None, *, poses=None, label="end effector", others=(
     Parameters
     ----------
     cycle : Cycle
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
     poses : sequence of float, optional
-        Times at which to draw the arm; default: the middle of each rest interval.
+        Times at which to draw the arm, s; default: the middle of each rest interval.
+    label : str
+        Legend entry of the path.
     others : sequence of (xy (K, 2), label, style)
-        Further paths, e.g. a measured one.
+        Further paths, e.g. a measured one, m.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     fig, ax = figure_axes(ax, figsize=(5.5, 5.5))
     ee = cycle.end_effector()
@@ -75,7 +92,20 @@ def workspace_plot(cycle, ax=None, *, poses=None, label="end effector", others=(
 
 
 def input_plot(cycle, ax=None, *, bound=None):
-    """The input over one period, with an optional symmetric bound drawn."""
+    """The input over one period, with an optional symmetric bound drawn.
+
+    Parameters
+    ----------
+    cycle : Cycle
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+    bound : float, optional
+        Draw ``±bound`` (V or Nm) as dashed lines.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax)
     unit = "V" if cycle.arm.params.input_kind == "voltage" else "Nm"
     for j in range(cycle.u.shape[1]):

@@ -16,6 +16,15 @@ def multipliers_plot(result, ax=None, label="multipliers", color="C0"):
     ----------
     result : FloquetResult
     ax : matplotlib Axes, optional
+        Axes to draw on; default a new figure.
+    label : str
+        Legend entry of the multipliers.
+    color : color
+        Matplotlib colour of the multipliers.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     fig, ax = figure_axes(ax, figsize=(4.5, 4.5))
     th = np.linspace(0, 2 * np.pi, 400)

@@ -10,7 +10,19 @@ __all__ = ["learning_curve_plot"]
 
 
 def learning_curve_plot(history, ax=None):
-    """RMS tracking error per trial, log scale. ``history`` is a LearningHistory."""
+    """RMS tracking error per trial, log scale.
+
+    Parameters
+    ----------
+    history : LearningHistory
+        Its ``rms_error`` per trial (unit of the plant's error signal).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax)
     rms = history.rms_error
     ax.semilogy(np.arange(1, len(rms) + 1), rms, "o-", label="RMS error")

@@ -26,7 +26,15 @@ def _axes_grid(ax, rows, cols, figsize):
 def tracking_plot(result, ax=None):
     """Desired (red dashed) against learned (blue) joint positions and velocities (Fig. 3).
 
-    ``ax`` may be four axes for q1, q2, q̇1, q̇2.
+    Parameters
+    ----------
+    result : RepetitiveResult
+    ax : sequence of 4 matplotlib.axes.Axes, optional
+        Axes for q1, q2 (rad), q̇1, q̇2 (rad/s); default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     fig, axes = _axes_grid(ax, 2, 2, (9.0, 6.0))
     t = result.t
@@ -51,7 +59,20 @@ def tracking_plot(result, ax=None):
 
 
 def workspace_plot(result, ax=None, cycles: int = 3):
-    """The gripper path from the perturbed start converging to the cycle (Fig. 4)."""
+    """The gripper path from the perturbed start converging to the cycle (Fig. 4).
+
+    Parameters
+    ----------
+    result : RepetitiveResult
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+    cycles : int
+        Open-loop cycles drawn.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax, figsize=(5.5, 5.0))
     ref = result.reference_end_effector
     path = np.vstack([tr.extras["end_effector"] for tr in result.open_loop[:cycles]])
@@ -67,7 +88,18 @@ def workspace_plot(result, ax=None, cycles: int = 3):
 
 
 def error_plot(result, ax=None):
-    """Pick and place error against cycle, learning and open-loop phases marked (Fig. 5)."""
+    """Pick and place error against cycle, learning and open-loop phases marked (Fig. 5).
+
+    Parameters
+    ----------
+    result : RepetitiveResult
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax, figsize=(7.0, 4.0))
     n_learn = len(result.pick_error)
     n_open = len(result.open_loop_pick_error)
@@ -92,7 +124,18 @@ def error_plot(result, ax=None):
 
 
 def input_plot(result, ax=None):
-    """The input of every learning cycle, one colour per cycle (two panels, one per motor)."""
+    """The input of every learning cycle, one colour per cycle (two panels, one per motor).
+
+    Parameters
+    ----------
+    result : RepetitiveResult
+    ax : sequence of 2 matplotlib.axes.Axes, optional
+        One per motor (V); default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib as mpl
 
     fig, axes = _axes_grid(ax, 1, 2, (10.0, 3.8))

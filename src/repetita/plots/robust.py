@@ -18,6 +18,9 @@ def eps_bar_plot(result, ax=None, color="C0"):
         A :class:`~repetita.robust.api.RobustnessResult` also draws the audit's
         ``eps_unstable``.
     ax : matplotlib Axes, optional
+        Axes to draw on; default a new figure.
+    color : color
+        Matplotlib colour of ``ε̄(t)`` and ``ε_x``.
 
     Returns
     -------

@@ -95,7 +95,17 @@ class RobustnessResult:
         }
 
     def plot(self, ax=None):
-        """``ε̄(t)`` with ``ε_x``, the time where it is reached and the audit's ``eps_unstable``."""
+        """``ε̄(t)`` with ``ε_x``, the time where it is reached and the audit's ``eps_unstable``.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots.robust import eps_bar_plot
 
         return eps_bar_plot(self, ax=ax)

@@ -86,7 +86,17 @@ class Certificate:
     info: dict[str, Any] = field(default_factory=dict)
 
     def plot(self, ax=None):
-        """``ε̄(t)`` over the cycle with the time where it is smallest."""
+        """``ε̄(t)`` over the cycle with the time where it is smallest.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots.robust import eps_bar_plot
 
         return eps_bar_plot(self, ax=ax)
@@ -150,7 +160,19 @@ def pair_bounds(N: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
 
 
 def positive_definite(M: np.ndarray) -> np.ndarray:
-    """Whether each ``M_k`` (K, n, n) is positive definite beyond rounding, (K,) bool."""
+    """Whether each ``M_k`` (K, n, n) is positive definite beyond rounding, (K,) bool.
+
+    Parameters
+    ----------
+    M : ndarray, shape (K, n, n)
+        Symmetrised before the test.
+
+    Returns
+    -------
+    ndarray of bool, shape (K,)
+        Smallest eigenvalue above a small relative tolerance times the largest
+        eigenvalue modulus.
+    """
     wm = np.linalg.eigvalsh(_sym(np.asarray(M, float)))
     return wm[:, 0] > _DEFINITE_RTOL * np.max(np.abs(wm), axis=-1)
 

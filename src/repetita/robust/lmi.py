@@ -43,6 +43,18 @@ def svec_rows(n: int) -> tuple[np.ndarray, np.ndarray]:
 
     ``svec(X) = w * vec(X)[idx]``: the upper triangle stacked column by column,
     off-diagonal entries scaled by √2 so that ``⟨svec X, svec Y⟩ = tr(X Y)``.
+
+    Parameters
+    ----------
+    n : int
+        Matrix size.
+
+    Returns
+    -------
+    idx : ndarray of int, shape (n(n+1)/2,)
+        Indices into the row-major ``vec(X)``.
+    w : ndarray, shape (n(n+1)/2,)
+        1 on the diagonal, √2 off it.
     """
     idx, w = [], []
     for j in range(n):

@@ -39,7 +39,18 @@ __all__ = ["hat_basis", "optimized_certificate", "symmetric_basis"]
 
 
 def symmetric_basis(n: int) -> np.ndarray:
-    """An orthonormal basis of symmetric n×n matrices (Frobenius), shape (n(n+1)/2, n, n)."""
+    """An orthonormal basis of symmetric n×n matrices (Frobenius), shape (n(n+1)/2, n, n).
+
+    Parameters
+    ----------
+    n : int
+        Matrix size.
+
+    Returns
+    -------
+    ndarray, shape (n(n+1)/2, n, n)
+        ``e_a e_aᵀ`` and ``(e_a e_bᵀ + e_b e_aᵀ)/√2`` for ``a < b``, row by row.
+    """
     out = []
     for a in range(n):
         for b in range(a, n):
@@ -54,6 +65,15 @@ def symmetric_basis(n: int) -> np.ndarray:
 
 def hat_basis(t: np.ndarray, period: float, segments: int) -> np.ndarray:
     """Periodic piecewise-linear hat functions on ``segments`` equal segments.
+
+    Parameters
+    ----------
+    t : ndarray, shape (K,)
+        Times, s (wrapped into one period).
+    period : float
+        s.
+    segments : int
+        Number of equal segments, hence of nodes (node i at ``i T / segments``).
 
     Returns
     -------
@@ -203,6 +223,10 @@ def optimized_certificate(
         How the SDP steps are passed to Clarabel (see :class:`~repetita.robust.lmi.SlotProblem`).
     trace : list, optional
         If given, gets one ``(iteration, slots, tau, eps, alpha, radius)`` per step.
+    relative : bool
+        Measure each SDP's margins relative to the current ``Q`` (the metric of
+        the generalised eigenvalue problem); False measures them in absolute
+        terms.
 
     Returns
     -------

@@ -146,6 +146,15 @@ class Uncertainty:
 
         ``n_joints`` is None for a system without an arm (an .npz system),
         where only ``matrix`` entries make sense.
+
+        Parameters
+        ----------
+        nx : int
+            State dimension of the system.
+        n_joints : int or None
+            Joints of the arm, None without one.
+        where : str
+            Location named in the message.
         """
         for p in self.parameters:
             if p.kind == "matrix":
@@ -219,7 +228,25 @@ def _index(value, where: str) -> int:
 
 
 def uncertainty_from_mapping(data: Mapping[str, Any], where: str = "uncertainty") -> Uncertainty:
-    """Build an :class:`Uncertainty` from its TOML form (see the module docstring)."""
+    """Build an :class:`Uncertainty` from its TOML form (see the module docstring).
+
+    Parameters
+    ----------
+    data : mapping
+        With ``parameters``, a non-empty list of tables (``kind``, ``bound``
+        and ``joint`` or ``row``/``col``, 1-based).
+    where : str
+        Location named in error messages.
+
+    Returns
+    -------
+    Uncertainty
+
+    Raises
+    ------
+    InputError
+        On an unknown key or kind, a missing or non-positive bound, or a bad index.
+    """
     check_keys(data, {"parameters"}, where)
     items = data.get("parameters")
     if not isinstance(items, list) or not items:
@@ -255,7 +282,17 @@ def uncertainty_from_mapping(data: Mapping[str, Any], where: str = "uncertainty"
 
 
 def load_uncertainty(path: str | os.PathLike) -> Uncertainty:
-    """Read an uncertainty TOML file (unknown keys are errors)."""
+    """Read an uncertainty TOML file (unknown keys are errors).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file (module docstring).
+
+    Returns
+    -------
+    Uncertainty
+    """
     return uncertainty_from_mapping(load_toml(path), where=str(path))
 
 
@@ -263,7 +300,25 @@ _JB = re.compile(r"^\s*(\d+)\s*=\s*(\S+)\s*$")
 
 
 def parse_joint_bound(text: str, kind: Kind = "stiffness") -> UncertainParameter:
-    """Parse the CLI form ``J=B`` (1-based joint, positive bound), e.g. ``1=0.3``."""
+    """Parse the CLI form ``J=B`` (1-based joint, positive bound), e.g. ``1=0.3``.
+
+    Parameters
+    ----------
+    text : str
+        ``JOINT=BOUND``.
+    kind : str
+        The parameter kind (``stiffness``, ...), also the option named in errors.
+
+    Returns
+    -------
+    UncertainParameter
+        With the 0-based joint.
+
+    Raises
+    ------
+    InputError
+        On a malformed text, joint 0 or a non-positive bound.
+    """
     m = _JB.match(text)
     if not m:
         raise InputError(f"--{kind} {text!r}: expected JOINT=BOUND, for example 1=0.3")
@@ -281,6 +336,16 @@ def vertex_signs(m: int) -> np.ndarray:
 
     C4 at the vertex ``−s`` is C4 at ``s`` with the sign of the Δ-term flipped,
     so the closed-form bound handles both at once (see ``certificate.sample_eps``).
+
+    Parameters
+    ----------
+    m : int
+        Number of uncertain parameters, at least 1.
+
+    Returns
+    -------
+    ndarray, shape (2^(m−1), m)
+        Entries ±1.
     """
     if m < 1:
         raise ValueError("need at least one parameter")
