@@ -10,7 +10,7 @@ Usage::
 
     python examples/seed000_pipeline.py [OUTDIR]
 
-Plots go to ``OUTDIR`` (default: a new temporary folder). Runs in about 15 s.
+Plots go to ``OUTDIR`` (default: a new temporary folder). Runs in about 10 s.
 """
 
 from __future__ import annotations
@@ -20,14 +20,10 @@ import tempfile
 import time
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-from repetita.design import default_task, design  # noqa: E402
-from repetita.io import save_figure  # noqa: E402
-from repetita.learning.repetitive import run_repetitive  # noqa: E402
-from repetita.robust import certify  # noqa: E402
+from repetita.design import default_task, design
+from repetita.io import save_figure
+from repetita.learning.repetitive import run_repetitive
+from repetita.robust import certify
 
 
 def main(argv: list[str]) -> int:
@@ -47,15 +43,16 @@ def main(argv: list[str]) -> int:
     # 2. Certificate and audit (§2.3): how much model error the cycle tolerates.
     rob = certify(result.cycle, task.uncertainty, "optimized", run_audit=True)
     print(f"certify: eps_x = {rob.eps_x:.4f} (method {rob.method})")
-    print(f"certify: audit eps_unstable = {rob.audit.eps_unstable:.4f}, sound = {rob.sound}")
+    eu = rob.audit.eps_unstable
+    found = f"{eu:.4f}" if eu is not None else f"none up to {rob.audit.eps_max:g}"
+    print(f"certify: audit eps_unstable = {found}, sound = {rob.sound}")
 
     # 3. Repetitive control on the simulated arm, then open loop (§4.2, Fig. 4).
     rc = run_repetitive(result.cycle, law="model", cycles=40, open_loop_cycles=10)
-    print(f"learning: pick error first/last = {rc.pick_error[0]:.4g} / {rc.pick_error[-1]:.4g} m")
-    print(
-        f"learning: place error first/last = {rc.place_error[0]:.4g} / {rc.place_error[-1]:.4g} m"
-    )
-    print(f"open loop: steady pick/place error = {rc.steady_error[0]:.4g} / {rc.steady_error[1]:.4g} m")
+    pick, place, steady = rc.pick_error, rc.place_error, rc.steady_error
+    print(f"learning: pick error first/last = {pick[0]:.4g} / {pick[-1]:.4g} m")
+    print(f"learning: place error first/last = {place[0]:.4g} / {place[-1]:.4g} m")
+    print(f"open loop: steady pick/place error = {steady[0]:.4g} / {steady[1]:.4g} m")
     print(f"open loop: cycles to recover = {rc.cycles_to_recover}")
 
     for name, fig in (

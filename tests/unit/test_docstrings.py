@@ -4,7 +4,8 @@ Modelled on python-control's ``docstrings_test.py``: for each module of the
 package, every class and function named in ``__all__`` and defined in that
 module (plus the ``register`` function of each CLI sub-command) must have a
 docstring, and a callable with parameters beyond ``self``/``cls`` must have a
-numpydoc ``Parameters`` section that names every parameter of its signature.
+numpydoc ``Parameters`` section that names every parameter of its signature
+(``**overrides`` may be written with or without its stars) and nothing else.
 Public methods of public classes are held to the same rule, and so are the
 constructor arguments of a class that writes its own ``__init__`` (documented
 in the class docstring, as numpydoc asks).
@@ -77,11 +78,15 @@ def _documented_names(body: list[str]) -> set[str]:
 
 
 def _parameters(func) -> list[inspect.Parameter]:
+    """The parameters a docstring must name: all but a method's ``self``/``cls``."""
     try:
-        signature = inspect.signature(func)
+        params = list(inspect.signature(func).parameters.values())
     except (TypeError, ValueError):  # builtins without a signature
         return []
-    return [p for p in signature.parameters.values() if p.name not in ("self", "cls")]
+    in_class = "." in func.__qualname__.replace(".<locals>.", "")
+    if in_class and params and params[0].name in ("self", "cls"):
+        params = params[1:]
+    return params
 
 
 def _check_callable(func, doc: str | None, where: str) -> list[str]:
@@ -95,10 +100,15 @@ def _check_callable(func, doc: str | None, where: str) -> list[str]:
     if "Parameters" not in sections:
         return [f"{where}: no Parameters section for {[p.name for p in params]}"]
     documented = _documented_names(sections["Parameters"])
+    problems = []
     missing = [p.name for p in params if p.name not in documented]
     if missing:
-        return [f"{where}: Parameters section does not name {missing}"]
-    return []
+        problems.append(f"{where}: Parameters section does not name {missing}")
+    # A documented name the signature lacks is a stale docstring.
+    stale = sorted(documented - {p.name for p in params})
+    if stale:
+        problems.append(f"{where}: Parameters section names {stale}, not in the signature")
+    return problems
 
 
 def _unwrap(member):
@@ -185,3 +195,73 @@ def test_docstring(module_name, name):
                 continue
             problems += _check_callable(member, member.__doc__, f"{where}.{method_name}")
     assert problems == [], "\n".join(problems)
+
+
+# -- the checker itself: it must flag what it is meant to flag ---------------------------
+
+
+def _documented(a, b=1, **overrides):
+    """A documented function.
+
+    Parameters
+    ----------
+    a, b : int
+        Two numbers.
+    **overrides
+        Anything else.
+    """
+
+
+def _half_documented(a, b):
+    """Only one parameter documented.
+
+    Parameters
+    ----------
+    a : float
+        A number, m.
+
+    Returns
+    -------
+    b : float
+    """
+
+
+def _stale(a):
+    """A renamed parameter.
+
+    Parameters
+    ----------
+    x : float
+    """
+
+
+def _undocumented(a):
+    pass
+
+
+class _Method:
+    def run(self, feedforward, index=0):
+        """One trial.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, m)
+        index : int
+        """
+
+
+def test_checker_accepts_a_complete_docstring():
+    assert _check_callable(_documented, _documented.__doc__, "f") == []
+    assert _check_callable(_Method.run, _Method.run.__doc__, "m") == []
+
+
+def test_checker_flags_missing_stale_and_absent_docs():
+    # A name in another section (Returns) does not count as documented.
+    assert _check_callable(_half_documented, _half_documented.__doc__, "f") == [
+        "f: Parameters section does not name ['b']"
+    ]
+    assert _check_callable(_stale, _stale.__doc__, "f") == [
+        "f: Parameters section does not name ['a']",
+        "f: Parameters section names ['x'], not in the signature",
+    ]
+    assert _check_callable(_undocumented, None, "f") == ["f: no docstring"]

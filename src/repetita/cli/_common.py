@@ -18,19 +18,43 @@ __all__ = [
 
 
 def console(stderr: bool = False):
-    """A rich console on stdout (tables) or stderr (progress and notes)."""
+    """A rich console on stdout (tables) or stderr (progress and notes).
+
+    Parameters
+    ----------
+    stderr : bool
+        Write to stderr, keeping stdout clean for ``--json``.
+
+    Returns
+    -------
+    rich.console.Console
+    """
     from rich.console import Console
 
     return Console(stderr=stderr, highlight=False)
 
 
 def print_json(obj) -> None:
-    """Print one strict JSON object on stdout."""
+    """Print one strict JSON object on stdout.
+
+    Parameters
+    ----------
+    obj : object
+        Converted with :func:`repetita.io.to_jsonable` (NaN becomes null).
+    """
     sys.stdout.write(json.dumps(to_jsonable(obj), allow_nan=False) + "\n")
 
 
 def add_cycle_arguments(parser, *, system: bool = True) -> None:
-    """``CYCLE.csv --model M [--period T]`` and, with ``system``, ``--system SYS.npz``."""
+    """``CYCLE.csv --model M [--period T]`` and, with ``system``, ``--system SYS.npz``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The sub-command's parser.
+    system : bool
+        Also accept a periodic linear system file.
+    """
     parser.add_argument("cycle", nargs="?", type=Path, help="cycle CSV (t,q… or t,u…)")
     parser.add_argument("--model", default=None, help="preset name or model TOML (default: scara)")
     parser.add_argument(
@@ -45,6 +69,25 @@ def load_cycle_or_system(args, *, allow_system: bool = True):
 
     ``cycle`` is None for an ``--system`` file; ``extra`` holds the arrays of
     the .npz (``t``, ``A``, ``period``, ``Delta``, ``bounds``) or is empty.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed with :func:`add_cycle_arguments`.
+    allow_system : bool
+        Accept ``--system``.
+
+    Returns
+    -------
+    cycle : Cycle or None
+    system : PeriodicSystem
+    extra : dict of str to ndarray
+
+    Raises
+    ------
+    InputError
+        With both or neither input, ``--model`` with ``--system``, a
+        non-positive ``--period``, or an unreadable file.
     """
     from repetita.floquet import PeriodicSystem
     from repetita.formats import load_system_npz, read_cycle_csv

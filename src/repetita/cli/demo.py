@@ -18,7 +18,14 @@ __all__ = ["register"]
 
 
 def register(sub) -> None:
-    """Add the ``demo`` sub-command."""
+    """Add the ``demo`` sub-command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``repetita`` (from ``add_subparsers``); the new
+        parser's ``func`` runs the command and returns the exit status.
+    """
     p = sub.add_parser(
         "demo",
         help="run the built-in demonstration and write its results to a folder",

@@ -8,6 +8,14 @@ __all__ = ["register"]
 
 
 def register(sub) -> None:
+    """Add the ``floquet`` sub-command: multipliers of a cycle or an .npz system.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``repetita`` (from ``add_subparsers``); the new
+        parser's ``func`` runs the command and returns the exit status.
+    """
     p = sub.add_parser(
         "floquet",
         help="Floquet multipliers of a cycle or a periodic linear system",

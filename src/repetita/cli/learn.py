@@ -11,6 +11,14 @@ LAWS = ("learn_rc", "learn_ilc")
 
 
 def register(sub) -> None:
+    """Add ``repetita learn`` with one sub-parser per installed law (``LAWS``).
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``repetita`` (from ``add_subparsers``); the new
+        parser's ``func`` runs the command and returns the exit status.
+    """
     parser = sub.add_parser("learn", help="learn a feedforward by RC or ILC")
     laws = parser.add_subparsers(dest="law", metavar="LAW", parser_class=type(parser))
     for name in LAWS:

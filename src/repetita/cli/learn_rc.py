@@ -11,7 +11,14 @@ __all__ = ["register"]
 
 
 def register(laws) -> None:
-    """Add the ``rc`` parser to ``repetita learn``."""
+    """Add the ``rc`` parser to ``repetita learn``.
+
+    Parameters
+    ----------
+    laws : argparse._SubParsersAction
+        The sub-parsers of ``repetita learn``; the new parser's ``func`` runs
+        the law and returns the exit status.
+    """
     from repetita.cli._common import add_cycle_arguments
 
     p = laws.add_parser(

@@ -16,6 +16,14 @@ __all__ = ["register"]
 
 
 def register(sub) -> None:
+    """Add the ``optimize`` sub-command: design a task's cycle (seed 000, §3.3).
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``repetita`` (from ``add_subparsers``); the new
+        parser's ``func`` runs the command and returns the exit status.
+    """
     p = sub.add_parser(
         "optimize",
         help="design the cycle that makes the open-loop motion converge fastest",

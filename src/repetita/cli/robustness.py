@@ -12,6 +12,14 @@ __all__ = ["register"]
 
 
 def register(sub) -> None:
+    """Add the ``robustness`` sub-command: certificate and audit (seed 000, §2.3).
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``repetita`` (from ``add_subparsers``); the new
+        parser's ``func`` runs the command and returns the exit status.
+    """
     p = sub.add_parser(
         "robustness",
         help="certify robust open-loop stability (seed 000, Algorithm 1) and audit it",

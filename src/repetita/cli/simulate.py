@@ -10,6 +10,14 @@ __all__ = ["register"]
 
 
 def register(sub) -> None:
+    """Add the ``simulate`` sub-command: run a cycle's input from an initial state.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``repetita`` (from ``add_subparsers``); the new
+        parser's ``func`` runs the command and returns the exit status.
+    """
     p = sub.add_parser(
         "simulate",
         help="simulate a cycle's input from an initial state and write the trajectory CSV",

@@ -221,7 +221,8 @@ class PiecewiseLinearInput:
         Parameters
         ----------
         bound : array_like, shape (m,)
-            Input bound ``ū``, V or Nm. Unused: the input bound is a box bound here (:meth:`bounds`).
+            Input bound ``ū``, V or Nm. Unused: the input bound is a box
+            bound here (:meth:`bounds`).
 
         Returns
         -------

@@ -34,7 +34,6 @@ __all__ = [
 ]
 
 
-
 def expm_sx(X, squarings: int = 3, order: int = 8):
     """Matrix exponential of a small symbolic matrix by scaling and squaring.
 

@@ -154,7 +154,18 @@ class ScaraPlantParams:
 
     @classmethod
     def nominal(cls, **changes) -> ScaraPlantParams:
-        """No mismatch, ideal sensors: the nominal model sampled at 500 Hz."""
+        """No mismatch, ideal sensors: the nominal model sampled at 500 Hz.
+
+        Parameters
+        ----------
+        **changes
+            Fields to set on top of the nominal values (e.g. ``dt=...``); an
+            unknown field raises :class:`TypeError`.
+
+        Returns
+        -------
+        ScaraPlantParams
+        """
         base = cls(
             extra_stiffness=(0.0, 0.0),
             damping_scale=(1.0, 1.0),
@@ -267,6 +278,11 @@ def compile_function(fn: cs.Function) -> tuple[cs.Function, bool]:
     or ``cc``) the function runs in CasADi's virtual machine, about five
     times slower; results are the same.
 
+    Parameters
+    ----------
+    fn : casadi.Function
+        The function to compile.
+
     Returns
     -------
     (Function, bool)
@@ -313,6 +329,18 @@ def pick_place_indices(cycle: Cycle, t: np.ndarray) -> tuple[int, int]:
     cycle's first and second rest interval (seed 000 §3.2: a dwell of 0.2 s at
     each). A cycle without two rest intervals falls back to the samples at 0
     and half the period.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        Gives the rest intervals.
+    t : ndarray, shape (N,)
+        Sample times of one cycle, s.
+
+    Returns
+    -------
+    (int, int)
+        Indices into ``t`` nearest the pick and the place times.
     """
     t = np.asarray(t, float)
     if len(cycle.rest) >= 2:
@@ -391,14 +419,35 @@ class ScaraPlant:
         return self._x.copy()
 
     def joint_state(self, q, qd) -> np.ndarray:
-        """Plant state from motor-side ``q``, ``q̇`` (2,), a flexible link undeflected."""
+        """Plant state from motor-side ``q``, ``q̇`` (2,), a flexible link undeflected.
+
+        Parameters
+        ----------
+        q : array_like, shape (2,)
+            Motor-side joint angles, rad.
+        qd : array_like, shape (2,)
+            Joint velocities, rad/s.
+
+        Returns
+        -------
+        ndarray, shape (2n,)
+            State ``(q, p)`` of the plant's arm (n = 3 with the flexible link).
+        """
         q, qd = np.asarray(q, float), np.asarray(qd, float)
         if self.model.arm.n == 3:
             q, qd = np.append(q, q[1]), np.append(qd, qd[1])
         return self.model.arm.state(q, qd)
 
     def reset(self, x0=None) -> None:
-        """Place the arm at ``x0 = (q1, q2, q̇1, q̇2)`` (default: the cycle's start)."""
+        """Place the arm at ``x0 = (q1, q2, q̇1, q̇2)`` (default: the cycle's start).
+
+        The sensors are reset to the same state and the clock to 0.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (4,), optional
+            rad and rad/s.
+        """
         x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
         if x0.shape != (4,) or not np.all(np.isfinite(x0)):
             raise ValueError("x0 must be four finite numbers (q1, q2, qd1, qd2)")
@@ -416,7 +465,18 @@ class ScaraPlant:
         return self.cycle.arm.inverse_dynamics(q, qd, qdd)
 
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
-        """States at the N+1 instants of one cycle from the current state, which is kept."""
+        """States at the N+1 instants of one cycle from the current state, which is kept.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, 2)
+            Motor voltages, V, held over each sample.
+
+        Returns
+        -------
+        ndarray, shape (N+1, 2n)
+            Plant states ``(q, p)``, the current one first.
+        """
         u = np.asarray(feedforward, float)
         if u.shape != (self.N, 2):
             raise ValueError(f"feedforward must have shape ({self.N}, 2), got {u.shape}")
@@ -435,6 +495,17 @@ class ScaraPlant:
         ``end_effector`` (N, 2), the applied (saturated) input ``u`` (N, 2) and
         ``pick_place_error`` (2,): the end-effector distance from the desired
         one at the pick and the place, m.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, 2)
+            Motor voltages, V, held over each sample (saturated at the limit).
+        index : int
+            Cycle number, 0-based.
+
+        Returns
+        -------
+        Trial
         """
         u = np.asarray(feedforward, float)
         if u.shape != (self.N, 2):
@@ -472,6 +543,22 @@ def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams
     ``[sensor]`` and ``[flexible]`` hold :class:`SensorParams` and
     :class:`FlexibleLink` (an empty ``[flexible]`` table switches the flexible
     link on with its defaults).
+
+    Parameters
+    ----------
+    mapping : mapping
+        The ``[plant]`` table of a TOML file.
+    where : str
+        Location named in error messages.
+
+    Returns
+    -------
+    ScaraPlantParams
+
+    Raises
+    ------
+    InputError
+        On an unknown key or invalid values.
     """
     from repetita.config import dataclass_from_mapping
 

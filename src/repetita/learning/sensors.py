@@ -109,14 +109,33 @@ class SensorModel:
         return 2 * np.pi / (self.params.counts_per_rev * self.gear)
 
     def quantise(self, q: np.ndarray) -> np.ndarray:
-        """Joint angles as the encoders report them, same shape as ``q`` (..., n)."""
+        """Joint angles as the encoders report them, same shape as ``q`` (..., n).
+
+        Parameters
+        ----------
+        q : ndarray, shape (..., n)
+            True joint angles, rad; rounded to the encoder resolution
+            (unchanged for ideal encoders).
+
+        Returns
+        -------
+        ndarray, shape (..., n)
+        """
         res = self.resolution
         if not np.any(res):
             return np.asarray(q, float)
         return np.round(q / res) * res
 
     def reset(self, q0, qd0=None) -> None:
-        """Set the internal state as if the arm had been at ``q0`` (moving at ``qd0``) for long."""
+        """Set the internal state as if the arm had been at ``q0`` (moving at ``qd0``) for long.
+
+        Parameters
+        ----------
+        q0 : array_like, shape (n,)
+            Joint angles, rad.
+        qd0 : array_like, shape (n,), optional
+            Joint velocities, rad/s; default zero.
+        """
         q0 = np.asarray(q0, float)
         qd0 = np.zeros(self.n) if qd0 is None else np.asarray(qd0, float)
         self._last = self.quantise(q0) - qd0 * self.dt
