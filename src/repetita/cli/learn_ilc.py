@@ -14,7 +14,14 @@ __all__ = ["register"]
 
 
 def register(laws) -> None:
-    """Add the ``ilc`` parser to ``repetita learn``."""
+    """Add the ``ilc`` parser to ``repetita learn``.
+
+    Parameters
+    ----------
+    laws : argparse._SubParsersAction
+        The sub-parsers of ``repetita learn``; the new parser's ``func`` runs
+        the learning and returns the exit status.
+    """
     p = laws.add_parser(
         "ilc",
         help="iterative learning control of a redundant arm (seed 002)",

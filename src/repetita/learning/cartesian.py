@@ -120,7 +120,20 @@ class SingularityAvoidance:
 def task_rotation(phi):
     """Rotation from world to task frame, ``R e = (e·t, e·n)`` with tangent angle ``phi``.
 
-    Works on CasADi symbols and on numpy arrays of shape (N,) (giving (N, 2, 2)).
+    ``R(φ) = [[cos φ, sin φ], [−sin φ, cos φ]]``, so that with the unit tangent
+    ``t = (cos φ, sin φ)`` and normal ``n = (−sin φ, cos φ)`` the rows of R
+    are ``t`` and ``n`` (seed 002, Fig. 3 and eq. 25).
+
+    Parameters
+    ----------
+    phi : casadi.SX, casadi.MX, casadi.DM, float or array_like, shape (N,)
+        Tangent angle(s) of the path, rad.
+
+    Returns
+    -------
+    casadi matrix, shape (2, 2), or ndarray, shape (2, 2) or (N, 2, 2)
+        A CasADi expression for a CasADi ``phi``; else one numpy matrix per
+        angle (shape (2, 2) for a scalar).
     """
     if isinstance(phi, cs.SX | cs.MX | cs.DM):
         c, s = cs.cos(phi), cs.sin(phi)
@@ -131,7 +144,20 @@ def task_rotation(phi):
 
 
 def manipulability_function(arm: Arm) -> cs.Function:
-    """CasADi function ``q -> (H, ∇H)`` with ``H = sqrt(det J Jᵀ)`` (eq. 34)."""
+    """CasADi function ``q -> (H, ∇H)`` with ``H = sqrt(det J Jᵀ)`` (eq. 34).
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm; ``J`` is its task Jacobian ``arm.cs_task_jacobian``.
+
+    Returns
+    -------
+    casadi.Function
+        Input ``q`` (n,), absolute angles, rad; outputs ``H`` (1,), m², and
+        ``grad`` = ∇_q H (n,), m²/rad. ``grad`` is computed as
+        ``∇(H²)/(2H)``, so it is not finite at a singular ``q`` (H = 0).
+    """
     q = cs.SX.sym("q", arm.n)
     J = arm.cs_task_jacobian(q)
     H = cs.sqrt(cs.det(J @ J.T))
@@ -141,7 +167,21 @@ def manipulability_function(arm: Arm) -> cs.Function:
 
 
 def manipulability(arm: Arm, q) -> np.ndarray | float:
-    """``H(q) = sqrt(det J Jᵀ)`` (eq. 34) for ``q`` of shape (n,) or (N, n), m²."""
+    """``H(q) = sqrt(det J Jᵀ)`` (eq. 34) for ``q`` of shape (n,) or (N, n), m².
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm; ``J`` is its task Jacobian.
+    q : array_like, shape (n,) or (N, n)
+        Configuration(s), absolute angles, rad.
+
+    Returns
+    -------
+    float or ndarray, shape (N,)
+        Manipulability, m² (a float for one configuration). A determinant
+        that rounding makes slightly negative gives 0.
+    """
     J = arm.task_jacobian(q)
     det = np.linalg.det(J @ np.swapaxes(J, -1, -2))
     H = np.sqrt(np.maximum(det, 0.0))
@@ -153,13 +193,39 @@ def feedback_function(
 ) -> cs.Function:
     """The law of eq. 18 (+ eq. 33) as a CasADi function.
 
+    ``u = Jᵀ Rᵀ [K_P R e + K_V R ė + v] − K_D q̇ + (g/H) ∇H``, with
+    ``e = p_d − p(q)``, ``ė = ṗ_d − J q̇``, ``R = R(φ)`` of
+    :func:`task_rotation` (``I`` when ``gains.rotate`` is False) and the last
+    term (eqs. 33–34, ``K_S = g/H · I``) only with ``avoidance``. The joint
+    velocity comes from the momentum, ``q̇ = M(q)⁻¹ p``.
+
     Inputs ``(x, pd, pd_dot, phi, v)``: state ``x = (q, p)`` (2n,), desired
-    position and velocity (2,), path tangent angle (rad, ignored without
-    rotation) and feedforward force in the task frame (2,).
+    position (2,), m, and velocity (2,), m/s, path tangent angle (rad,
+    ignored without rotation) and feedforward force in the task frame (2,), N.
 
     Outputs ``(u, uprime, e, edot, H)``: generalised force in absolute angles
-    (n,), feedback force ``u' = K_P R e + K_V R ė`` (2,), task-frame error and
-    error rate (2,), manipulability (1,).
+    (n,), N m; feedback force ``u' = K_P R e + K_V R ė`` (2,), N; task-frame
+    error ``R e`` (2,), m, and error rate ``R ė`` (2,), m/s; manipulability
+    (1,), m².
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm, in absolute angles (its input is the generalised force).
+    gains : CartesianGains
+        K_P, K_V, the joint dampings giving K_D (eq. 24) and the rotation
+        switch.
+    avoidance : SingularityAvoidance, optional
+        Adds the term of eqs. 33–34; None (or gain 0) leaves it out.
+
+    Returns
+    -------
+    casadi.Function
+
+    Raises
+    ------
+    ValueError
+        When ``gains.damping`` does not have one entry per joint.
     """
     n = arm.n
     if len(gains.damping) != n:

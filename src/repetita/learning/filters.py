@@ -84,7 +84,23 @@ class WCAMFilter:
         return np.concatenate([a[:0:-1], a]) / (2 * self.order + 1)
 
     def response(self, omega, dt: float) -> np.ndarray:
-        """Real frequency response ``W(jω)`` (eq. 14) at ``omega`` rad/s, sample time ``dt`` s."""
+        """Real frequency response ``W(jω)`` (eq. 14) at ``omega`` rad/s, sample time ``dt`` s.
+
+        ``W(jω) = [a_0 + 2 Σ_{i=1..n} a_i cos(i ω T_c)] / (2n+1)``, which is
+        eq. 14's ``cos(2π i ω/ω_c)`` with ``ω_c = 2π/T_c``.
+
+        Parameters
+        ----------
+        omega : float or array_like
+            Angular frequencies, rad/s.
+        dt : float
+            Sample time T_c, s.
+
+        Returns
+        -------
+        ndarray, shape of ``omega``
+            The response (real: the filter has zero phase, up to a sign).
+        """
         omega = np.asarray(omega, float)
         a = np.asarray(self.weights)
         i = np.arange(1, self.order + 1)
@@ -92,7 +108,18 @@ class WCAMFilter:
         return (a[0] + 2.0 * cos @ a[1:]) / (2 * self.order + 1)
 
     def apply(self, x: np.ndarray) -> np.ndarray:
-        """Filter the samples ``x`` (N,) or (N, k) along axis 0; see :func:`apply_wcam`."""
+        """Filter the samples ``x`` (N,) or (N, k) along axis 0; see :func:`apply_wcam`.
+
+        Parameters
+        ----------
+        x : ndarray, shape (N,) or (N, k)
+            Samples on a uniform grid, any unit.
+
+        Returns
+        -------
+        ndarray, same shape as ``x``
+            In the unit of ``x``.
+        """
         return apply_wcam(self, x)
 
 
@@ -150,7 +177,19 @@ def solve_wcam(n: int, conditions: Sequence[WCAMCondition]) -> WCAMFilter:
 
 
 def wcam_cam(n: int) -> WCAMFilter:
-    """The unweighted centred mean of order ``n`` (dashed line of seed 002, Fig. 2)."""
+    """The unweighted centred mean of order ``n`` (dashed line of seed 002, Fig. 2).
+
+    Eq. 13 with all ``a_i = 1``: the plain mean of ``2n + 1`` samples.
+
+    Parameters
+    ----------
+    n : int
+        Filter order, ``n ≥ 0``.
+
+    Returns
+    -------
+    WCAMFilter
+    """
     return WCAMFilter((1.0,) * (n + 1))
 
 
@@ -262,7 +301,18 @@ class LeadLag:
             raise ValueError("lead-lag needs tau_p > 0, tau_z >= 0 and lead >= 0")
 
     def shift(self, dt: float) -> int:
-        """The lead in samples, ``round(Δ / dt)``."""
+        """The lead in samples, ``round(Δ / dt)``.
+
+        Parameters
+        ----------
+        dt : float
+            Sample time T_c, s.
+
+        Returns
+        -------
+        int
+            Samples of advance (1 for eq. 30's Δ = T_c = 0.025 s).
+        """
         return round(self.lead / dt)
 
     def discrete(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -271,7 +321,19 @@ class LeadLag:
         Tustin (default): ``s = (2/dt)(z − 1)/(z + 1)`` in
         ``k (1 + s τ_z)/(1 + s τ_p)`` gives ``(b0 + b1 z⁻¹)/(1 + a1 z⁻¹)``;
         returned as ``b = (b0, b1)``, ``a = (1, a1)``. Other methods come from
-        ``scipy.signal.cont2discrete`` in the same form.
+        ``scipy.signal.cont2discrete`` in the same form. The lead ``e^{sΔ}``
+        is not included (see :meth:`shift`).
+
+        Parameters
+        ----------
+        dt : float
+            Sample time T_c, s.
+
+        Returns
+        -------
+        b, a : ndarray, shape (2,)
+            Numerator and denominator coefficients in powers of ``z⁻¹``,
+            normalised so that ``a[0] = 1``.
         """
         if self.discretisation != "bilinear":
             from scipy.signal import cont2discrete
@@ -291,6 +353,18 @@ class LeadLag:
         With ``dt`` None, the continuous α̂(jω) of eq. 27 (lead included); with
         ``dt``, that of the discrete implementation of :meth:`apply`, whose lead
         is the integer shift ``e^{jω dt·shift}``.
+
+        Parameters
+        ----------
+        omega : float or array_like
+            Angular frequencies, rad/s.
+        dt : float, optional
+            Sample time T_c, s; None for the continuous α̂.
+
+        Returns
+        -------
+        ndarray of complex, shape of ``omega``
+            Dimensionless gain α̂(jω) (it multiplies a force and gives a force).
         """
         omega = np.asarray(omega, float)
         if dt is None:
@@ -304,8 +378,24 @@ class LeadLag:
     def apply(self, x: np.ndarray, dt: float) -> np.ndarray:
         """Filter a trial record ``x`` (N,) or (N, k) along axis 0, then shift it back.
 
-        The filter starts in the steady state of the first sample, as if the
-        signal had been constant before the trial.
+        Implements α̂ of eq. 27 on a recorded trial: the discretised rational
+        part ``k (1 + sτ_z)/(1 + sτ_p)`` of :meth:`discrete` as the recursion
+        ``y_i = b0 x_i + b1 x_{i−1} − a1 y_{i−1}``, then the lead ``e^{sΔ}`` as
+        ``y(t + shift · dt)``, holding the last sample. The filter starts in
+        the steady state of the first sample, as if the signal had been
+        constant before the trial.
+
+        Parameters
+        ----------
+        x : ndarray, shape (N,) or (N, k)
+            The record (in eq. 19, the feedback force u′, N) on a uniform grid.
+        dt : float
+            Sample time T_c of the record, s.
+
+        Returns
+        -------
+        ndarray, same shape as ``x``
+            In the unit of ``x``.
         """
         x = np.asarray(x, float)
         (b0, b1), (_, a1) = self.discrete(dt)

@@ -29,7 +29,20 @@ __all__ = [
 
 
 def task_error(trial: Trial) -> np.ndarray:
-    """The error in the frame of the feedforward, shape (N, m)."""
+    """The error in the frame of the feedforward, shape (N, m).
+
+    Parameters
+    ----------
+    trial : Trial
+        A recorded trial.
+
+    Returns
+    -------
+    ndarray, shape (N, m)
+        ``trial.extras["task_error"]`` when the plant records it (for
+        :class:`~repetita.learning.redundant.RedundantArmPlant`, ``R(p_d) e``
+        in m), else ``trial.error``.
+    """
     return np.asarray(trial.extras.get("task_error", trial.error), float)
 
 
@@ -38,6 +51,18 @@ def task_error_rate(trial: Trial) -> np.ndarray:
 
     The plant's ``task_error_rate`` when given, else the central difference
     of :func:`task_error` over ``trial.t``.
+
+    Parameters
+    ----------
+    trial : Trial
+        A recorded trial.
+
+    Returns
+    -------
+    ndarray, shape (N, m)
+        In the unit of :func:`task_error` per second (m/s for
+        :class:`~repetita.learning.redundant.RedundantArmPlant`, whose rate is
+        ``R(p_d) ė``).
     """
     if "task_error_rate" in trial.extras:
         return np.asarray(trial.extras["task_error_rate"], float)
@@ -102,7 +127,30 @@ class DeLucaLearner:
         return tuple(self.alpha)
 
     def update(self, trial: Trial) -> np.ndarray:
-        """Next feedforward (N, m) from the trial's feedback ``u′`` and feedforward."""
+        """Next feedforward (N, m) from the trial's feedback ``u′`` and feedforward.
+
+        ``v_k = W⁽ⁿ⁾ [α̂_j u′_j + β̂ v_{k−1}]`` per component j (eq. 19), with
+        α̂_j by :meth:`~repetita.learning.filters.LeadLag.apply` and the WCAM
+        filters by :func:`~repetita.learning.filters.apply_wcam`.
+
+        Parameters
+        ----------
+        trial : Trial
+            The last trial: ``feedback`` is u′ (N, m), ``feedforward`` is
+            v_{k−1} (N, m), both task-frame forces, N; ``t`` (N,) must be a
+            uniform grid, s.
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+            v_k, N.
+
+        Raises
+        ------
+        ValueError
+            When ``trial.t`` is not uniform or ``alpha`` holds a number of
+            filters other than m.
+        """
         dt = _sample_time(trial)
         up = np.asarray(trial.feedback, float)
         learned = np.column_stack(
@@ -134,7 +182,22 @@ class PLearner:
     smoothing: WCAMFilter | None = None
 
     def update(self, trial: Trial) -> np.ndarray:
-        """Next feedforward (N, m)."""
+        """Next feedforward (N, m).
+
+        ``v_{k+1}(t) = v_k(t) + Γ_P e_k(t + λ T_c)``, then ``smoothing`` if set.
+
+        Parameters
+        ----------
+        trial : Trial
+            The last trial: ``feedforward`` v_k (N, m) and the error of
+            :func:`task_error` (N, m).
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+            v_{k+1}, in the unit of ``trial.feedforward`` (N for the
+            redundant-arm plant, with Γ_P in N/m and the error in m).
+        """
         e = _advance(task_error(trial), self.lead)
         v = np.asarray(trial.feedforward, float) + np.asarray(self.gain) * e
         return self.smoothing.apply(v) if self.smoothing is not None else v
@@ -165,7 +228,23 @@ class PDLearner:
     smoothing: WCAMFilter | None = None
 
     def update(self, trial: Trial) -> np.ndarray:
-        """Next feedforward (N, m)."""
+        """Next feedforward (N, m).
+
+        ``v_{k+1}(t) = v_k(t) + Γ_P e_k(t + λT_c) + Γ_D ė_k(t + λT_c)``, then
+        ``smoothing`` if set; ``ė`` from :func:`task_error_rate`.
+
+        Parameters
+        ----------
+        trial : Trial
+            The last trial: ``feedforward`` v_k (N, m), the error of
+            :func:`task_error` and its rate (N, m).
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+            v_{k+1}, in the unit of ``trial.feedforward`` (N for the
+            redundant-arm plant).
+        """
         e = _advance(task_error(trial), self.lead)
         ed = _advance(task_error_rate(trial), self.lead)
         v = (
@@ -214,7 +293,27 @@ class NormOptimalLearner:
         self._chol = cho_factor(H)
 
     def update(self, trial: Trial) -> np.ndarray:
-        """Next feedforward (N, m)."""
+        """Next feedforward (N, m).
+
+        ``v_{k+1} = v_k + (q GᵀG + r I)⁻¹ q Gᵀ e_k`` on the time-major
+        vectors of the trial, with the Cholesky factor computed once.
+
+        Parameters
+        ----------
+        trial : Trial
+            The last trial: ``feedforward`` v_k (N, m) and the error e_k of
+            :func:`task_error` (N, m), with N·m equal to the size of ``G``.
+
+        Returns
+        -------
+        ndarray, shape (N, m)
+            v_{k+1}, in the unit of ``trial.feedforward``.
+
+        Raises
+        ------
+        ValueError
+            When the trial's error does not match the size of ``G``.
+        """
         e = task_error(trial)
         v = np.asarray(trial.feedforward, float)
         if e.size != self.G.shape[0]:

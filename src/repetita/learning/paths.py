@@ -64,9 +64,27 @@ class CartesianPath:
     q0: tuple[float, ...] | None = None
 
     def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(p, ṗ, p̈, φ)`` at times ``t`` (N,), clipped to ``[0, duration]``.
+        """``(p, ṗ, p̈, φ)`` at times ``t``, clipped to ``[0, duration]``.
 
-        After the end the path is held at rest at its final point.
+        Outside ``[0, duration]`` the path is held at rest at its end point:
+        the position and tangent are those of the nearest end, the velocity
+        and acceleration are zero.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (N,)
+            Times, s.
+
+        Returns
+        -------
+        p : ndarray, shape (N, 2)
+            Desired position p_d, m.
+        pd : ndarray, shape (N, 2)
+            Desired velocity, m/s.
+        pdd : ndarray, shape (N, 2)
+            Desired acceleration, m/s².
+        phi : ndarray, shape (N,)
+            Tangent angle of the path, rad.
         """
         t = np.atleast_1d(np.asarray(t, float))
         tc = np.clip(t, 0.0, self.duration)
@@ -80,9 +98,31 @@ class CartesianPath:
 def bang_coast_bang(length: float, duration: float = 1.0, accel_fraction: float = 0.2):
     """Arc length ``s(t)`` with constant acceleration, coast, constant deceleration (eq. 31).
 
-    The acceleration phases last ``accel_fraction · duration`` each. Returns
-    a function ``t -> (s, ṡ, s̈)``. With length 0.4√2 m, 1 s and 0.2 this is
-    eq. 31: s̈ = ±2.5√2 m/s².
+    The acceleration and deceleration phases last ``t_a = accel_fraction ·
+    duration`` each, with ``|s̈| = length / (t_a (duration − t_a))`` so that
+    the motion covers ``length`` and ends at rest. With length 0.4√2 m, 1 s
+    and 0.2 this is eq. 31 of seed 002: s̈ = ±2.5√2 m/s².
+
+    Parameters
+    ----------
+    length : float
+        Arc length covered, m.
+    duration : float
+        Duration T of the motion, s.
+    accel_fraction : float
+        Length of each acceleration phase as a fraction of ``duration``, in
+        (0, 0.5] (0.5: no coast phase).
+
+    Returns
+    -------
+    callable
+        ``profile(t) -> (s, ṡ, s̈)`` for ``t`` in ``[0, duration]`` (s), three
+        arrays of the shape of ``t``, in m, m/s and m/s².
+
+    Raises
+    ------
+    ValueError
+        When ``accel_fraction`` is outside (0, 0.5].
     """
     if not 0 < accel_fraction <= 0.5:
         raise ValueError("accel_fraction must be in (0, 0.5]")
@@ -109,7 +149,34 @@ def bang_coast_bang(length: float, duration: float = 1.0, accel_fraction: float 
 
 
 def straight_line(p0, p1, duration: float = 1.0, accel_fraction: float = 0.2, name="line", q0=None):
-    """A straight line from ``p0`` to ``p1`` with a bang-coast-bang law (eq. 31)."""
+    """A straight line from ``p0`` to ``p1`` with a bang-coast-bang law (eq. 31).
+
+    ``p_d(t) = p0 + s(t) (p1 − p0)/|p1 − p0|`` with ``s(t)`` from
+    :func:`bang_coast_bang`; the tangent angle is constant.
+
+    Parameters
+    ----------
+    p0, p1 : array_like, shape (2,)
+        Start and end points, m.
+    duration : float
+        Trial length T, s.
+    accel_fraction : float
+        Length of each acceleration phase as a fraction of ``duration``, in
+        (0, 0.5].
+    name : str
+        Name of the path.
+    q0 : sequence of float, shape (n,), optional
+        Start configuration to store with the path (absolute angles, rad).
+
+    Returns
+    -------
+    CartesianPath
+
+    Raises
+    ------
+    ValueError
+        When the two points coincide or ``accel_fraction`` is out of range.
+    """
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     d = p1 - p0
     length = float(np.linalg.norm(d))
@@ -162,7 +229,18 @@ def _sinusoidal_speed(duration: float):
 def parabola_path(duration: float = 1.0) -> CartesianPath:
     """Example 2 of seed 002 (eq. 32): p = (0.5 s, 0.5 + 0.5 s⁴), s from 0 to 1.
 
-    Speed ṡ = 0.5π sin(πt) for T = 1 s; start q = (0, π/2, π).
+    ``s(t) = (1 − cos(π t/T))/2``, so ``ṡ = (π/2T) sin(π t/T)``: for
+    T = 1 s this is eq. 32's ṡ = 0.5π sin(πt). Start q = (0, π/2, π)
+    (absolute angles, rad).
+
+    Parameters
+    ----------
+    duration : float
+        Trial length T, s (the seed: 1).
+
+    Returns
+    -------
+    CartesianPath
     """
     prof = _sinusoidal_speed(duration)
 
@@ -191,8 +269,25 @@ def circle_path(
     """A full counter-clockwise circle in ``duration`` s, at rest at both ends.
 
     The angle follows the sinusoidal-speed law of eq. 32:
-    ``θ = θ₀ + 2π (1 − cos(π t/T))/2``. Not in the seed; the start
-    configuration comes from :func:`rest_configuration`.
+    ``θ = θ₀ + 2π (1 − cos(π t/T))/2``, and ``p_d = c + r (cos θ, sin θ)``.
+    Not in the seed; the path has no ``q0``, so the start configuration
+    comes from :func:`rest_configuration`.
+
+    Parameters
+    ----------
+    center : array_like, shape (2,)
+        Centre c, m.
+    radius : float
+        Radius r, m.
+    duration : float
+        Trial length T, s.
+    start_angle : float
+        θ₀, polar angle of the start point about the centre, rad (default
+        −π/2: the start is below the centre).
+
+    Returns
+    -------
+    CartesianPath
     """
     c = np.asarray(center, float)
     prof = _sinusoidal_speed(duration)
@@ -225,7 +320,17 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
     are interpolated by a not-a-knot cubic spline, which gives velocity and
     acceleration. The tangent is the direction of the spline velocity; where
     the path is at rest (speed below 1e-6 of its peak) the nearest moving
-    sample's direction is used.
+    sample's direction is used. Lines starting with ``#`` are skipped.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The CSV file. The path is named after the file's stem.
+
+    Returns
+    -------
+    CartesianPath
+        Lasting the last time of the file, s; no ``q0``.
 
     Raises
     ------
@@ -294,7 +399,22 @@ EXAMPLES: dict[str, Callable[[], CartesianPath]] = {
 
 
 def example_path(name: str) -> CartesianPath:
-    """The path of a named example (``straight``, ``parabola``, ``singular``, ``circle``)."""
+    """The path of a named example (``straight``, ``parabola``, ``singular``, ``circle``).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`EXAMPLES`.
+
+    Returns
+    -------
+    CartesianPath
+
+    Raises
+    ------
+    InputError
+        For an unknown name.
+    """
     try:
         return EXAMPLES[name]()
     except KeyError:
@@ -309,7 +429,23 @@ def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
     ``guess``: the start posture farthest from a singularity, which a
     learning law without a model can use safely. Solved by IPOPT from
     ``guess`` (default: the links fanned around the direction of ``point``,
-    elbows to the left, ``angle + (−1, 0, 1)`` rad), which fixes the branch.
+    elbows to the left, ``angle + (−1, 0, 1)`` rad for three links, in general
+    ``n`` angles evenly spaced from ``angle − 1`` to ``angle + 1``), which fixes
+    the branch.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm; its task Jacobian and end-effector map are used.
+    point : array_like, shape (2,)
+        End-effector position to reach, m.
+    guess : array_like, shape (n,), optional
+        Starting point of IPOPT, absolute angles, rad.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The configuration, absolute angles, rad.
 
     Raises
     ------

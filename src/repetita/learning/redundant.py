@@ -156,7 +156,26 @@ class RedundantArmPlant:
         return np.zeros((self.t.size, 2))
 
     def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
-        """Run one trial from rest at ``q0`` with task-frame feedforward ``v`` (N, 2)."""
+        """Run one trial from rest at ``q0`` with task-frame feedforward ``v`` (N, 2).
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, 2)
+            The feedforward force v at the sample times :attr:`t`, in the task
+            frame of the law (tangential, normal; x, y without rotation), N.
+        index : int
+            Trial number, 0-based, stored in the returned trial.
+
+        Returns
+        -------
+        Trial
+            The recorded signals (see the class Notes).
+
+        Raises
+        ------
+        ValueError
+            When ``feedforward`` does not have shape (N, 2).
+        """
         v = np.asarray(feedforward, float)
         if v.shape != (self.t.size, 2):
             raise ValueError(f"feedforward must have shape ({self.t.size}, 2), got {v.shape}")
@@ -165,7 +184,20 @@ class RedundantArmPlant:
 
     # -- simulation ---------------------------------------------------------------------
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
-        """States at the sample times, shape (N, 2n), for feedforward (N, 2)."""
+        """States at the sample times, shape (N, 2n), for feedforward (N, 2).
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, 2)
+            Task-frame feedforward force v at the sample times, N; linear in
+            time between samples.
+
+        Returns
+        -------
+        ndarray, shape (N, 2n)
+            States ``x = (q, p)``: absolute angles, rad, and momenta
+            ``p = M(q) q̇``, kg m²/s. Row 0 is :attr:`x0`.
+        """
         v = np.asarray(feedforward, float)
         Xs = self._trial_function(self.x0, self._ref, v[:-1].T, v[1:].T)
         X = np.asarray(Xs.full()).T
@@ -243,6 +275,18 @@ class RedundantArmPlant:
         ``2k + j``); shape (2N, 2N). Exact: the per-interval sensitivities
         of the compiled RK4 step come from CasADi's automatic differentiation
         and are chained along the trajectory. Used by norm-optimal ILC.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, 2), optional
+            Task-frame feedforward v of the trial to linearise along, N;
+            default :meth:`initial_feedforward` (zero).
+
+        Returns
+        -------
+        ndarray, shape (2N, 2N)
+            ``G[2k + i, 2l + j] = ∂(R e)_i(t_k) / ∂v_j(t_l)``, m/N. The first
+            two rows are zero: the state at ``t_0`` does not depend on v.
         """
         N, nx = self.t.size, self.arm.nx
         v = self.initial_feedforward() if feedforward is None else np.asarray(feedforward, float)
@@ -332,24 +376,74 @@ class LinearisedLoop:
         return Z, KPh, KVh
 
     def W(self, omega) -> np.ndarray:
-        """``W(jω)`` from Δp_d to Δp in world axes (eq. 26), shape (K, 2, 2)."""
+        """``W(jω)`` from Δp_d to Δp in world axes (eq. 26), shape (K, 2, 2).
+
+        ``W(s) = J̄ [s² B̄ + s (J̄ᵀ K̂_V J̄ + K_D) + J̄ᵀ K̂_P J̄]⁻¹ J̄ᵀ (s K̂_V + K̂_P)``
+        with ``K̂ = R̄ᵀ K R̄``, at ``s = jω``.
+
+        Parameters
+        ----------
+        omega : float or array_like, shape (K,)
+            Angular frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray of complex, shape (K, 2, 2)
+            Dimensionless (m/m).
+        """
         s = 1j * np.atleast_1d(np.asarray(omega, float))
         Z, KPh, KVh = self._z(s)
         rhs = self.J.T @ (np.multiply.outer(s, KVh) + KPh)
         return self.J @ np.linalg.solve(Z, rhs)
 
     def W_task(self, omega) -> np.ndarray:
-        """``R̄ W R̄ᵀ``: task-frame reference to task-frame position, shape (K, 2, 2)."""
+        """``R̄ W R̄ᵀ``: task-frame reference to task-frame position, shape (K, 2, 2).
+
+        Parameters
+        ----------
+        omega : float or array_like, shape (K,)
+            Angular frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray of complex, shape (K, 2, 2)
+            Dimensionless (m/m).
+        """
         return self.R @ self.W(omega) @ self.R.T
 
     def P_task(self, omega) -> np.ndarray:
-        """Task-frame feedforward force ``v`` to task-frame position, shape (K, 2, 2), m/N."""
+        """Task-frame feedforward force ``v`` to task-frame position, shape (K, 2, 2), m/N.
+
+        ``P(s) = R̄ J̄ Z(s)⁻¹ J̄ᵀ R̄ᵀ`` with ``Z(s)`` the bracket of eq. 26, so
+        that ``P C = W_task``.
+
+        Parameters
+        ----------
+        omega : float or array_like, shape (K,)
+            Angular frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray of complex, shape (K, 2, 2)
+            m/N.
+        """
         s = 1j * np.atleast_1d(np.asarray(omega, float))
         Z, _, _ = self._z(s)
         return self.R @ self.J @ np.linalg.solve(Z, self.J.T @ self.R.T)
 
     def C_task(self, omega) -> np.ndarray:
-        """Feedback ``K_P + jω K_V`` in the task frame, shape (K, 2, 2), N/m."""
+        """Feedback ``K_P + jω K_V`` in the task frame, shape (K, 2, 2), N/m.
+
+        Parameters
+        ----------
+        omega : float or array_like, shape (K,)
+            Angular frequencies, rad/s.
+
+        Returns
+        -------
+        ndarray of complex, shape (K, 2, 2)
+            N/m.
+        """
         s = 1j * np.atleast_1d(np.asarray(omega, float))
         return np.multiply.outer(s, self.KV) + self.KP
 
@@ -357,8 +451,21 @@ class LinearisedLoop:
 def linearised_loop(arm: Arm, gains: CartesianGains, q, phi: float = 0.0) -> LinearisedLoop:
     """Linearise the law of eq. 25 on ``arm`` at rest at ``q`` (eq. 26).
 
-    ``phi`` is the path tangent angle at the linearisation point, rad
-    (ignored without rotation).
+    Parameters
+    ----------
+    arm : Arm
+        The arm; gives J̄ = J(q̄) and B̄ = B(q̄) (its mass matrix).
+    gains : CartesianGains
+        K_P, K_V, K_D (eq. 24) and the rotation switch.
+    q : array_like, shape (n,)
+        Linearisation configuration q̄, absolute angles, rad.
+    phi : float
+        Path tangent angle at the linearisation point, rad (ignored without
+        rotation).
+
+    Returns
+    -------
+    LinearisedLoop
     """
     q = np.asarray(q, float)
     R = task_rotation(np.array([phi]))[0] if gains.rotate else np.eye(2)
@@ -420,7 +527,19 @@ class ConvergenceAnalysis:
     names: tuple[str, str] = ("tangential", "normal")
 
     def plot(self, ax=None):
-        """Nyquist plot of ``β̂ − α̂ w`` per task direction with the unit circle."""
+        """Nyquist plot of ``β̂ − α̂ w`` per task direction with the unit circle.
+
+        Delegates to :func:`repetita.plots.ilc.nyquist_plot`.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots.ilc import nyquist_plot
 
         return nyquist_plot(self, ax=ax)
@@ -497,6 +616,23 @@ def predicted_limit_error(loop: LinearisedLoop, learner, t, p_ref) -> np.ndarray
         ⇒ e∞ = [I + P diag(α̂) C F / (1 − F β̂)]⁻¹ (I − W) r,
 
     which is eq. 11 with ``β → Fβ̂``, ``α → Fα̂`` (``P C = W``, ``1/(1+pc) = I − W``).
+    Where ``1 − Fβ̂ = 0`` the learning is exact (eq. 12) and ``e∞ = 0``.
+
+    Parameters
+    ----------
+    loop : LinearisedLoop
+        From :func:`linearised_loop` (eq. 26).
+    learner : DeLucaLearner
+        Gives α̂, β̂ and the outer WCAM filter F.
+    t : array_like, shape (N,)
+        Uniform sample times of the trial, s.
+    p_ref : array_like, shape (N, 2)
+        Desired end-effector positions at ``t``, world axes, m.
+
+    Returns
+    -------
+    ndarray, shape (N, 2)
+        The predicted limit error, task frame, m.
     """
     t = np.asarray(t, float)
     dt = float(t[1] - t[0])
@@ -534,6 +670,30 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
     lifted linearisation along the trial without feedforward, q = 1,
     r = 1e-8 N⁻², computed on ``model`` (an arm with the same kinematics;
     default the plant's own arm, i.e. an exact model).
+
+    Parameters
+    ----------
+    method : {"deluca", "p", "pd", "norm-optimal"}
+        The learning law (:data:`METHODS`).
+    plant : RedundantArmPlant
+        The plant to learn on; gives the gains and, for norm-optimal, the
+        path, gains, start, sample time and avoidance of the model.
+    model : Arm, optional
+        Arm on which norm-optimal ILC computes its lifted model; ignored by
+        the other laws.
+
+    Returns
+    -------
+    Learner
+        A :class:`~repetita.learning.ilc.DeLucaLearner`,
+        :class:`~repetita.learning.ilc.PLearner`,
+        :class:`~repetita.learning.ilc.PDLearner` or
+        :class:`~repetita.learning.ilc.NormOptimalLearner`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method.
     """
     from repetita.learning.ilc import DeLucaLearner, NormOptimalLearner, PDLearner, PLearner
 
@@ -623,7 +783,19 @@ class ILCResult:
         }
 
     def trials_to(self, factor: float = 0.01) -> int | None:
-        """Trials run until the RMS error first fell to ``factor`` × trial 1 (None if never)."""
+        """Trials run until the RMS error first fell to ``factor`` × trial 1 (None if never).
+
+        Parameters
+        ----------
+        factor : float
+            Target RMS error as a fraction of trial 1's (0.01: two orders of
+            magnitude, as in seed 002, Fig. 6).
+
+        Returns
+        -------
+        int or None
+            1-based number of the first trial at or below the target.
+        """
         hit = np.flatnonzero(self.rms_error <= factor * self.rms_error[0])
         return int(hit[0]) + 1 if hit.size else None
 
@@ -637,7 +809,19 @@ class ILCResult:
         }
 
     def plot(self, ax=None):
-        """RMS tangential and normal error per trial (Fig. 6); returns the figure."""
+        """RMS tangential and normal error per trial (Fig. 6); returns the figure.
+
+        Delegates to :func:`repetita.plots.ilc.ilc_rms_plot`.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from repetita.plots.ilc import ilc_rms_plot
 
         return ilc_rms_plot(self.history, ax=ax)

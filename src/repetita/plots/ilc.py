@@ -31,7 +31,22 @@ def _pick(history, trials):
 
 
 def ilc_rms_plot(history, ax=None):
-    """RMS tangential and normal error per trial, log scale (Fig. 6)."""
+    """RMS tangential and normal error per trial, log scale (Fig. 6).
+
+    Also draws the RMS of the error norm (``history.rms_error``).
+
+    Parameters
+    ----------
+    history : LearningHistory
+        Trials of :class:`~repetita.learning.redundant.RedundantArmPlant`;
+        each needs ``extras["path_error"]`` (N, 2), m.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax)
     e = np.array([np.sqrt(np.mean(tr.extras["path_error"] ** 2, axis=0)) for tr in history.trials])
     k = np.arange(1, len(e) + 1)
@@ -46,7 +61,22 @@ def ilc_rms_plot(history, ax=None):
 
 
 def ilc_paths_plot(history, trials=None, ax=None):
-    """Desired and executed end-effector paths of selected trials (Figs. 5, 14)."""
+    """Desired and executed end-effector paths of selected trials (Figs. 5, 14).
+
+    Parameters
+    ----------
+    history : LearningHistory
+        Trials whose ``y`` and ``y_ref`` are end-effector positions (N, 2), m.
+    trials : sequence of int, optional
+        0-based trial indices to draw (indices past the last trial are
+        skipped); default trials 1, 3, 5 and 10 where they exist, and the last.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax)
     sel = _pick(history, trials)
     ref = sel[0].y_ref
@@ -61,7 +91,26 @@ def ilc_paths_plot(history, trials=None, ax=None):
 
 
 def arm_motion_plot(arm, trial, every: int = 2, ax=None):
-    """Stroboscopic view of the arm during one trial (Figs. 7, 8, 15, 17, 18)."""
+    """Stroboscopic view of the arm during one trial (Figs. 7, 8, 15, 17, 18).
+
+    Later postures are drawn darker; the last sample is always drawn.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm (its ``link_points``).
+    trial : Trial
+        A trial with ``extras["q"]`` (N, n), rad, and end-effector ``y`` and
+        ``y_ref`` (N, 2), m.
+    every : int
+        Draw the arm at every ``every``-th sample.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax)
     q = trial.extras["q"]
     pts = arm.link_points(q)
@@ -86,8 +135,30 @@ def force_plot(
 ):
     """Feedback force ``u'`` or learned force ``v`` of one task component (Figs. 9–12, 16).
 
-    ``signal`` is ``"feedback"`` or ``"feedforward"``; ``component`` 0 is
-    tangential (x without rotation), 1 normal (y); ``names`` labels them.
+    Parameters
+    ----------
+    history : LearningHistory
+        Trials with task-frame forces ``feedback`` and ``feedforward`` (N, 2), N.
+    signal : {"feedback", "feedforward"}
+        Which force: the feedback ``u'`` or the learned ``v``.
+    component : int
+        0 tangential (x without rotation), 1 normal (y).
+    trials : sequence of int, optional
+        0-based trial indices to draw (indices past the last trial are
+        skipped); default trials 1, 3, 5 and 10 where they exist, and the last.
+    names : pair of str
+        Labels of the two components.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        For another ``signal``.
     """
     if signal not in ("feedback", "feedforward"):
         raise ValueError("signal must be 'feedback' or 'feedforward'")
@@ -103,7 +174,19 @@ def force_plot(
 
 
 def joint_torque_plot(trial, ax=None):
-    """Motor torques ``u_θ = Tᵀ u`` of one trial (Fig. 13)."""
+    """Motor torques ``u_θ = Tᵀ u`` of one trial (Fig. 13).
+
+    Parameters
+    ----------
+    trial : Trial
+        A trial with ``extras["torques"]`` (N, n), N m.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax)
     tau = trial.extras["torques"]
     for j in range(tau.shape[1]):
@@ -116,7 +199,19 @@ def joint_torque_plot(trial, ax=None):
 
 
 def nyquist_plot(analysis, ax=None):
-    """Nyquist curves of ``β̂ − α̂ w`` per task direction, with the unit circle (eq. 10)."""
+    """Nyquist curves of ``β̂ − α̂ w`` per task direction, with the unit circle (eq. 10).
+
+    Parameters
+    ----------
+    analysis : ConvergenceAnalysis
+        From :func:`repetita.learning.redundant.convergence_analysis`.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, ax = figure_axes(ax, figsize=(5.0, 5.0))
     th = np.linspace(0, 2 * np.pi, 361)
     ax.plot(np.cos(th), np.sin(th), "k:", lw=1, label="|·| = 1")
