@@ -1,4 +1,4 @@
-"""Learning targets of issue 5 on the default plant, both laws, same noise.
+"""Learning targets on the default plant, both laws, same noise.
 
 Prints the pick and place errors per cycle, the settled open-loop error of
 the learned input and the open-loop recovery from the perturbed start.

@@ -1,6 +1,6 @@
 """Speed of the simulated SCARA: 300 s of repetitive control (94 cycles of 3.2 s).
 
-Target (issue 5): at least 500× real time, i.e. 300 s of learning in ≤ 0.6 s.
+Target: at least 500× real time, i.e. 300 s of learning in ≤ 0.6 s.
 The plant time is the best of 5 repeats. Baseline in the same run: the same
 plant dynamics integrated by scipy's ``solve_ivp`` (RK45, rtol 1e-6) sample by
 sample with the same zero-order-hold input; it is timed on 2 cycles and scaled
