@@ -1,6 +1,6 @@
 """Robustness certificates on SCARA cycles: speed, and how close to the audit they get.
 
-Targets (issue "Robust open-loop stability"):
+Targets:
 
 * ``paper`` on the 3.2 s seed cycle in under 50 ms (seed 000 reports 5 s);
 * ``optimized`` in under 2 s;
