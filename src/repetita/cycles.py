@@ -184,6 +184,23 @@ class Cycle:
         """
         return PeriodicInput(self.t, self.u, self.period, self.input_hold)(t)
 
+    def zoh_input(self, t, dt: float) -> np.ndarray:
+        """The input to hold over each ``[t_k, t_k + dt)``, shape (K, m).
+
+        The inverse-dynamics input at the middle of each hold interval, which
+        makes a zero-order hold second-order accurate in ``dt``: the nominal
+        first cycle of a digital controller.
+
+        Parameters
+        ----------
+        t : array_like, shape (K,)
+            Start times of the hold intervals, s.
+        dt : float
+            Hold interval, s.
+        """
+        q, qd, qdd = self.joint_at(np.asarray(t, float) + 0.5 * dt)
+        return self.arm.inverse_dynamics(q, qd, qdd)
+
     def end_effector(self) -> np.ndarray:
         """End-effector positions at the samples, m, shape (N, 2)."""
         return self.arm.end_effector(self.q)

@@ -1,4 +1,8 @@
-"""``repetita learn ilc``: Cartesian iterative learning control of a redundant arm (seed 002)."""
+"""``repetita learn ilc``: Cartesian iterative learning control of a redundant arm (seed 002).
+
+With ``--log DIR`` nothing is simulated: the trials logged on the hardware are
+replayed through the law (:mod:`repetita.learning.logged`) and the feedforward
+of the next trial is written to ``-o FILE.csv``."""
 
 from __future__ import annotations
 
@@ -43,7 +47,8 @@ def register(laws) -> None:
         help="start configuration at rest, absolute angles in rad (default: the seed's, or the "
         "most manipulable configuration at the path's first point)",
     )
-    p.add_argument("--trials", type=int, default=10, help="number of trials (default 10)")
+    # None marks "not given", so that --log can reject it.
+    p.add_argument("--trials", type=int, default=None, help="number of trials (default 10)")
     p.add_argument(
         "--method",
         choices=("deluca", "p", "pd", "norm-optimal"),
@@ -70,7 +75,36 @@ def register(laws) -> None:
     )
     p.add_argument("--outdir", metavar="DIR", help="write result.json and the figures here")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument(
+        "--log",
+        metavar="DIR",
+        help="replay the hardware trials logged in DIR (plant.toml, trial_000.csv, ...) and "
+        "write the next feedforward to -o FILE.csv; nothing is simulated",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="FILE.csv",
+        help="with --log: where to write the next feedforward (t,ff1,ff2)",
+    )
+    p.add_argument(
+        "--write-logs",
+        metavar="DIR",
+        help="also write every simulated trial to DIR in the logged format",
+    )
+    p.add_argument(
+        "--ff-rtol",
+        type=float,
+        default=None,
+        help="with --log: relative tolerance between the logged and the proposed "
+        "feedforward (default 1e-6)",
+    )
     p.set_defaults(func=_run)
+
+
+#: Outputs of an ILC log: the measured end-effector position in world axes.
+ILC_OUTPUTS = ("x", "y")
+ILC_UNITS = ("m", "m")
 
 
 def _parse_q0(text: str | None):
@@ -85,14 +119,13 @@ def _parse_q0(text: str | None):
     return np.array(q)
 
 
-def _run(args) -> int:
+def _plant(args):
+    """The simulated arm of the options (with --log: the model of the arm) and the path."""
     from repetita.learning.cartesian import CartesianGains, SingularityAvoidance
     from repetita.learning.paths import csv_path, example_path
-    from repetita.learning.redundant import RedundantArmPlant, run_ilc
+    from repetita.learning.redundant import RedundantArmPlant
     from repetita.models import deluca3r
 
-    if args.trials < 1:
-        raise InputError(f"--trials must be at least 1, got {args.trials}")
     if not (np.isfinite(args.avoidance_gain) and args.avoidance_gain >= 0):
         raise InputError(f"--avoidance-gain must be finite and >= 0, got {args.avoidance_gain}")
     q0 = _parse_q0(args.q0)
@@ -112,7 +145,31 @@ def _run(args) -> int:
         )
     except ValueError as exc:
         raise InputError(str(exc)) from None
+    return plant, path
+
+
+def _run(args) -> int:
+    from repetita.learning.redundant import run_ilc
+
+    if args.log is not None:
+        return _run_logged(args)
+    for flag, value in (("-o/--output", args.output), ("--ff-rtol", args.ff_rtol)):
+        if value is not None:
+            raise InputError(f"{flag} applies to --log only (results go to --outdir)")
+    if args.trials is None:
+        args.trials = 10
+    if args.trials < 1:
+        raise InputError(f"--trials must be at least 1, got {args.trials}")
+    if args.write_logs is not None:
+        from repetita.learning.logged import check_empty_log
+
+        check_empty_log(args.write_logs)
+    plant, path = _plant(args)
     result = run_ilc(plant, args.method, args.trials, progress=True)
+    if args.write_logs is not None:
+        from repetita.learning.logged import LogInfo, write_log
+
+        write_log(args.write_logs, LogInfo(True, ILC_OUTPUTS, ILC_UNITS), result.history.trials)
     summary = result.summary()
     conv = result.convergence()
     if args.outdir:
@@ -166,3 +223,99 @@ def _table(result, conv) -> None:
             f"eq. 11 limit RMS error (loop at mid-path): {conv['predicted_limit_rms']:.3g} m; "
             f"last trial {conv['last_trial_rms']:.3g} m"
         )
+
+
+def _run_logged(args) -> int:
+    """Replay the logged trials of ``args.log`` and write the next feedforward."""
+    from repetita.learning.cartesian import task_rotation
+    from repetita.learning.logged import (
+        FEEDFORWARD_RTOL,
+        LoggedPlant,
+        next_feedforward,
+        read_log_info,
+        write_feedforward_csv,
+    )
+    from repetita.learning.redundant import make_learner
+
+    for flag, value in (
+        ("--trials", args.trials),
+        ("--outdir", args.outdir),
+        ("--write-logs", args.write_logs),
+    ):
+        if value is not None:
+            raise InputError(f"{flag} applies to simulation; with --log the plant is the log")
+    if args.output is None:
+        raise InputError("--log needs -o/--output FILE.csv for the next feedforward")
+    out_path = Path(args.output)
+    if out_path.is_dir():
+        raise InputError(f"{out_path}: is a folder; -o names the CSV to write")
+    if args.method == "pd":
+        # PD-type ILC uses the error rate R ė, which a log of positions does not hold.
+        raise InputError("--method pd needs the error rate, which the log does not hold")
+    if args.ff_rtol is not None and not args.ff_rtol >= 0:
+        raise InputError(f"--ff-rtol must be non-negative, got {args.ff_rtol:g}")
+    info = read_log_info(args.log)
+    where = Path(args.log) / "plant.toml"
+    if not info.resets:
+        raise InputError(f"{where}: resets = false is a repetitive-control log; use 'learn rc'")
+    if info.outputs != ILC_OUTPUTS:
+        raise InputError(
+            f"{where}: ILC needs outputs {list(ILC_OUTPUTS)} (end effector, world axes), "
+            f"got {list(info.outputs)}"
+        )
+    # The simulated arm here is only the model: it gives the reference, the task
+    # frame and, for norm-optimal ILC, the lifted linearisation. Nothing is run on it
+    # except that linearisation.
+    model, path = _plant(args)
+    plant = LoggedPlant(
+        args.log,
+        model.t,
+        model.p_ref,
+        frame=model.rotation(),
+        rtol=FEEDFORWARD_RTOL if args.ff_rtol is None else args.ff_rtol,
+    )
+    n = plant.n_trials
+    if n == 0:
+        ff, history = model.initial_feedforward(), None
+        message = "no trial logged yet: wrote the zero feedforward of trial 0 (seed 002, §5)"
+    else:
+        ff, history = next_feedforward(plant, make_learner(args.method, model))
+        message = f"replayed {len(history.trials)} of {n} logged trials" + (
+            "" if history.success else f"; {history.message}"
+        )
+    out = write_feedforward_csv(out_path, model.t, ff)
+    trials = () if history is None else history.trials
+    R = task_rotation(model.phi_ref)
+    comp = np.array(
+        [np.sqrt(np.mean(np.einsum("kij,kj->ki", R, tr.error) ** 2, axis=0)) for tr in trials]
+    ).reshape(-1, 2)
+    rms = [tr.rms_error for tr in trials]
+    if args.json:
+        from repetita.io import to_jsonable
+
+        obj = {
+            "method": args.method,
+            "trials": len(trials),
+            "next_trial": n,
+            "rms_error": rms,
+            "rms_tangential": comp[:, 0],
+            "rms_normal": comp[:, 1],
+            "success": history is None or history.success,
+            "message": message,
+            "output": str(out),
+        }
+        sys.stdout.write(json.dumps(to_jsonable(obj), allow_nan=False) + "\n")
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"logged trials in {args.log} on '{path.name}' ({args.method})")
+    for col in ("trial", "RMS error, m", "tangential, m", "normal, m"):
+        table.add_column(col, justify="right")
+    for k, (a, (b, c)) in enumerate(zip(rms, comp), start=1):
+        table.add_row(str(k), f"{a:.3e}", f"{b:.3e}", f"{c:.3e}")
+    con = Console()
+    con.print(table)
+    con.print(message)
+    con.print(f"wrote the next feedforward to {out}")
+    return 0

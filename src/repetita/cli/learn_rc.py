@@ -1,9 +1,15 @@
 """``repetita learn rc``: repetitive control of the open-loop input (seed 000 §2.4),
-then the open-loop check with the feedback off."""
+then the open-loop check with the feedback off.
+
+With ``--log DIR`` nothing is simulated: the trials logged on the hardware are
+replayed through the law (:mod:`repetita.learning.logged`) and the feedforward
+of the next cycle is written to ``-o FILE.csv``."""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+import numpy as np
 
 from repetita.errors import InputError
 
@@ -37,43 +43,85 @@ def register(laws) -> None:
     p.add_argument(
         "--law", choices=("seed", "model"), default="model", help="learning law (default model)"
     )
-    p.add_argument("--cycles", type=int, default=40, help="learning cycles (default 40)")
+    # None marks "not given", so that --log can reject the simulation options.
+    p.add_argument("--cycles", type=int, default=None, help="learning cycles (default 40)")
     p.add_argument(
         "--open-loop-cycles",
         type=int,
-        default=6,
+        default=None,
         help="open-loop cycles after learning (default 6)",
     )
     p.add_argument(
         "--gain-scale", type=float, default=1.0, help="factor on the seed law's Table 2 gains"
     )
-    p.add_argument("-o", "--output", type=Path, default=None, help="write CSV, JSON and plots here")
+    p.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=None,
+        help="write CSV, JSON and plots here; with --log: the next feedforward CSV",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument(
+        "--log",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="replay the hardware trials logged in DIR (plant.toml, trial_000.csv, ...) and "
+        "write the next feedforward to -o FILE.csv; nothing is simulated",
+    )
+    p.add_argument(
+        "--write-logs",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="also write every simulated learning cycle to DIR in the logged format",
+    )
+    p.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        help="with --log: sample time, s (default: from trial_000.csv, else 0.002)",
+    )
+    p.add_argument(
+        "--ff-rtol",
+        type=float,
+        default=None,
+        help="with --log: relative tolerance between the logged and the proposed "
+        "feedforward (default 1e-6)",
+    )
     p.set_defaults(func=_run)
+
+
+#: Outputs of a repetitive-control log: the measured joint angles and velocities.
+RC_OUTPUTS = ("q1", "q2", "qd1", "qd2")
+RC_UNITS = ("rad", "rad", "rad/s", "rad/s")
 
 
 def _load(args):
     # Check the cheap options before importing the numerics.
+    for name in ("dt", "ff_rtol"):
+        if getattr(args, name) is not None:
+            raise InputError(f"--{name.replace('_', '-')} applies to --log only")
+    if args.cycles is None:
+        args.cycles = 40
+    if args.open_loop_cycles is None:
+        args.open_loop_cycles = 6
     if args.cycles < 1:
         raise InputError(f"--cycles must be at least 1, got {args.cycles}")
     if args.open_loop_cycles < 1:
         raise InputError(f"--open-loop-cycles must be at least 1, got {args.open_loop_cycles}")
     if not args.gain_scale >= 0:
         raise InputError(f"--gain-scale must be non-negative, got {args.gain_scale:g}")
-    from repetita.cli._common import load_cycle_or_system
+    if args.write_logs is not None:
+        from repetita.learning.logged import check_empty_log
+
+        check_empty_log(args.write_logs)
     from repetita.config import load_toml
-    from repetita.cycles import seed_cycle
     from repetita.learning.scara_plant import ScaraPlantParams, plant_params_from_mapping
 
-    if args.cycle is None:
-        if args.model not in (None, "scara"):
-            raise InputError("--model needs a CYCLE.csv")
-        cycle = seed_cycle()
-    else:
-        cycle, _, _ = load_cycle_or_system(args, allow_system=False)
-    if cycle.arm.n != 2 or cycle.arm.params.input_kind != "voltage":
-        raise InputError("repetitive control runs on the SCARA: a 2-joint voltage-driven model")
+    cycle = _load_cycle(args)
     if args.plant is not None:
         params = plant_params_from_mapping(load_toml(args.plant), str(args.plant))
     else:
@@ -86,10 +134,27 @@ def _load(args):
     return cycle, params
 
 
+def _load_cycle(args):
+    from repetita.cli._common import load_cycle_or_system
+    from repetita.cycles import seed_cycle
+
+    if args.cycle is None:
+        if args.model not in (None, "scara"):
+            raise InputError("--model needs a CYCLE.csv")
+        cycle = seed_cycle()
+    else:
+        cycle, _, _ = load_cycle_or_system(args, allow_system=False)
+    if cycle.arm.n != 2 or cycle.arm.params.input_kind != "voltage":
+        raise InputError("repetitive control runs on the SCARA: a 2-joint voltage-driven model")
+    return cycle
+
+
 def _run(args) -> int:
     from repetita.cli._common import console, print_json
     from repetita.learning.repetitive import SeedRCGains, run_repetitive, write_repetitive
 
+    if args.log is not None:
+        return _run_logged(args)
     cycle, params = _load(args)
     gains = SeedRCGains(scale=args.gain_scale)
     result = run_repetitive(
@@ -103,6 +168,11 @@ def _run(args) -> int:
     )
     if args.output is not None:
         write_repetitive(result, args.output, cycle, params, plots=not args.no_plots)
+    if args.write_logs is not None:
+        from repetita.learning.logged import LogInfo, write_log
+
+        info = LogInfo(False, RC_OUTPUTS, RC_UNITS, params.sensor.delay)
+        write_log(args.write_logs, info, result.history.trials)
     if args.json:
         print_json(result.to_dict())
         return 0
@@ -145,4 +215,126 @@ def _run(args) -> int:
     out.print(result.message)
     if args.output is not None:
         console(stderr=True).print(f"wrote results to {args.output}/")
+    return 0
+
+
+def _run_logged(args) -> int:
+    """Replay the logged cycles of ``args.log`` and write the next feedforward."""
+    from repetita.cli._common import console, print_json
+
+    for flag, value in (
+        ("--plant", args.plant),
+        ("--write-logs", args.write_logs),
+        ("--cycles", args.cycles),
+        ("--open-loop-cycles", args.open_loop_cycles),
+    ):
+        if value is not None:
+            raise InputError(f"{flag} applies to simulation; with --log the plant is the log")
+    if args.output is None:
+        raise InputError("--log needs -o/--output FILE.csv for the next feedforward")
+    if args.output.is_dir():
+        raise InputError(f"{args.output}: is a folder; with --log, -o names the CSV to write")
+    if args.dt is not None and not args.dt > 0:
+        raise InputError(f"--dt must be positive, got {args.dt:g}")
+    if args.ff_rtol is not None and not args.ff_rtol >= 0:
+        raise InputError(f"--ff-rtol must be non-negative, got {args.ff_rtol:g}")
+    if not args.gain_scale >= 0:
+        raise InputError(f"--gain-scale must be non-negative, got {args.gain_scale:g}")
+    from repetita.learning.logged import (
+        FEEDFORWARD_RTOL,
+        LoggedPlant,
+        next_feedforward,
+        read_log_info,
+        read_trial_csv,
+        trial_path,
+        write_feedforward_csv,
+    )
+    from repetita.learning.repetitive import (
+        SeedRCGains,
+        cycle_reference,
+        learner_for,
+        nominal_feedforward,
+    )
+    from repetita.learning.scara_plant import ScaraPlantParams, pick_place_indices
+
+    info = read_log_info(args.log)
+    where = args.log / "plant.toml"
+    if info.resets:
+        raise InputError(f"{where}: resets = true is an ILC log; use 'repetita learn ilc --log'")
+    if info.outputs != RC_OUTPUTS:
+        raise InputError(
+            f"{where}: repetitive control needs outputs {list(RC_OUTPUTS)}, "
+            f"got {list(info.outputs)}"
+        )
+    cycle = _load_cycle(args)
+    dt = args.dt
+    first = trial_path(args.log, 0)
+    if dt is None:
+        if first.exists():
+            # The grid is t_k = k T/N: take N from the file, not T/N from a
+            # difference of rounded times.
+            dt = cycle.period / len(read_trial_csv(first, len(RC_OUTPUTS))[0])
+        else:
+            dt = ScaraPlantParams().dt
+    try:
+        t, reference = cycle_reference(cycle, dt)
+        plant = LoggedPlant(
+            args.log,
+            t,
+            reference,
+            rtol=FEEDFORWARD_RTOL if args.ff_rtol is None else args.ff_rtol,
+        )
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    n = plant.n_trials
+    if n == 0:
+        ff, history = nominal_feedforward(cycle, dt), None
+        message = "no trial logged yet: wrote the nominal model's input for trial 0"
+    else:
+        learner = learner_for(
+            args.law, cycle, dt, delay=info.delay, gains=SeedRCGains(scale=args.gain_scale)
+        )
+        ff, history = next_feedforward(plant, learner)
+        message = f"replayed {len(history.trials)} of {n} logged cycles" + (
+            "" if history.success else f"; {history.message}"
+        )
+    out = write_feedforward_csv(args.output, t, ff)
+    rows = []
+    if history is not None:
+        idx = list(pick_place_indices(cycle, t))
+        ref_ee = cycle.arm.end_effector(reference[idx, :2])
+        for tr in history.trials:
+            # The gripper error the encoders imply (the measured angles, delay undone).
+            q = tr.y[[(i + info.delay) % len(t) for i in idx], :2]
+            err = np.linalg.norm(cycle.arm.end_effector(q) - ref_ee, axis=1)
+            rows.append((tr.index, tr.rms_error, err[0], err[1]))
+    success = history is None or history.success
+    if args.json:
+        print_json(
+            {
+                "law": args.law,
+                "trials": len(rows),
+                "next_trial": n,
+                "rms_error": [r[1] for r in rows],
+                "pick_error_m": [r[2] for r in rows],
+                "place_error_m": [r[3] for r in rows],
+                "success": success,
+                "message": message,
+                "output": str(out),
+            }
+        )
+        return 0
+    from rich.table import Table
+
+    table = Table(title=f"logged cycles in {args.log}, {args.law} law")
+    table.add_column("cycle", justify="right")
+    table.add_column("RMS error (rad, rad/s)", justify="right")
+    table.add_column("pick error (mm)", justify="right")
+    table.add_column("place error (mm)", justify="right")
+    for k, rms, pick, place in rows:
+        table.add_row(str(k + 1), f"{rms:.3e}", f"{1e3 * pick:.2f}", f"{1e3 * place:.2f}")
+    con = console()
+    con.print(table)
+    con.print(message)
+    con.print(f"wrote the next feedforward to {out}")
     return 0

@@ -38,9 +38,12 @@ __all__ = [
     "RepetitiveResult",
     "SeedRC",
     "SeedRCGains",
+    "cycle_reference",
     "identify_mismatch",
+    "learner_for",
     "lifted_cycle",
     "make_learner",
+    "nominal_feedforward",
     "run_repetitive",
     "run_repetitive_demo",
     "write_repetitive",
@@ -760,13 +763,104 @@ def make_learner(law: str, plant, cycle: Cycle, *, gains: SeedRCGains | None = N
     -------
     SeedRC or ModelRC
     """
+    return learner_for(
+        law, cycle, plant.dt, delay=plant.params.sensor.delay, gains=gains, settings=settings
+    )
+
+
+def learner_for(
+    law: str,
+    cycle: Cycle,
+    dt: float,
+    *,
+    delay: int = 0,
+    gains: SeedRCGains | None = None,
+    settings: ModelRCSettings | None = None,
+):
+    """The learner for ``law`` from the sample time and sensor delay alone.
+
+    :func:`make_learner` reads ``dt`` and ``delay`` from a simulated plant;
+    this builds the same learner without one, for instance for logged
+    hardware trials (:mod:`repetita.learning.logged`).
+
+    Parameters
+    ----------
+    law : {"seed", "model"}
+        :class:`SeedRC` (seed 000, eqs. 13–20) or :class:`ModelRC`.
+    cycle : Cycle
+        The desired cycle (``"model"`` lifts it).
+    dt : float
+        Sample time, s.
+    delay : int
+        Measurement delay of the sensor chain, samples; used by ``"model"``
+        when ``settings`` is None.
+    gains : SeedRCGains, optional
+        For ``"seed"``.
+    settings : ModelRCSettings, optional
+        For ``"model"``; default with ``delay``.
+
+    Returns
+    -------
+    SeedRC or ModelRC
+    """
     if law == "seed":
-        return SeedRC(plant.dt, gains)
+        return SeedRC(dt, gains)
     if law == "model":
         if settings is None:
-            settings = ModelRCSettings(delay=plant.params.sensor.delay)
-        return ModelRC(cycle, plant.dt, settings)
+            settings = ModelRCSettings(delay=int(delay))
+        return ModelRC(cycle, dt, settings)
     raise ValueError(f"unknown law {law!r} (known: seed, model)")
+
+
+def cycle_reference(cycle: Cycle, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sample times and desired ``(q, q̇)`` of one cycle, as a plant records them.
+
+    The same grid and reference as :class:`~repetita.learning.scara_plant.ScaraPlant`
+    (``t_k = k dt``, k = 0 … N−1), without building a simulated plant.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle; its period must be a whole number of samples.
+    dt : float
+        Sample time, s.
+
+    Returns
+    -------
+    t : ndarray, shape (N,)
+        s.
+    reference : ndarray, shape (N, 2n)
+        Desired joint angles (rad) and velocities (rad/s).
+    """
+    n_samples = round(cycle.period / dt)
+    if abs(n_samples * dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
+        raise ValueError(f"the period {cycle.period:g} s is not a whole number of {dt:g} s samples")
+    t = np.arange(n_samples) * dt
+    q, qd, _ = cycle.joint_at(t)
+    return t, np.hstack([q, qd])
+
+
+def nominal_feedforward(cycle: Cycle, dt: float) -> np.ndarray:
+    """The nominal model's input held over each sample, (N, m): the usual first cycle.
+
+    The inverse-dynamics input at the middle of each hold interval, as
+    :meth:`~repetita.learning.scara_plant.ScaraPlant.initial_feedforward`
+    (second-order accurate in ``dt`` under a zero-order hold).
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle on the nominal model.
+    dt : float
+        Sample time, s.
+
+    Returns
+    -------
+    ndarray, shape (N, m)
+        In the arm's input unit (V for the SCARA).
+    """
+    t, _ = cycle_reference(cycle, dt)
+    return cycle.zoh_input(t, dt)
 
 
 def _recovery(deviation: np.ndarray, tol: float) -> int | None:

@@ -461,8 +461,7 @@ class ScaraPlant:
         Taking the inverse-dynamics input at the middle of each hold interval
         makes the zero-order hold second-order accurate in ``dt``.
         """
-        q, qd, qdd = self.cycle.joint_at(self._t + 0.5 * self.dt)
-        return self.cycle.arm.inverse_dynamics(q, qd, qdd)
+        return self.cycle.zoh_input(self._t, self.dt)
 
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
         """States at the N+1 instants of one cycle from the current state, which is kept.

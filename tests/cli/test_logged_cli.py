@@ -1,0 +1,192 @@
+"""``repetita learn rc|ilc --log DIR``: the hardware workflow through the real command.
+
+The simulation mode writes its trials with ``--write-logs``; the log mode
+replays them and must write the same next feedforward as the simulation
+learned. Both files are written with ``repr`` (exact float64 round trip), and
+the replay repeats the same operations, so they are compared for equality to
+1e-12 of the largest value (room for a change of BLAS summation order only).
+"""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from tests.cli.helpers import assert_bad_input, run_cli
+
+REL = 1e-12  # see the module docstring
+
+
+def _csv(path, skip):
+    return np.loadtxt(path, delimiter=",", skiprows=skip, comments="#")
+
+
+@pytest.fixture(scope="module")
+def rc_runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("rc_logged")
+    runs = {}
+    for law in ("seed", "model"):
+        logs, out = root / f"logs-{law}", root / f"out-{law}"
+        sim = run_cli(
+            "learn", "rc", "--law", law, "--cycles", "3", "--open-loop-cycles", "1",
+            "--write-logs", logs, "-o", out, "--no-plots", "--json",
+        )  # fmt: skip
+        assert sim.returncode == 0, sim.stderr
+        runs[law] = (logs, out)
+    return runs
+
+
+@pytest.mark.parametrize("law", ["seed", "model"])
+def test_rc_log_replay_writes_the_learned_input(rc_runs, law, tmp_path):
+    logs, out = rc_runs[law]
+    assert sorted(p.name for p in logs.iterdir()) == [
+        "plant.toml", "trial_000.csv", "trial_001.csv", "trial_002.csv"
+    ]  # fmt: skip
+    nxt = tmp_path / "next.csv"
+    proc = run_cli("learn", "rc", "--law", law, "--log", logs, "-o", nxt, "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["output"] == str(nxt) and data["trials"] == 3 and data["next_trial"] == 3
+    assert nxt.read_text().splitlines()[0] == "t,ff1,ff2"
+    # The simulation's learned input (learned_input.csv: '# period', then t,u1,u2).
+    learned = _csv(out / "learned_input.csv", 2)
+    got = _csv(nxt, 1)
+    np.testing.assert_array_equal(got[:, 0], learned[:, 0])
+    np.testing.assert_allclose(got[:, 1:], learned[:, 1:], rtol=0, atol=REL * 24)
+    history = json.loads((out / "history.json").read_text())
+    np.testing.assert_allclose(data["rms_error"], history["rms_error"], rtol=REL)
+
+
+def test_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
+    from repetita.learning.paths import example_path
+    from repetita.learning.redundant import RedundantArmPlant, run_ilc
+    from repetita.models import deluca3r
+
+    logs = tmp_path / "logs"
+    sim = run_cli("learn", "ilc", "--example", "straight", "--trials", "4",
+                  "--write-logs", logs, "--json")  # fmt: skip
+    assert sim.returncode == 0, sim.stderr
+    nxt = tmp_path / "next.csv"
+    proc = run_cli("learn", "ilc", "--example", "straight", "--log", logs, "-o", nxt, "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    sim_data = json.loads(sim.stdout)
+    for key in ("rms_error", "rms_tangential", "rms_normal"):
+        np.testing.assert_allclose(data[key], sim_data[key], rtol=REL)
+    # The simulation does not write its next feedforward; the same run in
+    # process gives it (the CLI and the library share run_ilc).
+    direct = run_ilc(RedundantArmPlant(deluca3r(), example_path("straight")), "deluca", 4)
+    ff = direct.history.feedforward
+    np.testing.assert_allclose(_csv(nxt, 1)[:, 1:], ff, rtol=0, atol=REL * np.abs(ff).max())
+
+
+def test_empty_log_gives_the_first_feedforward(tmp_path):
+    (tmp_path / "plant.toml").write_text(
+        'resets = false\noutputs = ["q1", "q2", "qd1", "qd2"]\n'
+        'units = ["rad", "rad", "rad/s", "rad/s"]\ndelay = 1\n'
+    )
+    nxt = tmp_path / "ff0.csv"
+    proc = run_cli("learn", "rc", "--log", tmp_path, "-o", nxt, "--json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["next_trial"] == 0
+    from repetita.cycles import seed_cycle
+    from repetita.learning.scara_plant import ScaraPlant
+
+    # Trial 0 is the nominal model's input, the one the simulated plant starts from.
+    expected = ScaraPlant(seed_cycle()).initial_feedforward()
+    np.testing.assert_allclose(_csv(nxt, 1)[:, 1:], expected, rtol=0, atol=1e-12)
+
+
+# -- bad logs and bad options: exit 2, one line, no traceback, no output overwritten ------
+
+
+@pytest.fixture
+def seed_log(rc_runs, tmp_path):
+    logs = tmp_path / "logs"
+    shutil.copytree(rc_runs["seed"][0], logs)
+    return logs
+
+
+def _edit_cell(path, row, column, value):
+    lines = path.read_text().splitlines()
+    j = lines[0].split(",").index(column)
+    cells = lines[row].split(",")
+    cells[j] = value(cells[j])
+    lines[row] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _replay(logs, tmp_path, *extra):
+    nxt = tmp_path / "next.csv"
+    nxt.write_text("good\n")
+    proc = run_cli("learn", "rc", "--law", "seed", "--log", logs, "-o", nxt, *extra)
+    return proc, nxt
+
+
+def test_feedforward_other_than_proposed(seed_log, tmp_path):
+    # The hardware ran 0.05 V more on one sample of cycle 2 than was proposed.
+    _edit_cell(seed_log / "trial_001.csv", 400, "ff1", lambda c: repr(float(c) + 0.05))
+    proc, nxt = _replay(seed_log, tmp_path)
+    assert_bad_input(proc, "trial_001.csv: logged ff1 differs from the proposed feedforward")
+    assert nxt.read_text() == "good\n"
+
+
+def test_missing_trial_file(seed_log, tmp_path):
+    (seed_log / "trial_001.csv").unlink()
+    proc, nxt = _replay(seed_log, tmp_path)
+    assert_bad_input(proc, "trial_001.csv: trial file not found")
+    assert nxt.read_text() == "good\n"
+
+
+def test_nan_in_a_logged_output(seed_log, tmp_path):
+    _edit_cell(seed_log / "trial_002.csv", 10, "y2", lambda c: "nan")
+    proc, nxt = _replay(seed_log, tmp_path)
+    assert_bad_input(proc, "trial_002.csv: column 'y2' is not finite")
+    assert nxt.read_text() == "good\n"
+
+
+def test_replay_with_other_gains(seed_log, tmp_path):
+    # The log came from Table 2's gains; 10 % higher gains propose other inputs.
+    proc, _ = _replay(seed_log, tmp_path, "--gain-scale", "1.1")
+    assert_bad_input(proc, "trial_001.csv: logged ff")
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("--cycles", "5"), "--cycles applies to simulation"),
+        (("--plant", "p.toml"), "--plant applies to simulation"),
+        (("--ff-rtol", "-1"), "--ff-rtol must be non-negative"),
+    ],
+)
+def test_rc_log_bad_options(seed_log, tmp_path, args, needle):
+    proc, _ = _replay(seed_log, tmp_path, *args)
+    assert_bad_input(proc, needle)
+
+
+def test_rc_log_needs_output_and_an_rc_log(seed_log, tmp_path):
+    assert_bad_input(run_cli("learn", "rc", "--log", seed_log), "--log needs -o/--output")
+    toml = seed_log / "plant.toml"
+    toml.write_text(toml.read_text().replace("resets = false", "resets = true"))
+    proc, _ = _replay(seed_log, tmp_path)
+    assert_bad_input(proc, "resets = true is an ILC log")
+    toml.unlink()
+    proc, _ = _replay(seed_log, tmp_path)
+    assert_bad_input(proc, "plant.toml: file not found")
+
+
+def test_ilc_log_bad_input(seed_log, tmp_path):
+    base = ("learn", "ilc", "--example", "straight", "--log", seed_log, "-o", tmp_path / "n.csv")
+    assert_bad_input(run_cli(*base), "resets = false is a repetitive-control log")
+    assert_bad_input(run_cli(*base, "--method", "pd"), "--method pd needs the error rate")
+    assert_bad_input(run_cli(*base, "--trials", "3"), "--trials applies to simulation")
+    proc = run_cli("learn", "ilc", "--example", "straight", "-o", tmp_path / "n.csv")
+    assert_bad_input(proc, "-o/--output applies to --log only")
+
+
+def test_write_logs_refuses_a_folder_with_trials(seed_log):
+    before = (seed_log / "trial_000.csv").read_text()
+    proc = run_cli("learn", "rc", "--cycles", "1", "--write-logs", seed_log, "--json")
+    assert_bad_input(proc, "already holds trial files")
+    assert (seed_log / "trial_000.csv").read_text() == before
