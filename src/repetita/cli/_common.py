@@ -11,6 +11,7 @@ from repetita.io import to_jsonable
 
 __all__ = [
     "add_cycle_arguments",
+    "check_log_mode",
     "console",
     "load_cycle_or_system",
     "print_json",
@@ -110,3 +111,33 @@ def load_cycle_or_system(args, *, allow_system: bool = True):
     arm = load_arm(args.model or "scara")
     cycle = read_cycle_csv(args.cycle, arm, period=args.period)
     return cycle, PeriodicSystem.from_cycle(cycle), {}
+
+
+def check_log_mode(args, simulation_only: dict[str, object]) -> Path:
+    """Validate the options of ``repetita learn … --log DIR``; returns the output path.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``output`` (the next feedforward's CSV) and ``ff_rtol``.
+    simulation_only : dict
+        Option name to its parsed value for the options that only apply when
+        simulating; any that is set is an error with a log.
+
+    Raises
+    ------
+    InputError
+        For a simulation option given with ``--log``, a missing or folder
+        ``-o``, or a negative ``--ff-rtol``.
+    """
+    for flag, value in simulation_only.items():
+        if value is not None:
+            raise InputError(f"{flag} applies to simulation; with --log the plant is the log")
+    if args.output is None:
+        raise InputError("--log needs -o/--output FILE.csv for the next feedforward")
+    out = Path(args.output)
+    if out.is_dir():
+        raise InputError(f"{out}: is a folder; with --log, -o names the CSV to write")
+    if args.ff_rtol is not None and not args.ff_rtol >= 0:
+        raise InputError(f"--ff-rtol must be non-negative, got {args.ff_rtol:g}")
+    return out

@@ -227,6 +227,7 @@ def _table(result, conv) -> None:
 
 def _run_logged(args) -> int:
     """Replay the logged trials of ``args.log`` and write the next feedforward."""
+    from repetita.cli._common import check_log_mode
     from repetita.learning.cartesian import task_rotation
     from repetita.learning.logged import (
         FEEDFORWARD_RTOL,
@@ -237,23 +238,12 @@ def _run_logged(args) -> int:
     )
     from repetita.learning.redundant import make_learner
 
-    for flag, value in (
-        ("--trials", args.trials),
-        ("--outdir", args.outdir),
-        ("--write-logs", args.write_logs),
-    ):
-        if value is not None:
-            raise InputError(f"{flag} applies to simulation; with --log the plant is the log")
-    if args.output is None:
-        raise InputError("--log needs -o/--output FILE.csv for the next feedforward")
-    out_path = Path(args.output)
-    if out_path.is_dir():
-        raise InputError(f"{out_path}: is a folder; -o names the CSV to write")
+    out_path = check_log_mode(
+        args, {"--trials": args.trials, "--outdir": args.outdir, "--write-logs": args.write_logs}
+    )
     if args.method == "pd":
         # PD-type ILC uses the error rate R ė, which a log of positions does not hold.
         raise InputError("--method pd needs the error rate, which the log does not hold")
-    if args.ff_rtol is not None and not args.ff_rtol >= 0:
-        raise InputError(f"--ff-rtol must be non-negative, got {args.ff_rtol:g}")
     info = read_log_info(args.log)
     where = Path(args.log) / "plant.toml"
     if not info.resets:

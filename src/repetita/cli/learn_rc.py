@@ -220,24 +220,19 @@ def _run(args) -> int:
 
 def _run_logged(args) -> int:
     """Replay the logged cycles of ``args.log`` and write the next feedforward."""
-    from repetita.cli._common import console, print_json
+    from repetita.cli._common import check_log_mode, console, print_json
 
-    for flag, value in (
-        ("--plant", args.plant),
-        ("--write-logs", args.write_logs),
-        ("--cycles", args.cycles),
-        ("--open-loop-cycles", args.open_loop_cycles),
-    ):
-        if value is not None:
-            raise InputError(f"{flag} applies to simulation; with --log the plant is the log")
-    if args.output is None:
-        raise InputError("--log needs -o/--output FILE.csv for the next feedforward")
-    if args.output.is_dir():
-        raise InputError(f"{args.output}: is a folder; with --log, -o names the CSV to write")
+    out_path = check_log_mode(
+        args,
+        {
+            "--plant": args.plant,
+            "--write-logs": args.write_logs,
+            "--cycles": args.cycles,
+            "--open-loop-cycles": args.open_loop_cycles,
+        },
+    )
     if args.dt is not None and not args.dt > 0:
         raise InputError(f"--dt must be positive, got {args.dt:g}")
-    if args.ff_rtol is not None and not args.ff_rtol >= 0:
-        raise InputError(f"--ff-rtol must be non-negative, got {args.ff_rtol:g}")
     if not args.gain_scale >= 0:
         raise InputError(f"--gain-scale must be non-negative, got {args.gain_scale:g}")
     from repetita.learning.logged import (
@@ -298,7 +293,7 @@ def _run_logged(args) -> int:
         message = f"replayed {len(history.trials)} of {n} logged cycles" + (
             "" if history.success else f"; {history.message}"
         )
-    out = write_feedforward_csv(args.output, t, ff)
+    out = write_feedforward_csv(out_path, t, ff)
     rows = []
     if history is not None:
         idx = list(pick_place_indices(cycle, t))
