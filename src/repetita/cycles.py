@@ -98,6 +98,7 @@ class Cycle:
     kind: Literal["trajectory", "input"] = "trajectory"
     input_hold: Literal["linear", "zoh"] = "linear"
     _coef: np.ndarray = field(init=False, repr=False)
+    _input: PeriodicInput = field(init=False, repr=False)
 
     def __post_init__(self):
         t = np.asarray(self.t, float)
@@ -115,6 +116,8 @@ class Cycle:
             wrap[2][1:],
         )
         object.__setattr__(self, "_coef", coef)
+        # Built (and validated) once: simulators call input_at at every step.
+        object.__setattr__(self, "_input", PeriodicInput(t, self.u, self.period, self.input_hold))
 
     @property
     def n(self) -> int:
@@ -182,7 +185,7 @@ class Cycle:
         ndarray, shape (K, m)
             V or Nm.
         """
-        return PeriodicInput(self.t, self.u, self.period, self.input_hold)(t)
+        return self._input(t)
 
     def zoh_input(self, t, dt: float) -> np.ndarray:
         """The input to hold over each ``[t_k, t_k + dt)``, shape (K, m).
