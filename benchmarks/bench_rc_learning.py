@@ -51,6 +51,15 @@ def main() -> None:
         print("open loop from the perturbed start, deviation from the learned motion [mm]:")
         print(np.round(1e3 * r.deviation.max(axis=1), 3))
         print(f"cycles to recover within 1 mm: {r.cycles_to_recover}")
+        print(
+            f"predicted on the {r.prediction_model} model (largest multiplier "
+            f"{r.predicted.spectral_radius:.3f}): {r.predicted.cycles_to_recover}; deviation [mm]:"
+        )
+        print(np.round(1e3 * r.predicted.deviation.max(axis=1), 3))
+        print(
+            f"largest start at rest within 1 mm from cycle {r.radius.cycles} on: "
+            f"{1e3 * r.radius.radius:.2f} mm at the gripper, {1e3 * r.radius.joint_radius:.2f} mrad"
+        )
 
 
 if __name__ == "__main__":

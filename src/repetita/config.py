@@ -27,12 +27,12 @@ def load_toml(path: str | os.PathLike) -> dict[str, Any]:
     dict
         The parsed document (``tomllib``).
     """
+    from repetita.io import read_input_text
+
     path = Path(path)
+    text = read_input_text(path)
     try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: invalid TOML ({exc})") from None
 

@@ -33,6 +33,7 @@ __all__ = [
     "check_samples",
     "find_periodic_orbit",
     "joint_trajectory",
+    "pick_place_times",
     "rest_to_rest",
     "seed_cycle",
     "step_grid",
@@ -294,6 +295,28 @@ def check_samples(t, period, arrays: dict[str, np.ndarray], where: str) -> np.nd
             row = int(np.argmax(~np.all(np.isfinite(a.reshape(len(t), -1)), axis=1)))
             raise InputError(f"{where}: {name} has NaN or infinite values (row {row + 1})")
     return t
+
+
+def pick_place_times(cycle: Cycle) -> np.ndarray:
+    """Times of the pick and the place in a cycle, s, shape (2,).
+
+    The pick and place happen while the arm stands still: the middles of the
+    cycle's first and second rest interval (seed 000 §3.2: a dwell of 0.2 s at
+    each). A cycle without two rest intervals falls back to 0 and half the
+    period.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        Gives the rest intervals.
+
+    Returns
+    -------
+    ndarray, shape (2,)
+    """
+    if len(cycle.rest) >= 2:
+        return np.array([0.5 * (a + b) for a, b in cycle.rest[:2]])
+    return np.array([0.0, 0.5 * cycle.period])
 
 
 def joint_trajectory(

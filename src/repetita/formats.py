@@ -60,13 +60,10 @@ def read_cycle_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray, fl
     period : float or None
         From the ``# period = T`` line (s), None without one.
     """
+    from repetita.io import read_input_text
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text file") from None
+    text = read_input_text(path)
     period = None
     lines = []
     for line in text.splitlines():

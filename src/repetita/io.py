@@ -1,4 +1,4 @@
-"""Atomic file output and JSON helpers.
+"""Reading input files, atomic file output and JSON helpers.
 
 Every result file is written to a temporary file in the same folder and then
 renamed over the target, so an interrupted run never leaves a half-written
@@ -20,10 +20,47 @@ import numpy as np
 __all__ = [
     "atomic_write",
     "atomic_write_text",
+    "read_input_text",
     "save_figure",
     "to_jsonable",
     "write_json",
 ]
+
+
+def read_input_text(path: str | os.PathLike) -> str:
+    """The text of an input file, or an :class:`~repetita.errors.InputError` naming the problem.
+
+    One place for the ways reading a user's file fails (missing, a folder, no
+    permission, not UTF-8 text), so every reader reports them in one line.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+
+    Returns
+    -------
+    str
+        Its content, UTF-8 decoded, with universal newlines.
+
+    Raises
+    ------
+    InputError
+        When the file cannot be read as text.
+    """
+    from repetita.errors import InputError
+
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder, not a file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a UTF-8 text file") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:

@@ -55,6 +55,41 @@ def test_floquet_on_an_npz_system(tmp_path):
     assert out["spectral_radius"] == pytest.approx(np.abs(mu).max(), rel=1e-10)
 
 
+def test_floquet_recovery_radius(cycle_files, seed_cycle):
+    from repetita.recovery import recovery_radius
+
+    out = run_json(
+        "floquet", cycle_files / "full.csv", "--model", "scara", "--recovery", "2", "--json"
+    )
+    expected = recovery_radius(seed_cycle, 2, tol=1e-3)
+    # Same computation in another process, on the cycle read back from CSV.
+    assert out["recovery"]["radius_m"] == pytest.approx(expected.radius, rel=1e-9)
+    assert out["recovery"]["cycles"] == 2
+    proc = run_cli("floquet", cycle_files / "full.csv", "--model", "scara", "--recovery", "2")
+    assert proc.returncode == 0, proc.stderr
+    assert "from open-loop cycle 2 on" in proc.stdout
+
+
+def test_floquet_recovery_bad_input(tmp_path, cycle_files):
+    A = np.zeros((3, 2, 2))
+    np.savez(tmp_path / "sys.npz", t=np.array([0.0, 0.5, 1.0]), A=A, period=1.5)
+    assert_bad_input(
+        run_cli("floquet", "--system", tmp_path / "sys.npz", "--recovery", "2"), "needs a cycle"
+    )
+    assert_bad_input(
+        run_cli("floquet", cycle_files / "full.csv", "--recovery", "-1"), "0 or more cycles"
+    )
+    assert_bad_input(
+        run_cli("floquet", cycle_files / "full.csv", "--recovery", "2", "--recover-tol", "0"),
+        "positive distance",
+    )
+
+
+def test_a_folder_given_as_input_is_bad_input(tmp_path):
+    assert_bad_input(run_cli("floquet", tmp_path), "is a folder, not a file")
+    assert_bad_input(run_cli("learn", "ilc", "--path", tmp_path), "is a folder, not a file")
+
+
 def test_simulate_writes_a_trajectory(tmp_path, cycle_files):
     out = tmp_path / "sim.csv"
     proc = run_cli(
@@ -97,12 +132,20 @@ def test_demo_runs_the_seed000_pipeline(tmp_path):
     seed = summary["learning"]["seed"]
     assert seed["pick_error_m_cycle40"] <= 0.01
     assert seed["place_error_m_cycle40"] <= 0.025
+    # The open-loop recovery comes with its prediction: the seed law has only
+    # the nominal model, the model law its identified one.
+    assert seed["prediction_model"] == "nominal"
+    assert summary["learning"]["model"]["prediction_model"] == "identified"
+    for law in summary["learning"].values():
+        assert law["recovery_radius_cycles"] == 2
+        assert 0 < law["recovery_radius_m"] < 0.01
     for name in (
         "design/cycle.csv",
         "design/cycle.multipliers.png",
         "robustness/optimized.png",
         "learning/rc-model/learned_input.csv",
         "learning/rc-seed/errors.png",
+        "learning/rc-model/recovery.png",
     ):
         assert (out / name).stat().st_size > 500, name
     assert "seed-000 pipeline" in proc.stdout

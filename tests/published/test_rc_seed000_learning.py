@@ -25,7 +25,7 @@ def seed_result(seed_cycle):
 
 @pytest.fixture(scope="module")
 def model_result(seed_cycle):
-    return run_repetitive(seed_cycle, law="model", cycles=12, open_loop_cycles=6)
+    return run_repetitive(seed_cycle, law="model", cycles=12, open_loop_cycles=8)
 
 
 def test_rc_seed_law_reaches_seed_hardware_accuracy_within_40_cycles(seed_result):
@@ -80,11 +80,38 @@ def test_rc_model_law_identifies_the_mismatch(seed_cycle):
 
 
 @pytest.mark.xfail(
-    strict=True, reason="target not met: the cycle's multipliers (~0.5) bound the recovery"
+    strict=True,
+    reason=(
+        "target not met: measured 6 cycles from the 0.1 rad start; the cycle's largest "
+        "multiplier (0.43-0.62) takes a start back to 1 mm in 2 cycles only from about 1 mm off"
+    ),
 )
 def test_rc_open_loop_recovers_within_2_cycles(model_result):
     """Issue target: back within 1 mm in ≤ 2 cycles from the Fig. 4 style perturbed start."""
     assert model_result.cycles_to_recover is not None and model_result.cycles_to_recover <= 2
+
+
+def test_rc_open_loop_recovery_is_set_by_the_cycle(model_result, seed_cycle):
+    """Why the 2-cycle target is out of reach: the cycle, not the learning, sets it.
+
+    The linear prediction on the identified model needs more than 2 cycles
+    for the same start, agrees with the plant within a cycle (the plant's
+    Coulomb friction, absent from the model, holds the arm a little in the
+    dwells), and the largest start the cycle brings back to 1 mm in 2 cycles
+    is about 1 mm at the gripper, against the 1.75 cm of the perturbed start.
+    """
+    res = model_result
+    assert res.predicted.cycles_to_recover is not None
+    assert res.predicted.cycles_to_recover > 2
+    assert abs(res.cycles_to_recover - res.predicted.cycles_to_recover) <= 1
+    arm = seed_cycle.arm
+    q0 = res.reference[0, :2]
+    start = arm.end_effector(q0 + res.perturbation[:2]) - arm.end_effector(q0)
+    start_offset = np.linalg.norm(start)
+    # (0.1, −0.1) rad at the seed cycle's start moves the gripper by 1.75 cm.
+    assert 0.017 < start_offset < 0.018
+    assert res.radius.cycles == 2
+    assert res.radius.radius < 0.1 * start_offset
 
 
 def test_rc_open_loop_perturbation_dies_out(seed_result, model_result):

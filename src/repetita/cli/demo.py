@@ -125,6 +125,10 @@ def _summary(design, robustness, learning, elapsed) -> dict:
             "place_error_m_cycle40": at(res.place_error, 40),
             "open_loop_steady_error_m": res.steady_error,
             "open_loop_cycles_to_recover": res.cycles_to_recover,
+            "open_loop_predicted_cycles_to_recover": res.predicted.cycles_to_recover,
+            "recovery_radius_m": res.radius.radius,
+            "recovery_radius_cycles": res.radius.cycles,
+            "prediction_model": res.prediction_model,
             "message": res.message,
         }
     return {
@@ -173,11 +177,20 @@ def _table(summary: dict) -> None:
             "10 / 25 mm" if law == "seed" else "",
         )
         rec = r["open_loop_cycles_to_recover"]
+        pred = r["open_loop_predicted_cycles_to_recover"]
         table.add_row(
             "open loop",
-            f"{law} law: cycles to 1 mm",
-            "not within the run" if rec is None else str(rec),
+            f"{law} law: cycles to 1 mm (predicted)",
+            ("not within the run" if rec is None else str(rec))
+            + f" ({'more' if pred is None else pred})",
             "≈ 2",
+        )
+        table.add_row(
+            "",
+            f"{law} law: start back to 1 mm in {r['recovery_radius_cycles']} cycles "
+            f"({r['prediction_model']} model)",
+            f"≤ {r['recovery_radius_m'] * mm:.2f} mm",
+            "",
         )
     console().print(table)
 

@@ -25,6 +25,21 @@ def register(sub) -> None:
     p.add_argument("--max-step", type=float, default=None, help="largest integration step, s")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", default=None, help="write the multiplier plot to this file")
+    p.add_argument(
+        "--recovery",
+        type=int,
+        default=None,
+        metavar="N",
+        help="also report the largest start offset the cycle brings back within "
+        "--recover-tol at the pick and place in N open-loop cycles (cycle input only)",
+    )
+    p.add_argument(
+        "--recover-tol",
+        type=float,
+        default=1e-3,
+        metavar="M",
+        help="distance counted as recovered, m (default 0.001)",
+    )
     p.set_defaults(func=run)
 
 
@@ -32,16 +47,33 @@ def run(args) -> int:
     from repetita.errors import InputError
     from repetita.floquet import floquet
 
-    _, system, _ = load_cycle_or_system(args)
+    cycle, system, _ = load_cycle_or_system(args)
     if args.max_step is not None and not args.max_step > 0:
         raise InputError(f"--max-step must be positive, got {args.max_step:g}")
+    if args.recovery is not None:
+        if cycle is None:
+            raise InputError(
+                "--recovery needs a cycle (it uses the arm's kinematics), not --system"
+            )
+        if args.recovery < 0:
+            raise InputError(f"--recovery must be 0 or more cycles, got {args.recovery}")
+        if not args.recover_tol > 0:
+            raise InputError(f"--recover-tol must be a positive distance, got {args.recover_tol:g}")
     result = floquet(system, max_step=args.max_step)
+    radius = None
+    if args.recovery is not None:
+        from repetita.recovery import recovery_radius
+
+        radius = recovery_radius(cycle, args.recovery, tol=args.recover_tol)
     if args.plot:
         from repetita.io import save_figure
 
         save_figure(result.plot(), args.plot)
     if args.json:
-        print_json(result.to_dict())
+        summary = result.to_dict()
+        if radius is not None:
+            summary["recovery"] = radius.to_dict()
+        print_json(summary)
         return 0
     from rich.table import Table
 
@@ -55,4 +87,10 @@ def run(args) -> int:
     out = console()
     out.print(table)
     out.print(result.message)
+    if radius is not None:
+        out.print(
+            f"a start at rest up to {1e3 * radius.radius:.3g} mm off at the gripper "
+            f"({radius.joint_radius:.3g} rad in the joints) is within {1e3 * radius.tol:g} mm "
+            f"of the cycle at the pick and place from open-loop cycle {radius.cycles} on"
+        )
     return 0

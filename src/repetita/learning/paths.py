@@ -337,14 +337,11 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
     InputError
         For a missing file or column, a non-number, too few rows or bad times.
     """
+    from repetita.io import read_input_text
+
     path = Path(path)
-    try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read ({exc})") from None
+    lines = read_input_text(path).splitlines()
+    rows = [r for r in csv.reader(lines) if r and not r[0].lstrip().startswith("#")]
     if not rows:
         raise InputError(f"{path}: empty file")
     header = [h.strip().lower() for h in rows[0]]

@@ -24,13 +24,21 @@ import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
 from repetita.cycles import Cycle
-from repetita.floquet import PeriodicSystem, step_matrices
+from repetita.floquet import PeriodicSystem, floquet, step_matrices
 from repetita.learning.api import LearningHistory, Trial
 from repetita.learning.windows import apply_window, parabolic_window
 from repetita.models.arm import Arm
+from repetita.recovery import (
+    RecoveryPrediction,
+    RecoveryRadius,
+    cycles_to_recover,
+    predict_recovery,
+    recovery_radius,
+)
 
 __all__ = [
     "DEFAULT_PERTURBATION",
+    "RECOVERY_RADIUS_CYCLES",
     "LiftedCycle",
     "MismatchEstimate",
     "ModelRC",
@@ -643,8 +651,12 @@ class ModelRC:
 
 # -- the whole experiment: learn, then run open-loop ------------------------------------------
 #: Default perturbation of the open-loop check (seed 000 Fig. 4): the arm starts
-#: at rest 0.1 rad off on both joints (about 6 cm at the gripper).
+#: at rest 0.1 rad off on both joints (1.75 cm at the gripper on the seed cycle).
 DEFAULT_PERTURBATION = (0.1, -0.1, 0.0, 0.0)
+
+#: Open-loop cycles for which :func:`run_repetitive` reports the recovery radius
+#: (the two cycles of seed 000 §4.2).
+RECOVERY_RADIUS_CYCLES = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -684,6 +696,17 @@ class RepetitiveResult:
         perturbation, once settled, m: the accuracy the learning delivered.
     perturbation : ndarray, shape (4,)
         Start offset ``(Δq1, Δq2, Δq̇1, Δq̇2)``.
+    predicted : RecoveryPrediction
+        The same start predicted from the cycle's linearisation
+        (:func:`repetita.recovery.predict_recovery`) on the model named by
+        ``prediction_model``.
+    radius : RecoveryRadius
+        Largest start offset that model's cycle takes back within
+        ``recover_tol`` in :data:`RECOVERY_RADIUS_CYCLES` cycles
+        (:func:`repetita.recovery.recovery_radius`).
+    prediction_model : {"nominal", "identified"}
+        ``"identified"`` when the learner corrected the model from data (the
+        model law), else the nominal model.
     success : bool
     message : str
     """
@@ -704,6 +727,9 @@ class RepetitiveResult:
     deviation: np.ndarray
     steady_error: np.ndarray
     perturbation: np.ndarray
+    predicted: RecoveryPrediction
+    radius: RecoveryRadius
+    prediction_model: str
     success: bool
     message: str
 
@@ -723,6 +749,11 @@ class RepetitiveResult:
                 "steady_pick_error_m": self.steady_error[0],
                 "steady_place_error_m": self.steady_error[1],
                 "perturbation": self.perturbation,
+                "predicted_cycles_to_recover": self.predicted.cycles_to_recover,
+                "prediction_model": self.prediction_model,
+                "predicted_deviation_m": self.predicted.deviation,
+                "deviation_m": self.deviation,
+                "recovery_radius": self.radius.to_dict(),
             },
         }
 
@@ -863,14 +894,6 @@ def nominal_feedforward(cycle: Cycle, dt: float) -> np.ndarray:
     return cycle.zoh_input(t, dt)
 
 
-def _recovery(deviation: np.ndarray, tol: float) -> int | None:
-    ok = np.all(deviation <= tol, axis=1)
-    for k in range(len(ok)):
-        if np.all(ok[k:]):
-            return k
-    return None
-
-
 def run_repetitive(
     cycle: Cycle,
     *,
@@ -938,7 +961,20 @@ def run_repetitive(
         ]
     )
     ol = np.array([tr.extras["pick_place_error"] for tr in runs])
-    recovered = _recovery(deviation, recover_tol)
+    recovered = cycles_to_recover(deviation, recover_tol)
+    # What the cycle's linearisation predicts for the same start, and how large
+    # a start offset it takes back within the tolerance in two cycles: the
+    # bound the cycle, not the learning, puts on the recovery. The model law
+    # has identified the plant's stiffness, damping and gain, so its corrected
+    # model predicts the plant better than the nominal one.
+    model_cycle = getattr(learner, "model_cycle", cycle)
+    fl = floquet(model_cycle)
+    predicted = predict_recovery(
+        model_cycle, pert, tol=recover_tol, cycles=open_loop_cycles, floquet_result=fl
+    )
+    radius = recovery_radius(
+        model_cycle, RECOVERY_RADIUS_CYCLES, tol=recover_tol, floquet_result=fl
+    )
     message = history.message
     if recovered is None:
         message += f"; open loop not back within {recover_tol:g} m in {open_loop_cycles} cycles"
@@ -961,6 +997,9 @@ def run_repetitive(
         deviation=deviation,
         steady_error=np.asarray(steady.extras["pick_place_error"]),
         perturbation=pert,
+        predicted=predicted,
+        radius=radius,
+        prediction_model="nominal" if model_cycle is cycle else "identified",
         success=history.success,
         message=message,
     )
@@ -975,7 +1014,8 @@ def write_repetitive(
     hold at the sample rate), ``history.json`` and ``history.csv`` (pick and
     place error per cycle, learning and open loop), ``settings.json`` (the
     resolved plant settings), and with ``plots`` ``tracking.png`` (Fig. 3),
-    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png``.
+    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png`` and
+    ``recovery.png`` (measured against predicted open-loop recovery).
 
     Parameters
     ----------
@@ -1035,12 +1075,18 @@ def write_repetitive(
         write_json(out / "settings.json", {"law": result.law, "plant": dataclasses.asdict(params)})
     )
     if plots:
+        from repetita.plots.recovery import recovery_plot
         from repetita.plots.repetitive import error_plot, input_plot, tracking_plot, workspace_plot
 
         files.append(save_figure(tracking_plot(result), out / "tracking.png"))
         files.append(save_figure(workspace_plot(result), out / "workspace.png"))
         files.append(save_figure(error_plot(result), out / "errors.png"))
         files.append(save_figure(input_plot(result), out / "input.png"))
+        files.append(
+            save_figure(
+                recovery_plot(result.predicted, measured=result.deviation), out / "recovery.png"
+            )
+        )
     return files
 
 

@@ -37,7 +37,7 @@ from pathlib import Path
 import casadi as cs
 import numpy as np
 
-from repetita.cycles import Cycle
+from repetita.cycles import Cycle, pick_place_times
 from repetita.learning.api import Trial
 from repetita.learning.sensors import SensorModel, SensorParams
 from repetita.models.arm import Arm, ArmParams, Link
@@ -325,10 +325,8 @@ def compile_function(fn: cs.Function) -> tuple[cs.Function, bool]:
 def pick_place_indices(cycle: Cycle, t: np.ndarray) -> tuple[int, int]:
     """Sample indices of the pick and the place on the grid ``t``.
 
-    The pick and place happen while the arm stands still: the middles of the
-    cycle's first and second rest interval (seed 000 §3.2: a dwell of 0.2 s at
-    each). A cycle without two rest intervals falls back to the samples at 0
-    and half the period.
+    The samples nearest :func:`~repetita.cycles.pick_place_times` (the middles
+    of the cycle's two dwells).
 
     Parameters
     ----------
@@ -343,11 +341,7 @@ def pick_place_indices(cycle: Cycle, t: np.ndarray) -> tuple[int, int]:
         Indices into ``t`` nearest the pick and the place times.
     """
     t = np.asarray(t, float)
-    if len(cycle.rest) >= 2:
-        times = [0.5 * (a + b) for a, b in cycle.rest[:2]]
-    else:
-        times = [0.0, 0.5 * cycle.period]
-    idx = [int(np.argmin(np.abs(t - tk))) for tk in times]
+    idx = [int(np.argmin(np.abs(t - tk))) for tk in pick_place_times(cycle)]
     return idx[0], idx[1]
 
 
