@@ -13,13 +13,19 @@ Run: ``python benchmarks/bench_ilc.py``. Prints
 3. the readings of seed 002 examined for the learner of eq. 19 (which filter is
    the outer W(n), β̂, the shift Δ, the discretisation of α̂, the task rotation,
    the timing of the singular path): trial 10 / trial 1 for examples 1 and 2,
-   tangential and normal (Fig. 6), and min H / peak joint speed for Fig. 17.
+   tangential and normal (Fig. 6), and min H / peak joint speed for Fig. 17;
+4. α̂ designed from W(s) (``filter_design``) against eq. 30 on examples 1, 2 and
+   the circle: trial 10 / trial 1, trials to 1/100 within 40 trials and the
+   design time, for the default design ("deluca-designed": worst case over the
+   loops along the path) and for a design at q0 only (the seed's single point).
+   ``python benchmarks/bench_ilc.py designed`` runs this section alone.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import sys
 import time
 
 import numpy as np
@@ -27,6 +33,7 @@ from scipy.integrate import solve_ivp
 
 from repetita.learning.api import run_learning
 from repetita.learning.cartesian import CartesianGains, SingularityAvoidance, feedback_function
+from repetita.learning.filter_design import design_for_plant, design_lead_lag
 from repetita.learning.filters import LeadLag, WCAMFilter, wcam_eq16, wcam_order1
 from repetita.learning.ilc import DeLucaLearner
 from repetita.learning.paths import (
@@ -36,7 +43,7 @@ from repetita.learning.paths import (
     straight_line,
     straight_path,
 )
-from repetita.learning.redundant import RedundantArmPlant, make_learner, run_ilc
+from repetita.learning.redundant import RedundantArmPlant, linearised_loop, make_learner, run_ilc
 from repetita.models import Arm, deluca3r
 
 
@@ -184,7 +191,43 @@ def bench_readings(trials=10):
         print("  ".join(row))
 
 
+def bench_designed(trials=10, horizon=40):
+    """Eq. 30 against α̂ designed from W(s): trial 10 / trial 1, trials to 1/100, design time."""
+    arm = deluca3r()
+    paths = {"example 1": straight_path(), "example 2": parabola_path(), "circle": circle_path()}
+    print()
+    print(
+        f"Designed alpha (filter_design) vs eq. 30: RMS trial {trials} / trial 1, "
+        f"trials to 1/100 within {horizon}, smallest over {horizon}, design time"
+    )
+    print(f"{'path':<10} {'law':<26} {'10/1':>8} {'to 1/100':>9} {'min':>8} {'design':>8}")
+    for name, path in paths.items():
+        plant = RedundantArmPlant(arm, path)
+        rows = {"deluca (eq. 30)": (DeLucaLearner(), 0.0)}
+        t0 = time.perf_counter()
+        design = design_for_plant(plant)
+        rows["deluca-designed"] = (design.learner(), time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        loop = linearised_loop(arm, plant.gains, plant.q0, plant.phi_ref[0])
+        single = design_lead_lag(loop, plant.dt)
+        rows["designed at q0 only"] = (single.learner(), time.perf_counter() - t0)
+        for law, (learner, t_design) in rows.items():
+            res = run_ilc(plant, trials=horizon, learner=learner)
+            rms = res.rms_error / res.rms_error[0]
+            hit = res.trials_to(0.01)
+            print(
+                f"{name:<10} {law:<26} {rms[trials - 1]:8.4f} {hit or '-'!s:>9} "
+                f"{rms.min():8.4f} {t_design:7.2f}s" + ("" if res.success else f"  ({res.message})")
+            )
+        print(f"{'':<10} design: {design.message}")
+        print(f"{'':<10} q0 only: {single.message}")
+
+
 if __name__ == "__main__":
-    bench_speed()
-    bench_targets()
-    bench_readings()
+    if sys.argv[1:] == ["designed"]:
+        bench_designed()
+    else:
+        bench_speed()
+        bench_targets()
+        bench_readings()
+        bench_designed()

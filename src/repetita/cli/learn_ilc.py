@@ -51,9 +51,12 @@ def register(laws) -> None:
     p.add_argument("--trials", type=int, default=None, help="number of trials (default 10)")
     p.add_argument(
         "--method",
-        choices=("deluca", "p", "pd", "norm-optimal"),
+        # = repetita.learning.redundant.METHODS, kept literal so that building the
+        # parser does not import CasADi; a unit test checks that the two agree.
+        choices=("deluca", "deluca-designed", "p", "pd", "norm-optimal"),
         default="deluca",
-        help="learning law (default deluca, eq. 19)",
+        help="learning law (default deluca, eq. 19 with eq. 30; deluca-designed: α̂ designed "
+        "from W(s))",
     )
     p.add_argument(
         "--avoidance",

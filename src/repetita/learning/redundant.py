@@ -659,28 +659,40 @@ def predicted_limit_error(loop: LinearisedLoop, learner, t, p_ref) -> np.ndarray
 # -- running a Cartesian ILC experiment ---------------------------------------------------
 
 #: Learning laws by CLI name.
-METHODS = ("deluca", "p", "pd", "norm-optimal")
+METHODS = ("deluca", "deluca-designed", "p", "pd", "norm-optimal")
 
 
 def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None):
     """The learner ``method`` for ``plant``, with documented defaults.
 
-    ``deluca``: eq. 19 with the data of eq. 30; ``p``/``pd``: gains equal to
-    the feedback's K_P (and K_V), one sample of lead; ``norm-optimal``: the
-    lifted linearisation along the trial without feedforward, q = 1,
-    r = 1e-8 N⁻², computed on ``model`` (an arm with the same kinematics;
-    default the plant's own arm, i.e. an exact model).
+    ``deluca``: eq. 19 with the data of eq. 30; ``deluca-designed``: eq. 19
+    with α̂_j designed from W(s) (eq. 26) by
+    :func:`~repetita.learning.filter_design.design_lead_lag` (default band
+    and bounds); ``p``/``pd``: gains equal to the feedback's K_P (and K_V),
+    one sample of lead; ``norm-optimal``: the lifted linearisation along the
+    trial without feedforward, q = 1, r = 1e-8 N⁻², computed on ``model``
+    (an arm with the same kinematics; default the plant's own arm, i.e. an
+    exact model).
+
+    ``deluca-designed`` designs for the worst case over the loop of eq. 26
+    linearised at ``q0`` and along the nominal trial without feedforward
+    (:func:`~repetita.learning.filter_design.design_for_plant`), all on
+    ``model``. The seed linearises at one point; a design at ``q0`` alone
+    learned example 1 fastest (0.0068 of trial 1 after 10 trials), but the
+    error of example 2 grew again after trial 5 and that of the circle from
+    trial 3, because the loop changes along the path (docs/ilc.md).
 
     Parameters
     ----------
-    method : {"deluca", "p", "pd", "norm-optimal"}
+    method : {"deluca", "deluca-designed", "p", "pd", "norm-optimal"}
         The learning law (:data:`METHODS`).
     plant : RedundantArmPlant
-        The plant to learn on; gives the gains and, for norm-optimal, the
-        path, gains, start, sample time and avoidance of the model.
+        The plant to learn on; gives the gains and, for norm-optimal and
+        deluca-designed, the path, gains, start, sample time and avoidance
+        of the model.
     model : Arm, optional
-        Arm on which norm-optimal ILC computes its lifted model; ignored by
-        the other laws.
+        Arm on which norm-optimal ILC computes its lifted model and
+        deluca-designed its linearised loops; ignored by the other laws.
 
     Returns
     -------
@@ -704,7 +716,7 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
         return PLearner(gain=g.kp)
     if method == "pd":
         return PDLearner(kp=g.kp, kd=g.kv)
-    if method == "norm-optimal":
+    if method in ("norm-optimal", "deluca-designed"):
         nominal = plant
         if model is not None:
             nominal = RedundantArmPlant(
@@ -716,7 +728,11 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
                 substeps=plant.substeps,
                 avoidance=plant.avoidance,
             )
-        return NormOptimalLearner(-nominal.lifted_jacobian(), weight=1.0, effort=1e-8)
+        if method == "norm-optimal":
+            return NormOptimalLearner(-nominal.lifted_jacobian(), weight=1.0, effort=1e-8)
+        from repetita.learning.filter_design import design_for_plant
+
+        return design_for_plant(nominal).learner()
     raise ValueError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
 
 
@@ -882,7 +898,7 @@ def run_ilc(
     Parameters
     ----------
     plant : RedundantArmPlant
-    method : {"deluca", "p", "pd", "norm-optimal"}
+    method : {"deluca", "deluca-designed", "p", "pd", "norm-optimal"}
         Learning law (see :func:`make_learner`); ignored when ``learner`` is given.
     trials : int
     learner : Learner, optional

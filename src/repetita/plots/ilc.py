@@ -11,6 +11,7 @@ from repetita.plots._common import draw_arm, figure_axes
 
 __all__ = [
     "arm_motion_plot",
+    "filter_design_plot",
     "force_plot",
     "ilc_paths_plot",
     "ilc_rms_plot",
@@ -222,4 +223,40 @@ def nyquist_plot(analysis, ax=None):
     ax.set_xlabel("Re")
     ax.set_ylabel("Im")
     ax.legend(fontsize=8)
+    return fig
+
+
+def filter_design_plot(design, ax=None):
+    """Per-trial factor |F(β̂ − α̂w)| against frequency: designed α̂ and eq. 30, with the band.
+
+    Parameters
+    ----------
+    design : FilterDesign
+        From :func:`repetita.learning.filter_design.design_lead_lag`.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, ax = figure_axes(ax)
+    ax.axvspan(*design.band, color="0.9", label="design band")
+    for j, name in enumerate(design.names):
+        (line,) = ax.plot(design.omega, design.contraction[:, j], label=f"designed, {name}")
+        ax.plot(
+            design.omega,
+            design.reference_contraction[:, j],
+            ":",
+            color=line.get_color(),
+            label=f"eq. 30, {name}",
+        )
+    ax.plot(design.omega, design.spectral, "k-", lw=0.8, label="designed, full 2×2 W")
+    ax.plot(design.omega, design.reference_spectral, "k:", lw=0.8, label="eq. 30, full 2×2 W")
+    ax.axhline(1.0, color="r", lw=0.8)
+    ax.set_xlabel("ω, rad/s")
+    ax.set_ylabel("per-trial factor")
+    ax.set_xlim(0, design.omega[-1])
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
     return fig
