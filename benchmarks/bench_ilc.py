@@ -208,9 +208,12 @@ def bench_designed(trials=10, horizon=40):
         design = design_for_plant(plant)
         rows["deluca-designed"] = (design.learner(), time.perf_counter() - t0)
         t0 = time.perf_counter()
+        w1 = design_for_plant(plant, beta=wcam_order1())
+        rows["designed, W(1) filters"] = (w1.learner(), time.perf_counter() - t0)
+        t0 = time.perf_counter()
         loop = linearised_loop(arm, plant.gains, plant.q0, plant.phi_ref[0])
         single = design_lead_lag(loop, plant.dt)
-        rows["designed at q0 only"] = (single.learner(), time.perf_counter() - t0)
+        rows["designed at q0, W(1)"] = (single.learner(), time.perf_counter() - t0)
         for law, (learner, t_design) in rows.items():
             res = run_ilc(plant, trials=horizon, learner=learner)
             rms = res.rms_error / res.rms_error[0]

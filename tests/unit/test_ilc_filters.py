@@ -140,3 +140,39 @@ def test_lead_lag_backward_difference_coefficients():
         assert np.isclose(LeadLag(discretisation=m).response(1e-9, DT), a.gain, rtol=1e-6)
     with pytest.raises(ValueError, match="discretisation"):
         LeadLag(discretisation="euler")
+
+
+def test_flat_wcam_response_is_the_analytic_polynomial():
+    from repetita.learning.filters import wcam_flat, wcam_order1
+
+    dt = 0.025
+    om = np.linspace(0.0, np.pi / dt, 201)
+    c = np.cos(om * dt)
+    # n = 2: W = (3 − cos ωT)(1 + cos ωT)/4, written out by hand; 1e-14 is round-off.
+    np.testing.assert_allclose(wcam_flat(2).response(om, dt), (3 - c) * (1 + c) / 4, atol=1e-14)
+    np.testing.assert_allclose(wcam_flat(2).weights, (3.125, 1.25, -0.3125), rtol=1e-14)
+    # n = 1 is eq. 27's W(1).
+    np.testing.assert_allclose(wcam_flat(1).weights, wcam_order1().weights, rtol=1e-14)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_flat_wcam_forgets_to_order_2n(n):
+    from repetita.learning.filters import wcam_flat
+
+    dt = 0.025
+    f = wcam_flat(n)
+    om = np.array([2.0, 1.0])
+    forget = 1 - f.response(om, dt)
+    # 1 − W = O(ω^{2n}): halving ω divides it by 2^{2n}; the next term changes
+    # the ratio by O((ωT)²) ≈ 0.3 % at 2 rad/s, so 2 % is ample.
+    assert forget[0] / forget[1] == pytest.approx(2 ** (2 * n), rel=0.02)
+    full = np.linspace(0, np.pi / dt, 400)
+    resp = f.response(full, dt)
+    assert np.all(np.diff(resp) <= 1e-12) and resp.min() >= -1e-12
+
+
+def test_flat_wcam_rejects_order_zero():
+    from repetita.learning.filters import wcam_flat
+
+    with pytest.raises(ValueError, match="order n >= 1"):
+        wcam_flat(0)

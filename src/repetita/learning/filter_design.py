@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 
-from repetita.learning.filters import LeadLag, WCAMFilter, wcam_order1
+from repetita.learning.filters import LeadLag, WCAMFilter, wcam_flat, wcam_order1
 
 __all__ = ["FilterDesign", "default_band", "design_for_plant", "design_lead_lag", "loop_response"]
 
@@ -528,7 +528,13 @@ def design_lead_lag(
     )
 
 
-def design_for_plant(plant, *, every: int = 4, band: tuple[float, float] | None = None):
+def design_for_plant(
+    plant,
+    *,
+    every: int = 4,
+    band: tuple[float, float] | None = None,
+    beta: WCAMFilter | None = None,
+):
     """Design α̂_j for a :class:`~repetita.learning.redundant.RedundantArmPlant` and its path.
 
     The loop of eq. 26 is linearised (on the plant's arm, with its gains)
@@ -540,6 +546,14 @@ def design_for_plant(plant, *, every: int = 4, band: tuple[float, float] | None 
     fastest but made example 2 and the circle diverge, because W(s) changes
     along the path (docs/ilc.md, "Designing α̂ from W(s)").
 
+    The memory filter β̂, also used as the outer filter F of eq. 19, is by
+    default the second-order WCAM that is flat at ω = 0
+    (:func:`~repetita.learning.filters.wcam_flat`), not eq. 27's W⁽¹⁾: the
+    limit error of eq. 11 scales with ``1 − F β̂``, which is O(ω⁴) for it
+    and O(ω²) for W⁽¹⁾. On the seed's arm it took the error of trial 10
+    from 0.0149 to 0.0013 of trial 1 on example 2 and from 0.0049 to
+    0.0009 on example 1 (docs/ilc.md).
+
     Parameters
     ----------
     plant : RedundantArmPlant
@@ -550,6 +564,8 @@ def design_for_plant(plant, *, every: int = 4, band: tuple[float, float] | None 
         on a 1 s trial at T_c = 0.025 s).
     band : (float, float), optional
         Design band, rad/s; default :func:`default_band`.
+    beta : WCAMFilter, optional
+        β̂ and F of eq. 19; default ``wcam_flat(2)``.
 
     Returns
     -------
@@ -571,4 +587,5 @@ def design_for_plant(plant, *, every: int = 4, band: tuple[float, float] | None 
         for k in range(every, plant.t.size, every)
     ]
     names = ("tangential", "normal") if plant.gains.rotate else ("x", "y")
-    return design_lead_lag(loops, plant.dt, band=band, names=names)
+    beta = wcam_flat(2) if beta is None else beta
+    return design_lead_lag(loops, plant.dt, beta=beta, outer=beta, band=band, names=names)

@@ -22,6 +22,7 @@ __all__ = [
     "solve_wcam",
     "wcam_cam",
     "wcam_eq16",
+    "wcam_flat",
     "wcam_order1",
 ]
 
@@ -199,6 +200,41 @@ def wcam_order1() -> WCAMFilter:
     ``W⁽¹⁾(s) = 1/2 + (e^{-sT_c} + e^{sT_c})/4``, i.e. weights (1.5, 0.75).
     """
     return solve_wcam(1, [WCAMCondition(0.0, 1.0), WCAMCondition(0.5, 0.0)])
+
+
+def wcam_flat(n: int = 2) -> WCAMFilter:
+    """Order-``n`` WCAM that is maximally flat at ω = 0 and zero at Nyquist.
+
+    The conditions are ``W(0) = 1``, ``d^{2k}W/dω^{2k}(0) = 0`` for
+    ``k = 1 … n−1`` and ``W(jω_c/2) = 0``: eq. 15 with the derivative option
+    the seed offers after it ("impose zero values also to derivatives"),
+    placed at DC instead of at Nyquist as in eq. 16. Used as the memory
+    filter β̂ of eq. 19, it forgets ``1 − W = O(ω^{2n})`` per trial instead
+    of W⁽¹⁾'s ``O(ω²)``, which is what sets the limit error of eq. 11.
+    ``n = 1`` is W⁽¹⁾ of eq. 27; ``n = 2`` has weights (3.125, 1.25,
+    −0.3125) and the response ``(3 − cos ωT_c)(1 + cos ωT_c)/4``, which
+    falls monotonically from 1 to 0.
+
+    Parameters
+    ----------
+    n : int
+        Filter order, ``n ≥ 1`` (``2n + 1`` samples).
+
+    Returns
+    -------
+    WCAMFilter
+
+    Raises
+    ------
+    ValueError
+        For ``n < 1``.
+    """
+    if n < 1:
+        raise ValueError(f"a flat WCAM filter needs order n >= 1, got {n}")
+    conds = [WCAMCondition(0.0, 1.0)]
+    conds += [WCAMCondition(0.0, 0.0, derivative=2 * k) for k in range(1, n)]
+    conds.append(WCAMCondition(0.5, 0.0))
+    return solve_wcam(n, conds)
 
 
 def wcam_eq16() -> WCAMFilter:

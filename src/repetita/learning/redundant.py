@@ -668,19 +668,19 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
     ``deluca``: eq. 19 with the data of eq. 30; ``deluca-designed``: eq. 19
     with α̂_j designed from W(s) (eq. 26) by
     :func:`~repetita.learning.filter_design.design_lead_lag` (default band
-    and bounds); ``p``/``pd``: gains equal to the feedback's K_P (and K_V),
-    one sample of lead; ``norm-optimal``: the lifted linearisation along the
-    trial without feedforward, q = 1, r = 1e-8 N⁻², computed on ``model``
-    (an arm with the same kinematics; default the plant's own arm, i.e. an
-    exact model).
+    and bounds) and the flat second-order WCAM as β̂ and outer filter
+    (:func:`~repetita.learning.filters.wcam_flat`); ``p``/``pd``: gains
+    equal to the feedback's K_P (and K_V), one sample of lead;
+    ``norm-optimal``: the lifted linearisation along the trial without
+    feedforward, q = 1, r = 1e-8 N⁻², computed on ``model`` (an arm with
+    the same kinematics; default the plant's own arm, i.e. an exact model).
 
     ``deluca-designed`` designs for the worst case over the loop of eq. 26
     linearised at ``q0`` and along the nominal trial without feedforward
     (:func:`~repetita.learning.filter_design.design_for_plant`), all on
-    ``model``. The seed linearises at one point; a design at ``q0`` alone
-    learned example 1 fastest (0.0068 of trial 1 after 10 trials), but the
-    error of example 2 grew again after trial 5 and that of the circle from
-    trial 3, because the loop changes along the path (docs/ilc.md).
+    ``model``. The seed linearises at one point; with eq. 27's filters a
+    design at ``q0`` alone made example 2 and the circle diverge, because
+    the loop changes along the path (docs/ilc.md).
 
     Parameters
     ----------
