@@ -18,14 +18,13 @@ from repetita.cycles import seed_cycle
 from repetita.learning.repetitive import run_repetitive
 from repetita.learning.scara_plant import FlexibleLink, ScaraPlantParams
 from repetita.learning.sensors import SensorParams
+from repetita.recovery import cycles_to_recover
 
 
 def _first(errors: np.ndarray, limit: float):
-    ok = errors <= limit
-    for k in range(len(ok)):
-        if np.all(ok[k:]):
-            return k + 1
-    return None
+    """The 1-based cycle from which ``errors`` stay within ``limit``, or None."""
+    k = cycles_to_recover(errors, limit)
+    return None if k is None else k + 1
 
 
 def _at(r, k: int) -> str:

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from repetita.errors import InputError
+from repetita.io import read_input_text
 
 __all__ = ["check_keys", "dataclass_from_mapping", "load_toml", "require_finite"]
 
@@ -27,8 +28,6 @@ def load_toml(path: str | os.PathLike) -> dict[str, Any]:
     dict
         The parsed document (``tomllib``).
     """
-    from repetita.io import read_input_text
-
     path = Path(path)
     text = read_input_text(path)
     try:

@@ -35,7 +35,7 @@ from repetita.cycles import (
 )
 from repetita.errors import ConvergenceError, InputError
 from repetita.floquet import PeriodicSystem
-from repetita.io import atomic_write_text
+from repetita.io import atomic_write_text, read_input_text
 from repetita.models.arm import Arm
 
 __all__ = ["load_system_npz", "read_cycle_csv", "read_cycle_table", "write_cycle_csv"]
@@ -60,8 +60,6 @@ def read_cycle_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray, fl
     period : float or None
         From the ``# period = T`` line (s), None without one.
     """
-    from repetita.io import read_input_text
-
     path = Path(path)
     text = read_input_text(path)
     period = None

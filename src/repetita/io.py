@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from repetita.errors import InputError
+
 __all__ = [
     "atomic_write",
     "atomic_write_text",
@@ -48,8 +50,6 @@ def read_input_text(path: str | os.PathLike) -> str:
     InputError
         When the file cannot be read as text.
     """
-    from repetita.errors import InputError
-
     path = Path(path)
     try:
         return path.read_text(encoding="utf-8")

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from repetita.cycles import Cycle, pick_place_times
-from repetita.floquet import FloquetResult, PeriodicSystem, floquet, step_matrices, time_grid
+from repetita.floquet import FloquetResult, PeriodicSystem, floquet, step_matrices
 
 __all__ = [
     "RecoveryPrediction",
@@ -86,22 +86,16 @@ def _transition_at(system: PeriodicSystem, fl: FloquetResult, times: np.ndarray)
     """``Φ(t)`` at arbitrary times of the first period, (P, 2n, 2n).
 
     From the Floquet grid's nearest earlier point, one more fourth-order
-    Magnus step (an exact exponential inside a rest interval) reaches ``t``:
-    the grid steps are at most T/500, so this keeps the grid's accuracy.
+    Magnus step reaches ``t``. The grid steps are short, so this keeps the
+    grid's accuracy, and inside a rest interval, where ``A`` is constant, the
+    Magnus exponent is ``A h`` and the step exact.
     """
-    grid, constant = time_grid(system)
-    if len(grid) != len(fl.t) or not np.allclose(grid, fl.t):
-        # The Floquet result came with another step: recompute on the default grid.
-        fl = floquet(system)
-        grid, constant = time_grid(system)
-    out = np.empty((len(times), system.n, system.n))
-    for i, ti in enumerate(times):
-        g = int(np.clip(np.searchsorted(grid, ti, side="right") - 1, 0, len(grid) - 2))
-        if ti - grid[g] <= 1e-15:
-            out[i] = fl.Phi[g]
-            continue
-        step = step_matrices(system, np.array([grid[g], ti]), np.array([constant[g]]))[0]
-        out[i] = step @ fl.Phi[g]
+    grid = fl.t
+    g = np.clip(np.searchsorted(grid, times, side="right") - 1, 0, len(grid) - 2)
+    out = fl.Phi[g].copy()
+    for i in np.flatnonzero(times - grid[g] > 1e-15):
+        edges = np.array([grid[g[i]], times[i]])
+        out[i] = step_matrices(system, edges, np.array([False]))[0] @ out[i]
     return out
 
 
@@ -144,9 +138,6 @@ class RecoveryPrediction:
         cycles ``0 … K−1``, m.
     tol : float
         Distance counted as recovered, m.
-    cycles_to_recover : int or None
-        As :func:`cycles_to_recover` on ``deviation``; None if not within
-        ``tol`` by the last cycle predicted.
     spectral_radius : float
         Largest Floquet multiplier modulus of the cycle.
     perturbation : ndarray, shape (2n,)
@@ -156,9 +147,13 @@ class RecoveryPrediction:
     times: np.ndarray
     deviation: np.ndarray
     tol: float
-    cycles_to_recover: int | None
     spectral_radius: float
     perturbation: np.ndarray
+
+    @property
+    def cycles_to_recover(self) -> int | None:
+        """Cycles before ``deviation`` is within ``tol`` for good (None: not by the last)."""
+        return cycles_to_recover(self.deviation, self.tol)
 
     def to_dict(self) -> dict:
         """The JSON summary."""
@@ -239,7 +234,6 @@ def predict_recovery(
         t,
         dev,
         tol,
-        cycles_to_recover(dev, tol),
         float(fl.spectral_radius),
         np.asarray(perturbation, float).ravel(),
     )

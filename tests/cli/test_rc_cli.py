@@ -34,6 +34,17 @@ def test_rc_cli_json_keys(json_run):
     ol = data["open_loop"]
     assert len(ol["pick_error_m"]) == 2 and len(ol["place_error_m"]) == 2
     assert "cycles_to_recover" in ol
+    # The prediction that comes with it, on the only model the seed law has.
+    assert ol["prediction_model"] == "nominal"
+    assert len(ol["predicted_deviation_m"]) == 2
+    assert ol["recovery_radius"]["cycles"] == 2 and ol["recovery_radius"]["radius_m"] > 0
+
+
+def test_rc_cli_table_names_the_model_of_the_prediction():
+    proc = _run("--law", "model", "--cycles", "2", "--open-loop-cycles", "2")
+    assert proc.returncode == 0, proc.stderr
+    text = " ".join(proc.stdout.split())  # the table may wrap lines
+    assert "linear prediction on the identified model" in text
 
 
 def test_rc_cli_writes_outputs(json_run):

@@ -176,3 +176,32 @@ def test_flat_wcam_rejects_order_zero():
 
     with pytest.raises(ValueError, match="order n >= 1"):
         wcam_flat(0)
+
+
+def test_trial_factors_against_a_hand_computed_2x2_loop():
+    from repetita.learning.filters import trial_factors
+
+    # One frequency, W = [[a, b], [c, d]] with coupling; the 2×2 eigenvalues of
+    # F(βI − diag(α)W) come from the trace and determinant, written out here.
+    a, b, c, d = 0.8 - 0.3j, 0.2j, -0.1, 0.6 + 0.1j
+    alpha = np.array([[0.9 + 0.2j, 1.1 - 0.1j]])
+    beta, F = np.array([0.97]), np.array([0.94])
+    W = np.array([[[a, b], [c, d]]])
+    con, filt, spec = trial_factors(alpha, beta, F, W)
+    np.testing.assert_allclose(con[0], [beta[0] - alpha[0, 0] * a, beta[0] - alpha[0, 1] * d])
+    np.testing.assert_allclose(filt, F[0] * con)
+    M = F[0] * np.array(
+        [
+            [beta[0] - alpha[0, 0] * a, -alpha[0, 0] * b],
+            [-alpha[0, 1] * c, beta[0] - alpha[0, 1] * d],
+        ]
+    )
+    tr, det = M[0, 0] + M[1, 1], M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    disc = np.sqrt(tr * tr - 4 * det)
+    expected = max(abs((tr + disc) / 2), abs((tr - disc) / 2))
+    # Closed-form roots against LAPACK: round-off only.
+    assert spec[0] == pytest.approx(expected, rel=1e-12)
+    # Several loops along a leading axis give one result per loop.
+    _, filt2, spec2 = trial_factors(alpha, beta, F, np.stack([W, W]))
+    assert filt2.shape == (2, 1, 2) and spec2.shape == (2, 1)
+    np.testing.assert_allclose(spec2[1], spec)

@@ -212,12 +212,13 @@ def _run(args) -> int:
     out.print(
         f"back within {1e3 * result.recover_tol:g} mm of the learned motion after "
         + (f"{rec} open-loop cycles" if rec is not None else "more than the cycles run")
-        + " (nominal cycle, linear prediction: "
+        + f" (linear prediction on the {result.prediction_model} model: "
         + (f"{pred})" if pred is not None else "more than the cycles run)")
     )
     rad = result.radius
     out.print(
-        f"the nominal cycle (largest multiplier {rad.spectral_radius:.3f}) takes a start at rest "
+        f"the cycle on the {result.prediction_model} model (largest multiplier "
+        f"{rad.spectral_radius:.3f}) takes a start at rest "
         f"back within {1e3 * rad.tol:g} mm in {rad.cycles} cycles from up to "
         f"{1e3 * rad.radius:.2f} mm off at the gripper in the worst direction"
     )

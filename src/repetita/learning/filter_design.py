@@ -29,12 +29,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import minimize
 
-from repetita.learning.filters import LeadLag, WCAMFilter, wcam_flat, wcam_order1
+from repetita.learning.filters import LeadLag, WCAMFilter, trial_factors, wcam_flat, wcam_order1
 
 __all__ = ["FilterDesign", "default_band", "design_for_plant", "design_lead_lag", "loop_response"]
 
@@ -130,11 +130,8 @@ def default_band(dt: float, beta: WCAMFilter, outer: WCAMFilter | None, forgetti
 
 def _evaluate(alphas, W, F, beta):
     """Diagonal factors |F(β̂ − α̂_j w_jj)| (L, K, m) and coupled radii (L, K)."""
-    a = np.stack(alphas, -1)  # (K, m)
-    diag = np.abs(F[None, :, None] * (beta[None, :, None] - a[None] * np.diagonal(W, 0, 2, 3)))
-    m = W.shape[-1]
-    M = F[None, :, None, None] * (beta[None, :, None, None] * np.eye(m) - a[None, :, :, None] * W)
-    return diag, np.abs(np.linalg.eigvals(M)).max(axis=-1)
+    _, filtered, spectral = trial_factors(np.stack(alphas, -1), beta, F, W)
+    return np.abs(filtered), spectral
 
 
 @dataclass(frozen=True)
@@ -167,16 +164,6 @@ class FilterDesign:
         The same as ``contraction`` for eq. 30's α̂.
     reference_spectral : ndarray, shape (K,)
         The same as ``spectral`` for eq. 30's α̂.
-    band_contraction : ndarray, shape (m,)
-        Designed diagonal factor, worst over the band (the objective).
-    band_spectral : float
-        Coupled radius, worst over the band.
-    reference_band_contraction : ndarray, shape (m,)
-        Eq. 30's diagonal factor, worst over the band.
-    max_contraction : ndarray, shape (m,)
-        Designed diagonal factor, worst up to Nyquist (condition 10).
-    max_spectral : float
-        Coupled radius, worst up to Nyquist.
     success : bool
         True when condition (10) holds up to Nyquist for the diagonal design
         and the coupled radius stays below 1.
@@ -199,15 +186,39 @@ class FilterDesign:
     spectral: np.ndarray
     reference_contraction: np.ndarray
     reference_spectral: np.ndarray
-    band_contraction: np.ndarray
-    band_spectral: float
-    reference_band_contraction: np.ndarray
-    max_contraction: np.ndarray
-    max_spectral: float
     success: bool
     message: str
     design_time: float
     names: tuple[str, ...] = field(default=("tangential", "normal"))
+
+    @property
+    def _in_band(self) -> np.ndarray:
+        return (self.omega >= self.band[0]) & (self.omega <= self.band[1])
+
+    @property
+    def band_contraction(self) -> np.ndarray:
+        """Designed diagonal factor, worst over the band (the objective), shape (m,)."""
+        return self.contraction[self._in_band].max(axis=0)
+
+    @property
+    def band_spectral(self) -> float:
+        """Coupled radius, worst over the band."""
+        return float(self.spectral[self._in_band].max())
+
+    @property
+    def reference_band_contraction(self) -> np.ndarray:
+        """Eq. 30's diagonal factor, worst over the band, shape (m,)."""
+        return self.reference_contraction[self._in_band].max(axis=0)
+
+    @property
+    def max_contraction(self) -> np.ndarray:
+        """Designed diagonal factor, worst up to Nyquist (condition 10), shape (m,)."""
+        return self.contraction.max(axis=0)
+
+    @property
+    def max_spectral(self) -> float:
+        """Coupled radius, worst up to Nyquist."""
+        return float(self.spectral.max())
 
     def learner(self):
         """The learner of eq. 19 with the designed α̂_j and this design's β̂ and F.
@@ -490,20 +501,7 @@ def design_lead_lag(
     seed = [LeadLag().response(omega, dt)] * m
     diag, spec = _evaluate(designed, W, F, B)
     rdiag, rspec = _evaluate(seed, W, F, B)
-    diag, spec, rdiag, rspec = diag.max(0), spec.max(0), rdiag.max(0), rspec.max(0)
-    in_band = (omega >= lo) & (omega <= hi)
-    band_c = diag[in_band].max(axis=0)
-    ref_band_c = rdiag[in_band].max(axis=0)
-    max_c = diag.max(axis=0)
-    max_s = float(spec.max())
-    ok = bool(np.all(max_c < 1) and max_s < 1)
-    message = (
-        f"band {lo:.3g}–{hi:.3g} rad/s: worst factor "
-        + ", ".join(f"{n} {c:.3f} (eq. 30: {r:.3f})" for n, c, r in zip(names, band_c, ref_band_c))
-        + f"; full 2×2 {spec[in_band].max():.3f}; up to Nyquist {max_c.max():.3f} "
-        f"(2×2: {max_s:.3f}): condition (10) " + ("holds" if ok else "fails")
-    )
-    return FilterDesign(
+    design = FilterDesign(
         alpha=tuple(alphas),
         shift=tuple(shifts),
         beta=beta,
@@ -512,20 +510,25 @@ def design_lead_lag(
         band=(lo, hi),
         limit=float(limit),
         omega=omega,
-        contraction=diag,
-        spectral=spec,
-        reference_contraction=rdiag,
-        reference_spectral=rspec,
-        band_contraction=band_c,
-        band_spectral=float(spec[in_band].max()),
-        reference_band_contraction=ref_band_c,
-        max_contraction=max_c,
-        max_spectral=max_s,
-        success=ok,
-        message=message,
-        design_time=time.perf_counter() - t_start,
+        contraction=diag.max(0),
+        spectral=spec.max(0),
+        reference_contraction=rdiag.max(0),
+        reference_spectral=rspec.max(0),
+        success=False,
+        message="",
+        design_time=0.0,
         names=tuple(names),
     )
+    ok = bool(np.all(design.max_contraction < 1) and design.max_spectral < 1)
+    pairs = zip(names, design.band_contraction, design.reference_band_contraction)
+    message = (
+        f"band {lo:.3g}–{hi:.3g} rad/s: worst factor "
+        + ", ".join(f"{n} {c:.3f} (eq. 30: {r:.3f})" for n, c, r in pairs)
+        + f"; full 2×2 {design.band_spectral:.3f}; up to Nyquist "
+        f"{design.max_contraction.max():.3f} (2×2: {design.max_spectral:.3f}): condition (10) "
+        + ("holds" if ok else "fails")
+    )
+    return replace(design, success=ok, message=message, design_time=time.perf_counter() - t_start)
 
 
 def design_for_plant(

@@ -20,6 +20,7 @@ __all__ = [
     "WCAMFilter",
     "apply_wcam",
     "solve_wcam",
+    "trial_factors",
     "wcam_cam",
     "wcam_eq16",
     "wcam_flat",
@@ -446,3 +447,37 @@ class LeadLag:
         if k == 0:
             return y
         return np.concatenate([y[k:], np.repeat(y[-1:], k, axis=0)], axis=0)
+
+
+def trial_factors(alpha, beta, smoothing, W):
+    """The per-trial factors of eq. 19 on a linearised loop (seed 002, eq. 10).
+
+    Per task direction, ``β̂ − α̂_j w_jj`` (condition 10 as printed) and
+    ``F (β̂ − α̂_j w_jj)`` (the update that runs, with the outer WCAM ``F``);
+    for the coupled loop, the spectral radius of ``F (β̂ I − diag(α̂) W)``.
+
+    Parameters
+    ----------
+    alpha : ndarray, shape (K, m), complex
+        α̂_j at K frequencies.
+    beta, smoothing : ndarray, shape (K,)
+        β̂ and ``F`` at the same frequencies (ones for no outer filter).
+    W : ndarray, shape (..., K, m, m), complex
+        The task-frame loop (eq. 26) at those frequencies; leading axes are
+        several loops.
+
+    Returns
+    -------
+    contraction, filtered : ndarray, shape (..., K, m), complex
+        ``β̂ − α̂_j w_jj`` and ``F (β̂ − α̂_j w_jj)``.
+    spectral : ndarray, shape (..., K)
+        Spectral radius of ``F (β̂ I − diag(α̂) W)``.
+    """
+    alpha, beta, F = (np.asarray(a) for a in (alpha, beta, smoothing))
+    W = np.asarray(W)
+    w = np.diagonal(W, axis1=-2, axis2=-1)
+    contraction = beta[:, None] - alpha * w
+    filtered = F[:, None] * contraction
+    m = W.shape[-1]
+    M = F[:, None, None] * (beta[:, None, None] * np.eye(m) - alpha[:, :, None] * W)
+    return contraction, filtered, np.abs(np.linalg.eigvals(M)).max(axis=-1)

@@ -19,6 +19,7 @@ import casadi as cs
 import numpy as np
 
 from repetita.errors import InputError
+from repetita.io import read_input_text
 from repetita.models import Arm
 
 __all__ = [
@@ -337,8 +338,6 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
     InputError
         For a missing file or column, a non-number, too few rows or bad times.
     """
-    from repetita.io import read_input_text
-
     path = Path(path)
     lines = read_input_text(path).splitlines()
     rows = [r for r in csv.reader(lines) if r and not r[0].lstrip().startswith("#")]

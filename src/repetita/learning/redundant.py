@@ -27,6 +27,7 @@ from repetita.learning.cartesian import (
     feedback_function,
     task_rotation,
 )
+from repetita.learning.filters import trial_factors
 from repetita.learning.paths import CartesianPath, rest_configuration
 from repetita.models import Arm, motor_torques
 
@@ -586,10 +587,7 @@ def convergence_analysis(
     Wt = loop.W_task(omega)
     w = np.stack([Wt[:, 0, 0], Wt[:, 1, 1]], -1)
     alpha, beta, F = _learner_responses(learner, omega, dt)
-    contraction = beta[:, None] - alpha * w
-    filtered = F[:, None] * contraction
-    M = F[:, None, None] * (beta[:, None, None] * np.eye(2) - alpha[:, :, None] * Wt)
-    spectral = np.abs(np.linalg.eigvals(M)).max(axis=1)
+    contraction, filtered, spectral = trial_factors(alpha, beta, F, Wt)
     max_c = np.abs(contraction).max(axis=0)
     max_f = np.abs(filtered).max(axis=0)
     ok = bool(np.all(max_f < 1) and spectral.max() < 1)
