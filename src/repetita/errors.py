@@ -1,14 +1,17 @@
 """Error types shared by the library and the command line.
 
 The CLI turns :class:`InputError` into a one-line message and exit status 2,
-and :class:`UnsoundCertificate` into exit status 3. Library users catch them
-like any ``ValueError`` / ``RuntimeError``.
+an unsound certificate into exit status 3 and :class:`DivergenceError` into
+exit status 4. Library users catch them like any ``ValueError`` /
+``RuntimeError``.
 """
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_DIVERGED",
     "EXIT_UNSOUND",
     "ConvergenceError",
+    "DivergenceError",
     "InputError",
 ]
 
@@ -16,6 +19,8 @@ __all__ = [
 EXIT_BAD_INPUT = 2
 #: Exit status for a certificate that the audit refutes.
 EXIT_UNSOUND = 3
+#: Exit status for learning that diverged or a simulation that blew up.
+EXIT_DIVERGED = 4
 
 
 class InputError(ValueError):
@@ -28,3 +33,12 @@ class InputError(ValueError):
 
 class ConvergenceError(RuntimeError):
     """A numerical search (shooting, optimisation) did not converge."""
+
+
+class DivergenceError(RuntimeError):
+    """A simulation blew up: the state became non-finite or left every sane bound.
+
+    The message is one line and names the time, for example
+    ``"the state is not finite at t = 1.204 s"``. The command line prints it
+    and exits with :data:`EXIT_DIVERGED`.
+    """

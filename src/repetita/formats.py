@@ -231,13 +231,7 @@ def load_system_npz(path: str | os.PathLike) -> tuple[PeriodicSystem, dict[str, 
         present, ``Delta`` and ``bounds``), for callers that need the samples.
     """
     where = str(path)
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            arrays = {k: np.asarray(npz[k]) for k in npz.files}
-    except FileNotFoundError:
-        raise InputError(f"{where}: file not found") from None
-    except (OSError, ValueError) as exc:
-        raise InputError(f"{where}: not a readable .npz file ({exc})") from None
+    arrays = _read_npz(path, where)
     for key in ("t", "A", "period"):
         if key not in arrays:
             raise InputError(f"{where}: key '{key}' is missing")
@@ -245,15 +239,52 @@ def load_system_npz(path: str | os.PathLike) -> tuple[PeriodicSystem, dict[str, 
     for key in arrays:
         if key not in known:
             raise InputError(f"{where}: unknown key '{key}' (known: {', '.join(sorted(known))})")
-    t = arrays["t"].astype(float)
-    A = arrays["A"].astype(float)
-    try:
-        period = float(arrays["period"])
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: 'period' must be a number") from None
+    t = _real_array(arrays["t"], "t", where)
+    A = _real_array(arrays["A"], "A", where)
+    if arrays["period"].size != 1:
+        raise InputError(f"{where}: 'period' must be one number")
+    period = float(_real_array(arrays["period"], "period", where).ravel()[0])
+    if not period > 0:
+        raise InputError(f"{where}: period must be positive, got {period:g}")
+    if t.ndim != 1:
+        raise InputError(f"{where}: 't' must be one row of times, got shape {t.shape}")
     if A.ndim != 3 or A.shape[1] != A.shape[2] or A.shape[0] != t.shape[0]:
         raise InputError(
             f"{where}: 'A' must have shape (N, n, n) with N = len(t) = {len(t)}, got {A.shape}"
         )
+    if A.shape[1] == 0:
+        raise InputError(f"{where}: 'A' has no states")
     check_samples(t, period, {"A": A}, where)
     return PeriodicSystem.from_samples(t, A, period), arrays
+
+
+def _read_npz(path, where: str) -> dict[str, np.ndarray]:
+    """Every array of an .npz file, or an :class:`InputError` naming what the file is."""
+    import zipfile
+
+    try:
+        loaded = np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise InputError(f"{where}: file not found") from None
+    except IsADirectoryError:
+        raise InputError(f"{where}: is a folder, not a file") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(f"{where}: not a readable .npz file ({exc})") from None
+    if not isinstance(loaded, np.lib.npyio.NpzFile):
+        # np.load reads a single array (.npy) too: a system needs named arrays.
+        raise InputError(
+            f"{where}: a single array (.npy), not an .npz archive with t, A and period "
+            "(write it with numpy.savez)"
+        )
+    try:
+        with loaded as npz:
+            return {k: np.asarray(npz[k]) for k in npz.files}
+    except Exception as exc:  # a damaged member: zlib, zipfile, format errors alike
+        raise InputError(f"{where}: damaged .npz file ({type(exc).__name__})") from None
+
+
+def _real_array(a: np.ndarray, key: str, where: str) -> np.ndarray:
+    """``a`` as floats; complex, text or other non-numeric arrays are an :class:`InputError`."""
+    if a.dtype.kind not in "biuf":
+        raise InputError(f"{where}: '{key}' must hold real numbers, got dtype {a.dtype}")
+    return a.astype(float)

@@ -14,6 +14,7 @@ from repetita.errors import ConvergenceError
 from repetita.models.arm import Arm
 
 __all__ = [
+    "STATE_BOUND",
     "SimulationResult",
     "rk4_step_function",
     "rk4_sweep",
@@ -21,6 +22,25 @@ __all__ = [
     "simulate_fixed_step",
     "simulate_sampled",
 ]
+
+
+#: Largest magnitude of a state entry (rad for ``q``, kg m²/s for ``p``) that a
+#: simulation accepts. An arm of this toolkit never turns 10⁶ rad or carries
+#: that momentum; beyond it the run has blown up (an unstable start, or a step
+#: too long for the fastest mode) and every later sample is garbage.
+STATE_BOUND = 1e6
+
+
+def _checked(arm, t, x, u) -> SimulationResult:
+    """The result, with ``success`` False and the time named when the state blew up."""
+    bad = ~np.all(np.isfinite(x) & (np.abs(x) <= STATE_BOUND), axis=1)
+    if not bad.any():
+        return SimulationResult(arm, t, x, u)
+    k = int(np.argmax(bad))
+    what = "is not finite" if not np.all(np.isfinite(x[k])) else f"exceeds {STATE_BOUND:g}"
+    return SimulationResult(
+        arm, t, x, u, success=False, message=f"the state {what} at t = {float(t[k]):.6g} s"
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,7 +57,10 @@ class SimulationResult:
     u : ndarray, shape (K, m)
         Input at the sample times.
     success : bool
+        False when the state became non-finite or exceeded :data:`STATE_BOUND`;
+        the samples from that time on are then meaningless.
     message : str
+        Names the time of the blow-up when ``success`` is False.
     """
 
     arm: Arm
@@ -230,7 +253,7 @@ def _sweep(arm, x0, par, t, u_out) -> SimulationResult:
     roll = rk4_sweep(arm, par.shape[1])
     x0 = np.asarray(x0, float)
     X = roll(x0, par).full().T
-    return SimulationResult(arm, t, np.vstack([x0[None], X]), np.asarray(u_out))
+    return _checked(arm, t, np.vstack([x0[None], X]), np.asarray(u_out))
 
 
 def simulate_sampled(arm: Arm, x0, u_samples, dt: float, *, substeps: int = 4) -> SimulationResult:
@@ -263,4 +286,4 @@ def simulate_sampled(arm: Arm, x0, u_samples, dt: float, *, substeps: int = 4) -
         arm, x0, par, np.arange(K * substeps + 1) * (dt / substeps), np.vstack([Us, U[-1:]])
     )
     keep = slice(0, None, substeps)
-    return SimulationResult(arm, np.arange(K + 1) * dt, res.x[keep], np.vstack([U, U[-1:]]))
+    return _checked(arm, np.arange(K + 1) * dt, res.x[keep], np.vstack([U, U[-1:]]))

@@ -19,7 +19,12 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 from repetita import __version__  # noqa: E402
-from repetita.errors import EXIT_BAD_INPUT, InputError  # noqa: E402
+from repetita.errors import (  # noqa: E402
+    EXIT_BAD_INPUT,
+    EXIT_DIVERGED,
+    DivergenceError,
+    InputError,
+)
 
 __all__ = ["main"]
 
@@ -73,19 +78,72 @@ def main(argv: list[str] | None = None) -> int:
     -------
     int
         The sub-command's status (0 on success, 1 when a design fails, 3 for
-        an unsound certificate), 2 on bad input (one-line message on stderr),
-        130 when interrupted.
+        an unsound certificate, 4 for learning that diverged), 2 on bad input
+        (one-line message on stderr), 4 for a simulation that blew up, 130
+        when interrupted.
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return EXIT_BAD_INPUT
+    _watch_sigint()
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return EXIT_BAD_INPUT
+        return _run(args)
+    except KeyboardInterrupt:
+        return _interrupted()
+
+
+def _run(args) -> int:
+    """Run the parsed sub-command; every error a user can cause becomes one line."""
     try:
         return int(args.func(args) or 0)
     except InputError as exc:
         sys.stderr.write(f"repetita {args.command}: error: {exc}\n")
         return EXIT_BAD_INPUT
+    except DivergenceError as exc:
+        sys.stderr.write(f"repetita {args.command}: diverged: {exc}\n")
+        return EXIT_DIVERGED
     except KeyboardInterrupt:
-        sys.stderr.write("repetita: interrupted; no result was overwritten\n")
-        return 130
+        return _interrupted()
+    except OSError as exc:
+        # A write that fails after the up-front checks (disk full, a folder
+        # removed meanwhile): still one line, and the atomic writers have
+        # replaced nothing.
+        if _SIGINT_SEEN:
+            return _interrupted()
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"repetita {args.command}: error: {where}{exc.strerror or exc}\n")
+        return EXIT_BAD_INPUT
+    except Exception:
+        # A SIGINT that lands inside a CasADi callback surfaces as another
+        # exception (NotImplementedError, RuntimeError); after a Ctrl-C it is
+        # the interrupt, not a bug.
+        if _SIGINT_SEEN:
+            return _interrupted()
+        raise
+
+
+#: SIGINTs received by :func:`main`'s handler (a list, so no ``global`` is needed).
+_SIGINT_SEEN: list[int] = []
+
+
+def _note_sigint(signum, frame):
+    _SIGINT_SEEN.append(signum)
+    raise KeyboardInterrupt
+
+
+def _watch_sigint() -> None:
+    """Record every SIGINT, then raise KeyboardInterrupt as Python's own handler does."""
+    import signal
+
+    try:
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, _note_sigint)
+    except ValueError:
+        pass  # not the main thread (main() called from a worker): keep Python's handler
+
+
+def _interrupted() -> int:
+    sys.stderr.write("repetita: interrupted; no result was overwritten\n")
+    return 130

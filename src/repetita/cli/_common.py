@@ -15,6 +15,7 @@ __all__ = [
     "console",
     "load_cycle_or_system",
     "print_json",
+    "require_stable",
 ]
 
 
@@ -133,11 +134,46 @@ def check_log_mode(args, simulation_only: dict[str, object]) -> Path:
     for flag, value in simulation_only.items():
         if value is not None:
             raise InputError(f"{flag} applies to simulation; with --log the plant is the log")
+    from repetita.outputs import check_output_file
+
     if args.output is None:
         raise InputError("--log needs -o/--output FILE.csv for the next feedforward")
-    out = Path(args.output)
-    if out.is_dir():
-        raise InputError(f"{out}: is a folder; with --log, -o names the CSV to write")
+    out = check_output_file(args.output)
     if args.ff_rtol is not None and not args.ff_rtol >= 0:
         raise InputError(f"--ff-rtol must be non-negative, got {args.ff_rtol:g}")
     return out
+
+
+def require_stable(system, where: str, needs: str, max_step: float | None = None) -> float:
+    """Raise :class:`InputError` unless the cycle is open-loop stable (ρ < 1).
+
+    A certificate, or learning that runs on from cycle to cycle, is about a
+    motion that brings a knock back by itself; on a cycle with a multiplier on
+    or outside the unit circle it has nothing to work with (and the linear
+    algebra behind it is singular at ρ = 1).
+
+    Parameters
+    ----------
+    system : PeriodicSystem or Cycle
+        What :func:`repetita.floquet.floquet` analyses.
+    where : str
+        The input named in the message (file name).
+    needs : str
+        What needs the stability, e.g. ``"a robustness certificate"``.
+    max_step : float, optional
+        Largest step of the Floquet analysis, s.
+
+    Returns
+    -------
+    float
+        The spectral radius.
+    """
+    from repetita.floquet import floquet
+
+    rho = float(floquet(system, max_step=max_step).spectral_radius)
+    if not rho < 1.0:
+        raise InputError(
+            f"{where}: the cycle is not open-loop stable (spectral radius {rho:.6g} >= 1); "
+            f"{needs} needs a stable cycle"
+        )
+    return rho

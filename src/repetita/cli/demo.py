@@ -48,6 +48,9 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Run the chosen demonstration; returns the exit status."""
+    from repetita.outputs import check_output_dir
+
+    check_output_dir(args.output, "-o")
     if args.which == "redundant":
         return _redundant(Path(args.output))
     return _scara(Path(args.output))

@@ -46,7 +46,10 @@ def register(sub) -> None:
 def run(args) -> int:
     from repetita.errors import InputError
     from repetita.floquet import floquet
+    from repetita.outputs import check_plot_file
 
+    if args.plot:
+        check_plot_file(args.plot)
     cycle, system, _ = load_cycle_or_system(args)
     if args.max_step is not None and not args.max_step > 0:
         raise InputError(f"--max-step must be positive, got {args.max_step:g}")

@@ -163,9 +163,14 @@ def _run(args) -> int:
         args.trials = 10
     if args.trials < 1:
         raise InputError(f"--trials must be at least 1, got {args.trials}")
+    from repetita.outputs import check_output_dir
+
+    if args.outdir is not None:
+        check_output_dir(args.outdir)
     if args.write_logs is not None:
         from repetita.learning.logged import check_empty_log
 
+        check_output_dir(args.write_logs, "--write-logs")
         check_empty_log(args.write_logs)
     plant, path = _plant(args)
     result = run_ilc(plant, args.method, args.trials, progress=True)

@@ -114,9 +114,14 @@ def _load(args):
         raise InputError(f"--open-loop-cycles must be at least 1, got {args.open_loop_cycles}")
     if not args.gain_scale >= 0:
         raise InputError(f"--gain-scale must be non-negative, got {args.gain_scale:g}")
+    from repetita.outputs import check_output_dir
+
+    if args.output is not None:
+        check_output_dir(args.output, "-o")
     if args.write_logs is not None:
         from repetita.learning.logged import check_empty_log
 
+        check_output_dir(args.write_logs, "--write-logs")
         check_empty_log(args.write_logs)
     from repetita.config import load_toml
     from repetita.learning.scara_plant import ScaraPlantParams, plant_params_from_mapping
@@ -146,6 +151,10 @@ def _load_cycle(args):
         cycle, _, _ = load_cycle_or_system(args, allow_system=False)
     if cycle.arm.n != 2 or cycle.arm.params.input_kind != "voltage":
         raise InputError("repetitive control runs on the SCARA: a 2-joint voltage-driven model")
+    if args.cycle is not None:
+        from repetita.cli._common import require_stable
+
+        require_stable(cycle, str(args.cycle), "repetitive control")
     return cycle
 
 

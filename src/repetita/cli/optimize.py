@@ -70,7 +70,9 @@ def _task(args):
     from repetita.design.optimize import check_task
     from repetita.design.task import load_task
     from repetita.errors import InputError
+    from repetita.outputs import check_output_file
 
+    check_output_file(args.output, suffixes=(".csv",))
     task = load_task(args.task)
     if args.starts is not None and args.starts < 1:
         raise InputError(f"--starts must be at least 1, got {args.starts}")
@@ -91,8 +93,6 @@ def _task(args):
             raise InputError("the robust objective needs an [uncertainty] table in the task")
         if task.target_spectral_radius is None:
             raise InputError("the robust objective needs target_spectral_radius in the task")
-    if args.output.suffix.lower() != ".csv":
-        raise InputError(f"-o {args.output}: the cycle file must end in .csv")
     check_task(task)
     return task
 

@@ -6,7 +6,13 @@ Exit status 0 for a sound result, 3 when the audit refutes the certificate
 
 from __future__ import annotations
 
-from repetita.cli._common import add_cycle_arguments, console, load_cycle_or_system, print_json
+from repetita.cli._common import (
+    add_cycle_arguments,
+    console,
+    load_cycle_or_system,
+    print_json,
+    require_stable,
+)
 
 __all__ = ["register"]
 
@@ -92,7 +98,10 @@ def _uncertainty(args, n_joints):
 
 def _check_args(args):
     from repetita.errors import InputError
+    from repetita.outputs import check_plot_file
 
+    if args.plot:
+        check_plot_file(args.plot)
     for name in ("tol", "eps_max", "max_step"):
         value = getattr(args, name)
         if value is not None and not value > 0:
@@ -125,6 +134,8 @@ def run(args) -> int:
             raise InputError("no uncertainty given: pass --uncertainty U.toml or --stiffness J=B")
         unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "uncertainty")
         usys = UncertainSystem.from_cycle(cycle, unc)
+    where = str(args.system if args.system is not None else args.cycle)
+    require_stable(usys.system, where, "a robustness certificate", args.max_step)
     err = console(stderr=True)
     with err.status(f"certifying ({args.method}) and auditing…", spinner="dots"):
         result = certify(

@@ -41,14 +41,16 @@ def run(args) -> int:
 
     from repetita.cli._common import load_cycle_or_system
     from repetita.cycles import step_grid
-    from repetita.errors import InputError
+    from repetita.errors import DivergenceError, InputError
     from repetita.io import atomic_write_text
+    from repetita.outputs import check_output_file
     from repetita.simulate import simulate_fixed_step, simulate_sampled
 
-    cycle, _, _ = load_cycle_or_system(args, allow_system=False)
-    arm = cycle.arm
+    check_output_file(args.output)
     if args.cycles < 1:
         raise InputError(f"--cycles must be at least 1, got {args.cycles}")
+    cycle, _, _ = load_cycle_or_system(args, allow_system=False)
+    arm = cycle.arm
     if args.x0 is None:
         x0 = cycle.x[0]
     else:
@@ -73,6 +75,8 @@ def run(args) -> int:
         one = step_grid(np.append(cycle.t, cycle.period), 1e-3)[:-1]
         t = np.append(np.concatenate([one + j * cycle.period for j in range(args.cycles)]), T)
         res = simulate_fixed_step(arm, x0, cycle.input_at, t)
+    if not res.success:
+        raise DivergenceError(f"{res.message}; nothing written to {args.output}")
     q, qd = arm.split(res.x)
     n, m = arm.n, arm.m
     header = ["t", *[f"q{j}" for j in range(1, n + 1)], *[f"qd{j}" for j in range(1, n + 1)]]
