@@ -14,6 +14,7 @@ __all__ = [
     "check_log_mode",
     "console",
     "load_cycle_or_system",
+    "check_size",
     "print_json",
     "require_stable",
 ]
@@ -177,3 +178,30 @@ def require_stable(system, where: str, needs: str, max_step: float | None = None
             f"{needs} needs a stable cycle"
         )
     return rho
+
+
+def check_size(option: str, value: float, limit: float, cost: str, what: str = "") -> None:
+    """Refuse a size option whose run would exhaust memory or time.
+
+    Parameters
+    ----------
+    option : str
+        The option, as the user typed it (e.g. ``"--segments"``).
+    value : float
+        Its value, or the size it implies (e.g. samples for ``--cycles``).
+    limit : float
+        The largest accepted size.
+    cost : str
+        What ``limit`` costs, measured, for the message (e.g.
+        ``"96 segments took 34 s and 1 GB"``).
+    what : str
+        The unit of ``value`` when it is not the option's own (e.g. ``"samples"``).
+
+    Raises
+    ------
+    InputError
+        When ``value > limit``.
+    """
+    if value > limit:
+        unit = f" {what}" if what else ""
+        raise InputError(f"{option}: {value:g}{unit} is over the limit of {limit:g} ({cost})")

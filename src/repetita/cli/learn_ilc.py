@@ -14,7 +14,11 @@ import numpy as np
 
 from repetita.errors import InputError
 
-__all__ = ["register"]
+__all__ = ["MAX_TRIALS", "register"]
+
+#: Largest ``--trials``: every trial is kept in the history and plotted (the
+#: seed's examples run 10 to 50).
+MAX_TRIALS = 10_000
 
 
 def register(laws) -> None:
@@ -163,6 +167,9 @@ def _run(args) -> int:
         args.trials = 10
     if args.trials < 1:
         raise InputError(f"--trials must be at least 1, got {args.trials}")
+    from repetita.cli._common import check_size
+
+    check_size("--trials", args.trials, MAX_TRIALS, "each trial is kept in memory")
     from repetita.outputs import check_output_dir
 
     if args.outdir is not None:

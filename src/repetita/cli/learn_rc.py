@@ -13,7 +13,11 @@ import numpy as np
 
 from repetita.errors import InputError
 
-__all__ = ["register"]
+__all__ = ["MAX_CYCLES", "register"]
+
+#: Largest ``--cycles``: every learning cycle is kept in the history, about
+#: 130 kB and 2.3 ms each on the seed cycle (measured, 40 and 400 cycles).
+MAX_CYCLES = 10_000
 
 
 def register(laws) -> None:
@@ -110,6 +114,10 @@ def _load(args):
         args.open_loop_cycles = 6
     if args.cycles < 1:
         raise InputError(f"--cycles must be at least 1, got {args.cycles}")
+    from repetita.cli._common import check_size
+
+    check_size("--cycles", args.cycles, MAX_CYCLES, "each kept in memory, about 130 kB")
+    check_size("--open-loop-cycles", args.open_loop_cycles, MAX_CYCLES, "as --cycles")
     if args.open_loop_cycles < 1:
         raise InputError(f"--open-loop-cycles must be at least 1, got {args.open_loop_cycles}")
     if not args.gain_scale >= 0:

@@ -8,13 +8,22 @@ from __future__ import annotations
 
 from repetita.cli._common import (
     add_cycle_arguments,
+    check_size,
     console,
     load_cycle_or_system,
     print_json,
     require_stable,
 )
 
-__all__ = ["register"]
+__all__ = ["MAX_RANDOM", "MAX_SEGMENTS", "register"]
+
+#: Largest ``--segments``: the SDP of the optimised certificate grows with the
+#: square of the segments (measured on the seed cycle, 2 cores: 24 segments
+#: 1.9 s and 0.2 GB, 96 segments 34 s and 1 GB).
+MAX_SEGMENTS = 100
+#: Largest ``--random``: each random system costs one Floquet analysis, about
+#: 1 ms on the seed cycle, so the limit stays within a few minutes.
+MAX_RANDOM = 100_000
 
 
 def register(sub) -> None:
@@ -110,6 +119,8 @@ def _check_args(args):
         raise InputError(f"--segments must be at least 1, got {args.segments}")
     if args.random < 0:
         raise InputError(f"--random must be non-negative, got {args.random}")
+    check_size("--segments", args.segments, MAX_SEGMENTS, "96 took 34 s and 1 GB, growing ~ n²")
+    check_size("--random", args.random, MAX_RANDOM, "about 1 ms each: 100000 take ~2 min")
 
 
 def run(args) -> int:

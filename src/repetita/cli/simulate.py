@@ -4,9 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from repetita.cli._common import add_cycle_arguments, console
+from repetita.cli._common import add_cycle_arguments, check_size, console
 
-__all__ = ["register"]
+__all__ = ["MAX_SAMPLES", "register"]
+
+#: Largest number of simulated samples (``--cycles`` times the samples of one
+#: period). The trajectory and its CSV text are held in memory: about 0.5 kB
+#: per sample at peak, so the limit keeps a run near 1 GB.
+MAX_SAMPLES = 2_000_000
 
 
 def register(sub) -> None:
@@ -62,9 +67,22 @@ def run(args) -> int:
             raise InputError(f"--x0 needs {2 * arm.n} finite values (q1..q{arm.n}, qd1..qd{arm.n})")
         x0 = arm.state(vals[: arm.n], vals[arm.n :])
     T = cycle.period * args.cycles
+    if args.rate is not None and not args.rate > 0:
+        raise InputError(f"--rate must be positive, got {args.rate:g}")
+    # RK4 steps of at most 1 ms ending on every input sample (see below), or
+    # one sample per 1/rate.
+    if args.rate is None:
+        per_cycle = max(cycle.period / 1e-3, len(cycle.t)) + 1
+    else:
+        per_cycle = cycle.period * args.rate
+    check_size(
+        f"--cycles {args.cycles}" + ("" if args.rate is None else f" at --rate {args.rate:g}"),
+        args.cycles * per_cycle,
+        MAX_SAMPLES,
+        "held in memory, about 0.5 kB each",
+        what="samples",
+    )
     if args.rate is not None:
-        if not args.rate > 0:
-            raise InputError(f"--rate must be positive, got {args.rate:g}")
         dt = 1.0 / args.rate
         k = round(T / dt)
         u = cycle.input_at(np.arange(k) * dt)
