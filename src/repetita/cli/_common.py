@@ -12,9 +12,9 @@ from repetita.io import to_jsonable
 __all__ = [
     "add_cycle_arguments",
     "check_log_mode",
+    "check_size",
     "console",
     "load_cycle_or_system",
-    "check_size",
     "print_json",
     "require_stable",
 ]
