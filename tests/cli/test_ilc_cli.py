@@ -24,7 +24,15 @@ def test_json_output_has_the_documented_keys():
     r = _run("--example", "straight", "--trials", "3", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)  # exactly one JSON object on stdout
-    assert set(out) == {"rms_error", "rms_tangential", "rms_normal", "final_over_initial"}
+    assert set(out) == {
+        "success",
+        "message",
+        "stopped_at",
+        "rms_error",
+        "rms_tangential",
+        "rms_normal",
+        "final_over_initial",
+    }
     assert len(out["rms_error"]) == 3
     assert out["final_over_initial"] == pytest.approx(out["rms_error"][-1] / out["rms_error"][0])
     assert "trial" in r.stderr  # the progress bar goes to stderr

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from repetita.errors import InputError
+from repetita.errors import EXIT_DIVERGED, InputError
 from repetita.io import to_jsonable
 
 __all__ = [
@@ -14,6 +14,7 @@ __all__ = [
     "check_log_mode",
     "check_size",
     "console",
+    "learning_status",
     "load_cycle_or_system",
     "print_json",
     "require_stable",
@@ -205,3 +206,21 @@ def check_size(option: str, value: float, limit: float, cost: str, what: str = "
     if value > limit:
         unit = f" {what}" if what else ""
         raise InputError(f"{option}: {value:g}{unit} is over the limit of {limit:g} ({cost})")
+
+
+def learning_status(success: bool) -> int:
+    """Exit status of a learning command: 0, or :data:`~repetita.errors.EXIT_DIVERGED`.
+
+    A learning that diverged was stopped and its last good feedforward was
+    written; the status says so to a script that only looks at it.
+
+    Parameters
+    ----------
+    success : bool
+        The learning result's ``success``.
+
+    Returns
+    -------
+    int
+    """
+    return 0 if success else EXIT_DIVERGED

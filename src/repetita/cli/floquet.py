@@ -36,9 +36,9 @@ def register(sub) -> None:
     p.add_argument(
         "--recover-tol",
         type=float,
-        default=1e-3,
+        default=None,
         metavar="M",
-        help="distance counted as recovered, m (default 0.001)",
+        help="with --recovery: distance counted as recovered, m (default 0.001)",
     )
     p.set_defaults(func=run)
 
@@ -50,11 +50,14 @@ def run(args) -> int:
 
     if args.plot:
         check_plot_file(args.plot)
-    cycle, system, _ = load_cycle_or_system(args)
     if args.max_step is not None and not args.max_step > 0:
         raise InputError(f"--max-step must be positive, got {args.max_step:g}")
+    if args.recovery is None and args.recover_tol is not None:
+        raise InputError("--recover-tol applies to --recovery N; give both or neither")
+    if args.recover_tol is None:
+        args.recover_tol = 1e-3
     if args.recovery is not None:
-        if cycle is None:
+        if args.system is not None:
             raise InputError(
                 "--recovery needs a cycle (it uses the arm's kinematics), not --system"
             )
@@ -62,6 +65,7 @@ def run(args) -> int:
             raise InputError(f"--recovery must be 0 or more cycles, got {args.recovery}")
         if not args.recover_tol > 0:
             raise InputError(f"--recover-tol must be a positive distance, got {args.recover_tol:g}")
+    cycle, system, _ = load_cycle_or_system(args)
     result = floquet(system, max_step=args.max_step)
     radius = None
     if args.recovery is not None:

@@ -207,6 +207,10 @@ def _run(args) -> int:
             }
             | ({"convergence": {k: v for k, v in conv.items() if k != "analysis"}} if conv else {}),
         )
+        from repetita.learning.logged import write_feedforward_csv
+
+        # The feedforward to keep: after a divergence, the last good one.
+        write_feedforward_csv(out / "feedforward.csv", plant.t, result.history.feedforward)
         for stem, fig in result.figures().items():
             save_figure(fig, out / f"{stem}.png")
     if args.json:
@@ -215,7 +219,9 @@ def _run(args) -> int:
         sys.stdout.write(json.dumps(to_jsonable(summary), allow_nan=False) + "\n")
     else:
         _table(result, conv)
-    return 0
+    from repetita.cli._common import learning_status
+
+    return learning_status(result.success)
 
 
 def _table(result, conv) -> None:
@@ -242,7 +248,7 @@ def _table(result, conv) -> None:
 
 def _run_logged(args) -> int:
     """Replay the logged trials of ``args.log`` and write the next feedforward."""
-    from repetita.cli._common import check_log_mode
+    from repetita.cli._common import check_log_mode, learning_status
     from repetita.learning.cartesian import task_rotation
     from repetita.learning.logged import (
         FEEDFORWARD_RTOL,
@@ -289,6 +295,7 @@ def _run_logged(args) -> int:
             "" if history.success else f"; {history.message}"
         )
     out = write_feedforward_csv(out_path, model.t, ff)
+    success = history is None or history.success
     trials = () if history is None else history.trials
     R = task_rotation(model.phi_ref)
     comp = np.array(
@@ -305,12 +312,13 @@ def _run_logged(args) -> int:
             "rms_error": rms,
             "rms_tangential": comp[:, 0],
             "rms_normal": comp[:, 1],
-            "success": history is None or history.success,
+            "success": success,
             "message": message,
+            "stopped_at": None if history is None else history.stopped_at,
             "output": str(out),
         }
         sys.stdout.write(json.dumps(to_jsonable(obj), allow_nan=False) + "\n")
-        return 0
+        return learning_status(success)
     from rich.console import Console
     from rich.table import Table
 
@@ -323,4 +331,4 @@ def _run_logged(args) -> int:
     con.print(table)
     con.print(message)
     con.print(f"wrote the next feedforward to {out}")
-    return 0
+    return learning_status(success)

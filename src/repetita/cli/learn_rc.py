@@ -56,7 +56,10 @@ def register(laws) -> None:
         help="open-loop cycles after learning (default 6)",
     )
     p.add_argument(
-        "--gain-scale", type=float, default=1.0, help="factor on the seed law's Table 2 gains"
+        "--gain-scale",
+        type=float,
+        default=None,
+        help="factor on the seed law's Table 2 gains (--law seed only; default 1)",
     )
     p.add_argument(
         "-o",
@@ -103,6 +106,17 @@ RC_OUTPUTS = ("q1", "q2", "qd1", "qd2")
 RC_UNITS = ("rad", "rad", "rad/s", "rad/s")
 
 
+def _gain_scale(args) -> float:
+    """The factor on the seed law's gains; an error with the model law, which has none."""
+    if args.gain_scale is None:
+        return 1.0
+    if args.law != "seed":
+        raise InputError(f"--gain-scale applies to --law seed; the {args.law} law has no gains")
+    if not args.gain_scale >= 0:
+        raise InputError(f"--gain-scale must be non-negative, got {args.gain_scale:g}")
+    return args.gain_scale
+
+
 def _load(args):
     # Check the cheap options before importing the numerics.
     for name in ("dt", "ff_rtol"):
@@ -120,8 +134,7 @@ def _load(args):
     check_size("--open-loop-cycles", args.open_loop_cycles, MAX_CYCLES, "as --cycles")
     if args.open_loop_cycles < 1:
         raise InputError(f"--open-loop-cycles must be at least 1, got {args.open_loop_cycles}")
-    if not args.gain_scale >= 0:
-        raise InputError(f"--gain-scale must be non-negative, got {args.gain_scale:g}")
+    args.gain_scale = _gain_scale(args)
     from repetita.outputs import check_output_dir
 
     if args.output is not None:
@@ -167,7 +180,7 @@ def _load_cycle(args):
 
 
 def _run(args) -> int:
-    from repetita.cli._common import console, print_json
+    from repetita.cli._common import console, learning_status, print_json
     from repetita.learning.repetitive import SeedRCGains, run_repetitive, write_repetitive
 
     if args.log is not None:
@@ -192,7 +205,7 @@ def _run(args) -> int:
         write_log(args.write_logs, info, result.history.trials)
     if args.json:
         print_json(result.to_dict())
-        return 0
+        return learning_status(result.success)
     from rich.table import Table
 
     table = Table(title=f"repetitive control, {args.law} law")
@@ -242,12 +255,12 @@ def _run(args) -> int:
     out.print(result.message)
     if args.output is not None:
         console(stderr=True).print(f"wrote results to {args.output}/")
-    return 0
+    return learning_status(result.success)
 
 
 def _run_logged(args) -> int:
     """Replay the logged cycles of ``args.log`` and write the next feedforward."""
-    from repetita.cli._common import check_log_mode, console, print_json
+    from repetita.cli._common import check_log_mode, console, learning_status, print_json
 
     out_path = check_log_mode(
         args,
@@ -260,8 +273,7 @@ def _run_logged(args) -> int:
     )
     if args.dt is not None and not args.dt > 0:
         raise InputError(f"--dt must be positive, got {args.dt:g}")
-    if not args.gain_scale >= 0:
-        raise InputError(f"--gain-scale must be non-negative, got {args.gain_scale:g}")
+    args.gain_scale = _gain_scale(args)
     from repetita.learning.logged import (
         FEEDFORWARD_RTOL,
         LoggedPlant,
@@ -342,10 +354,11 @@ def _run_logged(args) -> int:
                 "place_error_m": [r[3] for r in rows],
                 "success": success,
                 "message": message,
+                "stopped_at": None if history is None else history.stopped_at,
                 "output": str(out),
             }
         )
-        return 0
+        return learning_status(success)
     from rich.table import Table
 
     table = Table(title=f"logged cycles in {args.log}, {args.law} law")
@@ -359,4 +372,4 @@ def _run_logged(args) -> int:
     con.print(table)
     con.print(message)
     con.print(f"wrote the next feedforward to {out}")
-    return 0
+    return learning_status(success)

@@ -140,12 +140,17 @@ class LearningHistory:
         False when the learning diverged and was stopped.
     message : str
         What happened, in one line.
+    stopped_at : int or None
+        Number (1-based, as the tables and messages count; ``Trial.index + 1``)
+        of the trial at which the learning was stopped for diverging; None
+        when every trial ran.
     """
 
     trials: tuple[Trial, ...]
     feedforward: np.ndarray
     success: bool
     message: str
+    stopped_at: int | None = None
 
     @property
     def rms_error(self) -> np.ndarray:
@@ -223,7 +228,7 @@ def run_learning(
     ff = np.array(plant.initial_feedforward() if feedforward is None else feedforward, float)
     trials: list[Trial] = []
     best_rms, best_ff = np.inf, ff
-    success, message = True, f"{n} trials run"
+    success, message, stopped_at = True, f"{n} trials run", None
 
     bar = _progress(progress, description, n)
     try:
@@ -234,25 +239,27 @@ def run_learning(
             if not np.isfinite(rms) or rms > divergence_factor * best_rms:
                 success = False
                 message = (
-                    f"learning diverged at trial {k}: RMS error {rms:.3g} is more than "
+                    f"learning diverged at trial {k + 1}: RMS error {rms:.3g} is more than "
                     f"{divergence_factor:g}x the best {best_rms:.3g}; kept the best feedforward"
                 )
-                ff = best_ff
+                ff, stopped_at = best_ff, k + 1
                 break
             if rms <= best_rms:
                 best_rms, best_ff = rms, ff
             ff = np.array(learner.update(trial), float)
             if not np.all(np.isfinite(ff)):
                 success = False
-                message = f"learning produced a non-finite feedforward at trial {k}; kept the best"
-                ff = best_ff
+                message = (
+                    f"learning produced a non-finite feedforward at trial {k + 1}; kept the best"
+                )
+                ff, stopped_at = best_ff, k + 1
                 break
             if bar is not None:
                 bar[0].update(bar[1], advance=1, description=f"{description} rms={rms:.3g}")
     finally:
         if bar is not None:
             bar[0].stop()
-    return LearningHistory(tuple(trials), ff, success, message)
+    return LearningHistory(tuple(trials), ff, success, message, stopped_at)
 
 
 def _progress(enabled: bool, description: str, total: int):

@@ -360,10 +360,6 @@ def read_trial_csv(path: str | os.PathLike, n_outputs: int):
         if name not in names:
             raise InputError(f"{path}: unknown column '{name}'")
     cols = {name: data[:, header.index(name)] for name in names}
-    for name in names:
-        bad = np.flatnonzero(~np.isfinite(cols[name]))
-        if bad.size:
-            raise InputError(f"{path}: column '{name}' is not finite (row {bad[0] + 2})")
     t = cols["t"]
     ff = np.column_stack([cols[f"ff{j}"] for j in range(1, m + 1)])
     y = np.column_stack([cols[f"y{j}"] for j in range(1, n_outputs + 1)])

@@ -9,7 +9,6 @@ and any path read from a ``t,x,y`` CSV file are also provided.
 
 from __future__ import annotations
 
-import csv
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,7 +18,7 @@ import casadi as cs
 import numpy as np
 
 from repetita.errors import InputError
-from repetita.io import read_input_text
+from repetita.io import csv_lines, read_input_text
 from repetita.models import Arm
 
 __all__ = [
@@ -339,24 +338,25 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
         For a missing file or column, a non-number, too few rows or bad times.
     """
     path = Path(path)
-    lines = read_input_text(path).splitlines()
-    rows = [r for r in csv.reader(lines) if r and not r[0].lstrip().startswith("#")]
+    rows, _ = csv_lines(read_input_text(path), str(path))
     if not rows:
         raise InputError(f"{path}: empty file")
-    header = [h.strip().lower() for h in rows[0]]
+    header = [h.lower() for h in rows[0][1]]
     for col in ("t", "x", "y"):
         if col not in header:
             raise InputError(f"{path}: column '{col}' is missing (header must be t,x,y)")
     idx = [header.index(c) for c in ("t", "x", "y")]
     data = []
-    for lineno, row in enumerate(rows[1:], start=2):
+    lines = []
+    for lineno, row in rows[1:]:
         try:
             vals = [float(row[i]) for i in idx]
         except (ValueError, IndexError):
-            raise InputError(f"{path}: row {lineno} is not three numbers t,x,y") from None
+            raise InputError(f"{path}: line {lineno} is not three numbers t,x,y") from None
         if not all(np.isfinite(vals)):
-            raise InputError(f"{path}: row {lineno} has a non-finite value")
+            raise InputError(f"{path}: line {lineno} has a NaN or infinite value")
         data.append(vals)
+        lines.append(lineno)
     if len(data) < 4:
         raise InputError(f"{path}: a path needs at least 4 rows, got {len(data)}")
     arr = np.array(data)
@@ -364,7 +364,8 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
     if abs(t[0]) > 1e-12:
         raise InputError(f"{path}: t must start at 0, got {t[0]:g}")
     if np.any(np.diff(t) <= 0):
-        raise InputError(f"{path}: t must increase strictly")
+        k = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
+        raise InputError(f"{path}: line {lines[k]}: t must increase strictly")
     from scipy.interpolate import CubicSpline  # imported here: slow, and only CSV paths need it
 
     spline = CubicSpline(t, xy, axis=0)

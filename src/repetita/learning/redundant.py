@@ -813,9 +813,17 @@ class ILCResult:
         hit = np.flatnonzero(self.rms_error <= factor * self.rms_error[0])
         return int(hit[0]) + 1 if hit.size else None
 
+    @property
+    def stopped_at(self) -> int | None:
+        """Trial (1-based) at which the learning was stopped for diverging, or None."""
+        return self.history.stopped_at
+
     def summary(self) -> dict:
         """The JSON summary of the CLI."""
         return {
+            "success": self.success,
+            "message": self.message,
+            "stopped_at": self.stopped_at,
             "rms_error": self.rms_error,
             "rms_tangential": self.rms_tangential,
             "rms_normal": self.rms_normal,

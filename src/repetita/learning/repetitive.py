@@ -733,12 +733,18 @@ class RepetitiveResult:
     success: bool
     message: str
 
+    @property
+    def stopped_at(self) -> int | None:
+        """Cycle (1-based) at which the learning was stopped for diverging, or None."""
+        return self.history.stopped_at
+
     def to_dict(self) -> dict:
         """The JSON summary (the ``repetita learn rc --json`` keys)."""
         return {
             "law": self.law,
             "success": self.success,
             "message": self.message,
+            "stopped_at": self.stopped_at,
             "pick_error_m": self.pick_error,
             "place_error_m": self.place_error,
             "open_loop": {
