@@ -18,8 +18,8 @@ System .npz: ``t`` (N,) from 0, ``A`` (N, n, n), ``period``; optionally
 
 from __future__ import annotations
 
-import csv
 import io as _io
+import math
 import os
 import re
 from pathlib import Path
@@ -35,7 +35,7 @@ from repetita.cycles import (
 )
 from repetita.errors import ConvergenceError, InputError
 from repetita.floquet import PeriodicSystem
-from repetita.io import atomic_write_text, read_input_text
+from repetita.io import atomic_write_text, csv_lines, read_input_text
 from repetita.models.arm import Arm
 
 __all__ = ["load_system_npz", "read_cycle_csv", "read_cycle_table", "write_cycle_csv"]
@@ -60,41 +60,48 @@ def read_cycle_table(path: str | os.PathLike) -> tuple[list[str], np.ndarray, fl
     period : float or None
         From the ``# period = T`` line (s), None without one.
     """
+    header, data, period, _ = _read_table(path)
+    return header, data, period
+
+
+def _read_table(path) -> tuple[list[str], np.ndarray, float | None, np.ndarray]:
+    """:func:`read_cycle_table`, plus the file's line number of every data row."""
     path = Path(path)
-    text = read_input_text(path)
+    rows, comments = csv_lines(read_input_text(path), str(path))
     period = None
-    lines = []
-    for line in text.splitlines():
-        stripped = line.strip()
-        if not stripped:
-            continue
-        if stripped.startswith("#"):
-            m = _PERIOD_RE.match(stripped)
-            if m:
-                try:
-                    period = float(m.group(1))
-                except ValueError:
-                    raise InputError(f"{path}: bad period line '{stripped}'") from None
-            continue
-        lines.append(line)
-    if not lines:
+    for lineno, comment in comments:
+        m = _PERIOD_RE.match(comment)
+        if m:
+            try:
+                period = float(m.group(1))
+            except ValueError:
+                raise InputError(f"{path}: line {lineno}: bad period line '{comment}'") from None
+            if not math.isfinite(period):
+                raise InputError(f"{path}: line {lineno}: the period must be a finite number")
+    if not rows:
         raise InputError(f"{path}: no header row")
-    rows = list(csv.reader(lines))
-    header = [h.strip() for h in rows[0]]
+    header = rows[0][1]
     if not rows[1:]:
         raise InputError(f"{path}: no data rows")
     data = np.empty((len(rows) - 1, len(header)))
-    for i, row in enumerate(rows[1:], start=2):
+    for i, (lineno, row) in enumerate(rows[1:]):
         if len(row) != len(header):
-            raise InputError(f"{path}: row {i} has {len(row)} fields, the header has {len(header)}")
+            raise InputError(
+                f"{path}: line {lineno} has {len(row)} fields, the header has {len(header)}"
+            )
         for j, cell in enumerate(row):
             try:
-                data[i - 2, j] = float(cell)
+                value = float(cell)
             except ValueError:
                 raise InputError(
-                    f"{path}: row {i}, column '{header[j]}': not a number: {cell!r}"
+                    f"{path}: line {lineno}, column '{header[j]}': not a number: {cell!r}"
                 ) from None
-    return header, data, period
+            if not math.isfinite(value):
+                raise InputError(
+                    f"{path}: line {lineno}, column '{header[j]}': NaN or infinite value"
+                )
+            data[i, j] = value
+    return header, data, period, np.array([ln for ln, _ in rows[1:]])
 
 
 def _columns(header, prefix, count, path, required):
@@ -137,8 +144,11 @@ def read_cycle_csv(path: str | os.PathLike, arm: Arm, period: float | None = Non
         A missing column, time that does not increase, a cycle that is not
         periodic, NaN, an unknown column, or no period.
     """
-    header, data, file_period = read_cycle_table(path)
+    header, data, file_period, line_of = _read_table(path)
     where = str(path)
+    if len(set(header)) != len(header):
+        dup = next(h for h in header if header.count(h) > 1)
+        raise InputError(f"{where}: column '{dup}' appears twice")
     if "t" not in header:
         raise InputError(f"{where}: column 't' is missing")
     n, m = arm.n, arm.m
@@ -153,6 +163,15 @@ def read_cycle_csv(path: str | os.PathLike, arm: Arm, period: float | None = Non
     period = file_period if period is None else period
     if period is None:
         raise InputError(f"{where}: no period: add a '# period = T' line or pass --period")
+    if not period > 0:
+        raise InputError(f"{where}: period must be positive, got {period:g}")
+    back = np.flatnonzero(np.diff(t) <= 0)
+    if back.size:
+        k = back[0] + 1
+        raise InputError(
+            f"{where}: line {line_of[k]}: time does not increase "
+            f"({float(t[k]):g} s after {float(t[k - 1]):g} s)"
+        )
     if qi is None:
         try:
             inp = PeriodicInput(t, data[:, ui], period)

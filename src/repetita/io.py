@@ -7,6 +7,7 @@ file and never replaces a good result with a truncated one.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import os
@@ -22,6 +23,7 @@ from repetita.errors import InputError
 __all__ = [
     "atomic_write",
     "atomic_write_text",
+    "csv_lines",
     "read_input_text",
     "save_figure",
     "to_jsonable",
@@ -61,6 +63,48 @@ def read_input_text(path: str | os.PathLike) -> str:
         raise InputError(f"{path}: not a UTF-8 text file") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+def csv_lines(text: str, where: str) -> tuple[list[tuple[int, list[str]]], list[tuple[int, str]]]:
+    """Split the text of a numeric CSV file into rows and ``#`` comments, by line number.
+
+    Each line is one row (numeric files need no quoted line breaks), so every
+    message can name the file's own line number, the one an editor shows.
+    Blank lines are skipped.
+
+    Parameters
+    ----------
+    text : str
+        The file's content (:func:`read_input_text`).
+    where : str
+        The file named in messages.
+
+    Returns
+    -------
+    rows : list of (int, list of str)
+        1-based line number and the cells, whitespace around them stripped.
+    comments : list of (int, str)
+        1-based line number and the comment line, stripped.
+
+    Raises
+    ------
+    InputError
+        For a line the CSV parser rejects (a NUL character, an unclosed quote).
+    """
+    rows, comments = [], []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped.startswith("#"):
+            comments.append((lineno, stripped))
+            continue
+        try:
+            cells = next(csv.reader([line], strict=True))
+        except csv.Error as exc:
+            raise InputError(f"{where}: line {lineno}: not CSV ({exc})") from None
+        rows.append((lineno, [c.strip() for c in cells]))
+    return rows, comments
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:

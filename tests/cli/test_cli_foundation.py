@@ -176,7 +176,8 @@ def bad_files(tmp_path):
         (("floquet", "--system", "{d}/extra.npz"), "unknown key 'B'"),
         (("floquet", "{d}/nothere.csv"), "file not found"),
         (("floquet",), "no cycle given"),
-        (("simulate", "{d}/time.csv", "--cycles", "0"), "time does not increase"),
+        (("simulate", "{d}/time.csv"), "time does not increase"),
+        (("simulate", "{d}/time.csv", "--cycles", "0"), "--cycles must be at least 1"),
         (("floquet", "--bogus"), "unrecognized arguments"),
     ],
 )

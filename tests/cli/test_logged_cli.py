@@ -142,7 +142,7 @@ def test_missing_trial_file(seed_log, tmp_path):
 def test_nan_in_a_logged_output(seed_log, tmp_path):
     _edit_cell(seed_log / "trial_002.csv", 10, "y2", lambda c: "nan")
     proc, nxt = _replay(seed_log, tmp_path)
-    assert_bad_input(proc, "trial_002.csv: column 'y2' is not finite")
+    assert_bad_input(proc, "column 'y2': NaN or infinite value")
     assert nxt.read_text() == "good\n"
 
 

@@ -133,7 +133,7 @@ def _write(tmp_path, text, name="c.csv"):
             "not periodic",
         ),
         ("# period = 1\nt,q1,q2\n0,0,0\n0.25,abc,0\n", "not a number"),
-        ("# period = 1\nt,q1,q2\n0,0\n", "row 2 has 2 fields"),
+        ("# period = 1\nt,q1,q2\n0,0\n", "line 3 has 2 fields"),
     ],
 )
 def test_bad_cycle_files(tmp_path, scara_arm, text, message):

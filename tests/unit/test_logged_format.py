@@ -158,7 +158,9 @@ def test_nan_is_named_with_file_and_column(log, column):
     cells[j] = "nan"
     lines[5] = ",".join(cells)
     path.write_text("\n".join(lines) + "\n")
-    with pytest.raises(InputError, match=rf"trial_002\.csv: column '{column}' is not finite"):
+    with pytest.raises(
+        InputError, match=rf"trial_002\.csv: line 6, column '{column}': NaN or infinite value"
+    ):
         _plant(folder).run(trials[2].feedforward, 2)
 
 
