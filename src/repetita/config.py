@@ -112,5 +112,5 @@ def dataclass_from_mapping(cls, mapping: Mapping[str, Any], where: str, **overri
     kwargs.update(overrides)
     try:
         return cls(**kwargs)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, ArithmeticError) as exc:  # OverflowError: int(inf)
         raise InputError(f"{where}: {exc}") from None

@@ -35,7 +35,7 @@ from repetita.cycles import (
 )
 from repetita.errors import ConvergenceError, InputError
 from repetita.floquet import PeriodicSystem
-from repetita.io import atomic_write_text, csv_lines, read_input_text
+from repetita.io import VALUE_BOUND, atomic_write_text, csv_lines, csv_number, read_input_text
 from repetita.models.arm import Arm
 
 __all__ = ["load_system_npz", "read_cycle_csv", "read_cycle_table", "write_cycle_csv"]
@@ -76,8 +76,10 @@ def _read_table(path) -> tuple[list[str], np.ndarray, float | None, np.ndarray]:
                 period = float(m.group(1))
             except ValueError:
                 raise InputError(f"{path}: line {lineno}: bad period line '{comment}'") from None
-            if not math.isfinite(period):
-                raise InputError(f"{path}: line {lineno}: the period must be a finite number")
+            if not math.isfinite(period) or abs(period) > VALUE_BOUND:
+                raise InputError(
+                    f"{path}: line {lineno}: the period must be a number within ±{VALUE_BOUND:g} s"
+                )
     if not rows:
         raise InputError(f"{path}: no header row")
     header = rows[0][1]
@@ -90,17 +92,7 @@ def _read_table(path) -> tuple[list[str], np.ndarray, float | None, np.ndarray]:
                 f"{path}: line {lineno} has {len(row)} fields, the header has {len(header)}"
             )
         for j, cell in enumerate(row):
-            try:
-                value = float(cell)
-            except ValueError:
-                raise InputError(
-                    f"{path}: line {lineno}, column '{header[j]}': not a number: {cell!r}"
-                ) from None
-            if not math.isfinite(value):
-                raise InputError(
-                    f"{path}: line {lineno}, column '{header[j]}': NaN or infinite value"
-                )
-            data[i, j] = value
+            data[i, j] = csv_number(cell, str(path), lineno, header[j])
     return header, data, period, np.array([ln for ln, _ in rows[1:]])
 
 

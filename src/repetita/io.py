@@ -21,9 +21,11 @@ import numpy as np
 from repetita.errors import InputError
 
 __all__ = [
+    "VALUE_BOUND",
     "atomic_write",
     "atomic_write_text",
     "csv_lines",
+    "csv_number",
     "read_input_text",
     "save_figure",
     "to_jsonable",
@@ -63,6 +65,47 @@ def read_input_text(path: str | os.PathLike) -> str:
         raise InputError(f"{path}: not a UTF-8 text file") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
+
+
+#: Largest magnitude of a number in a user's CSV (s, m, rad, rad/s, rad/s², V or
+#: Nm). No arm of this toolkit comes near it; beyond it a value is a typo or a
+#: unit error, and squaring it in an interpolation would overflow.
+VALUE_BOUND = 1e6
+
+
+def csv_number(cell: str, where: str, lineno: int, column: str) -> float:
+    """One cell of a numeric CSV as a float, or an :class:`InputError` naming line and column.
+
+    Parameters
+    ----------
+    cell : str
+        The text of the cell.
+    where : str
+        The file named in messages.
+    lineno : int
+        The file's line number (1-based).
+    column : str
+        The column's name.
+
+    Returns
+    -------
+    float
+        A finite number within ±:data:`VALUE_BOUND`.
+    """
+    try:
+        value = float(cell)
+    except ValueError:
+        raise InputError(
+            f"{where}: line {lineno}, column '{column}': not a number: {cell!r}"
+        ) from None
+    if not math.isfinite(value):
+        raise InputError(f"{where}: line {lineno}, column '{column}': NaN or infinite value")
+    if abs(value) > VALUE_BOUND:
+        raise InputError(
+            f"{where}: line {lineno}, column '{column}': {value:g} is beyond the largest "
+            f"accepted magnitude {VALUE_BOUND:g}"
+        )
+    return value
 
 
 def csv_lines(text: str, where: str) -> tuple[list[tuple[int, list[str]]], list[tuple[int, str]]]:

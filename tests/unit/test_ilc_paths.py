@@ -92,7 +92,7 @@ def test_csv_path_interpolates(tmp_path):
         ("t,x,y\n0,0,0\n1,1,1\n", "at least 4"),
         ("t,x,y\n0,0,0\n0.2,0,0\n0.1,0,0\n0.3,0,0\n", "increase"),
         ("t,x,y\n0,0,0\n0.1,a,0\n0.2,0,0\n0.3,0,0\n", "line 3"),
-        ("t,x,y\n0,0,0\n0.1,nan,0\n0.2,0,0\n0.3,0,0\n", "line 3 has a NaN"),
+        ("t,x,y\n0,0,0\n0.1,nan,0\n0.2,0,0\n0.3,0,0\n", "line 3, column 'x': NaN"),
     ],
 )
 def test_csv_path_bad_input(tmp_path, text, match):

@@ -93,7 +93,7 @@ def _task(args):
             raise InputError("the robust objective needs an [uncertainty] table in the task")
         if task.target_spectral_radius is None:
             raise InputError("the robust objective needs target_spectral_radius in the task")
-    check_task(task)
+    check_task(task, "built-in task" if args.task is None else str(args.task))
     return task
 
 

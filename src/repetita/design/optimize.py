@@ -325,7 +325,7 @@ def _max_abs_input(par, theta, task: Task, per_move: int = 4000) -> np.ndarray:
     return np.max(np.abs(par.input_at(theta, t)), axis=0)
 
 
-def check_task(task: Task) -> None:
+def check_task(task: Task, where: str = "task") -> None:
     """Raise :class:`InputError` if a waypoint cannot be held within the input bound.
 
     Parameters
@@ -333,6 +333,8 @@ def check_task(task: Task) -> None:
     task : Task
         Its holding inputs ``u = G⁻¹ ∂V/∂q`` at the waypoints are compared
         with ``task.input_bound``.
+    where : str
+        The task file named in the message.
     """
     from repetita.errors import InputError
 
@@ -344,8 +346,8 @@ def check_task(task: Task) -> None:
         if np.any(over):
             j = int(np.argmax(over))
             raise InputError(
-                f"waypoint {w.name!r}: holding it needs |u{j + 1}| = {abs(hold[k, j]):.3g}, "
-                f"above the bound {bound[j]:g}"
+                f"{where}: waypoint {w.name!r}: holding it needs "
+                f"|u{j + 1}| = {abs(hold[k, j]):.3g}, above the bound {bound[j]:g}"
             )
 
 

@@ -328,7 +328,7 @@ def _design_options(data, where: str) -> DesignOptions:
     check_keys(data, names, f"{where}: design")
     try:
         return DesignOptions(**dict(data))
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, ArithmeticError) as exc:
         raise InputError(f"{where}: design: {exc}") from None
 
 

@@ -140,7 +140,7 @@ def read_log_info(folder: str | os.PathLike) -> LogInfo:
             units=tuple(data["units"]),
             delay=data.get("delay", 0),
         )
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, ArithmeticError) as exc:
         raise InputError(f"{path}: {exc}") from None
 
 

@@ -18,7 +18,7 @@ import casadi as cs
 import numpy as np
 
 from repetita.errors import InputError
-from repetita.io import csv_lines, read_input_text
+from repetita.io import csv_lines, csv_number, read_input_text
 from repetita.models import Arm
 
 __all__ = [
@@ -349,13 +349,11 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
     data = []
     lines = []
     for lineno, row in rows[1:]:
-        try:
-            vals = [float(row[i]) for i in idx]
-        except (ValueError, IndexError):
-            raise InputError(f"{path}: line {lineno} is not three numbers t,x,y") from None
-        if not all(np.isfinite(vals)):
-            raise InputError(f"{path}: line {lineno} has a NaN or infinite value")
-        data.append(vals)
+        if len(row) != len(header):
+            raise InputError(
+                f"{path}: line {lineno} has {len(row)} fields, the header has {len(header)}"
+            )
+        data.append([csv_number(row[i], str(path), lineno, c) for i, c in zip(idx, "txy")])
         lines.append(lineno)
     if len(data) < 4:
         raise InputError(f"{path}: a path needs at least 4 rows, got {len(data)}")

@@ -1,0 +1,359 @@
+"""Property tests of every reader of user files: a damaged file is read or refused in one line.
+
+Each test starts from a valid file, damages it at random (a number replaced by
+a nasty value, a character changed, a line dropped or repeated, the file cut
+short, bytes flipped) and reads it back. The reader must either return a
+result or raise :class:`~repetita.errors.InputError` with a one-line message
+that names the file; any other exception is a traceback a user would see.
+The number of examples is kept small so that the whole module runs in well
+under a minute.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from repetita.errors import InputError
+
+#: Values that break constructors: signs, zeros, non-finite, huge and tiny
+#: magnitudes, wrong types (TOML strings, arrays, booleans, tables).
+NASTY = (
+    "-1",
+    "0",
+    "-0.0",
+    "nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "1e-308",
+    "1e400",
+    '"x"',
+    "[]",
+    "[1, 2, 3]",
+    "true",
+    "{}",
+    "",
+    "0x10",
+    "1_000",
+)
+_NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
+
+_edit = st.one_of(
+    st.tuples(st.just("number"), st.integers(0, 10_000), st.sampled_from(NASTY)),
+    st.tuples(
+        st.just("char"),
+        st.integers(0, 10_000),
+        st.sampled_from(list(",.-e#=[]\"'\n\t x0\x00é")),
+    ),
+    st.tuples(st.just("drop_line"), st.integers(0, 10_000), st.just("")),
+    st.tuples(st.just("repeat_line"), st.integers(0, 10_000), st.just("")),
+    st.tuples(st.just("cut"), st.integers(0, 10_000), st.just("")),
+    st.tuples(st.just("insert"), st.integers(0, 10_000), st.text(max_size=8)),
+)
+edits = st.lists(_edit, min_size=1, max_size=3)
+#: Few examples (CI time), no deadline (the first example compiles CasADi functions).
+fuzz = settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+
+
+def damage(text: str, changes) -> str:
+    """Apply the edits to ``text``; positions wrap around its length."""
+    for kind, pos, value in changes:
+        if kind == "number":
+            hits = list(_NUMBER.finditer(text))
+            if hits:
+                m = hits[pos % len(hits)]
+                text = text[: m.start()] + value + text[m.end() :]
+        elif kind in ("drop_line", "repeat_line"):
+            lines = text.splitlines(keepends=True)
+            if lines:
+                k = pos % len(lines)
+                lines[k : k + 1] = [] if kind == "drop_line" else [lines[k]] * 2
+                text = "".join(lines)
+        elif kind == "cut":
+            text = text[: pos % (len(text) + 1)]
+        elif kind == "char" and text:
+            k = pos % len(text)
+            text = text[:k] + value + text[k + 1 :]
+        elif kind == "insert":
+            k = pos % (len(text) + 1)
+            text = text[:k] + value + text[k:]
+    return text
+
+
+def read_or_refuse(read, path):
+    """Call ``read(path)``: a result, or an InputError in one line naming the file."""
+    try:
+        return read(path)
+    except InputError as exc:
+        msg = str(exc)
+        assert "\n" not in msg, msg
+        assert msg.strip(), "empty message"
+        assert "np.float64" not in msg, msg
+        assert path.name in msg or "model" in msg, msg
+        return None
+
+
+def _write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+# --- cycle CSV -----------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cycle_text(scara_arm):
+    """A small smooth trajectory cycle (24 samples), written by ``write_cycle_csv``."""
+    import tempfile
+    from pathlib import Path
+
+    from repetita.cycles import joint_trajectory
+    from repetita.formats import write_cycle_csv
+
+    T = 1.2
+    t = np.arange(24) * (T / 24)
+    w = 2 * np.pi / T
+    q = np.column_stack([0.4 + 0.1 * np.sin(w * t), 0.1 + 0.05 * np.cos(w * t)])
+    qd = np.column_stack([0.1 * w * np.cos(w * t), -0.05 * w * np.sin(w * t)])
+    cycle = joint_trajectory(scara_arm, t, q, qd, period=T)
+    with tempfile.TemporaryDirectory() as d:
+        path = write_cycle_csv(Path(d) / "c.csv", cycle)
+        return path.read_text()
+
+
+@fuzz
+@given(changes=edits)
+def test_cycle_csv(tmp_path, scara_arm, cycle_text, changes):
+    from repetita.cycles import Cycle
+    from repetita.formats import read_cycle_csv
+
+    path = _write(tmp_path, "cycle.csv", damage(cycle_text, changes))
+    out = read_or_refuse(lambda p: read_cycle_csv(p, scara_arm), path)
+    assert out is None or isinstance(out, Cycle)
+
+
+# --- path CSV ------------------------------------------------------------------
+
+PATH_TEXT = "# a straight move\nt,x,y\n" + "".join(
+    f"{k / 7:.6g},{0.3 + 0.1 * k / 7:.6g},{0.2:.6g}\n" for k in range(8)
+)
+
+
+@fuzz
+@given(changes=edits)
+def test_path_csv(tmp_path, changes):
+    from repetita.learning.paths import csv_path
+
+    path = _write(tmp_path, "path.csv", damage(PATH_TEXT, changes))
+    out = read_or_refuse(csv_path, path)
+    if out is not None:
+        assert np.all(np.isfinite(out.position(np.linspace(0, out.duration, 5))))
+
+
+# --- system .npz ---------------------------------------------------------------
+
+
+def _load_system(path):
+    from repetita.formats import load_system_npz
+
+    return load_system_npz(path)
+
+
+@fuzz
+@given(
+    flips=st.lists(st.tuples(st.integers(0, 10_000), st.integers(0, 255)), max_size=4),
+    cut=st.integers(0, 10_000) | st.none(),
+)
+def test_system_npz_bytes(tmp_path, flips, cut):
+    t = np.linspace(0, 1.5, 6, endpoint=False)
+    A = np.repeat(np.array([[0.0, 1.0], [-2.0, -0.5]])[None], 6, axis=0)
+    good = tmp_path / "good.npz"
+    np.savez(good, t=t, A=A, period=1.5)
+    data = bytearray(good.read_bytes())
+    for pos, byte in flips:
+        data[pos % len(data)] = byte
+    if cut is not None:
+        data = data[: cut % (len(data) + 1)]
+    path = tmp_path / "sys.npz"
+    path.write_bytes(bytes(data))
+    read_or_refuse(_load_system, path)
+
+
+_shapes = st.lists(st.integers(0, 3), min_size=0, max_size=4).map(tuple)
+_dtypes = st.sampled_from(["f8", "f4", "i4", "c16", "U3", "b1"])
+
+
+@fuzz
+@given(
+    t_shape=_shapes,
+    a_shape=_shapes,
+    period=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.just([1.0, 2.0])),
+    dtype=_dtypes,
+    extra=st.booleans(),
+)
+def test_system_npz_arrays(tmp_path, t_shape, a_shape, period, dtype, extra):
+    arrays = {
+        "t": np.linspace(0, 1, int(np.prod(t_shape)) or 0).reshape(t_shape).astype(dtype),
+        "A": np.ones(a_shape, dtype=dtype),
+        "period": np.asarray(period),
+    }
+    if extra:
+        arrays["bounds"] = np.ones(2)
+    path = tmp_path / "sys.npz"
+    np.savez(path, **arrays)
+    read_or_refuse(_load_system, path)
+
+
+def test_an_npy_file_is_refused_in_one_line(tmp_path):
+    path = tmp_path / "x.npy"
+    np.save(path, np.zeros(3))
+    with pytest.raises(InputError, match=r"x\.npy: a single array \(\.npy\)"):
+        _load_system(path)
+
+
+# --- TOML files: model, task, plant, uncertainty, log ---------------------------
+
+
+@pytest.fixture(scope="module")
+def model_text():
+    import tomli_w
+
+    from repetita.models.loader import params_to_mapping
+    from repetita.models.presets import scara_params
+
+    return tomli_w.dumps(params_to_mapping(scara_params()))
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(changes=edits)
+def test_model_toml(tmp_path, model_text, changes):
+    from repetita.models.loader import load_arm
+
+    path = _write(tmp_path, "arm.toml", damage(model_text, changes))
+    read_or_refuse(load_arm, path)
+
+
+@pytest.fixture(scope="module")
+def task_text():
+    from importlib.resources import files
+
+    return files("repetita.data").joinpath("seed_task.toml").read_text()
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(changes=edits)
+def test_task_toml(tmp_path, task_text, changes):
+    from repetita.design.optimize import check_task
+    from repetita.design.task import load_task
+
+    path = _write(tmp_path, "task.toml", damage(task_text, changes))
+
+    def read(p):
+        # As `repetita optimize` does: read, then check before designing.
+        check_task(task := load_task(p), str(p))
+        return task
+
+    read_or_refuse(read, path)
+
+
+@pytest.fixture(scope="module")
+def plant_text():
+    import dataclasses
+
+    import tomli_w
+
+    from repetita.design.run import _toml_safe
+    from repetita.learning.scara_plant import ScaraPlantParams
+
+    return tomli_w.dumps(_toml_safe(dataclasses.asdict(ScaraPlantParams())))
+
+
+@fuzz
+@given(changes=edits)
+def test_plant_toml(tmp_path, plant_text, changes):
+    from repetita.config import load_toml
+    from repetita.learning.scara_plant import plant_params_from_mapping
+
+    path = _write(tmp_path, "plant.toml", damage(plant_text, changes))
+    read_or_refuse(lambda p: plant_params_from_mapping(load_toml(p), str(p)), path)
+
+
+UNCERTAINTY_TEXT = (
+    '[[parameters]]\nkind = "stiffness"\njoint = 1\nbound = 0.3\n\n'
+    '[[parameters]]\nkind = "damping"\njoint = 2\nbound = 0.1\n\n'
+    '[[parameters]]\nkind = "matrix"\nrow = 3\ncol = 1\nbound = 0.5\n'
+)
+
+
+@fuzz
+@given(changes=edits)
+def test_uncertainty_toml(tmp_path, changes):
+    from repetita.robust.uncertainty import load_uncertainty
+
+    path = _write(tmp_path, "u.toml", damage(UNCERTAINTY_TEXT, changes))
+
+    def read(p):
+        # As `repetita robustness` does: read, then fit it to the SCARA (4 states, 2 joints).
+        unc = load_uncertainty(p)
+        unc.check(4, 2, str(p))
+        return unc
+
+    read_or_refuse(read, path)
+
+
+# --- logged trials ---------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def log_texts(tmp_path_factory):
+    from repetita.learning.api import Trial
+    from repetita.learning.logged import LogInfo, trial_path, write_log
+
+    folder = tmp_path_factory.mktemp("log")
+    t = np.arange(16) * 0.01
+    ff = np.column_stack([np.sin(t), np.cos(t)])
+    y = np.column_stack([t, 2 * t])
+    trial = Trial(0, t, ff, np.zeros_like(ff), y, y + 0.01)
+    write_log(folder, LogInfo(True, ("x", "y"), ("m", "m")), [trial])
+    return (folder / "plant.toml").read_text(), trial_path(folder, 0).read_text()
+
+
+@fuzz
+@given(changes=edits)
+def test_log_plant_toml(tmp_path, log_texts, changes):
+    from repetita.learning.logged import read_log_info
+
+    _write(tmp_path, "plant.toml", damage(log_texts[0], changes))
+    try:
+        read_log_info(tmp_path)
+    except InputError as exc:
+        assert "\n" not in str(exc) and "plant.toml" in str(exc), str(exc)
+
+
+@fuzz
+@given(changes=edits)
+def test_log_trial_csv(tmp_path, log_texts, changes):
+    from repetita.learning.logged import read_trial_csv
+
+    path = _write(tmp_path, "trial_000.csv", damage(log_texts[1], changes))
+    read_or_refuse(lambda p: read_trial_csv(p, 2), path)
+
+
+def test_damage_changes_the_file():
+    # The edits do reach the text (a fuzz test whose damage is a no-op tests nothing).
+    assert damage("a,1.5\n", [("number", 0, "nan")]) == "a,nan\n"
+    assert damage("x\ny\n", [("drop_line", 1, "")]) == "x\n"
+    assert damage("x\ny\n", [("repeat_line", 0, "")]) == "x\nx\ny\n"
+    assert damage("abc", [("cut", 2, "")]) == "ab"
