@@ -143,7 +143,7 @@ def run(args) -> int:
         unc = _uncertainty(args, cycle.arm.n)
         if unc is None:
             raise InputError("no uncertainty given: pass --uncertainty U.toml or --stiffness J=B")
-        unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "uncertainty")
+        unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "--stiffness/--damping")
         usys = UncertainSystem.from_cycle(cycle, unc)
     where = str(args.system if args.system is not None else args.cycle)
     require_stable(usys.system, where, "a robustness certificate", args.max_step)
