@@ -3,7 +3,7 @@ zero-order-hold inputs at a fixed rate, as a real-time controller runs."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import casadi as cs
@@ -18,6 +18,7 @@ __all__ = [
     "SimulationResult",
     "rk4_step_function",
     "rk4_sweep",
+    "run_cycle_input",
     "simulate",
     "simulate_fixed_step",
     "simulate_sampled",
@@ -256,7 +257,9 @@ def _sweep(arm, x0, par, t, u_out) -> SimulationResult:
     return _checked(arm, t, np.vstack([x0[None], X]), np.asarray(u_out))
 
 
-def simulate_sampled(arm: Arm, x0, u_samples, dt: float, *, substeps: int = 4) -> SimulationResult:
+def simulate_sampled(
+    arm: Arm, x0, u_samples, dt: float, *, substeps: int = 4, t0: float = 0.0
+) -> SimulationResult:
     """Simulate with inputs held constant over each sample interval ``dt``.
 
     Parameters
@@ -270,6 +273,9 @@ def simulate_sampled(arm: Arm, x0, u_samples, dt: float, *, substeps: int = 4) -
         Sample time, s (for example 0.002 for a 500 Hz controller).
     substeps : int
         RK4 sub-steps per interval.
+    t0 : float
+        Time of the first sample, s (the dynamics do not depend on it; it
+        places the samples and a blow-up in time).
 
     Returns
     -------
@@ -286,4 +292,67 @@ def simulate_sampled(arm: Arm, x0, u_samples, dt: float, *, substeps: int = 4) -
         arm, x0, par, np.arange(K * substeps + 1) * (dt / substeps), np.vstack([Us, U[-1:]])
     )
     keep = slice(0, None, substeps)
-    return _checked(arm, np.arange(K + 1) * dt, res.x[keep], np.vstack([U, U[-1:]]))
+    return _checked(arm, t0 + np.arange(K + 1) * dt, res.x[keep], np.vstack([U, U[-1:]]))
+
+
+def run_cycle_input(
+    cycle, x0, cycles: int, *, rate: float | None = None, max_step: float = 1e-3
+) -> Iterator[SimulationResult]:
+    """Run a cycle's periodic input from ``x0`` for ``cycles`` periods, one piece at a time.
+
+    Long runs are streamed: each piece (one period, or one period's worth of
+    samples with ``rate``) starts where the last one ended, so memory does not
+    grow with the run, and a run that blows up stops at the first piece whose
+    state is not finite or exceeds :data:`STATE_BOUND`.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        Its ``input_at`` is the periodic input; its arm is simulated.
+    x0 : ndarray, shape (2n,)
+        Initial state ``(q, p)``.
+    cycles : int
+        Number of periods.
+    rate : float, optional
+        Sampled mode: the input held over each ``1/rate`` s (zero-order hold,
+        :func:`simulate_sampled`), ``round(cycles T rate)`` samples. Default:
+        classical RK4 steps of at most ``max_step`` that end on every input
+        sample, so the piecewise-linear input has no kink inside a step.
+    max_step : float
+        Largest RK4 step without ``rate``, s.
+
+    Yields
+    ------
+    SimulationResult
+        The samples from the start of the piece up to and including its end,
+        which is the next piece's first sample. The last one yielded has
+        ``success`` False when the run blew up.
+    """
+    arm = cycle.arm
+    x = np.asarray(x0, float)
+    T = float(cycle.period)
+    if rate is None:
+        from repetita.cycles import step_grid  # cycles imports this module
+
+        one = step_grid(np.append(cycle.t, T), max_step)
+        h = np.diff(one)
+        u = cycle.input_at
+        # The input is periodic: every period has the same step parameters.
+        par = np.hstack([h[:, None], u(one[:-1]), u(one[:-1] + 0.5 * h), u(one[1:])]).T
+        u_out = np.asarray(u(one))
+        pieces = ((j * T, None) for j in range(cycles))
+    else:
+        dt = 1.0 / rate
+        total = round(cycles * T / dt)
+        block = max(1, round(T / dt))
+        pieces = ((k, min(k + block, total)) for k in range(0, total, block))
+    for start, stop in pieces:
+        if rate is None:
+            res = _sweep(arm, x, par, one + start, u_out)
+        else:
+            k = np.arange(start, stop)
+            res = simulate_sampled(arm, x, cycle.input_at(k * dt), dt, t0=start * dt)
+        yield res
+        if not res.success:
+            return
+        x = res.x[-1]

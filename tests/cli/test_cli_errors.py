@@ -220,6 +220,8 @@ def test_an_interrupt_inside_a_callback_is_still_an_interrupt(monkeypatch, capsy
         assert cli._run(Args()) == 130
     finally:
         signal.signal(signal.SIGINT, previous)
+        # _interrupted blocks SIGINT for the process's exit; give it back to pytest.
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     assert "interrupted" in capsys.readouterr().err
 
 

@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         The sub-command's status (0 on success, 1 when a design fails, 3 for
         an unsound certificate, 4 for learning that diverged), 2 on bad input
         (one-line message on stderr), 4 for a simulation that blew up, 130
-        when interrupted.
+        when interrupted (SIGINT is then left blocked: the process is exiting).
     """
     _watch_sigint()
     try:
@@ -145,5 +145,14 @@ def _watch_sigint() -> None:
 
 
 def _interrupted() -> int:
+    import signal
+
+    # From here on the command is only exiting, with status 130. A
+    # KeyboardInterrupt that passed through C code (an import, a CasADi call)
+    # can leave CPython marked as "interrupted": it then re-sends SIGINT to
+    # itself at exit and dies by the signal instead. Blocked, that SIGINT
+    # stays pending, and CPython exits with 130 as intended.
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     sys.stderr.write("repetita: interrupted; no result was overwritten\n")
     return 130

@@ -9,9 +9,10 @@ from repetita.cli._common import add_cycle_arguments, check_size, console
 __all__ = ["MAX_SAMPLES", "register"]
 
 #: Largest number of simulated samples (``--cycles`` times the samples of one
-#: period). The trajectory and its CSV text are held in memory: about 0.5 kB
-#: per sample at peak, so the limit keeps a run near 1 GB.
-MAX_SAMPLES = 2_000_000
+#: period). The run is streamed one period at a time, so memory stays flat;
+#: the limit bounds the file (about 110 bytes per sample for the SCARA: 1 GB)
+#: and the time (600 periods of the seed cycle, 1.9 million samples, took 27 s).
+MAX_SAMPLES = 10_000_000
 
 
 def register(sub) -> None:
@@ -45,15 +46,16 @@ def run(args) -> int:
     import numpy as np
 
     from repetita.cli._common import load_cycle_or_system
-    from repetita.cycles import step_grid
     from repetita.errors import DivergenceError, InputError
-    from repetita.io import atomic_write_text
+    from repetita.io import atomic_write
     from repetita.outputs import check_output_file
-    from repetita.simulate import simulate_fixed_step, simulate_sampled
+    from repetita.simulate import run_cycle_input
 
     check_output_file(args.output)
     if args.cycles < 1:
         raise InputError(f"--cycles must be at least 1, got {args.cycles}")
+    if args.rate is not None and not args.rate > 0:
+        raise InputError(f"--rate must be positive, got {args.rate:g}")
     cycle, _, _ = load_cycle_or_system(args, allow_system=False)
     arm = cycle.arm
     if args.x0 is None:
@@ -66,11 +68,8 @@ def run(args) -> int:
         if vals.size != 2 * arm.n or not np.all(np.isfinite(vals)):
             raise InputError(f"--x0 needs {2 * arm.n} finite values (q1..q{arm.n}, qd1..qd{arm.n})")
         x0 = arm.state(vals[: arm.n], vals[arm.n :])
-    T = cycle.period * args.cycles
-    if args.rate is not None and not args.rate > 0:
-        raise InputError(f"--rate must be positive, got {args.rate:g}")
-    # RK4 steps of at most 1 ms ending on every input sample (see below), or
-    # one sample per 1/rate.
+    # RK4 steps of at most 1 ms ending on every input sample, or one sample
+    # per 1/rate (see repetita.simulate.run_cycle_input).
     if args.rate is None:
         per_cycle = max(cycle.period / 1e-3, len(cycle.t)) + 1
     else:
@@ -79,30 +78,35 @@ def run(args) -> int:
         f"--cycles {args.cycles}" + ("" if args.rate is None else f" at --rate {args.rate:g}"),
         args.cycles * per_cycle,
         MAX_SAMPLES,
-        "held in memory, about 0.5 kB each",
+        "about 110 bytes of CSV each",
         what="samples",
     )
-    if args.rate is not None:
-        dt = 1.0 / args.rate
-        k = round(T / dt)
-        u = cycle.input_at(np.arange(k) * dt)
-        res = simulate_sampled(arm, x0, u, dt)
-    else:
-        # RK4 steps of at most 1 ms ending on every input sample: the input is
-        # linear inside each step, so its kinks cost no accuracy.
-        one = step_grid(np.append(cycle.t, cycle.period), 1e-3)[:-1]
-        t = np.append(np.concatenate([one + j * cycle.period for j in range(args.cycles)]), T)
-        res = simulate_fixed_step(arm, x0, cycle.input_at, t)
-    if not res.success:
-        raise DivergenceError(f"{res.message}; nothing written to {args.output}")
-    q, qd = arm.split(res.x)
     n, m = arm.n, arm.m
     header = ["t", *[f"q{j}" for j in range(1, n + 1)], *[f"qd{j}" for j in range(1, n + 1)]]
     header += [f"u{j}" for j in range(1, m + 1)]
-    rows = np.column_stack([res.t, q, qd, res.u])
-    text = (
-        ",".join(header) + "\n" + "\n".join(",".join(f"{v:.10g}" for v in r) for r in rows) + "\n"
-    )
-    atomic_write_text(args.output, text)
-    console().print(f"wrote {args.output} ({len(rows)} samples, {args.cycles} periods)")
+    written = [0]
+
+    def rows_of(res):
+        q, qd = arm.split(res.x)
+        return np.column_stack([res.t, q, qd, res.u])
+
+    def write(tmp):
+        # Streamed piece by piece; atomic_write renames the file into place only
+        # when the whole run succeeded, so a blow-up or an interrupt writes nothing.
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(",".join(header) + "\n")
+            last = None
+            for res in run_cycle_input(cycle, x0, args.cycles, rate=args.rate):
+                if not res.success:
+                    raise DivergenceError(f"{res.message}; nothing written to {args.output}")
+                rows = rows_of(res)
+                # Each piece ends on the next one's first sample: write it once.
+                f.writelines(",".join(f"{v:.10g}" for v in r) + "\n" for r in rows[:-1])
+                written[0] += len(rows) - 1
+                last = rows[-1]
+            f.write(",".join(f"{v:.10g}" for v in last) + "\n")
+            written[0] += 1
+
+    atomic_write(args.output, write)
+    console().print(f"wrote {args.output} ({written[0]} samples, {args.cycles} periods)")
     return 0
