@@ -274,6 +274,13 @@ def _read_npz(path, where: str) -> dict[str, np.ndarray]:
     import zipfile
 
     try:
+        with open(path, "rb") as f:
+            magic = f.read(6)
+    except OSError:
+        magic = b""  # np.load below names the problem
+    if magic and not magic.startswith((b"PK\x03\x04", b"\x93NUMPY")):
+        raise InputError(f"{where}: not an .npz archive (write one with numpy.savez)")
+    try:
         loaded = np.load(path, allow_pickle=False)
     except FileNotFoundError:
         raise InputError(f"{where}: file not found") from None

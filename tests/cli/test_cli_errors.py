@@ -133,6 +133,8 @@ def test_a_cycle_with_rho_one_is_refused(files, command):
         (("simulate", "{d}/C.csv", "--rate", "1e9"), "samples is over the limit"),
         (("learn", "rc", "--cycles", "10000000"), "--cycles: 1e+07 is over"),
         (("learn", "ilc", "--example", "straight", "--trials", "1000000"), "--trials: 1e+06"),
+        (("floquet", "{d}/C.csv", "--max-step", "1e-9"), "3.2e+09 steps is over the limit"),
+        (("robustness", "{d}/C.csv", "--max-step", "1e-9"), "3.2e+09 steps is over the limit"),
     ],
 )
 def test_sizes_are_estimated_up_front(files, args, fragment):
@@ -140,6 +142,29 @@ def test_sizes_are_estimated_up_front(files, args, fragment):
 
 
 # --- options that would be ignored ------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (("robustness", "{d}/C.csv", "--eps-max", "inf"), "--eps-max must be a positive number"),
+        (("robustness", "{d}/C.csv", "--seed", "-1"), "--seed must be 0 or more"),
+        (("optimize", "--seed", "-1"), "--seed must be 0 or more"),
+        (("robustness", "{d}/C.csv", "--stiffness", "1=1e308"), "at most 1e+06, got 1e+308"),
+        (("simulate", "{d}/C.csv", "--rate", "1e-9"), "gives no sample in 9.6 s"),
+        (("floquet", "--system", "{d}/C.csv"), "C.csv: not an .npz archive"),
+    ],
+)
+def test_option_values_out_of_range(files, args, fragment):
+    assert_bad_input(run_cli(*[a.format(d=files) for a in args]), fragment)
+
+
+def test_messages_print_plain_numbers(tmp_path):
+    far = tmp_path / "far.csv"
+    far.write_text("t,x,y\n0,5,0\n0.1,5,0\n0.2,5,0\n0.3,5,0\n")
+    proc = run_cli("learn", "ilc", "--path", far, "--trials", "1")
+    assert_bad_input(proc, "the path's first point (5, 0) m (reach 1.5 m)")
+    assert "np.float64" not in proc.stderr
 
 
 def test_ignored_options_are_errors(files):

@@ -10,8 +10,10 @@ from repetita.errors import EXIT_DIVERGED, InputError
 from repetita.io import to_jsonable
 
 __all__ = [
+    "MAX_GRID_STEPS",
     "add_cycle_arguments",
     "check_log_mode",
+    "check_max_step",
     "check_size",
     "console",
     "learning_status",
@@ -19,6 +21,44 @@ __all__ = [
     "print_json",
     "require_stable",
 ]
+
+
+#: Largest number of time steps per period that ``--max-step`` may ask for.
+#: The analyses keep a matrix per step (the robustness certificate several per
+#: segment): 40 times the default T/500 stays within a few hundred MB.
+MAX_GRID_STEPS = 20_000
+
+
+def check_max_step(max_step: float | None, period: float | None = None) -> None:
+    """Refuse a ``--max-step`` that is not positive or that makes the time grid explode.
+
+    Parameters
+    ----------
+    max_step : float or None
+        The option's value, s (None: the default grid).
+    period : float, optional
+        The period of the cycle or system, s; without it only the sign is
+        checked (before the input is read).
+
+    Raises
+    ------
+    InputError
+        For a step that is not a positive number, or more than
+        :data:`MAX_GRID_STEPS` steps per period.
+    """
+    if max_step is None:
+        return
+    if not max_step > 0:
+        raise InputError(f"--max-step must be positive, got {max_step:g}")
+    if period is None:
+        return
+    check_size(
+        f"--max-step {max_step:g}",
+        period / max_step,
+        MAX_GRID_STEPS,
+        f"a matrix per step over the {period:g} s period",
+        what="steps",
+    )
 
 
 def console(stderr: bool = False):

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-from repetita.cli._common import add_cycle_arguments, console, load_cycle_or_system, print_json
+from repetita.cli._common import (
+    add_cycle_arguments,
+    check_max_step,
+    console,
+    load_cycle_or_system,
+    print_json,
+)
 
 __all__ = ["register"]
 
@@ -50,8 +56,7 @@ def run(args) -> int:
 
     if args.plot:
         check_plot_file(args.plot)
-    if args.max_step is not None and not args.max_step > 0:
-        raise InputError(f"--max-step must be positive, got {args.max_step:g}")
+    check_max_step(args.max_step)  # the sign now; the grid once the period is known
     if args.recovery is None and args.recover_tol is not None:
         raise InputError("--recover-tol applies to --recovery N; give both or neither")
     if args.recover_tol is None:
@@ -66,6 +71,7 @@ def run(args) -> int:
         if not args.recover_tol > 0:
             raise InputError(f"--recover-tol must be a positive distance, got {args.recover_tol:g}")
     cycle, system, _ = load_cycle_or_system(args)
+    check_max_step(args.max_step, system.period)
     result = floquet(system, max_step=args.max_step)
     radius = None
     if args.recovery is not None:

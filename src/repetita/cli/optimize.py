@@ -76,6 +76,8 @@ def _task(args):
     task = load_task(args.task)
     if args.starts is not None and args.starts < 1:
         raise InputError(f"--starts must be at least 1, got {args.starts}")
+    if args.seed is not None and args.seed < 0:
+        raise InputError(f"--seed must be 0 or more, got {args.seed}")
     changes = {
         k: v
         for k, v in (

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from repetita.cli._common import (
     add_cycle_arguments,
+    check_max_step,
     check_size,
     console,
     load_cycle_or_system,
@@ -111,10 +112,13 @@ def _check_args(args):
 
     if args.plot:
         check_plot_file(args.plot)
-    for name in ("tol", "eps_max", "max_step"):
+    for name in ("tol", "eps_max"):
         value = getattr(args, name)
-        if value is not None and not value > 0:
-            raise InputError(f"--{name.replace('_', '-')} must be positive, got {value:g}")
+        if not 0 < value < float("inf"):
+            raise InputError(f"--{name.replace('_', '-')} must be a positive number, got {value:g}")
+    check_max_step(args.max_step)  # the sign now; the grid once the period is known
+    if args.seed < 0:
+        raise InputError(f"--seed must be 0 or more, got {args.seed}")
     if args.segments < 1:
         raise InputError(f"--segments must be at least 1, got {args.segments}")
     if args.random < 0:
@@ -146,6 +150,7 @@ def run(args) -> int:
         unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "--stiffness/--damping")
         usys = UncertainSystem.from_cycle(cycle, unc)
     where = str(args.system if args.system is not None else args.cycle)
+    check_max_step(args.max_step, usys.system.period)
     require_stable(usys.system, where, "a robustness certificate", args.max_step)
     err = console(stderr=True)
     with err.status(f"certifying ({args.method}) and auditing…", spinner="dots"):

@@ -74,6 +74,10 @@ def run(args) -> int:
         per_cycle = max(cycle.period / 1e-3, len(cycle.t)) + 1
     else:
         per_cycle = cycle.period * args.rate
+        if round(args.cycles * per_cycle) < 1:
+            raise InputError(
+                f"--rate {args.rate:g} Hz gives no sample in {args.cycles * cycle.period:g} s"
+            )
     check_size(
         f"--cycles {args.cycles}" + ("" if args.rate is None else f" at --rate {args.rate:g}"),
         args.cycles * per_cycle,

@@ -465,6 +465,7 @@ def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
     if not solver.stats()["success"] or np.linalg.norm(arm.end_effector(qs) - point) > 1e-8:
         reach = sum(lk.length for lk in arm.params.links)
         raise InputError(
-            f"no configuration reaches the path's first point {tuple(point)} (reach {reach:g} m)"
+            f"no configuration reaches the path's first point ({point[0]:g}, {point[1]:g}) m "
+            f"(reach {reach:g} m)"
         )
     return qs

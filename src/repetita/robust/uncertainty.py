@@ -49,6 +49,7 @@ import numpy as np
 
 from repetita.config import check_keys, load_toml, require_finite
 from repetita.errors import InputError
+from repetita.io import VALUE_BOUND
 
 __all__ = [
     "SEED_UNCERTAINTY",
@@ -88,8 +89,10 @@ class UncertainParameter:
     def __post_init__(self):
         if self.kind not in _KINDS:
             raise ValueError(f"unknown uncertainty kind {self.kind!r} (known: {', '.join(_KINDS)})")
-        if not np.isfinite(self.bound) or self.bound <= 0:
-            raise ValueError(f"bound must be a positive finite number, got {self.bound!r}")
+        if not np.isfinite(self.bound) or not 0 < self.bound <= VALUE_BOUND:
+            raise ValueError(
+                f"bound must be a positive number up to {VALUE_BOUND:g}, got {float(self.bound):g}"
+            )
         if self.kind == "matrix":
             if self.row < 0 or self.col < 0:
                 raise ValueError("a matrix entry needs row and col")
@@ -221,6 +224,16 @@ SEED_UNCERTAINTY = Uncertainty(
 )
 
 
+def _bound(value, where: str) -> float:
+    """A bound from a file or an option: positive, finite and within ±VALUE_BOUND."""
+    bound = require_finite(value, where)
+    if not 0 < bound <= VALUE_BOUND:
+        raise InputError(
+            f"{where}: the bound must be positive, at most {VALUE_BOUND:g}, got {bound:g}"
+        )
+    return bound
+
+
 def _index(value, where: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise InputError(f"{where}: expected a 1-based index (integer >= 1), got {value!r}")
@@ -261,9 +274,7 @@ def uncertainty_from_mapping(data: Mapping[str, Any], where: str = "uncertainty"
             raise InputError(f"{w}: kind must be one of {', '.join(_KINDS)}, got {kind!r}")
         if "bound" not in item:
             raise InputError(f"{w}: key 'bound' is missing")
-        bound = require_finite(item["bound"], f"{w}.bound")
-        if bound <= 0:
-            raise InputError(f"{w}.bound: must be positive, got {bound}")
+        bound = _bound(item["bound"], f"{w}.bound")
         if kind == "matrix":
             check_keys(item, {"kind", "bound", "row", "col"}, w)
             for key in ("row", "col"):
@@ -325,9 +336,7 @@ def parse_joint_bound(text: str, kind: Kind = "stiffness") -> UncertainParameter
     joint = int(m.group(1))
     if joint < 1:
         raise InputError(f"--{kind} {text!r}: joints are numbered from 1")
-    bound = require_finite(m.group(2), f"--{kind} {text}")
-    if bound <= 0:
-        raise InputError(f"--{kind} {text!r}: the bound must be positive")
+    bound = _bound(m.group(2), f"--{kind} {text}")
     return UncertainParameter(kind, bound, joint=joint - 1)
 
 
