@@ -286,7 +286,8 @@ def _read_npz(path, where: str) -> dict[str, np.ndarray]:
         raise InputError(f"{where}: file not found") from None
     except IsADirectoryError:
         raise InputError(f"{where}: is a folder, not a file") from None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, NotImplementedError) as exc:
+        # NotImplementedError: zipfile's answer to a damaged version field.
         raise InputError(f"{where}: not a readable .npz file ({exc})") from None
     if not isinstance(loaded, np.lib.npyio.NpzFile):
         # np.load reads a single array (.npy) too: a system needs named arrays.
