@@ -35,7 +35,7 @@ from repetita.cycles import (
 )
 from repetita.errors import ConvergenceError, InputError
 from repetita.floquet import PeriodicSystem
-from repetita.io import atomic_write_text, read_input_text
+from repetita.io import atomic_write_text, csv_number, read_input_text
 from repetita.models.arm import Arm
 
 __all__ = ["load_system_npz", "read_cycle_csv", "read_cycle_table", "write_cycle_csv"]
@@ -206,10 +206,10 @@ def write_cycle_csv(path: str | os.PathLike, cycle: Cycle, *, input_only: bool =
         header += [f"u{j}" for j in range(1, m + 1)]
         table = np.column_stack([cycle.t, cycle.q, cycle.qd, cycle.qdd, cycle.u])
     buf = _io.StringIO()
-    buf.write(f"# period = {cycle.period!r}\n")
+    buf.write(f"# period = {csv_number(cycle.period)}\n")
     buf.write(",".join(header) + "\n")
     for row in table:
-        buf.write(",".join(repr(float(v)) for v in row) + "\n")
+        buf.write(",".join(csv_number(v) for v in row) + "\n")
     return atomic_write_text(path, buf.getvalue())
 
 

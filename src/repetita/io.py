@@ -22,6 +22,7 @@ from repetita.errors import InputError
 __all__ = [
     "atomic_write",
     "atomic_write_text",
+    "csv_number",
     "read_input_text",
     "save_figure",
     "to_jsonable",
@@ -63,6 +64,22 @@ def read_input_text(path: str | os.PathLike) -> str:
         raise InputError(f"{path}: cannot read ({exc.strerror or exc})") from None
 
 
+def _umask() -> int:
+    """The process umask, read without changing it where the system allows."""
+    try:
+        # Linux reports it in /proc; setting and restoring it would race with
+        # other threads creating files.
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
     """Write ``path`` atomically.
 
@@ -85,6 +102,9 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
     tmp_path = Path(tmp)
     try:
         write(tmp_path)
+        # mkstemp makes the file private (0600); a result file gets the mode
+        # any other tool would give it, 0666 less the umask.
+        os.chmod(tmp_path, 0o666 & ~_umask())
         os.replace(tmp_path, path)
     finally:
         if tmp_path.exists():
@@ -108,6 +128,24 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
         The final path.
     """
     return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def csv_number(value) -> str:
+    """A number as a CSV cell: the shortest text that reads back to the same float.
+
+    ``repr`` of a numpy scalar is ``np.float64(0.25)`` since numpy 2; a CSV
+    needs the plain ``0.25`` any tool can read.
+
+    Parameters
+    ----------
+    value : float, int or numpy scalar
+
+    Returns
+    -------
+    str
+        For example ``"3.2"``, ``"0.000319"``, ``"nan"``.
+    """
+    return repr(float(value))
 
 
 def to_jsonable(obj: Any) -> Any:

@@ -14,6 +14,7 @@ __all__ = [
     "check_log_mode",
     "console",
     "load_cycle_or_system",
+    "open_results_folder",
     "print_json",
 ]
 
@@ -141,3 +142,26 @@ def check_log_mode(args, simulation_only: dict[str, object]) -> Path:
     if args.ff_rtol is not None and not args.ff_rtol >= 0:
         raise InputError(f"--ff-rtol must be non-negative, got {args.ff_rtol:g}")
     return out
+
+
+def open_results_folder(args, outdir, inputs=()):
+    """The results folder ``outdir`` of this command, with its ``manifest.json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line; ``args.argv`` (set by :func:`repetita.cli.main`)
+        is recorded as the command.
+    outdir : path-like
+        The folder (``--outdir``).
+    inputs : iterable of path-like or None
+        The input files of the run (None and non-files are skipped).
+
+    Returns
+    -------
+    contextlib.AbstractContextManager of repetita.manifest.ResultsFolder
+        See :func:`repetita.manifest.results_folder`.
+    """
+    from repetita.manifest import results_folder
+
+    return results_folder(outdir, getattr(args, "argv", []), inputs)

@@ -16,6 +16,9 @@ from repetita.cli._common import console
 
 __all__ = ["register"]
 
+#: Parent of the default results folders, one per demonstration.
+DEFAULT_OUTDIR = "repetita-out"
+
 
 def register(sub) -> None:
     """Add the ``demo`` sub-command.
@@ -28,11 +31,13 @@ def register(sub) -> None:
     """
     p = sub.add_parser(
         "demo",
-        help="run the built-in demonstration and write its results to a folder",
+        help=f"run the built-in demonstration; results in {DEFAULT_OUTDIR}/scara or "
+        f"{DEFAULT_OUTDIR}/redundant",
         description=(
             "scara: design the seed-000 pick-and-place cycle, certify and audit it, learn its "
             "input by repetitive control on a simulated arm with model errors, then run it "
-            "open-loop. redundant: the three seed-002 examples of Cartesian ILC."
+            "open-loop. redundant: the three seed-002 examples of Cartesian ILC. The results go "
+            f"to {DEFAULT_OUTDIR}/scara or {DEFAULT_OUTDIR}/redundant unless --outdir is given."
         ),
     )
     p.add_argument(
@@ -42,15 +47,25 @@ def register(sub) -> None:
         choices=["scara", "redundant"],
         help="scara: the seed-000 pipeline (default); redundant: the seed-002 examples",
     )
-    p.add_argument("-o", "--output", type=Path, default=Path("repetita-out"), help="output folder")
+    p.add_argument(
+        "--outdir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"folder for the results and manifest.json (default: {DEFAULT_OUTDIR}/scara for "
+        f"scara, {DEFAULT_OUTDIR}/redundant for redundant; earlier results there are replaced)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Run the chosen demonstration; returns the exit status."""
-    if args.which == "redundant":
-        return _redundant(Path(args.output))
-    return _scara(Path(args.output))
+    from repetita.cli._common import open_results_folder
+
+    out = Path(DEFAULT_OUTDIR, args.which) if args.outdir is None else Path(args.outdir)
+    with open_results_folder(args, out) as folder:
+        folder.status = _redundant(out) if args.which == "redundant" else _scara(out)
+    return folder.status
 
 
 def _stage(err, text):
@@ -58,11 +73,12 @@ def _stage(err, text):
 
 
 def _scara(out: Path) -> int:
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
 
     from repetita.design import default_task, run_design
     from repetita.io import save_figure, write_json
     from repetita.learning.repetitive import run_repetitive_demo
+    from repetita.progress import stderr_progress
     from repetita.robust import certify
 
     err = console(stderr=True)
@@ -71,18 +87,19 @@ def _scara(out: Path) -> int:
     task = default_task()
 
     _stage(err, "design: minimise the spectral radius of the pick-and-place cycle (IPOPT)")
-    with Progress(
+    with stderr_progress(
         TextColumn("  {task.description}"),
         BarColumn(bar_width=None),
         TextColumn("{task.fields[value]}"),
         TimeElapsedColumn(),
-        console=err,
         transient=True,
     ) as bar:
         task_id = bar.add_task("iterations", total=None, value="")
 
         def report(it):
-            bar.update(task_id, advance=1, value=f"{it.stage}: {it.value:.4g}")
+            # The evaluation stage reports no objective value (NaN): show the stage alone.
+            value = it.stage if it.value != it.value else f"{it.stage}: objective {it.value:.4g}"
+            bar.update(task_id, advance=1, value=value)
 
         design = run_design(task, out / "design", progress=report)
     if not design.success:
@@ -106,7 +123,8 @@ def _scara(out: Path) -> int:
     write_json(out / "summary.json", summary)
     _table(summary)
     err.print(
-        f"wrote design/, robustness/, learning/ and summary.json to {out}/ in {elapsed:.1f} s"
+        f"wrote design/, robustness/, learning/, summary.json and manifest.json to {out}/ "
+        f"in {elapsed:.1f} s"
     )
     sound = all(r.sound is not False for r in robustness.values())
     return 0 if sound else 3
@@ -221,5 +239,5 @@ def _redundant(out: Path) -> int:
             f"{r['min_manipulability']:.3f}",
         )
     console().print(table)
-    err.print(f"wrote one folder per example and summary.json to {out}/")
+    err.print(f"wrote one folder per example, summary.json and manifest.json to {out}/")
     return 0

@@ -76,7 +76,12 @@ def register(laws) -> None:
         action="store_true",
         help="learn in x/y instead of tangential/normal components",
     )
-    p.add_argument("--outdir", metavar="DIR", help="write result.json and the figures here")
+    p.add_argument(
+        "--outdir",
+        metavar="DIR",
+        help="folder for the results: result.json, the figures and manifest.json "
+        "(default: none written)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
         "--log",
@@ -168,35 +173,20 @@ def _run(args) -> int:
 
         check_empty_log(args.write_logs)
     plant, path = _plant(args)
-    result = run_ilc(plant, args.method, args.trials, progress=True)
+    if not args.outdir:
+        result = run_ilc(plant, args.method, args.trials, progress=True)
+    else:
+        from repetita.cli._common import open_results_folder
+
+        with open_results_folder(args, args.outdir, [args.path]):
+            result = run_ilc(plant, args.method, args.trials, progress=True)
+            _write_outdir(args, result, plant, path)
     if args.write_logs is not None:
         from repetita.learning.logged import LogInfo, write_log
 
         write_log(args.write_logs, LogInfo(True, ILC_OUTPUTS, ILC_UNITS), result.history.trials)
     summary = result.summary()
     conv = result.convergence()
-    if args.outdir:
-        from repetita.io import save_figure, write_json
-
-        out = Path(args.outdir)
-        write_json(
-            out / "result.json",
-            summary
-            | {
-                "path": path.name,
-                "method": args.method,
-                "trials": args.trials,
-                "q0": plant.q0,
-                "avoidance": args.avoidance,
-                "avoidance_gain": args.avoidance_gain,
-                "rotation": not args.no_rotation,
-                "success": result.success,
-                "message": result.message,
-            }
-            | ({"convergence": {k: v for k, v in conv.items() if k != "analysis"}} if conv else {}),
-        )
-        for stem, fig in result.figures().items():
-            save_figure(fig, out / f"{stem}.png")
     if args.json:
         from repetita.io import to_jsonable
 
@@ -206,25 +196,58 @@ def _run(args) -> int:
     return 0
 
 
+def _write_outdir(args, result, plant, path) -> None:
+    """``result.json`` and the figures of a simulated run in ``--outdir``."""
+    from repetita.io import save_figure, write_json
+
+    summary = result.summary()
+    conv = result.convergence()
+    out = Path(args.outdir)
+    write_json(
+        out / "result.json",
+        summary
+        | {
+            "path": path.name,
+            "method": args.method,
+            "trials": args.trials,
+            "q0": plant.q0,
+            "avoidance": args.avoidance,
+            "avoidance_gain": args.avoidance_gain,
+            "rotation": not args.no_rotation,
+            "success": result.success,
+            "message": result.message,
+        }
+        | ({"convergence": {k: v for k, v in conv.items() if k != "analysis"}} if conv else {}),
+    )
+    for stem, fig in result.figures().items():
+        save_figure(fig, out / f"{stem}.png")
+
+
+def _mm(*values_m) -> list[str]:
+    """Table cells in mm, four significant digits (errors span 1e-5 to 1e-1 m)."""
+    return [f"{1e3 * v:.4g}" for v in values_m]
+
+
 def _table(result, conv) -> None:
     from rich.console import Console
     from rich.table import Table
 
     table = Table(title=f"ILC on '{result.name}' ({result.method})")
-    for col in ("trial", "RMS error, m", "tangential, m", "normal, m"):
+    for col in ("trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"):
         table.add_column(col, justify="right")
     for k, (a, b, c) in enumerate(
         zip(result.rms_error, result.rms_tangential, result.rms_normal), start=1
     ):
-        table.add_row(str(k), f"{a:.3e}", f"{b:.3e}", f"{c:.3e}")
+        table.add_row(str(k), *_mm(a, b, c))
     con = Console()
     con.print(table)
     con.print(f"final / initial RMS error: {result.final_over_initial:.3g}. {result.message}")
     if conv:
         con.print(f"eq. 10 at q0: {conv['analysis'].message}")
         con.print(
-            f"eq. 11 limit RMS error (loop at mid-path): {conv['predicted_limit_rms']:.3g} m; "
-            f"last trial {conv['last_trial_rms']:.3g} m"
+            "eq. 11 limit RMS error (loop at mid-path): "
+            f"{1e3 * conv['predicted_limit_rms']:.3g} mm; "
+            f"last trial {1e3 * conv['last_trial_rms']:.3g} mm"
         )
 
 
@@ -303,10 +326,10 @@ def _run_logged(args) -> int:
     from rich.table import Table
 
     table = Table(title=f"logged trials in {args.log} on '{path.name}' ({args.method})")
-    for col in ("trial", "RMS error, m", "tangential, m", "normal, m"):
+    for col in ("trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"):
         table.add_column(col, justify="right")
     for k, (a, (b, c)) in enumerate(zip(rms, comp), start=1):
-        table.add_row(str(k), f"{a:.3e}", f"{b:.3e}", f"{c:.3e}")
+        table.add_row(str(k), *_mm(a, b, c))
     con = Console()
     con.print(table)
     con.print(message)

@@ -55,11 +55,20 @@ def register(laws) -> None:
         "--gain-scale", type=float, default=1.0, help="factor on the seed law's Table 2 gains"
     )
     p.add_argument(
+        "--outdir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for the results: learned_input.csv, history.csv, history.json, "
+        "settings.json, the figures and manifest.json (default: none written)",
+    )
+    p.add_argument(
         "-o",
         "--output",
         type=Path,
         default=None,
-        help="write CSV, JSON and plots here; with --log: the next feedforward CSV",
+        metavar="FILE.csv",
+        help="with --log: the CSV of the next feedforward (t,ff1,ff2)",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -151,23 +160,21 @@ def _load_cycle(args):
 
 def _run(args) -> int:
     from repetita.cli._common import console, print_json
-    from repetita.learning.repetitive import SeedRCGains, run_repetitive, write_repetitive
+    from repetita.learning.repetitive import write_repetitive
 
     if args.log is not None:
         return _run_logged(args)
-    cycle, params = _load(args)
-    gains = SeedRCGains(scale=args.gain_scale)
-    result = run_repetitive(
-        cycle,
-        law=args.law,
-        plant_params=params,
-        cycles=args.cycles,
-        open_loop_cycles=args.open_loop_cycles,
-        gains=gains,
-        progress=not args.json,
-    )
     if args.output is not None:
-        write_repetitive(result, args.output, cycle, params, plots=not args.no_plots)
+        raise InputError("-o/--output applies to --log only (results go to --outdir DIR)")
+    cycle, params = _load(args)
+    if args.outdir is None:
+        result = _learn(args, cycle, params)
+    else:
+        from repetita.cli._common import open_results_folder
+
+        with open_results_folder(args, args.outdir, _inputs(args)):
+            result = _learn(args, cycle, params)
+            write_repetitive(result, args.outdir, cycle, params, plots=not args.no_plots)
     if args.write_logs is not None:
         from repetita.learning.logged import LogInfo, write_log
 
@@ -223,9 +230,28 @@ def _run(args) -> int:
         f"{1e3 * rad.radius:.2f} mm off at the gripper in the worst direction"
     )
     out.print(result.message)
-    if args.output is not None:
-        console(stderr=True).print(f"wrote results to {args.output}/")
+    if args.outdir is not None:
+        console(stderr=True).print(f"wrote the results and manifest.json to {args.outdir}/")
     return 0
+
+
+def _inputs(args):
+    """The input files of a simulated run, for the manifest."""
+    return [args.cycle, args.plant, args.model]
+
+
+def _learn(args, cycle, params):
+    from repetita.learning.repetitive import SeedRCGains, run_repetitive
+
+    return run_repetitive(
+        cycle,
+        law=args.law,
+        plant_params=params,
+        cycles=args.cycles,
+        open_loop_cycles=args.open_loop_cycles,
+        gains=SeedRCGains(scale=args.gain_scale),
+        progress=not args.json,
+    )
 
 
 def _run_logged(args) -> int:
@@ -236,6 +262,7 @@ def _run_logged(args) -> int:
         args,
         {
             "--plant": args.plant,
+            "--outdir": args.outdir,
             "--write-logs": args.write_logs,
             "--cycles": args.cycles,
             "--open-loop-cycles": args.open_loop_cycles,

@@ -1,9 +1,11 @@
 """``repetita optimize``: design an open-loop stable pick-and-place cycle (seed 000, §3.3).
 
-Writes the cycle CSV, a JSON summary, the resolved task and four plots next to
-``-o CYCLE.csv`` (see :mod:`repetita.design.run`). Exit status 0 on success,
-1 when the optimisation did not reach a stable cycle within the bounds
-(nothing is written then), 2 for bad input.
+``-o FILE.csv`` writes the designed cycle, one file. ``--outdir DIR`` writes
+the folder of results: the cycle CSV, a JSON summary, the resolved task, four
+plots (see :mod:`repetita.design.run`) and ``manifest.json``. With neither,
+the folder is :data:`DEFAULT_OUTDIR`. Exit status 0 on success, 1 when the
+optimisation did not reach a stable cycle within the bounds (no cycle is
+written then; the manifest records the failure), 2 for bad input.
 """
 
 from __future__ import annotations
@@ -13,6 +15,9 @@ from pathlib import Path
 from repetita.cli._common import console, print_json
 
 __all__ = ["register"]
+
+#: The results folder when neither -o nor --outdir is given.
+DEFAULT_OUTDIR = "repetita-out/optimize"
 
 
 def register(sub) -> None:
@@ -43,8 +48,18 @@ def register(sub) -> None:
         "-o",
         "--output",
         type=Path,
-        default=Path("cycle.csv"),
-        help="cycle CSV to write; summary, task and plots go next to it",
+        default=None,
+        metavar="FILE.csv",
+        help="write the designed cycle to this one CSV file",
+    )
+    p.add_argument(
+        "--outdir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for cycle.csv, its summary cycle.json, the resolved task cycle.task.toml, "
+        f"the plots and manifest.json (default: {DEFAULT_OUTDIR} when -o is not given; "
+        "earlier results there are replaced)",
     )
     p.add_argument(
         "--parametrization",
@@ -91,18 +106,22 @@ def _task(args):
             raise InputError("the robust objective needs an [uncertainty] table in the task")
         if task.target_spectral_radius is None:
             raise InputError("the robust objective needs target_spectral_radius in the task")
-    if args.output.suffix.lower() != ".csv":
+    if args.output is not None and args.output.suffix.lower() != ".csv":
         raise InputError(f"-o {args.output}: the cycle file must end in .csv")
     check_task(task)
     return task
 
 
 def run(args) -> int:
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
 
     from repetita.design.run import design, write_design
+    from repetita.progress import stderr_progress
 
     task = _task(args)
+    outdir = args.outdir
+    if outdir is None and args.output is None:
+        outdir = Path(DEFAULT_OUTDIR)
     err = console(stderr=True)
     opts = task.design
     err.print(
@@ -116,7 +135,7 @@ def run(args) -> int:
         TextColumn("{task.fields[value]}"),
         TimeElapsedColumn(),
     )
-    with Progress(*columns, console=err, transient=False) as bar:
+    with stderr_progress(*columns) as bar:
         handle = {}
 
         def progress(report):
@@ -126,18 +145,34 @@ def run(args) -> int:
             value = "" if report.value != report.value else f"objective {report.value:.5f}"
             bar.update(handle[report.stage], completed=report.iteration, value=value)
 
-        result = design(task, progress=progress)
+        if outdir is None:
+            result = design(task, progress=progress)
+        else:
+            from repetita.cli._common import open_results_folder
+
+            with open_results_folder(args, outdir, [args.task]) as folder:
+                result = design(task, progress=progress)
+                if result.success:
+                    paths = write_design(result, outdir, "cycle")
+                folder.status = 0 if result.success else 1
     if not result.success:
         err.print(f"[red]no cycle written[/red]: {result.message}")
         if args.json:
             print_json(result.to_dict())
         return 1
-    paths = write_design(result, args.output.parent, args.output.stem)
+    if args.output is not None:
+        from repetita.formats import write_cycle_csv
+
+        write_cycle_csv(args.output, result.cycle)
     if args.json:
         print_json(result.to_dict())
-        return 0
-    _print_table(result)
-    err.print(f"wrote {', '.join(p.name for p in paths.values())} to {args.output.parent}/")
+    else:
+        _print_table(result)
+    if args.output is not None:
+        err.print(f"wrote the cycle to {args.output}")
+    if outdir is not None:
+        names = ", ".join(p.name for p in paths.values())
+        err.print(f"wrote {names} and manifest.json to {outdir}/")
     return 0
 
 

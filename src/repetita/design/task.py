@@ -34,6 +34,7 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from decimal import Decimal
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -50,6 +51,7 @@ __all__ = [
     "DesignOptions",
     "Task",
     "Waypoint",
+    "decimal_sum",
     "default_task",
     "inverse_kinematics",
     "load_task",
@@ -133,6 +135,28 @@ class DesignOptions:
             raise ValueError(f"seed must be an integer, got {self.seed!r}")
 
 
+def decimal_sum(values) -> float:
+    """The sum of ``values`` as the decimals they were written as, rounded once.
+
+    Each float is read as its shortest round-trip decimal (``repr``), which is
+    the number a user typed in a task file; the decimals are added exactly and
+    the sum rounded to the nearest float. 0.4 + 0.8 + 2.0 is then 3.2, where a
+    binary sum gives 3.1999999999999997. It differs from :func:`math.fsum` by
+    a few units in the last place at most.
+
+    Parameters
+    ----------
+    values : iterable of float
+        Durations, s.
+
+    Returns
+    -------
+    float
+        s.
+    """
+    return float(sum((Decimal(repr(float(v))) for v in values), Decimal(0)))
+
+
 @lru_cache(maxsize=8)
 def _arm(params: ArmParams) -> Arm:
     # Building an Arm derives its CasADi graph; tasks with the same model share one.
@@ -187,8 +211,13 @@ class Task:
 
     @property
     def period(self) -> float:
-        """Cycle time, s: all dwells and moves."""
-        return math.fsum([w.dwell for w in self.waypoints] + [w.move for w in self.waypoints])
+        """Cycle time, s: all dwells and moves.
+
+        Summed as the decimals the task gives (:func:`decimal_sum`), so that
+        dwells and moves of 0.4 s and 0.8 s make a period of 3.2 s, not the
+        binary sum 3.1999999999999997.
+        """
+        return decimal_sum([w.dwell for w in self.waypoints] + [w.move for w in self.waypoints])
 
     @property
     def q(self) -> np.ndarray:
@@ -205,9 +234,9 @@ class Task:
         for k, w in enumerate(self.waypoints):
             if w.dwell > 0:
                 out.append(("dwell", t0, w.dwell, k, k))
-            t0 = math.fsum([t0, w.dwell])
+            t0 = decimal_sum([t0, w.dwell])
             out.append(("move", t0, w.move, k, (k + 1) % K))
-            t0 = math.fsum([t0, w.move])
+            t0 = decimal_sum([t0, w.move])
         return out
 
     def rest_intervals(self) -> tuple[tuple[float, float], ...]:

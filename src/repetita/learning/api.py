@@ -190,6 +190,7 @@ def run_learning(
     divergence_factor: float = 10.0,
     progress: bool = False,
     description: str = "learning",
+    pass_name: str = "trial",
 ) -> LearningHistory:
     """Run ``n`` trials, updating the feedforward after each one.
 
@@ -209,10 +210,16 @@ def run_learning(
         feedforward of the best trial is then kept. Learning laws with too high
         gains diverge (seed 000 §3.4 warns of it); this keeps the last good
         input instead of a blown-up one.
-    progress : bool
-        Show a rich progress bar over the trials (on stderr).
+    progress : bool or callable
+        Show a rich progress bar over the trials (on stderr). A callable
+        ``progress(trial) -> str`` gives the text shown after each trial (with
+        its unit, e.g. ``"pick error 1.2 mm"``); True shows the RMS error.
     description : str
-        Label of the progress bar.
+        Label of the progress bar, e.g. ``"rc model, cycle"``; the pass
+        number follows it.
+    pass_name : str
+        What one pass is called in the messages: ``"trial"`` for ILC,
+        ``"cycle"`` for repetitive control.
 
     Returns
     -------
@@ -223,7 +230,7 @@ def run_learning(
     ff = np.array(plant.initial_feedforward() if feedforward is None else feedforward, float)
     trials: list[Trial] = []
     best_rms, best_ff = np.inf, ff
-    success, message = True, f"{n} trials run"
+    success, message = True, f"{n} {pass_name}s run"
 
     bar = _progress(progress, description, n)
     try:
@@ -234,7 +241,7 @@ def run_learning(
             if not np.isfinite(rms) or rms > divergence_factor * best_rms:
                 success = False
                 message = (
-                    f"learning diverged at trial {k}: RMS error {rms:.3g} is more than "
+                    f"learning diverged at {pass_name} {k}: RMS error {rms:.3g} is more than "
                     f"{divergence_factor:g}x the best {best_rms:.3g}; kept the best feedforward"
                 )
                 ff = best_ff
@@ -244,13 +251,20 @@ def run_learning(
             ff = np.array(learner.update(trial), float)
             if not np.all(np.isfinite(ff)):
                 success = False
-                message = f"learning produced a non-finite feedforward at trial {k}; kept the best"
+                message = (
+                    f"learning produced a non-finite feedforward at {pass_name} {k}; kept the best"
+                )
                 ff = best_ff
                 break
             if bar is not None:
-                bar[0].update(bar[1], advance=1, description=f"{description} rms={rms:.3g}")
+                text = progress(trial) if callable(progress) else f"RMS error {rms:.3g}"
+                bar[0].update(bar[1], advance=1, description=f"{description} {k + 1}: {text}")
     finally:
         if bar is not None:
+            from repetita.progress import close_bars
+
+            # A run stopped early would otherwise leave a part-filled bar in a log.
+            close_bars(bar[0])
             bar[0].stop()
     return LearningHistory(tuple(trials), ff, success, message)
 

@@ -860,26 +860,9 @@ class ILCResult:
         } | ({"nyquist": conv["analysis"].plot()} if (conv := self.convergence()) else {})
 
 
-class _ProgressPlant:
-    """Advances a rich progress bar (on stderr) after every trial of ``plant``."""
-
-    def __init__(self, plant, bar, task):
-        self._plant, self._bar, self._task = plant, bar, task
-        self.resets = plant.resets
-
-    @property
-    def t(self):
-        return self._plant.t
-
-    def initial_feedforward(self):
-        return self._plant.initial_feedforward()
-
-    def run(self, feedforward, index=0):
-        trial = self._plant.run(feedforward, index)
-        self._bar.update(
-            self._task, advance=1, description=f"trial {index + 1} rms={trial.rms_error:.3g}"
-        )
-        return trial
+def _progress_text(trial) -> str:
+    """The progress bar's text after an ILC trial: its RMS path error in mm."""
+    return f"RMS path error {1e3 * trial.rms_error:.3g} mm"
 
 
 def run_ilc(
@@ -912,15 +895,13 @@ def run_ilc(
     from repetita.learning.api import run_learning
 
     learner = learner if learner is not None else make_learner(method, plant)
-    if progress:
-        from rich.console import Console
-        from rich.progress import Progress
-
-        with Progress(console=Console(stderr=True), transient=False) as bar:
-            task = bar.add_task("learning", total=trials)
-            hist = run_learning(_ProgressPlant(plant, bar, task), learner, trials)
-    else:
-        hist = run_learning(plant, learner, trials)
+    hist = run_learning(
+        plant,
+        learner,
+        trials,
+        progress=_progress_text if progress else False,
+        description=f"ilc {name or plant.path.name}, trial",
+    )
     comp = np.array([np.sqrt(np.mean(tr.extras["path_error"] ** 2, axis=0)) for tr in hist.trials])
     rms = hist.rms_error
     return ILCResult(

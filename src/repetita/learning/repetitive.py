@@ -940,7 +940,14 @@ def run_repetitive(
         raise ValueError("open_loop_cycles must be at least 1")
     plant = ScaraPlant(cycle, plant_params)
     learner = make_learner(law, plant, cycle, gains=gains, settings=settings)
-    history = run_learning(plant, learner, cycles, progress=progress, description=f"rc {law}")
+    history = run_learning(
+        plant,
+        learner,
+        cycles,
+        progress=_progress_text if progress else False,
+        description=f"rc {law}, cycle",
+        pass_name="cycle",
+    )
     errors = np.array([tr.extras["pick_place_error"] for tr in history.trials])
     ff = history.feedforward
     # Open loop, unperturbed: continue from where learning left the arm; the
@@ -1005,6 +1012,12 @@ def run_repetitive(
     )
 
 
+def _progress_text(trial) -> str:
+    """The progress bar's text after a learning cycle: the gripper errors in mm."""
+    pick, place = trial.extras["pick_place_error"]
+    return f"pick error {1e3 * pick:.2f} mm, place error {1e3 * place:.2f} mm"
+
+
 def write_repetitive(
     result: RepetitiveResult, outdir, cycle: Cycle, plant_params=None, *, plots=True
 ):
@@ -1038,7 +1051,7 @@ def write_repetitive(
     from pathlib import Path
 
     from repetita.formats import write_cycle_csv
-    from repetita.io import atomic_write_text, save_figure, write_json
+    from repetita.io import atomic_write_text, csv_number, save_figure, write_json
     from repetita.learning.scara_plant import ScaraPlantParams
 
     out = Path(outdir)
@@ -1064,12 +1077,12 @@ def write_repetitive(
     buf.write("cycle,phase,pick_error_m,place_error_m\n")
     n = len(result.pick_error)
     for k in range(n):
-        buf.write(f"{k + 1},learning,{result.pick_error[k]!r},{result.place_error[k]!r}\n")
+        pick, place = csv_number(result.pick_error[k]), csv_number(result.place_error[k])
+        buf.write(f"{k + 1},learning,{pick},{place}\n")
     for k in range(len(result.open_loop_pick_error)):
-        buf.write(
-            f"{n + k + 1},open_loop,{result.open_loop_pick_error[k]!r},"
-            f"{result.open_loop_place_error[k]!r}\n"
-        )
+        pick = csv_number(result.open_loop_pick_error[k])
+        place = csv_number(result.open_loop_place_error[k])
+        buf.write(f"{n + k + 1},open_loop,{pick},{place}\n")
     files.append(atomic_write_text(out / "history.csv", buf.getvalue()))
     files.append(
         write_json(out / "settings.json", {"law": result.law, "plant": dataclasses.asdict(params)})
