@@ -279,6 +279,19 @@ class RecoveryRadius:
             "spectral_radius": self.spectral_radius,
         }
 
+    @property
+    def message(self) -> str:
+        """The radius in plain words, in mm.
+
+        For example "a start at rest up to 1.3 mm off at the gripper comes
+        back within 1 mm in 2 cycles".
+        """
+        cycles = f"{self.cycles} cycle" + ("" if self.cycles == 1 else "s")
+        return (
+            f"a start at rest up to {1e3 * self.radius:.3g} mm off at the gripper comes back "
+            f"within {1e3 * self.tol:g} mm in {cycles}"
+        )
+
 
 def _position_offset_map(cycle: Cycle) -> np.ndarray:
     """``∂x/∂q`` at the start for a change of position with the velocity kept, (2n, n)."""

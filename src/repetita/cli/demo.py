@@ -198,16 +198,16 @@ def _table(summary: dict) -> None:
         pred = r["open_loop_predicted_cycles_to_recover"]
         table.add_row(
             "open loop",
-            f"{law} law: cycles to 1 mm (predicted)",
+            f"{law} law: cycles until back within 1 mm (predicted)",
             ("not within the run" if rec is None else str(rec))
             + f" ({'more' if pred is None else pred})",
             "≈ 2",
         )
         table.add_row(
             "",
-            f"{law} law: start back to 1 mm in {r['recovery_radius_cycles']} cycles "
-            f"({r['prediction_model']} model)",
-            f"≤ {r['recovery_radius_m'] * mm:.2f} mm",
+            f"{law} law: largest start at rest back within 1 mm in "
+            f"{r['recovery_radius_cycles']} cycles ({r['prediction_model']} model)",
+            f"{r['recovery_radius_m'] * mm:.2f} mm",
             "",
         )
     console().print(table)

@@ -89,8 +89,7 @@ def run(args) -> int:
     out.print(result.message)
     if radius is not None:
         out.print(
-            f"a start at rest up to {1e3 * radius.radius:.3g} mm off at the gripper "
-            f"({radius.joint_radius:.3g} rad in the joints) is within {1e3 * radius.tol:g} mm "
-            f"of the cycle at the pick and place from open-loop cycle {radius.cycles} on"
+            f"{radius.message} at the pick and place, with no feedback, whatever its direction "
+            f"({radius.joint_radius:.3g} rad in the joints)"
         )
     return 0

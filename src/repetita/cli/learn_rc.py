@@ -49,7 +49,8 @@ def register(laws) -> None:
         "--open-loop-cycles",
         type=int,
         default=None,
-        help="open-loop cycles after learning (default 6)",
+        help="open-loop cycles after learning, at least (default 6); the run goes on past the "
+        "predicted recovery and until the arm is back within 1 mm, up to 30 cycles",
     )
     p.add_argument(
         "--gain-scale", type=float, default=1.0, help="factor on the seed law's Table 2 gains"
@@ -214,25 +215,33 @@ def _run(args) -> int:
     )
     out = console()
     out.print(table)
-    rec = result.cycles_to_recover
-    pred = result.predicted.cycles_to_recover
-    out.print(
-        f"back within {1e3 * result.recover_tol:g} mm of the learned motion after "
-        + (f"{rec} open-loop cycles" if rec is not None else "more than the cycles run")
-        + f" (linear prediction on the {result.prediction_model} model: "
-        + (f"{pred})" if pred is not None else "more than the cycles run)")
-    )
+    out.print(_recovery_sentence(result))
     rad = result.radius
     out.print(
-        f"the cycle on the {result.prediction_model} model (largest multiplier "
-        f"{rad.spectral_radius:.3f}) takes a start at rest "
-        f"back within {1e3 * rad.tol:g} mm in {rad.cycles} cycles from up to "
-        f"{1e3 * rad.radius:.2f} mm off at the gripper in the worst direction"
+        f"{rad.message}, whatever its direction (the {result.prediction_model} model's cycle, "
+        f"largest multiplier {rad.spectral_radius:.3f})"
     )
     out.print(result.message)
     if args.outdir is not None:
         console(stderr=True).print(f"wrote the results and manifest.json to {args.outdir}/")
     return 0
+
+
+def _recovery_sentence(result) -> str:
+    """The measured and predicted open-loop recovery from the perturbed start, in words."""
+    tol = f"{1e3 * result.recover_tol:g} mm"
+    dq = ", ".join(f"{v:g}" for v in result.perturbation[:2])
+    rec, pred = result.cycles_to_recover, result.predicted.cycles_to_recover
+    measured = (
+        f"not back within {tol} in the {len(result.open_loop)} cycles run"
+        if rec is None
+        else f"back within {tol} of the learned motion in {rec} cycles"
+    )
+    predicted = "more" if pred is None else str(pred)
+    return (
+        f"started ({dq}) rad off in the joints, with no feedback, the arm is {measured} "
+        f"(the {result.prediction_model} model predicts {predicted})"
+    )
 
 
 def _inputs(args):

@@ -38,6 +38,9 @@ from repetita.recovery import (
 
 __all__ = [
     "DEFAULT_PERTURBATION",
+    "OPEN_LOOP_MARGIN",
+    "OPEN_LOOP_MAX_CYCLES",
+    "OPEN_LOOP_SETTLE_CYCLES",
     "RECOVERY_RADIUS_CYCLES",
     "LiftedCycle",
     "MismatchEstimate",
@@ -657,6 +660,12 @@ DEFAULT_PERTURBATION = (0.1, -0.1, 0.0, 0.0)
 #: Open-loop cycles for which :func:`run_repetitive` reports the recovery radius
 #: (the two cycles of seed 000 §4.2).
 RECOVERY_RADIUS_CYCLES = 2
+#: Unperturbed open-loop cycles run before the settled motion is recorded.
+OPEN_LOOP_SETTLE_CYCLES = 8
+#: Cycles the perturbed open-loop run goes on past the predicted recovery.
+OPEN_LOOP_MARGIN = 2
+#: Longest perturbed open-loop run, cycles, unless more are asked for.
+OPEN_LOOP_MAX_CYCLES = 30
 
 
 @dataclass(frozen=True, eq=False)
@@ -951,24 +960,12 @@ def run_repetitive(
     errors = np.array([tr.extras["pick_place_error"] for tr in history.trials])
     ff = history.feedforward
     # Open loop, unperturbed: continue from where learning left the arm; the
-    # first cycles settle any transient left by the last update.
-    settle = [plant.run(ff, i) for i in range(open_loop_cycles + 2)]
+    # first cycles settle any transient left by the last update. A fixed
+    # number, so that the reference the recovery is measured against does not
+    # depend on how long the perturbed run is.
+    settle = [plant.run(ff, i) for i in range(OPEN_LOOP_SETTLE_CYCLES)]
     steady = settle[-1]
     pert = np.asarray(perturbation, float)
-    plant.reset(plant.reference[0] + pert)
-    runs = tuple(plant.run(ff, i) for i in range(open_loop_cycles))
-    ref_ee = plant.reference_end_effector
-    idx = [plant.pick_index, plant.place_index]
-    deviation = np.array(
-        [
-            np.linalg.norm(
-                tr.extras["end_effector"][idx] - steady.extras["end_effector"][idx], axis=1
-            )
-            for tr in runs
-        ]
-    )
-    ol = np.array([tr.extras["pick_place_error"] for tr in runs])
-    recovered = cycles_to_recover(deviation, recover_tol)
     # What the cycle's linearisation predicts for the same start, and how large
     # a start offset it takes back within the tolerance in two cycles: the
     # bound the cycle, not the learning, puts on the recovery. The model law
@@ -976,17 +973,39 @@ def run_repetitive(
     # model predicts the plant better than the nominal one.
     model_cycle = getattr(learner, "model_cycle", cycle)
     fl = floquet(model_cycle)
-    predicted = predict_recovery(
-        model_cycle, pert, tol=recover_tol, cycles=open_loop_cycles, floquet_result=fl
-    )
+    cap = max(open_loop_cycles, OPEN_LOOP_MAX_CYCLES)
+    predicted = predict_recovery(model_cycle, pert, tol=recover_tol, cycles=cap, floquet_result=fl)
     radius = recovery_radius(
         model_cycle, RECOVERY_RADIUS_CYCLES, tol=recover_tol, floquet_result=fl
     )
+    ref_ee = plant.reference_end_effector
+    idx = [plant.pick_index, plant.place_index]
+    steady_ee = steady.extras["end_effector"][idx]
+    # The perturbed run lasts at least the requested cycles and the predicted
+    # recovery plus a margin, and goes on until the arm is back within the
+    # tolerance (up to the cap): its figure then does not depend on how many
+    # cycles were asked for.
+    pred_k = predicted.cycles_to_recover
+    n_open = min(
+        cap, max(open_loop_cycles, (cap if pred_k is None else pred_k) + 1 + OPEN_LOOP_MARGIN)
+    )
+    plant.reset(plant.reference[0] + pert)
+    runs, deviation = [], []
+    while len(runs) < n_open or (
+        cycles_to_recover(deviation, recover_tol) is None and len(runs) < cap
+    ):
+        tr = plant.run(ff, len(runs))
+        runs.append(tr)
+        deviation.append(np.linalg.norm(tr.extras["end_effector"][idx] - steady_ee, axis=1))
+    runs, deviation = tuple(runs), np.array(deviation)
+    ol = np.array([tr.extras["pick_place_error"] for tr in runs])
+    recovered = cycles_to_recover(deviation, recover_tol)
+    predicted = dataclasses.replace(predicted, deviation=predicted.deviation[: len(runs)])
     message = history.message
     if recovered is None:
-        message += f"; open loop not back within {recover_tol:g} m in {open_loop_cycles} cycles"
+        message += f"; open loop not back within {1e3 * recover_tol:g} mm in {len(runs)} cycles"
     else:
-        message += f"; open loop back within {recover_tol:g} m after {recovered} cycles"
+        message += f"; open loop back within {1e3 * recover_tol:g} mm after {recovered} cycles"
     return RepetitiveResult(
         law=law,
         history=history,
