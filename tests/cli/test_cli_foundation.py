@@ -117,7 +117,7 @@ def test_simulate_from_a_perturbed_state_converges(tmp_path, cycle_files):
 
 def test_demo_runs_the_seed000_pipeline(tmp_path):
     out = tmp_path / "out"
-    proc = run_cli("demo", "-o", out)
+    proc = run_cli("demo", "--outdir", out)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     design = summary["design"]

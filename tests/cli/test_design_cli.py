@@ -24,9 +24,11 @@ def _run(*args, cwd=None):
 
 @pytest.fixture(scope="module")
 def seed_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("optimize")
-    proc = _run("-o", out / "seed.csv", "--json")
-    return proc, out
+    cwd = tmp_path_factory.mktemp("optimize")
+    # A file of the user's where the old default wrote: it must stay untouched.
+    (cwd / "cycle.csv").write_text("keep me\n", encoding="utf-8")
+    proc = _run("--json", cwd=cwd)
+    return proc, cwd / "repetita-out" / "optimize"
 
 
 def test_default_task_json_and_files(seed_run):
@@ -39,26 +41,41 @@ def test_default_task_json_and_files(seed_run):
     assert summary["spectral_radius"] <= 0.62  # target of the issue (seed 000: 0.70)
     assert max(summary["max_abs_input"]) <= 5.0
     assert summary["eps_x"] > 0
-    for name in (
-        "seed.csv",
-        "seed.json",
-        "seed.task.toml",
-        "seed.joints.png",
-        "seed.workspace.png",
-        "seed.multipliers.png",
-        "seed.input.png",
-    ):
+    names = (
+        "cycle.csv",
+        "cycle.json",
+        "cycle.task.toml",
+        "cycle.joints.png",
+        "cycle.workspace.png",
+        "cycle.multipliers.png",
+        "cycle.input.png",
+    )
+    for name in names:
         assert (out / name).stat().st_size > 0, name
-    header = [ln for ln in (out / "seed.csv").read_text().splitlines() if not ln.startswith("#")]
+    header = [ln for ln in (out / "cycle.csv").read_text().splitlines() if not ln.startswith("#")]
     assert header[0] == "t,q1,q2,qd1,qd2,qdd1,qdd2,u1,u2"
-    # The progress display goes to stderr, not stdout.
+    # The period is the task's 0.2 + 1.4 + 0.2 + 1.4, written as the user would.
+    assert (out / "cycle.csv").read_text().splitlines()[0] == "# period = 3.2"
+    # The progress display goes to stderr, not stdout, and names what was written where.
     assert "iter" in proc.stderr
+    assert "repetita-out/optimize/" in proc.stderr
+    assert (out.parent.parent / "cycle.csv").read_text(encoding="utf-8") == "keep me\n"
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is True and manifest["status"] == 0
+    assert sorted(f["path"] for f in manifest["files"]) == sorted(names)
+
+
+def test_output_is_one_file(tmp_path):
+    proc = _run("-o", tmp_path / "only.csv", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["only.csv"]
+    assert "wrote the cycle to" in proc.stderr
 
 
 def test_written_cycle_is_accepted_by_floquet(seed_run):
     proc, out = seed_run
     flo = subprocess.run(
-        [sys.executable, "-m", "repetita", "floquet", str(out / "seed.csv"), "--json"],
+        [sys.executable, "-m", "repetita", "floquet", str(out / "cycle.csv"), "--json"],
         capture_output=True,
         text=True,
         timeout=120,

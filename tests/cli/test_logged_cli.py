@@ -30,7 +30,7 @@ def rc_runs(tmp_path_factory):
         logs, out = root / f"logs-{law}", root / f"out-{law}"
         sim = run_cli(
             "learn", "rc", "--law", law, "--cycles", "3", "--open-loop-cycles", "1",
-            "--write-logs", logs, "-o", out, "--no-plots", "--json",
+            "--write-logs", logs, "--outdir", out, "--no-plots", "--json",
         )  # fmt: skip
         assert sim.returncode == 0, sim.stderr
         runs[law] = (logs, out)

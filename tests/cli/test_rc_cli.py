@@ -21,7 +21,7 @@ def _run(*args, cwd=None):
 def json_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("rc")
     proc = _run(
-        "--law", "seed", "--cycles", "3", "--open-loop-cycles", "2", "-o", str(out), "--json"
+        "--law", "seed", "--cycles", "3", "--open-loop-cycles", "2", "--outdir", str(out), "--json"
     )
     return proc, out
 
@@ -32,11 +32,13 @@ def test_rc_cli_json_keys(json_run):
     data = json.loads(proc.stdout)
     assert len(data["pick_error_m"]) == 3 and len(data["place_error_m"]) == 3
     ol = data["open_loop"]
-    assert len(ol["pick_error_m"]) == 2 and len(ol["place_error_m"]) == 2
+    # At least the two cycles asked for; the run goes on past the predicted recovery.
+    n_open = len(ol["pick_error_m"])
+    assert n_open >= 2 and len(ol["place_error_m"]) == n_open
     assert "cycles_to_recover" in ol
     # The prediction that comes with it, on the only model the seed law has.
     assert ol["prediction_model"] == "nominal"
-    assert len(ol["predicted_deviation_m"]) == 2
+    assert len(ol["predicted_deviation_m"]) == n_open
     assert ol["recovery_radius"]["cycles"] == 2 and ol["recovery_radius"]["radius_m"] > 0
 
 
@@ -44,7 +46,8 @@ def test_rc_cli_table_names_the_model_of_the_prediction():
     proc = _run("--law", "model", "--cycles", "2", "--open-loop-cycles", "2")
     assert proc.returncode == 0, proc.stderr
     text = " ".join(proc.stdout.split())  # the table may wrap lines
-    assert "linear prediction on the identified model" in text
+    assert "the identified model predicts" in text
+    assert "comes back within 1 mm in 2 cycles" in text
 
 
 def test_rc_cli_writes_outputs(json_run):
@@ -52,7 +55,12 @@ def test_rc_cli_writes_outputs(json_run):
     for name in ("learned_input.csv", "history.json", "history.csv", "settings.json", "errors.png"):
         assert (out / name).exists(), name
     rows = (out / "history.csv").read_text().splitlines()
-    assert rows[0] == "cycle,phase,pick_error_m,place_error_m" and len(rows) == 1 + 3 + 2
+    n_open = len(json.loads((out / "history.json").read_text())["open_loop"]["pick_error_m"])
+    assert rows[0] == "cycle,phase,pick_error_m,place_error_m" and len(rows) == 1 + 3 + n_open
+    # Plain numbers any CSV reader takes, not numpy reprs.
+    for row in rows[1:]:
+        _, _, pick, place = row.split(",")
+        float(pick), float(place)
     lines = (out / "learned_input.csv").read_text().splitlines()
     assert lines[0].startswith("# period") and lines[1] == "t,u1,u2" and len(lines) == 2 + 1600
 

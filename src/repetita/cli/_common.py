@@ -60,10 +60,18 @@ def add_cycle_arguments(parser, *, system: bool = True) -> None:
     parser.add_argument("cycle", nargs="?", type=Path, help="cycle CSV (t,q… or t,u…)")
     parser.add_argument("--model", default=None, help="preset name or model TOML (default: scara)")
     parser.add_argument(
-        "--period", type=float, default=None, help="period in s (overrides the file)"
+        "--period",
+        type=float,
+        default=None,
+        help="period, s (default: the file's '# period = T' line)",
     )
     if system:
-        parser.add_argument("--system", type=Path, default=None, help="periodic linear system .npz")
+        parser.add_argument(
+            "--system",
+            type=Path,
+            default=None,
+            help="periodic linear system .npz, instead of a cycle (default: none)",
+        )
 
 
 def load_cycle_or_system(args, *, allow_system: bool = True):

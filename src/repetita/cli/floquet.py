@@ -22,16 +22,26 @@ def register(sub) -> None:
         description="Floquet multipliers, spectral radius and characteristic exponents.",
     )
     add_cycle_arguments(p)
-    p.add_argument("--max-step", type=float, default=None, help="largest integration step, s")
+    p.add_argument(
+        "--max-step",
+        type=float,
+        default=None,
+        help="largest integration step, s (default: period / 500)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", default=None, help="write the multiplier plot to this file")
+    p.add_argument(
+        "--plot",
+        default=None,
+        help="write the multiplier plot to this file, .png/.pdf/.svg (default: none)",
+    )
     p.add_argument(
         "--recovery",
         type=int,
         default=None,
         metavar="N",
         help="also report the largest start offset the cycle brings back within "
-        "--recover-tol at the pick and place in N open-loop cycles (cycle input only)",
+        "--recover-tol at the pick and place in N open-loop cycles (cycle input only; "
+        "default: not reported)",
     )
     p.add_argument(
         "--recover-tol",

@@ -87,18 +87,18 @@ def register(laws) -> None:
         "--log",
         metavar="DIR",
         help="replay the hardware trials logged in DIR (plant.toml, trial_000.csv, ...) and "
-        "write the next feedforward to -o FILE.csv; nothing is simulated",
+        "write the next feedforward to -o FILE.csv; nothing is simulated (default: simulate)",
     )
     p.add_argument(
         "-o",
         "--output",
         metavar="FILE.csv",
-        help="with --log: where to write the next feedforward (t,ff1,ff2)",
+        help="with --log: the CSV of the next feedforward (t,ff1,ff2); required there, no default",
     )
     p.add_argument(
         "--write-logs",
         metavar="DIR",
-        help="also write every simulated trial to DIR in the logged format",
+        help="also write every simulated trial to DIR in the logged format (default: none)",
     )
     p.add_argument(
         "--ff-rtol",

@@ -38,7 +38,10 @@ def register(laws) -> None:
     )
     add_cycle_arguments(p, system=False)
     p.add_argument(
-        "--plant", type=Path, default=None, help="plant settings TOML (mismatch, sensors)"
+        "--plant",
+        type=Path,
+        default=None,
+        help="plant settings TOML (mismatch, sensors; default: the built-in plant)",
     )
     p.add_argument(
         "--law", choices=("seed", "model"), default="model", help="learning law (default model)"
@@ -53,7 +56,10 @@ def register(laws) -> None:
         "predicted recovery and until the arm is back within 1 mm, up to 30 cycles",
     )
     p.add_argument(
-        "--gain-scale", type=float, default=1.0, help="factor on the seed law's Table 2 gains"
+        "--gain-scale",
+        type=float,
+        default=1.0,
+        help="seed law: factor on the Table 2 gains (default 1)",
     )
     p.add_argument(
         "--outdir",
@@ -69,7 +75,7 @@ def register(laws) -> None:
         type=Path,
         default=None,
         metavar="FILE.csv",
-        help="with --log: the CSV of the next feedforward (t,ff1,ff2)",
+        help="with --log: the CSV of the next feedforward (t,ff1,ff2); required there, no default",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -78,15 +84,16 @@ def register(laws) -> None:
         type=Path,
         default=None,
         metavar="DIR",
-        help="replay the hardware trials logged in DIR (plant.toml, trial_000.csv, ...) and "
-        "write the next feedforward to -o FILE.csv; nothing is simulated",
+        help="replay the hardware cycles logged in DIR (plant.toml, trial_000.csv, ...) and "
+        "write the next feedforward to -o FILE.csv; nothing is simulated (default: simulate)",
     )
     p.add_argument(
         "--write-logs",
         type=Path,
         default=None,
         metavar="DIR",
-        help="also write every simulated learning cycle to DIR in the logged format",
+        help="also write every simulated learning cycle to DIR in the logged format "
+        "(default: none)",
     )
     p.add_argument(
         "--dt",

@@ -50,7 +50,7 @@ def register(sub) -> None:
         type=Path,
         default=None,
         metavar="FILE.csv",
-        help="write the designed cycle to this one CSV file",
+        help="write the designed cycle to this one CSV file (default: only in the folder)",
     )
     p.add_argument(
         "--outdir",
@@ -65,16 +65,28 @@ def register(sub) -> None:
         "--parametrization",
         choices=("joint", "pwl"),
         default=None,
-        help="joint: smooth joint-space moves; pwl: the seed's piecewise-linear input",
+        help="joint: smooth joint-space moves; pwl: the seed's piecewise-linear input "
+        "(default: the task's, joint if unset)",
     )
     p.add_argument(
         "--objective",
         choices=("spectral_radius", "robust"),
         default=None,
-        help="minimise rho, or maximise the certified eps_x subject to rho <= target",
+        help="minimise rho, or maximise the certified eps_x subject to rho <= target "
+        "(default: the task's, spectral_radius if unset)",
     )
-    p.add_argument("--starts", type=int, default=None, help="number of starts (first: quintic)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the random starts")
+    p.add_argument(
+        "--starts",
+        type=int,
+        default=None,
+        help="number of starts, the first the quintic one (default: the task's, 1 if unset)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the random starts (default: the task's, 0 if unset)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 

@@ -29,20 +29,27 @@ def register(sub) -> None:
         ),
     )
     add_cycle_arguments(p)
-    p.add_argument("--uncertainty", default=None, help="uncertainty TOML ([[parameters]] tables)")
+    p.add_argument(
+        "--uncertainty",
+        default=None,
+        help="uncertainty TOML ([[parameters]] tables; default: the seed's joint stiffness "
+        "bounds on the SCARA)",
+    )
     p.add_argument(
         "--stiffness",
         action="append",
         default=[],
         metavar="J=B",
-        help="uncertain stiffness on joint J (1-based), bound B in Nm/rad; repeatable",
+        help="uncertain stiffness on joint J (1-based), bound B in Nm/rad; repeatable "
+        "(default: none)",
     )
     p.add_argument(
         "--damping",
         action="append",
         default=[],
         metavar="J=B",
-        help="uncertain damping on joint J (1-based), bound B in Nms/rad; repeatable",
+        help="uncertain damping on joint J (1-based), bound B in Nms/rad; repeatable "
+        "(default: none)",
     )
     p.add_argument(
         "--method",
@@ -54,16 +61,42 @@ def register(sub) -> None:
         "--tol",
         type=float,
         default=1e-8,
-        help="singular values of Φ(T) below this are dropped (paper method)",
+        help="paper method: singular values of Φ(T) below TOL count as zero (default 1e-8). "
+        "Keep it small: on the cycle of 'repetita optimize', 1e-8 certifies eps_x = 0.235, "
+        "which the audit confirms; 0.1 claims 2.58, which the audit refutes (exit 3)",
     )
-    p.add_argument("--segments", type=int, default=6, help="time segments of Q(t) (optimized)")
+    p.add_argument(
+        "--segments",
+        type=int,
+        default=6,
+        help="optimized method: time segments of the certificate's Q(t) (default 6)",
+    )
     p.add_argument("--no-audit", action="store_true", help="skip the Floquet audit")
-    p.add_argument("--eps-max", type=float, default=10.0, help="largest eps the audit tries")
-    p.add_argument("--random", type=int, default=16, help="random systems in the audit")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random systems")
-    p.add_argument("--max-step", type=float, default=None, help="largest time step, s")
+    p.add_argument(
+        "--eps-max",
+        type=float,
+        default=10.0,
+        help="largest eps the audit tries, as a fraction of the bounds (default 10)",
+    )
+    p.add_argument(
+        "--random",
+        type=int,
+        default=16,
+        help="random systems drawn in the audit, besides the vertices (default 16)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the random systems (default 0)")
+    p.add_argument(
+        "--max-step",
+        type=float,
+        default=None,
+        help="largest integration step, s (default: period / 500)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", default=None, help="write the plot of eps_bar(t) to this file")
+    p.add_argument(
+        "--plot",
+        default=None,
+        help="write the plot of eps_bar(t) to this file, .png/.pdf/.svg (default: none)",
+    )
     p.set_defaults(func=run)
 
 

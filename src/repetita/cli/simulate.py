@@ -21,18 +21,35 @@ def register(sub) -> None:
     p = sub.add_parser(
         "simulate",
         help="simulate a cycle's input from an initial state and write the trajectory CSV",
+        description=(
+            "Run the cycle's input open-loop on the arm model from a start state, for a number of "
+            "periods, and write the trajectory t,q…,qd…,u… to one CSV file. By default RK4 steps "
+            "of at most 1 ms ending on every input sample; with --rate the input is held over "
+            "each sample (zero-order hold), as a digital controller applies it."
+        ),
     )
     add_cycle_arguments(p, system=False)
     p.add_argument("--cycles", type=int, default=3, help="number of periods to run (default 3)")
     p.add_argument(
         "--x0",
         default=None,
-        help="initial joint angles and velocities 'q1,..,qn,qd1,..,qdn' (default: on the cycle)",
+        help="initial joint angles and velocities 'q1,..,qn,qd1,..,qdn', rad and rad/s "
+        "(default: the cycle's first sample)",
     )
     p.add_argument(
-        "--rate", type=float, default=None, help="sampled mode: ZOH input at this rate, Hz"
+        "--rate",
+        type=float,
+        default=None,
+        help="sampled mode: input held at this rate, Hz (default: continuous input)",
     )
-    p.add_argument("-o", "--output", type=Path, default=Path("simulation.csv"), help="output CSV")
+    p.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=Path("simulation.csv"),
+        metavar="FILE.csv",
+        help="the trajectory CSV to write (default simulation.csv)",
+    )
     p.set_defaults(func=run)
 
 
