@@ -106,5 +106,5 @@ def test_task_period_is_the_decimal_sum():
     assert decimal_sum([0.1, 0.2]) == 0.3 != 0.1 + 0.2
     # Each segment starts where the previous one ends, and the last ends at the period.
     task = default_task()
-    kind, t0, d, _, _ = task.segments()[-1]
+    _, t0, d, _, _ = task.segments()[-1]
     assert decimal_sum([t0, d]) == task.period
