@@ -921,9 +921,15 @@ def run_repetitive(
     1. Learning: ``cycles`` cycles of repetitive control with ``law`` through
        :func:`~repetita.learning.api.run_learning` (stops on divergence and
        keeps the best input).
-    2. Open loop, the feedback off: the learned input alone for
-       ``open_loop_cycles`` cycles, once continuing on the learned motion and
-       once from the start state offset by ``perturbation`` (seed 000 Fig. 4).
+    2. Open loop, the feedback off: the learned input alone, once continuing
+       on the learned motion for :data:`OPEN_LOOP_SETTLE_CYCLES` cycles (the
+       last is the reference) and once from the start state offset by
+       ``perturbation`` (seed 000 Fig. 4). The perturbed run lasts at least
+       ``open_loop_cycles``, at least the predicted recovery plus
+       :data:`OPEN_LOOP_MARGIN` cycles, and goes on until the arm is back
+       within ``recover_tol``, up to :data:`OPEN_LOOP_MAX_CYCLES` (or
+       ``open_loop_cycles`` if larger). The recovery it reports then does not
+       depend on ``open_loop_cycles``.
 
     Parameters
     ----------
@@ -932,7 +938,10 @@ def run_repetitive(
     law : {"seed", "model"}
     plant_params : ScaraPlantParams, optional
         Default: the documented default mismatch and sensors.
-    cycles, open_loop_cycles : int
+    cycles : int
+        Learning cycles.
+    open_loop_cycles : int
+        Least number of cycles of the perturbed open-loop run.
     perturbation : sequence of 4 floats
         ``(Δq1, Δq2, Δq̇1, Δq̇2)`` in rad and rad/s.
     recover_tol : float
