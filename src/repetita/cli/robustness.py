@@ -158,8 +158,23 @@ def run(args) -> int:
             raise InputError("no uncertainty given: pass --uncertainty U.toml or --stiffness J=B")
         unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "uncertainty")
         usys = UncertainSystem.from_cycle(cycle, unc)
-    err = console(stderr=True)
-    with err.status(f"certifying ({args.method}) and auditing…", spinner="dots"):
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+
+    from repetita.progress import stderr_progress
+
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+    )
+    with stderr_progress(*columns, transient=True) as bar:
+        # The certificate first (no count to show), then the audit's random systems.
+        task = bar.add_task(f"certifying ({args.method})", total=None)
+
+        def progress(done, total):
+            bar.update(task, description="audit: random systems", completed=done, total=total)
+
         result = certify(
             usys,
             method=args.method,
@@ -170,6 +185,7 @@ def run(args) -> int:
             n_random=args.random,
             seed=args.seed,
             max_step=args.max_step,
+            progress=progress,
         )
     if args.plot:
         from repetita.io import save_figure

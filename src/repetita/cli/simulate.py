@@ -60,7 +60,7 @@ def run(args) -> int:
     from repetita.cycles import step_grid
     from repetita.errors import InputError
     from repetita.io import atomic_write_text
-    from repetita.simulate import simulate_fixed_step, simulate_sampled
+    from repetita.simulate import SimulationResult, simulate_fixed_step, simulate_sampled
 
     cycle, _, _ = load_cycle_or_system(args, allow_system=False)
     arm = cycle.arm
@@ -77,19 +77,50 @@ def run(args) -> int:
             raise InputError(f"--x0 needs {2 * arm.n} finite values (q1..q{arm.n}, qd1..qd{arm.n})")
         x0 = arm.state(vals[: arm.n], vals[arm.n :])
     T = cycle.period * args.cycles
-    if args.rate is not None:
-        if not args.rate > 0:
-            raise InputError(f"--rate must be positive, got {args.rate:g}")
-        dt = 1.0 / args.rate
-        k = round(T / dt)
-        u = cycle.input_at(np.arange(k) * dt)
-        res = simulate_sampled(arm, x0, u, dt)
-    else:
-        # RK4 steps of at most 1 ms ending on every input sample: the input is
-        # linear inside each step, so its kinks cost no accuracy.
-        one = step_grid(np.append(cycle.t, cycle.period), 1e-3)[:-1]
-        t = np.append(np.concatenate([one + j * cycle.period for j in range(args.cycles)]), T)
-        res = simulate_fixed_step(arm, x0, cycle.input_at, t)
+    if args.rate is not None and not args.rate > 0:
+        raise InputError(f"--rate must be positive, got {args.rate:g}")
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+
+    from repetita.progress import stderr_progress
+
+    columns = (TextColumn("simulating periods"), BarColumn(), MofNCompleteColumn())
+    # One period at a time, from where the last one ended: RK4 is a one-step
+    # method, so the result is the same as one sweep, and a bar can follow it.
+    with stderr_progress(*columns, TimeElapsedColumn(), transient=True) as bar:
+        task = bar.add_task("simulate", total=args.cycles)
+        if args.rate is not None:
+            dt = 1.0 / args.rate
+            k = round(T / dt)
+            u = cycle.input_at(np.arange(k) * dt)
+            edges = np.linspace(0, k, args.cycles + 1).round().astype(int)
+            pieces = []
+            for j in range(args.cycles):
+                if edges[j + 1] > edges[j]:
+                    part = simulate_sampled(arm, x0, u[edges[j] : edges[j + 1]], dt)
+                    pieces.append((part.t + edges[j] * dt, part.x, part.u))
+                    x0 = part.x[-1]
+                bar.advance(task)
+        else:
+            # RK4 steps of at most 1 ms ending on every input sample: the input is
+            # linear inside each step, so its kinks cost no accuracy.
+            one = np.append(step_grid(np.append(cycle.t, cycle.period), 1e-3)[:-1], cycle.period)
+            pieces = []
+            for j in range(args.cycles):
+                t = one + j * cycle.period
+                if j == args.cycles - 1:
+                    t[-1] = T  # the grid ends exactly on the requested span
+                part = simulate_fixed_step(arm, x0, cycle.input_at, t)
+                pieces.append((part.t, part.x, part.u))
+                x0 = part.x[-1]
+                bar.advance(task)
+    # Each piece ends where the next starts: keep that sample once, from the
+    # next piece, whose input is the one applied from then on.
+    last = len(pieces) - 1
+    t_all, x_all, u_all = (
+        np.concatenate([p[c] if i == last else p[c][:-1] for i, p in enumerate(pieces)])
+        for c in range(3)
+    )
+    res = SimulationResult(arm, t_all, x_all, u_all)
     q, qd = arm.split(res.x)
     n, m = arm.n, arm.m
     header = ["t", *[f"q{j}" for j in range(1, n + 1)], *[f"qd{j}" for j in range(1, n + 1)]]

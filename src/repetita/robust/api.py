@@ -123,6 +123,7 @@ def certify(
     n_random: int = 16,
     seed: int = 0,
     max_step: float | None = None,
+    progress=None,
 ) -> RobustnessResult:
     """Certify robust stability of a cycle or a periodic system, and audit it.
 
@@ -146,6 +147,9 @@ def certify(
         Seed of the random systems.
     max_step : float, optional
         Largest time step of the sample grid and of the audit, s.
+    progress : callable, optional
+        ``progress(done, n_random)`` while the audit tests its random systems
+        (see :func:`~repetita.robust.audit.audit`).
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
@@ -167,7 +171,14 @@ def certify(
         limit = eps_max
         if np.isfinite(cert.eps_x):
             limit = max(eps_max, 2.0 * cert.eps_x)
-        result_audit = audit(usys, eps_max=limit, n_random=n_random, seed=seed, max_step=max_step)
+        result_audit = audit(
+            usys,
+            eps_max=limit,
+            n_random=n_random,
+            seed=seed,
+            max_step=max_step,
+            progress=progress,
+        )
         rho = result_audit.spectral_radius
         eu = result_audit.eps_unstable
         # Nothing certified (ε_x = 0, e.g. an unstable nominal cycle) claims nothing.

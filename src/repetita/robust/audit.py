@@ -21,6 +21,7 @@ bug in the certificate: it is reported as unsound.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,6 +122,7 @@ def audit(
     eps_min: float = 1e-3,
     ratio: float = 1.25,
     max_step: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> AuditResult:
     """Search the ε-scaled box for unstable constant-δ systems.
 
@@ -147,6 +149,9 @@ def audit(
         The ladder.
     max_step : float, optional
         Integration step of the Floquet analysis, s.
+    progress : callable, optional
+        ``progress(done, n_random)`` as the random points are tested (about a
+        thousand calls in all, however many points).
 
     Returns
     -------
@@ -178,7 +183,10 @@ def audit(
     best = float(np.min(vertex_eps))
     worst = signs[int(np.argmin(vertex_eps))] * b * best if np.isfinite(best) else None
     rng = np.random.default_rng(seed)
-    for d in rng.uniform(-1.0, 1.0, size=(n_random, m)):
+    every = max(1, n_random // 1000)
+    for k, d in enumerate(rng.uniform(-1.0, 1.0, size=(n_random, m))):
+        if progress is not None and k % every == 0:
+            progress(k, n_random)
         top = best if np.isfinite(best) else float(ladder[-1])
         if c.rho(top * d * b) < 1.0:
             continue
@@ -192,6 +200,8 @@ def audit(
         eps_d = _refine(c, d * b, lo_d, eps_d, rtol)
         if eps_d < best:
             best, worst = eps_d, d * b * eps_d
+    if progress is not None:
+        progress(n_random, n_random)
     found = bool(np.isfinite(best))
     if found:
         msg = f"unstable system found at eps = {best:.4g} ({c.count} systems checked)"
