@@ -67,7 +67,11 @@ def test_floquet_recovery_radius(cycle_files, seed_cycle):
     assert out["recovery"]["cycles"] == 2
     proc = run_cli("floquet", cycle_files / "full.csv", "--model", "scara", "--recovery", "2")
     assert proc.returncode == 0, proc.stderr
-    assert "from open-loop cycle 2 on" in proc.stdout
+    text = " ".join(proc.stdout.split())  # the console may wrap lines
+    mm = f"{1e3 * expected.radius:.3g} mm"
+    assert (
+        f"a start at rest up to {mm} off at the gripper comes back within 1 mm in 2 cycles" in text
+    )
 
 
 def test_floquet_recovery_bad_input(tmp_path, cycle_files):
@@ -139,6 +143,16 @@ def test_demo_runs_the_seed000_pipeline(tmp_path):
     for law in summary["learning"].values():
         assert law["recovery_radius_cycles"] == 2
         assert 0 < law["recovery_radius_m"] < 0.01
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is True and manifest["status"] == 0
+    listed = {f["path"] for f in manifest["files"]}
+    assert {"summary.json", "design/cycle.csv", "learning/rc-model/history.csv"} <= listed
+    # The command reports the demo's open-loop recovery for the demo's cycle,
+    # although it asks for 6 open-loop cycles where the demo asks for 10.
+    rc = run_json("learn", "rc", out / "design" / "cycle.csv", "--law", "model", "--json")
+    model = summary["learning"]["model"]
+    assert model["open_loop_cycles_to_recover"] is not None
+    assert rc["open_loop"]["cycles_to_recover"] == model["open_loop_cycles_to_recover"]
     for name in (
         "design/cycle.csv",
         "design/cycle.multipliers.png",
