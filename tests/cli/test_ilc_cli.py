@@ -24,9 +24,11 @@ def test_json_output_has_the_documented_keys():
     r = _run("--example", "straight", "--trials", "3", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)  # exactly one JSON object on stdout
-    assert set(out) == {"rms_error", "rms_tangential", "rms_normal", "final_over_initial"}
-    assert len(out["rms_error"]) == 3
-    assert out["final_over_initial"] == pytest.approx(out["rms_error"][-1] / out["rms_error"][0])
+    assert set(out) == {"rms_error_m", "rms_tangential_m", "rms_normal_m", "final_over_initial"}
+    assert len(out["rms_error_m"]) == 3
+    assert out["final_over_initial"] == pytest.approx(
+        out["rms_error_m"][-1] / out["rms_error_m"][0]
+    )
     assert "trial" in r.stderr  # the progress bar goes to stderr
 
 
@@ -42,7 +44,7 @@ def test_csv_path_json_is_the_only_stdout(tmp_path):
     # Without --q0 the start comes from IPOPT, which must not print on stdout.
     r = _run("--path", str(_circle_csv(tmp_path)), "--trials", "1", "--json")
     assert r.returncode == 0, r.stderr
-    assert len(json.loads(r.stdout)["rms_error"]) == 1
+    assert len(json.loads(r.stdout)["rms_error_m"]) == 1
 
 
 def test_csv_path_with_outdir(tmp_path):
@@ -51,7 +53,7 @@ def test_csv_path_with_outdir(tmp_path):
     r = _run("--path", str(f), "--trials", "2", "--method", "pd", "--outdir", str(out))
     assert r.returncode == 0, r.stderr
     res = json.loads((out / "result.json").read_text())
-    assert len(res["rms_error"]) == 2 and res["method"] == "pd"
+    assert len(res["rms_error_m"]) == 2 and res["method"] == "pd"
     for stem in ("rms", "paths", "arm_first", "arm_last", "learned_normal", "torques"):
         assert (out / f"{stem}.png").stat().st_size > 0
     assert "RMS error" in r.stdout  # the rich table

@@ -72,7 +72,7 @@ def test_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     sim_data = json.loads(sim.stdout)
-    for key in ("rms_error", "rms_tangential", "rms_normal"):
+    for key in ("rms_error_m", "rms_tangential_m", "rms_normal_m"):
         np.testing.assert_allclose(data[key], sim_data[key], rtol=REL)
     # The simulation does not write its next feedforward; the same run in
     # process gives it (the CLI and the library share run_ilc).

@@ -26,7 +26,7 @@ def test_demo_writes_all_examples(tmp_path):
     assert set(DEMO_CASES) >= {"straight", "parabola", "singular_off", "singular_on"}
     for key, summary in out.items():
         saved = json.loads((tmp_path / key / "result.json").read_text())
-        assert saved["rms_error"] == summary["rms_error"] and len(saved["rms_error"]) == 2
+        assert saved["rms_error_m"] == summary["rms_error_m"] and len(saved["rms_error_m"]) == 2
         assert saved["min_manipulability"] > 0 and saved["peak_joint_speed"] > 0
         for stem in STEMS:
             assert (tmp_path / key / f"{stem}.png").stat().st_size > 0

@@ -230,11 +230,11 @@ def _redundant(out: Path) -> int:
     table.add_column("ratio", justify="right")
     table.add_column("min H(q)", justify="right")
     for name, r in results.items():
-        rms = r["rms_error"]
+        rms = r["rms_error_m"]
         table.add_row(
             name,
-            f"{rms[0]:.3g} m",
-            f"{rms[-1]:.3g} m",
+            f"{1e3 * rms[0]:.3g} mm",
+            f"{1e3 * rms[-1]:.3g} mm",
             f"{r['final_over_initial']:.3g}",
             f"{r['min_manipulability']:.3f}",
         )

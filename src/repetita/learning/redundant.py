@@ -814,11 +814,11 @@ class ILCResult:
         return int(hit[0]) + 1 if hit.size else None
 
     def summary(self) -> dict:
-        """The JSON summary of the CLI."""
+        """The JSON summary of the CLI (SI units, named in the keys)."""
         return {
-            "rms_error": self.rms_error,
-            "rms_tangential": self.rms_tangential,
-            "rms_normal": self.rms_normal,
+            "rms_error_m": self.rms_error,
+            "rms_tangential_m": self.rms_tangential,
+            "rms_normal_m": self.rms_normal,
             "final_over_initial": self.final_over_initial,
         }
 
