@@ -133,10 +133,24 @@ class ResultsFolder:
         return Path(path)
 
     def start(self) -> None:
-        """Create the folder and write the manifest with ``"complete": false``."""
-        self.path.mkdir(parents=True, exist_ok=True)
-        self._input_entries = [file_entry(p) for p in self._inputs]
-        self._write(finished=None, complete=False, status=None, files=[])
+        """Create the folder and write the manifest with ``"complete": false``.
+
+        Raises
+        ------
+        InputError
+            When an input cannot be read, or the folder cannot be created or
+            written (a file in the way, no permission).
+        """
+        try:
+            self._input_entries = [file_entry(p) for p in self._inputs]
+        except OSError as exc:
+            raise InputError(f"{exc.filename}: cannot read ({exc.strerror})") from None
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            self._write(finished=None, complete=False, status=None, files=[])
+        except OSError as exc:
+            where = exc.filename or self.path
+            raise InputError(f"{where}: cannot write the results folder ({exc.strerror})") from None
 
     def finish(self, status: int | None, complete: bool) -> None:
         """Write the final manifest.

@@ -108,3 +108,12 @@ def test_task_period_is_the_decimal_sum():
     task = default_task()
     _, t0, d, _, _ = task.segments()[-1]
     assert decimal_sum([t0, d]) == task.period
+
+
+def test_a_file_in_the_way_is_bad_input(tmp_path):
+    blocker = tmp_path / "taken"
+    blocker.write_text("a file, not a folder\n")
+    with pytest.raises(InputError, match="cannot write the results folder"):
+        with results_folder(blocker / "out", []):
+            pass
+    assert blocker.read_text() == "a file, not a folder\n"
