@@ -56,7 +56,14 @@ def test_csv_path_with_outdir(tmp_path):
     assert len(res["rms_error_m"]) == 2 and res["method"] == "pd"
     for stem in ("rms", "paths", "arm_first", "arm_last", "learned_normal", "torques"):
         assert (out / f"{stem}.png").stat().st_size > 0
-    assert "RMS error" in r.stdout  # the rich table
+    assert "RMS error (mm)" in r.stdout  # the rich table, in mm
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is True and manifest["status"] == 0
+    # The path CSV is the input, hashed; every written file is listed.
+    assert [i["path"] for i in manifest["inputs"]] == [str(f)]
+    assert {e["path"] for e in manifest["files"]} == {
+        p.name for p in out.iterdir() if p.name != "manifest.json"
+    }
 
 
 @pytest.mark.parametrize(
