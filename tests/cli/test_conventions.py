@@ -141,3 +141,32 @@ def test_learn_rc_says_cycles_not_trials():
     assert proc.returncode == 0, proc.stderr
     text = " ".join(proc.stdout.split())
     assert "2 cycles run" in text and "trial" not in text
+
+
+def test_interrupted_run_leaves_the_folder_marked_incomplete(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from .helpers import _env
+
+    out = tmp_path / "out"
+    # 1000 learning cycles take about 10 s here; the run is stopped within the first.
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "repetita", "learn", "rc", "--cycles", "1000", "--outdir", out],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_env(),
+    )
+    deadline = time.monotonic() + 120
+    while not (out / "manifest.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)  # into the learning loop
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is False and manifest["status"] == 130
+    assert "learned_input.csv" not in {f["path"] for f in manifest["files"]}
