@@ -10,7 +10,7 @@ next cycle starts where the last one ended. The plant says which through
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -188,7 +188,7 @@ def run_learning(
     *,
     feedforward: np.ndarray | None = None,
     divergence_factor: float = 10.0,
-    progress: bool = False,
+    progress: bool | Callable[[Trial], str] = False,
     description: str = "learning",
     pass_name: str = "trial",
 ) -> LearningHistory:
