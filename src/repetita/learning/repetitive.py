@@ -922,7 +922,8 @@ def run_repetitive(
         Desired cycle on the nominal model.
     law : {"seed", "model"}
     plant_params : ScaraPlantParams, optional
-        Default: the documented default mismatch and sensors.
+        Default: the documented default mismatch and sensors. Its ``engine``
+        picks the simulator (:func:`~repetita.learning.scara_plant.make_scara_plant`).
     cycles, open_loop_cycles : int
     perturbation : sequence of 4 floats
         ``(Δq1, Δq2, Δq̇1, Δq̇2)`` in rad and rad/s.
@@ -934,11 +935,11 @@ def run_repetitive(
         Show a progress bar on stderr.
     """
     from repetita.learning.api import run_learning
-    from repetita.learning.scara_plant import ScaraPlant
+    from repetita.learning.scara_plant import make_scara_plant
 
     if open_loop_cycles < 1:
         raise ValueError("open_loop_cycles must be at least 1")
-    plant = ScaraPlant(cycle, plant_params)
+    plant = make_scara_plant(cycle, plant_params)
     learner = make_learner(law, plant, cycle, gains=gains, settings=settings)
     history = run_learning(plant, learner, cycles, progress=progress, description=f"rc {law}")
     errors = np.array([tr.extras["pick_place_error"] for tr in history.trials])

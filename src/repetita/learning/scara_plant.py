@@ -41,12 +41,15 @@ from repetita.cycles import Cycle, pick_place_times
 from repetita.learning.api import Trial
 from repetita.learning.sensors import SensorModel, SensorParams
 from repetita.models.arm import Arm, ArmParams, Link
+from repetita.models.mjcf_export import Payload
 
 __all__ = [
+    "ENGINES",
     "FlexibleLink",
     "ScaraPlant",
     "ScaraPlantParams",
     "compile_function",
+    "make_scara_plant",
     "pick_place_indices",
     "plant_params_from_mapping",
 ]
@@ -84,6 +87,10 @@ class FlexibleLink:
             raise ValueError("flexible link split must lie in [0.05, 0.95]")
         if self.frequency <= 0 or self.damping_ratio < 0:
             raise ValueError("flexible link frequency must be positive and damping non-negative")
+
+
+#: Simulators of the plant (:attr:`ScaraPlantParams.engine`).
+ENGINES = ("compiled", "mujoco")
 
 
 @dataclass(frozen=True)
@@ -126,6 +133,28 @@ class ScaraPlantParams:
         RK4 sub-steps per sample (default 2).
     sensor : SensorParams
         Encoder, velocity filter and delay.
+    engine : {"compiled", "mujoco"}
+        Which simulator runs the plant: this module's compiled RK4 (default)
+        or MuJoCo (:mod:`repetita.learning.mujoco_plant`), selected by
+        :func:`repetita.learning.plants.make_scara_plant`.
+    mass_scale, inertia_scale : tuple of float
+        Factor on each link's mass and on its moment of inertia about its
+        centre of mass (default 1: the model's). Both engines apply them.
+    armature : tuple of float
+        Rotor inertia reflected to each joint coordinate, kg m² (MuJoCo's
+        ``armature``; default 0). The RE30's rotor, 33.3 g cm², times 82.5²
+        and 22.5² would be 0.023 and 0.0017 kg m²; Table 1 leaves it out.
+        MuJoCo engine only.
+    integrator : {"implicitfast", "RK4"} or None
+        MuJoCo's integrator (MuJoCo engine only). Default None:
+        ``implicitfast``, MuJoCo's recommended integrator (first order, the
+        damping implicit), three times faster than its RK4 on this arm
+        (``benchmarks/bench_mujoco_plant.py``); ``RK4`` is the compiled
+        plant's method, for comparisons at the integration error.
+    payload : Payload or None
+        A payload held at the gripper from the pick to the place of every
+        cycle (:class:`~repetita.models.mjcf_export.Payload`; MuJoCo engine
+        only; default none).
     """
 
     extra_stiffness: tuple[float, float] = (0.15, 0.5)
@@ -138,9 +167,16 @@ class ScaraPlantParams:
     dt: float = 0.002
     substeps: int = 2
     sensor: SensorParams = field(default_factory=SensorParams)
+    engine: str = "compiled"
+    mass_scale: tuple[float, float] = (1.0, 1.0)
+    inertia_scale: tuple[float, float] = (1.0, 1.0)
+    armature: tuple[float, float] = (0.0, 0.0)
+    integrator: str | None = None
+    payload: Payload | None = None
 
     def __post_init__(self):
-        for name in ("extra_stiffness", "damping_scale", "gain_scale", "coulomb"):
+        names = ("extra_stiffness", "damping_scale", "gain_scale", "coulomb")
+        for name in (*names, "mass_scale", "inertia_scale", "armature"):
             value = tuple(float(v) for v in getattr(self, name))
             if len(value) != 2 or not np.all(np.isfinite(value)):
                 raise ValueError(f"{name} needs two finite values, one per joint")
@@ -151,6 +187,17 @@ class ScaraPlantParams:
             raise ValueError("coulomb must be non-negative and coulomb_velocity positive")
         if self.voltage_limit <= 0 or self.dt <= 0 or self.substeps < 1:
             raise ValueError("voltage_limit and dt must be positive, substeps at least 1")
+        if min(self.mass_scale) <= 0 or min(self.inertia_scale) <= 0 or min(self.armature) < 0:
+            raise ValueError("mass_scale and inertia_scale must be positive, armature >= 0")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {self.engine!r}")
+        if self.integrator not in (None, "RK4", "implicitfast"):
+            raise ValueError(f"integrator must be 'RK4' or 'implicitfast', not {self.integrator!r}")
+        if self.engine == "compiled":
+            if self.payload is not None or max(self.armature) > 0 or self.integrator is not None:
+                raise ValueError('payload, armature and integrator need engine = "mujoco"')
+        elif self.flexible is not None:
+            raise ValueError('the flexible link needs engine = "compiled"')
 
     @classmethod
     def nominal(cls, **changes) -> ScaraPlantParams:
@@ -218,7 +265,12 @@ def _build_model(nominal: ArmParams, p: ScaraPlantParams) -> _PlantModel:
         gains.append(mot.voltage_gain * p.gain_scale[j])
         links.append(
             dataclasses.replace(
-                lk, stiffness=lk.stiffness + p.extra_stiffness[j], damping=damping, motor=None
+                lk,
+                mass=lk.mass * p.mass_scale[j],
+                inertia=lk.inertia * p.inertia_scale[j],
+                stiffness=lk.stiffness + p.extra_stiffness[j],
+                damping=damping,
+                motor=None,
             )
         )
     if p.flexible is not None:
@@ -532,10 +584,11 @@ class ScaraPlant:
 def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams:
     """:class:`ScaraPlantParams` from a TOML mapping; unknown keys are errors.
 
-    Top-level keys are the fields of :class:`ScaraPlantParams`; the tables
-    ``[sensor]`` and ``[flexible]`` hold :class:`SensorParams` and
-    :class:`FlexibleLink` (an empty ``[flexible]`` table switches the flexible
-    link on with its defaults).
+    Top-level keys are the fields of :class:`ScaraPlantParams` (per-joint and
+    per-link settings as lists of two numbers); the tables ``[sensor]``,
+    ``[payload]`` and ``[flexible]`` hold :class:`SensorParams`,
+    :class:`Payload` and :class:`FlexibleLink` (an empty ``[flexible]``
+    table switches the flexible link on with its defaults).
 
     Parameters
     ----------
@@ -561,8 +614,38 @@ def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams
         overrides["sensor"] = dataclass_from_mapping(
             SensorParams, data.pop("sensor"), f"{where} [sensor]"
         )
+    if "payload" in data:
+        overrides["payload"] = dataclass_from_mapping(
+            Payload, data.pop("payload"), f"{where} [payload]"
+        )
     if "flexible" in data:
         overrides["flexible"] = dataclass_from_mapping(
             FlexibleLink, data.pop("flexible"), f"{where} [flexible]"
         )
     return dataclass_from_mapping(ScaraPlantParams, data, where, **overrides)
+
+
+def make_scara_plant(cycle: Cycle, params: ScaraPlantParams | None = None, x0=None):
+    """The simulated SCARA of ``params.engine``: :class:`ScaraPlant` or the MuJoCo plant.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle on the nominal model.
+    params : ScaraPlantParams, optional
+        Default: the default plant (compiled engine).
+    x0 : array_like, shape (4,), optional
+        Start ``(q, q̇)``; default the cycle's state at t = 0.
+
+    Returns
+    -------
+    ScaraPlant or MujocoScaraPlant
+        Both implement the :class:`~repetita.learning.api.Plant` protocol
+        with ``resets = False``.
+    """
+    params = ScaraPlantParams() if params is None else params
+    if params.engine == "mujoco":
+        from repetita.learning.mujoco_plant import MujocoScaraPlant
+
+        return MujocoScaraPlant(cycle, params, x0)
+    return ScaraPlant(cycle, params, x0)

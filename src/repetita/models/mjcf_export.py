@@ -107,8 +107,13 @@ def coordinate_names(params: ArmParams) -> list[tuple[str, str]]:
     ]
 
 
+def _num(value) -> str:
+    # Shortest round-trip decimal; the repr of a numpy scalar is not a number.
+    return repr(float(value))
+
+
 def _fmt(*values) -> str:
-    return " ".join(repr(float(v)) for v in values)
+    return " ".join(_num(v) for v in values)
 
 
 def _per_joint(values, n: int, name: str) -> np.ndarray:
@@ -182,7 +187,7 @@ def to_mjcf(
     ET.SubElement(
         root,
         "option",
-        timestep=repr(float(timestep)),
+        timestep=_num(timestep),
         integrator=integrator,
         gravity=_fmt(0.0, -params.gravity, 0.0),
     )
@@ -201,20 +206,20 @@ def to_mjcf(
             body,
             "inertial",
             pos=_fmt(lk.com, 0, 0),
-            mass=repr(lk.mass),
+            mass=_num(lk.mass),
             diaginertia=_fmt(izz, izz, izz),
         )
         joint = {"name": f"theta{j + 1}", "type": "hinge", "axis": "0 0 1"}
         if coords[j][0] == "joint":
             mot = lk.motor
-            joint["damping"] = repr(lk.damping + (mot.back_emf_damping if mot else 0.0))
+            joint["damping"] = _num(lk.damping + (mot.back_emf_damping if mot else 0.0))
             if lk.stiffness:
-                joint["stiffness"] = repr(lk.stiffness)
-                joint["springref"] = repr(lk.rest_angle)
+                joint["stiffness"] = _num(lk.stiffness)
+                joint["springref"] = _num(lk.rest_angle)
             if fl[j]:
-                joint["frictionloss"] = repr(fl[j])
+                joint["frictionloss"] = _num(fl[j])
             if arma[j]:
-                joint["armature"] = repr(arma[j])
+                joint["armature"] = _num(arma[j])
         ET.SubElement(body, "joint", joint)
         ET.SubElement(
             body,
@@ -235,7 +240,7 @@ def to_mjcf(
             pb,
             "inertial",
             pos=_fmt(payload.com[0], payload.com[1], 0),
-            mass=repr(float(payload.mass)),
+            mass=_num(payload.mass),
             diaginertia=_fmt(ip, ip, ip),
         )
     tendons = [(j, nm) for j, (kind, nm) in enumerate(coords) if kind == "tendon"]
@@ -246,22 +251,22 @@ def to_mjcf(
             mot = lk.motor
             attrs = {
                 "name": nm,
-                "damping": repr(lk.damping + (mot.back_emf_damping if mot else 0.0)),
+                "damping": _num(lk.damping + (mot.back_emf_damping if mot else 0.0)),
             }
             if lk.stiffness:
-                attrs["stiffness"] = repr(lk.stiffness)
-                attrs["springlength"] = repr(lk.rest_angle)
+                attrs["stiffness"] = _num(lk.stiffness)
+                attrs["springlength"] = _num(lk.rest_angle)
             if fl[j]:
-                attrs["frictionloss"] = repr(fl[j])
+                attrs["frictionloss"] = _num(fl[j])
             if arma[j]:
-                attrs["armature"] = repr(arma[j])
+                attrs["armature"] = _num(arma[j])
             fixed = ET.SubElement(tendon_el, "fixed", attrs)
             for i in range(j + 1):
                 ET.SubElement(fixed, "joint", joint=f"theta{i + 1}", coef="1")
     act = ET.SubElement(root, "actuator")
     for j, (kind, nm) in enumerate(coords):
         mot = params.links[j].motor
-        attrs = {"name": f"u{j + 1}", kind: nm, "gear": repr(mot.voltage_gain if mot else 1.0)}
+        attrs = {"name": f"u{j + 1}", kind: nm, "gear": _num(mot.voltage_gain if mot else 1.0)}
         if voltage_limit is not None:
             attrs["ctrlrange"] = _fmt(-voltage_limit, voltage_limit)
         ET.SubElement(act, "motor", attrs)
