@@ -76,6 +76,12 @@ def register(laws) -> None:
         action="store_true",
         help="learn in x/y instead of tangential/normal components",
     )
+    p.add_argument(
+        "--plant",
+        metavar="PLANT.toml",
+        help="plant settings: engine (compiled or mujoco), per-link mass_scale and "
+        "inertia_scale, per-joint coulomb and armature (default: the model itself)",
+    )
     p.add_argument("--outdir", metavar="DIR", help="write result.json and the figures here")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
@@ -124,14 +130,18 @@ def _parse_q0(text: str | None):
 
 def _plant(args):
     """The simulated arm of the options (with --log: the model of the arm) and the path."""
+    from repetita.config import load_toml
     from repetita.learning.cartesian import CartesianGains, SingularityAvoidance
+    from repetita.learning.ilc_plant import ilc_plant_params_from_mapping, make_ilc_plant
     from repetita.learning.paths import csv_path, example_path
-    from repetita.learning.redundant import RedundantArmPlant
     from repetita.models import deluca3r
 
     if not (np.isfinite(args.avoidance_gain) and args.avoidance_gain >= 0):
         raise InputError(f"--avoidance-gain must be finite and >= 0, got {args.avoidance_gain}")
     q0 = _parse_q0(args.q0)
+    params = None
+    if getattr(args, "plant", None) is not None:
+        params = ilc_plant_params_from_mapping(load_toml(args.plant), str(args.plant))
     path = example_path(args.example) if args.example else csv_path(args.path)
     arm = deluca3r()
     if q0 is not None:
@@ -139,11 +149,12 @@ def _plant(args):
         if gap > 1e-3:
             raise InputError(f"--q0 puts the end effector {gap:.3g} m from the path's first point")
     try:
-        plant = RedundantArmPlant(
+        plant = make_ilc_plant(
             arm,
             path,
             CartesianGains(rotate=not args.no_rotation),
             q0,
+            params,
             avoidance=SingularityAvoidance(args.avoidance_gain) if args.avoidance == "on" else None,
         )
     except ValueError as exc:
@@ -190,6 +201,7 @@ def _run(args) -> int:
                 "avoidance": args.avoidance,
                 "avoidance_gain": args.avoidance_gain,
                 "rotation": not args.no_rotation,
+                "plant": None if args.plant is None else str(args.plant),
                 "success": result.success,
                 "message": result.message,
             }
@@ -242,7 +254,13 @@ def _run_logged(args) -> int:
     from repetita.learning.redundant import make_learner
 
     out_path = check_log_mode(
-        args, {"--trials": args.trials, "--outdir": args.outdir, "--write-logs": args.write_logs}
+        args,
+        {
+            "--trials": args.trials,
+            "--outdir": args.outdir,
+            "--write-logs": args.write_logs,
+            "--plant": args.plant,
+        },
     )
     if args.method == "pd":
         # PD-type ILC uses the error rate R ė, which a log of positions does not hold.

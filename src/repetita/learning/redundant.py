@@ -671,7 +671,9 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
     equal to the feedback's K_P (and K_V), one sample of lead;
     ``norm-optimal``: the lifted linearisation along the trial without
     feedforward, q = 1, r = 1e-8 N⁻², computed on ``model`` (an arm with
-    the same kinematics; default the plant's own arm, i.e. an exact model).
+    the same kinematics; default the plant's ``model_plant`` when it has
+    one, as the plants of :func:`~repetita.learning.ilc_plant.make_ilc_plant`
+    do, else the plant's own arm, i.e. an exact model).
 
     ``deluca-designed`` designs for the worst case over the loop of eq. 26
     linearised at ``q0`` and along the nominal trial without feedforward
@@ -715,7 +717,8 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
     if method == "pd":
         return PDLearner(kp=g.kp, kd=g.kv)
     if method in ("norm-optimal", "deluca-designed"):
-        nominal = plant
+        # A plant that is not its own model carries the model's compiled plant.
+        nominal = getattr(plant, "model_plant", plant)
         if model is not None:
             nominal = RedundantArmPlant(
                 model,

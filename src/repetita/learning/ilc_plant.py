@@ -1,0 +1,172 @@
+"""Plant settings of Cartesian ILC (seed 002): which engine, and how the plant
+differs from the model.
+
+Without settings :class:`~repetita.learning.redundant.RedundantArmPlant` runs
+the model itself. With an :class:`ILCPlantParams` the arm that is simulated
+has its own link masses and inertias (``mass_scale``, ``inertia_scale``, per
+link), and on the MuJoCo engine also Coulomb friction and rotor inertia on the
+motor joints; the learning laws that need a model (norm-optimal ILC and the
+designed filters) keep using the nominal model
+(:func:`~repetita.learning.redundant.make_learner` with ``model=``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from repetita.learning.scara_plant import ENGINES
+from repetita.models.arm import Arm, ArmParams
+
+__all__ = ["ILCPlantParams", "ilc_plant_params_from_mapping", "make_ilc_plant", "plant_arm"]
+
+
+@dataclass(frozen=True)
+class ILCPlantParams:
+    """The simulated arm of an ILC experiment against its model.
+
+    Attributes
+    ----------
+    engine : {"compiled", "mujoco"}
+        The compiled RK4 closed loop of
+        :class:`~repetita.learning.redundant.RedundantArmPlant` (default; the
+        feedback runs in continuous time) or
+        :class:`~repetita.learning.mujoco_ilc.MujocoRedundantPlant` (the
+        feedback is a digital controller at ``dt / substeps``).
+    mass_scale, inertia_scale : tuple of float
+        Factor on each link's mass and on its moment of inertia about its
+        centre of mass (default 1).
+    coulomb : tuple of float
+        Coulomb friction on each motor joint (the relative angles θ of seed
+        002, eq. 20), N m, MuJoCo's ``frictionloss``. MuJoCo engine only.
+    armature : tuple of float
+        Rotor inertia reflected to each motor joint, kg m². MuJoCo engine only.
+    integrator : {"implicitfast", "RK4"} or None
+        MuJoCo's integrator; None is ``implicitfast``. MuJoCo engine only.
+    substeps : int or None
+        Physics (and feedback) steps per learning sample of 25 ms. None: 8 on
+        the compiled engine (its default), 25 on MuJoCo (a 1 kHz controller).
+    """
+
+    engine: str = "compiled"
+    mass_scale: tuple[float, ...] = (1.0, 1.0, 1.0)
+    inertia_scale: tuple[float, ...] = (1.0, 1.0, 1.0)
+    coulomb: tuple[float, ...] = (0.0, 0.0, 0.0)
+    armature: tuple[float, ...] = (0.0, 0.0, 0.0)
+    integrator: str | None = None
+    substeps: int | None = None
+
+    def __post_init__(self):
+        for name in ("mass_scale", "inertia_scale", "coulomb", "armature"):
+            value = tuple(float(v) for v in getattr(self, name))
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f"{name} must be finite")
+            object.__setattr__(self, name, value)
+        if min(self.mass_scale) <= 0 or min(self.inertia_scale) <= 0:
+            raise ValueError("mass_scale and inertia_scale must be positive")
+        if min(self.coulomb) < 0 or min(self.armature) < 0:
+            raise ValueError("coulomb and armature must be non-negative")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {self.engine!r}")
+        if self.integrator not in (None, "RK4", "implicitfast"):
+            raise ValueError(f"integrator must be 'RK4' or 'implicitfast', not {self.integrator!r}")
+        if self.substeps is not None and self.substeps < 1:
+            raise ValueError("substeps must be at least 1")
+        if self.engine == "compiled" and (
+            max(self.coulomb) > 0 or max(self.armature) > 0 or self.integrator is not None
+        ):
+            raise ValueError('coulomb, armature and integrator need engine = "mujoco"')
+
+
+def plant_arm(nominal: ArmParams, params: ILCPlantParams) -> ArmParams:
+    """The nominal arm with the plant's link masses and inertias.
+
+    Parameters
+    ----------
+    nominal : ArmParams
+    params : ILCPlantParams
+        ``mass_scale`` and ``inertia_scale`` need one entry per link.
+
+    Returns
+    -------
+    ArmParams
+    """
+    n = nominal.n
+    if len(params.mass_scale) != n or len(params.inertia_scale) != n:
+        raise ValueError(f"mass_scale and inertia_scale need {n} entries, one per link")
+    links = tuple(
+        dataclasses.replace(lk, mass=lk.mass * ms, inertia=lk.inertia * js)
+        for lk, ms, js in zip(nominal.links, params.mass_scale, params.inertia_scale)
+    )
+    return dataclasses.replace(nominal, links=links, name=f"{nominal.name}-plant")
+
+
+def make_ilc_plant(
+    model: Arm, path, gains=None, q0=None, params=None, *, dt: float = 0.025, avoidance=None
+):
+    """The ILC plant of ``params.engine`` with the plant's mismatch against ``model``.
+
+    Parameters
+    ----------
+    model : Arm
+        The nominal model (kinematics and, for the model-based laws, dynamics).
+    path : CartesianPath
+        Desired end-effector path.
+    gains : CartesianGains, optional
+    q0 : array_like, shape (n,), optional
+        Start configuration at rest.
+    params : ILCPlantParams, optional
+        Default: no mismatch, compiled engine (the model itself).
+    dt : float
+        Learning sample time, s.
+    avoidance : SingularityAvoidance, optional
+        The term of eqs. 33–34 in the feedback.
+
+    Returns
+    -------
+    RedundantArmPlant or MujocoRedundantPlant
+        With the nominal model's plant as ``model_plant``: the one the
+        model-based laws linearise.
+    """
+    from repetita.learning.redundant import RedundantArmPlant
+
+    params = ILCPlantParams() if params is None else params
+    if params.engine == "mujoco":
+        from repetita.learning.mujoco_ilc import MujocoRedundantPlant
+
+        return MujocoRedundantPlant(
+            model, path, gains, q0, params=params, dt=dt, avoidance=avoidance
+        )
+    substeps = params.substeps or 8
+    arm = Arm(plant_arm(model.params, params))
+    opts = {"dt": dt, "substeps": substeps, "avoidance": avoidance}
+    plant = RedundantArmPlant(arm, path, gains, q0, **opts)
+    plant.model_plant = RedundantArmPlant(model, path, gains, q0, **opts)
+    return plant
+
+
+def ilc_plant_params_from_mapping(mapping, where: str = "plant") -> ILCPlantParams:
+    """:class:`ILCPlantParams` from a TOML mapping; unknown keys are errors.
+
+    Parameters
+    ----------
+    mapping : mapping
+        The plant TOML's top-level table (per-link and per-joint settings as
+        lists).
+    where : str
+        Location named in error messages.
+
+    Returns
+    -------
+    ILCPlantParams
+
+    Raises
+    ------
+    InputError
+        On an unknown key or invalid values.
+    """
+    from repetita.config import dataclass_from_mapping
+
+    return dataclass_from_mapping(ILCPlantParams, mapping, where)
