@@ -135,7 +135,7 @@ def test_demo_runs_the_seed000_pipeline(tmp_path):
     # The open-loop recovery comes with its prediction: the seed law has only
     # the nominal model, the model law its identified one.
     assert seed["prediction_model"] == "nominal"
-    assert summary["learning"]["model"]["prediction_model"] == "identified"
+    assert summary["learning"]["model"]["prediction_model"] == "identified with friction"
     for law in summary["learning"].values():
         assert law["recovery_radius_cycles"] == 2
         assert 0 < law["recovery_radius_m"] < 0.01

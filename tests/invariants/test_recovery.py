@@ -185,7 +185,8 @@ def test_plant_without_friction_recovers_as_the_identified_model_predicts(seed_c
     """The simulated plant, run open-loop from the Fig. 4 start, against the prediction.
 
     The model law identifies the plant's stiffness, damping and gain; with the
-    plant's Coulomb friction switched off (the identified model has none), the
+    plant's Coulomb friction switched off (the identified friction is then
+    near zero), the
     plant's deviation must shrink per cycle as the identified cycle's
     multipliers say, and recover in the same number of cycles.
     """
@@ -194,7 +195,7 @@ def test_plant_without_friction_recovers_as_the_identified_model_predicts(seed_c
 
     params = dataclasses.replace(ScaraPlantParams(), coulomb=(0.0, 0.0))
     res = run_repetitive(seed_cycle, law="model", cycles=8, open_loop_cycles=8, plant_params=params)
-    assert res.prediction_model == "identified"
+    assert res.prediction_model == "identified with friction"
     measured = res.deviation.max(axis=1)
     predicted = res.predicted.deviation.max(axis=1)
     # From cycle 2 on the slowest mode dominates both. Measured 0.436 per cycle

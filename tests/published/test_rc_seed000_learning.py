@@ -95,9 +95,9 @@ def test_rc_open_loop_recovery_is_set_by_the_cycle(model_result, seed_cycle):
     """Why the 2-cycle target is out of reach: the cycle, not the learning, sets it.
 
     The linear prediction on the identified model needs more than 2 cycles
-    for the same start, agrees with the plant within a cycle (the plant's
-    Coulomb friction, absent from the model, holds the arm a little in the
-    dwells), and the largest start the cycle brings back to 1 mm in 2 cycles
+    for the same start, agrees with the plant within a cycle (the model's
+    identified Coulomb friction holds the arm in the dwells as the plant's
+    does; tests/invariants/test_friction.py), and the largest start the cycle brings back to 1 mm in 2 cycles
     is about 1 mm at the gripper, against the 1.75 cm of the perturbed start.
     """
     res = model_result

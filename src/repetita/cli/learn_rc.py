@@ -215,6 +215,13 @@ def _run(args) -> int:
         + f" (linear prediction on the {result.prediction_model} model: "
         + (f"{pred})" if pred is not None else "more than the cycles run)")
     )
+    if result.predicted_without_friction is not None:
+        wo = result.predicted_without_friction.cycles_to_recover
+        out.print(
+            "without the identified Coulomb friction the prediction would be "
+            + (f"{wo} cycles" if wo is not None else "more than the cycles run")
+            + " (friction holds the arm in the dwells)"
+        )
     rad = result.radius
     out.print(
         f"the cycle on the {result.prediction_model} model (largest multiplier "

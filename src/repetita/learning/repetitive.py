@@ -242,7 +242,9 @@ def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     return basis / basis.sum(axis=1, keepdims=True)
 
 
-def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle:
+def lifted_cycle(
+    cycle: Cycle, dt: float, knot_spacing: int = 10, friction: PeriodicSystem | None = None
+) -> LiftedCycle:
     """Lift the linearisation of ``cycle`` on the nominal model to a cycle map.
 
     The step matrices come from :func:`repetita.floquet.step_matrices` (exact
@@ -259,11 +261,15 @@ def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle
     knot_spacing : int
         Samples between the knots of the input change (default 10: 20 ms at
         500 Hz, well above the bandwidth the arm's damping lets through).
+    friction : PeriodicSystem, optional
+        The cycle's linearisation with Coulomb friction
+        (:func:`~repetita.learning.friction.friction_system`) to lift instead
+        of the arm's own.
     """
     arm = cycle.arm
     n_samples = round(cycle.period / dt)
     nx, m, n = arm.nx, arm.m, arm.n
-    system = PeriodicSystem.from_cycle(cycle)
+    system = PeriodicSystem.from_cycle(cycle) if friction is None else friction
     B = arm.B
 
     def aug(t):
@@ -456,6 +462,19 @@ class ModelRCSettings:
     horizon : {"periodic", "next", "both"}
         Which prediction the update minimises: the settled periodic error
         (default), the next cycle's error, or both stacked.
+    lift_friction : bool
+        Also lift the update's map with the identified Coulomb friction
+        linearised along the cycle (default False). The identified model
+        always has it (:attr:`ModelRC.model_system`, used for the recovery
+        prediction, where it is right to 5 %), but the learning update does
+        not take it: the linearised ``tanh`` holds for velocity deviations
+        below ``friction_velocity`` only, and the corrections at the dwells
+        are far larger, so on the default plant the update with it diverged
+        (pick/place error 245, 166, 147, 225, 716 mm in the first cycles; 1 mm
+        in 7 cycles without it).
+    friction_velocity : float
+        Velocity scale of the friction sign in the identification and the
+        linearisation, rad/s (default 0.01, the plant's ``coulomb_velocity``).
     """
 
     gain: float = 1.0
@@ -466,6 +485,8 @@ class ModelRCSettings:
     fit_order: int = 2
     identify_after: tuple[int, ...] = (0,)
     horizon: str = "periodic"
+    lift_friction: bool = False
+    friction_velocity: float = 0.01
 
     def __post_init__(self):
         if not 0 < self.gain <= 2:
@@ -477,6 +498,8 @@ class ModelRCSettings:
         object.__setattr__(self, "identify_after", tuple(int(i) for i in self.identify_after))
         if self.horizon not in ("next", "periodic", "both"):
             raise ValueError("horizon must be 'next', 'periodic' or 'both'")
+        if not self.friction_velocity > 0:
+            raise ValueError("friction_velocity must be positive")
 
 
 class ModelRC:
@@ -514,7 +537,11 @@ class ModelRC:
     cycle is re-lifted on the corrected model. Without this step the extra
     joint-2 stiffness of the default plant leaves the nominal map
     qualitatively wrong at low frequencies (nominal joint 2 has no spring), and
-    the learning needs about twice as many cycles.
+    the learning needs about twice as many cycles. The identified Coulomb
+    friction is part of the corrected model (:attr:`model_system`, its
+    linearisation with the friction, :mod:`repetita.learning.friction`) and
+    of the recovery prediction, but not of the update's map
+    (:attr:`ModelRCSettings.lift_friction` says why).
 
     Only positions are used: the encoder velocity is a filtered difference of
     the same positions, so it adds lag and no information.
@@ -539,6 +566,9 @@ class ModelRC:
         self.dt = float(dt)
         self.n = cycle.arm.n
         self.estimate: MismatchEstimate | None = None
+        # The corrected model's linearisation with its identified Coulomb
+        # friction (repetita.learning.friction), once identified.
+        self.model_system: PeriodicSystem | None = None
         self._records: list[tuple[np.ndarray, np.ndarray]] = []
         self._last = None
         self._set_model(
@@ -586,12 +616,18 @@ class ModelRC:
     def _identify(self) -> None:
         """Estimate the mismatch from the cycles so far and re-lift on the corrected model."""
         s = self.settings
-        est = identify_mismatch(self.cycle.arm, self._records, self.dt, s.delay)
+        est = identify_mismatch(
+            self.cycle.arm, self._records, self.dt, s.delay, friction_velocity=s.friction_velocity
+        )
         self.estimate = est
         arm = est.arm(self.cycle.arm)
         c = self.cycle
         corrected = Cycle(arm, c.period, c.t, c.q, c.qd, c.qdd, c.u, c.rest, c.kind, c.input_hold)
-        self._set_model(corrected, lifted_cycle(corrected, self.dt, s.knot_spacing))
+        from repetita.learning.friction import friction_system
+
+        self.model_system = friction_system(corrected, est.coulomb, s.friction_velocity)
+        lift = self.model_system if s.lift_friction else None
+        self._set_model(corrected, lifted_cycle(corrected, self.dt, s.knot_spacing, lift))
 
     def _state_deviation(self, dq: np.ndarray, k: float, rows: slice) -> np.ndarray:
         """``δx = (δq, δp)`` at sample ``k`` from a line fit to ``dq[rows]``."""
@@ -704,9 +740,15 @@ class RepetitiveResult:
         Largest start offset that model's cycle takes back within
         ``recover_tol`` in :data:`RECOVERY_RADIUS_CYCLES` cycles
         (:func:`repetita.recovery.recovery_radius`).
-    prediction_model : {"nominal", "identified"}
+    predicted_without_friction : RecoveryPrediction or None
+        With ``"identified with friction"``: the same prediction with the
+        friction left out, which shows what friction changes (on the default
+        plant one cycle more: the dwells hold the arm). None otherwise.
+    prediction_model : {"nominal", "identified", "identified with friction"}
         ``"identified"`` when the learner corrected the model from data (the
-        model law), else the nominal model.
+        model law), ``"identified with friction"`` when that model also has
+        the identified Coulomb friction (:mod:`repetita.learning.friction`),
+        else the nominal model.
     success : bool
     message : str
     """
@@ -732,6 +774,7 @@ class RepetitiveResult:
     prediction_model: str
     success: bool
     message: str
+    predicted_without_friction: RecoveryPrediction | None = None
 
     def to_dict(self) -> dict:
         """The JSON summary (the ``repetita learn rc --json`` keys)."""
@@ -751,6 +794,11 @@ class RepetitiveResult:
                 "perturbation": self.perturbation,
                 "predicted_cycles_to_recover": self.predicted.cycles_to_recover,
                 "prediction_model": self.prediction_model,
+                "predicted_cycles_to_recover_without_friction": (
+                    None
+                    if self.predicted_without_friction is None
+                    else self.predicted_without_friction.cycles_to_recover
+                ),
                 "predicted_deviation_m": self.predicted.deviation,
                 "deviation_m": self.deviation,
                 "recovery_radius": self.radius.to_dict(),
@@ -969,13 +1017,19 @@ def run_repetitive(
     # has identified the plant's stiffness, damping and gain, so its corrected
     # model predicts the plant better than the nominal one.
     model_cycle = getattr(learner, "model_cycle", cycle)
-    fl = floquet(model_cycle)
+    # With the identified Coulomb friction, linearised: at the dwells it holds
+    # the arm (module repetita.learning.friction).
+    system = getattr(learner, "model_system", None)
+    fl = floquet(model_cycle if system is None else system)
     predicted = predict_recovery(
         model_cycle, pert, tol=recover_tol, cycles=open_loop_cycles, floquet_result=fl
     )
     radius = recovery_radius(
         model_cycle, RECOVERY_RADIUS_CYCLES, tol=recover_tol, floquet_result=fl
     )
+    without = None
+    if system is not None:
+        without = predict_recovery(model_cycle, pert, tol=recover_tol, cycles=open_loop_cycles)
     message = history.message
     if recovered is None:
         message += f"; open loop not back within {recover_tol:g} m in {open_loop_cycles} cycles"
@@ -1000,9 +1054,14 @@ def run_repetitive(
         perturbation=pert,
         predicted=predicted,
         radius=radius,
-        prediction_model="nominal" if model_cycle is cycle else "identified",
+        prediction_model=(
+            "nominal"
+            if model_cycle is cycle
+            else ("identified" if system is None else "identified with friction")
+        ),
         success=history.success,
         message=message,
+        predicted_without_friction=without,
     )
 
 
