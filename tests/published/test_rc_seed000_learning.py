@@ -97,8 +97,9 @@ def test_rc_open_loop_recovery_is_set_by_the_cycle(model_result, seed_cycle):
     The linear prediction on the identified model needs more than 2 cycles
     for the same start, agrees with the plant within a cycle (the model's
     identified Coulomb friction holds the arm in the dwells as the plant's
-    does; tests/invariants/test_friction.py), and the largest start the cycle brings back to 1 mm in 2 cycles
-    is about 1 mm at the gripper, against the 1.75 cm of the perturbed start.
+    does; tests/invariants/test_friction.py), and the largest start the
+    cycle brings back to 1 mm in 2 cycles is about 1 mm at the gripper,
+    against the 1.75 cm of the perturbed start.
     """
     res = model_result
     assert res.predicted.cycles_to_recover is not None
