@@ -209,10 +209,15 @@ def _run(args) -> int:
     out.print(table)
     rec = result.cycles_to_recover
     pred = result.predicted.cycles_to_recover
+    model_name = (
+        "identified model with its Coulomb friction"
+        if result.prediction_model == "identified with friction"
+        else f"{result.prediction_model} model"
+    )
     out.print(
         f"back within {1e3 * result.recover_tol:g} mm of the learned motion after "
         + (f"{rec} open-loop cycles" if rec is not None else "more than the cycles run")
-        + f" (linear prediction on the {result.prediction_model} model: "
+        + f" (linear prediction on the {model_name}: "
         + (f"{pred})" if pred is not None else "more than the cycles run)")
     )
     if result.predicted_without_friction is not None:
@@ -224,7 +229,7 @@ def _run(args) -> int:
         )
     rad = result.radius
     out.print(
-        f"the cycle on the {result.prediction_model} model (largest multiplier "
+        f"the cycle on the {model_name} (largest multiplier "
         f"{rad.spectral_radius:.3f}) takes a start at rest "
         f"back within {1e3 * rad.tol:g} mm in {rad.cycles} cycles from up to "
         f"{1e3 * rad.radius:.2f} mm off at the gripper in the worst direction"
