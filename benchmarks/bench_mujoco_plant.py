@@ -13,6 +13,9 @@
    compiled and the MuJoCo plant, every law, 15 trials: trials to 1/100 of
    trial 1's RMS error. Norm-optimal ILC and the designed filters use the
    model's lifted matrix and loops.
+4. The cycle with the payload: ρ of the hybrid Floquet analysis
+   (:mod:`repetita.hybrid`) against a finite-difference monodromy of the MuJoCo
+   plant's one-period map, friction off. Target: 6 significant digits.
 
 Run: ``python benchmarks/bench_mujoco_plant.py [--outdir DIR]`` (DIR gets
 ``rc.png`` and ``ilc.png``).
@@ -130,6 +133,35 @@ def ilc():
     return results
 
 
+def hybrid(cycle) -> None:
+    from repetita.floquet import floquet
+    from repetita.hybrid import finite_difference_monodromy, hybrid_feedforward, hybrid_floquet
+    from repetita.learning.mujoco_plant import MujocoScaraPlant
+
+    t0 = time.perf_counter()
+    res = hybrid_floquet(cycle, PAYLOAD)
+    t_model = time.perf_counter() - t0
+    ff = hybrid_feedforward(cycle, PAYLOAD, 0.002)
+    plant = MujocoScaraPlant(
+        cycle, ScaraPlantParams.nominal(engine="mujoco", integrator="RK4", payload=PAYLOAD)
+    )
+
+    def period_map(x):
+        plant.reset(x)
+        return plant.simulate(ff)[-1]
+
+    q0, qd0, _ = cycle.joint_at(np.array([0.0]))
+    t0 = time.perf_counter()
+    _, J = finite_difference_monodromy(period_map, np.concatenate([q0[0], qd0[0]]))
+    t_fd = time.perf_counter() - t0
+    rho_fd = float(np.abs(np.linalg.eigvals(J)).max())
+    print("\n4. Floquet across the payload switches (0.2 kg, friction off)")
+    print(f"   hybrid Floquet rho      {res.spectral_radius:.10f}  ({t_model:.2f} s)")
+    print(f"   MuJoCo FD monodromy rho {rho_fd:.10f}  ({t_fd:.2f} s)")
+    print(f"   relative difference     {abs(res.spectral_radius - rho_fd) / rho_fd:.1e}")
+    print(f"   without payload rho     {floquet(cycle).spectral_radius:.10f}")
+
+
 def plots(outdir: Path, rc, il) -> None:
     import matplotlib
 
@@ -172,6 +204,7 @@ def main() -> None:
     speed(cycle)
     rc = repetitive(cycle)
     il = ilc()
+    hybrid(cycle)
     if args.outdir is not None:
         plots(args.outdir, rc, il)
 
