@@ -38,7 +38,10 @@ def register(laws) -> None:
     )
     add_cycle_arguments(p, system=False)
     p.add_argument(
-        "--plant", type=Path, default=None, help="plant settings TOML (mismatch, sensors)"
+        "--plant",
+        type=Path,
+        default=None,
+        help="plant settings TOML (engine, mismatch, friction, payload, sensors)",
     )
     p.add_argument(
         "--law", choices=("seed", "model"), default="model", help="learning law (default model)"
