@@ -22,7 +22,7 @@ from repetita.models.presets import deluca3r_params, scara_params
 # Both sides evaluate closed-form expressions in double precision (no
 # integration): the differences are round-off, amplified by the condition of
 # M (about 1e2 here) when accelerations are solved for. 1e-10 relative leaves
-# a margin of about 1e3 over the 1e-13 observed.
+# a margin of over 1e3 over the ≤ 3e-14 observed (M, bias, q̈).
 RTOL = 1e-10
 
 
