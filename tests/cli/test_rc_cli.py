@@ -46,7 +46,8 @@ def test_rc_cli_table_names_the_model_of_the_prediction():
     proc = _run("--law", "model", "--cycles", "2", "--open-loop-cycles", "2")
     assert proc.returncode == 0, proc.stderr
     text = " ".join(proc.stdout.split())  # the table may wrap lines
-    assert "the identified model predicts" in text
+    # The model law predicts on its identified model, Coulomb friction included.
+    assert "the identified model with its Coulomb friction predicts" in text
     assert "comes back within 1 mm in 2 cycles" in text
 
 

@@ -41,7 +41,8 @@ def register(laws) -> None:
         "--plant",
         type=Path,
         default=None,
-        help="plant settings TOML (mismatch, sensors; default: the built-in plant)",
+        help="plant settings TOML: engine (compiled or mujoco), mismatch, friction, payload, "
+        "sensors (default: the built-in plant)",
     )
     p.add_argument(
         "--law", choices=("seed", "model"), default="model", help="learning law (default model)"
@@ -223,9 +224,16 @@ def _run(args) -> int:
     out = console()
     out.print(table)
     out.print(_recovery_sentence(result))
+    if result.predicted_without_friction is not None:
+        wo = result.predicted_without_friction.cycles_to_recover
+        out.print(
+            "without the identified Coulomb friction the prediction would be "
+            + (f"{wo} cycles" if wo is not None else "more than the cycles run")
+            + " (friction holds the arm in the dwells)"
+        )
     rad = result.radius
     out.print(
-        f"{rad.message}, whatever its direction (the {result.prediction_model} model's cycle, "
+        f"{rad.message}, whatever its direction (the {_model_name(result)}'s cycle, "
         f"largest multiplier {rad.spectral_radius:.3f})"
     )
     out.print(result.message)
@@ -247,8 +255,15 @@ def _recovery_sentence(result) -> str:
     predicted = "more" if pred is None else str(pred)
     return (
         f"started ({dq}) rad off in the joints, with no feedback, the arm is {measured} "
-        f"(the {result.prediction_model} model predicts {predicted})"
+        f"(the {_model_name(result)} predicts {predicted})"
     )
+
+
+def _model_name(result) -> str:
+    """The model the recovery was predicted on, in words."""
+    if result.prediction_model == "identified with friction":
+        return "identified model with its Coulomb friction"
+    return f"{result.prediction_model} model"
 
 
 def _inputs(args):
