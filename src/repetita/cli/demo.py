@@ -105,11 +105,20 @@ def _scara(out: Path) -> int:
     summary = _summary(design, robustness, learning, elapsed)
     write_json(out / "summary.json", summary)
     _table(summary)
+    report = _reports(out, "seed-000 pipeline: SCARA pick and place")
     err.print(
-        f"wrote design/, robustness/, learning/ and summary.json to {out}/ in {elapsed:.1f} s"
+        f"wrote design/, robustness/, learning/ and summary.json to {out}/ in {elapsed:.1f} s; "
+        f"open {report}"
     )
     sound = all(r.sound is not False for r in robustness.values())
     return 0 if sound else 3
+
+
+def _reports(out: Path, title: str) -> Path:
+    """Write report.html in every stage folder and the index page; returns the index."""
+    from repetita.report import write_reports
+
+    return write_reports(out, title=title)[-1]
 
 
 def _summary(design, robustness, learning, elapsed) -> dict:
@@ -221,5 +230,6 @@ def _redundant(out: Path) -> int:
             f"{r['min_manipulability']:.3f}",
         )
     console().print(table)
-    err.print(f"wrote one folder per example and summary.json to {out}/")
+    report = _reports(out, "seed-002 examples: Cartesian ILC on the 3R arm")
+    err.print(f"wrote one folder per example and summary.json to {out}/; open {report}")
     return 0

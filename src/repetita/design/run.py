@@ -105,7 +105,8 @@ def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "c
     -------
     dict of str to Path
         ``cycle``, ``summary``, ``task``, ``joints``, ``workspace``,
-        ``multipliers``, ``input``.
+        ``multipliers``, ``input`` and ``animation`` (the arm performing the
+        cycle, an HTML player for the folder's report).
     """
     import tomli_w
 
@@ -138,6 +139,11 @@ def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "c
     save_figure(design_workspace_plot(result), paths["workspace"])
     save_figure(design_multipliers_plot(result), paths["multipliers"])
     save_figure(design_input_plot(result), paths["input"])
+    from repetita.report.animate import cycle_animation, write_animation_html
+
+    paths["animation"] = write_animation_html(
+        cycle_animation(result.cycle), out / f"{stem}.animation.html", alt="the designed cycle"
+    )
     return paths
 
 

@@ -840,6 +840,38 @@ class ILCResult:
 
         return ilc_rms_plot(self.history, ax=ax)
 
+    def animation(self):
+        """The end effector converging trial by trial, the arm at each trial's end.
+
+        Returns
+        -------
+        matplotlib.animation.FuncAnimation
+            From :func:`repetita.report.animate.ilc_animation`.
+        """
+        from repetita.report.animate import ilc_animation
+
+        return ilc_animation(
+            self.history,
+            self.plant.arm,
+            title=f"3R arm, {self.name}, {self.method}: trial by trial",
+        )
+
+    def write_animation(self, path):
+        """Write :meth:`animation` as the HTML player a report embeds.
+
+        Parameters
+        ----------
+        path : path-like
+            Usually ``animation.html`` in the run's folder.
+
+        Returns
+        -------
+        Path
+        """
+        from repetita.report.animate import write_animation_html
+
+        return write_animation_html(self.animation(), path, alt="the end effector, trial by trial")
+
     def figures(self) -> dict:
         """All figures of the seed for this run, by file stem."""
         from repetita.plots import ilc as P
@@ -1005,8 +1037,11 @@ def run_redundant_demo(outdir, trials: int = 10, progress: bool = False, cases=D
         d = Path(outdir) / key
         for stem, fig in res.figures().items():
             save_figure(fig, d / f"{stem}.png")
+        res.write_animation(d / "animation.html")
         last = res.history.trials[-1]
         summary = res.summary() | {
+            "path": path.name,
+            "method": method,
             "min_manipulability": float(last.extras["manipulability"].min()),
             "peak_joint_speed": float(np.abs(last.extras["qd"]).max()),
         }

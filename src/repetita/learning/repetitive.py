@@ -1014,8 +1014,9 @@ def write_repetitive(
     hold at the sample rate), ``history.json`` and ``history.csv`` (pick and
     place error per cycle, learning and open loop), ``settings.json`` (the
     resolved plant settings), and with ``plots`` ``tracking.png`` (Fig. 3),
-    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png`` and
-    ``recovery.png`` (measured against predicted open-loop recovery).
+    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png``,
+    ``recovery.png`` (measured against predicted open-loop recovery) and
+    ``animation.html`` (the arm after the knock, for the folder's report).
 
     Parameters
     ----------
@@ -1085,6 +1086,15 @@ def write_repetitive(
         files.append(
             save_figure(
                 recovery_plot(result.predicted, measured=result.deviation), out / "recovery.png"
+            )
+        )
+        from repetita.report.animate import repetitive_animation, write_animation_html
+
+        files.append(
+            write_animation_html(
+                repetitive_animation(result, cycle),
+                out / "animation.html",
+                alt="the learned input run open-loop after the knock",
             )
         )
     return files

@@ -1,0 +1,292 @@
+"""Build ``report.html`` of a results folder from the files in it.
+
+:func:`build_report` reads the folder (:func:`~repetita.report.folder.read_folder`)
+and renders: the answers a reader comes for (is the cycle stable, how robust,
+how well did learning work), what was run, the summary tables, the animation,
+every figure with its caption, the differences from the seeds with links to
+the docs, and links to the stages in sub-folders. :func:`write_report` writes
+it atomically. Nothing is recomputed.
+"""
+
+from __future__ import annotations
+
+import html
+import re
+import time
+from pathlib import Path
+
+from repetita.report.captions import caption_for, figure_order
+from repetita.report.compare import comparisons
+from repetita.report.folder import REPORT_NAME, read_folder
+from repetita.report.page import docs_link, figure_html, manifest_html, page_html, table_html
+from repetita.report.tables import lookup, summary_tables
+
+__all__ = ["build_report", "write_report", "write_reports"]
+
+_SEED_ARM = "SCARA of seed 000 (preset scara, Table 1 data)"
+_REDUNDANT_ARM = "planar 3R arm of seed 002 (preset deluca3r, data 28)"
+
+
+def _anchor(stem: str) -> str:
+    return "fig-" + re.sub(r"[^A-Za-z0-9_-]", "-", stem)
+
+
+def _model_lines(folder, kinds) -> list[tuple[str, str]]:
+    lines = []
+    for toml in sorted(folder.path.glob("*.task.toml")):
+        text = toml.read_text(encoding="utf-8", errors="replace")
+        m = re.search(r'^\[model\][^\[]*?^name\s*=\s*"([^"]*)"', text, re.M | re.S)
+        if m:
+            lines.append(("model", f"{m.group(1)} (from {toml.name})"))
+    if not lines:
+        if kinds & {"scara_overview", "design", "certificate", "repetitive"}:
+            lines.append(("model", _SEED_ARM))
+        if kinds & {"ilc", "redundant_overview"}:
+            lines.append(("model", _REDUNDANT_ARM))
+    settings = folder.data.get("settings.json")
+    if isinstance(settings, dict) and isinstance(settings.get("plant"), dict):
+        p = settings["plant"]
+        lines.append(
+            (
+                "simulated plant",
+                "extra stiffness {} Nm/rad, damping × {}, gain × {}, Coulomb {} Nm, {} s sample "
+                "time (settings.json)".format(
+                    p.get("extra_stiffness"),
+                    p.get("damping_scale"),
+                    p.get("gain_scale"),
+                    p.get("coulomb"),
+                    p.get("dt"),
+                ),
+            )
+        )
+    names = ", ".join(sorted(folder.data)) or "none"
+    lines.append(("results read", f"{names}; {len(folder.figures)} figures"))
+    return lines
+
+
+def _answers(data: dict) -> list[str]:
+    """Plain sentences answering the reader's questions, from the summary JSON."""
+    out = []
+    for obj in data.values():
+        if not isinstance(obj, dict):
+            continue
+        rho = lookup(obj, "design.spectral_radius")
+        if rho is None and "parametrization" in obj:
+            rho = obj.get("spectral_radius")
+        if isinstance(rho, int | float):
+            out.append(
+                f"Is the cycle stable? {'Yes' if rho < 1 else 'No'}: its largest Floquet "
+                f"multiplier is ρ = {rho:.4g} {'<' if rho < 1 else '≥'} 1, so with no feedback a "
+                f"deviation shrinks to about {100 * rho:.0f} % in every period."
+            )
+        robust = obj.get("robustness") if isinstance(obj.get("robustness"), dict) else None
+        certs = (
+            robust.values() if robust and "eps_x" not in robust else ([robust] if robust else [])
+        )
+        if "eps_x" in obj and "method" in obj:
+            certs = [obj]
+        for r in certs:
+            if not isinstance(r, dict) or not isinstance(r.get("eps_x"), int | float):
+                continue
+            params = ", ".join(
+                f"{p.get('name')} ±{p.get('certified'):.3g} (of ±{p.get('bound'):g})"
+                for p in r.get("parameters") or []
+                if isinstance(p.get("certified"), int | float)
+            )
+            sound = {
+                True: "sound (the audit's first unstable system lies beyond it)",
+                False: "UNSOUND (the audit found an unstable system inside it)",
+            }.get(r.get("sound"), "not audited")
+            out.append(
+                f"How robust? The {r.get('method')} certificate guarantees stability for "
+                f"ε_x = {r['eps_x']:.4g} of the uncertainty box ({params}); {sound}."
+            )
+        for law, r in (obj.get("learning") or {}).items():
+            if not isinstance(r, dict):
+                continue
+            p40, q40 = r.get("pick_error_m_cycle40"), r.get("place_error_m_cycle40")
+            rec = r.get("open_loop_cycles_to_recover")
+            if isinstance(p40, int | float) and isinstance(q40, int | float):
+                out.append(
+                    f"How well did learning work ({law} law)? After 40 cycles the gripper is "
+                    f"{1e3 * p40:.2f} mm off at the pick and {1e3 * q40:.2f} mm at the place; "
+                    "run open-loop after a knock it is back within 1 mm after "
+                    + (f"{rec} cycles." if rec is not None else "more cycles than were run.")
+                )
+        if "pick_error_m" in obj and "law" in obj:
+            pe, pl = obj.get("pick_error_m") or [], obj.get("place_error_m") or []
+            if pe and pl:
+                out.append(
+                    f"How well did learning work ({obj['law']} law)? In the last of "
+                    f"{len(pe)} cycles the gripper is {1e3 * pe[-1]:.2f} mm off at the pick and "
+                    f"{1e3 * pl[-1]:.2f} mm at the place."
+                )
+        runs = (
+            obj.items()
+            if obj and all(isinstance(v, dict) and "rms_error" in v for v in obj.values())
+            else ([("this run", obj)] if "final_over_initial" in obj else [])
+        )
+        for name, r in runs:
+            ratio, rms = r.get("final_over_initial"), r.get("rms_error") or []
+            if isinstance(ratio, int | float) and rms:
+                out.append(
+                    f"How well did learning work ({name})? The RMS path error went from "
+                    f"{1e3 * rms[0]:.3g} mm in trial 1 to {1e3 * rms[-1]:.3g} mm in trial "
+                    f"{len(rms)}, a factor {ratio:.3g}."
+                )
+    return out
+
+
+def _comparisons_html(comps, folder, figure_stems) -> str:
+    e = html.escape
+    if not comps:
+        return "<p>No published number applies to the results in this folder.</p>"
+    from fnmatch import fnmatch
+
+    out = []
+    for c in comps:
+        figs = [s for s in figure_stems if any(fnmatch(s, p) for p in c.figures)]
+        fig_links = ", ".join(f'<a href="#{_anchor(s)}">{e(s)}</a>' for s in figs)
+        docs = "; ".join(docs_link(page, section, folder) for page, section in c.docs)
+        out.append(
+            f'<div class="diff"><h3>{e(c.subject)}</h3>'
+            f"<p><b>This run:</b> {e(c.ours)}. <b>Published:</b> {e(c.seed)}.</p>"
+            f"<p><b>Why:</b> {e(c.why)}</p>"
+            + (f"<p>Figures: {fig_links}.</p>" if fig_links else "")
+            + f"<p>Details: {docs}.</p></div>"
+        )
+    return "\n".join(out)
+
+
+def _stages_html(folder) -> str:
+    """Links to the sub-folders' reports (two levels: ``learning/rc-seed``)."""
+    e = html.escape
+    items = []
+    todo = list(folder.subfolders)
+    while todo:
+        sub = todo.pop(0)
+        inner = read_folder(sub)
+        rel = sub.relative_to(folder.path).as_posix()
+        report = sub / REPORT_NAME
+        link = f'<a href="{e(rel)}/{REPORT_NAME}">{e(rel)}/</a>' if report.is_file() else e(rel)
+        kinds = summary_tables(inner.data)[1]
+        what = ", ".join(sorted(kinds)) or "results"
+        items.append(f"<li>{link}: {e(what)}; {len(inner.figures)} figures</li>")
+        if len(sub.relative_to(folder.path).parts) < 2:
+            todo[:0] = inner.subfolders
+    if not items:
+        return ""
+    return '<h2>Stages</h2><ul class="stages">' + "".join(items) + "</ul>"
+
+
+def build_report(path, *, title: str | None = None) -> str:
+    """The HTML of the report of a results folder.
+
+    Parameters
+    ----------
+    path : path-like
+        The results folder.
+    title : str, optional
+        Page title; default names the folder.
+
+    Returns
+    -------
+    str
+        A self-contained page.
+    """
+    from repetita import __version__
+
+    folder = read_folder(path)
+    e = html.escape
+    tables, kinds = summary_tables(folder.data)
+    figures = sorted(folder.figures, key=lambda f: (figure_order(f.stem), f.stem))
+    title = title or f"repetita results: {folder.path.resolve().name}"
+    body = [f"<h1>{e(title)}</h1>"]
+    body.append(
+        "<p>One page per results folder: what was run, the results, every figure with how "
+        "to read it, and where the numbers differ from the papers and why.</p>"
+    )
+    answers = _answers(folder.data)
+    if answers:
+        body.append(
+            "<h2>At a glance</h2><ul>"
+            + "".join(f"<li>{e(a)}</li>" for a in answers)
+            + '<li><a href="#differences">How does it compare with the papers?</a></li>'
+            "</ul>"
+        )
+    body.append("<h2>What was run</h2>")
+    body.append(manifest_html(folder.manifest, _model_lines(folder, kinds)))
+    if folder.unreadable:
+        body.append(
+            f'<p class="note">Unreadable JSON files, left out: '
+            f"{e(', '.join(folder.unreadable))}.</p>"
+        )
+    if tables:
+        body.append("<h2>Summary</h2>")
+        body += [table_html(t) for t in tables]
+    if folder.animations:
+        body.append("<h2>The arm in motion</h2>")
+        body += [p.read_text(encoding="utf-8") for p in folder.animations]
+    if figures:
+        body.append("<h2>Figures</h2>")
+        body += [figure_html(f, caption_for(f.stem), _anchor(f.stem)) for f in figures]
+    body.append('<h2 id="differences">Differences from the published numbers</h2>')
+    body.append(
+        _comparisons_html(
+            comparisons(folder.data, folder.path.name), folder.path, [f.stem for f in figures]
+        )
+    )
+    body.append(_stages_html(folder))
+    body.append(
+        f'<hr><p class="mono">Written by repetita {e(__version__)} at '
+        f"{e(time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime()))} from the files in this "
+        "folder; <code>repetita report DIR</code> writes it again.</p>"
+    )
+    return page_html(title, "\n".join(body))
+
+
+def write_report(path, *, title: str | None = None) -> Path:
+    """Write ``report.html`` into a results folder, atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        The results folder.
+    title : str, optional
+        Page title.
+
+    Returns
+    -------
+    Path
+        The report's path.
+    """
+    from repetita.io import atomic_write_text
+
+    path = Path(path)
+    return atomic_write_text(path / REPORT_NAME, build_report(path, title=title))
+
+
+def write_reports(path, *, title: str | None = None) -> list[Path]:
+    """Write the reports of a folder's result sub-folders (two levels deep), then its own.
+
+    The sub-folders' reports come first so that the folder's page links to them.
+
+    Parameters
+    ----------
+    path : path-like
+        The results folder.
+    title : str, optional
+        Title of the folder's own page.
+
+    Returns
+    -------
+    list of Path
+        The reports written, the folder's own last.
+    """
+    written = []
+    for sub in read_folder(path).subfolders:
+        for deeper in read_folder(sub).subfolders:
+            written.append(write_report(deeper))
+        written.append(write_report(sub))
+    written.append(write_report(path, title=title))
+    return written

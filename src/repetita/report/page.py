@@ -1,0 +1,263 @@
+"""HTML pieces of a report: the page template, tables, figures, the run header.
+
+Templates are :class:`string.Template`; every value from a file is passed
+through :func:`html.escape`. Figures are embedded (inline SVG, or PNG as a
+base64 data URI), styles are inline, and nothing refers to the network.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import os
+import re
+import shlex
+from pathlib import Path
+from string import Template
+
+__all__ = [
+    "PAGE",
+    "docs_link",
+    "figure_html",
+    "manifest_html",
+    "page_html",
+    "table_html",
+]
+
+_STYLE = """
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 0 auto;
+       max-width: 1100px; padding: 1em 2em; color: #222; line-height: 1.45; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; }
+table { border-collapse: collapse; margin: 0.6em 0 1.2em; }
+th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; vertical-align: top; }
+th { background: #f2f2f2; text-align: left; } td.num { text-align: right; }
+caption { text-align: left; font-weight: bold; padding: 0.3em 0; }
+figure { margin: 1.2em 0; } figure img, figure svg { max-width: 100%; height: auto; }
+figcaption { font-size: 0.92em; color: #333; max-width: 60em; }
+figcaption b { display: block; }
+code, .mono { font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-size: 0.9em; }
+.note { background: #fff8e0; border-left: 4px solid #e0b000; padding: 0.4em 0.8em; }
+.diff { border-left: 4px solid #4a7ab0; padding: 0.2em 0.9em; margin: 0.8em 0; }
+.stages li { margin: 0.3em 0; } details { margin: 0.5em 0; }
+.anim img { border: 1px solid #ddd; } .anim-controls { font-size: 0.9em; }
+.anim-slider { width: 240px; vertical-align: middle; }
+"""
+
+#: The page template; ``$title``, ``$style`` and ``$body`` (already HTML).
+PAGE = Template(
+    """<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta http-equiv="Content-Security-Policy"
+ content="default-src 'none'; img-src data:; style-src 'unsafe-inline'; \
+script-src 'unsafe-inline'">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>$title</title>
+<style>$style</style>
+</head>
+<body>
+$body
+</body>
+</html>
+"""
+)
+
+
+def page_html(title: str, body: str) -> str:
+    """A whole page.
+
+    Parameters
+    ----------
+    title : str
+        Plain text (escaped here).
+    body : str
+        HTML.
+
+    Returns
+    -------
+    str
+    """
+    return PAGE.substitute(title=html.escape(title), style=_STYLE, body=body)
+
+
+def table_html(table) -> str:
+    """A :class:`~repetita.report.tables.Table` as HTML.
+
+    Numeric cells carry ``data-source`` (``file:key.path``) and
+    ``data-scale`` so that the page can be checked against the JSON.
+
+    Parameters
+    ----------
+    table : Table
+
+    Returns
+    -------
+    str
+    """
+    e = html.escape
+    head = "".join(f"<th>{e(c)}</th>" for c in table.columns)
+    rows = []
+    for row in table.rows:
+        cells = []
+        for cell in row:
+            if cell.source:
+                cells.append(
+                    f'<td class="num" data-source="{e(cell.source)}" '
+                    f'data-scale="{cell.scale:g}">{e(cell.text)}</td>'
+                )
+            else:
+                cells.append(f"<td>{e(cell.text)}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    return (
+        f'<table class="summary"><caption>{e(table.title)}</caption>'
+        f"<thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+    )
+
+
+_XML_HEAD = re.compile(r"^\s*(<\?xml[^>]*\?>)?\s*(<!DOCTYPE[^>]*>)?\s*", re.S)
+
+
+def figure_html(fig, caption, anchor: str) -> str:
+    """One embedded figure with its title and caption.
+
+    Parameters
+    ----------
+    fig : FigureFile
+        ``.svg`` is inlined, ``.png`` embedded as a base64 data URI.
+    caption : Caption
+    anchor : str
+        The ``id`` of the figure, for links from the comparisons.
+
+    Returns
+    -------
+    str
+    """
+    e = html.escape
+    alt = e(caption.title)
+    if fig.path.suffix == ".svg":
+        body = _XML_HEAD.sub("", fig.path.read_text(encoding="utf-8"), count=1)
+    else:
+        data = base64.b64encode(fig.path.read_bytes()).decode("ascii")
+        body = f'<img alt="{alt}" src="data:image/png;base64,{data}">'
+    return (
+        f'<figure id="{e(anchor)}">{body}<figcaption><b>{e(caption.title)}</b>'
+        f'{e(caption.text)} <span class="mono">({e(fig.path.name)})</span>'
+        "</figcaption></figure>"
+    )
+
+
+def docs_root() -> Path | None:
+    """The project's ``docs/`` folder next to the installed sources, if it is there.
+
+    Returns
+    -------
+    Path or None
+    """
+    here = Path(__file__).resolve()
+    for parent in here.parents[:5]:
+        cand = parent / "docs"
+        if (cand / "architecture.md").is_file():
+            return cand
+    return None
+
+
+def docs_link(page: str, section: str, folder) -> str:
+    """A link to a docs page, relative to the report's folder (text only without docs).
+
+    Parameters
+    ----------
+    page : str
+        File name under ``docs/``.
+    section : str
+        Section title, named in the link text.
+    folder : path-like
+        Where the report is written.
+
+    Returns
+    -------
+    str
+    """
+    e = html.escape
+    label = f"docs/{page}, “{section}”"
+    root = docs_root()
+    if root is None:
+        return f"<span>{e(label)}</span>"
+    rel = os.path.relpath(root / page, Path(folder).resolve())
+    return f'<a href="{e(Path(rel).as_posix())}">{e(label)}</a>'
+
+
+def _size(n) -> str:
+    if not isinstance(n, int):
+        return "?"
+    return f"{n / 1e6:.2f} MB" if n >= 1e6 else f"{n / 1e3:.1f} kB"
+
+
+def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]]) -> str:
+    """The "what was run" header: command line, version, times, inputs with hashes.
+
+    Parameters
+    ----------
+    manifest : dict or None
+        ``manifest.json`` (schema 1), or None.
+    fallback : list of (str, str)
+        What the folder's own files say, shown when there is no manifest
+        (and after the manifest's fields when there is one).
+
+    Returns
+    -------
+    str
+    """
+    e = html.escape
+    rows = []
+    if manifest:
+        cmd = manifest.get("command")
+        if isinstance(cmd, list):
+            rows.append(("command", f"<code>{e(shlex.join(map(str, cmd)))}</code>"))
+        for key, label in (
+            ("version", "repetita version"),
+            ("cwd", "working folder"),
+            ("started", "started (UTC)"),
+            ("finished", "finished (UTC)"),
+            ("status", "exit status"),
+        ):
+            if manifest.get(key) is not None:
+                rows.append((label, e(str(manifest[key]))))
+        if manifest.get("complete") is False:
+            rows.append(("complete", "<b>no: the run did not finish</b>"))
+    else:
+        rows.append(
+            (
+                "command",
+                "<i>not recorded: this folder has no manifest.json; what follows is read from "
+                "its result files</i>",
+            )
+        )
+    rows += [(e(k), e(v)) for k, v in fallback]
+    out = ['<table class="run"><tbody>']
+    out += [f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows]
+    out.append("</tbody></table>")
+    inputs = (manifest or {}).get("inputs") or []
+    if inputs:
+        out.append(
+            "<table><caption>inputs</caption><thead><tr><th>file</th><th>size</th>"
+            "<th>sha256</th></tr></thead><tbody>"
+        )
+        for item in inputs:
+            out.append(
+                f"<tr><td>{e(str(item.get('path')))}</td><td>{_size(item.get('bytes'))}</td>"
+                f'<td class="mono">{e(str(item.get("sha256")))}</td></tr>'
+            )
+        out.append("</tbody></table>")
+    elif manifest:
+        out.append("<p>Inputs: none (built-in defaults).</p>")
+    files = (manifest or {}).get("files") or []
+    if files:
+        out.append(f"<details><summary>{len(files)} files written</summary><table><tbody>")
+        for item in files:
+            out.append(
+                f"<tr><td>{e(str(item.get('path')))}</td><td>{_size(item.get('bytes'))}</td>"
+                f'<td class="mono">{e(str(item.get("sha256")))}</td></tr>'
+            )
+        out.append("</tbody></table></details>")
+    return "\n".join(out)
