@@ -76,7 +76,14 @@ def register(laws) -> None:
         action="store_true",
         help="learn in x/y instead of tangential/normal components",
     )
-    p.add_argument("--outdir", metavar="DIR", help="write result.json and the figures here")
+    p.add_argument(
+        "--outdir", metavar="DIR", help="write result.json, the figures and report.html here"
+    )
+    p.add_argument(
+        "--animation",
+        metavar="FILE",
+        help="also write the end effector converging trial by trial as FILE.gif or FILE.mp4",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
         "--log",
@@ -155,7 +162,13 @@ def _run(args) -> int:
     from repetita.learning.redundant import run_ilc
 
     if args.log is not None:
+        if args.animation is not None:
+            raise InputError("--animation applies to simulation; with --log nothing moves")
         return _run_logged(args)
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
     for flag, value in (("-o/--output", args.output), ("--ff-rtol", args.ff_rtol)):
         if value is not None:
             raise InputError(f"{flag} applies to --log only (results go to --outdir)")
@@ -197,6 +210,14 @@ def _run(args) -> int:
         )
         for stem, fig in result.figures().items():
             save_figure(fig, out / f"{stem}.png")
+        from repetita.report import write_report
+
+        result.write_animation(out / "animation.html")
+        write_report(out)
+    if args.animation is not None:
+        from repetita.report.animate import save_animation
+
+        save_animation(result.animation(), args.animation)
     if args.json:
         from repetita.io import to_jsonable
 

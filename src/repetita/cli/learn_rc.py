@@ -62,6 +62,13 @@ def register(laws) -> None:
         help="write CSV, JSON and plots here; with --log: the next feedforward CSV",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument(
+        "--animation",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also write the arm running the learned input open-loop as FILE.gif or FILE.mp4",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
         "--log",
@@ -154,7 +161,13 @@ def _run(args) -> int:
     from repetita.learning.repetitive import SeedRCGains, run_repetitive, write_repetitive
 
     if args.log is not None:
+        if args.animation is not None:
+            raise InputError("--animation applies to simulation; with --log nothing moves")
         return _run_logged(args)
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
     cycle, params = _load(args)
     gains = SeedRCGains(scale=args.gain_scale)
     result = run_repetitive(
@@ -167,7 +180,14 @@ def _run(args) -> int:
         progress=not args.json,
     )
     if args.output is not None:
+        from repetita.report import write_report
+
         write_repetitive(result, args.output, cycle, params, plots=not args.no_plots)
+        write_report(args.output)
+    if args.animation is not None:
+        from repetita.report.animate import repetitive_animation, save_animation
+
+        save_animation(repetitive_animation(result, cycle), args.animation)
     if args.write_logs is not None:
         from repetita.learning.logged import LogInfo, write_log
 

@@ -61,6 +61,13 @@ def register(sub) -> None:
     p.add_argument("--starts", type=int, default=None, help="number of starts (first: quintic)")
     p.add_argument("--seed", type=int, default=None, help="seed of the random starts")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--animation",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also write the arm performing the designed cycle as FILE.gif or FILE.mp4",
+    )
     p.set_defaults(func=run)
 
 
@@ -103,6 +110,10 @@ def run(args) -> int:
     from repetita.design.run import design, write_design
 
     task = _task(args)
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
     err = console(stderr=True)
     opts = task.design
     err.print(
@@ -133,6 +144,10 @@ def run(args) -> int:
             print_json(result.to_dict())
         return 1
     paths = write_design(result, args.output.parent, args.output.stem)
+    if args.animation is not None:
+        from repetita.report.animate import cycle_animation, save_animation
+
+        paths["animation_file"] = save_animation(cycle_animation(result.cycle), args.animation)
     if args.json:
         print_json(result.to_dict())
         return 0

@@ -104,6 +104,7 @@ def arm_animation(
     title="",
     frame_labels=None,
     interval_ms=120,
+    keep_traces=False,
 ):
     """Animate a stick-figure arm through joint configurations.
 
@@ -128,6 +129,8 @@ def arm_animation(
         A label per frame, shown in the corner.
     interval_ms : int
         Delay between frames, ms.
+    keep_traces : bool
+        Keep the traces of earlier frames, faint (ILC: the earlier trials).
 
     Returns
     -------
@@ -173,7 +176,7 @@ def arm_animation(
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
-        label = ax.text2D(0.02, 0.95, "", transform=ax.transAxes, fontsize=8)
+        label = fig.text(0.72, 0.12, "", fontsize=8)
     else:
         ax.set_xlim(lo[0] - pad, hi[0] + pad)
         ax.set_ylim(lo[1] - pad, hi[1] + pad)
@@ -181,12 +184,22 @@ def arm_animation(
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.grid(True, alpha=0.3)
-        label = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=8, va="top")
+        # Beside the axes, under the legend: it never covers the drawing.
+        label = fig.text(0.72, 0.12, "", fontsize=8)
     ax.set_title(title, fontsize=9)
     # Outside the axes, so that it never covers the arm or the path.
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
 
+    ghosts = []
+    if trace is not None and keep_traces:
+        for tr in trace:
+            (g,) = ax.plot(*tr.T, "-", color="tab:blue", lw=0.7, alpha=0.3)
+            g.set_visible(False)
+            ghosts.append(g)
+
     def draw(k):
+        for j, g in enumerate(ghosts):
+            g.set_visible(j < k)
         p = pts[k]
         links.set_data(p[:, 0], p[:, 1])
         if spatial:
@@ -316,8 +329,11 @@ def ilc_animation(history, arm, *, title="ILC"):
         marks=[("start", ref[0]), ("end", ref[-1])],
         trace=trace,
         title=title,
-        frame_labels=[f"trial {tr.index + 1}: RMS {1e3 * r:.3g} mm" for tr, r in zip(trials, rms)],
+        frame_labels=[
+            f"trial {tr.index + 1}\nRMS error {1e3 * r:.3g} mm" for tr, r in zip(trials, rms)
+        ],
         interval_ms=500,
+        keep_traces=True,
     )
 
 
