@@ -879,7 +879,7 @@ class ILCResult:
         h, arm = self.history, self.plant.arm
         first, last = h.trials[0], h.trials[-1]
         names = ("tangential", "normal") if self.plant.gains.rotate else ("x", "y")
-        return {
+        figs = {
             "rms": P.ilc_rms_plot(h),
             "paths": P.ilc_paths_plot(h),
             "arm_first": P.arm_motion_plot(arm, first),
@@ -890,6 +890,22 @@ class ILCResult:
             "learned_normal": P.force_plot(h, "feedforward", 1, names=names),
             "torques": P.joint_torque_plot(last),
         } | ({"nyquist": conv["analysis"].plot()} if (conv := self.convergence()) else {})
+        # Every figure names the example, the law and, where it shows one, the trial.
+        what = {
+            "rms": "RMS error per trial",
+            "paths": "desired and executed paths",
+            "arm_first": f"the arm in trial {first.index + 1}",
+            "arm_last": f"the arm in trial {last.index + 1}",
+            "feedback_tangential": f"feedback force, {names[0]}",
+            "feedback_normal": f"feedback force, {names[1]}",
+            "learned_tangential": f"learned force, {names[0]}",
+            "learned_normal": f"learned force, {names[1]}",
+            "torques": f"motor torques, trial {last.index + 1}",
+            "nyquist": "condition (10) at the start",
+        }
+        for stem, fig in figs.items():
+            fig.axes[0].set_title(f"{self.name}, {self.method}: {what[stem]}", fontsize=10)
+        return figs
 
 
 class _ProgressPlant:

@@ -1085,7 +1085,13 @@ def write_repetitive(
         files.append(save_figure(input_plot(result), out / "input.png"))
         files.append(
             save_figure(
-                recovery_plot(result.predicted, measured=result.deviation), out / "recovery.png"
+                recovery_plot(
+                    result.predicted,
+                    measured=result.deviation,
+                    title=f"SCARA, {result.law} law: open-loop recovery after the knock "
+                    f"(prediction on the {result.prediction_model} model)",
+                ),
+                out / "recovery.png",
             )
         )
         from repetita.report.animate import repetitive_animation, write_animation_html

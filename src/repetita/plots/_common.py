@@ -8,7 +8,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["draw_arm", "figure_axes"]
+__all__ = ["DWELL_COLOR", "draw_arm", "dwell_handle", "figure_axes", "outside_legend"]
+
+#: Colour of the bands that mark the dwells (the arm at rest) on time axes.
+DWELL_COLOR = "0.9"
 
 
 def figure_axes(ax=None, figsize=(6.0, 4.0)):
@@ -27,9 +30,48 @@ def figure_axes(ax=None, figsize=(6.0, 4.0)):
     ax : matplotlib.axes.Axes
     """
     if ax is None:
-        fig, ax = plt.subplots(figsize=figsize)
+        # Constrained layout keeps every label inside the saved figure.
+        fig, ax = plt.subplots(figsize=figsize, layout="constrained")
         return fig, ax
     return ax.figure, ax
+
+
+def dwell_handle():
+    """A legend handle for the grey dwell bands.
+
+    Returns
+    -------
+    matplotlib.patches.Patch
+    """
+    from matplotlib.patches import Patch
+
+    return Patch(facecolor=DWELL_COLOR, edgecolor="0.7", label="dwell (arm at rest)")
+
+
+def outside_legend(ax, extra=(), fontsize=8):
+    """A legend to the right of the axes, where it cannot cover a curve.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    extra : sequence of artists
+        Further handles (e.g. :func:`dwell_handle`), appended.
+    fontsize : float
+        Legend font size, points.
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+    """
+    handles, _ = ax.get_legend_handles_labels()
+    handles = list(handles) + list(extra)
+    return ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        borderaxespad=0,
+        fontsize=fontsize,
+    )
 
 
 def draw_arm(ax, points: np.ndarray, color="0.2", alpha=1.0, label=None, lw=2.5):

@@ -5,7 +5,13 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from repetita.plots._common import draw_arm, figure_axes
+from repetita.plots._common import (
+    DWELL_COLOR,
+    draw_arm,
+    dwell_handle,
+    figure_axes,
+    outside_legend,
+)
 
 __all__ = ["cycle_plot", "input_plot", "workspace_plot"]
 
@@ -31,7 +37,9 @@ def cycle_plot(cycle, axes=None, *, label="cycle", style="-", others=()):
     """
     n = cycle.n
     if axes is None:
-        fig, axes = plt.subplots(2, n, figsize=(4.0 * n, 5.0), sharex=True, squeeze=False)
+        fig, axes = plt.subplots(
+            2, n, figsize=(4.0 * n, 5.4), sharex=True, squeeze=False, layout="constrained"
+        )
     else:
         axes = np.asarray(axes).reshape(2, n)
         fig = axes[0, 0].figure
@@ -40,15 +48,20 @@ def cycle_plot(cycle, axes=None, *, label="cycle", style="-", others=()):
             axes[0, j].plot(cyc.t, cyc.q[:, j], sty, label=lab)
             axes[1, j].plot(cyc.t, cyc.qd[:, j], sty, label=lab)
     for j in range(n):
-        axes[0, j].set_ylabel(f"q{j + 1} [rad]")
-        axes[1, j].set_ylabel(f"q̇{j + 1} [rad/s]")
-        axes[1, j].set_xlabel("t [s]")
+        axes[0, j].set_ylabel(f"q{j + 1} (rad)")
+        axes[1, j].set_ylabel(f"q̇{j + 1} (rad/s)")
+        axes[1, j].set_xlabel("t (s)")
         for a in (axes[0, j], axes[1, j]):
             for t0, t1 in cycle.rest:
-                a.axvspan(t0, t1, color="0.9", zorder=0)
+                a.axvspan(t0, t1, color=DWELL_COLOR, zorder=0)
             a.grid(True, alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    fig.tight_layout()
+    handles, _ = axes[0, 0].get_legend_handles_labels()
+    handles.append(dwell_handle())
+    # Below the panels, where it covers no curve.
+    if fig.get_layout_engine() is not None:
+        fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8)
+    else:
+        axes[0, 0].legend(handles=handles, fontsize=8)
     return fig
 
 
@@ -71,7 +84,7 @@ def workspace_plot(cycle, ax=None, *, poses=None, label="end effector", others=(
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax, figsize=(5.5, 5.5))
+    fig, ax = figure_axes(ax, figsize=(7.5, 5.5))
     ee = cycle.end_effector()
     closed = np.vstack([ee, ee[:1]])
     ax.plot(closed[:, 0], closed[:, 1], "-", color="C3", label=label)
@@ -84,10 +97,10 @@ def workspace_plot(cycle, ax=None, *, poses=None, label="end effector", others=(
         q, _, _ = cycle.joint_at([t])
         draw_arm(ax, cycle.arm.link_points(q[0]), color=str(g), label=f"arm at t = {t:.2f} s")
     ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    outside_legend(ax)
     return fig
 
 
@@ -106,15 +119,17 @@ def input_plot(cycle, ax=None, *, bound=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax)
+    fig, ax = figure_axes(ax, figsize=(7.5, 4.0))
     unit = "V" if cycle.arm.params.input_kind == "voltage" else "Nm"
     for j in range(cycle.u.shape[1]):
         ax.plot(cycle.t, cycle.u[:, j], label=f"u{j + 1}")
     if bound is not None:
         for s in (-1, 1):
-            ax.axhline(s * bound, color="k", ls="--", lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"u [{unit}]")
+            ax.axhline(
+                s * bound, color="k", ls="--", lw=0.8, label=f"bound ±{bound:g}" if s > 0 else None
+            )
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(f"u ({unit})")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    outside_legend(ax)
     return fig

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from repetita.plots._common import DWELL_COLOR, dwell_handle, outside_legend
 from repetita.plots.cycles import cycle_plot, input_plot, workspace_plot
 from repetita.plots.floquet import multipliers_plot
 
@@ -51,13 +52,15 @@ def joint_plot(result, ax=None):
     ax : array of Axes, shape (2, n), optional
     """
     ref = quintic_reference(result.task)
-    return cycle_plot(
+    fig = cycle_plot(
         result.cycle,
         axes=ax,
         label=f"optimised ({result.parametrization}), ρ = {result.spectral_radius:.3f}",
         style="-",
         others=((ref, "quintic start", "--"),),
     )
+    fig.suptitle(f"designed cycle ({result.parametrization}): joint motion", fontsize=10)
+    return fig
 
 
 def design_workspace_plot(result, ax=None):
@@ -83,7 +86,8 @@ def design_workspace_plot(result, ax=None):
     ax.plot(ref[:, 0], ref[:, 1], "--", color="0.5", lw=1.0, label="quintic start")
     for w, xy in zip(task.waypoints, task.arm.end_effector(task.q)):
         ax.annotate(w.name, xy, textcoords="offset points", xytext=(6, 6), fontsize=8)
-    ax.legend(fontsize=8, loc="best")
+    outside_legend(ax)
+    ax.set_title(f"designed cycle ({result.parametrization}): gripper path", fontsize=10)
     return fig
 
 
@@ -107,10 +111,21 @@ def design_input_plot(result, ax=None):
     if not same:
         for j, b in enumerate(bound):
             for s in (-1, 1):
-                ax.axhline(s * b, color=f"C{j}", ls="--", lw=0.8)
+                ax.axhline(
+                    s * b,
+                    color=f"C{j}",
+                    ls="--",
+                    lw=0.8,
+                    label=f"bound u{j + 1}" if s > 0 else None,
+                )
     for t0, t1 in result.task.rest_intervals():
-        ax.axvspan(t0, t1, color="0.9", zorder=0)
-    ax.set_title(f"input, max |u| = {', '.join(f'{v:.3f}' for v in result.max_abs_input)}")
+        ax.axvspan(t0, t1, color=DWELL_COLOR, zorder=0)
+    outside_legend(ax, extra=[dwell_handle()])
+    ax.set_title(
+        f"designed cycle ({result.parametrization}): input, max |u| = "
+        + ", ".join(f"{v:.3f}" for v in result.max_abs_input),
+        fontsize=10,
+    )
     return fig
 
 
@@ -127,4 +142,8 @@ def design_multipliers_plot(result, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    return multipliers_plot(result.floquet, ax=ax, label=f"{result.parametrization} design")
+    fig = multipliers_plot(result.floquet, ax=ax, label=f"{result.parametrization} design")
+    (fig.axes[0] if ax is None else ax).set_title(
+        f"designed cycle ({result.parametrization}): Floquet multipliers", fontsize=10
+    )
+    return fig

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from repetita.plots._common import draw_arm, figure_axes
+from repetita.plots._common import draw_arm, figure_axes, outside_legend
 
 __all__ = [
     "arm_motion_plot",
@@ -48,16 +48,16 @@ def ilc_rms_plot(history, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax)
+    fig, ax = figure_axes(ax, figsize=(7.5, 4.2))
     e = np.array([np.sqrt(np.mean(tr.extras["path_error"] ** 2, axis=0)) for tr in history.trials])
     k = np.arange(1, len(e) + 1)
     ax.semilogy(k, history.rms_error, "ko-", label="total")
     for j, name in enumerate(_COMPONENTS):
         ax.semilogy(k, e[:, j], "s--" if j else "^--", label=name)
     ax.set_xlabel("trial")
-    ax.set_ylabel("RMS error, m")
+    ax.set_ylabel("RMS error (m)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
+    outside_legend(ax)
     return fig
 
 
@@ -78,16 +78,16 @@ def ilc_paths_plot(history, trials=None, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax)
+    fig, ax = figure_axes(ax, figsize=(7.5, 4.2))
     sel = _pick(history, trials)
     ref = sel[0].y_ref
     ax.plot(ref[:, 0], ref[:, 1], "k-", lw=2.5, alpha=0.35, label="desired")
     for tr in sel:
         ax.plot(tr.y[:, 0], tr.y[:, 1], "-", label=f"trial {tr.index + 1}")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x, m")
-    ax.set_ylabel("y, m")
-    ax.legend(fontsize=8)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    outside_legend(ax)
     return fig
 
 
@@ -112,7 +112,7 @@ def arm_motion_plot(arm, trial, every: int = 2, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax)
+    fig, ax = figure_axes(ax, figsize=(7.5, 4.2))
     q = trial.extras["q"]
     pts = arm.link_points(q)
     idx = list(range(0, len(q), max(1, every)))
@@ -124,10 +124,10 @@ def arm_motion_plot(arm, trial, every: int = 2, ax=None):
     ax.plot(trial.y_ref[:, 0], trial.y_ref[:, 1], "r-", lw=1, label="desired")
     ax.plot(trial.y[:, 0], trial.y[:, 1], "b-", lw=1, label="end effector")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x, m")
-    ax.set_ylabel("y, m")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
     ax.set_title(f"trial {trial.index + 1}", fontsize=9)
-    ax.legend(fontsize=8)
+    outside_legend(ax)
     return fig
 
 
@@ -163,14 +163,14 @@ def force_plot(
     """
     if signal not in ("feedback", "feedforward"):
         raise ValueError("signal must be 'feedback' or 'feedforward'")
-    fig, ax = figure_axes(ax)
+    fig, ax = figure_axes(ax, figsize=(7.5, 4.2))
     for tr in _pick(history, trials):
         ax.plot(tr.t, getattr(tr, signal)[:, component], label=f"trial {tr.index + 1}")
     name = "feedback force u'" if signal == "feedback" else "learned force v"
-    ax.set_xlabel("t, s")
-    ax.set_ylabel(f"{name} ({names[component]}), N")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(f"{name}, {names[component]} (N)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    outside_legend(ax)
     return fig
 
 
@@ -188,14 +188,14 @@ def joint_torque_plot(trial, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax)
+    fig, ax = figure_axes(ax, figsize=(7.5, 4.2))
     tau = trial.extras["torques"]
     for j in range(tau.shape[1]):
         ax.plot(trial.t, tau[:, j], label=f"joint {j + 1}")
-    ax.set_xlabel("t, s")
-    ax.set_ylabel("motor torque, N m")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("motor torque (N m)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    outside_legend(ax)
     return fig
 
 
@@ -213,16 +213,17 @@ def nyquist_plot(analysis, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax, figsize=(5.0, 5.0))
+    fig, ax = figure_axes(ax, figsize=(7.0, 4.6))
     th = np.linspace(0, 2 * np.pi, 361)
-    ax.plot(np.cos(th), np.sin(th), "k:", lw=1, label="|·| = 1")
+    ax.plot(np.cos(th), np.sin(th), "k:", lw=1, label="unit circle: |·| = 1")
     for j, name in enumerate(analysis.names):
         c = analysis.contraction[:, j]
         ax.plot(c.real, c.imag, label=f"{name}: max {analysis.max_contraction[j]:.3f}")
     ax.set_aspect("equal")
     ax.set_xlabel("Re")
     ax.set_ylabel("Im")
-    ax.legend(fontsize=8)
+    ax.set_title("eq. 10: β̂ − α̂w over frequency, per direction", fontsize=10)
+    outside_legend(ax)
     return fig
 
 
@@ -240,7 +241,7 @@ def filter_design_plot(design, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax)
+    fig, ax = figure_axes(ax, figsize=(7.5, 4.2))
     ax.axvspan(*design.band, color="0.9", label="design band")
     for j, name in enumerate(design.names):
         (line,) = ax.plot(design.omega, design.contraction[:, j], label=f"designed, {name}")
@@ -254,9 +255,9 @@ def filter_design_plot(design, ax=None):
     ax.plot(design.omega, design.spectral, "k-", lw=0.8, label="designed, full 2×2 W")
     ax.plot(design.omega, design.reference_spectral, "k:", lw=0.8, label="eq. 30, full 2×2 W")
     ax.axhline(1.0, color="r", lw=0.8)
-    ax.set_xlabel("ω, rad/s")
+    ax.set_xlabel("ω (rad/s)")
     ax.set_ylabel("per-trial factor")
     ax.set_xlim(0, design.omega[-1])
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    outside_legend(ax, fontsize=7)
     return fig

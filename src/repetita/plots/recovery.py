@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from repetita.plots._common import figure_axes
+from repetita.plots._common import figure_axes, outside_legend
 
 __all__ = ["recovery_plot"]
 
 
-def recovery_plot(prediction, ax=None, measured=None, labels=("pick", "place")):
+def recovery_plot(prediction, ax=None, measured=None, labels=("pick", "place"), title=None):
     """Gripper distance from the cycle against open-loop cycle, log scale.
 
     Lines are the linear prediction at each checked point, the dotted line the
@@ -27,12 +27,14 @@ def recovery_plot(prediction, ax=None, measured=None, labels=("pick", "place")):
         ``RepetitiveResult.deviation`` from the simulated plant).
     labels : sequence of str
         Names of the checked points.
+    title : str, optional
+        Axes title (e.g. naming the example and the law).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax, figsize=(6.5, 4.0))
+    fig, ax = figure_axes(ax, figsize=(8.5, 4.0))
     dev = np.asarray(prediction.deviation)
     k = np.arange(len(dev))
     colors = ("tab:blue", "tab:red", "tab:green", "tab:purple")
@@ -46,12 +48,19 @@ def recovery_plot(prediction, ax=None, measured=None, labels=("pick", "place")):
             ax.semilogy(km, m[:, j], "o", color=col, mfc="none", label=f"{name}, measured")
     rho = prediction.spectral_radius
     ax.semilogy(k, dev.max() * rho**k, ":", color="0.4", label=f"ρᵏ, ρ = {rho:.3f}")
-    ax.axhline(prediction.tol, color="k", lw=0.8)
-    ax.text(0.0, prediction.tol, f" {prediction.tol * 1e3:g} mm", va="bottom", fontsize=8)
+    ax.axhline(prediction.tol, color="k", lw=0.8, label=f"tolerance {prediction.tol * 1e3:g} mm")
     if prediction.cycles_to_recover is not None:
-        ax.axvline(prediction.cycles_to_recover, color="0.5", lw=0.8, ls="--")
+        ax.axvline(
+            prediction.cycles_to_recover,
+            color="0.5",
+            lw=0.8,
+            ls="--",
+            label=f"predicted: back within it at cycle {prediction.cycles_to_recover}",
+        )
     ax.set_xlabel("open-loop cycle")
-    ax.set_ylabel("gripper distance from the cycle [m]")
+    ax.set_ylabel("gripper distance from the cycle (m)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    outside_legend(ax)
+    if title:
+        ax.set_title(title, fontsize=10)
     return fig

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from repetita.plots._common import figure_axes
+from repetita.plots._common import figure_axes, outside_legend
 
 __all__ = ["error_plot", "input_plot", "tracking_plot", "workspace_plot"]
 
@@ -15,7 +15,7 @@ def _axes_grid(ax, rows, cols, figsize):
     import matplotlib.pyplot as plt
 
     if ax is None:
-        fig, axes = plt.subplots(rows, cols, figsize=figsize, squeeze=False)
+        fig, axes = plt.subplots(rows, cols, figsize=figsize, squeeze=False, layout="constrained")
         return fig, axes.ravel()
     axes = np.atleast_1d(ax).ravel()
     if len(axes) != rows * cols:
@@ -45,16 +45,17 @@ def tracking_plot(result, ax=None):
     dt = t[1] - t[0]
     qd = np.gradient(q, dt, axis=0)
     series = [q[:, 0], q[:, 1], qd[:, 0], qd[:, 1]]
-    labels = ["q1 [rad]", "q2 [rad]", "q̇1 [rad/s]", "q̇2 [rad/s]"]
+    labels = ["q1 (rad)", "q2 (rad)", "q̇1 (rad/s)", "q̇2 (rad/s)"]
     for k, a in enumerate(axes):
         a.plot(t, ref[:, k], "r--", label="desired")
         a.plot(t, series[k], "b-", lw=1.2, label=f"learned (cycle {last.index + 1})")
         a.set_ylabel(labels[k])
-        a.set_xlabel("t [s]")
+        a.set_xlabel("t (s)")
         a.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.suptitle(f"{result.law} law: desired and learned cycle")
-    fig.tight_layout()
+    handles, _ = axes[0].get_legend_handles_labels()
+    # Below the panels, where it covers no curve.
+    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
+    fig.suptitle(f"SCARA, {result.law} law: desired and learned cycle", fontsize=10)
     return fig
 
 
@@ -73,17 +74,18 @@ def workspace_plot(result, ax=None, cycles: int = 3):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax, figsize=(5.5, 5.0))
+    fig, ax = figure_axes(ax, figsize=(7.5, 5.0))
     ref = result.reference_end_effector
     path = np.vstack([tr.extras["end_effector"] for tr in result.open_loop[:cycles]])
     ax.plot(path[:, 0], path[:, 1], "b-", lw=1.0, label=f"open loop, first {cycles} cycles")
     ax.plot(path[0, 0], path[0, 1], "bo", label="perturbed start")
     ax.plot(ref[:, 0], ref[:, 1], "r--", lw=1.5, label="desired")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.legend(fontsize=8)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    outside_legend(ax)
     ax.grid(alpha=0.3)
+    ax.set_title(f"SCARA, {result.law} law: open loop after the knock", fontsize=10)
     return fig
 
 
@@ -100,7 +102,7 @@ def error_plot(result, ax=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = figure_axes(ax, figsize=(7.0, 4.0))
+    fig, ax = figure_axes(ax, figsize=(8.5, 4.0))
     n_learn = len(result.pick_error)
     n_open = len(result.open_loop_pick_error)
     c_learn = np.arange(1, n_learn + 1)
@@ -109,17 +111,21 @@ def error_plot(result, ax=None):
     ax.semilogy(c_learn, result.place_error, "r--s", ms=3, label="place")
     ax.semilogy(c_open, result.open_loop_pick_error, "b-o", ms=3, mfc="none")
     ax.semilogy(c_open, result.open_loop_place_error, "r--s", ms=3, mfc="none")
+    from matplotlib.patches import Patch
+
     ax.axvspan(0.5, n_learn + 0.5, color="0.92", zorder=0)
-    ax.axvline(n_learn + 0.5, color="k", lw=0.8)
-    ax.text(0.02, 0.03, "learning", transform=ax.transAxes, fontsize=8)
-    ax.text(
-        0.98, 0.03, "open loop (perturbed start)", transform=ax.transAxes, ha="right", fontsize=8
-    )
+    ax.axvline(n_learn + 0.5, color="k", lw=0.8, label="learning off, knock")
     ax.set_xlabel("cycle")
-    ax.set_ylabel("gripper error [m]")
+    ax.set_ylabel("gripper error (m)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"{result.law} law", fontsize=9)
+    outside_legend(
+        ax,
+        extra=[
+            Patch(facecolor="0.92", edgecolor="0.7", label="learning"),
+            Patch(facecolor="white", edgecolor="0.7", label="open loop (hollow markers)"),
+        ],
+    )
+    ax.set_title(f"SCARA, {result.law} law: gripper error per cycle", fontsize=10)
     return fig
 
 
@@ -145,10 +151,11 @@ def input_plot(result, ax=None):
         for k, tr in enumerate(trials):
             a.plot(tr.t, tr.feedforward[:, j], color=cmap(k / max(1, len(trials) - 1)), lw=0.7)
         a.plot(result.t, result.feedforward[:, j], "k-", lw=1.4, label="learned")
-        a.set_xlabel("t [s]")
-        a.set_ylabel(f"u{j + 1} [V]")
+        a.set_xlabel("t (s)")
+        a.set_ylabel(f"u{j + 1} (V)")
         a.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"SCARA, {result.law} law: input of every learning cycle", fontsize=10)
     sm = mpl.cm.ScalarMappable(cmap=cmap, norm=mpl.colors.Normalize(1, len(trials)))
     fig.colorbar(sm, ax=list(axes), label="cycle")
     return fig

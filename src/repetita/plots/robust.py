@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from repetita.plots._common import figure_axes
+from repetita.plots._common import figure_axes, outside_legend
 
 __all__ = ["eps_bar_plot"]
 
@@ -28,7 +28,7 @@ def eps_bar_plot(result, ax=None, color="C0"):
     """
     cert = getattr(result, "certificate", result)
     audit = getattr(result, "audit", None)
-    fig, ax = figure_axes(ax, figsize=(7.0, 3.8))
+    fig, ax = figure_axes(ax, figsize=(9.0, 3.8))
     eps = np.asarray(cert.eps_bar, float)
     shown = np.where(np.isfinite(eps) & (eps > 0), eps, np.nan)
     ax.plot(cert.t, shown, "-", color=color, lw=1.2, label=f"ε̄(t), {cert.method}")
@@ -55,11 +55,22 @@ def eps_bar_plot(result, ax=None, color="C0"):
             label=f"audit: unstable at ε = {audit.eps_unstable:.4g}",
         )
     ax.set_xlim(cert.t[0], cert.t[-1])
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("largest ε meeting C4")
-    title = "Robustness certificate"
+    if ax.get_yscale() == "linear":
+        # From zero: a zoom onto the top would exaggerate the ripple of ε̄(t).
+        ax.set_ylim(
+            0.0,
+            1.15
+            * max(
+                np.nanmax(shown) if finite.size else 0.0,
+                audit.eps_unstable if audit is not None and audit.eps_unstable is not None else 0.0,
+                1e-12,
+            ),
+        )
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("tolerated model error ε\n(1 = the whole uncertainty box)")
+    title = f"Robustness certificate ({cert.method})"
     if getattr(result, "sound", None) is False:
         title += " (UNSOUND)"
-    ax.set_title(title)
-    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title, fontsize=10)
+    outside_legend(ax)
     return fig
