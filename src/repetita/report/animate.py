@@ -83,6 +83,24 @@ def check_animation_path(path) -> Path:
     return path
 
 
+def _arm_animation_class():
+    from matplotlib.animation import FuncAnimation
+
+    class ArmAnimation(FuncAnimation):
+        """A FuncAnimation that keeps what the HTML player needs in the open.
+
+        ``draw_frame(k)`` draws frame ``k`` and returns the artists that change;
+        ``n_frames``, ``interval_ms`` and ``figure`` are what they say.
+        """
+
+        def __init__(self, fig, draw_frame, n_frames, interval_ms):
+            self.draw_frame, self.n_frames, self.interval_ms = draw_frame, n_frames, interval_ms
+            self.figure = fig
+            super().__init__(fig, draw_frame, frames=n_frames, interval=interval_ms, blit=False)
+
+    return ArmAnimation
+
+
 def _axes(arm_points):
     import matplotlib.pyplot as plt
 
@@ -135,9 +153,10 @@ def arm_animation(
     Returns
     -------
     matplotlib.animation.FuncAnimation
+        With ``draw_frame``, ``n_frames``, ``interval_ms`` and ``figure``
+        attributes, which :func:`animation_html` uses to render frames by
+        blitting.
     """
-    from matplotlib.animation import FuncAnimation
-
     q_frames = np.atleast_2d(np.asarray(q_frames, float))
     pts = np.asarray(arm.link_points(q_frames)).reshape(
         len(q_frames), -1, arm.link_points(q_frames[0]).shape[-1]
@@ -212,7 +231,9 @@ def arm_animation(
         label.set_text(frame_labels[k] if frame_labels is not None else "")
         return links, path_line, label
 
-    return FuncAnimation(fig, draw, frames=len(pts), interval=interval_ms, blit=False)
+    for artist in (links, path_line, label, *ghosts):
+        artist.set_animated(True)  # drawn per frame over the static background
+    return _arm_animation_class()(fig, lambda k: (*draw(k), *ghosts), len(pts), interval_ms)
 
 
 def cycle_animation(cycle, *, frames=20, marks=None, title=None):
@@ -258,7 +279,7 @@ def cycle_animation(cycle, *, frames=20, marks=None, title=None):
     )
 
 
-def repetitive_animation(result, cycle, *, cycles=3, per_cycle=8):
+def repetitive_animation(result, cycle, *, cycles=3, per_cycle=6):
     """The arm running the learned input open-loop from the knocked start.
 
     Parameters
@@ -337,34 +358,39 @@ def ilc_animation(history, arm, *, title="ILC"):
     )
 
 
-def _png_frames_writer(dpi):
-    """A matplotlib movie writer that keeps each frame as a base64 PNG string."""
-    from matplotlib.animation import AbstractMovieWriter
+def _png_b64(rgba) -> str:
+    """A frame buffer as a base64 PNG with a 64-colour palette.
 
-    class PngFrames(AbstractMovieWriter):
-        def __init__(self):
-            super().__init__(fps=5)
-            self.frames = []
+    The palette keeps the PNG of a line drawing at about a third of its RGB size.
+    """
+    from PIL import Image
 
-        def setup(self, fig, outfile, dpi=None):
-            super().setup(fig, outfile, dpi)
+    img = Image.fromarray(np.asarray(rgba)[..., :3]).quantize(64, method=Image.Quantize.FASTOCTREE)
+    buf = io.BytesIO()
+    img.save(buf, format="png")
+    return base64.b64encode(buf.getvalue()).decode("ascii")
 
-        def grab_frame(self, **savefig_kwargs):
-            from PIL import Image
 
-            # The animation has just drawn the frame on the Agg canvas; reading its
-            # buffer avoids a second full draw by savefig. A 64-colour palette keeps
-            # the PNG of a line drawing at a third of its RGBA size.
-            rgba = np.asarray(self.fig.canvas.buffer_rgba())
-            img = Image.fromarray(rgba[..., :3]).quantize(64)
-            buf = io.BytesIO()
-            img.save(buf, format="png", optimize=True)
-            self.frames.append(base64.b64encode(buf.getvalue()).decode("ascii"))
+def _frames(anim) -> list[str]:
+    """Every frame of an :func:`arm_animation` as base64 PNG, by blitting.
 
-        def finish(self):
-            pass
-
-    return PngFrames()
+    The static part (axes, grid, legend, desired path, marks) is drawn once;
+    each frame restores it and draws only the artists that move. That is the
+    blitting matplotlib's own interactive animations use, and it is several
+    times cheaper than a full draw per frame (which ``Animation.save`` does).
+    """
+    fig = anim.figure
+    canvas = fig.canvas
+    canvas.draw()  # animated artists are left out of this draw
+    background = canvas.copy_from_bbox(fig.bbox)
+    frames = []
+    for k in range(anim.n_frames):
+        canvas.restore_region(background)
+        for artist in anim.draw_frame(k):
+            if artist.get_visible():
+                fig.draw_artist(artist)
+        frames.append(_png_b64(canvas.buffer_rgba()))
+    return frames
 
 
 _PLAYER = """<div class="anim" id="anim{n}">
@@ -401,8 +427,9 @@ def animation_html(anim, *, dpi=64, alt="animation") -> str:
 
     Parameters
     ----------
-    anim : matplotlib.animation.Animation
-        Its figure is closed afterwards.
+    anim : matplotlib.animation.FuncAnimation
+        From :func:`arm_animation` (or the functions built on it); its figure
+        is closed afterwards.
     dpi : int
         Frame resolution (the 5.6 × 4 in figure at 64 dpi is 358 × 256 px).
     alt : str
@@ -415,19 +442,19 @@ def animation_html(anim, *, dpi=64, alt="animation") -> str:
     """
     import matplotlib.pyplot as plt
 
-    writer = _png_frames_writer(dpi)
     try:
-        anim.save("unused", writer=writer, dpi=dpi)
+        anim.figure.set_dpi(dpi)
+        frames = _frames(anim)
     finally:
-        plt.close(anim._fig)
-    interval = int(getattr(anim, "_interval", 120))
+        plt.close(anim.figure)
+    interval = int(anim.interval_ms)
     return _PLAYER.format(
         n=next(_ids),
         alt=html.escape(alt),
-        first=writer.frames[0],
-        last=len(writer.frames) - 1,
-        count=len(writer.frames),
-        frames=json.dumps(writer.frames),
+        first=frames[0],
+        last=len(frames) - 1,
+        count=len(frames),
+        frames=json.dumps(frames),
         interval=interval,
     )
 
@@ -437,8 +464,8 @@ def save_animation(anim, path, *, dpi=80) -> Path:
 
     Parameters
     ----------
-    anim : matplotlib.animation.Animation
-        Its figure is closed afterwards.
+    anim : matplotlib.animation.FuncAnimation
+        From :func:`arm_animation`; its figure is closed afterwards.
     path : path-like
         ``.gif`` or ``.mp4`` (checked by :func:`check_animation_path`).
     dpi : int
@@ -454,7 +481,7 @@ def save_animation(anim, path, *, dpi=80) -> Path:
     from repetita.io import atomic_write
 
     path = check_animation_path(path)
-    fps = max(1, round(1000 / int(getattr(anim, "_interval", 120))))
+    fps = max(1, round(1000 / int(anim.interval_ms)))
     if path.suffix.lower() == ".gif":
         writer = PillowWriter(fps=fps)
     else:
@@ -465,7 +492,7 @@ def save_animation(anim, path, *, dpi=80) -> Path:
     try:
         return atomic_write(path, lambda p: anim.save(str(p), writer=writer, dpi=dpi))
     finally:
-        plt.close(anim._fig)
+        plt.close(anim.figure)
 
 
 def write_animation_html(anim, path, *, alt="animation") -> Path:
