@@ -164,6 +164,23 @@ class LearningHistory:
         """True when the learning was stopped because the error grew."""
         return not self.success
 
+    def _repr_html_(self) -> str:
+        """A short table and the RMS error per trial, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        rms = self.rms_error
+        return result_html(
+            "Learning history",
+            [
+                ("trials", len(self.trials)),
+                ("RMS error, first trial", f"{rms[0]:.4g}" if rms.size else "—"),
+                ("RMS error, last trial", f"{rms[-1]:.4g}" if rms.size else "—"),
+                ("success", "yes" if self.success else "no"),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
+
     def plot(self, ax=None):
         """Plot the RMS error per trial on a log scale; returns the figure.
 

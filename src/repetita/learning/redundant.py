@@ -822,6 +822,22 @@ class ILCResult:
             "final_over_initial": self.final_over_initial,
         }
 
+    def _repr_html_(self) -> str:
+        """A short table and the RMS error per trial, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        return result_html(
+            f"ILC on {self.name} ({self.method})",
+            [
+                ("trials", len(self.rms_error)),
+                ("RMS error, trial 1 (m)", f"{self.rms_error[0]:.4g}"),
+                ("RMS error, last trial (m)", f"{self.rms_error[-1]:.4g}"),
+                ("last / first", f"{self.final_over_initial:.4g}"),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
+
     def plot(self, ax=None):
         """RMS tangential and normal error per trial (Fig. 6); returns the figure.
 

@@ -757,6 +757,26 @@ class RepetitiveResult:
             },
         }
 
+    def _repr_html_(self) -> str:
+        """A short table and the error per cycle, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        rec = self.cycles_to_recover
+        return result_html(
+            f"Repetitive control, {self.law} law",
+            [
+                ("learning cycles", len(self.pick_error)),
+                (
+                    "last cycle: pick / place error (mm)",
+                    f"{1e3 * self.pick_error[-1]:.3g} / {1e3 * self.place_error[-1]:.3g}",
+                ),
+                ("open loop: cycles back to tolerance", "not within the run" if rec is None
+                 else rec),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
+
     def plot(self, ax=None):
         """Pick and place error against cycle (Fig. 5 style).
 

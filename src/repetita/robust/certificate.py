@@ -85,6 +85,20 @@ class Certificate:
     message: str
     info: dict[str, Any] = field(default_factory=dict)
 
+    def _repr_html_(self) -> str:
+        """A short table and ε̄(t), for notebooks."""
+        from repetita.report.notebook import result_html
+
+        return result_html(
+            f"Certificate ({self.method})",
+            [
+                ("certified ε_x", f"{self.eps_x:.6g}"),
+                ("smallest at t (s)", f"{self.t_min:.4g}"),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
+
     def plot(self, ax=None):
         """``ε̄(t)`` over the cycle with the time where it is smallest.
 

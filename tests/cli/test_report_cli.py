@@ -1,0 +1,51 @@
+"""``repetita report DIR`` and the reports and animations the commands write."""
+
+from __future__ import annotations
+
+import re
+
+from tests.cli.helpers import assert_bad_input, run_cli
+
+
+def _without_timestamp(text: str) -> str:
+    return re.sub(r"at \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC", "at TIME", text)
+
+
+def test_learn_ilc_writes_report_and_animation_and_report_rebuilds_it(tmp_path):
+    out = tmp_path / "ilc"
+    gif = tmp_path / "ilc.gif"
+    proc = run_cli(
+        "learn",
+        "ilc",
+        "--example",
+        "straight",
+        "--trials",
+        "2",
+        "--outdir",
+        out,
+        "--animation",
+        gif,
+    )
+    assert proc.returncode == 0, proc.stderr
+    report = out / "report.html"
+    first = report.read_text()
+    assert 'class="anim"' in first and gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    report.unlink()
+    others = {p.name: p.read_bytes() for p in out.iterdir()}
+    proc = run_cli("report", out)
+    assert proc.returncode == 0, proc.stderr
+    assert _without_timestamp(report.read_text()) == _without_timestamp(first)
+    # Nothing else was touched: the report is built from the files, not recomputed.
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name != "report.html"} == others
+
+
+def test_report_bad_input(tmp_path):
+    assert_bad_input(run_cli("report", tmp_path / "missing"), "no such folder")
+    f = tmp_path / "file.txt"
+    f.write_text("x")
+    assert_bad_input(run_cli("report", f), "is a file")
+
+
+def test_animation_bad_suffix_is_checked_before_work(tmp_path):
+    proc = run_cli("learn", "rc", "--cycles", "1", "--animation", tmp_path / "a.avi")
+    assert_bad_input(proc, ".gif or .mp4")
