@@ -770,8 +770,10 @@ class RepetitiveResult:
                     "last cycle: pick / place error (mm)",
                     f"{1e3 * self.pick_error[-1]:.3g} / {1e3 * self.place_error[-1]:.3g}",
                 ),
-                ("open loop: cycles back to tolerance", "not within the run" if rec is None
-                 else rec),
+                (
+                    "open loop: cycles back to tolerance",
+                    "not within the run" if rec is None else rec,
+                ),
                 ("message", self.message),
             ],
             self.plot(),
