@@ -333,3 +333,25 @@ def test_repr_html_of_a_design():
     text = res._repr_html_()
     assert f"{res.spectral_radius:.6g}" in text and "Designed cycle" in text
     _figure_ok(text)
+
+
+def test_spatial_arm_is_drawn_in_3d():
+    """An arm whose link points are 3-D gets a 3-D stick figure."""
+    from repetita.report.animate import animation_html, arm_animation
+
+    class Spatial:
+        def link_points(self, q):
+            q = np.atleast_2d(q)
+            # Two unit links: the first turns about z, the second lifts by q2.
+            p1 = np.stack([np.cos(q[:, 0]), np.sin(q[:, 0]), 0 * q[:, 0]], axis=-1)
+            p2 = p1 + np.stack([0 * q[:, 1], 0 * q[:, 1], np.sin(q[:, 1]) + 0.5], axis=-1)
+            out = np.stack([np.zeros_like(p1), p1, p2], axis=1)
+            return out[0] if out.shape[0] == 1 else out
+
+    q = np.column_stack([np.linspace(0, 1, 4), np.linspace(0, 1, 4)])
+    anim = arm_animation(Spatial(), q, desired=np.array([[1, 0, 0.5], [0.5, 0.8, 1.3]]))
+    assert anim.figure.axes[0].name == "3d"
+    frames = json.loads(
+        re.search(r'class="anim-data">(.*?)</script>', animation_html(anim), re.S).group(1)
+    )
+    assert len(frames) == 4 and len(set(frames)) == 4  # the arm moves in every frame
