@@ -14,7 +14,7 @@ process and on the same machine:
 
 The overhead is (T_report + T_anim) / (T_cmd − T_report − T_anim): the share
 the report adds to the command without it. Also printed: the size of the
-largest ``report.html`` and of all reports together (target ≤ 5 MB each).
+largest ``report.html`` (target ≤ 5 MB) and of all pages together.
 
 Run: ``python benchmarks/bench_report.py``
 """
@@ -99,8 +99,8 @@ def main() -> None:
             )
             print(
                 f"  report.html: {len(sizes)} files, largest {sizes[-1][0] / 1e6:.2f} MB "
-                f"({sizes[-1][1].relative_to(out)}), "
-                f"all together {sum(s for s, _ in sizes) / 1e6:.2f} MB (target <= 5 MB)"
+                f"({sizes[-1][1].relative_to(out)}; target <= 5 MB per page), "
+                f"all pages together {sum(s for s, _ in sizes) / 1e6:.2f} MB"
             )
 
 

@@ -422,7 +422,7 @@ _PLAYER = """<div class="anim" id="anim{n}">
 """
 
 
-def animation_html(anim, *, dpi=64, alt="animation") -> str:
+def animation_html(anim, *, dpi=80, alt="animation") -> str:
     """A self-contained HTML player of an animation (PNG frames, inline script).
 
     Parameters
@@ -431,7 +431,7 @@ def animation_html(anim, *, dpi=64, alt="animation") -> str:
         From :func:`arm_animation` (or the functions built on it); its figure
         is closed afterwards.
     dpi : int
-        Frame resolution (the 5.6 × 4 in figure at 64 dpi is 358 × 256 px).
+        Frame resolution (the 5.6 × 4 in figure at 80 dpi is 448 × 320 px).
     alt : str
         Alternative text of the frame image.
 

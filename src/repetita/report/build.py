@@ -124,7 +124,11 @@ def _answers(data: dict) -> list[str]:
         runs = (
             obj.items()
             if obj and all(isinstance(v, dict) and "rms_error" in v for v in obj.values())
-            else ([("this run", obj)] if "final_over_initial" in obj else [])
+            else (
+                [(f"{obj.get('path', 'this run')}, {obj.get('method', '?')}", obj)]
+                if "final_over_initial" in obj
+                else []
+            )
         )
         for name, r in runs:
             ratio, rms = r.get("final_over_initial"), r.get("rms_error") or []

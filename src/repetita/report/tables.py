@@ -333,9 +333,9 @@ def _ilc(r: _Reader) -> list[Table]:
     if d.get("path") or d.get("method"):
         title += f" ({d.get('path', '?')}, {d.get('method', '?')})"
     tables = [Table(title, ("trial", "RMS (mm)", "tangential (mm)", "normal (mm)"), rows)]
-    info = [
-        (_t("last / first RMS"), r.num("final_over_initial", ".3g"), _t("≈ 0.01 (Figs. 6, 14)")),
-    ]
+    # The seed's two orders of magnitude are claimed for its examples 1 and 2 (Figs. 6, 14).
+    seed = "≈ 0.01 (Figs. 6, 14)" if d.get("path") in ("straight", "parabola") else "—"
+    info = [(_t("last / first RMS"), r.num("final_over_initial", ".3g"), _t(seed))]
     if "min_manipulability" in d:
         info.append(
             (_t("min manipulability, last trial"), r.num("min_manipulability", ".3f"), _t("—"))
