@@ -15,7 +15,7 @@ import re
 import time
 from pathlib import Path
 
-from repetita.report.captions import caption_for, figure_order
+from repetita.report.captions import caption_for, figure_order, key_figure
 from repetita.report.compare import comparisons
 from repetita.report.folder import REPORT_NAME, read_folder
 from repetita.report.page import docs_link, figure_html, manifest_html, page_html, table_html
@@ -162,11 +162,23 @@ def _comparisons_html(comps, folder, figure_stems) -> str:
     return "\n".join(out)
 
 
+_KIND_WORDS = {
+    "scara_overview": "seed-000 pipeline summary",
+    "redundant_overview": "seed-002 examples summary",
+    "design": "designed cycle",
+    "certificate": "robustness certificate",
+    "repetitive": "repetitive control",
+    "ilc": "iterative learning control",
+}
+
+
 def _stages_html(folder) -> str:
     """Links to the sub-folders' reports (two levels: ``learning/rc-seed``)."""
     e = html.escape
     items = []
-    todo = list(folder.subfolders)
+    # The pipeline's order: design, then robustness, then learning; others by name.
+    order = {"design": 0, "robustness": 1, "learning": 2}
+    todo = sorted(folder.subfolders, key=lambda p: (order.get(p.name, 3), p.name))
     while todo:
         sub = todo.pop(0)
         inner = read_folder(sub)
@@ -174,8 +186,11 @@ def _stages_html(folder) -> str:
         report = sub / REPORT_NAME
         link = f'<a href="{e(rel)}/{REPORT_NAME}">{e(rel)}/</a>' if report.is_file() else e(rel)
         kinds = summary_tables(inner.data)[1]
-        what = ", ".join(sorted(kinds)) or "results"
-        items.append(f"<li>{link}: {e(what)}; {len(inner.figures)} figures</li>")
+        what = ", ".join(_KIND_WORDS.get(k, k) for k in sorted(kinds)) or "results"
+        key = key_figure(f.stem for f in inner.figures)
+        fig = next((f for f in inner.figures if f.stem == key), None)
+        shown = "" if fig is None else figure_html(fig, caption_for(fig.stem), _anchor(rel))
+        items.append(f"<li>{link}: {e(what)}; {len(inner.figures)} figures{shown}</li>")
         if len(sub.relative_to(folder.path).parts) < 2:
             todo[:0] = inner.subfolders
     if not items:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from fnmatch import fnmatch
 
-__all__ = ["CAPTIONS", "Caption", "caption_for", "figure_order"]
+__all__ = ["CAPTIONS", "KEY_FIGURES", "Caption", "caption_for", "figure_order", "key_figure"]
 
 
 @dataclass(frozen=True)
@@ -184,6 +184,31 @@ CAPTIONS: tuple[Caption, ...] = (
         "audit's first unstable ε.",
     ),
 )
+
+
+#: The figure that best sums up a stage, in order of preference: an index page
+#: shows it next to the link to the stage.
+KEY_FIGURES = ("*.multipliers", "optimized", "paper", "lyapunov", "errors", "rms")
+
+
+def key_figure(stems) -> str | None:
+    """The stem among ``stems`` that sums up its folder (:data:`KEY_FIGURES`), if any.
+
+    Parameters
+    ----------
+    stems : iterable of str
+        Figure file stems of one folder.
+
+    Returns
+    -------
+    str or None
+    """
+    stems = sorted(stems)
+    for pattern in KEY_FIGURES:
+        for stem in stems:
+            if fnmatch(stem, pattern):
+                return stem
+    return None
 
 
 def caption_for(stem: str) -> Caption:

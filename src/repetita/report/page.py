@@ -224,7 +224,9 @@ def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]]) -> str
             if manifest.get(key) is not None:
                 rows.append((label, e(str(manifest[key]))))
         if manifest.get("complete") is False:
-            rows.append(("complete", "<b>no: the run did not finish</b>"))
+            rows.append(
+                ("complete", "<b>no: the run had not finished when this page was written</b>")
+            )
     else:
         rows.append(
             (
