@@ -74,8 +74,8 @@ class SimulationResult:
         fig, ax = figure_axes(ax)
         for j in range(self.arm.n):
             ax.plot(self.t, self.q[:, j], label=f"q{j + 1}")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("q [rad]")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("q (rad)")
         ax.legend()
         return fig
 
