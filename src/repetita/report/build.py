@@ -141,6 +141,26 @@ def _answers(data: dict) -> list[str]:
     return out
 
 
+def _animation_caption(kinds) -> str:
+    if "ilc" in kinds:
+        return (
+            "One frame per trial: the end effector's path in that trial (blue; earlier trials "
+            "faint) against the desired path (dashed red), and the arm at the end of the trial. "
+            "Converging learning pulls the blue path onto the red one, trial by trial."
+        )
+    if "repetitive" in kinds:
+        return (
+            "The learned input run with the feedback off, from the knocked start, over three "
+            "cycles: the gripper's path (blue) against the desired cycle (dashed red), with the "
+            "pick (dot) and the place (star). The blue path closing onto the red one is the "
+            "cycle's open-loop stability."
+        )
+    return (
+        "The arm performing one period of the cycle as a stick figure, with the gripper's "
+        "path (dashed red) and the pick (dot) and place (star) where it dwells."
+    )
+
+
 def _comparisons_html(comps, folder, figure_stems) -> str:
     e = html.escape
     if not comps:
@@ -245,6 +265,10 @@ def build_report(path, *, title: str | None = None) -> str:
         body += [table_html(t) for t in tables]
     if folder.animations:
         body.append("<h2>The arm in motion</h2>")
+        body.append(
+            f"<p>{e(_animation_caption(kinds))} The player loops; pause it or drag "
+            "the slider to step through the frames.</p>"
+        )
         body += [p.read_text(encoding="utf-8") for p in folder.animations]
     if figures:
         body.append("<h2>Figures</h2>")
