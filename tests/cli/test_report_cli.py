@@ -49,3 +49,13 @@ def test_report_bad_input(tmp_path):
 def test_animation_bad_suffix_is_checked_before_work(tmp_path):
     proc = run_cli("learn", "rc", "--cycles", "1", "--animation", tmp_path / "a.avi")
     assert_bad_input(proc, ".gif or .mp4")
+
+
+def test_optimize_writes_the_animation(tmp_path):
+    from PIL import Image
+
+    proc = run_cli("optimize", "-o", tmp_path / "cycle.csv", "--animation", tmp_path / "c.gif")
+    assert proc.returncode == 0, proc.stderr
+    assert Image.open(tmp_path / "c.gif").n_frames == 20  # cycle_animation's default frames
+    player = (tmp_path / "cycle.animation.html").read_text()
+    assert 'class="anim"' in player and "http" not in player

@@ -481,6 +481,10 @@ def save_animation(anim, path, *, dpi=80) -> Path:
     from repetita.io import atomic_write
 
     path = check_animation_path(path)
+    # Animation.save draws whole figures: the moving artists must be ordinary ones
+    # (figure-level animated artists, such as the frame label, would be left out).
+    for artist in anim.draw_frame(0):
+        artist.set_animated(False)
     fps = max(1, round(1000 / int(anim.interval_ms)))
     if path.suffix.lower() == ".gif":
         writer = PillowWriter(fps=fps)
