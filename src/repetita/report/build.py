@@ -196,9 +196,14 @@ def _stages_html(folder) -> str:
     """Links to the sub-folders' reports (two levels: ``learning/rc-seed``)."""
     e = html.escape
     items = []
-    # The pipeline's order: design, then robustness, then learning; others by name.
+    # The pipeline's order: design, then robustness, then learning; then the order in
+    # which a summary JSON lists its runs (the seed-002 demo); others by name.
     order = {"design": 0, "robustness": 1, "learning": 2}
-    todo = sorted(folder.subfolders, key=lambda p: (order.get(p.name, 3), p.name))
+    for obj in folder.data.values():
+        if isinstance(obj, dict):
+            for k, name in enumerate(obj):
+                order.setdefault(name, 3 + k)
+    todo = sorted(folder.subfolders, key=lambda p: (order.get(p.name, 10**6), p.name))
     while todo:
         sub = todo.pop(0)
         inner = read_folder(sub)

@@ -144,7 +144,7 @@ def _rc_errors(law, pick40, place40) -> Comparison:
     )
 
 
-def _ilc(name, ratio, method) -> Comparison:
+def _ilc(name, ratio, method, trials) -> Comparison:
     seedlike = method in (None, "deluca")
     if seedlike:
         why = (
@@ -161,9 +161,9 @@ def _ilc(name, ratio, method) -> Comparison:
             "two orders of magnitude."
         )
     return Comparison(
-        f"ILC error reduction in ten trials ({name}, {method or 'deluca'})",
+        f"ILC error reduction ({name}, {method or 'deluca'})",
         ("rms",),
-        f"last / first RMS {_fmt(ratio, '.3g')}",
+        f"last / first RMS {_fmt(ratio, '.3g')} after {trials} trials",
         "≈ 0.01, two orders of magnitude in ten trials (seed 002 Figs. 6, 14)",
         why,
         (("ilc.md", "Results"), ("ilc.md", "Readings examined")),
@@ -256,5 +256,5 @@ def _ilc_comparisons(name: str, r: dict, folder_name: str = "") -> list[Comparis
         if "min_manipulability" in r:
             out.append(_singular(folder_name or name, r["min_manipulability"]))
     else:
-        out.append(_ilc(name, r.get("final_over_initial"), method))
+        out.append(_ilc(name, r.get("final_over_initial"), method, len(r.get("rms_error") or [])))
     return out
