@@ -115,6 +115,7 @@ class ResultsFolder:
         self._started = _now()
         self._started_ns = time.time_ns()
         self._input_entries: list[dict] = []
+        self._finished: str | None = None
 
     def add(self, path: str | os.PathLike) -> Path:
         """Register a file of the run (also found by the final scan if inside the folder).
@@ -162,7 +163,26 @@ class ResultsFolder:
         complete : bool
             True when the run ended normally and every file is written.
         """
-        self._write(finished=_now(), complete=complete, status=status, files=self._files())
+        self._finished = _now()
+        self._status = status
+        self._write(finished=self._finished, complete=complete, status=status, files=self._files())
+
+    def extend(self, paths: Iterable) -> None:
+        """Add files written after the run ended normally, and rewrite the manifest.
+
+        For files derived from the finished folder, such as ``report.html``,
+        which is built from the complete manifest and then listed in it.
+
+        Parameters
+        ----------
+        paths : iterable of path-like
+            Files inside the folder.
+        """
+        for p in paths:
+            self.add(p)
+        self._write(
+            finished=self._finished, complete=True, status=self._status, files=self._files()
+        )
 
     def _files(self) -> list[dict]:
         root = self.path.resolve()
@@ -206,7 +226,9 @@ class ResultsFolder:
 
 
 @contextmanager
-def results_folder(path, command: Iterable[str], inputs: Iterable = ()) -> Iterator[ResultsFolder]:
+def results_folder(
+    path, command: Iterable[str], inputs: Iterable = (), *, after=None
+) -> Iterator[ResultsFolder]:
     """Run the body as the run that fills the results folder ``path``.
 
     The manifest is written with ``"complete": false`` on entry. On a normal
@@ -224,6 +246,11 @@ def results_folder(path, command: Iterable[str], inputs: Iterable = ()) -> Itera
         The command line after the program name.
     inputs : iterable of path-like
         Input files to hash (non-files are skipped).
+    after : callable, optional
+        ``after(path) -> iterable of path`` runs once the run has ended
+        normally and the complete manifest is written; the files it writes
+        (for example the report pages, built from the finished folder) are
+        then added to the manifest.
 
     Yields
     ------
@@ -254,3 +281,5 @@ def results_folder(path, command: Iterable[str], inputs: Iterable = ()) -> Itera
         folder.finish(None, complete=False)
         raise
     folder.finish(folder.status, complete=True)
+    if after is not None:
+        folder.extend(after(folder.path) or ())

@@ -93,7 +93,8 @@ def test_demos_write_to_separate_default_folders(tmp_path, monkeypatch):
         manifest = json.loads((folder / "manifest.json").read_text())
         assert manifest["complete"] is True
         assert manifest["command"] == ["repetita", "demo"] + (["redundant"] * (kind != "scara"))
-        assert [f["path"] for f in manifest["files"]] == ["summary.json"]
+        # The run's file, and the report page built from the finished folder.
+        assert [f["path"] for f in manifest["files"]] == ["report.html", "summary.json"]
 
 
 @pytest.fixture(scope="module")

@@ -49,6 +49,8 @@ def test_default_task_json_and_files(seed_run):
         "cycle.workspace.png",
         "cycle.multipliers.png",
         "cycle.input.png",
+        "cycle.animation.html",
+        "report.html",
     )
     for name in names:
         assert (out / name).stat().st_size > 0, name

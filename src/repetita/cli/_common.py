@@ -152,8 +152,11 @@ def check_log_mode(args, simulation_only: dict[str, object]) -> Path:
     return out
 
 
-def open_results_folder(args, outdir, inputs=()):
-    """The results folder ``outdir`` of this command, with its ``manifest.json``.
+def open_results_folder(args, outdir, inputs=(), *, title=None):
+    """The results folder ``outdir`` of this command, with its ``manifest.json`` and report.
+
+    Once the run has ended normally, ``report.html`` (and one per result
+    sub-folder) is built from the finished folder and listed in the manifest.
 
     Parameters
     ----------
@@ -164,6 +167,8 @@ def open_results_folder(args, outdir, inputs=()):
         The folder (``--outdir``).
     inputs : iterable of path-like or None
         The input files of the run (None and non-files are skipped).
+    title : str, optional
+        Title of the folder's report page.
 
     Returns
     -------
@@ -172,4 +177,9 @@ def open_results_folder(args, outdir, inputs=()):
     """
     from repetita.manifest import results_folder
 
-    return results_folder(outdir, getattr(args, "argv", []), inputs)
+    def report(path):
+        from repetita.report import write_reports
+
+        return write_reports(path, title=title)
+
+    return results_folder(outdir, getattr(args, "argv", []), inputs, after=report)

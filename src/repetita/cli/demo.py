@@ -63,9 +63,16 @@ def run(args) -> int:
     from repetita.cli._common import open_results_folder
 
     out = Path(DEFAULT_OUTDIR, args.which) if args.outdir is None else Path(args.outdir)
-    with open_results_folder(args, out) as folder:
+    with open_results_folder(args, out, title=_TITLES[args.which]) as folder:
         folder.status = _redundant(out) if args.which == "redundant" else _scara(out)
+    console(stderr=True).print(f"open {out / 'report.html'}")
     return folder.status
+
+
+_TITLES = {
+    "scara": "seed-000 pipeline: SCARA pick and place",
+    "redundant": "seed-002 examples: Cartesian ILC on the 3R arm",
+}
 
 
 def _stage(err, text):

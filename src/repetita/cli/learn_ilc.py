@@ -85,8 +85,14 @@ def register(laws) -> None:
     p.add_argument(
         "--outdir",
         metavar="DIR",
-        help="folder for the results: result.json, the figures and manifest.json "
+        help="folder for the results: result.json, the figures, report.html and manifest.json "
         "(default: none written)",
+    )
+    p.add_argument(
+        "--animation",
+        metavar="FILE",
+        help="also write the end effector converging trial by trial as "
+        "FILE.gif or FILE.mp4 (default: none)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
@@ -171,7 +177,13 @@ def _run(args) -> int:
     from repetita.learning.redundant import run_ilc
 
     if args.log is not None:
+        if args.animation is not None:
+            raise InputError("--animation applies to simulation; with --log nothing moves")
         return _run_logged(args)
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
     for flag, value in (("-o/--output", args.output), ("--ff-rtol", args.ff_rtol)):
         if value is not None:
             raise InputError(f"{flag} applies to --log only (results go to --outdir)")
@@ -192,6 +204,11 @@ def _run(args) -> int:
         with open_results_folder(args, args.outdir, [args.path, args.plant]):
             result = run_ilc(plant, args.method, args.trials, progress=True)
             _write_outdir(args, result, plant, path)
+            result.write_animation(Path(args.outdir) / "animation.html")
+    if args.animation is not None:
+        from repetita.report.animate import save_animation
+
+        save_animation(result.animation(), args.animation)
     if args.write_logs is not None:
         from repetita.learning.logged import LogInfo, write_log
 

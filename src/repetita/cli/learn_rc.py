@@ -79,6 +79,14 @@ def register(laws) -> None:
         help="with --log: the CSV of the next feedforward (t,ff1,ff2); required there, no default",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument(
+        "--animation",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also write the arm running the learned input open-loop as "
+        "FILE.gif or FILE.mp4 (default: none)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
         "--log",
@@ -172,9 +180,15 @@ def _run(args) -> int:
     from repetita.learning.repetitive import write_repetitive
 
     if args.log is not None:
+        if args.animation is not None:
+            raise InputError("--animation applies to simulation; with --log nothing moves")
         return _run_logged(args)
     if args.output is not None:
         raise InputError("-o/--output applies to --log only (results go to --outdir DIR)")
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
     cycle, params = _load(args)
     if args.outdir is None:
         result = _learn(args, cycle, params)
@@ -184,6 +198,10 @@ def _run(args) -> int:
         with open_results_folder(args, args.outdir, _inputs(args)):
             result = _learn(args, cycle, params)
             write_repetitive(result, args.outdir, cycle, params, plots=not args.no_plots)
+    if args.animation is not None:
+        from repetita.report.animate import repetitive_animation, save_animation
+
+        save_animation(repetitive_animation(result, cycle), args.animation)
     if args.write_logs is not None:
         from repetita.learning.logged import LogInfo, write_log
 

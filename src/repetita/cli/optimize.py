@@ -88,6 +88,14 @@ def register(sub) -> None:
         help="seed of the random starts (default: the task's, 0 if unset)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--animation",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also write the arm performing the designed cycle as "
+        "FILE.gif or FILE.mp4 (default: none)",
+    )
     p.set_defaults(func=run)
 
 
@@ -134,6 +142,10 @@ def run(args) -> int:
     outdir = args.outdir
     if outdir is None and args.output is None:
         outdir = Path(DEFAULT_OUTDIR)
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
     err = console(stderr=True)
     opts = task.design
     err.print(
@@ -176,6 +188,11 @@ def run(args) -> int:
         from repetita.formats import write_cycle_csv
 
         write_cycle_csv(args.output, result.cycle)
+    if args.animation is not None:
+        from repetita.report.animate import cycle_animation, save_animation
+
+        save_animation(cycle_animation(result.cycle), args.animation)
+        err.print(f"wrote the animation to {args.animation}")
     if args.json:
         print_json(result.to_dict())
     else:

@@ -825,6 +825,22 @@ class ILCResult:
             "final_over_initial": self.final_over_initial,
         }
 
+    def _repr_html_(self) -> str:
+        """A short table and the RMS error per trial, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        return result_html(
+            f"ILC on {self.name} ({self.method})",
+            [
+                ("trials", len(self.rms_error)),
+                ("RMS error, trial 1 (m)", f"{self.rms_error[0]:.4g}"),
+                ("RMS error, last trial (m)", f"{self.rms_error[-1]:.4g}"),
+                ("last / first", f"{self.final_over_initial:.4g}"),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
+
     def plot(self, ax=None):
         """RMS tangential and normal error per trial (Fig. 6); returns the figure.
 
@@ -843,6 +859,38 @@ class ILCResult:
 
         return ilc_rms_plot(self.history, ax=ax)
 
+    def animation(self):
+        """The end effector converging trial by trial, the arm at each trial's end.
+
+        Returns
+        -------
+        matplotlib.animation.FuncAnimation
+            From :func:`repetita.report.animate.ilc_animation`.
+        """
+        from repetita.report.animate import ilc_animation
+
+        return ilc_animation(
+            self.history,
+            self.plant.arm,
+            title=f"3R arm, {self.name}, {self.method}: trial by trial",
+        )
+
+    def write_animation(self, path):
+        """Write :meth:`animation` as the HTML player a report embeds.
+
+        Parameters
+        ----------
+        path : path-like
+            Usually ``animation.html`` in the run's folder.
+
+        Returns
+        -------
+        Path
+        """
+        from repetita.report.animate import write_animation_html
+
+        return write_animation_html(self.animation(), path, alt="the end effector, trial by trial")
+
     def figures(self) -> dict:
         """All figures of the seed for this run, by file stem."""
         from repetita.plots import ilc as P
@@ -850,7 +898,7 @@ class ILCResult:
         h, arm = self.history, self.plant.arm
         first, last = h.trials[0], h.trials[-1]
         names = ("tangential", "normal") if self.plant.gains.rotate else ("x", "y")
-        return {
+        figs = {
             "rms": P.ilc_rms_plot(h),
             "paths": P.ilc_paths_plot(h),
             "arm_first": P.arm_motion_plot(arm, first),
@@ -861,6 +909,22 @@ class ILCResult:
             "learned_normal": P.force_plot(h, "feedforward", 1, names=names),
             "torques": P.joint_torque_plot(last),
         } | ({"nyquist": conv["analysis"].plot()} if (conv := self.convergence()) else {})
+        # Every figure names the example, the law and, where it shows one, the trial.
+        what = {
+            "rms": "RMS error per trial",
+            "paths": "desired and executed paths",
+            "arm_first": f"the arm in trial {first.index + 1}",
+            "arm_last": f"the arm in trial {last.index + 1}",
+            "feedback_tangential": f"feedback force, {names[0]}",
+            "feedback_normal": f"feedback force, {names[1]}",
+            "learned_tangential": f"learned force, {names[0]}",
+            "learned_normal": f"learned force, {names[1]}",
+            "torques": f"motor torques, trial {last.index + 1}",
+            "nyquist": "condition (10) at the start",
+        }
+        for stem, fig in figs.items():
+            fig.axes[0].set_title(f"{self.name}, {self.method}: {what[stem]}", fontsize=10)
+        return figs
 
 
 def _progress_text(trial) -> str:
@@ -989,8 +1053,11 @@ def run_redundant_demo(outdir, trials: int = 10, progress: bool = False, cases=D
         d = Path(outdir) / key
         for stem, fig in res.figures().items():
             save_figure(fig, d / f"{stem}.png")
+        res.write_animation(d / "animation.html")
         last = res.history.trials[-1]
         summary = res.summary() | {
+            "path": path.name,
+            "method": method,
             "min_manipulability": float(last.extras["manipulability"].min()),
             "peak_joint_speed": float(np.abs(last.extras["qd"]).max()),
         }

@@ -814,6 +814,28 @@ class RepetitiveResult:
             },
         }
 
+    def _repr_html_(self) -> str:
+        """A short table and the error per cycle, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        rec = self.cycles_to_recover
+        return result_html(
+            f"Repetitive control, {self.law} law",
+            [
+                ("learning cycles", len(self.pick_error)),
+                (
+                    "last cycle: pick / place error (mm)",
+                    f"{1e3 * self.pick_error[-1]:.3g} / {1e3 * self.place_error[-1]:.3g}",
+                ),
+                (
+                    "open loop: cycles back to tolerance",
+                    "not within the run" if rec is None else rec,
+                ),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
+
     def plot(self, ax=None):
         """Pick and place error against cycle (Fig. 5 style).
 
@@ -1117,8 +1139,9 @@ def write_repetitive(
     hold at the sample rate), ``history.json`` and ``history.csv`` (pick and
     place error per cycle, learning and open loop), ``settings.json`` (the
     resolved plant settings), and with ``plots`` ``tracking.png`` (Fig. 3),
-    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png`` and
-    ``recovery.png`` (measured against predicted open-loop recovery).
+    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png``,
+    ``recovery.png`` (measured against predicted open-loop recovery) and
+    ``animation.html`` (the arm after the knock, for the folder's report).
 
     Parameters
     ----------
@@ -1187,7 +1210,22 @@ def write_repetitive(
         files.append(save_figure(input_plot(result), out / "input.png"))
         files.append(
             save_figure(
-                recovery_plot(result.predicted, measured=result.deviation), out / "recovery.png"
+                recovery_plot(
+                    result.predicted,
+                    measured=result.deviation,
+                    title=f"SCARA, {result.law} law: open-loop recovery after the knock "
+                    f"(prediction on the {result.prediction_model} model)",
+                ),
+                out / "recovery.png",
+            )
+        )
+        from repetita.report.animate import repetitive_animation, write_animation_html
+
+        files.append(
+            write_animation_html(
+                repetitive_animation(result, cycle),
+                out / "animation.html",
+                alt="the learned input run open-loop after the knock",
             )
         )
     return files

@@ -1,0 +1,67 @@
+"""``repetita report DIR`` and the reports and animations the commands write."""
+
+from __future__ import annotations
+
+import json
+import re
+
+from tests.cli.helpers import assert_bad_input, run_cli
+
+
+def _without_timestamp(text: str) -> str:
+    return re.sub(r"at \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC", "at TIME", text)
+
+
+def test_learn_ilc_writes_report_and_animation_and_report_rebuilds_it(tmp_path):
+    out = tmp_path / "ilc"
+    gif = tmp_path / "ilc.gif"
+    proc = run_cli(
+        "learn",
+        "ilc",
+        "--example",
+        "straight",
+        "--trials",
+        "2",
+        "--outdir",
+        out,
+        "--animation",
+        gif,
+    )
+    assert proc.returncode == 0, proc.stderr
+    report = out / "report.html"
+    first = report.read_text()
+    assert 'class="anim"' in first and gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    report.unlink()
+    others = {p.name: p.read_bytes() for p in out.iterdir()}
+    proc = run_cli("report", out)
+    assert proc.returncode == 0, proc.stderr
+    assert _without_timestamp(report.read_text()) == _without_timestamp(first)
+    # Nothing else was touched: the report is built from the files, not recomputed.
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name != "report.html"} == others
+
+
+def test_report_bad_input(tmp_path):
+    assert_bad_input(run_cli("report", tmp_path / "missing"), "no such folder")
+    f = tmp_path / "file.txt"
+    f.write_text("x")
+    assert_bad_input(run_cli("report", f), "is a file")
+
+
+def test_animation_bad_suffix_is_checked_before_work(tmp_path):
+    proc = run_cli("learn", "rc", "--cycles", "1", "--animation", tmp_path / "a.avi")
+    assert_bad_input(proc, ".gif or .mp4")
+
+
+def test_optimize_writes_the_animation(tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "design"
+    proc = run_cli("optimize", "--outdir", out, "--animation", tmp_path / "c.gif")
+    assert proc.returncode == 0, proc.stderr
+    assert Image.open(tmp_path / "c.gif").n_frames == 20  # cycle_animation's default frames
+    player = (out / "cycle.animation.html").read_text()
+    assert 'class="anim"' in player and "http" not in player
+    # The folder's page embeds the player and is listed in the manifest.
+    assert 'class="anim"' in (out / "report.html").read_text()
+    listed = {f["path"] for f in json.loads((out / "manifest.json").read_text())["files"]}
+    assert {"report.html", "cycle.animation.html", "cycle.csv"} <= listed
