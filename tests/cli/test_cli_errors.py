@@ -57,11 +57,19 @@ def _one_line(proc, status, fragment):
         (("optimize", "-o", "{d}/FILE/c.csv"), "FILE is a file, not a folder"),
         (("optimize", "-o", "{d}/DIR.csv"), "is a folder; -o names a file"),
         (("robustness", "{d}/C.csv", "--plot", "{d}/FILE/p.png"), "is a file, not a folder"),
-        (("learn", "rc", "-o", "{d}/FILE/x"), "FILE is a file, not a folder"),
+        (("learn", "rc", "--outdir", "{d}/FILE/x"), "FILE is a file, not a folder"),
+        (("learn", "rc", "--animation", "{d}/FILE/a.gif"), "FILE is a file, not a folder"),
+        (("learn", "rc", "--animation", "{d}/DIR.csv"), "is a folder; --animation names a file"),
         (("learn", "ilc", "--example", "straight", "--outdir", "{d}/FILE"), "names a folder"),
         (("learn", "rc", "--write-logs", "{d}/FILE"), "names a folder"),
-        (("demo", "-o", "{d}/FILE"), "is a file; -o names a folder"),
-        (("demo", "redundant", "-o", "{d}/FILE/sub"), "is a file, not a folder"),
+        (("demo", "--outdir", "{d}/FILE"), "is a file; --outdir names a folder"),
+        (("demo", "redundant", "--outdir", "{d}/FILE/sub"), "is a file, not a folder"),
+        (("optimize", "--outdir", "{d}/FILE"), "is a file; --outdir names a folder"),
+        (("optimize", "--animation", "{d}/FILE/a.gif"), "FILE is a file, not a folder"),
+        (
+            ("learn", "ilc", "--example", "straight", "--animation", "{d}/FILE/a.gif"),
+            "FILE is a file, not a folder",
+        ),
     ],
 )
 def test_bad_output_paths_are_refused_first(files, args, fragment):
@@ -273,16 +281,20 @@ def test_other_errors_still_raise(monkeypatch):
 def test_diverging_rc_exits_4_and_keeps_the_last_good_input(tmp_path):
     out = tmp_path / "rc"
     proc = run_cli(
-        "learn", "rc", "--law", "seed", "--gain-scale", "100", "--json", "--no-plots", "-o", out
-    )
+        "learn", "rc", "--law", "seed", "--gain-scale", "100", "--json", "--no-plots",
+        "--outdir", out,
+    )  # fmt: skip
     assert proc.returncode == 4, proc.stderr
     assert "Traceback" not in proc.stderr
     res = json.loads(proc.stdout)
     assert res["success"] is False
     assert res["stopped_at"] == len(res["pick_error_m"])  # the last cycle run
-    assert "diverged at trial" in res["message"]
+    assert "diverged at cycle" in res["message"]
     saved = json.loads((out / "history.json").read_text())
     assert saved["success"] is False and saved["stopped_at"] == res["stopped_at"]
+    # The folder is complete (the run ended as designed) and records the status 4.
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is True and manifest["status"] == 4
     # The written input is the best one, finite: the nominal input of cycle 1.
     data = np.loadtxt(out / "learned_input.csv", delimiter=",", comments="#", skiprows=2)
     assert np.all(np.isfinite(data)) and np.abs(data[:, 1:]).max() < 24.0
@@ -297,9 +309,9 @@ def test_diverging_ilc_exits_4_and_writes_the_feedforward(tmp_path):
     assert proc.returncode == 4, proc.stderr
     res = json.loads(proc.stdout)
     assert res["success"] is False and res["stopped_at"] is not None
-    assert res["stopped_at"] == len(res["rms_error"]) < 40
+    assert res["stopped_at"] == len(res["rms_error_m"]) < 40
     # Stopped because the error grew to 10x the best trial's (run_learning's rule).
-    assert res["rms_error"][-1] > 10 * min(res["rms_error"][:-1])
+    assert res["rms_error_m"][-1] > 10 * min(res["rms_error_m"][:-1])
     saved = json.loads((out / "result.json").read_text())
     assert {"success", "message", "stopped_at"} <= set(saved)
     ff = np.loadtxt(out / "feedforward.csv", delimiter=",", skiprows=1)

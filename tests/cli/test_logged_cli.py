@@ -30,7 +30,7 @@ def rc_runs(tmp_path_factory):
         logs, out = root / f"logs-{law}", root / f"out-{law}"
         sim = run_cli(
             "learn", "rc", "--law", law, "--cycles", "3", "--open-loop-cycles", "1",
-            "--write-logs", logs, "-o", out, "--no-plots", "--json",
+            "--write-logs", logs, "--outdir", out, "--no-plots", "--json",
         )  # fmt: skip
         assert sim.returncode == 0, sim.stderr
         runs[law] = (logs, out)
@@ -72,7 +72,7 @@ def test_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     sim_data = json.loads(sim.stdout)
-    for key in ("rms_error", "rms_tangential", "rms_normal"):
+    for key in ("rms_error_m", "rms_tangential_m", "rms_normal_m"):
         np.testing.assert_allclose(data[key], sim_data[key], rtol=REL)
     # The simulation does not write its next feedforward; the same run in
     # process gives it (the CLI and the library share run_ilc).

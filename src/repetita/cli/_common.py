@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from repetita.errors import EXIT_DIVERGED, InputError
-from repetita.io import to_jsonable
 
 __all__ = [
     "MAX_GRID_STEPS",
@@ -18,6 +17,7 @@ __all__ = [
     "console",
     "learning_status",
     "load_cycle_or_system",
+    "open_results_folder",
     "print_json",
     "require_stable",
 ]
@@ -86,6 +86,8 @@ def print_json(obj) -> None:
     obj : object
         Converted with :func:`repetita.io.to_jsonable` (NaN becomes null).
     """
+    from repetita.io import to_jsonable  # numpy: imported only when a command runs
+
     sys.stdout.write(json.dumps(to_jsonable(obj), allow_nan=False) + "\n")
 
 
@@ -102,10 +104,18 @@ def add_cycle_arguments(parser, *, system: bool = True) -> None:
     parser.add_argument("cycle", nargs="?", type=Path, help="cycle CSV (t,q… or t,u…)")
     parser.add_argument("--model", default=None, help="preset name or model TOML (default: scara)")
     parser.add_argument(
-        "--period", type=float, default=None, help="period in s (overrides the file)"
+        "--period",
+        type=float,
+        default=None,
+        help="period, s (default: the file's '# period = T' line)",
     )
     if system:
-        parser.add_argument("--system", type=Path, default=None, help="periodic linear system .npz")
+        parser.add_argument(
+            "--system",
+            type=Path,
+            default=None,
+            help="periodic linear system .npz, instead of a cycle (default: none)",
+        )
 
 
 def load_cycle_or_system(args, *, allow_system: bool = True):
@@ -264,3 +274,36 @@ def learning_status(success: bool) -> int:
     int
     """
     return 0 if success else EXIT_DIVERGED
+
+
+def open_results_folder(args, outdir, inputs=(), *, title=None):
+    """The results folder ``outdir`` of this command, with its ``manifest.json`` and report.
+
+    Once the run has ended normally, ``report.html`` (and one per result
+    sub-folder) is built from the finished folder and listed in the manifest.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line; ``args.argv`` (set by :func:`repetita.cli.main`)
+        is recorded as the command.
+    outdir : path-like
+        The folder (``--outdir``).
+    inputs : iterable of path-like or None
+        The input files of the run (None and non-files are skipped).
+    title : str, optional
+        Title of the folder's report page.
+
+    Returns
+    -------
+    contextlib.AbstractContextManager of repetita.manifest.ResultsFolder
+        See :func:`repetita.manifest.results_folder`.
+    """
+    from repetita.manifest import results_folder
+
+    def report(path):
+        from repetita.report import write_reports
+
+        return write_reports(path, title=title)
+
+    return results_folder(outdir, getattr(args, "argv", []), inputs, after=report)

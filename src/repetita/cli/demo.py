@@ -16,6 +16,9 @@ from repetita.cli._common import console
 
 __all__ = ["register"]
 
+#: Parent of the default results folders, one per demonstration.
+DEFAULT_OUTDIR = "repetita-out"
+
 
 def register(sub) -> None:
     """Add the ``demo`` sub-command.
@@ -28,11 +31,13 @@ def register(sub) -> None:
     """
     p = sub.add_parser(
         "demo",
-        help="run the built-in demonstration and write its results to a folder",
+        help=f"run the built-in demonstration; results in {DEFAULT_OUTDIR}/scara or "
+        f"{DEFAULT_OUTDIR}/redundant",
         description=(
             "scara: design the seed-000 pick-and-place cycle, certify and audit it, learn its "
             "input by repetitive control on a simulated arm with model errors, then run it "
-            "open-loop. redundant: the three seed-002 examples of Cartesian ILC."
+            "open-loop. redundant: the three seed-002 examples of Cartesian ILC. The results go "
+            f"to {DEFAULT_OUTDIR}/scara or {DEFAULT_OUTDIR}/redundant unless --outdir is given."
         ),
     )
     p.add_argument(
@@ -42,18 +47,34 @@ def register(sub) -> None:
         choices=["scara", "redundant"],
         help="scara: the seed-000 pipeline (default); redundant: the seed-002 examples",
     )
-    p.add_argument("-o", "--output", type=Path, default=Path("repetita-out"), help="output folder")
+    p.add_argument(
+        "--outdir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"folder for the results and manifest.json (default: {DEFAULT_OUTDIR}/scara for "
+        f"scara, {DEFAULT_OUTDIR}/redundant for redundant; earlier results there are replaced)",
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Run the chosen demonstration; returns the exit status."""
+    from repetita.cli._common import open_results_folder
     from repetita.outputs import check_output_dir
 
-    check_output_dir(args.output, "-o")
-    if args.which == "redundant":
-        return _redundant(Path(args.output))
-    return _scara(Path(args.output))
+    out = Path(DEFAULT_OUTDIR, args.which) if args.outdir is None else Path(args.outdir)
+    check_output_dir(out, "--outdir")
+    with open_results_folder(args, out, title=_TITLES[args.which]) as folder:
+        folder.status = _redundant(out) if args.which == "redundant" else _scara(out)
+    console(stderr=True).print(f"open {out / 'report.html'}")
+    return folder.status
+
+
+_TITLES = {
+    "scara": "seed-000 pipeline: SCARA pick and place",
+    "redundant": "seed-002 examples: Cartesian ILC on the 3R arm",
+}
 
 
 def _stage(err, text):
@@ -61,11 +82,12 @@ def _stage(err, text):
 
 
 def _scara(out: Path) -> int:
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
 
     from repetita.design import default_task, run_design
     from repetita.io import save_figure, write_json
     from repetita.learning.repetitive import run_repetitive_demo
+    from repetita.progress import stderr_progress
     from repetita.robust import certify
 
     err = console(stderr=True)
@@ -74,18 +96,19 @@ def _scara(out: Path) -> int:
     task = default_task()
 
     _stage(err, "design: minimise the spectral radius of the pick-and-place cycle (IPOPT)")
-    with Progress(
+    with stderr_progress(
         TextColumn("  {task.description}"),
         BarColumn(bar_width=None),
         TextColumn("{task.fields[value]}"),
         TimeElapsedColumn(),
-        console=err,
         transient=True,
     ) as bar:
         task_id = bar.add_task("iterations", total=None, value="")
 
         def report(it):
-            bar.update(task_id, advance=1, value=f"{it.stage}: {it.value:.4g}")
+            # The evaluation stage reports no objective value (NaN): show the stage alone.
+            value = it.stage if it.value != it.value else f"{it.stage}: objective {it.value:.4g}"
+            bar.update(task_id, advance=1, value=value)
 
         design = run_design(task, out / "design", progress=report)
     if not design.success:
@@ -109,7 +132,8 @@ def _scara(out: Path) -> int:
     write_json(out / "summary.json", summary)
     _table(summary)
     err.print(
-        f"wrote design/, robustness/, learning/ and summary.json to {out}/ in {elapsed:.1f} s"
+        f"wrote design/, robustness/, learning/, summary.json and manifest.json to {out}/ "
+        f"in {elapsed:.1f} s"
     )
     sound = all(r.sound is not False for r in robustness.values())
     return 0 if sound else 3
@@ -183,16 +207,16 @@ def _table(summary: dict) -> None:
         pred = r["open_loop_predicted_cycles_to_recover"]
         table.add_row(
             "open loop",
-            f"{law} law: cycles to 1 mm (predicted)",
+            f"{law} law: cycles until back within 1 mm (predicted)",
             ("not within the run" if rec is None else str(rec))
             + f" ({'more' if pred is None else pred})",
             "≈ 2",
         )
         table.add_row(
             "",
-            f"{law} law: start back to 1 mm in {r['recovery_radius_cycles']} cycles "
-            f"({r['prediction_model']} model)",
-            f"≤ {r['recovery_radius_m'] * mm:.2f} mm",
+            f"{law} law: largest start at rest back within 1 mm in "
+            f"{r['recovery_radius_cycles']} cycles ({r['prediction_model']} model)",
+            f"{r['recovery_radius_m'] * mm:.2f} mm",
             "",
         )
     console().print(table)
@@ -215,14 +239,14 @@ def _redundant(out: Path) -> int:
     table.add_column("ratio", justify="right")
     table.add_column("min H(q)", justify="right")
     for name, r in results.items():
-        rms = r["rms_error"]
+        rms = r["rms_error_m"]
         table.add_row(
             name,
-            f"{rms[0]:.3g} m",
-            f"{rms[-1]:.3g} m",
+            f"{1e3 * rms[0]:.3g} mm",
+            f"{1e3 * rms[-1]:.3g} mm",
             f"{r['final_over_initial']:.3g}",
             f"{r['min_manipulability']:.3f}",
         )
     console().print(table)
-    err.print(f"wrote one folder per example and summary.json to {out}/")
+    err.print(f"wrote one folder per example, summary.json and manifest.json to {out}/")
     return 0

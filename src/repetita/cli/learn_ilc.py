@@ -10,8 +10,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from repetita.errors import InputError
 
 __all__ = ["MAX_TRIALS", "register"]
@@ -80,24 +78,41 @@ def register(laws) -> None:
         action="store_true",
         help="learn in x/y instead of tangential/normal components",
     )
-    p.add_argument("--outdir", metavar="DIR", help="write result.json and the figures here")
+    p.add_argument(
+        "--plant",
+        metavar="PLANT.toml",
+        help="plant settings: engine (compiled or mujoco), per-link mass_scale and "
+        "inertia_scale, per-joint coulomb and armature (default: the model itself)",
+    )
+    p.add_argument(
+        "--outdir",
+        metavar="DIR",
+        help="folder for the results: result.json, the figures, report.html and manifest.json "
+        "(default: none written)",
+    )
+    p.add_argument(
+        "--animation",
+        metavar="FILE",
+        help="also write the end effector converging trial by trial as "
+        "FILE.gif or FILE.mp4 (default: none)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
         "--log",
         metavar="DIR",
         help="replay the hardware trials logged in DIR (plant.toml, trial_000.csv, ...) and "
-        "write the next feedforward to -o FILE.csv; nothing is simulated",
+        "write the next feedforward to -o FILE.csv; nothing is simulated (default: simulate)",
     )
     p.add_argument(
         "-o",
         "--output",
         metavar="FILE.csv",
-        help="with --log: where to write the next feedforward (t,ff1,ff2)",
+        help="with --log: the CSV of the next feedforward (t,ff1,ff2); required there, no default",
     )
     p.add_argument(
         "--write-logs",
         metavar="DIR",
-        help="also write every simulated trial to DIR in the logged format",
+        help="also write every simulated trial to DIR in the logged format (default: none)",
     )
     p.add_argument(
         "--ff-rtol",
@@ -117,6 +132,8 @@ ILC_UNITS = ("m", "m")
 def _parse_q0(text: str | None):
     if text is None:
         return None
+    import numpy as np
+
     try:
         q = [float(v) for v in text.split(",")]
     except ValueError:
@@ -128,14 +145,20 @@ def _parse_q0(text: str | None):
 
 def _plant(args):
     """The simulated arm of the options (with --log: the model of the arm) and the path."""
+    import numpy as np
+
+    from repetita.config import load_toml
     from repetita.learning.cartesian import CartesianGains, SingularityAvoidance
+    from repetita.learning.ilc_plant import ilc_plant_params_from_mapping, make_ilc_plant
     from repetita.learning.paths import csv_path, example_path
-    from repetita.learning.redundant import RedundantArmPlant
     from repetita.models import deluca3r
 
     if not (np.isfinite(args.avoidance_gain) and args.avoidance_gain >= 0):
         raise InputError(f"--avoidance-gain must be finite and >= 0, got {args.avoidance_gain}")
     q0 = _parse_q0(args.q0)
+    params = None
+    if getattr(args, "plant", None) is not None:
+        params = ilc_plant_params_from_mapping(load_toml(args.plant), str(args.plant))
     path = example_path(args.example) if args.example else csv_path(args.path)
     arm = deluca3r()
     if q0 is not None:
@@ -143,11 +166,12 @@ def _plant(args):
         if gap > 1e-3:
             raise InputError(f"--q0 puts the end effector {gap:.3g} m from the path's first point")
     try:
-        plant = RedundantArmPlant(
+        plant = make_ilc_plant(
             arm,
             path,
             CartesianGains(rotate=not args.no_rotation),
             q0,
+            params,
             avoidance=SingularityAvoidance(args.avoidance_gain) if args.avoidance == "on" else None,
         )
     except ValueError as exc:
@@ -156,10 +180,17 @@ def _plant(args):
 
 
 def _run(args) -> int:
+    from repetita.cli._common import learning_status
     from repetita.learning.redundant import run_ilc
 
     if args.log is not None:
+        if args.animation is not None:
+            raise InputError("--animation applies to simulation; with --log nothing moves")
         return _run_logged(args)
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
     for flag, value in (("-o/--output", args.output), ("--ff-rtol", args.ff_rtol)):
         if value is not None:
             raise InputError(f"{flag} applies to --log only (results go to --outdir)")
@@ -180,48 +211,70 @@ def _run(args) -> int:
         check_output_dir(args.write_logs, "--write-logs")
         check_empty_log(args.write_logs)
     plant, path = _plant(args)
-    result = run_ilc(plant, args.method, args.trials, progress=True)
+    if not args.outdir:
+        result = run_ilc(plant, args.method, args.trials, progress=True)
+    else:
+        from repetita.cli._common import open_results_folder
+
+        with open_results_folder(args, args.outdir, [args.path, args.plant]) as folder:
+            result = run_ilc(plant, args.method, args.trials, progress=True)
+            _write_outdir(args, result, plant, path)
+            result.write_animation(Path(args.outdir) / "animation.html")
+            folder.status = learning_status(result.success)
+    if args.animation is not None:
+        from repetita.report.animate import save_animation
+
+        save_animation(result.animation(), args.animation)
     if args.write_logs is not None:
         from repetita.learning.logged import LogInfo, write_log
 
         write_log(args.write_logs, LogInfo(True, ILC_OUTPUTS, ILC_UNITS), result.history.trials)
     summary = result.summary()
     conv = result.convergence()
-    if args.outdir:
-        from repetita.io import save_figure, write_json
-
-        out = Path(args.outdir)
-        write_json(
-            out / "result.json",
-            summary
-            | {
-                "path": path.name,
-                "method": args.method,
-                "trials": args.trials,
-                "q0": plant.q0,
-                "avoidance": args.avoidance,
-                "avoidance_gain": args.avoidance_gain,
-                "rotation": not args.no_rotation,
-                "success": result.success,
-                "message": result.message,
-            }
-            | ({"convergence": {k: v for k, v in conv.items() if k != "analysis"}} if conv else {}),
-        )
-        from repetita.learning.logged import write_feedforward_csv
-
-        # The feedforward to keep: after a divergence, the last good one.
-        write_feedforward_csv(out / "feedforward.csv", plant.t, result.history.feedforward)
-        for stem, fig in result.figures().items():
-            save_figure(fig, out / f"{stem}.png")
     if args.json:
         from repetita.io import to_jsonable
 
         sys.stdout.write(json.dumps(to_jsonable(summary), allow_nan=False) + "\n")
     else:
         _table(result, conv)
-    from repetita.cli._common import learning_status
-
     return learning_status(result.success)
+
+
+def _write_outdir(args, result, plant, path) -> None:
+    """``result.json`` and the figures of a simulated run in ``--outdir``."""
+    from repetita.io import save_figure, write_json
+
+    summary = result.summary()
+    conv = result.convergence()
+    out = Path(args.outdir)
+    write_json(
+        out / "result.json",
+        summary
+        | {
+            "path": path.name,
+            "method": args.method,
+            "trials": args.trials,
+            "q0": plant.q0,
+            "avoidance": args.avoidance,
+            "avoidance_gain": args.avoidance_gain,
+            "rotation": not args.no_rotation,
+            "plant": None if args.plant is None else str(args.plant),
+            "success": result.success,
+            "message": result.message,
+        }
+        | ({"convergence": {k: v for k, v in conv.items() if k != "analysis"}} if conv else {}),
+    )
+    from repetita.learning.logged import write_feedforward_csv
+
+    # The feedforward to keep: after a divergence, the last good one.
+    write_feedforward_csv(out / "feedforward.csv", plant.t, result.history.feedforward)
+    for stem, fig in result.figures().items():
+        save_figure(fig, out / f"{stem}.png")
+
+
+def _mm(*values_m) -> list[str]:
+    """Table cells in mm, four significant digits (errors span 1e-5 to 1e-1 m)."""
+    return [f"{1e3 * v:.4g}" for v in values_m]
 
 
 def _table(result, conv) -> None:
@@ -229,25 +282,28 @@ def _table(result, conv) -> None:
     from rich.table import Table
 
     table = Table(title=f"ILC on '{result.name}' ({result.method})")
-    for col in ("trial", "RMS error, m", "tangential, m", "normal, m"):
+    for col in ("trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"):
         table.add_column(col, justify="right")
     for k, (a, b, c) in enumerate(
         zip(result.rms_error, result.rms_tangential, result.rms_normal), start=1
     ):
-        table.add_row(str(k), f"{a:.3e}", f"{b:.3e}", f"{c:.3e}")
+        table.add_row(str(k), *_mm(a, b, c))
     con = Console()
     con.print(table)
     con.print(f"final / initial RMS error: {result.final_over_initial:.3g}. {result.message}")
     if conv:
         con.print(f"eq. 10 at q0: {conv['analysis'].message}")
         con.print(
-            f"eq. 11 limit RMS error (loop at mid-path): {conv['predicted_limit_rms']:.3g} m; "
-            f"last trial {conv['last_trial_rms']:.3g} m"
+            "eq. 11 limit RMS error (loop at mid-path): "
+            f"{1e3 * conv['predicted_limit_rms']:.3g} mm; "
+            f"last trial {1e3 * conv['last_trial_rms']:.3g} mm"
         )
 
 
 def _run_logged(args) -> int:
     """Replay the logged trials of ``args.log`` and write the next feedforward."""
+    import numpy as np
+
     from repetita.cli._common import check_log_mode, learning_status
     from repetita.learning.cartesian import task_rotation
     from repetita.learning.logged import (
@@ -260,7 +316,13 @@ def _run_logged(args) -> int:
     from repetita.learning.redundant import make_learner
 
     out_path = check_log_mode(
-        args, {"--trials": args.trials, "--outdir": args.outdir, "--write-logs": args.write_logs}
+        args,
+        {
+            "--trials": args.trials,
+            "--outdir": args.outdir,
+            "--write-logs": args.write_logs,
+            "--plant": args.plant,
+        },
     )
     if args.method == "pd":
         # PD-type ILC uses the error rate R ė, which a log of positions does not hold.
@@ -309,9 +371,9 @@ def _run_logged(args) -> int:
             "method": args.method,
             "trials": len(trials),
             "next_trial": n,
-            "rms_error": rms,
-            "rms_tangential": comp[:, 0],
-            "rms_normal": comp[:, 1],
+            "rms_error_m": rms,
+            "rms_tangential_m": comp[:, 0],
+            "rms_normal_m": comp[:, 1],
             "success": success,
             "message": message,
             "stopped_at": None if history is None else history.stopped_at,
@@ -323,10 +385,10 @@ def _run_logged(args) -> int:
     from rich.table import Table
 
     table = Table(title=f"logged trials in {args.log} on '{path.name}' ({args.method})")
-    for col in ("trial", "RMS error, m", "tangential, m", "normal, m"):
+    for col in ("trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"):
         table.add_column(col, justify="right")
     for k, (a, (b, c)) in enumerate(zip(rms, comp), start=1):
-        table.add_row(str(k), f"{a:.3e}", f"{b:.3e}", f"{c:.3e}")
+        table.add_row(str(k), *_mm(a, b, c))
     con = Console()
     con.print(table)
     con.print(message)

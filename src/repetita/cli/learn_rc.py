@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from repetita.errors import InputError
 
 __all__ = ["MAX_CYCLES", "register"]
@@ -42,7 +40,11 @@ def register(laws) -> None:
     )
     add_cycle_arguments(p, system=False)
     p.add_argument(
-        "--plant", type=Path, default=None, help="plant settings TOML (mismatch, sensors)"
+        "--plant",
+        type=Path,
+        default=None,
+        help="plant settings TOML: engine (compiled or mujoco), mismatch, friction, payload, "
+        "sensors (default: the built-in plant)",
     )
     p.add_argument(
         "--law", choices=("seed", "model"), default="model", help="learning law (default model)"
@@ -53,37 +55,56 @@ def register(laws) -> None:
         "--open-loop-cycles",
         type=int,
         default=None,
-        help="open-loop cycles after learning (default 6)",
+        help="open-loop cycles after learning, at least (default 6); the run goes on past the "
+        "predicted recovery and until the arm is back within 1 mm, up to 30 cycles",
     )
     p.add_argument(
         "--gain-scale",
         type=float,
         default=None,
-        help="factor on the seed law's Table 2 gains (--law seed only; default 1)",
+        help="seed law only: factor on the Table 2 gains (default 1)",
+    )
+    p.add_argument(
+        "--outdir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for the results: learned_input.csv, history.csv, history.json, "
+        "settings.json, the figures and manifest.json (default: none written)",
     )
     p.add_argument(
         "-o",
         "--output",
         type=Path,
         default=None,
-        help="write CSV, JSON and plots here; with --log: the next feedforward CSV",
+        metavar="FILE.csv",
+        help="with --log: the CSV of the next feedforward (t,ff1,ff2); required there, no default",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument(
+        "--animation",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also write the arm running the learned input open-loop as "
+        "FILE.gif or FILE.mp4 (default: none)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
         "--log",
         type=Path,
         default=None,
         metavar="DIR",
-        help="replay the hardware trials logged in DIR (plant.toml, trial_000.csv, ...) and "
-        "write the next feedforward to -o FILE.csv; nothing is simulated",
+        help="replay the hardware cycles logged in DIR (plant.toml, trial_000.csv, ...) and "
+        "write the next feedforward to -o FILE.csv; nothing is simulated (default: simulate)",
     )
     p.add_argument(
         "--write-logs",
         type=Path,
         default=None,
         metavar="DIR",
-        help="also write every simulated learning cycle to DIR in the logged format",
+        help="also write every simulated learning cycle to DIR in the logged format "
+        "(default: none)",
     )
     p.add_argument(
         "--dt",
@@ -137,8 +158,8 @@ def _load(args):
     args.gain_scale = _gain_scale(args)
     from repetita.outputs import check_output_dir
 
-    if args.output is not None:
-        check_output_dir(args.output, "-o")
+    if args.outdir is not None:
+        check_output_dir(args.outdir)
     if args.write_logs is not None:
         from repetita.learning.logged import check_empty_log
 
@@ -181,23 +202,32 @@ def _load_cycle(args):
 
 def _run(args) -> int:
     from repetita.cli._common import console, learning_status, print_json
-    from repetita.learning.repetitive import SeedRCGains, run_repetitive, write_repetitive
+    from repetita.learning.repetitive import write_repetitive
 
     if args.log is not None:
+        if args.animation is not None:
+            raise InputError("--animation applies to simulation; with --log nothing moves")
         return _run_logged(args)
-    cycle, params = _load(args)
-    gains = SeedRCGains(scale=args.gain_scale)
-    result = run_repetitive(
-        cycle,
-        law=args.law,
-        plant_params=params,
-        cycles=args.cycles,
-        open_loop_cycles=args.open_loop_cycles,
-        gains=gains,
-        progress=not args.json,
-    )
     if args.output is not None:
-        write_repetitive(result, args.output, cycle, params, plots=not args.no_plots)
+        raise InputError("-o/--output applies to --log only (results go to --outdir DIR)")
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
+    cycle, params = _load(args)
+    if args.outdir is None:
+        result = _learn(args, cycle, params)
+    else:
+        from repetita.cli._common import open_results_folder
+
+        with open_results_folder(args, args.outdir, _inputs(args)) as folder:
+            result = _learn(args, cycle, params)
+            write_repetitive(result, args.outdir, cycle, params, plots=not args.no_plots)
+            folder.status = learning_status(result.success)
+    if args.animation is not None:
+        from repetita.report.animate import repetitive_animation, save_animation
+
+        save_animation(repetitive_animation(result, cycle), args.animation)
     if args.write_logs is not None:
         from repetita.learning.logged import LogInfo, write_log
 
@@ -237,35 +267,79 @@ def _run(args) -> int:
     )
     out = console()
     out.print(table)
-    rec = result.cycles_to_recover
-    pred = result.predicted.cycles_to_recover
-    out.print(
-        f"back within {1e3 * result.recover_tol:g} mm of the learned motion after "
-        + (f"{rec} open-loop cycles" if rec is not None else "more than the cycles run")
-        + f" (linear prediction on the {result.prediction_model} model: "
-        + (f"{pred})" if pred is not None else "more than the cycles run)")
-    )
+    out.print(_recovery_sentence(result))
+    if result.predicted_without_friction is not None:
+        wo = result.predicted_without_friction.cycles_to_recover
+        out.print(
+            "without the identified Coulomb friction the prediction would be "
+            + (f"{wo} cycles" if wo is not None else "more than the cycles run")
+            + " (friction holds the arm in the dwells)"
+        )
     rad = result.radius
     out.print(
-        f"the cycle on the {result.prediction_model} model (largest multiplier "
-        f"{rad.spectral_radius:.3f}) takes a start at rest "
-        f"back within {1e3 * rad.tol:g} mm in {rad.cycles} cycles from up to "
-        f"{1e3 * rad.radius:.2f} mm off at the gripper in the worst direction"
+        f"{rad.message}, whatever its direction (the {_model_name(result)}'s cycle, "
+        f"largest multiplier {rad.spectral_radius:.3f})"
     )
     out.print(result.message)
-    if args.output is not None:
-        console(stderr=True).print(f"wrote results to {args.output}/")
+    if args.outdir is not None:
+        console(stderr=True).print(f"wrote the results and manifest.json to {args.outdir}/")
     return learning_status(result.success)
+
+
+def _recovery_sentence(result) -> str:
+    """The measured and predicted open-loop recovery from the perturbed start, in words."""
+    tol = f"{1e3 * result.recover_tol:g} mm"
+    dq = ", ".join(f"{v:g}" for v in result.perturbation[:2])
+    rec, pred = result.cycles_to_recover, result.predicted.cycles_to_recover
+    measured = (
+        f"not back within {tol} in the {len(result.open_loop)} cycles run"
+        if rec is None
+        else f"back within {tol} of the learned motion in {rec} cycles"
+    )
+    predicted = "more" if pred is None else str(pred)
+    return (
+        f"started ({dq}) rad off in the joints, with no feedback, the arm is {measured} "
+        f"(the {_model_name(result)} predicts {predicted})"
+    )
+
+
+def _model_name(result) -> str:
+    """The model the recovery was predicted on, in words."""
+    if result.prediction_model == "identified with friction":
+        return "identified model with its Coulomb friction"
+    return f"{result.prediction_model} model"
+
+
+def _inputs(args):
+    """The input files of a simulated run, for the manifest."""
+    return [args.cycle, args.plant, args.model]
+
+
+def _learn(args, cycle, params):
+    from repetita.learning.repetitive import SeedRCGains, run_repetitive
+
+    return run_repetitive(
+        cycle,
+        law=args.law,
+        plant_params=params,
+        cycles=args.cycles,
+        open_loop_cycles=args.open_loop_cycles,
+        gains=SeedRCGains(scale=args.gain_scale),
+        progress=not args.json,
+    )
 
 
 def _run_logged(args) -> int:
     """Replay the logged cycles of ``args.log`` and write the next feedforward."""
+    import numpy as np
+
     from repetita.cli._common import check_log_mode, console, learning_status, print_json
 
     out_path = check_log_mode(
         args,
         {
             "--plant": args.plant,
+            "--outdir": args.outdir,
             "--write-logs": args.write_logs,
             "--cycles": args.cycles,
             "--open-loop-cycles": args.open_loop_cycles,

@@ -1,9 +1,11 @@
 """``repetita optimize``: design an open-loop stable pick-and-place cycle (seed 000, §3.3).
 
-Writes the cycle CSV, a JSON summary, the resolved task and four plots next to
-``-o CYCLE.csv`` (see :mod:`repetita.design.run`). Exit status 0 on success,
-1 when the optimisation did not reach a stable cycle within the bounds
-(nothing is written then), 2 for bad input.
+``-o FILE.csv`` writes the designed cycle, one file. ``--outdir DIR`` writes
+the folder of results: the cycle CSV, a JSON summary, the resolved task, four
+plots (see :mod:`repetita.design.run`) and ``manifest.json``. With neither,
+the folder is :data:`DEFAULT_OUTDIR`. Exit status 0 on success, 1 when the
+optimisation did not reach a stable cycle within the bounds (no cycle is
+written then; the manifest records the failure), 2 for bad input.
 """
 
 from __future__ import annotations
@@ -13,6 +15,9 @@ from pathlib import Path
 from repetita.cli._common import console, print_json
 
 __all__ = ["register"]
+
+#: The results folder when neither -o nor --outdir is given.
+DEFAULT_OUTDIR = "repetita-out/optimize"
 
 
 def register(sub) -> None:
@@ -43,24 +48,54 @@ def register(sub) -> None:
         "-o",
         "--output",
         type=Path,
-        default=Path("cycle.csv"),
-        help="cycle CSV to write; summary, task and plots go next to it",
+        default=None,
+        metavar="FILE.csv",
+        help="write the designed cycle to this one CSV file (default: only in the folder)",
+    )
+    p.add_argument(
+        "--outdir",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="folder for cycle.csv, its summary cycle.json, the resolved task cycle.task.toml, "
+        f"the plots and manifest.json (default: {DEFAULT_OUTDIR} when -o is not given; "
+        "earlier results there are replaced)",
     )
     p.add_argument(
         "--parametrization",
         choices=("joint", "pwl"),
         default=None,
-        help="joint: smooth joint-space moves; pwl: the seed's piecewise-linear input",
+        help="joint: smooth joint-space moves; pwl: the seed's piecewise-linear input "
+        "(default: the task's, joint if unset)",
     )
     p.add_argument(
         "--objective",
         choices=("spectral_radius", "robust"),
         default=None,
-        help="minimise rho, or maximise the certified eps_x subject to rho <= target",
+        help="minimise rho, or maximise the certified eps_x subject to rho <= target "
+        "(default: the task's, spectral_radius if unset)",
     )
-    p.add_argument("--starts", type=int, default=None, help="number of starts (first: quintic)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the random starts")
+    p.add_argument(
+        "--starts",
+        type=int,
+        default=None,
+        help="number of starts, the first the quintic one (default: the task's, 1 if unset)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of the random starts (default: the task's, 0 if unset)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--animation",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also write the arm performing the designed cycle as "
+        "FILE.gif or FILE.mp4 (default: none)",
+    )
     p.set_defaults(func=run)
 
 
@@ -72,7 +107,8 @@ def _task(args):
     from repetita.errors import InputError
     from repetita.outputs import check_output_file
 
-    check_output_file(args.output, suffixes=(".csv",))
+    if args.output is not None:
+        check_output_file(args.output, suffixes=(".csv",))
     task = load_task(args.task)
     if args.starts is not None and args.starts < 1:
         raise InputError(f"--starts must be at least 1, got {args.starts}")
@@ -100,11 +136,23 @@ def _task(args):
 
 
 def run(args) -> int:
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
 
     from repetita.design.run import design, write_design
+    from repetita.progress import stderr_progress
 
     task = _task(args)
+    outdir = args.outdir
+    if outdir is None and args.output is None:
+        outdir = Path(DEFAULT_OUTDIR)
+    if outdir is not None:
+        from repetita.outputs import check_output_dir
+
+        check_output_dir(outdir)
+    if args.animation is not None:
+        from repetita.report.animate import check_animation_path
+
+        check_animation_path(args.animation)
     err = console(stderr=True)
     opts = task.design
     err.print(
@@ -118,7 +166,7 @@ def run(args) -> int:
         TextColumn("{task.fields[value]}"),
         TimeElapsedColumn(),
     )
-    with Progress(*columns, console=err, transient=False) as bar:
+    with stderr_progress(*columns) as bar:
         handle = {}
 
         def progress(report):
@@ -128,18 +176,39 @@ def run(args) -> int:
             value = "" if report.value != report.value else f"objective {report.value:.5f}"
             bar.update(handle[report.stage], completed=report.iteration, value=value)
 
-        result = design(task, progress=progress)
+        if outdir is None:
+            result = design(task, progress=progress)
+        else:
+            from repetita.cli._common import open_results_folder
+
+            with open_results_folder(args, outdir, [args.task]) as folder:
+                result = design(task, progress=progress)
+                if result.success:
+                    paths = write_design(result, outdir, "cycle")
+                folder.status = 0 if result.success else 1
     if not result.success:
         err.print(f"[red]no cycle written[/red]: {result.message}")
         if args.json:
             print_json(result.to_dict())
         return 1
-    paths = write_design(result, args.output.parent, args.output.stem)
+    if args.output is not None:
+        from repetita.formats import write_cycle_csv
+
+        write_cycle_csv(args.output, result.cycle)
+    if args.animation is not None:
+        from repetita.report.animate import cycle_animation, save_animation
+
+        save_animation(cycle_animation(result.cycle), args.animation)
+        err.print(f"wrote the animation to {args.animation}")
     if args.json:
         print_json(result.to_dict())
-        return 0
-    _print_table(result)
-    err.print(f"wrote {', '.join(p.name for p in paths.values())} to {args.output.parent}/")
+    else:
+        _print_table(result)
+    if args.output is not None:
+        err.print(f"wrote the cycle to {args.output}")
+    if outdir is not None:
+        names = ", ".join(p.name for p in paths.values())
+        err.print(f"wrote {names} and manifest.json to {outdir}/")
     return 0
 
 

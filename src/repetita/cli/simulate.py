@@ -27,18 +27,35 @@ def register(sub) -> None:
     p = sub.add_parser(
         "simulate",
         help="simulate a cycle's input from an initial state and write the trajectory CSV",
+        description=(
+            "Run the cycle's input open-loop on the arm model from a start state, for a number of "
+            "periods, and write the trajectory t,q…,qd…,u… to one CSV file. By default RK4 steps "
+            "of at most 1 ms ending on every input sample; with --rate the input is held over "
+            "each sample (zero-order hold), as a digital controller applies it."
+        ),
     )
     add_cycle_arguments(p, system=False)
     p.add_argument("--cycles", type=int, default=3, help="number of periods to run (default 3)")
     p.add_argument(
         "--x0",
         default=None,
-        help="initial joint angles and velocities 'q1,..,qn,qd1,..,qdn' (default: on the cycle)",
+        help="initial joint angles and velocities 'q1,..,qn,qd1,..,qdn', rad and rad/s "
+        "(default: the cycle's first sample)",
     )
     p.add_argument(
-        "--rate", type=float, default=None, help="sampled mode: ZOH input at this rate, Hz"
+        "--rate",
+        type=float,
+        default=None,
+        help="sampled mode: input held at this rate, Hz (default: continuous input)",
     )
-    p.add_argument("-o", "--output", type=Path, default=Path("simulation.csv"), help="output CSV")
+    p.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=Path("simulation.csv"),
+        metavar="FILE.csv",
+        help="the trajectory CSV to write (default simulation.csv)",
+    )
     p.set_defaults(func=run)
 
 
@@ -94,7 +111,7 @@ def run(args) -> int:
         q, qd = arm.split(res.x)
         return np.column_stack([res.t, q, qd, res.u])
 
-    def write(tmp):
+    def write(tmp, bar, task):
         # Streamed piece by piece; atomic_write renames the file into place only
         # when the whole run succeeded, so a blow-up or an interrupt writes nothing.
         with open(tmp, "w", encoding="utf-8") as f:
@@ -108,9 +125,20 @@ def run(args) -> int:
                 f.writelines(",".join(f"{v:.10g}" for v in r) + "\n" for r in rows[:-1])
                 written[0] += len(rows) - 1
                 last = rows[-1]
+                # With --rate a piece is a period's worth of samples, not
+                # exactly a period: count the periods the run has covered.
+                done = min(args.cycles, round(float(res.t[-1]) / cycle.period))
+                bar.update(task, completed=done)
             f.write(",".join(f"{v:.10g}" for v in last) + "\n")
             written[0] += 1
 
-    atomic_write(args.output, write)
+    from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
+
+    from repetita.progress import stderr_progress
+
+    columns = (TextColumn("simulating periods"), BarColumn(), MofNCompleteColumn())
+    with stderr_progress(*columns, TimeElapsedColumn(), transient=True) as bar:
+        task = bar.add_task("simulate", total=args.cycles)
+        atomic_write(args.output, lambda tmp: write(tmp, bar, task))
     console().print(f"wrote {args.output} ({written[0]} samples, {args.cycles} periods)")
     return 0

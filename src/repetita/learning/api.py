@@ -10,7 +10,7 @@ next cycle starts where the last one ended. The plant says which through
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -169,6 +169,23 @@ class LearningHistory:
         """True when the learning was stopped because the error grew."""
         return not self.success
 
+    def _repr_html_(self) -> str:
+        """A short table and the RMS error per trial, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        rms = self.rms_error
+        return result_html(
+            "Learning history",
+            [
+                ("trials", len(self.trials)),
+                ("RMS error, first trial", f"{rms[0]:.4g}" if rms.size else "—"),
+                ("RMS error, last trial", f"{rms[-1]:.4g}" if rms.size else "—"),
+                ("success", "yes" if self.success else "no"),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
+
     def plot(self, ax=None):
         """Plot the RMS error per trial on a log scale; returns the figure.
 
@@ -193,8 +210,9 @@ def run_learning(
     *,
     feedforward: np.ndarray | None = None,
     divergence_factor: float = 10.0,
-    progress: bool = False,
+    progress: bool | Callable[[Trial], str] = False,
     description: str = "learning",
+    pass_name: str = "trial",
 ) -> LearningHistory:
     """Run ``n`` trials, updating the feedforward after each one.
 
@@ -214,10 +232,16 @@ def run_learning(
         feedforward of the best trial is then kept. Learning laws with too high
         gains diverge (seed 000 §3.4 warns of it); this keeps the last good
         input instead of a blown-up one.
-    progress : bool
-        Show a rich progress bar over the trials (on stderr).
+    progress : bool or callable
+        Show a rich progress bar over the trials (on stderr). A callable
+        ``progress(trial) -> str`` gives the text shown after each trial (with
+        its unit, e.g. ``"pick error 1.2 mm"``); True shows the RMS error.
     description : str
-        Label of the progress bar.
+        Label of the progress bar, e.g. ``"rc model, cycle"``; the pass
+        number follows it.
+    pass_name : str
+        What one pass is called in the messages: ``"trial"`` for ILC,
+        ``"cycle"`` for repetitive control.
 
     Returns
     -------
@@ -228,7 +252,7 @@ def run_learning(
     ff = np.array(plant.initial_feedforward() if feedforward is None else feedforward, float)
     trials: list[Trial] = []
     best_rms, best_ff = np.inf, ff
-    success, message, stopped_at = True, f"{n} trials run", None
+    success, message, stopped_at = True, f"{n} {pass_name}s run", None
 
     bar = _progress(progress, description, n)
     try:
@@ -239,7 +263,7 @@ def run_learning(
             if not np.isfinite(rms) or rms > divergence_factor * best_rms:
                 success = False
                 message = (
-                    f"learning diverged at trial {k + 1}: RMS error {rms:.3g} is more than "
+                    f"learning diverged at {pass_name} {k + 1}: RMS error {rms:.3g} is more than "
                     f"{divergence_factor:g}x the best {best_rms:.3g}; kept the best feedforward"
                 )
                 ff, stopped_at = best_ff, k + 1
@@ -250,14 +274,20 @@ def run_learning(
             if not np.all(np.isfinite(ff)):
                 success = False
                 message = (
-                    f"learning produced a non-finite feedforward at trial {k + 1}; kept the best"
+                    f"learning produced a non-finite feedforward at {pass_name} {k + 1}; "
+                    "kept the best"
                 )
                 ff, stopped_at = best_ff, k + 1
                 break
             if bar is not None:
-                bar[0].update(bar[1], advance=1, description=f"{description} rms={rms:.3g}")
+                text = progress(trial) if callable(progress) else f"RMS error {rms:.3g}"
+                bar[0].update(bar[1], advance=1, description=f"{description} {k + 1}: {text}")
     finally:
         if bar is not None:
+            from repetita.progress import close_bars
+
+            # A run stopped early would otherwise leave a part-filled bar in a log.
+            close_bars(bar[0])
             bar[0].stop()
     return LearningHistory(tuple(trials), ff, success, message, stopped_at)
 

@@ -194,12 +194,14 @@ def trial_path(folder: str | os.PathLike, index: int) -> Path:
 
 
 def _table(rows: list[np.ndarray], header: list[str]) -> str:
+    from repetita.io import csv_cell
+
     buf = _io.StringIO()
     buf.write(",".join(header) + "\n")
-    # repr gives the shortest text that reads back to the same float64:
-    # a simulated log round-trips exactly.
+    # The shortest text that reads back to the same float64: a simulated log
+    # round-trips exactly.
     for row in np.column_stack(rows):
-        buf.write(",".join(repr(float(v)) for v in row) + "\n")
+        buf.write(",".join(csv_cell(v) for v in row) + "\n")
     return buf.getvalue()
 
 

@@ -671,7 +671,9 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
     equal to the feedback's K_P (and K_V), one sample of lead;
     ``norm-optimal``: the lifted linearisation along the trial without
     feedforward, q = 1, r = 1e-8 N⁻², computed on ``model`` (an arm with
-    the same kinematics; default the plant's own arm, i.e. an exact model).
+    the same kinematics; default the plant's ``model_plant`` when it has
+    one, as the plants of :func:`~repetita.learning.ilc_plant.make_ilc_plant`
+    do, else the plant's own arm, i.e. an exact model).
 
     ``deluca-designed`` designs for the worst case over the loop of eq. 26
     linearised at ``q0`` and along the nominal trial without feedforward
@@ -715,7 +717,8 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
     if method == "pd":
         return PDLearner(kp=g.kp, kd=g.kv)
     if method in ("norm-optimal", "deluca-designed"):
-        nominal = plant
+        # A plant that is not its own model carries the model's compiled plant.
+        nominal = getattr(plant, "model_plant", plant)
         if model is not None:
             nominal = RedundantArmPlant(
                 model,
@@ -819,16 +822,32 @@ class ILCResult:
         return self.history.stopped_at
 
     def summary(self) -> dict:
-        """The JSON summary of the CLI."""
+        """The JSON summary of the CLI (SI units, named in the keys)."""
         return {
             "success": self.success,
             "message": self.message,
             "stopped_at": self.stopped_at,
-            "rms_error": self.rms_error,
-            "rms_tangential": self.rms_tangential,
-            "rms_normal": self.rms_normal,
+            "rms_error_m": self.rms_error,
+            "rms_tangential_m": self.rms_tangential,
+            "rms_normal_m": self.rms_normal,
             "final_over_initial": self.final_over_initial,
         }
+
+    def _repr_html_(self) -> str:
+        """A short table and the RMS error per trial, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        return result_html(
+            f"ILC on {self.name} ({self.method})",
+            [
+                ("trials", len(self.rms_error)),
+                ("RMS error, trial 1 (m)", f"{self.rms_error[0]:.4g}"),
+                ("RMS error, last trial (m)", f"{self.rms_error[-1]:.4g}"),
+                ("last / first", f"{self.final_over_initial:.4g}"),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
 
     def plot(self, ax=None):
         """RMS tangential and normal error per trial (Fig. 6); returns the figure.
@@ -848,6 +867,38 @@ class ILCResult:
 
         return ilc_rms_plot(self.history, ax=ax)
 
+    def animation(self):
+        """The end effector converging trial by trial, the arm at each trial's end.
+
+        Returns
+        -------
+        matplotlib.animation.FuncAnimation
+            From :func:`repetita.report.animate.ilc_animation`.
+        """
+        from repetita.report.animate import ilc_animation
+
+        return ilc_animation(
+            self.history,
+            self.plant.arm,
+            title=f"3R arm, {self.name}, {self.method}: trial by trial",
+        )
+
+    def write_animation(self, path):
+        """Write :meth:`animation` as the HTML player a report embeds.
+
+        Parameters
+        ----------
+        path : path-like
+            Usually ``animation.html`` in the run's folder.
+
+        Returns
+        -------
+        Path
+        """
+        from repetita.report.animate import write_animation_html
+
+        return write_animation_html(self.animation(), path, alt="the end effector, trial by trial")
+
     def figures(self) -> dict:
         """All figures of the seed for this run, by file stem."""
         from repetita.plots import ilc as P
@@ -855,7 +906,7 @@ class ILCResult:
         h, arm = self.history, self.plant.arm
         first, last = h.trials[0], h.trials[-1]
         names = ("tangential", "normal") if self.plant.gains.rotate else ("x", "y")
-        return {
+        figs = {
             "rms": P.ilc_rms_plot(h),
             "paths": P.ilc_paths_plot(h),
             "arm_first": P.arm_motion_plot(arm, first),
@@ -866,28 +917,27 @@ class ILCResult:
             "learned_normal": P.force_plot(h, "feedforward", 1, names=names),
             "torques": P.joint_torque_plot(last),
         } | ({"nyquist": conv["analysis"].plot()} if (conv := self.convergence()) else {})
+        # Every figure names the example, the law and, where it shows one, the trial.
+        what = {
+            "rms": "RMS error per trial",
+            "paths": "desired and executed paths",
+            "arm_first": f"the arm in trial {first.index + 1}",
+            "arm_last": f"the arm in trial {last.index + 1}",
+            "feedback_tangential": f"feedback force, {names[0]}",
+            "feedback_normal": f"feedback force, {names[1]}",
+            "learned_tangential": f"learned force, {names[0]}",
+            "learned_normal": f"learned force, {names[1]}",
+            "torques": f"motor torques, trial {last.index + 1}",
+            "nyquist": "condition (10) at the start",
+        }
+        for stem, fig in figs.items():
+            fig.axes[0].set_title(f"{self.name}, {self.method}: {what[stem]}", fontsize=10)
+        return figs
 
 
-class _ProgressPlant:
-    """Advances a rich progress bar (on stderr) after every trial of ``plant``."""
-
-    def __init__(self, plant, bar, task):
-        self._plant, self._bar, self._task = plant, bar, task
-        self.resets = plant.resets
-
-    @property
-    def t(self):
-        return self._plant.t
-
-    def initial_feedforward(self):
-        return self._plant.initial_feedforward()
-
-    def run(self, feedforward, index=0):
-        trial = self._plant.run(feedforward, index)
-        self._bar.update(
-            self._task, advance=1, description=f"trial {index + 1} rms={trial.rms_error:.3g}"
-        )
-        return trial
+def _progress_text(trial) -> str:
+    """The progress bar's text after an ILC trial: its RMS path error in mm."""
+    return f"RMS path error {1e3 * trial.rms_error:.3g} mm"
 
 
 def run_ilc(
@@ -920,15 +970,13 @@ def run_ilc(
     from repetita.learning.api import run_learning
 
     learner = learner if learner is not None else make_learner(method, plant)
-    if progress:
-        from rich.console import Console
-        from rich.progress import Progress
-
-        with Progress(console=Console(stderr=True), transient=False) as bar:
-            task = bar.add_task("learning", total=trials)
-            hist = run_learning(_ProgressPlant(plant, bar, task), learner, trials)
-    else:
-        hist = run_learning(plant, learner, trials)
+    hist = run_learning(
+        plant,
+        learner,
+        trials,
+        progress=_progress_text if progress else False,
+        description=f"ilc {name or plant.path.name}, trial",
+    )
     comp = np.array([np.sqrt(np.mean(tr.extras["path_error"] ** 2, axis=0)) for tr in hist.trials])
     rms = hist.rms_error
     return ILCResult(
@@ -1013,8 +1061,11 @@ def run_redundant_demo(outdir, trials: int = 10, progress: bool = False, cases=D
         d = Path(outdir) / key
         for stem, fig in res.figures().items():
             save_figure(fig, d / f"{stem}.png")
+        res.write_animation(d / "animation.html")
         last = res.history.trials[-1]
         summary = res.summary() | {
+            "path": path.name,
+            "method": method,
             "min_manipulability": float(last.extras["manipulability"].min()),
             "peak_joint_speed": float(np.abs(last.extras["qd"]).max()),
         }

@@ -38,6 +38,9 @@ from repetita.recovery import (
 
 __all__ = [
     "DEFAULT_PERTURBATION",
+    "OPEN_LOOP_MARGIN",
+    "OPEN_LOOP_MAX_CYCLES",
+    "OPEN_LOOP_SETTLE_CYCLES",
     "RECOVERY_RADIUS_CYCLES",
     "LiftedCycle",
     "MismatchEstimate",
@@ -242,7 +245,9 @@ def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     return basis / basis.sum(axis=1, keepdims=True)
 
 
-def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle:
+def lifted_cycle(
+    cycle: Cycle, dt: float, knot_spacing: int = 10, friction: PeriodicSystem | None = None
+) -> LiftedCycle:
     """Lift the linearisation of ``cycle`` on the nominal model to a cycle map.
 
     The step matrices come from :func:`repetita.floquet.step_matrices` (exact
@@ -259,11 +264,15 @@ def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle
     knot_spacing : int
         Samples between the knots of the input change (default 10: 20 ms at
         500 Hz, well above the bandwidth the arm's damping lets through).
+    friction : PeriodicSystem, optional
+        The cycle's linearisation with Coulomb friction
+        (:func:`~repetita.learning.friction.friction_system`) to lift instead
+        of the arm's own.
     """
     arm = cycle.arm
     n_samples = round(cycle.period / dt)
     nx, m, n = arm.nx, arm.m, arm.n
-    system = PeriodicSystem.from_cycle(cycle)
+    system = PeriodicSystem.from_cycle(cycle) if friction is None else friction
     B = arm.B
 
     def aug(t):
@@ -456,6 +465,19 @@ class ModelRCSettings:
     horizon : {"periodic", "next", "both"}
         Which prediction the update minimises: the settled periodic error
         (default), the next cycle's error, or both stacked.
+    lift_friction : bool
+        Also lift the update's map with the identified Coulomb friction
+        linearised along the cycle (default False). The identified model
+        always has it (:attr:`ModelRC.model_system`, used for the recovery
+        prediction, where it is right to 5 %), but the learning update does
+        not take it: the linearised ``tanh`` holds for velocity deviations
+        below ``friction_velocity`` only, and the corrections at the dwells
+        are far larger, so on the default plant the update with it diverged
+        (pick/place error 245, 166, 147, 225, 716 mm in the first cycles; 1 mm
+        in 7 cycles without it).
+    friction_velocity : float
+        Velocity scale of the friction sign in the identification and the
+        linearisation, rad/s (default 0.01, the plant's ``coulomb_velocity``).
     """
 
     gain: float = 1.0
@@ -466,6 +488,8 @@ class ModelRCSettings:
     fit_order: int = 2
     identify_after: tuple[int, ...] = (0,)
     horizon: str = "periodic"
+    lift_friction: bool = False
+    friction_velocity: float = 0.01
 
     def __post_init__(self):
         if not 0 < self.gain <= 2:
@@ -477,6 +501,8 @@ class ModelRCSettings:
         object.__setattr__(self, "identify_after", tuple(int(i) for i in self.identify_after))
         if self.horizon not in ("next", "periodic", "both"):
             raise ValueError("horizon must be 'next', 'periodic' or 'both'")
+        if not self.friction_velocity > 0:
+            raise ValueError("friction_velocity must be positive")
 
 
 class ModelRC:
@@ -514,7 +540,11 @@ class ModelRC:
     cycle is re-lifted on the corrected model. Without this step the extra
     joint-2 stiffness of the default plant leaves the nominal map
     qualitatively wrong at low frequencies (nominal joint 2 has no spring), and
-    the learning needs about twice as many cycles.
+    the learning needs about twice as many cycles. The identified Coulomb
+    friction is part of the corrected model (:attr:`model_system`, its
+    linearisation with the friction, :mod:`repetita.learning.friction`) and
+    of the recovery prediction, but not of the update's map
+    (:attr:`ModelRCSettings.lift_friction` says why).
 
     Only positions are used: the encoder velocity is a filtered difference of
     the same positions, so it adds lag and no information.
@@ -539,6 +569,9 @@ class ModelRC:
         self.dt = float(dt)
         self.n = cycle.arm.n
         self.estimate: MismatchEstimate | None = None
+        # The corrected model's linearisation with its identified Coulomb
+        # friction (repetita.learning.friction), once identified.
+        self.model_system: PeriodicSystem | None = None
         self._records: list[tuple[np.ndarray, np.ndarray]] = []
         self._last = None
         self._set_model(
@@ -586,12 +619,18 @@ class ModelRC:
     def _identify(self) -> None:
         """Estimate the mismatch from the cycles so far and re-lift on the corrected model."""
         s = self.settings
-        est = identify_mismatch(self.cycle.arm, self._records, self.dt, s.delay)
+        est = identify_mismatch(
+            self.cycle.arm, self._records, self.dt, s.delay, friction_velocity=s.friction_velocity
+        )
         self.estimate = est
         arm = est.arm(self.cycle.arm)
         c = self.cycle
         corrected = Cycle(arm, c.period, c.t, c.q, c.qd, c.qdd, c.u, c.rest, c.kind, c.input_hold)
-        self._set_model(corrected, lifted_cycle(corrected, self.dt, s.knot_spacing))
+        from repetita.learning.friction import friction_system
+
+        self.model_system = friction_system(corrected, est.coulomb, s.friction_velocity)
+        lift = self.model_system if s.lift_friction else None
+        self._set_model(corrected, lifted_cycle(corrected, self.dt, s.knot_spacing, lift))
 
     def _state_deviation(self, dq: np.ndarray, k: float, rows: slice) -> np.ndarray:
         """``δx = (δq, δp)`` at sample ``k`` from a line fit to ``dq[rows]``."""
@@ -657,6 +696,12 @@ DEFAULT_PERTURBATION = (0.1, -0.1, 0.0, 0.0)
 #: Open-loop cycles for which :func:`run_repetitive` reports the recovery radius
 #: (the two cycles of seed 000 §4.2).
 RECOVERY_RADIUS_CYCLES = 2
+#: Unperturbed open-loop cycles run before the settled motion is recorded.
+OPEN_LOOP_SETTLE_CYCLES = 8
+#: Cycles the perturbed open-loop run goes on past the predicted recovery.
+OPEN_LOOP_MARGIN = 2
+#: Longest perturbed open-loop run, cycles, unless more are asked for.
+OPEN_LOOP_MAX_CYCLES = 30
 
 
 @dataclass(frozen=True, eq=False)
@@ -704,9 +749,15 @@ class RepetitiveResult:
         Largest start offset that model's cycle takes back within
         ``recover_tol`` in :data:`RECOVERY_RADIUS_CYCLES` cycles
         (:func:`repetita.recovery.recovery_radius`).
-    prediction_model : {"nominal", "identified"}
+    predicted_without_friction : RecoveryPrediction or None
+        With ``"identified with friction"``: the same prediction with the
+        friction left out, which shows what friction changes (on the default
+        plant one cycle more: the dwells hold the arm). None otherwise.
+    prediction_model : {"nominal", "identified", "identified with friction"}
         ``"identified"`` when the learner corrected the model from data (the
-        model law), else the nominal model.
+        model law), ``"identified with friction"`` when that model also has
+        the identified Coulomb friction (:mod:`repetita.learning.friction`),
+        else the nominal model.
     success : bool
     message : str
     """
@@ -732,6 +783,7 @@ class RepetitiveResult:
     prediction_model: str
     success: bool
     message: str
+    predicted_without_friction: RecoveryPrediction | None = None
 
     @property
     def stopped_at(self) -> int | None:
@@ -757,11 +809,38 @@ class RepetitiveResult:
                 "perturbation": self.perturbation,
                 "predicted_cycles_to_recover": self.predicted.cycles_to_recover,
                 "prediction_model": self.prediction_model,
+                "predicted_cycles_to_recover_without_friction": (
+                    None
+                    if self.predicted_without_friction is None
+                    else self.predicted_without_friction.cycles_to_recover
+                ),
                 "predicted_deviation_m": self.predicted.deviation,
                 "deviation_m": self.deviation,
                 "recovery_radius": self.radius.to_dict(),
             },
         }
+
+    def _repr_html_(self) -> str:
+        """A short table and the error per cycle, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        rec = self.cycles_to_recover
+        return result_html(
+            f"Repetitive control, {self.law} law",
+            [
+                ("learning cycles", len(self.pick_error)),
+                (
+                    "last cycle: pick / place error (mm)",
+                    f"{1e3 * self.pick_error[-1]:.3g} / {1e3 * self.place_error[-1]:.3g}",
+                ),
+                (
+                    "open loop: cycles back to tolerance",
+                    "not within the run" if rec is None else rec,
+                ),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
 
     def plot(self, ax=None):
         """Pick and place error against cycle (Fig. 5 style).
@@ -918,9 +997,15 @@ def run_repetitive(
     1. Learning: ``cycles`` cycles of repetitive control with ``law`` through
        :func:`~repetita.learning.api.run_learning` (stops on divergence and
        keeps the best input).
-    2. Open loop, the feedback off: the learned input alone for
-       ``open_loop_cycles`` cycles, once continuing on the learned motion and
-       once from the start state offset by ``perturbation`` (seed 000 Fig. 4).
+    2. Open loop, the feedback off: the learned input alone, once continuing
+       on the learned motion for :data:`OPEN_LOOP_SETTLE_CYCLES` cycles (the
+       last is the reference) and once from the start state offset by
+       ``perturbation`` (seed 000 Fig. 4). The perturbed run lasts at least
+       ``open_loop_cycles``, at least the predicted recovery plus
+       :data:`OPEN_LOOP_MARGIN` cycles, and goes on until the arm is back
+       within ``recover_tol``, up to :data:`OPEN_LOOP_MAX_CYCLES` (or
+       ``open_loop_cycles`` if larger). The recovery it reports then does not
+       depend on ``open_loop_cycles``.
 
     Parameters
     ----------
@@ -928,8 +1013,12 @@ def run_repetitive(
         Desired cycle on the nominal model.
     law : {"seed", "model"}
     plant_params : ScaraPlantParams, optional
-        Default: the documented default mismatch and sensors.
-    cycles, open_loop_cycles : int
+        Default: the documented default mismatch and sensors. Its ``engine``
+        picks the simulator (:func:`~repetita.learning.scara_plant.make_scara_plant`).
+    cycles : int
+        Learning cycles.
+    open_loop_cycles : int
+        Least number of cycles of the perturbed open-loop run.
     perturbation : sequence of 4 floats
         ``(Δq1, Δq2, Δq̇1, Δq̇2)`` in rad and rad/s.
     recover_tol : float
@@ -940,52 +1029,77 @@ def run_repetitive(
         Show a progress bar on stderr.
     """
     from repetita.learning.api import run_learning
-    from repetita.learning.scara_plant import ScaraPlant
+    from repetita.learning.scara_plant import make_scara_plant
 
     if open_loop_cycles < 1:
         raise ValueError("open_loop_cycles must be at least 1")
-    plant = ScaraPlant(cycle, plant_params)
+    plant = make_scara_plant(cycle, plant_params)
     learner = make_learner(law, plant, cycle, gains=gains, settings=settings)
-    history = run_learning(plant, learner, cycles, progress=progress, description=f"rc {law}")
+    history = run_learning(
+        plant,
+        learner,
+        cycles,
+        progress=_progress_text if progress else False,
+        description=f"rc {law}, cycle",
+        pass_name="cycle",
+    )
     errors = np.array([tr.extras["pick_place_error"] for tr in history.trials])
     ff = history.feedforward
     # Open loop, unperturbed: continue from where learning left the arm; the
-    # first cycles settle any transient left by the last update.
-    settle = [plant.run(ff, i) for i in range(open_loop_cycles + 2)]
+    # first cycles settle any transient left by the last update. A fixed
+    # number, so that the reference the recovery is measured against does not
+    # depend on how long the perturbed run is.
+    settle = [plant.run(ff, i) for i in range(OPEN_LOOP_SETTLE_CYCLES)]
     steady = settle[-1]
     pert = np.asarray(perturbation, float)
-    plant.reset(plant.reference[0] + pert)
-    runs = tuple(plant.run(ff, i) for i in range(open_loop_cycles))
-    ref_ee = plant.reference_end_effector
-    idx = [plant.pick_index, plant.place_index]
-    deviation = np.array(
-        [
-            np.linalg.norm(
-                tr.extras["end_effector"][idx] - steady.extras["end_effector"][idx], axis=1
-            )
-            for tr in runs
-        ]
-    )
-    ol = np.array([tr.extras["pick_place_error"] for tr in runs])
-    recovered = cycles_to_recover(deviation, recover_tol)
     # What the cycle's linearisation predicts for the same start, and how large
     # a start offset it takes back within the tolerance in two cycles: the
     # bound the cycle, not the learning, puts on the recovery. The model law
     # has identified the plant's stiffness, damping and gain, so its corrected
     # model predicts the plant better than the nominal one.
     model_cycle = getattr(learner, "model_cycle", cycle)
-    fl = floquet(model_cycle)
-    predicted = predict_recovery(
-        model_cycle, pert, tol=recover_tol, cycles=open_loop_cycles, floquet_result=fl
-    )
+    # With the identified Coulomb friction, linearised: at the dwells it holds
+    # the arm (module repetita.learning.friction).
+    system = getattr(learner, "model_system", None)
+    fl = floquet(model_cycle if system is None else system)
+    cap = max(open_loop_cycles, OPEN_LOOP_MAX_CYCLES)
+    predicted = predict_recovery(model_cycle, pert, tol=recover_tol, cycles=cap, floquet_result=fl)
     radius = recovery_radius(
         model_cycle, RECOVERY_RADIUS_CYCLES, tol=recover_tol, floquet_result=fl
     )
+    without = None
+    if system is not None:
+        without = predict_recovery(model_cycle, pert, tol=recover_tol, cycles=cap)
+    ref_ee = plant.reference_end_effector
+    idx = [plant.pick_index, plant.place_index]
+    steady_ee = steady.extras["end_effector"][idx]
+    # The perturbed run lasts at least the requested cycles and the predicted
+    # recovery plus a margin, and goes on until the arm is back within the
+    # tolerance (up to the cap): its figure then does not depend on how many
+    # cycles were asked for.
+    pred_k = predicted.cycles_to_recover
+    n_open = min(
+        cap, max(open_loop_cycles, (cap if pred_k is None else pred_k) + 1 + OPEN_LOOP_MARGIN)
+    )
+    plant.reset(plant.reference[0] + pert)
+    runs, deviation = [], []
+    while len(runs) < n_open or (
+        cycles_to_recover(deviation, recover_tol) is None and len(runs) < cap
+    ):
+        tr = plant.run(ff, len(runs))
+        runs.append(tr)
+        deviation.append(np.linalg.norm(tr.extras["end_effector"][idx] - steady_ee, axis=1))
+    runs, deviation = tuple(runs), np.array(deviation)
+    ol = np.array([tr.extras["pick_place_error"] for tr in runs])
+    recovered = cycles_to_recover(deviation, recover_tol)
+    predicted = dataclasses.replace(predicted, deviation=predicted.deviation[: len(runs)])
+    if without is not None:
+        without = dataclasses.replace(without, deviation=without.deviation[: len(runs)])
     message = history.message
     if recovered is None:
-        message += f"; open loop not back within {recover_tol:g} m in {open_loop_cycles} cycles"
+        message += f"; open loop not back within {1e3 * recover_tol:g} mm in {len(runs)} cycles"
     else:
-        message += f"; open loop back within {recover_tol:g} m after {recovered} cycles"
+        message += f"; open loop back within {1e3 * recover_tol:g} mm after {recovered} cycles"
     return RepetitiveResult(
         law=law,
         history=history,
@@ -1005,10 +1119,21 @@ def run_repetitive(
         perturbation=pert,
         predicted=predicted,
         radius=radius,
-        prediction_model="nominal" if model_cycle is cycle else "identified",
+        prediction_model=(
+            "nominal"
+            if model_cycle is cycle
+            else ("identified" if system is None else "identified with friction")
+        ),
         success=history.success,
         message=message,
+        predicted_without_friction=without,
     )
+
+
+def _progress_text(trial) -> str:
+    """The progress bar's text after a learning cycle: the gripper errors in mm."""
+    pick, place = trial.extras["pick_place_error"]
+    return f"pick error {1e3 * pick:.2f} mm, place error {1e3 * place:.2f} mm"
 
 
 def write_repetitive(
@@ -1020,8 +1145,9 @@ def write_repetitive(
     hold at the sample rate), ``history.json`` and ``history.csv`` (pick and
     place error per cycle, learning and open loop), ``settings.json`` (the
     resolved plant settings), and with ``plots`` ``tracking.png`` (Fig. 3),
-    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png`` and
-    ``recovery.png`` (measured against predicted open-loop recovery).
+    ``workspace.png`` (Fig. 4), ``errors.png`` (Fig. 5), ``input.png``,
+    ``recovery.png`` (measured against predicted open-loop recovery) and
+    ``animation.html`` (the arm after the knock, for the folder's report).
 
     Parameters
     ----------
@@ -1044,7 +1170,7 @@ def write_repetitive(
     from pathlib import Path
 
     from repetita.formats import write_cycle_csv
-    from repetita.io import atomic_write_text, save_figure, write_json
+    from repetita.io import atomic_write_text, csv_cell, save_figure, write_json
     from repetita.learning.scara_plant import ScaraPlantParams
 
     out = Path(outdir)
@@ -1070,12 +1196,12 @@ def write_repetitive(
     buf.write("cycle,phase,pick_error_m,place_error_m\n")
     n = len(result.pick_error)
     for k in range(n):
-        buf.write(f"{k + 1},learning,{result.pick_error[k]!r},{result.place_error[k]!r}\n")
+        pick, place = csv_cell(result.pick_error[k]), csv_cell(result.place_error[k])
+        buf.write(f"{k + 1},learning,{pick},{place}\n")
     for k in range(len(result.open_loop_pick_error)):
-        buf.write(
-            f"{n + k + 1},open_loop,{result.open_loop_pick_error[k]!r},"
-            f"{result.open_loop_place_error[k]!r}\n"
-        )
+        pick = csv_cell(result.open_loop_pick_error[k])
+        place = csv_cell(result.open_loop_place_error[k])
+        buf.write(f"{n + k + 1},open_loop,{pick},{place}\n")
     files.append(atomic_write_text(out / "history.csv", buf.getvalue()))
     files.append(
         write_json(out / "settings.json", {"law": result.law, "plant": dataclasses.asdict(params)})
@@ -1090,7 +1216,22 @@ def write_repetitive(
         files.append(save_figure(input_plot(result), out / "input.png"))
         files.append(
             save_figure(
-                recovery_plot(result.predicted, measured=result.deviation), out / "recovery.png"
+                recovery_plot(
+                    result.predicted,
+                    measured=result.deviation,
+                    title=f"SCARA, {result.law} law: open-loop recovery after the knock "
+                    f"(prediction on the {result.prediction_model} model)",
+                ),
+                out / "recovery.png",
+            )
+        )
+        from repetita.report.animate import repetitive_animation, write_animation_html
+
+        files.append(
+            write_animation_html(
+                repetitive_animation(result, cycle),
+                out / "animation.html",
+                alt="the learned input run open-loop after the knock",
             )
         )
     return files
