@@ -253,7 +253,7 @@ def _build_model(nominal: ArmParams, p: ScaraPlantParams) -> _PlantModel:
 def _rk4_step(xdot: cs.Function, nx: int, dt: float, substeps: int) -> cs.Function:
     """One zero-order-hold sample of ``dt`` s by ``substeps`` RK4 steps."""
     x = cs.SX.sym("x", nx)
-    u = cs.SX.sym("u", 2)
+    u = cs.SX.sym("u", xdot.size1_in(1))
     h = dt / substeps
     y = x
     for _ in range(substeps):

@@ -1,0 +1,280 @@
+"""Running a sweep on Dask: a local cluster, or an existing one by its scheduler address.
+
+:func:`run_sweep` expands the sweep, drops the jobs whose key already has a row
+in ``results.parquet`` (rerunning a sweep runs only its new jobs), submits the
+rest to Dask (``Client.map``, one task per job, keyed by the content hash), and
+as results arrive writes each job's files to ``jobs/<key>/`` and the table
+after every batch. A job's exception is a row (:func:`~repetita.sweep.jobs.run_job`);
+a worker that dies takes only its running job with it, which the scheduler
+runs again on another worker; an interrupt writes the finished rows and stops.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+from repetita.sweep.jobs import run_job
+from repetita.sweep.spec import Job, SweepSpec
+from repetita.sweep.table import ResultsTable, input_columns
+
+__all__ = ["BEST_BY", "SweepResult", "default_workers", "run_sweep", "sweep_summary"]
+
+#: For each kind, the figures whose best rows the summary lists, and whether lower is better.
+BEST_BY = {
+    "design": (("spectral_radius", True), ("eps_x", False)),
+    "certify": (("eps_x", False), ("spectral_radius", True)),
+    "montecarlo": (("fraction_recovered", False), ("fraction_settled", False)),
+    "learn-rc": (("pick_error_m", True), ("place_error_m", True)),
+    "learn-ilc": (("rms_error", True),),
+    "noop": (),
+}
+#: Seconds between two writes of the table while results arrive.
+FLUSH_SECONDS = 1.0
+
+
+def default_workers() -> int:
+    """Worker processes of the local cluster: the usable cores."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What a sweep did.
+
+    Attributes
+    ----------
+    success : bool
+        Every job of the sweep has a row with status ``ok``.
+    message : str
+    counts : dict of str to int
+        Jobs of this sweep by status (``ok``, ``failed``, ``error``), and ``skipped``:
+        those already in the table before this run.
+    n_jobs : int
+    ran : int
+        Jobs run by this call.
+    summary : dict
+        The JSON summary (:func:`sweep_summary`).
+    outdir : Path
+    elapsed_s : float
+    """
+
+    success: bool
+    message: str
+    counts: dict
+    n_jobs: int
+    ran: int
+    summary: dict = field(default_factory=dict)
+    outdir: Path = Path(".")
+    elapsed_s: float = 0.0
+
+    def plot(self, ax=None):
+        """Counts of jobs by status.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from repetita.plots._common import figure_axes
+
+        fig, ax = figure_axes(ax)
+        names = [k for k in ("ok", "failed", "error") if k in self.counts]
+        ax.bar(names, [self.counts[k] for k in names], color=["C2", "C1", "C3"][: len(names)])
+        ax.set_ylabel("jobs")
+        return fig
+
+
+def sweep_summary(kind: str, rows: list[dict], skipped: int, best: int = 3) -> dict:
+    """Counts by status and the best rows of each figure of the kind.
+
+    Parameters
+    ----------
+    kind : str
+    rows : list of dict
+        The rows of the sweep's jobs.
+    skipped : int
+        Jobs found finished before this run.
+    best : int
+        Rows listed per figure.
+
+    Returns
+    -------
+    dict
+    """
+    counts = Counter(r.get("status") for r in rows)
+    out = {
+        "kind": kind,
+        "jobs": len(rows),
+        "counts": {k: counts.get(k, 0) for k in ("ok", "failed", "error")},
+        "skipped": skipped,
+        "best": {},
+    }
+    for name, lower in BEST_BY.get(kind, ()):
+        good = [r for r in rows if r.get("status") == "ok" and r.get(name) is not None]
+        good.sort(key=lambda r: r[name], reverse=not lower)
+        out["best"][name] = [{k: v for k, v in r.items() if k != "inputs"} for r in good[:best]]
+    return out
+
+
+def _client(workers: int | None, scheduler: str | None):
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        return Client(scheduler, timeout="20s"), None
+    n = default_workers() if workers is None else workers
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    return Client(cluster), cluster
+
+
+def _write_files(folder: Path, files: dict[str, bytes]) -> None:
+    from repetita.io import atomic_write
+
+    for name, data in files.items():
+        atomic_write(folder / name, lambda p, d=data: p.write_bytes(d))
+
+
+def run_sweep(
+    spec: SweepSpec,
+    outdir: str | os.PathLike,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client=None,
+    rerun_errors: bool = False,
+    progress: Callable[[int, int, dict], None] | None = None,
+    jobs: list[Job] | None = None,
+) -> SweepResult:
+    """Run the sweep's jobs on Dask, skipping those already in ``outdir``'s table.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    outdir : path-like
+        Results folder: ``results.parquet``, ``results.csv``, ``summary.json``,
+        ``jobs/<key>/``.
+    workers : int, optional
+        Worker processes of the local cluster (default :func:`default_workers`).
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a running scheduler; no local cluster is started.
+    client : distributed.Client, optional
+        A client to use as it is (neither started nor closed here).
+    rerun_errors : bool
+        Also run the jobs whose earlier row has status ``error``.
+    progress : callable, optional
+        ``progress(done, total, row)`` after each finished job of this run.
+    jobs : list of Job, optional
+        The expanded jobs, if the caller has them already (``spec.jobs()``).
+
+    Returns
+    -------
+    SweepResult
+    """
+    started = time.perf_counter()
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = spec.jobs() if jobs is None else jobs
+    unique = list({j.key: j for j in jobs}.values())
+    table = ResultsTable(out)
+    keep = {"ok", "failed"} if rerun_errors else None
+    done_keys = table.keys(keep)
+    todo = [j for j in unique if j.key not in done_keys]
+    skipped = len(unique) - len(todo)
+    ran = 0
+    if todo:
+        own = client is None
+        cluster = None
+        if own:
+            client, cluster = _client(workers, scheduler)
+        futures = []
+        try:
+            from dask.distributed import as_completed
+
+            futures = client.map(
+                run_job, todo, key=[f"repetita-{j.kind}-{j.key}" for j in todo], pure=False
+            )
+            by_key = {f.key: j for f, j in zip(futures, todo)}
+            last = time.perf_counter()
+            for fut in as_completed(futures):
+                job = by_key[fut.key]
+                try:
+                    row, files = fut.result()
+                except Exception as exc:  # the task itself was lost (e.g. KilledWorker)
+                    row = {"status": "error", "error": f"{type(exc).__name__}: {exc}"}
+                    files = {}
+                folder = Path("jobs") / job.key
+                if files:
+                    _write_files(out / folder, files)
+                row = _row(job, row, str(folder) if files else "")
+                table.add(row)
+                ran += 1
+                if progress is not None:
+                    progress(ran, len(todo), row)
+                if time.perf_counter() - last >= FLUSH_SECONDS:
+                    table.flush()
+                    last = time.perf_counter()
+        finally:
+            # On an interrupt too: every finished row is on disk before we stop.
+            table.flush()
+            if futures:
+                client.cancel(futures)
+            if own:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+    keys = {j.key for j in unique}
+    rows = [r for r in table.rows if r["key"] in keys]
+    summary = sweep_summary(spec.kind, rows, skipped)
+    summary["elapsed_s"] = time.perf_counter() - started
+    from repetita.io import write_json
+
+    write_json(out / "summary.json", summary)
+    counts = dict(summary["counts"], skipped=skipped)
+    success = counts["ok"] == len(unique)
+    bad = len(unique) - counts["ok"]
+    message = f"{counts['ok']} of {len(unique)} jobs ok" + (f", {bad} not" if bad else "")
+    if skipped:
+        message += f" ({skipped} finished before, skipped)"
+    return SweepResult(
+        success, message, counts, len(unique), ran, summary, out, time.perf_counter() - started
+    )
+
+
+def _row(job: Job, row: dict, folder: str) -> dict:
+    import json
+
+    front = {
+        "key": job.key,
+        "index": job.index,
+        "kind": job.kind,
+        "status": row.pop("status"),
+        "error": row.pop("error", ""),
+    }
+    back = {
+        "elapsed_s": row.pop("elapsed_s", None),
+        "worker": row.pop("worker", ""),
+        "folder": folder,
+        "finished": datetime.now(UTC).isoformat(timespec="seconds"),
+        "inputs": json.dumps(job.inputs, sort_keys=True),
+    }
+    return front | input_columns(job.inputs) | row | back
