@@ -31,6 +31,7 @@ COMMANDS = (
     "robustness",
     "optimize",
     "learn",
+    "sweep",
 )
 
 

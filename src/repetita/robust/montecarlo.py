@@ -180,7 +180,9 @@ class MonteCarloResult:
             (0.2, self.settle_cycles, "settled (periodic)", "C2"),
         ):
             k = np.where(cyc >= 0, cyc, self.cycles)
-            ax.bar(x + shift, np.bincount(k, minlength=self.cycles + 1), 0.4, label=label, color=color)
+            ax.bar(
+                x + shift, np.bincount(k, minlength=self.cycles + 1), 0.4, label=label, color=color
+            )
         ax.set_xticks(x)
         ax.set_xticklabels([str(i) for i in range(self.cycles)] + ["never"])
         ax.set_xlabel(f"cycles to come within {1e3 * self.tol:g} mm")

@@ -246,9 +246,11 @@ def _learn_ilc(job: Job, out: Path) -> dict:
         None if q0 is None else np.asarray(q0, float),
         avoidance=SingularityAvoidance(o.get("avoidance_gain", 0.025)) if avoid else None,
     )
-    result = run_ilc(plant, o.get("method", "seed"), o.get("trials", 10), progress=False)
+    result = run_ilc(plant, o.get("method", "deluca"), o.get("trials", 10), progress=False)
     summary = result.summary()
-    write_json(out / "result.json", summary | {"success": result.success, "message": result.message})
+    write_json(
+        out / "result.json", summary | {"success": result.success, "message": result.message}
+    )
     if o.get("plots", True):
         for stem, fig in result.figures().items():
             save_figure(fig, out / f"{stem}.png")
@@ -295,8 +297,10 @@ def _figures(summary: dict, **named) -> dict:
     """The row figures: the named ones, then the scalars and short lists of the summary."""
     row = {}
     for k, v in summary.items():
-        if isinstance(v, list | tuple) and 0 < len(v) <= 4 and all(
-            isinstance(x, int | float) and not isinstance(x, bool) for x in v
+        if (
+            isinstance(v, list | tuple)
+            and 0 < len(v) <= 4
+            and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)
         ):
             for i, x in enumerate(v, start=1):
                 row[f"{k}[{i}]"] = _plain(x)

@@ -57,8 +57,8 @@ from typing import Any
 from repetita.errors import InputError
 
 __all__ = [
-    "KIND_OPTIONS",
     "KINDS",
+    "KIND_OPTIONS",
     "Job",
     "SweepSpec",
     "apply_path",
@@ -213,10 +213,7 @@ class SweepSpec:
                 for _ in range(self.random["n"])
             ]
         return [
-            {**case, **draw, **g}
-            for draw in draws
-            for case in (self.cases or [{}])
-            for g in grid
+            {**case, **draw, **g} for draw in draws for case in (self.cases or [{}]) for g in grid
         ]
 
     def jobs(self) -> list[Job]:
@@ -272,7 +269,7 @@ class SweepSpec:
 
 
 def _draw(rng: random.Random, rule: dict):
-    (how, arg), = rule.items()
+    ((how, arg),) = rule.items()
     if how == "choice":
         return copy.deepcopy(rng.choice(arg))
     if how == "integers":
@@ -328,8 +325,7 @@ def expand_values(value, where: str) -> list:
     count = math.floor((b - a) / step + 1e-9) + 1
     if count > 10**9:
         raise InputError(f"{where}: the range has more than 10^9 values")
-    ints = all(isinstance(v, int) for v in (a, b, step))
-    return [a + i * step if ints else a + i * step for i in range(count)]
+    return [a + i * step for i in range(count)]
 
 
 def apply_path(doc: dict, path: list[str], value, where: str) -> None:
@@ -441,7 +437,9 @@ def _random(data, where: str) -> dict:
     r = _table(data, "random", where)
     unknown = set(r) - {"n", "seed", "vary"}
     if unknown:
-        raise InputError(f"{where}: random: unknown key '{sorted(unknown)[0]}' (known: n, seed, vary)")
+        raise InputError(
+            f"{where}: random: unknown key '{sorted(unknown)[0]}' (known: n, seed, vary)"
+        )
     n, seed = r.get("n"), r.get("seed", 0)
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         raise InputError(f"{where}: random.n must be a positive integer, got {n!r}")
@@ -453,12 +451,17 @@ def _random(data, where: str) -> dict:
     for key, rule in vary.items():
         w = f"{where}: random.vary '{key}'"
         if not isinstance(rule, Mapping) or len(rule) != 1:
-            raise InputError(f"{w}: expected {{uniform = [lo, hi]}}, {{integers = [lo, hi]}} or {{choice = [...]}}")
-        (how, arg), = rule.items()
+            raise InputError(
+                f"{w}: expected {{uniform = [lo, hi]}}, {{integers = [lo, hi]}} "
+                "or {choice = [...]}"
+            )
+        ((how, arg),) = rule.items()
         if how not in ("uniform", "integers", "choice"):
             raise InputError(f"{w}: unknown rule '{how}' (known: uniform, integers, choice)")
         if not isinstance(arg, list) or not arg or (how != "choice" and len(arg) != 2):
-            raise InputError(f"{w}: {how} needs " + ("a non-empty list" if how == "choice" else "[lo, hi]"))
+            raise InputError(
+                f"{w}: {how} needs " + ("a non-empty list" if how == "choice" else "[lo, hi]")
+            )
     return {"n": n, "seed": seed, "vary": dict(vary)}
 
 
@@ -497,14 +500,17 @@ def sweep_from_mapping(
     if isinstance(max_jobs, bool) or not isinstance(max_jobs, int) or max_jobs < 1:
         raise InputError(f"{where}: max_jobs must be a positive integer, got {max_jobs!r}")
     base, task = (
-        ({"type": "none", "name": "none"}, None) if kind == "noop" else _base(data, where, Path(folder), kind)
+        ({"type": "none", "name": "none"}, None)
+        if kind == "noop"
+        else _base(data, where, Path(folder), kind)
     )
     options = _table(data, "options", where)
     allowed = KIND_OPTIONS[kind]
     for name in options:
         if name not in allowed:
             raise InputError(
-                f"{where}: options: {kind} has no option '{name}' (known: {', '.join(sorted(allowed))})"
+                f"{where}: options: {kind} has no option '{name}' "
+                f"(known: {', '.join(sorted(allowed))})"
             )
     if "plant" in data and kind != "learn-rc":
         raise InputError(f"{where}: [plant] applies to learn-rc only")

@@ -68,7 +68,9 @@ class ResultsTable:
             except Exception as exc:
                 from repetita.errors import InputError
 
-                raise InputError(f"{self.parquet}: cannot read the earlier results ({exc})") from None
+                raise InputError(
+                    f"{self.parquet}: cannot read the earlier results ({exc})"
+                ) from None
         self._dirty = False
 
     def keys(self, statuses=None) -> set[str]:
@@ -110,6 +112,7 @@ class ResultsTable:
 
         from repetita.io import atomic_write
 
+        self.rows.sort(key=lambda r: (r.get("index") is None, r.get("index") or 0, r["key"]))
         table = self.to_arrow()
         atomic_write(self.parquet, lambda p: pq.write_table(table, p))
         atomic_write(self.csv, lambda p: pcsv.write_csv(table, p))
