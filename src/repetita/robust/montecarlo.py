@@ -4,9 +4,18 @@ A certificate (seed 000, §2.3) speaks of the linearisation in a box of
 parameters. This module asks the nonlinear question directly: draw plants
 from the box ``δ_j ∈ [−ε b_j, ε b_j]`` of an :class:`~repetita.robust.Uncertainty`
 (stiffness and damping of the joints), optionally add Coulomb friction and a
-knock of the initial state, run each with the cycle's own feedforward for a
+knock of the initial state, run each with the cycle's feedforward for a
 number of cycles with no feedback, and see whether the gripper comes back
 within a tolerance of the desired pick and place.
+
+The feedforward is by default *matched*: the cycle's input plus what cancels
+each plant's extra torques along the cycle, i.e. the input a repetitive
+controller converges to on that plant (seed 000 §2.4). Each plant would then
+run on the cycle itself, and its linearisation there is exactly the system
+``A(t) + Σ δ_k Δ_k(t)`` that the certificate and the audit speak of, so the
+Monte Carlo is the nonlinear counterpart of the audit. With
+``feedforward="nominal"`` every plant gets the cycle's own input instead and
+runs on an orbit of its own.
 
 The perturbed plant is the cycle's arm with the extra joint torques
 
@@ -36,6 +45,7 @@ from repetita.recovery import cycles_to_recover
 __all__ = ["MonteCarloResult", "monte_carlo"]
 
 SAMPLINGS = ("uniform", "vertices")
+FEEDFORWARDS = ("matched", "nominal")
 
 
 @dataclass(frozen=True, eq=False)
@@ -198,8 +208,14 @@ class MonteCarloResult:
         return fig
 
 
-def _extra_torques(arm, uncertainty, friction, friction_velocity):
-    """``(x, θ) → ẋ`` of the perturbed arm, ``θ`` the parameter offsets, and the labels."""
+def _perturbed_dynamics(arm, uncertainty, friction, friction_velocity, matched):
+    """``(z, w) → ż`` of the perturbed arm and the parameter labels.
+
+    ``z = (x, θ)`` carries the parameter offsets ``θ`` in the state (``θ̇ = 0``),
+    so that the one-state RK4 step of the SCARA plant serves; ``w = (u, q_r, q̇_r)``
+    is the held input and the reference at the middle of the sample. With
+    ``matched`` the input also cancels the extra torques along the reference.
+    """
     n, nx = arm.n, arm.nx
     params = () if uncertainty is None else uncertainty.parameters
     for p in params:
@@ -207,37 +223,42 @@ def _extra_torques(arm, uncertainty, friction, friction_velocity):
             raise ValueError("a Monte Carlo plant takes stiffness and damping, not matrix entries")
         if p.joint >= n:
             raise ValueError(f"joint {p.joint + 1} does not exist (the arm has {n})")
-    x = cs.SX.sym("x", nx)
     theta = cs.SX.sym("theta", len(params))
-    u = cs.SX.sym("u", arm.m)
-    q, pm = x[:n], x[n:]
-    qd = arm.cs_velocity(q, pm)
-    tau = [cs.SX(0)] * n
-    for k, p in enumerate(params):
-        j = p.joint
-        if p.kind == "stiffness":
-            tau[j] = tau[j] - theta[k] * (q[j] - arm.params.links[j].rest_angle)
-        else:
-            tau[j] = tau[j] - theta[k] * qd[j]
-    for j, c in enumerate(friction):
-        if c:
-            tau[j] = tau[j] - c * cs.tanh(qd[j] / friction_velocity)
-    xdot = arm.cs_dynamics(x, u) + cs.vertcat(cs.SX.zeros(n), *tau)
-    # θ rides along in the state (θ̇ = 0), so the one-state RK4 step serves.
+
+    def torques(q, qd):
+        tau = [cs.SX(0)] * n
+        for k, p in enumerate(params):
+            j = p.joint
+            if p.kind == "stiffness":
+                tau[j] = tau[j] - theta[k] * (q[j] - arm.params.links[j].rest_angle)
+            else:
+                tau[j] = tau[j] - theta[k] * qd[j]
+        for j, c in enumerate(friction):
+            if c:
+                tau[j] = tau[j] - c * cs.tanh(qd[j] / friction_velocity)
+        return cs.vertcat(*tau)
+
+    x = cs.SX.sym("x", nx)
+    w = cs.SX.sym("w", arm.m + 2 * n)
+    u, q_r, qd_r = w[: arm.m], w[arm.m : arm.m + n], w[arm.m + n :]
+    tau = torques(x[:n], arm.cs_velocity(x[:n], x[n:]))
+    if matched:
+        tau = tau - torques(q_r, qd_r)
+    xdot = arm.cs_dynamics(x, u) + cs.vertcat(cs.SX.zeros(n), tau)
     z = cs.vertcat(x, theta)
     zdot = cs.vertcat(xdot, cs.SX.zeros(len(params)))
     labels = tuple(p.label() for p in params)
-    return cs.Function("mc_xdot", [z, u], [zdot]), len(params), labels
+    return cs.Function("mc_xdot", [z, w], [zdot]), len(params), labels
 
 
 def _batch_function(cycle, xdot, nz, N, idx, dt, substeps, batch):
-    """One cycle of ``batch`` plants: ``(Z₀ (nz, B), U (m, N)) → (Z_N, gripper (4, B))``."""
+    """One cycle of ``batch`` plants: ``(Z₀ (nz, B), W (m + 2n, N)) → (Z_N, gripper (4, B))``."""
     from repetita.learning.scara_plant import _rk4_step, compile_function
 
     step = _rk4_step(xdot, nz, dt, substeps)
     arm = cycle.arm
     z0 = cs.MX.sym("z0", nz)
-    U = cs.MX.sym("U", arm.m, N)
+    U = cs.MX.sym("U", arm.m + 2 * arm.n, N)
     Z = step.mapaccum("mc_cycle_map", N)(z0, U)
     states = cs.horzcat(z0, Z[:, :-1])
     ee = [arm.cs_end_effector(states[: arm.n, i]) for i in idx]
@@ -270,10 +291,12 @@ def monte_carlo(
     knock_q: float = 0.0,
     knock_qd: float = 0.0,
     sampling: str = "uniform",
+    feedforward: str = "matched",
     dt: float = 0.002,
     substeps: int = 2,
     batch: int = 500,
     eps_x: float | None = None,
+    deltas=None,
 ) -> MonteCarloResult:
     """Simulate sampled perturbed plants open-loop with the cycle's feedforward.
 
@@ -302,6 +325,14 @@ def monte_carlo(
         Initial-state offsets drawn uniformly in ``[−a, a]`` per joint, rad and rad/s.
     sampling : {"uniform", "vertices"}
         Uniform in the box, or its vertices ``δ = ±ε b`` with random signs.
+    feedforward : {"matched", "nominal"}
+        ``"matched"``: each plant's input also cancels its extra torques along
+        the cycle, as a perfectly learned feedforward does, so that the plant
+        would run on the cycle itself and its linearisation there is the
+        ``A + Σ δ_k Δ_k`` of the certificate and the audit. ``"nominal"``: the
+        cycle's own input on every plant; the plant then runs on an orbit of its
+        own, which on the seed SCARA lies centimetres to decimetres away (joint 2
+        has no spring of its own, so an added one pulls it towards its rest angle).
     dt : float
         Sample time of the held input, s; the period must be a whole number of samples.
     substeps : int
@@ -310,6 +341,9 @@ def monte_carlo(
         Plants per compiled call.
     eps_x : float, optional
         The cycle's certified ε_x, carried into the result for comparison.
+    deltas : array_like, shape (S, m), optional
+        Given parameter offsets (physical units) instead of drawn ones, e.g. an
+        audit's unstable system; ``n_samples`` is then ``S`` and ``eps`` only a label.
 
     Returns
     -------
@@ -342,13 +376,24 @@ def monte_carlo(
     if N < 1 or abs(N * dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
         raise ValueError(f"the period {cycle.period:g} s is not a whole number of {dt:g} s samples")
 
-    xdot, m, labels = _extra_torques(arm, uncertainty, tuple(fr), friction_velocity)
+    if feedforward not in FEEDFORWARDS:
+        raise ValueError(
+            f"feedforward must be one of {', '.join(FEEDFORWARDS)}, not {feedforward!r}"
+        )
+    matched = feedforward == "matched"
+    xdot, m, labels = _perturbed_dynamics(arm, uncertainty, tuple(fr), friction_velocity, matched)
     rng = np.random.default_rng(seed)
     bounds = np.zeros(0) if uncertainty is None else uncertainty.bounds
-    draw = rng.uniform(-1.0, 1.0, (n_samples, m))
-    if sampling == "vertices":
-        draw = np.where(draw < 0, -1.0, 1.0)
-    deltas = eps * bounds * draw
+    if deltas is None:
+        draw = rng.uniform(-1.0, 1.0, (n_samples, m))
+        if sampling == "vertices":
+            draw = np.where(draw < 0, -1.0, 1.0)
+        deltas = eps * bounds * draw
+    else:
+        deltas = np.atleast_2d(np.asarray(deltas, float))
+        if deltas.shape[1] != m or not np.all(np.isfinite(deltas)):
+            raise ValueError(f"deltas must be finite, shape (S, {m})")
+        n_samples = len(deltas)
     knocks = np.hstack(
         [
             rng.uniform(-1.0, 1.0, (n_samples, n)) * knock_q,
@@ -359,7 +404,8 @@ def monte_carlo(
     from repetita.learning.scara_plant import pick_place_indices
 
     t = np.arange(N) * dt
-    U = np.ascontiguousarray(cycle.zoh_input(t, dt).T)
+    q_mid, qd_mid, _ = cycle.joint_at(t + 0.5 * dt)
+    U = np.ascontiguousarray(np.hstack([cycle.zoh_input(t, dt), q_mid, qd_mid]).T)
     idx = pick_place_indices(cycle, t)
     q_ref, _, _ = cycle.joint_at(t[list(idx)])
     ref = arm.end_effector(q_ref)  # (2 points, 2)
