@@ -40,7 +40,7 @@ def test_small_knock_decays_at_the_floquet_spectral_radius(cycle):
     d = np.linalg.norm(knocked.gripper - nominal.gripper, axis=-1).max(axis=-1)
     ratio = d[:, -1] / d[:, -2]
     # 1 %: the zero-order hold at 2 ms moves ρ by O(dt²) and after 25 cycles
-    # the next multiplier's contribution is a few per mille (measured ≤ 0.3 %).
+    # the next multiplier's contribution is small (measured 5e-5 relative).
     np.testing.assert_allclose(ratio, rho, rtol=1e-2)
 
 

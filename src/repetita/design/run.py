@@ -90,7 +90,9 @@ def design(task: Task, progress: Progress | None = None, **overrides) -> DesignR
     return certify_design(result)
 
 
-def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "cycle") -> dict:
+def write_design(
+    result: DesignResult, outdir: str | os.PathLike, stem: str = "cycle", *, plots: bool = True
+) -> dict:
     """Write the cycle CSV, JSON summary, resolved task and plots; returns the paths.
 
     Parameters
@@ -100,12 +102,14 @@ def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "c
         Folder for the files (created if needed).
     stem : str
         File name stem (module docstring lists the files).
+    plots : bool
+        Also write the four figures.
 
     Returns
     -------
     dict of str to Path
-        ``cycle``, ``summary``, ``task``, ``joints``, ``workspace``,
-        ``multipliers``, ``input``.
+        ``cycle``, ``summary``, ``task``, and with ``plots`` ``joints``,
+        ``workspace``, ``multipliers``, ``input``.
     """
     import tomli_w
 
@@ -134,6 +138,8 @@ def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "c
         summary["robustness"] = result.certificate.to_dict()
     write_json(paths["summary"], summary)
     atomic_write_text(paths["task"], tomli_w.dumps(_toml_safe(result.task.to_mapping())))
+    if not plots:
+        return {k: paths[k] for k in ("cycle", "summary", "task")}
     save_figure(joint_plot(result), paths["joints"])
     save_figure(design_workspace_plot(result), paths["workspace"])
     save_figure(design_multipliers_plot(result), paths["multipliers"])

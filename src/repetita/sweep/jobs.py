@@ -110,12 +110,8 @@ def _design(job: Job, out: Path) -> dict:
     from repetita.design.run import design, write_design
 
     result = design(_task(job))
-    if result.success and job.options.get("plots", True):
-        write_design(result, out, "cycle")
-    elif result.success:
-        from repetita.formats import write_cycle_csv
-
-        write_cycle_csv(out / "cycle.csv", result.cycle)
+    if result.success:
+        write_design(result, out, "cycle", plots=job.options.get("plots", True))
     d = result.to_dict()
     return _figures(d, success=result.success, message=result.message)
 
