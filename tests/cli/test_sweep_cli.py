@@ -1,0 +1,115 @@
+"""``repetita sweep``: bad input before anything starts, interrupt and resume."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tests.cli.helpers import _env, assert_bad_input, run_cli
+
+pytest.importorskip("distributed")
+pyarrow = pytest.importorskip("pyarrow")
+
+
+def _write(path, text):
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ('kind = "design"\nspeed = 3\n', "unknown key 'speed'"),
+        ('kind = "design"\n[vary]\n', "empty"),
+        ('kind = "design"\n[vary]\n"waypoints.drop.q" = [[0, 0]]\n', "no item named 'drop'"),
+        ('kind = "design"\n[vary]\n"waypoints.pick.qq" = [[0, 0]]\n', "qq"),
+        (
+            'kind = "design"\n[vary]\n'
+            + "".join(f'"design.seed{i}" = [0,1,2,3,4,5,6,7,8,9]\n' for i in range(9)),
+            "1,000,000,000 jobs",
+        ),
+    ],
+)
+def test_bad_sweep_file_is_one_line_and_nothing_starts(tmp_path, text, fragment):
+    sweep = _write(tmp_path / "s.toml", text)
+    proc = run_cli("sweep", sweep, "--outdir", tmp_path / "out")
+    assert_bad_input(proc, fragment)
+    assert not (tmp_path / "out").exists()
+
+
+def test_outdir_that_is_a_file_is_refused(tmp_path):
+    sweep = _write(tmp_path / "s.toml", 'kind = "noop"\n')
+    (tmp_path / "out").write_text("x")
+    assert_bad_input(run_cli("sweep", sweep, "--outdir", tmp_path / "out"), "not a folder")
+
+
+def _rows(out):
+    import pyarrow.parquet as pq
+
+    return pq.read_table(out / "results.parquet").to_pylist()
+
+
+def test_interrupted_sweep_keeps_its_rows_and_resumes(tmp_path):
+    sweep = _write(
+        tmp_path / "s.toml",
+        'kind = "noop"\n[options]\nsleep = 0.4\n[vary]\nvalue = {from = 1, to = 12, step = 1}\n',
+    )
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "repetita", "sweep", str(sweep), "--outdir", str(out)]
+    proc = subprocess.Popen([*cmd, "--workers", "1"], env=_env(), stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if (out / "results.parquet").exists() and len(_rows(out)) >= 3:
+                break
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    first = _rows(out)
+    assert 3 <= len(first) < 12
+    assert all(r["status"] == "ok" and r["value"] == r["index"] + 1 for r in first)
+    again = run_cli("sweep", sweep, "--outdir", out, "--workers", "1", "--json")
+    assert again.returncode == 0, again.stderr
+    import json
+
+    summary = json.loads(again.stdout)
+    assert summary["skipped"] == len(first)
+    assert summary["counts"]["ok"] == 12
+    rows = _rows(out)
+    assert sorted(r["value"] for r in rows) == list(range(1, 13))
+    # The rows finished before the interrupt were not run again.
+    before = {r["key"]: r["finished"] for r in first}
+    assert all(r["finished"] == before[r["key"]] for r in rows if r["key"] in before)
+    # The CSV beside the Parquet file holds the same rows.
+    assert len((out / "results.csv").read_text().splitlines()) == 13
+
+
+def test_missing_extra_is_named(tmp_path):
+    sweep = _write(tmp_path / "s.toml", 'kind = "noop"\n')
+    env = _env()
+    # A path entry that hides pyarrow: a package of that name that fails to import
+    # is found by find_spec, so shadow it with an empty namespace that has no spec.
+    fake = tmp_path / "fake"
+    fake.mkdir()
+    (fake / "sitecustomize.py").write_text(
+        "import sys\nsys.modules['pyarrow'] = None\n", encoding="utf-8"
+    )
+    env["PYTHONPATH"] = os.pathsep.join([str(fake), env.get("PYTHONPATH", "")])
+    proc = subprocess.run(
+        [sys.executable, "-m", "repetita", "sweep", str(sweep), "--outdir", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=60,
+    )
+    assert_bad_input(proc, "repetita[sweep]")
