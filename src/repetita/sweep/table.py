@@ -74,11 +74,27 @@ class ResultsTable:
         self._dirty = False
 
     def keys(self, statuses=None) -> set[str]:
-        """Keys of the rows, optionally only those with a status in ``statuses``."""
+        """Keys of the rows, optionally only those with a status in ``statuses``.
+
+        Parameters
+        ----------
+        statuses : collection of str, optional
+            For example ``{"ok", "failed"}``; None for every row.
+
+        Returns
+        -------
+        set of str
+        """
         return {r["key"] for r in self.rows if statuses is None or r.get("status") in statuses}
 
     def add(self, row: dict) -> None:
-        """Add (or replace, by key) one row; written by the next :meth:`flush`."""
+        """Add (or replace, by key) one row; written by the next :meth:`flush`.
+
+        Parameters
+        ----------
+        row : dict
+            With at least ``key``.
+        """
         self.rows = [r for r in self.rows if r.get("key") != row["key"]] + [row]
         self._dirty = True
 
