@@ -13,8 +13,9 @@ Targets:
   to 10 mrad), simulated open-loop for 10 cycles each, in at most 10 minutes
   on this 2-core machine, as a sweep of 4 Monte Carlo jobs on 2 workers; the
   fraction that recovers is reported next to ε_x. The baseline for the
-  Monte Carlo is the same simulation with one plant per compiled call
-  (``batch=1``), timed on 200 plants.
+  Monte Carlo is the same simulation in CasADi's virtual machine with one
+  plant per call (no C compiler), timed on 50 plants, against the compiled,
+  batched one on 1,000 plants, both on one core.
 
 The machine is shared: the load average is printed with every figure.
 Run: ``python benchmarks/bench_sweep.py`` (``--quick`` for a smaller run).
@@ -68,7 +69,10 @@ def timed_sweep(data, client, folder):
     with tempfile.TemporaryDirectory(dir=folder) as out:
         t0 = time.perf_counter()
         result = run_sweep(spec, out, client=client)
-        return time.perf_counter() - t0, result
+        wall = time.perf_counter() - t0
+        from repetita.sweep.table import ResultsTable
+
+        return wall, result, ResultsTable(out).rows
 
 
 def design_speedup(folder, quick):
@@ -82,7 +86,7 @@ def design_speedup(folder, quick):
     for n in (1, 2):
         c, client = cluster(n)
         try:
-            times[n], result = timed_sweep(data, client, folder)
+            times[n], result, _ = timed_sweep(data, client, folder)
             print(f"  {n} worker(s): {times[n]:.1f} s, {result.message} ({load()})")
         finally:
             client.close()
@@ -105,7 +109,7 @@ def overhead(folder, n_jobs=200):
     plain = time.perf_counter() - t0
     c, client = cluster(2)
     try:
-        wall, result = timed_sweep(data, client, folder)
+        wall, result, _ = timed_sweep(data, client, folder)
     finally:
         client.close()
         c.close()
@@ -126,11 +130,17 @@ def montecarlo(folder, n_total, jobs=4):
     cycle = seed_cycle()
     eps_x = certify(cycle, SEED_UNCERTAINTY, "optimized", run_audit=False).eps_x
     common = {"eps": eps_x, "cycles": 10, "knock_q": 0.01, "friction": [0.18, 0.05]}
-    # Baseline: one plant per compiled call, on 200 plants.
     kw = dict(common, friction=(0.18, 0.05))
-    t0 = time.perf_counter()
-    monte_carlo(cycle, SEED_UNCERTAINTY, n_samples=200, batch=1, **kw)
-    per_plant_plain = (time.perf_counter() - t0) / 200
+    # Baseline: the same simulation in CasADi's virtual machine (no C compiler),
+    # one plant per call, on 50 plants.
+    os.environ["REPETITA_NO_COMPILE"] = "1"
+    try:
+        t0 = time.perf_counter()
+        monte_carlo(cycle, SEED_UNCERTAINTY, n_samples=50, batch=1, **kw)
+        per_plant_plain = (time.perf_counter() - t0) / 50
+    finally:
+        del os.environ["REPETITA_NO_COMPILE"]
+    monte_carlo(cycle, SEED_UNCERTAINTY, n_samples=10, **kw)  # compile once, outside the clock
     t0 = time.perf_counter()
     monte_carlo(cycle, SEED_UNCERTAINTY, n_samples=1000, **kw)
     per_plant_batched = (time.perf_counter() - t0) / 1000
@@ -141,11 +151,12 @@ def montecarlo(folder, n_total, jobs=4):
     }
     c, client = cluster(2)
     try:
-        wall, result = timed_sweep(data, client, folder)
-        rows = result.summary["best"]["fraction_recovered"]
+        wall, _, rows = timed_sweep(data, client, folder)
     finally:
         client.close()
         c.close()
+    assert len(rows) == jobs and all(r["status"] == "ok" for r in rows)
+    # Every job has the same number of plants: the mean of the fractions is the fraction.
     recovered = sum(r["fraction_recovered"] for r in rows) / len(rows)
     settled = sum(r["fraction_settled"] for r in rows) / len(rows)
     print(
@@ -154,8 +165,9 @@ def montecarlo(folder, n_total, jobs=4):
         f"settled, at eps = eps_x = {eps_x:.4f} ({load()})"
     )
     print(
-        f"  one plant per call {1e3 * per_plant_plain:.2f} ms/plant, batched "
-        f"{1e3 * per_plant_batched:.2f} ms/plant: {per_plant_plain / per_plant_batched:.1f}x"
+        f"  one core: CasADi interpreter, one plant per call {1e3 * per_plant_plain:.1f} ms/plant; "
+        f"compiled and batched {1e3 * per_plant_batched:.1f} ms/plant: "
+        f"{per_plant_plain / per_plant_batched:.1f}x"
     )
     return {
         "plants": n_total,

@@ -49,7 +49,7 @@ def test_worker_killed_mid_sweep_every_job_finishes_once(tmp_path):
     from dask.distributed import Client
 
     procs = []
-    log = open(tmp_path / "dask.log", "w")  # noqa: SIM115 - closed in finally
+    log = open(tmp_path / "dask.log", "w")
     try:
         sched_file = tmp_path / "scheduler.json"
         procs.append(

@@ -9,8 +9,8 @@ import pytest
 pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
 
-from repetita.cli import main  # noqa: E402
-from repetita.sweep.spec import sweep_from_mapping  # noqa: E402
+from repetita.cli import main
+from repetita.sweep.spec import sweep_from_mapping
 
 
 @pytest.fixture(scope="module")

@@ -24,6 +24,7 @@ import os
 import socket
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from repetita.sweep.spec import Job
@@ -306,12 +307,15 @@ def _figures(summary: dict, **named) -> dict:
     return row
 
 
-def run_job(job: Job) -> tuple[dict, dict[str, bytes]]:
+def run_job(job: Job, base: dict | None = None) -> tuple[dict, dict[str, bytes]]:
     """Run one job; returns its row figures and its files.
 
     Parameters
     ----------
     job : Job
+    base : dict, optional
+        The job's base with its file content, when the job was sent without it
+        (a cycle CSV shared by all jobs goes to each worker once).
 
     Returns
     -------
@@ -323,6 +327,8 @@ def run_job(job: Job) -> tuple[dict, dict[str, bytes]]:
         The job's artefacts by file name.
     """
     started = time.perf_counter()
+    if base is not None:
+        job = replace(job, base=base)
     with tempfile.TemporaryDirectory(prefix="repetita-job-") as tmp:
         out = Path(tmp)
         try:

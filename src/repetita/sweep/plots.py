@@ -73,10 +73,16 @@ def figure_map(rows, figure: str = "spectral_radius", lower_is_better: bool = Tr
         inp = _inputs(r)
         return tuple(json.dumps(inp.get(k)) for k in wp[name])
 
+    def ordered(values):
+        try:  # by value (numbers, lists of numbers), not by their text
+            return sorted(values, key=lambda t: [json.loads(v) for v in t])
+        except TypeError:
+            return sorted(values)
+
     if len(names) >= 2:
         a, b = names[0], names[1]
-        ya = sorted({value_of(r, a) for r in good})
-        xb = sorted({value_of(r, b) for r in good})
+        ya = ordered({value_of(r, a) for r in good})
+        xb = ordered({value_of(r, b) for r in good})
         grid = np.full((len(ya), len(xb)), np.nan)
         for r in good:
             i, j = ya.index(value_of(r, a)), xb.index(value_of(r, b))
@@ -96,7 +102,7 @@ def figure_map(rows, figure: str = "spectral_radius", lower_is_better: bool = Tr
                     ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", color="w")
     elif names:
         a = names[0]
-        ya = sorted({value_of(r, a) for r in good})
+        ya = ordered({value_of(r, a) for r in good})
         best = [pick(r[figure] for r in good if value_of(r, a) == v) for v in ya]
         ax.bar(range(len(ya)), best)
         ax.set_xticks(range(len(ya)))

@@ -15,7 +15,7 @@ import os
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -149,9 +149,10 @@ def _client(workers: int | None, scheduler: str | None):
 
 def _write_files(folder: Path, files: dict[str, bytes]) -> None:
     from repetita.io import atomic_write
+    from repetita.sweep.table import follow_umask
 
     for name, data in files.items():
-        atomic_write(folder / name, lambda p, d=data: p.write_bytes(d))
+        follow_umask(atomic_write(folder / name, lambda p, d=data: p.write_bytes(d)))
 
 
 def run_sweep(
@@ -210,9 +211,16 @@ def run_sweep(
         try:
             from dask.distributed import as_completed
 
-            futures = client.map(
-                run_job, todo, key=[f"repetita-{j.kind}-{j.key}" for j in todo], pure=False
-            )
+            keys = [f"repetita-{j.kind}-{j.key}" for j in todo]
+            base = todo[0].base
+            if "text" in base and base["type"] == "cycle":
+                # A cycle CSV is the same for every job: send it to each worker once.
+                shared = client.scatter(base, broadcast=True, hash=False)
+                slim = {k: v for k, v in base.items() if k != "text"}
+                light = [replace(j, base=slim) for j in todo]
+                futures = client.map(run_job, light, key=keys, pure=False, base=shared)
+            else:
+                futures = client.map(run_job, todo, key=keys, pure=False)
             by_key = {f.key: j for f, j in zip(futures, todo)}
             last = time.perf_counter()
             for fut in as_completed(futures):

@@ -12,7 +12,7 @@ import json
 import os
 from pathlib import Path
 
-__all__ = ["LEADING_COLUMNS", "ResultsTable", "input_columns"]
+__all__ = ["LEADING_COLUMNS", "ResultsTable", "follow_umask", "input_columns"]
 
 #: Columns first in every table.
 LEADING_COLUMNS = ("key", "index", "kind", "status", "error")
@@ -133,12 +133,25 @@ class ResultsTable:
         atomic_write(self.parquet, lambda p: pq.write_table(table, p))
         atomic_write(self.csv, lambda p: pcsv.write_csv(table, p))
         for p in (self.parquet, self.csv):
-            _follow_umask(p)
+            follow_umask(p)
         self._dirty = False
 
 
-def _follow_umask(path: Path) -> None:
-    # mkstemp creates 0600 files; results are shared like any file the user writes.
+def follow_umask(path: Path) -> Path:
+    """Give a file written through a temporary file the permissions the umask allows.
+
+    ``tempfile.mkstemp`` creates files readable by their owner only; results
+    are shared like any other file the user writes.
+
+    Parameters
+    ----------
+    path : Path
+
+    Returns
+    -------
+    Path
+    """
     mask = os.umask(0)
     os.umask(mask)
     os.chmod(path, 0o666 & ~mask)
+    return path
