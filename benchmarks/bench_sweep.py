@@ -86,8 +86,11 @@ def design_speedup(folder, quick):
     for n in (1, 2):
         c, client = cluster(n)
         try:
-            times[n], result, _ = timed_sweep(data, client, folder)
+            times[n], result, rows = timed_sweep(data, client, folder)
             print(f"  {n} worker(s): {times[n]:.1f} s, {result.message} ({load()})")
+            for r in rows:
+                if r["status"] != "ok":
+                    print(f"    job {r['index']} {r['status']}: {r['error']}")
         finally:
             client.close()
             c.close()

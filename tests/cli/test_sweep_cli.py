@@ -113,3 +113,15 @@ def test_missing_extra_is_named(tmp_path):
         timeout=60,
     )
     assert_bad_input(proc, "repetita[sweep]")
+
+
+def test_more_jobs_than_max_jobs_need_yes(tmp_path):
+    sweep = _write(tmp_path / "s.toml", 'kind = "noop"\nmax_jobs = 2\n[vary]\nvalue = [1, 2, 3]\n')
+    out = tmp_path / "out"
+    assert_bad_input(run_cli("sweep", sweep, "--outdir", out, "--dry-run"), "pass --yes")
+    proc = run_cli("sweep", sweep, "--outdir", out, "--dry-run", "--yes", "--json")
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    assert json.loads(proc.stdout) == {"kind": "noop", "jobs": 3}
+    assert not out.exists()  # a dry run writes nothing

@@ -34,7 +34,7 @@ BEST_BY = {
     "learn-ilc": (("rms_error", True),),
     "noop": (),
 }
-#: Seconds between two writes of the table while results arrive.
+#: Least seconds between two writes of the table while results arrive.
 FLUSH_SECONDS = 1.0
 
 
@@ -222,7 +222,7 @@ def run_sweep(
             else:
                 futures = client.map(run_job, todo, key=keys, pure=False)
             by_key = {f.key: j for f, j in zip(futures, todo)}
-            last = time.perf_counter()
+            last, wait = time.perf_counter(), FLUSH_SECONDS
             for fut in as_completed(futures):
                 job = by_key[fut.key]
                 try:
@@ -238,9 +238,12 @@ def run_sweep(
                 ran += 1
                 if progress is not None:
                     progress(ran, len(todo), row)
-                if time.perf_counter() - last >= FLUSH_SECONDS:
+                if time.perf_counter() - last >= wait:
+                    t0 = time.perf_counter()
                     table.flush()
                     last = time.perf_counter()
+                    # A large table is rewritten less often: at most 5 % of the time.
+                    wait = max(FLUSH_SECONDS, 20 * (last - t0))
         finally:
             # On an interrupt too: every finished row is on disk before we stop.
             table.flush()

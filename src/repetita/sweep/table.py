@@ -2,8 +2,8 @@
 
 The table is rewritten whole, atomically, after each batch of finished jobs
 (:func:`repetita.io.atomic_write`): at every moment ``results.parquet`` and
-``results.csv`` hold exactly the rows finished so far, readable by pyarrow,
-pandas or a spreadsheet, even if the sweep is interrupted.
+``results.csv`` hold complete rows of the jobs finished by the last write,
+readable by pyarrow, pandas or a spreadsheet, even if the sweep is interrupted.
 """
 
 from __future__ import annotations
