@@ -22,8 +22,8 @@ def test_grid_is_every_combination_in_order():
 
 
 def test_ranges_include_their_ends():
-    assert expand_values({"from": 0, "to": 3, "step": 1}, "k") == [0, 1, 2, 3]
-    assert expand_values({"from": 0.0, "to": 0.2, "num": 5}, "k") == pytest.approx(
+    assert list(expand_values({"from": 0, "to": 3, "step": 1}, "k")) == [0, 1, 2, 3]
+    assert list(expand_values({"from": 0.0, "to": 0.2, "num": 5}, "k")) == pytest.approx(
         [0.0, 0.05, 0.1, 0.15, 0.2]
     )
     # 0.3 / 0.1 is 2.9999999999999996 in binary; the end is still included.
@@ -97,3 +97,7 @@ def test_bad_files_name_the_problem(data, fragment):
 def test_huge_grid_is_counted_without_expanding():
     spec = _spec(vary={f"design.k{i}": list(range(10)) for i in range(9)})
     assert spec.n_jobs == 10**9
+    # A range of 10^12 values is counted, not built.
+    spec = _spec(vary={"design.seed": {"from": 1, "to": 10**12, "step": 1}})
+    assert spec.n_jobs == 10**12
+    assert spec.grid["design.seed"][-1] == 10**12

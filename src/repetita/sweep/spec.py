@@ -49,7 +49,7 @@ import math
 import os
 import random
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -292,7 +292,8 @@ def expand_values(value, where: str) -> list:
 
     Returns
     -------
-    list
+    sequence
+        The list itself, or a lazy sequence for a range.
 
     Raises
     ------
@@ -316,16 +317,30 @@ def expand_values(value, where: str) -> list:
         num = value["num"]
         if not isinstance(num, int) or num < 1:
             raise InputError(f"{where}: num must be a positive integer, got {num!r}")
-        if num == 1:
-            return [a]
-        return [a + (b - a) * i / (num - 1) for i in range(num)]
+        return _Linear(a, 0 if num == 1 else (b - a) / (num - 1), num)
     step = value["step"]
     if step == 0 or (b - a) / step < 0:
         raise InputError(f"{where}: step {step!r} does not lead from {a!r} to {b!r}")
-    count = math.floor((b - a) / step + 1e-9) + 1
-    if count > 10**9:
-        raise InputError(f"{where}: the range has more than 10^9 values")
-    return [a + i * step for i in range(count)]
+    # 1e-9: an end reached up to round-off (0.3 / 0.1 = 2.9999999999999996) is included.
+    return _Linear(a, step, math.floor((b - a) / step + 1e-9) + 1)
+
+
+class _Linear(Sequence):
+    """``a + i·step`` for ``i < count``, without building the list: a grid is
+    counted, and refused when too large, before any of it is expanded."""
+
+    def __init__(self, a, step, count: int):
+        self.a, self.step, self.count = a, step, count
+
+    def __len__(self) -> int:
+        return self.count
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(self.count))]
+        if not -self.count <= i < self.count:
+            raise IndexError(i)
+        return self.a + (i % self.count) * self.step
 
 
 def apply_path(doc: dict, path: list[str], value, where: str) -> None:
