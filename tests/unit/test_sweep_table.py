@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -54,6 +55,11 @@ def test_table_round_trip_and_mixed_columns(tmp_path):
     csv = (tmp_path / "results.csv").read_text().splitlines()
     assert len(csv) == 3 and csv[0].startswith('"key","index","kind","status","error"')
     assert "np.float64" not in "".join(csv)
+    # The files follow the umask, not the 0600 of a temporary file.
+    mask = os.umask(0)
+    os.umask(mask)
+    for name in ("results.csv", "results.parquet"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o666 & ~mask
 
 
 def test_sweep_plots_writes_the_maps(tmp_path):

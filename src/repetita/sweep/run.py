@@ -259,7 +259,9 @@ def run_sweep(
     summary["elapsed_s"] = time.perf_counter() - started
     from repetita.io import write_json
 
-    write_json(out / "summary.json", summary)
+    from repetita.sweep.table import follow_umask
+
+    follow_umask(write_json(out / "summary.json", summary))
     counts = dict(summary["counts"], skipped=skipped)
     success = counts["ok"] == len(unique)
     bad = len(unique) - counts["ok"]
