@@ -258,7 +258,6 @@ def run_sweep(
     summary = sweep_summary(spec.kind, rows, skipped)
     summary["elapsed_s"] = time.perf_counter() - started
     from repetita.io import write_json
-
     from repetita.sweep.table import follow_umask
 
     follow_umask(write_json(out / "summary.json", summary))
