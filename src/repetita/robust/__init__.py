@@ -6,7 +6,8 @@
   periodic Lyapunov certificate (``lyapunov``);
 * :mod:`~repetita.robust.optimize` — the optimised certificate (``optimized``);
 * :mod:`~repetita.robust.audit` — Floquet multipliers of systems in the box;
-* :mod:`~repetita.robust.api` — :func:`certify`, all of it in one call.
+* :mod:`~repetita.robust.api` — :func:`certify`, all of it in one call;
+* :mod:`~repetita.robust.montecarlo` — sampled perturbed plants simulated open-loop.
 """
 
 from repetita.robust.api import METHODS, RobustnessResult, certify
@@ -18,6 +19,7 @@ from repetita.robust.certificate import (
     periodic_lyapunov,
     sample_eps,
 )
+from repetita.robust.montecarlo import MonteCarloResult, monte_carlo
 from repetita.robust.optimize import optimized_certificate
 from repetita.robust.system import (
     CertificateGrid,
@@ -38,6 +40,7 @@ __all__ = [
     "AuditResult",
     "Certificate",
     "CertificateGrid",
+    "MonteCarloResult",
     "RobustnessResult",
     "UncertainParameter",
     "UncertainSystem",
@@ -48,6 +51,7 @@ __all__ = [
     "load_uncertain_system",
     "load_uncertainty",
     "lyapunov_certificate",
+    "monte_carlo",
     "optimized_certificate",
     "paper_certificate",
     "periodic_lyapunov",
