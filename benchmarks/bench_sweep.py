@@ -49,7 +49,7 @@ def cluster(n):
         threads_per_worker=1,
         processes=True,
         dashboard_address=None,
-        silence_logs=logging.ERROR,
+        silence_logs=logging.CRITICAL,
     )
     client = Client(c)
 
@@ -82,7 +82,7 @@ def design_speedup(folder, quick):
         "options": {"plots": False},
         "vary": {"waypoints.pick.q": picks, "waypoints.place.q": places},
     }
-    times = {}
+    times, jobs_s = {}, {}
     for n in (1, 2):
         c, client = cluster(n)
         try:
@@ -91,13 +91,27 @@ def design_speedup(folder, quick):
             for r in rows:
                 if r["status"] != "ok":
                     print(f"    job {r['index']} {r['status']}: {r['error']}")
+            # The jobs' own wall time on their workers against the sweep's: how much of
+            # the workers' time went into jobs (1.0 = no idle worker, no overhead).
+            busy = sum(r["elapsed_s"] for r in rows)
+            jobs_s[n] = busy
+            print(f"    jobs' own time {busy:.1f} s, busy fraction {busy / (n * times[n]):.2f}")
         finally:
             client.close()
             c.close()
     jobs = len(picks) * len(places)
     ratio = times[1] / times[2]
     print(f"design sweep of {jobs} jobs: speed-up {ratio:.2f}x on 2 workers (target >= 1.7x)")
-    return {"jobs": jobs, "one_worker_s": times[1], "two_workers_s": times[2], "speedup": ratio}
+    # Other processes on a shared machine slow each job down when two run at once.
+    slow = jobs_s[2] / jobs_s[1]
+    print(f"  the same jobs took {slow:.2f}x their one-worker time when two ran at once")
+    return {
+        "jobs": jobs,
+        "one_worker_s": times[1],
+        "two_workers_s": times[2],
+        "speedup": ratio,
+        "job_time_ratio": slow,
+    }
 
 
 def overhead(folder, n_jobs=200):

@@ -125,3 +125,16 @@ def test_more_jobs_than_max_jobs_need_yes(tmp_path):
 
     assert json.loads(proc.stdout) == {"kind": "noop", "jobs": 3}
     assert not out.exists()  # a dry run writes nothing
+
+
+def test_unreachable_scheduler_is_one_line(tmp_path):
+    import socket
+
+    with socket.socket() as s:  # a free loopback port that nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    sweep = _write(tmp_path / "s.toml", 'kind = "noop"\n')
+    proc = run_cli(
+        "sweep", sweep, "--outdir", tmp_path / "out", "--scheduler", f"tcp://127.0.0.1:{port}"
+    )
+    assert_bad_input(proc, "cannot connect")

@@ -135,14 +135,21 @@ def _client(workers: int | None, scheduler: str | None):
     from dask.distributed import Client, LocalCluster
 
     if scheduler is not None:
-        return Client(scheduler, timeout="20s"), None
+        try:
+            return Client(scheduler, timeout="20s"), None
+        except (OSError, TimeoutError, ValueError) as exc:
+            from repetita.errors import InputError
+
+            text = " ".join(str(exc).split())
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({text})") from None
     n = default_workers() if workers is None else workers
     cluster = LocalCluster(
         n_workers=n,
         threads_per_worker=1,
         processes=True,
         dashboard_address=None,
-        silence_logs=logging.ERROR,
+        # Workers log the closing of their connections at shutdown as errors.
+        silence_logs=logging.CRITICAL,
     )
     return Client(cluster), cluster
 
