@@ -134,7 +134,24 @@ def test_unreachable_scheduler_is_one_line(tmp_path):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     sweep = _write(tmp_path / "s.toml", 'kind = "noop"\n')
-    proc = run_cli(
-        "sweep", sweep, "--outdir", tmp_path / "out", "--scheduler", f"tcp://127.0.0.1:{port}"
+    env = _env()
+    env["DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT"] = "2s"  # Dask's own setting, not 30 s
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "repetita",
+            "sweep",
+            str(sweep),
+            "--outdir",
+            str(tmp_path / "out"),
+            "--scheduler",
+            f"tcp://127.0.0.1:{port}",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=60,
     )
     assert_bad_input(proc, "cannot connect")
+    assert not (tmp_path / "out").exists()

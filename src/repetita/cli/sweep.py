@@ -130,6 +130,20 @@ def run(args) -> int:
         else:
             err.print(f"{args.sweep}: {len({j.key for j in jobs})} {spec.kind} jobs")
         return 0
+    from repetita.sweep.run import connect
+
+    client = None
+    if args.scheduler is not None:
+        # Reach the scheduler before anything is written or printed.
+        client, _ = connect(scheduler=args.scheduler)
+    try:
+        return _run(args, spec, jobs, client, err)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run(args, spec, jobs, client, err) -> int:
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -139,6 +153,7 @@ def run(args) -> int:
         TimeRemainingColumn,
     )
 
+    from repetita.cli._common import print_json
     from repetita.sweep.run import run_sweep
 
     where = args.scheduler or f"local cluster of {args.workers or 'all'} workers"
@@ -166,7 +181,7 @@ def run(args) -> int:
             spec,
             args.outdir,
             workers=args.workers,
-            scheduler=args.scheduler,
+            client=client,
             rerun_errors=args.rerun_errors,
             progress=progress,
             jobs=jobs,

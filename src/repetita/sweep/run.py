@@ -23,7 +23,7 @@ from repetita.sweep.jobs import run_job
 from repetita.sweep.spec import Job, SweepSpec
 from repetita.sweep.table import ResultsTable, input_columns
 
-__all__ = ["BEST_BY", "SweepResult", "default_workers", "run_sweep", "sweep_summary"]
+__all__ = ["BEST_BY", "SweepResult", "connect", "default_workers", "run_sweep", "sweep_summary"]
 
 #: For each kind, the figures whose best rows the summary lists, and whether lower is better.
 BEST_BY = {
@@ -129,14 +129,34 @@ def sweep_summary(kind: str, rows: list[dict], skipped: int, best: int = 3) -> d
     return out
 
 
-def _client(workers: int | None, scheduler: str | None):
+def connect(workers: int | None = None, scheduler: str | None = None):
+    """A client of the scheduler at ``scheduler``, or of a new local cluster.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Worker processes of the local cluster (default :func:`default_workers`).
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a running scheduler.
+
+    Returns
+    -------
+    (distributed.Client, LocalCluster or None)
+        Close both when done.
+
+    Raises
+    ------
+    InputError
+        When the scheduler cannot be reached.
+    """
     import logging
 
     from dask.distributed import Client, LocalCluster
 
     if scheduler is not None:
         try:
-            return Client(scheduler, timeout="20s"), None
+            # The connect timeout is Dask's (distributed.comm.timeouts.connect, 30 s).
+            return Client(scheduler), None
         except (OSError, TimeoutError, ValueError) as exc:
             from repetita.errors import InputError
 
@@ -213,7 +233,7 @@ def run_sweep(
         own = client is None
         cluster = None
         if own:
-            client, cluster = _client(workers, scheduler)
+            client, cluster = connect(workers, scheduler)
         futures = []
         try:
             from dask.distributed import as_completed
