@@ -135,3 +135,20 @@ def test_montecarlo_row_equals_the_library_call_and_a_failing_job_is_a_row(clien
     assert summary["counts"] == {"ok": 1, "failed": 0, "error": 1}
     assert summary["best"]["fraction_recovered"][0]["key"] == ok["key"]
     assert (tmp_path / "out" / ok["folder"] / "recovery.png").stat().st_size > 0
+
+
+def test_learn_ilc_rows_equal_repetita_learn_ilc(client, tmp_path, capsys):
+    data = {
+        "kind": "learn-ilc",
+        "options": {"trials": 3, "plots": False},
+        "vary": {"example": ["straight", "parabola"]},
+    }
+    result, rows = _sweep(client, data, tmp_path / "out")
+    assert result.counts["ok"] == 2
+    for row in rows.values():
+        status, single = _cli_json(
+            capsys, "learn", "ilc", "--example", row["example"], "--trials", 3
+        )
+        assert status == 0
+        assert row["rms_error"] == single["rms_error"][-1]
+        assert row["final_over_initial"] == single["final_over_initial"]
