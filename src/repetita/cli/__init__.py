@@ -32,6 +32,7 @@ COMMANDS = (
     "optimize",
     "learn",
     "report",
+    "sweep",
 )
 
 
