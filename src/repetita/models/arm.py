@@ -198,27 +198,21 @@ class Arm:
     (N, n)) and return arrays with the matching leading dimension.
     """
 
-    def __init__(self, params: ArmParams):
+    def __init__(self, params):
         self.params = params
         self.n = params.n
         self.nx = 2 * params.n
-        self.m = params.n
-        self._build()
+        self.m = getattr(params, "m", params.n)
         self._maps: dict[tuple[str, int], cs.Function] = {}
+        self._build()
 
     def __repr__(self) -> str:
         return f"Arm({self.params.name!r}, n={self.n}, input={self.params.input_kind})"
 
     # -- construction ------------------------------------------------------------------
-    def _build(self):
+    def _planar_terms(self, q):
+        """Mass matrix, potential, tip and link points of a planar arm."""
         P, n = self.params, self.n
-        q = cs.SX.sym("q", n)
-        p = cs.SX.sym("p", n)
-        qd = cs.SX.sym("qd", n)
-        qdd = cs.SX.sym("qdd", n)
-        u = cs.SX.sym("u", n)
-        x = cs.vertcat(q, p)
-
         phi = _link_angles(P, q)
         joints = [cs.SX.zeros(2)]
         coms = []
@@ -236,10 +230,31 @@ class Arm:
             V += lk.mass * P.gravity * coms[i][1]
         damping = [lk.damping + (lk.motor.back_emf_damping if lk.motor else 0.0) for lk in P.links]
         gain = [lk.motor.voltage_gain if lk.motor else 1.0 for lk in P.links]
-        D = np.diag(damping)
-        G = np.diag(gain)
+        return M, V, np.diag(damping), np.diag(gain), joints[-1], cs.horzcat(*joints).T
 
-        qdot = cs.solve(M, p)
+    def _build(self):
+        from repetita.models.chain import ChainParams, chain_terms, ldl_solve
+
+        P, n, m = self.params, self.n, self.m
+        q = cs.SX.sym("q", n)
+        p = cs.SX.sym("p", n)
+        qd = cs.SX.sym("qd", n)
+        qdd = cs.SX.sym("qdd", n)
+        u = cs.SX.sym("u", m)
+        x = cs.vertcat(q, p)
+
+        spatial = isinstance(P, ChainParams)
+        if spatial:
+            terms = chain_terms(P, q)
+            M, V, ee, pts = terms.M, terms.V, terms.tip, terms.points
+            D, G = P.damping_matrix, P.input_matrix
+            # A symbolic LDLᵀ keeps the graph of q̇ = M⁻¹ p small (n³/6 products).
+            qdot = ldl_solve(M, p)
+            self.cs_tip_rotation = cs.Function("R", [q], [terms.tip_rotation])
+        else:
+            M, V, D, G, ee, pts = self._planar_terms(q)
+            qdot = cs.solve(M, p)
+
         H = 0.5 * cs.dot(p, qdot) + V
         dHdq = cs.gradient(H, q)
         f = cs.vertcat(qdot, -dHdq - D @ qdot)
@@ -249,19 +264,23 @@ class Arm:
         p_of = M @ qd
         pdot = cs.jacobian(p_of, q) @ qd + M @ qdd
         dHdq_at = cs.substitute(dHdq, p, p_of)
-        u_inv = cs.solve(cs.DM(G), pdot + dHdq_at + D @ qd)
+        rhs = pdot + dHdq_at + D @ qd
+        if G.shape[0] == G.shape[1]:
+            u_inv = cs.solve(cs.DM(G), rhs)
+        else:
+            # Under-actuated: the least-squares input; the passive rows are the
+            # motion's consistency condition, not met by every q(t).
+            u_inv = cs.DM(np.linalg.pinv(G)) @ rhs
 
         # Forward dynamics in joint space: q̈ = d/dt(M⁻¹ p) along ẋ = f + B u.
         xdot = f + cs.vertcat(cs.SX.zeros(n), G @ u)
         qddot = cs.jtimes(qdot, x, xdot)
 
-        ee = joints[-1]
         Jtask = cs.jacobian(ee, q)
-        pts = cs.horzcat(*joints).T  # (n+1, 2)
 
         self.D = D
         self.G = G
-        self.B = np.vstack([np.zeros((n, n)), G])
+        self.B = np.vstack([np.zeros((n, m)), G])
         self.cs_f = cs.Function("f", [x], [f], ["x"], ["f"])
         self.cs_dynamics = cs.Function("xdot", [x, u], [xdot])
         self.cs_acceleration = cs.Function("qdd", [x, u], [qddot])
