@@ -89,6 +89,20 @@ def _with_link():
     scara().params.with_link(0, bogus=1)
 
 
+def _with_joint():
+    from repetita.models.chain import chain_from_planar
+    from repetita.models.presets import scara_params
+
+    chain_from_planar(scara_params()).with_joint(0, bogus=1)
+
+
+def _with_body():
+    from repetita.models.chain import chain_from_planar
+    from repetita.models.presets import scara_params
+
+    chain_from_planar(scara_params()).with_body(0, bogus=1)
+
+
 #: One call with a bogus keyword per ``**kwargs`` function.
 CALLS = {
     "repetita.config.dataclass_from_mapping": _dataclass_from_mapping,
@@ -97,6 +111,8 @@ CALLS = {
     "repetita.learning.scara_plant.ScaraPlantParams.nominal": _nominal,
     "repetita.models.arm.Arm.with_params": _with_params,
     "repetita.models.arm.ArmParams.with_link": _with_link,
+    "repetita.models.chain.ChainParams.with_body": _with_body,
+    "repetita.models.chain.ChainParams.with_joint": _with_joint,
 }
 
 

@@ -203,7 +203,8 @@ class Arm:
         self.n = params.n
         self.nx = 2 * params.n
         self.m = getattr(params, "m", params.n)
-        self._maps: dict[tuple[str, int], cs.Function] = {}
+        self._maps: dict[tuple[int, int], cs.Function] = {}
+        self._fast_A: cs.Function | None = None
         self._build()
 
     def __repr__(self) -> str:
@@ -243,7 +244,7 @@ class Arm:
         u = cs.SX.sym("u", m)
         x = cs.vertcat(q, p)
 
-        spatial = isinstance(P, ChainParams)
+        spatial = self._spatial = isinstance(P, ChainParams)
         if spatial:
             terms = chain_terms(P, q)
             M, V, ee, pts = terms.M, terms.V, terms.tip, terms.points
@@ -258,7 +259,7 @@ class Arm:
         H = 0.5 * cs.dot(p, qdot) + V
         dHdq = cs.gradient(H, q)
         f = cs.vertcat(qdot, -dHdq - D @ qdot)
-        A = cs.jacobian(f, x)
+        A = cs.densify(self._chain_jacobian(q, p, M, V, qdot)) if spatial else cs.jacobian(f, x)
 
         # Inverse dynamics: ṗ = d/dt(M q̇) = (∂(M q̇)/∂q) q̇ + M q̈, then solve G u.
         p_of = M @ qd
@@ -294,6 +295,34 @@ class Arm:
         self.cs_task_jacobian = cs.Function("J", [q], [Jtask])
         self.cs_points = cs.Function("points", [q], [pts])
 
+    def _chain_jacobian(self, q, p, M, V, qdot):
+        """``∂f/∂x`` of a chain from the second derivatives of its Lagrangian.
+
+        With ``ℒ(q, v) = T(q, v) − V(q)``, ``−∂H/∂q = ∂ℒ/∂q`` at ``v = q̇`` and
+        ``M = ∂²T/∂v²``. Writing ``K = ∂²T/∂v∂q`` (``K[i, k] = ∂(M v)_i/∂q_k``)
+        and ``W = M⁻¹ K``, the chain rule gives
+
+            ∂f/∂x = [[−W, M⁻¹], [ℒ_qq − KᵀW + D W, (Kᵀ − D) M⁻¹]],
+
+        the same exact derivative as differentiating ``f`` through ``M⁻¹``, but
+        with the second derivatives taken of the O(n) kinetic energy instead
+        of the O(n³) solve: the graph is several times smaller.
+        """
+        from repetita.models.chain import chain_terms, ldl_solve
+
+        n, D = self.n, self.params.damping_matrix
+        v = cs.SX.sym("v", n)
+        terms = chain_terms(self.params, q, v)
+        lag = terms.T - V
+        Lqq, grad = cs.hessian(lag, q)
+        K = cs.jacobian(cs.gradient(terms.T, v), q)
+        Minv = ldl_solve(M, cs.DM.eye(n))
+        W = Minv @ K
+        top = cs.horzcat(-W, Minv)
+        bottom = cs.horzcat(Lqq - K.T @ W + D @ W, (K.T - D) @ Minv)
+        A = cs.vertcat(top, bottom)
+        return cs.substitute(A, v, qdot)
+
     # -- batched evaluation -------------------------------------------------------------
     def _call(self, fn: cs.Function, *args):
         """Evaluate ``fn`` on one point or on a batch along the first axis."""
@@ -302,7 +331,7 @@ class Arm:
             out = fn(*arrs)
             return np.array(out.full()).squeeze(axis=-1) if out.size2() == 1 else out.full()
         N = arrs[0].shape[0]
-        key = (fn.name(), N)
+        key = (id(fn), N)
         mapped = self._maps.get(key)
         if mapped is None:
             mapped = fn.map(N, "serial")
@@ -375,7 +404,46 @@ class Arm:
         -------
         ndarray, shape (2n, 2n) or (N, 2n, 2n)
         """
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 2 and self._spatial:
+            return self._call_buffered(self._compiled_A(), x)
         return self._call(self.cs_A, x)
+
+    def _call_buffered(self, fn: cs.Function, x: np.ndarray) -> np.ndarray:
+        """Batched ``fn`` with one dense (r, c) output, through CasADi's buffer API.
+
+        The mapped function reads the (N, nx) array in place (its memory is
+        CasADi's column-major (nx, N)) and writes straight into an (N, c, r)
+        array, which avoids two conversions through ``DM`` that otherwise
+        cost four times the evaluation.
+        """
+        N = x.shape[0]
+        key = (id(fn), -N)
+        entry = self._maps.get(key)
+        if entry is None:
+            entry = fn.map(N, "serial").buffer()
+            self._maps[key] = entry
+        buf, evaluate = entry
+        rows, cols = fn.size_out(0)
+        xin = np.ascontiguousarray(x, dtype=float)
+        out = np.empty((N, cols, rows))
+        buf.set_arg(0, memoryview(xin))
+        buf.set_res(0, memoryview(out))
+        evaluate()
+        return out.transpose(0, 2, 1)
+
+    def _compiled_A(self) -> cs.Function:
+        """``cs_A`` compiled to C and cached on disk (see :mod:`repetita.models.compiled`).
+
+        Only chains use it: their ``∂f/∂x`` dominates an analysis, while the
+        planar presets are already fast interpreted. Falls back to ``cs_A``.
+        """
+        if self._fast_A is None:
+            from repetita.models.compiled import compiled_function
+
+            fast = compiled_function(self.cs_A)
+            self._fast_A = self.cs_A if fast is None else fast
+        return self._fast_A
 
     def mass_matrix(self, q) -> np.ndarray:
         """Inertia matrix ``M(q)``, kg m².

@@ -412,20 +412,22 @@ def _dot(a, b):
 
 
 def ldl_solve(M: cs.SX, b: cs.SX) -> cs.SX:
-    """Solve ``M x = b`` for a symmetric positive definite symbolic ``M`` by ``LDLᵀ``.
+    """Solve ``M X = B`` for a symmetric positive definite symbolic ``M`` by ``LDLᵀ``.
 
     Written out entry by entry so the expression graph has about ``n³/6``
-    products, fewer than a symbolic QR (``casadi.solve``) or an inverse.
+    products for the factor, fewer than a symbolic QR (``casadi.solve``) or
+    an inverse.
 
     Parameters
     ----------
     M : casadi.SX, shape (n, n)
         Symmetric positive definite (a mass matrix).
-    b : casadi.SX, shape (n, 1)
+    b : casadi.SX or DM, shape (n, k)
+        Right-hand sides.
 
     Returns
     -------
-    casadi.SX, shape (n, 1)
+    casadi.SX, shape (n, k)
     """
     n = M.shape[0]
     L = [[None] * n for _ in range(n)]
@@ -440,19 +442,56 @@ def ldl_solve(M: cs.SX, b: cs.SX) -> cs.SX:
             for k in range(j):
                 s = s - L[i][k] * L[j][k] * d[k]
             L[i][j] = s / d[j]
-    y = [None] * n
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y[i] = s
-    x = [None] * n
-    for i in reversed(range(n)):
-        s = y[i] / d[i]
-        for k in range(i + 1, n):
-            s = s - L[k][i] * x[k]
-        x[i] = s
-    return cs.vertcat(*x)
+    cols = []
+    for c in range(b.shape[1]):
+        y = [None] * n
+        for i in range(n):
+            s = b[i, c]
+            for k in range(i):
+                s = s - L[i][k] * y[k]
+            y[i] = s
+        x = [None] * n
+        for i in reversed(range(n)):
+            s = y[i] / d[i]
+            for k in range(i + 1, n):
+                s = s - L[k][i] * x[k]
+            x[i] = s
+        cols.append(cs.vertcat(*x))
+    return cs.horzcat(*cols)
+
+
+def _kinetic_energy(params: ChainParams, theta, thd):
+    """``T = Σ ½ m |v_c|² + ½ ωᵀ I ω`` by the velocity recursion in each joint's own frame.
+
+    Each step depends on one joint coordinate only (its rotation relative to
+    the parent), so the graph and its second derivatives stay small.
+    """
+    w = [0.0, 0.0, 0.0]
+    vo = [0.0, 0.0, 0.0]
+    T = 0
+    for i, jt in enumerate(params.joints):
+        R0t = [[jt.rotation[c][r] for c in range(3)] for r in range(3)]
+        # Twist of the parent moved to this joint's origin, in the parent's axes.
+        vp = [vo[k] + c for k, c in enumerate(_cross(w, jt.translation))]
+        if jt.kind == "prismatic":
+            shift = _mat_vec([list(r) for r in jt.rotation], jt.axis)
+            wx = _cross(w, [shift[k] * theta[i] for k in range(3)])
+            vp = [vp[k] + wx[k] for k in range(3)]
+        # Into the joint's axes: R0ᵀ, then Rot(a, θ)ᵀ for a revolute joint.
+        wl, vl = _mat_vec(R0t, w), _mat_vec(R0t, vp)
+        if jt.kind == "revolute":
+            Rt = _rot(jt.axis, cs.cos(theta[i]), -cs.sin(theta[i]))
+            wl, vl = _mat_vec(Rt, wl), _mat_vec(Rt, vl)
+            w = [wl[k] + jt.axis[k] * thd[i] for k in range(3)]
+            vo = vl
+        else:
+            w = wl
+            vo = [vl[k] + jt.axis[k] * thd[i] for k in range(3)]
+        b = params.bodies[i]
+        vc = [vo[k] + c for k, c in enumerate(_cross(w, b.com))]
+        Iw = _mat_vec([list(r) for r in b.inertia], w)
+        T = T + 0.5 * b.mass * _dot(vc, vc) + 0.5 * _dot(w, Iw)
+    return T
 
 
 @dataclass(frozen=True)
@@ -461,12 +500,13 @@ class ChainTerms:
 
     M: cs.SX
     V: cs.SX
+    T: cs.SX
     tip: cs.SX
     tip_rotation: cs.SX
     points: cs.SX
 
 
-def chain_terms(params: ChainParams, q: cs.SX) -> ChainTerms:
+def chain_terms(params: ChainParams, q: cs.SX, v: cs.SX | None = None) -> ChainTerms:
     """Mass matrix, potential and kinematics of a chain as CasADi expressions.
 
     The mass matrix is assembled by the composite-rigid-body algorithm in
@@ -481,11 +521,15 @@ def chain_terms(params: ChainParams, q: cs.SX) -> ChainTerms:
         The chain.
     q : casadi.SX, shape (n, 1)
         Model coordinates; the joint coordinates are ``θ = S q``.
+    v : casadi.SX, shape (n, 1), optional
+        Model velocities ``q̇`` for the kinetic energy ``T``.
 
     Returns
     -------
     ChainTerms
-        ``M`` (n, n) in ``q``; ``V`` springs plus gravity, J; ``tip`` world
+        ``M`` (n, n) in ``q``; ``V`` springs plus gravity, J; ``T`` the kinetic
+        energy ``½ vᵀ M v`` by the forward velocity recursion (O(n), zero
+        without ``v``); ``tip`` world
         position (3,), m; ``tip_rotation`` (3, 3); ``points`` (n+2, 3): base,
         joint origins and tip.
     """
@@ -567,8 +611,8 @@ def chain_terms(params: ChainParams, q: cs.SX) -> ChainTerms:
     for i in range(n):
         lin, ang = momentum(i, *motion[i])
         for j in range(i + 1):
-            w, v = motion[j]
-            val = _dot(v, lin) + _dot(w, ang)
+            wj, vj = motion[j]
+            val = _dot(vj, lin) + _dot(wj, ang)
             Mth[i, j] = val
             Mth[j, i] = val
     M = Mth if identity else cs.mtimes([cs.DM(S.T), Mth, cs.DM(S)])
@@ -581,6 +625,8 @@ def chain_terms(params: ChainParams, q: cs.SX) -> ChainTerms:
         if jt.stiffness:
             V = V + 0.5 * jt.stiffness * (q[i] - jt.rest) ** 2
 
+    T = 0 if v is None else _kinetic_energy(params, theta, v if identity else cs.mtimes(cs.DM(S), v))
+
     tipR = _const_times(rots[-1], [list(r) for r in params.tip_rotation])
     tp = _mat_vec(rots[-1], params.tip_translation)
     tip = [origins[-1][k] + tp[k] for k in range(3)]
@@ -588,6 +634,7 @@ def chain_terms(params: ChainParams, q: cs.SX) -> ChainTerms:
     return ChainTerms(
         M=M,
         V=cs.SX(V) if isinstance(V, (int, float)) else V,
+        T=cs.SX(T) if isinstance(T, (int, float)) else T,
         tip=cs.vertcat(*tip),
         tip_rotation=cs.vertcat(*[cs.horzcat(*row) for row in tipR]),
         points=cs.vertcat(*[cs.horzcat(*p) for p in pts]),

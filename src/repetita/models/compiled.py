@@ -1,0 +1,105 @@
+"""Compiled CasADi functions, cached on disk.
+
+CasADi evaluates an ``SX`` function in its virtual machine; the same
+function written out as C by CasADi's code generator and compiled runs
+about 20 times faster. For a 7-joint chain that is the difference between
+57 ms and 2.4 ms for ``∂f/∂x`` at 882 points (``benchmarks/bench_spatial.py``).
+
+The library is keyed by the SHA-256 of the generated C source, so a change
+of the model, of repetita or of CasADi gives a new file and a stale one can
+never be loaded. It lives in ``$XDG_CACHE_HOME/repetita`` (default
+``~/.cache/repetita``); ``REPETITA_CACHE`` names another folder and
+``REPETITA_COMPILE=0`` turns compilation off (the virtual machine gives the
+same numbers to round-off). Without a C compiler the functions stay
+interpreted.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import casadi as cs
+
+__all__ = ["cache_dir", "compiled_function"]
+
+
+def cache_dir() -> Path:
+    """The folder of cached compiled models.
+
+    Returns
+    -------
+    pathlib.Path
+        ``$REPETITA_CACHE``, else ``$XDG_CACHE_HOME/repetita``, else
+        ``~/.cache/repetita`` (not created here).
+    """
+    if os.environ.get("REPETITA_CACHE"):
+        return Path(os.environ["REPETITA_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "repetita"
+
+
+def _compiler() -> str | None:
+    if os.environ.get("REPETITA_COMPILE", "1") == "0":
+        return None
+    return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+
+
+def compiled_function(fn: cs.Function) -> cs.Function | None:
+    """``fn`` compiled to a shared library, from the cache when it is there.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        An ``SX`` function.
+
+    Returns
+    -------
+    casadi.Function or None
+        The compiled function (same inputs and outputs), or None when
+        compilation is off, no compiler is found or compiling fails; the
+        caller then keeps ``fn``.
+    """
+    cc = _compiler()
+    if cc is None:
+        return None
+    name = fn.name()
+    with tempfile.TemporaryDirectory() as tmp:
+        src = Path(tmp) / f"{name}.c"
+        gen = cs.CodeGenerator(src.name, {"with_header": False})
+        gen.add(fn)
+        cwd = os.getcwd()
+        try:
+            os.chdir(tmp)
+            gen.generate()
+        finally:
+            os.chdir(cwd)
+        code = src.read_bytes()
+        key = hashlib.sha256(code + cs.__version__.encode()).hexdigest()[:24]
+        folder = cache_dir()
+        lib = folder / f"{name}-{key}.so"
+        if not lib.is_file():
+            try:
+                folder.mkdir(parents=True, exist_ok=True)
+                part = Path(tmp) / "lib.so"
+                # -O1: the generated code is straight-line arithmetic; -O2 takes
+                # longer to compile and runs no faster (measured on the Panda).
+                subprocess.run(
+                    [cc, "-shared", "-fPIC", "-O1", str(src), "-o", str(part)],
+                    check=True,
+                    capture_output=True,
+                    timeout=120,
+                )
+                staged = folder / f".{lib.name}.{os.getpid()}"
+                shutil.copyfile(part, staged)
+                os.replace(staged, lib)
+            except (OSError, subprocess.SubprocessError):
+                return None
+    try:
+        return cs.external(name, str(lib))
+    except RuntimeError:
+        return None
