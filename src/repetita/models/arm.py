@@ -314,7 +314,7 @@ class Arm:
         v = cs.SX.sym("v", n)
         terms = chain_terms(self.params, q, v)
         lag = terms.T - V
-        Lqq, grad = cs.hessian(lag, q)
+        Lqq, _ = cs.hessian(lag, q)
         K = cs.jacobian(cs.gradient(terms.T, v), q)
         Minv = ldl_solve(M, cs.DM.eye(n))
         W = Minv @ K

@@ -625,12 +625,14 @@ def chain_terms(params: ChainParams, q: cs.SX, v: cs.SX | None = None) -> ChainT
         if jt.stiffness:
             V = V + 0.5 * jt.stiffness * (q[i] - jt.rest) ** 2
 
-    T = 0 if v is None else _kinetic_energy(params, theta, v if identity else cs.mtimes(cs.DM(S), v))
+    T = 0
+    if v is not None:
+        T = _kinetic_energy(params, theta, v if identity else cs.mtimes(cs.DM(S), v))
 
     tipR = _const_times(rots[-1], [list(r) for r in params.tip_rotation])
     tp = _mat_vec(rots[-1], params.tip_translation)
     tip = [origins[-1][k] + tp[k] for k in range(3)]
-    pts = [[0.0, 0.0, 0.0]] + origins + [tip]
+    pts = [[0.0, 0.0, 0.0], *origins, tip]
     return ChainTerms(
         M=M,
         V=cs.SX(V) if isinstance(V, (int, float)) else V,

@@ -172,7 +172,7 @@ def _motion_axis(pin, model, i: int):
     """Kind and unit axis of joint ``i`` from its motion subspace at the neutral pose."""
     jm = model.joints[i]
     if jm.nv != 1:
-        raise ValueError(f"joint '{model.names[i]}' ({jm.shortname()}) has {jm.nv} degrees of freedom")
+        raise ValueError(f"joint '{model.names[i]}' ({jm.shortname()}) has {jm.nv} freedoms")
     jd = jm.createData()
     jm.calc(jd, pin.neutral(model))
     S = np.array(jd.S).reshape(6)
@@ -198,8 +198,9 @@ def _joint_q(pin, model, values: Mapping[int, float]):
 
 def _check_inertia(params: ChainParams, where: str) -> None:
     """Every joint must move some inertia: ``M(q)`` positive definite at sample poses."""
-    from repetita.models.chain import chain_terms
     import casadi as cs
+
+    from repetita.models.chain import chain_terms
 
     q = cs.SX.sym("q", params.n)
     fM = cs.Function("M", [q], [chain_terms(params, q).M])
@@ -399,7 +400,9 @@ def is_overlay(data: Mapping[str, Any]) -> bool:
     return "urdf" in data or "mjcf" in data
 
 
-def chain_from_overlay(path: str | os.PathLike, data: Mapping[str, Any] | None = None) -> ChainParams:
+def chain_from_overlay(
+    path: str | os.PathLike, data: Mapping[str, Any] | None = None
+) -> ChainParams:
     """A chain from a model overlay TOML (see the module docstring).
 
     Parameters
