@@ -589,6 +589,22 @@ class Arm:
         """
         return self._call(self.cs_task_jacobian, q)
 
+    def tip_rotation(self, q) -> np.ndarray:
+        """Orientation of the tip frame in the world (spatial chains only).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Model coordinates.
+
+        Returns
+        -------
+        ndarray, shape (3, 3) or (N, 3, 3)
+        """
+        if not self._spatial:
+            raise TypeError("tip_rotation is defined for spatial chains, not planar arms")
+        return self._call(self.cs_tip_rotation, q)
+
     def link_points(self, q) -> np.ndarray:
         """Base, joints and end effector in the plane, m.
 

@@ -59,6 +59,8 @@ class ConformanceReport:
 
 
 def _undamped(params: ArmParams) -> ArmParams:
+    if hasattr(params, "undamped"):
+        return params.undamped()
     links = []
     for lk in params.links:
         motor = None if lk.motor is None else dataclasses.replace(lk.motor, damping=0.0)
@@ -152,6 +154,10 @@ def check_arm(arm: Arm, *, seed: int = 0, samples: int = 20) -> ConformanceRepor
     # DOP853 at rtol 1e-11 over 1 s keeps the energy to about 1e-9.
     items.append(CheckItem("energy_conservation", drift, 1e-7))
 
+    if arm.m < arm.n:
+        # A passive joint: not every q(t) is a motion of the arm, so there is
+        # no input to reproduce it with.
+        return ConformanceReport(arm.params.name, tuple(items))
     a = rng.uniform(0.2, 0.6, arm.n)
     w = rng.uniform(1.0, 3.0, arm.n)
     q0 = rng.uniform(-1.0, 1.0, arm.n)

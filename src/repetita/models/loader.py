@@ -1,4 +1,6 @@
-"""Load an arm from a preset name or a TOML file.
+"""Load an arm from a preset name, a TOML file or a URDF/MJCF robot file.
+
+Robot files and overlay TOMLs are read by :mod:`repetita.models.robot_files`.
 
 A model TOML file looks like::
 
@@ -29,7 +31,9 @@ from typing import Any
 from repetita.config import check_keys, dataclass_from_mapping, load_toml, require_finite
 from repetita.errors import InputError
 from repetita.models.arm import Arm, ArmParams, Link, Motor
+from repetita.models.chain import ChainParams
 from repetita.models.presets import PRESETS
+from repetita.models.robot_files import chain_from_file, chain_from_overlay, is_overlay
 
 __all__ = ["load_arm", "load_params", "params_from_mapping", "params_to_mapping"]
 
@@ -118,17 +122,21 @@ def params_to_mapping(params: ArmParams) -> dict[str, Any]:
     return {"name": params.name, "angles": params.angles, "gravity": params.gravity, "links": links}
 
 
-def load_params(spec: str | os.PathLike) -> ArmParams:
-    """Parameters from a preset name (``scara``, ``deluca3r``) or a ``.toml`` path.
+def load_params(spec: str | os.PathLike) -> ArmParams | ChainParams:
+    """Parameters from a preset name, a model TOML, an overlay TOML, a URDF or an MJCF file.
 
     Parameters
     ----------
     spec : str or path-like
-        A preset name, or a model TOML file (see the module docstring).
+        A preset name (``scara``, ``deluca3r``); a planar model TOML (see the
+        module docstring); an overlay TOML naming a robot file (``urdf =`` or
+        ``mjcf =``, see :mod:`repetita.models.robot_files`); a ``.urdf``; an
+        MJCF ``.xml``.
 
     Returns
     -------
-    ArmParams
+    ArmParams or ChainParams
+        Planar arms for presets and planar TOML, spatial chains for robot files.
 
     Raises
     ------
@@ -138,10 +146,18 @@ def load_params(spec: str | os.PathLike) -> ArmParams:
     spec_s = str(spec)
     if spec_s in PRESETS:
         return PRESETS[spec_s]()
-    if spec_s.endswith(".toml") or Path(spec_s).exists():
-        return params_from_mapping(load_toml(spec_s), where=spec_s)
+    suffix = Path(spec_s).suffix.lower()
+    if suffix == ".toml":
+        data = load_toml(spec_s)
+        if is_overlay(data):
+            return chain_from_overlay(spec_s, data)
+        return params_from_mapping(data, where=spec_s)
+    if Path(spec_s).exists():
+        return chain_from_file(spec_s)
     known = ", ".join(sorted(PRESETS))
-    raise InputError(f"unknown model '{spec_s}' (presets: {known}; or give a .toml file)")
+    raise InputError(
+        f"unknown model '{spec_s}' (presets: {known}; or give a .toml, .urdf or MJCF .xml file)"
+    )
 
 
 def load_arm(spec: str | os.PathLike) -> Arm:

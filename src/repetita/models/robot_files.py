@@ -24,6 +24,7 @@ An overlay TOML names the file and adds what the format lacks::
     actuated = true              # false: a passive joint without input
     lock = 0.0                   # lock the joint at this value: it leaves the model
 
+A joint's ``damping`` defaults to the file's (URDF ``<dynamics damping>``).
 Joint order is the file's order of movable joints; coordinates are the
 file's relative joint coordinates unless ``coordinates`` says otherwise.
 """
@@ -313,6 +314,8 @@ def chain_from_file(
                 lower, upper = -np.inf, np.inf
         pl = model.jointPlacements[i]
         extra = _joint_overlay(joints.get(jname, {}), f"{where}: joints.{jname}")
+        # The file's own viscous damping (URDF <dynamics damping>) unless the overlay sets it.
+        extra.setdefault("damping", max(0.0, float(model.damping[jm.idx_v])))
         chain_joints.append(
             ChainJoint(
                 name=jname,
