@@ -256,7 +256,7 @@ class PinReference:
 
 
 def _offset(ref):
-    """The overlay's tip offset: repetita's tip point minus Pinocchio's frame origin, in the frame."""
+    """The overlay's tip offset: repetita's tip minus Pinocchio's frame origin, in the frame."""
     frame = ref.model.frames[ref.tip]
     return np.array(ref.params.tip_rotation).T @ (
         np.array(ref.params.tip_translation) - frame.placement.translation
@@ -405,7 +405,7 @@ def test_presets_from_files_match_the_presets(name):
     """The bundled overlays (URDF) give the presets' dynamics to round-off."""
     preset = Arm(scara_params() if name == "scara" else deluca3r_params())
     chain = Arm(load_params(bundled_robot(f"{name}.toml")))
-    q, qd, _, u = _states(preset, k=10, seed=11)
+    q, qd, _, _ = _states(preset, k=10, seed=11)
     x = preset.state(q, qd)
     # Same equations, different order of operations: round-off only.
     assert _rel(chain.mass_matrix(q), preset.mass_matrix(q)) < TOL

@@ -34,7 +34,7 @@ def example_robot_dir() -> Path | None:
     pathlib.Path or None
     """
     roots = [sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]]
-    roots += list(getattr(site, "getsitepackages", list)()) + [site.getusersitepackages()]
+    roots += [*getattr(site, "getsitepackages", list)(), site.getusersitepackages()]
     roots += [p for p in sys.path if p.endswith("site-packages")]
     for root in dict.fromkeys(roots):
         folder = Path(root) / _SUFFIX
