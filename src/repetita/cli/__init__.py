@@ -26,6 +26,7 @@ __all__ = ["main"]
 #: Sub-command modules, in the order ``repetita --help`` lists them.
 COMMANDS = (
     "demo",
+    "model",
     "floquet",
     "simulate",
     "robustness",

@@ -1,0 +1,94 @@
+"""``repetita model`` and robot files through ``--model``, including every bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from tests.cli.helpers import assert_bad_input, run_cli, run_json
+
+pytest.importorskip("pinocchio")
+
+DATA = Path(__file__).resolve().parent.parent / "data"
+ROBOTS = Path(__file__).resolve().parents[2] / "src" / "repetita" / "data" / "robots"
+
+
+def test_model_prints_joints_and_check_of_a_urdf_overlay():
+    out = run_json("model", ROBOTS / "scara.toml", "--json")
+    assert out["kind"] == "chain" and out["n"] == 2 and out["tip"] == "tip"
+    assert [j["name"] for j in out["joints"]] == ["joint1", "joint2"]
+    assert [j["mass_kg"] for j in out["joints"]] == [0.809, 1.599]
+    assert out["input_kind"] == "voltage"
+    assert out["check"]["success"] is True
+    table = run_cli("model", ROBOTS / "deluca3r.xml", "--no-check")
+    assert table.returncode == 0, table.stderr
+    assert "joint3" in table.stdout and "3 joints" in table.stdout
+
+
+def test_model_of_a_mjcf_with_a_slide_and_a_site(tmp_path):
+    overlay = tmp_path / "arm.toml"
+    overlay.write_text(
+        f'mjcf = "{DATA / "spatial4.xml"}"\ntip = "tool"\n[joints.hinge_y]\nactuated = false\n'
+    )
+    out = run_json("model", overlay, "--json")
+    kinds = [j["kind"] for j in out["joints"]]
+    assert kinds == ["revolute", "prismatic", "revolute", "revolute"]
+    assert [j["actuated"] for j in out["joints"]] == [True, True, True, False]
+    assert out["inputs"] == 3
+    # The jointless body b2_cap (0.5 kg) is merged into the slide's body (1.3 kg).
+    assert out["joints"][1]["mass_kg"] == pytest.approx(1.8, rel=1e-12)
+    assert out["gravity_m_s2"] == [1.2, -0.7, -9.5]
+    assert out["check"]["success"] is True
+
+
+def test_floquet_of_the_seed_cycle_with_the_urdf_scara(tmp_path, seed_cycle):
+    """The SCARA read from URDF + overlay gives the preset's multipliers."""
+    from repetita.floquet import floquet
+    from repetita.formats import write_cycle_csv
+
+    write_cycle_csv(tmp_path / "full.csv", seed_cycle)
+    expected = floquet(seed_cycle).spectral_radius
+    out = run_json("floquet", tmp_path / "full.csv", "--model", ROBOTS / "scara.toml", "--json")
+    # Same dynamics to round-off (tests/invariants/test_engines.py); the
+    # analysis integrates them the same way, so ρ agrees far below 1e-9.
+    assert out["spectral_radius"] == pytest.approx(expected, rel=1e-9)
+
+
+def _overlay(tmp_path, text):
+    path = tmp_path / "overlay.toml"
+    path.write_text(text)
+    return path
+
+
+def test_bad_robot_inputs(tmp_path):
+    assert_bad_input(run_cli("model", DATA / "branched.urdf"), "name the tip")
+    branched = _overlay(tmp_path, f'urdf = "{DATA / "branched.urdf"}"\ntip = "l2"\n')
+    assert_bad_input(run_cli("model", branched), "not a serial chain to tip 'l2'")
+    unknown_tip = _overlay(tmp_path, f'urdf = "{ROBOTS / "scara.urdf"}"\ntip = "hand"\n')
+    assert_bad_input(run_cli("model", unknown_tip), "unknown tip 'hand'")
+    no_mass = run_cli("model", DATA / "no_inertial.urdf")
+    assert_bad_input(no_mass, "joint 'j2' moves no mass")
+    extra_joint = _overlay(
+        tmp_path, f'urdf = "{ROBOTS / "scara.urdf"}"\n[joints.elbow]\nstiffness = 1.0\n'
+    )
+    assert_bad_input(run_cli("model", extra_joint), "no joint 'elbow'")
+    assert_bad_input(run_cli("model", DATA / "mesh.stl"), "a mesh file")
+    assert_bad_input(run_cli("model", DATA / "not_a_robot.xml"), "not a valid MJCF")
+    text = tmp_path / "arm.txt"
+    text.write_text("robot\n")
+    assert_bad_input(run_cli("model", text), "not a URDF (.urdf) or MJCF (.xml) file")
+    both = _overlay(tmp_path, 'urdf = "a.urdf"\nmjcf = "b.xml"\n')
+    assert_bad_input(run_cli("model", both), "exactly one of 'urdf' or 'mjcf'")
+    missing = _overlay(tmp_path, 'urdf = "nowhere.urdf"\n')
+    assert_bad_input(run_cli("model", missing), "no such file")
+    bad_key = _overlay(tmp_path, f'urdf = "{ROBOTS / "scara.urdf"}"\n[joints.joint1]\nspring = 1\n')
+    assert_bad_input(run_cli("model", bad_key), "unknown key 'spring'")
+
+
+def test_cycle_csv_with_the_wrong_joint_count(tmp_path):
+    csv = tmp_path / "three.csv"
+    rows = ["# period = 1.0", "t,q1,q2,q3"] + [f"{k / 10:g},0,0,0" for k in range(10)]
+    csv.write_text("\n".join(rows) + "\n")
+    proc = run_cli("floquet", csv, "--model", ROBOTS / "scara.toml")
+    assert_bad_input(proc, "column 'q3'")

@@ -1,0 +1,9 @@
+<?xml version="1.0"?>
+<!-- The last link has no <inertial>: joint j2 moves no mass. -->
+<robot name="no_inertial">
+  <link name="base"/>
+  <joint name="j1" type="continuous"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/></joint>
+  <link name="l1"><inertial><origin xyz="0.1 0 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="j2" type="continuous"><parent link="l1"/><child link="l2"/><origin xyz="0.3 0 0"/><axis xyz="0 0 1"/></joint>
+  <link name="l2"/>
+</robot>
