@@ -25,13 +25,13 @@ extra, so CI runs them).
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
-
 import numpy as np
 import pytest
 
 pin = pytest.importorskip("pinocchio")
 mujoco = pytest.importorskip("mujoco")
+
+from mujoco_models import mujoco_model  # noqa: E402  (this folder, put on sys.path by pytest)
 
 from repetita.models import Arm, load_params  # noqa: E402
 from repetita.models.presets import deluca3r_params, scara_params  # noqa: E402
@@ -324,33 +324,7 @@ def test_against_pinocchio(key):
 # -- MuJoCo ------------------------------------------------------------------------------
 def _mujoco_model(key):
     params, _arm, path, fmt, locked = _setup(key)
-    if fmt == "mjcf":
-        model = mujoco.MjModel.from_xml_path(str(path))
-    else:
-        # MuJoCo's URDF importer: drop the meshes (it would need their files) and
-        # fix the locked joints at 0 (the Panda's fingers; compared at lock 0 below).
-        root = ET.parse(path).getroot()
-        for link in root.findall("link"):
-            for tag in ("visual", "collision"):
-                for e in link.findall(tag):
-                    link.remove(e)
-        for j in root.findall("joint"):
-            if j.get("name") in locked:
-                j.set("type", "fixed")
-        ext = ET.SubElement(root, "mujoco")
-        ET.SubElement(
-            ext,
-            "compiler",
-            {"fusestatic": "true", "discardvisual": "true", "balanceinertia": "false"},
-        )
-        model = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
-    model.opt.gravity[:] = params.gravity
-    model.dof_damping[:] = 0.0  # repetita's damping enters as an applied force below
-    model.jnt_stiffness[:] = 0.0
-    model.dof_armature[:] = 0.0
-    # Random states lie outside some joint limits: no limit or contact forces.
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
-    return model
+    return mujoco_model(path, fmt, params, locked)
 
 
 @pytest.mark.parametrize("key", CASES)

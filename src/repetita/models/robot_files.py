@@ -10,7 +10,8 @@ then not a serial chain.
 
 An overlay TOML names the file and adds what the format lacks::
 
-    urdf = "arm.urdf"            # or mjcf = "arm.xml"; relative to this file
+    urdf = "arm.urdf"            # or mjcf = "arm.xml"; relative to this file, or
+                                 # "example-robot-data:panda" (ur5, panda, so101)
     tip = "tool0"                # end-effector frame (link, MJCF body or site)
     tip_offset = [0.0, 0.0, 0.1] # optional, in the tip frame, m
     gravity = [0.0, 0.0, -9.81]  # optional; default from the file, else −z
@@ -388,6 +389,16 @@ def _joint_overlay(tab: Mapping[str, Any], where: str) -> dict[str, Any]:
     return out
 
 
+def _robot_path(overlay: Path, name: str) -> Path:
+    """The robot file an overlay names: relative to the overlay, or ``example-robot-data:NAME``."""
+    prefix = "example-robot-data:"
+    if name.startswith(prefix):
+        from repetita.models.robot_data import example_robot
+
+        return example_robot(name[len(prefix) :])
+    return overlay.parent / name
+
+
 def is_overlay(data: Mapping[str, Any]) -> bool:
     """True when a model TOML names a robot file (``urdf =`` or ``mjcf =``).
 
@@ -433,7 +444,7 @@ def chain_from_overlay(
     fmt = "urdf" if "urdf" in data else "mjcf"
     if not isinstance(data[fmt], str):
         raise InputError(f"{where}.{fmt}: must be a file name")
-    robot = path.parent / data[fmt]
+    robot = _robot_path(path, data[fmt])
 
     def vec3(key):
         v = data[key]

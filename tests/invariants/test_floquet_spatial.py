@@ -1,0 +1,103 @@
+"""Floquet multipliers of a Panda cycle against MuJoCo's own one-period flow.
+
+The cycle is a rest-to-rest move of the Panda with the joint springs and
+dampers of the bundled overlay (``repetita/data/robots/panda.toml``), driven by
+its inverse-dynamics torques. repetita's multipliers come from
+:func:`repetita.floquet.floquet` (exact ``∂f/∂x`` of the chain along the cycle).
+The reference is the monodromy matrix of MuJoCo's flow, by central finite
+differences of one period of ``mujoco.rollout`` from 2·14 perturbed starts:
+MuJoCo's RK4 at 0.5 ms with the torque of each step taken at its midpoint, the
+springs and dampers as MuJoCo's joint stiffness and damping. Multipliers do
+not depend on the state coordinates ((q, p) here, (q, q̇) there), so the two
+spectral radii must agree.
+
+Accuracy of the reference: the midpoint torque makes the forcing second-order
+in the step (the RK4 error is far smaller); halving the step from 0.5 ms to
+0.25 and 0.125 ms changed MuJoCo's ρ by 5e-9 relative. The central difference
+at h = 1e-5 adds O(h²) ≈ 1e-10. repetita at its default grid (period/500, 4 ms
+Magnus-4 steps) was measured 5.9e-7 from it: the test asks for 6 significant
+digits (relative 1e-6). At 2 ms steps the two agreed to 7e-9, so there the
+test asks for 1e-7: the gap is repetita's step, not a different model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+pytest.importorskip("pinocchio")
+
+from mujoco import rollout  # noqa: E402
+from mujoco_models import mujoco_model  # noqa: E402  (this folder, put on sys.path by pytest)
+
+from repetita.cycles import rest_to_rest  # noqa: E402
+from repetita.floquet import floquet  # noqa: E402
+from repetita.models import Arm, load_params  # noqa: E402
+from repetita.models.robot_data import bundled_robot, example_robot_dir  # noqa: E402
+
+pytestmark = pytest.mark.skipif(
+    example_robot_dir() is None, reason="example-robot-data is not installed"
+)
+
+HOME = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.7, 0.785])
+AWAY = HOME + np.array([0.6, 0.3, 0.2, 0.3, -0.3, -0.3, 0.4])
+
+
+def panda_cycle():
+    """The rest-to-rest Panda cycle of this test and of benchmarks/bench_spatial.py."""
+    arm = Arm(load_params(bundled_robot("panda.toml")))
+    return rest_to_rest(arm, [HOME, AWAY], dwell=0.2, move=0.8)
+
+
+def mujoco_monodromy(cycle, dt=5e-4, h=1e-5):
+    """Monodromy of MuJoCo's flow in (qpos, qvel), by central differences."""
+    params = cycle.arm.params
+    model = mujoco_model(
+        params.source,
+        "urdf",
+        params,
+        locked=("panda_finger_joint1", "panda_finger_joint2"),
+        passive=True,
+    )
+    model.opt.timestep = dt
+    model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    data = mujoco.MjData(model)
+    steps = round(cycle.period / dt)
+    t_mid = (np.arange(steps) + 0.5) * dt
+    torque = cycle.input_at(t_mid)  # torque input: u is the joint torque
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    size = mujoco.mj_stateSize(model, spec)
+    n = model.nv
+    q0, qd0 = cycle.q[0], cycle.joint_at(np.array([0.0]))[1][0]
+    starts = []
+    for sign in (1.0, -1.0):
+        for j in range(2 * n):
+            e = np.zeros(2 * n)
+            e[j] = sign * h
+            data.qpos[:] = q0 + e[:n]
+            data.qvel[:] = qd0 + e[n:]
+            data.time = 0.0
+            state = np.empty(size)
+            mujoco.mj_getState(model, data, state, spec)
+            starts.append(state)
+    states, _ = rollout.rollout(
+        model,
+        data,
+        np.array(starts),
+        torque[None],
+        control_spec=mujoco.mjtState.mjSTATE_QFRC_APPLIED,
+    )
+    final = states[:, -1, 1 : 1 + 2 * n]  # after time: qpos, qvel
+    return (final[: 2 * n] - final[2 * n :]).T / (2 * h)
+
+
+def test_panda_multipliers_against_mujoco_flow():
+    cycle = panda_cycle()
+    rho = floquet(cycle).spectral_radius
+    mono = mujoco_monodromy(cycle)
+    rho_mj = float(np.max(np.abs(np.linalg.eigvals(mono))))
+    assert 0 < rho < 1
+    assert rho == pytest.approx(rho_mj, rel=1e-6)
+    fine = floquet(cycle, max_step=2e-3).spectral_radius
+    assert fine == pytest.approx(rho_mj, rel=1e-7)
