@@ -25,6 +25,8 @@ extra, so CI runs them).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -39,7 +41,7 @@ from repetita.models.robot_data import bundled_robot, example_robot_dir  # noqa:
 from repetita.models.robot_files import chain_from_file  # noqa: E402
 
 TOL = 1e-10
-DATA = __import__("pathlib").Path(__file__).resolve().parent.parent / "data"
+DATA = Path(__file__).resolve().parent.parent / "data"
 
 needs_erd = pytest.mark.skipif(
     example_robot_dir() is None, reason="example-robot-data is not installed"
