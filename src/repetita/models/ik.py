@@ -1,0 +1,152 @@
+"""Inverse kinematics of the tip point within the joint limits, and Cartesian pick and place.
+
+:func:`inverse_kinematics` solves, with IPOPT,
+
+    min ½ ‖q − q_ref‖²   subject to   tip(q) = point,   lower ≤ θ(q) ≤ upper,
+
+so that a redundant arm takes the solution nearest a reference posture and no
+joint leaves its limits (read from the URDF/MJCF file; ``θ = S q``). A point
+that no posture within the limits reaches is bad input: a second problem
+finds the closest reachable point, and the error names the distance.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import casadi as cs
+import numpy as np
+
+from repetita.errors import InputError
+
+__all__ = ["cartesian_waypoints", "inverse_kinematics"]
+
+_OPTS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12}
+
+
+def _limits(arm):
+    """Joint-limit rows ``lower ≤ S q ≤ upper`` of a chain (none for planar arms)."""
+    params = arm.params
+    joints = getattr(params, "joints", None)
+    if joints is None:
+        return None, None, None
+    S = params.coordinate_map
+    lower = np.array([j.lower for j in joints])
+    upper = np.array([j.upper for j in joints])
+    return S, lower, upper
+
+
+def inverse_kinematics(arm, point, q_ref=None, *, where: str = "point") -> np.ndarray:
+    """A posture whose tip is at ``point``, nearest ``q_ref`` within the joint limits.
+
+    Parameters
+    ----------
+    arm : Arm
+        Planar (2-D tip) or spatial chain (3-D tip).
+    point : array_like, shape (2,) or (3,)
+        Tip position in the world, m.
+    q_ref : array_like, shape (n,), optional
+        Reference posture (and start of the solver); default the middle of
+        the limits where they are finite, else 0.
+    where : str
+        Name of the point in error messages (e.g. ``"pick point"``).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Model coordinates, rad (m for prismatic joints).
+
+    Raises
+    ------
+    InputError
+        When no posture within the limits reaches the point (the message
+        gives the closest distance), or the point has the wrong dimension.
+    """
+    point = np.asarray(point, float).reshape(-1)
+    n = arm.n
+    q = cs.SX.sym("q", n)
+    tip = arm.cs_end_effector(q)
+    if point.shape != (tip.shape[0],) or not np.all(np.isfinite(point)):
+        raise InputError(f"{where}: need {tip.shape[0]} finite coordinates, got {point.tolist()}")
+    S, lower, upper = _limits(arm)
+    if q_ref is None:
+        q_ref = np.zeros(n)
+        if S is not None:
+            mid = np.where(np.isfinite(lower) & np.isfinite(upper), 0.5 * (lower + upper), 0.0)
+            q_ref = np.linalg.solve(S, mid)
+    q_ref = np.asarray(q_ref, float).reshape(n)
+    g = [tip - point]
+    lbg = [np.zeros(point.size)]
+    ubg = [np.zeros(point.size)]
+    if S is not None:
+        g.append(cs.mtimes(cs.DM(S), q))
+        # IPOPT takes ±inf as "no bound".
+        lbg.append(lower)
+        ubg.append(upper)
+    nlp = {"x": q, "f": 0.5 * cs.sumsqr(q - q_ref), "g": cs.vertcat(*g)}
+    solver = cs.nlpsol("ik", "ipopt", nlp, _OPTS)
+    bounds = {"lbg": np.concatenate(lbg), "ubg": np.concatenate(ubg)}
+
+    def solve(x0):
+        qs = np.array(solver(x0=x0, **bounds)["x"]).ravel()
+        err = float(np.linalg.norm(arm.end_effector(qs) - point))
+        inside = S is None or bool(
+            np.all(S @ qs >= lower - 1e-9) and np.all(S @ qs <= upper + 1e-9)
+        )
+        return qs if solver.stats()["success"] and err <= 1e-9 and inside else None
+
+    start = q_ref
+    if S is not None and np.array_equal(S, np.eye(n)):
+        start = np.clip(q_ref, lower, upper)  # start inside the limits
+    qs = solve(start)
+    if qs is not None:
+        return qs
+    # Closest reachable point within the limits: for the message, and as a
+    # feasible start when the first solve stalled.
+    near = {"x": q, "f": cs.sumsqr(tip - point)}
+    if S is not None:
+        near["g"] = cs.mtimes(cs.DM(S), q)
+    solver_near = cs.nlpsol("near", "ipopt", near, _OPTS)
+    kw = {"lbg": lower, "ubg": upper} if S is not None else {}
+    qn = np.array(solver_near(x0=start, **kw)["x"]).ravel()
+    gap = float(np.linalg.norm(arm.end_effector(qn) - point))
+    if gap <= 1e-9:
+        qs = solve(qn)
+        if qs is not None:
+            return qs
+    raise InputError(
+        f"{where} {tuple(round(float(c), 6) for c in point)} is out of reach of "
+        f"'{arm.params.name}' within its joint limits (closest {1e3 * gap:.1f} mm away)"
+    )
+
+
+def cartesian_waypoints(arm, points: Sequence, q_ref=None) -> np.ndarray:
+    """Joint waypoints for Cartesian pick and place points (for :func:`~repetita.cycles.rest_to_rest`).
+
+    Each point is solved by :func:`inverse_kinematics` with the previous
+    solution as the reference posture, so consecutive postures stay close.
+
+    Parameters
+    ----------
+    arm : Arm
+    points : sequence of (2,) or (3,) positions, m
+        Pick, place, ... in cycle order.
+    q_ref : array_like, shape (n,), optional
+        Reference posture for the first point.
+
+    Returns
+    -------
+    ndarray, shape (len(points), n)
+
+    Raises
+    ------
+    InputError
+        For the first point out of reach, named by its position in the list.
+    """
+    out = []
+    ref = q_ref
+    for k, p in enumerate(points, start=1):
+        qk = inverse_kinematics(arm, p, ref, where=f"waypoint {k}")
+        out.append(qk)
+        ref = qk
+    return np.array(out)
