@@ -121,7 +121,7 @@ def inverse_kinematics(arm, point, q_ref=None, *, where: str = "point") -> np.nd
 
 
 def cartesian_waypoints(arm, points: Sequence, q_ref=None) -> np.ndarray:
-    """Joint waypoints of Cartesian pick and place points, for :func:`~repetita.cycles.rest_to_rest`.
+    """Joint waypoints of Cartesian pick and place points (for ``rest_to_rest``).
 
     Each point is solved by :func:`inverse_kinematics` with the previous
     solution as the reference posture, so consecutive postures stay close.
