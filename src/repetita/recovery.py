@@ -105,7 +105,8 @@ def _output_maps(cycle: Cycle, times: np.ndarray, fl: FloquetResult | None):
     fl = floquet(system) if fl is None else fl
     Phi_t = _transition_at(system, fl, times)
     q, _, _ = cycle.joint_at(times)
-    J = cycle.arm.task_jacobian(q).reshape(len(times), 2, cycle.n)
+    d = cycle.arm.cs_end_effector.size1_out(0)  # 2 for planar arms, 3 for spatial chains
+    J = cycle.arm.task_jacobian(q).reshape(len(times), d, cycle.n)
     # δ(gripper) = J δq; the state is (q, p), so δq is its first n entries.
     C = np.einsum("pij,pjk->pik", J, Phi_t[:, : cycle.n, :])
     return C, fl
@@ -253,8 +254,8 @@ class RecoveryRadius:
         Largest gripper offset of a start at rest, m, from which the gripper is
         within ``tol`` at every checked point from cycle ``cycles`` on, whatever
         the direction of the offset (to first order). 0 for an unstable cycle.
-    direction : ndarray, shape (2,)
-        The worst direction of the gripper offset (unit vector).
+    direction : ndarray, shape (2,) or (3,)
+        The worst direction of the gripper offset (unit vector; 3-D for a spatial chain).
     joint_radius : float
         The same bound for joint offsets, rad (2-norm of ``Δq``).
     spectral_radius : float
@@ -344,10 +345,11 @@ def recovery_radius(
     C, fl = _output_maps(cycle, t, floquet_result)
     rho = float(fl.spectral_radius)
     X = _position_offset_map(cycle)
-    J0 = cycle.arm.task_jacobian(cycle.q[0]).reshape(2, cycle.n)
+    d = cycle.arm.cs_end_effector.size1_out(0)
+    J0 = cycle.arm.task_jacobian(cycle.q[0]).reshape(d, cycle.n)
     P = X @ np.linalg.pinv(J0)
     if not rho < 1.0:
-        return RecoveryRadius(N, tol, 0.0, np.array([1.0, 0.0]), 0.0, rho)
+        return RecoveryRadius(N, tol, 0.0, np.eye(d)[0], 0.0, rho)
     Mk = np.linalg.matrix_power(fl.monodromy, N)
     worst, worst_dir = 0.0, np.array([1.0, 0.0])
     worst_joint = 0.0

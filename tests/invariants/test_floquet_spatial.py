@@ -101,3 +101,32 @@ def test_panda_multipliers_against_mujoco_flow():
     assert rho == pytest.approx(rho_mj, rel=1e-6)
     fine = floquet(cycle, max_step=2e-3).spectral_radius
     assert fine == pytest.approx(rho_mj, rel=1e-7)
+
+
+def test_panda_recovery_prediction_matches_the_nonlinear_flow():
+    """The open-loop recovery of a knocked Panda: prediction against RK4 of the full model."""
+    from repetita.cycles import pick_place_times
+    from repetita.recovery import predict_recovery
+    from repetita.simulate import simulate_fixed_step
+
+    c = panda_cycle()
+    K, size = 3, 1e-4
+    d = size * np.r_[np.linspace(1.0, -1.0, 7), np.zeros(7)]
+    tp = pick_place_times(c)
+    checks = np.concatenate([k * c.period + tp for k in range(K)])
+    grid = np.union1d(
+        np.concatenate([k * c.period + c.t for k in range(K)] + [[K * c.period]]), checks
+    )
+    idx = np.searchsorted(grid, checks)
+
+    def gripper(x0):
+        sim = simulate_fixed_step(c.arm, x0, c.input_at, grid)
+        return c.arm.end_effector(sim.x[idx, :7]).reshape(K, len(tp), 3)
+
+    ref = gripper(c.arm.state(c.q[0], c.qd[0]))
+    sim = np.linalg.norm(gripper(c.arm.state(c.q[0] + d[:7], c.qd[0])) - ref, axis=2)
+    pred = predict_recovery(c, d, cycles=K)
+    rel = np.max(np.abs(sim - pred.deviation) / pred.deviation)
+    # The second-order term separates them (measured 1.5e-5 relative at |Δq| = 1e-4);
+    # 10·|Δq| leaves room while a wrong Φ, Jacobian or time would be off by far more.
+    assert rel < 10 * size, rel
