@@ -1,4 +1,8 @@
-"""Planar serial arms in momentum form, written once as a Hamiltonian.
+"""Serial arms in momentum form, written once as a Hamiltonian.
+
+Planar arms (:class:`ArmParams`, the presets of the seeds) and spatial
+chains (:class:`repetita.models.chain.ChainParams`, from URDF or MJCF) are
+both an :class:`Arm`: only the mass matrix, potential and kinematics differ.
 
 The state is ``x = (q, p)`` with generalised coordinates ``q`` (rad) and
 momenta ``p = M(q) q̇``. The dynamics are
@@ -188,9 +192,10 @@ class Arm:
 
     Parameters
     ----------
-    params : ArmParams
-        The arm's constant data. An uncertain or perturbed arm is
-        ``Arm(dataclasses.replace(params, ...))``, never a separate code path.
+    params : ArmParams or ChainParams
+        The arm's constant data: a planar arm or a spatial chain. An uncertain
+        or perturbed arm is ``Arm(dataclasses.replace(params, ...))``, never a
+        separate code path.
 
     Notes
     -----
@@ -562,7 +567,7 @@ class Arm:
         return float(out) if np.ndim(out) == 0 else np.asarray(out).reshape(-1)
 
     def end_effector(self, q) -> np.ndarray:
-        """End-effector position in the plane, m.
+        """End-effector position: in the plane (planar arm) or in space (chain), m.
 
         Parameters
         ----------
@@ -571,7 +576,8 @@ class Arm:
 
         Returns
         -------
-        ndarray, shape (2,) or (N, 2)
+        ndarray, shape (d,) or (N, d)
+            ``d = 2`` for a planar arm, 3 for a spatial chain (its tip point).
         """
         return self._call(self.cs_end_effector, q)
 
@@ -585,7 +591,8 @@ class Arm:
 
         Returns
         -------
-        ndarray, shape (2, n) or (N, 2, n)
+        ndarray, shape (d, n) or (N, d, n)
+            ``d = 2`` planar, 3 spatial.
         """
         return self._call(self.cs_task_jacobian, q)
 
@@ -606,7 +613,7 @@ class Arm:
         return self._call(self.cs_tip_rotation, q)
 
     def link_points(self, q) -> np.ndarray:
-        """Base, joints and end effector in the plane, m.
+        """Base, joints and end effector, m.
 
         Parameters
         ----------
@@ -616,6 +623,8 @@ class Arm:
         Returns
         -------
         ndarray, shape (n+1, 2) or (N, n+1, 2)
+            For a planar arm. A spatial chain gives (n+2, 3): the world origin,
+            the n joint origins and the tip.
         """
         return self._call(self.cs_points, q)
 
@@ -625,8 +634,9 @@ class Arm:
         Parameters
         ----------
         **changes
-            Fields of :class:`ArmParams` to replace (``links``, ``gravity``,
-            ``angles``, ``name``); an unknown field raises :class:`TypeError`.
+            Fields of :class:`ArmParams` (``links``, ``gravity``, ``angles``,
+            ``name``) or of :class:`~repetita.models.chain.ChainParams` to
+            replace; an unknown field raises :class:`TypeError`.
 
         Returns
         -------

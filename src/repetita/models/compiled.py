@@ -2,8 +2,8 @@
 
 CasADi evaluates an ``SX`` function in its virtual machine; the same
 function written out as C by CasADi's code generator and compiled runs
-about 20 times faster. For a 7-joint chain that is the difference between
-57 ms and 2.4 ms for ``∂f/∂x`` at 882 points (``benchmarks/bench_spatial.py``).
+tens of times faster. For the Panda's ``∂f/∂x`` at 882 points it was 123 ms
+interpreted against 1.8 ms compiled (``benchmarks/bench_spatial.py``).
 
 The library is keyed by the SHA-256 of the generated C source, so a change
 of the model, of repetita or of CasADi gives a new file and a stale one can
@@ -72,12 +72,7 @@ def compiled_function(fn: cs.Function) -> cs.Function | None:
         src = Path(tmp) / f"{name}.c"
         gen = cs.CodeGenerator(src.name, {"with_header": False})
         gen.add(fn)
-        cwd = os.getcwd()
-        try:
-            os.chdir(tmp)
-            gen.generate()
-        finally:
-            os.chdir(cwd)
+        gen.generate(tmp + os.sep)
         code = src.read_bytes()
         key = hashlib.sha256(code + cs.__version__.encode()).hexdigest()[:24]
         folder = cache_dir()
