@@ -104,7 +104,9 @@ def check_arm(arm: Arm, *, seed: int = 0, samples: int = 20) -> ConformanceRepor
         adaptive simulation of 1 s (relative drift).
     inverse_dynamics_vs_simulation
         The input from inverse dynamics for a smooth ``q(t)`` reproduces
-        ``q(t)`` in simulation (largest error over 1 s, rad).
+        ``q(t)`` in simulation (largest error over 1 s, rad; over ``7/λ`` s
+        when the motion's linearisation grows faster than ``λ = 7/s``).
+        Omitted for an arm with passive joints.
     """
     from repetita.simulate import simulate
 
@@ -169,9 +171,18 @@ def check_arm(arm: Arm, *, seed: int = 0, samples: int = 20) -> ConformanceRepor
     def u_of(tt):
         return arm.inverse_dynamics(*joint(tt))
 
-    qs, qds, _ = joint(t)
-    sim = simulate(arm, arm.state(qs[0], qds[0]), u_of, t, rtol=1e-11, atol=1e-12)
+    # An unstable open-loop motion amplifies the integration error by about
+    # e^{λt}, λ the largest growth rate of the linearisation at the start (a
+    # light link hanging under gravity: λ ≈ 19/s for the SO-101's jaw). Over a
+    # horizon with e^{λt} ≤ e^7 ≈ 1100 the comparison still measures the inverse
+    # dynamics, not the instability; arms with λ ≤ 7/s keep the full second.
+    x_start = arm.state(*joint(0.0)[:2])[0]
+    lam = float(np.max(np.linalg.eigvals(arm.jacobian(x_start)).real))
+    horizon = 1.0 if lam <= 7.0 else 7.0 / lam
+    t_id = np.linspace(0.0, horizon, 51)
+    qs, qds, _ = joint(t_id)
+    sim = simulate(arm, arm.state(qs[0], qds[0]), u_of, t_id, rtol=1e-11, atol=1e-12)
     err = float(np.max(np.abs(sim.q - qs)))
     # Only integration error separates the two; at rtol 1e-11 it is ~1e-10 rad.
-    items.append(CheckItem("inverse_dynamics_vs_simulation", err, 1e-7))
+    items.append(CheckItem("inverse_dynamics_vs_simulation", err, 1e-7, f"over {horizon:.3g} s"))
     return ConformanceReport(arm.params.name, tuple(items))
