@@ -57,7 +57,11 @@ def add_cycle_arguments(parser, *, system: bool = True) -> None:
         Also accept a periodic linear system file.
     """
     parser.add_argument("cycle", nargs="?", type=Path, help="cycle CSV (t,q… or t,u…)")
-    parser.add_argument("--model", default=None, help="preset name or model TOML (default: scara)")
+    parser.add_argument(
+        "--model",
+        default=None,
+        help="preset name, model TOML, .urdf, MJCF .xml or overlay TOML (default: scara)",
+    )
     parser.add_argument(
         "--period", type=float, default=None, help="period in s (overrides the file)"
     )
