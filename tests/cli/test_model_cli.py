@@ -92,3 +92,40 @@ def test_cycle_csv_with_the_wrong_joint_count(tmp_path):
     csv.write_text("\n".join(rows) + "\n")
     proc = run_cli("floquet", csv, "--model", ROBOTS / "scara.toml")
     assert_bad_input(proc, "column 'q3'")
+
+
+def test_robustness_of_a_spatial_chain_cycle(tmp_path):
+    """A cycle CSV of a 4-joint MJCF arm, certified through --model with an overlay."""
+    import numpy as np
+
+    from repetita.cycles import rest_to_rest
+    from repetita.formats import write_cycle_csv
+    from repetita.models import load_arm
+
+    overlay = tmp_path / "arm.toml"
+    lines = [f'mjcf = "{DATA / "spatial4.xml"}"', 'tip = "tool"', "gravity = [0.0, 0.0, 0.0]"]
+    for name, k, d in [("hinge_skew", 20, 2), ("slide", 200, 10), ("hinge_x", 5, 0.3)]:
+        lines += [f"[joints.{name}]", f"stiffness = {k}", f"damping = {d}"]
+    lines += ["[joints.hinge_y]", "stiffness = 2.0", "damping = 0.1"]
+    overlay.write_text("\n".join(lines) + "\n")
+    arm = load_arm(overlay)
+    cycle = rest_to_rest(arm, [np.zeros(4), [0.5, 0.05, -0.4, 0.6]], dwell=0.1, move=0.5)
+    write_cycle_csv(tmp_path / "cycle.csv", cycle)
+    out = run_json(
+        "robustness",
+        tmp_path / "cycle.csv",
+        "--model",
+        overlay,
+        "--stiffness",
+        "2=20",
+        "--damping",
+        "4=0.05",
+        "--method",
+        "paper",
+        "--random",
+        "4",
+        "--json",
+    )
+    assert out["sound"] is True and out["eps_x"] > 0
+    assert 0 < out["spectral_radius"] < 1
+    assert [p["name"] for p in out["parameters"]] == ["stiffness[2]", "damping[4]"]
