@@ -65,3 +65,24 @@ def test_certificate_on_a_spatial_chain_is_confirmed_by_its_audit(cycle, method)
     # The audit found no unstable system below the certified ε_x.
     assert result.sound
     assert result.audit.eps_unstable is None or result.certificate.eps_x < result.audit.eps_unstable
+
+
+def test_payload_matrix_is_the_derivative_of_the_exact_jacobian(cycle):
+    """Δ of a payload on body 3 against a central difference of A in that body's mass."""
+    arm = cycle.arm
+    unc = Uncertainty((UncertainParameter("mass", 0.2, joint=3),))
+    x = cycle.x[::50]
+    Delta = unc.delta_function(arm)(x)[0]
+    m, h = arm.params.bodies[3].mass, 1e-4
+    plus = Arm(arm.params.with_body(3, mass=m + h)).jacobian(x)
+    minus = Arm(arm.params.with_body(3, mass=m - h)).jacobian(x)
+    fd = (plus - minus) / (2 * h)
+    # Central difference: O(h²) ≈ 1e-8 truncation relative to ∂²A/∂m²; round-off ~1e-12.
+    assert np.max(np.abs(fd - Delta)) < 1e-6 * np.max(np.abs(Delta))
+
+
+def test_certificate_with_a_payload_is_confirmed_by_its_audit(cycle):
+    unc = Uncertainty((*UNCERTAINTY.parameters, UncertainParameter("mass", 0.2, joint=3)))
+    result = certify(cycle, unc, method="paper", n_random=4)
+    assert result.certificate.success and result.certificate.eps_x > 0
+    assert result.sound

@@ -596,6 +596,45 @@ class Arm:
         """
         return self._call(self.cs_task_jacobian, q)
 
+    def payload_sensitivity(self, j: int) -> cs.Function:
+        """``Δ(x) = ∂A/∂δ`` at ``δ = 0`` for a point mass ``δ`` at body ``j``'s centre of mass.
+
+        A point mass at the centre of mass adds ``δ J_cᵀ J_c`` to ``M(q)`` and
+        ``−δ g·c(q)`` to the potential, leaving the body's centre and inertia
+        where they are, so ``Arm(params.with_body(j, mass=m + δ))`` is the
+        perturbed arm. ``A`` is not affine in a mass (it enters through
+        ``M⁻¹``): this is the exact first-order term, by CasADi, of the
+        Hamiltonian with the payload. Spatial chains only.
+
+        Parameters
+        ----------
+        j : int
+            Body (and joint) index, 0-based.
+
+        Returns
+        -------
+        casadi.Function
+            ``x`` (2n,) → ``Δ`` (2n, 2n), in units of ``A`` per kg.
+        """
+        from repetita.models.chain import chain_terms, ldl_solve
+
+        if not self._spatial:
+            raise TypeError("payload uncertainty is defined for spatial chains")
+        n = self.n
+        q, p, d = cs.SX.sym("q", n), cs.SX.sym("p", n), cs.SX.sym("d")
+        x = cs.vertcat(q, p)
+        terms = chain_terms(self.params, q)
+        c = terms.coms[j, :].T
+        Jc = cs.jacobian(c, q)
+        M = terms.M + d * (Jc.T @ Jc)
+        V = terms.V - d * cs.dot(cs.DM(self.params.gravity), c)
+        qdot = ldl_solve(M, p)
+        H = 0.5 * cs.dot(p, qdot) + V
+        f = cs.vertcat(qdot, -cs.gradient(H, q) - self.D @ qdot)
+        A = cs.jacobian(f, x)
+        dA = cs.substitute(cs.jacobian(cs.vec(A), d), d, 0)
+        return cs.Function("dA_dm", [x], [cs.densify(cs.reshape(dA, self.nx, self.nx))])
+
     def tip_rotation(self, q) -> np.ndarray:
         """Orientation of the tip frame in the world (spatial chains only).
 

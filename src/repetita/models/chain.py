@@ -504,6 +504,7 @@ class ChainTerms:
     tip: cs.SX
     tip_rotation: cs.SX
     points: cs.SX
+    coms: cs.SX
 
 
 def chain_terms(params: ChainParams, q: cs.SX, v: cs.SX | None = None) -> ChainTerms:
@@ -527,7 +528,8 @@ def chain_terms(params: ChainParams, q: cs.SX, v: cs.SX | None = None) -> ChainT
     Returns
     -------
     ChainTerms
-        ``M`` (n, n) in ``q``; ``V`` springs plus gravity, J; ``T`` the kinetic
+        ``M`` (n, n) in ``q``; ``V`` springs plus gravity, J; ``coms`` (n, 3)
+        the bodies' centres of mass in the world, m; ``T`` the kinetic
         energy ``½ vᵀ M v`` by the forward velocity recursion (O(n), zero
         without ``v``); ``tip`` world
         position (3,), m; ``tip_rotation`` (3, 3); ``points`` (n+2, 3): base,
@@ -640,6 +642,7 @@ def chain_terms(params: ChainParams, q: cs.SX, v: cs.SX | None = None) -> ChainT
         tip=cs.vertcat(*tip),
         tip_rotation=cs.vertcat(*[cs.horzcat(*row) for row in tipR]),
         points=cs.vertcat(*[cs.horzcat(*p) for p in pts]),
+        coms=cs.vertcat(*[cs.horzcat(*c) for c in coms]),
     )
 
 

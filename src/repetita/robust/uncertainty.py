@@ -15,6 +15,11 @@ Three kinds of parameter are built from an :class:`~repetita.models.Arm`:
   in ``ṗ_j``. Its linearisation is the row ``−∂(M⁻¹p)_j/∂x``: it depends on the
   state, through ``p`` and also through ``q`` (the inertia changes along the
   cycle), so it is taken from the arm's CasADi velocity map, Nms/rad;
+* ``mass`` on body j (spatial chains): a payload ``δ_j`` kg at the centre
+  of mass of the body that moves with joint j. ``A`` is not affine in a mass
+  (it enters through ``M⁻¹``), so ``Δ_j(x) = ∂A/∂δ`` at ``δ = 0``, the exact
+  first-order term (:meth:`repetita.models.Arm.payload_sensitivity`); the
+  certificate and the audit then hold for that first-order family;
 * ``matrix``: a single +1 at a given (row, col) of ``Δ``, for users who know
   their Δ (units of ``A``).
 
@@ -60,8 +65,8 @@ __all__ = [
     "vertex_signs",
 ]
 
-Kind = Literal["stiffness", "damping", "matrix"]
-_KINDS = ("stiffness", "damping", "matrix")
+Kind = Literal["stiffness", "damping", "mass", "matrix"]
+_KINDS = ("stiffness", "damping", "mass", "matrix")
 
 
 @dataclass(frozen=True)
@@ -70,11 +75,11 @@ class UncertainParameter:
 
     Attributes
     ----------
-    kind : {"stiffness", "damping", "matrix"}
+    kind : {"stiffness", "damping", "mass", "matrix"}
     bound : float
-        ``b_j > 0``, in the parameter's unit (Nm/rad, Nms/rad, or that of ``A``).
+        ``b_j > 0``, in the parameter's unit (Nm/rad, Nms/rad, kg, or that of ``A``).
     joint : int
-        0-based joint index (stiffness, damping).
+        0-based joint index (stiffness, damping; mass: the body of that joint).
     row, col : int
         0-based entry of ``Δ`` (matrix).
     """
@@ -185,11 +190,16 @@ class Uncertainty:
         n, nx = arm.n, arm.nx
         const = np.zeros((self.m, nx, nx))
         damping = []  # (parameter index, joint)
+        masses = []  # (parameter index, mapped-function builder)
         for i, p in enumerate(self.parameters):
             if p.kind == "stiffness":
                 const[i, n + p.joint, p.joint] = -1.0
             elif p.kind == "matrix":
                 const[i, p.row, p.col] = 1.0
+            elif p.kind == "mass":
+                if not getattr(arm, "_spatial", False):
+                    raise InputError("a 'mass' uncertainty needs a spatial chain (URDF/MJCF) model")
+                masses.append((i, arm.payload_sensitivity(p.joint)))
             else:
                 damping.append((i, p.joint))
         jac = None
@@ -210,6 +220,10 @@ class Uncertainty:
                 J = J.reshape(len(damping), K, nx).transpose(1, 0, 2)
                 for r, (i, j) in enumerate(damping):
                     out[i, :, n + j, :] = -J[:, r, :]
+            for i, sens in masses:
+                # (nx, nx*K) column blocks, one per sample.
+                D = sens.map(K, "serial")(x.T).full()
+                out[i] = D.reshape(nx, K, nx).transpose(1, 0, 2)
             return out
 
         return fn
