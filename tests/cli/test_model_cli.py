@@ -94,7 +94,7 @@ def test_cycle_csv_with_the_wrong_joint_count(tmp_path):
     assert_bad_input(proc, "column 'q3'")
 
 
-def test_robustness_of_a_spatial_chain_cycle(tmp_path):
+def test_robustness_of_a_spatial_chain_cycle(tmp_path, seed_cycle):
     """A cycle CSV of a 4-joint MJCF arm, certified through --model with an overlay."""
     import numpy as np
 

@@ -24,7 +24,8 @@ def register(sub) -> None:
         "robustness",
         help="certify robust open-loop stability (seed 000, Algorithm 1) and audit it",
         description=(
-            "Certified margin eps_x against uncertain stiffness, damping or matrix entries, "
+            "Certified margin eps_x against uncertain stiffness, damping, payload mass or "
+            "matrix entries, "
             "checked by the Floquet multipliers of vertex and random systems."
         ),
     )
@@ -43,6 +44,14 @@ def register(sub) -> None:
         default=[],
         metavar="J=B",
         help="uncertain damping on joint J (1-based), bound B in Nms/rad; repeatable",
+    )
+    p.add_argument(
+        "--mass",
+        action="append",
+        default=[],
+        metavar="J=B",
+        help="uncertain payload at the centre of mass of body J (1-based, URDF/MJCF models), "
+        "bound B in kg; repeatable",
     )
     p.add_argument(
         "--method",
@@ -77,10 +86,11 @@ def _uncertainty(args, n_joints):
 
     given = [parse_joint_bound(s, "stiffness") for s in args.stiffness]
     given += [parse_joint_bound(s, "damping") for s in args.damping]
+    given += [parse_joint_bound(s, "mass") for s in args.mass]
     if args.uncertainty is not None and given:
         from repetita.errors import InputError
 
-        raise InputError("give either --uncertainty or --stiffness/--damping, not both")
+        raise InputError("give either --uncertainty or --stiffness/--damping/--mass, not both")
     if args.uncertainty is not None:
         return load_uncertainty(args.uncertainty)
     if given:
