@@ -2,8 +2,8 @@
 
 CasADi evaluates an ``SX`` function in its virtual machine; the same
 function written out as C by CasADi's code generator and compiled runs
-tens of times faster. For the Panda's ``∂f/∂x`` at 882 points it was 123 ms
-interpreted against 1.8 ms compiled (``benchmarks/bench_spatial.py``).
+tens of times faster. For the Panda's ``∂f/∂x`` at 882 points it was 39 ms
+interpreted against 1.7 ms compiled (``benchmarks/bench_spatial.py``).
 
 The library is keyed by the SHA-256 of the generated C source, so a change
 of the model, of repetita or of CasADi gives a new file and a stale one can
