@@ -171,3 +171,25 @@ def test_invalid_chain_parameters():
     motor = Motor(kt=0.02, gear=50, resistance=1)
     with pytest.raises(ValueError, match="every actuated joint has a motor"):
         good.with_joint(0, motor=motor)
+
+
+def test_design_task_naming_a_robot_overlay_round_trips(tmp_path):
+    """A task whose model is an overlay writes it back as that file; it reloads the same chain."""
+    pytest.importorskip("pinocchio")
+    import tomli_w
+
+    from repetita.design.task import load_task
+    from repetita.models.robot_data import bundled_robot
+
+    task_file = tmp_path / "task.toml"
+    task_file.write_text(
+        f'model = "{bundled_robot("scara.toml")}"\ninput_bound = [10.0, 10.0]\n'
+        "[[waypoints]]\nq = [0.0, 0.5]\ndwell = 0.2\nmove = 1.4\n"
+        "[[waypoints]]\nq = [1.0, 1.5]\ndwell = 0.2\nmove = 1.4\n"
+    )
+    task = load_task(task_file)
+    assert isinstance(task.params, ChainParams)
+    resolved = tmp_path / "resolved.toml"
+    resolved.write_text(tomli_w.dumps(task.to_mapping()))
+    again = load_task(resolved)
+    assert again.params.digest() == task.params.digest()

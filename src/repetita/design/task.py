@@ -217,7 +217,9 @@ class Task:
     def to_mapping(self) -> dict[str, Any]:
         """The resolved task in its TOML form (model written out in full)."""
         out: dict[str, Any] = {
-            "model": params_to_mapping(self.params),
+            "model": params_to_mapping(self.params)
+            if hasattr(self.params, "links")
+            else self.model,
             "input_bound": list(self.input_bound),
             "waypoints": [
                 {"name": w.name, "q": list(w.q), "dwell": w.dwell, "move": w.move}
@@ -355,10 +357,15 @@ def task_from_mapping(
         model_label = str(model.get("name", "inline"))
     elif isinstance(model, str):
         spec = model
-        if base_dir is not None and model.endswith(".toml") and not Path(model).is_absolute():
+        is_file = model.lower().endswith((".toml", ".urdf", ".xml", ".mjcf"))
+        if base_dir is not None and is_file and not Path(model).is_absolute():
             spec = str(Path(base_dir) / model)
         params = load_params(spec)
         model_label = model
+        if not hasattr(params, "links"):
+            # A spatial chain is written back as the file it came from (an
+            # overlay or robot file), by absolute path: it has no inline form.
+            model_label = str(Path(spec).resolve())
     else:
         raise InputError(f"{where}: model must be a preset name or a .toml path")
     n = params.n
