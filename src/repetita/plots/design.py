@@ -82,7 +82,8 @@ def design_workspace_plot(result, ax=None):
     ref = quintic_reference(task).end_effector()
     ax.plot(ref[:, 0], ref[:, 1], "--", color="0.5", lw=1.0, label="quintic start")
     for w, xy in zip(task.waypoints, task.arm.end_effector(task.q)):
-        ax.annotate(w.name, xy, textcoords="offset points", xytext=(6, 6), fontsize=8)
+        # A spatial chain's tip (x, y, z) is drawn projected on the world x–y plane.
+        ax.annotate(w.name, xy[:2], textcoords="offset points", xytext=(6, 6), fontsize=8)
     ax.legend(fontsize=8, loc="best")
     return fig
 
