@@ -1,4 +1,8 @@
-"""Planar serial arms in momentum form, written once as a Hamiltonian.
+"""Serial arms in momentum form, written once as a Hamiltonian.
+
+Planar arms (:class:`ArmParams`, the presets of the seeds) and spatial
+chains (:class:`repetita.models.chain.ChainParams`, from URDF or MJCF) are
+both an :class:`Arm`: only the mass matrix, potential and kinematics differ.
 
 The state is ``x = (q, p)`` with generalised coordinates ``q`` (rad) and
 momenta ``p = M(q) q̇``. The dynamics are
@@ -188,9 +192,10 @@ class Arm:
 
     Parameters
     ----------
-    params : ArmParams
-        The arm's constant data. An uncertain or perturbed arm is
-        ``Arm(dataclasses.replace(params, ...))``, never a separate code path.
+    params : ArmParams or ChainParams
+        The arm's constant data: a planar arm or a spatial chain. An uncertain
+        or perturbed arm is ``Arm(dataclasses.replace(params, ...))``, never a
+        separate code path.
 
     Notes
     -----
@@ -198,27 +203,22 @@ class Arm:
     (N, n)) and return arrays with the matching leading dimension.
     """
 
-    def __init__(self, params: ArmParams):
+    def __init__(self, params):
         self.params = params
         self.n = params.n
         self.nx = 2 * params.n
-        self.m = params.n
+        self.m = getattr(params, "m", params.n)
+        self._maps: dict[tuple[int, int], cs.Function] = {}
+        self._fast_A: cs.Function | None = None
         self._build()
-        self._maps: dict[tuple[str, int], cs.Function] = {}
 
     def __repr__(self) -> str:
         return f"Arm({self.params.name!r}, n={self.n}, input={self.params.input_kind})"
 
     # -- construction ------------------------------------------------------------------
-    def _build(self):
+    def _planar_terms(self, q):
+        """Mass matrix, potential, tip and link points of a planar arm."""
         P, n = self.params, self.n
-        q = cs.SX.sym("q", n)
-        p = cs.SX.sym("p", n)
-        qd = cs.SX.sym("qd", n)
-        qdd = cs.SX.sym("qdd", n)
-        u = cs.SX.sym("u", n)
-        x = cs.vertcat(q, p)
-
         phi = _link_angles(P, q)
         joints = [cs.SX.zeros(2)]
         coms = []
@@ -236,32 +236,57 @@ class Arm:
             V += lk.mass * P.gravity * coms[i][1]
         damping = [lk.damping + (lk.motor.back_emf_damping if lk.motor else 0.0) for lk in P.links]
         gain = [lk.motor.voltage_gain if lk.motor else 1.0 for lk in P.links]
-        D = np.diag(damping)
-        G = np.diag(gain)
+        return M, V, np.diag(damping), np.diag(gain), joints[-1], cs.horzcat(*joints).T
 
-        qdot = cs.solve(M, p)
+    def _build(self):
+        from repetita.models.chain import ChainParams, chain_terms, ldl_solve
+
+        P, n, m = self.params, self.n, self.m
+        q = cs.SX.sym("q", n)
+        p = cs.SX.sym("p", n)
+        qd = cs.SX.sym("qd", n)
+        qdd = cs.SX.sym("qdd", n)
+        u = cs.SX.sym("u", m)
+        x = cs.vertcat(q, p)
+
+        spatial = self._spatial = isinstance(P, ChainParams)
+        if spatial:
+            terms = chain_terms(P, q)
+            M, V, ee, pts = terms.M, terms.V, terms.tip, terms.points
+            D, G = P.damping_matrix, P.input_matrix
+            # A symbolic LDLᵀ keeps the graph of q̇ = M⁻¹ p small (n³/6 products).
+            qdot = ldl_solve(M, p)
+            self.cs_tip_rotation = cs.Function("R", [q], [terms.tip_rotation])
+        else:
+            M, V, D, G, ee, pts = self._planar_terms(q)
+            qdot = cs.solve(M, p)
+
         H = 0.5 * cs.dot(p, qdot) + V
         dHdq = cs.gradient(H, q)
         f = cs.vertcat(qdot, -dHdq - D @ qdot)
-        A = cs.jacobian(f, x)
+        A = cs.densify(self._chain_jacobian(q, p, M, V, qdot)) if spatial else cs.jacobian(f, x)
 
         # Inverse dynamics: ṗ = d/dt(M q̇) = (∂(M q̇)/∂q) q̇ + M q̈, then solve G u.
         p_of = M @ qd
         pdot = cs.jacobian(p_of, q) @ qd + M @ qdd
         dHdq_at = cs.substitute(dHdq, p, p_of)
-        u_inv = cs.solve(cs.DM(G), pdot + dHdq_at + D @ qd)
+        rhs = pdot + dHdq_at + D @ qd
+        if G.shape[0] == G.shape[1]:
+            u_inv = cs.solve(cs.DM(G), rhs)
+        else:
+            # Under-actuated: the least-squares input; the passive rows are the
+            # motion's consistency condition, not met by every q(t).
+            u_inv = cs.DM(np.linalg.pinv(G)) @ rhs
 
         # Forward dynamics in joint space: q̈ = d/dt(M⁻¹ p) along ẋ = f + B u.
         xdot = f + cs.vertcat(cs.SX.zeros(n), G @ u)
         qddot = cs.jtimes(qdot, x, xdot)
 
-        ee = joints[-1]
         Jtask = cs.jacobian(ee, q)
-        pts = cs.horzcat(*joints).T  # (n+1, 2)
 
         self.D = D
         self.G = G
-        self.B = np.vstack([np.zeros((n, n)), G])
+        self.B = np.vstack([np.zeros((n, m)), G])
         self.cs_f = cs.Function("f", [x], [f], ["x"], ["f"])
         self.cs_dynamics = cs.Function("xdot", [x, u], [xdot])
         self.cs_acceleration = cs.Function("qdd", [x, u], [qddot])
@@ -275,6 +300,34 @@ class Arm:
         self.cs_task_jacobian = cs.Function("J", [q], [Jtask])
         self.cs_points = cs.Function("points", [q], [pts])
 
+    def _chain_jacobian(self, q, p, M, V, qdot):
+        """``∂f/∂x`` of a chain from the second derivatives of its Lagrangian.
+
+        With ``ℒ(q, v) = T(q, v) − V(q)``, ``−∂H/∂q = ∂ℒ/∂q`` at ``v = q̇`` and
+        ``M = ∂²T/∂v²``. Writing ``K = ∂²T/∂v∂q`` (``K[i, k] = ∂(M v)_i/∂q_k``)
+        and ``W = M⁻¹ K``, the chain rule gives
+
+            ∂f/∂x = [[−W, M⁻¹], [ℒ_qq − KᵀW + D W, (Kᵀ − D) M⁻¹]],
+
+        the same exact derivative as differentiating ``f`` through ``M⁻¹``, but
+        with the second derivatives taken of the O(n) kinetic energy instead
+        of the O(n³) solve: for the Panda 11 200 operations instead of 81 300.
+        """
+        from repetita.models.chain import chain_terms, ldl_solve
+
+        n, D = self.n, self.params.damping_matrix
+        v = cs.SX.sym("v", n)
+        terms = chain_terms(self.params, q, v)
+        lag = terms.T - V
+        Lqq, _ = cs.hessian(lag, q)
+        K = cs.jacobian(cs.gradient(terms.T, v), q)
+        Minv = ldl_solve(M, cs.DM.eye(n))
+        W = Minv @ K
+        top = cs.horzcat(-W, Minv)
+        bottom = cs.horzcat(Lqq - K.T @ W + D @ W, (K.T - D) @ Minv)
+        A = cs.vertcat(top, bottom)
+        return cs.substitute(A, v, qdot)
+
     # -- batched evaluation -------------------------------------------------------------
     def _call(self, fn: cs.Function, *args):
         """Evaluate ``fn`` on one point or on a batch along the first axis."""
@@ -283,7 +336,7 @@ class Arm:
             out = fn(*arrs)
             return np.array(out.full()).squeeze(axis=-1) if out.size2() == 1 else out.full()
         N = arrs[0].shape[0]
-        key = (fn.name(), N)
+        key = (id(fn), N)
         mapped = self._maps.get(key)
         if mapped is None:
             mapped = fn.map(N, "serial")
@@ -356,7 +409,46 @@ class Arm:
         -------
         ndarray, shape (2n, 2n) or (N, 2n, 2n)
         """
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 2 and self._spatial:
+            return self._call_buffered(self._compiled_A(), x)
         return self._call(self.cs_A, x)
+
+    def _call_buffered(self, fn: cs.Function, x: np.ndarray) -> np.ndarray:
+        """Batched ``fn`` with one dense (r, c) output, through CasADi's buffer API.
+
+        The mapped function reads the (N, nx) array in place (its memory is
+        CasADi's column-major (nx, N)) and writes straight into an (N, c, r)
+        array, which avoids two conversions through ``DM`` that otherwise
+        cost four times the evaluation.
+        """
+        N = x.shape[0]
+        key = (id(fn), -N)
+        entry = self._maps.get(key)
+        if entry is None:
+            entry = fn.map(N, "serial").buffer()
+            self._maps[key] = entry
+        buf, evaluate = entry
+        rows, cols = fn.size_out(0)
+        xin = np.ascontiguousarray(x, dtype=float)
+        out = np.empty((N, cols, rows))
+        buf.set_arg(0, memoryview(xin))
+        buf.set_res(0, memoryview(out))
+        evaluate()
+        return out.transpose(0, 2, 1)
+
+    def _compiled_A(self) -> cs.Function:
+        """``cs_A`` compiled to C and cached on disk (see :mod:`repetita.models.compiled`).
+
+        Only chains use it: their ``∂f/∂x`` dominates an analysis, while the
+        planar presets are already fast interpreted. Falls back to ``cs_A``.
+        """
+        if self._fast_A is None:
+            from repetita.models.compiled import compiled_function
+
+            fast = compiled_function(self.cs_A)
+            self._fast_A = self.cs_A if fast is None else fast
+        return self._fast_A
 
     def mass_matrix(self, q) -> np.ndarray:
         """Inertia matrix ``M(q)``, kg m².
@@ -475,7 +567,7 @@ class Arm:
         return float(out) if np.ndim(out) == 0 else np.asarray(out).reshape(-1)
 
     def end_effector(self, q) -> np.ndarray:
-        """End-effector position in the plane, m.
+        """End-effector position: in the plane (planar arm) or in space (chain), m.
 
         Parameters
         ----------
@@ -484,7 +576,8 @@ class Arm:
 
         Returns
         -------
-        ndarray, shape (2,) or (N, 2)
+        ndarray, shape (d,) or (N, d)
+            ``d = 2`` for a planar arm, 3 for a spatial chain (its tip point).
         """
         return self._call(self.cs_end_effector, q)
 
@@ -498,12 +591,68 @@ class Arm:
 
         Returns
         -------
-        ndarray, shape (2, n) or (N, 2, n)
+        ndarray, shape (d, n) or (N, d, n)
+            ``d = 2`` planar, 3 spatial.
         """
         return self._call(self.cs_task_jacobian, q)
 
+    def payload_sensitivity(self, j: int) -> cs.Function:
+        """``Δ(x) = ∂A/∂δ`` at ``δ = 0`` for a point mass ``δ`` at body ``j``'s centre of mass.
+
+        A point mass at the centre of mass adds ``δ J_cᵀ J_c`` to ``M(q)`` and
+        ``−δ g·c(q)`` to the potential, leaving the body's centre and inertia
+        where they are, so ``Arm(params.with_body(j, mass=m + δ))`` is the
+        perturbed arm. ``A`` is not affine in a mass (it enters through
+        ``M⁻¹``): this is the exact first-order term, by CasADi, of the
+        Hamiltonian with the payload. Spatial chains only.
+
+        Parameters
+        ----------
+        j : int
+            Body (and joint) index, 0-based.
+
+        Returns
+        -------
+        casadi.Function
+            ``x`` (2n,) → ``Δ`` (2n, 2n), in units of ``A`` per kg.
+        """
+        from repetita.models.chain import chain_terms, ldl_solve
+
+        if not self._spatial:
+            raise TypeError("payload uncertainty is defined for spatial chains")
+        n = self.n
+        q, p, d = cs.SX.sym("q", n), cs.SX.sym("p", n), cs.SX.sym("d")
+        x = cs.vertcat(q, p)
+        terms = chain_terms(self.params, q)
+        c = terms.coms[j, :].T
+        Jc = cs.jacobian(c, q)
+        M = terms.M + d * (Jc.T @ Jc)
+        V = terms.V - d * cs.dot(cs.DM(self.params.gravity), c)
+        qdot = ldl_solve(M, p)
+        H = 0.5 * cs.dot(p, qdot) + V
+        f = cs.vertcat(qdot, -cs.gradient(H, q) - self.D @ qdot)
+        A = cs.jacobian(f, x)
+        dA = cs.substitute(cs.jacobian(cs.vec(A), d), d, 0)
+        return cs.Function("dA_dm", [x], [cs.densify(cs.reshape(dA, self.nx, self.nx))])
+
+    def tip_rotation(self, q) -> np.ndarray:
+        """Orientation of the tip frame in the world (spatial chains only).
+
+        Parameters
+        ----------
+        q : array_like, shape (n,) or (N, n)
+            Model coordinates.
+
+        Returns
+        -------
+        ndarray, shape (3, 3) or (N, 3, 3)
+        """
+        if not self._spatial:
+            raise TypeError("tip_rotation is defined for spatial chains, not planar arms")
+        return self._call(self.cs_tip_rotation, q)
+
     def link_points(self, q) -> np.ndarray:
-        """Base, joints and end effector in the plane, m.
+        """Base, joints and end effector, m.
 
         Parameters
         ----------
@@ -513,6 +662,8 @@ class Arm:
         Returns
         -------
         ndarray, shape (n+1, 2) or (N, n+1, 2)
+            For a planar arm. A spatial chain gives (n+2, 3): the world origin,
+            the n joint origins and the tip.
         """
         return self._call(self.cs_points, q)
 
@@ -522,8 +673,9 @@ class Arm:
         Parameters
         ----------
         **changes
-            Fields of :class:`ArmParams` to replace (``links``, ``gravity``,
-            ``angles``, ``name``); an unknown field raises :class:`TypeError`.
+            Fields of :class:`ArmParams` (``links``, ``gravity``, ``angles``,
+            ``name``) or of :class:`~repetita.models.chain.ChainParams` to
+            replace; an unknown field raises :class:`TypeError`.
 
         Returns
         -------
