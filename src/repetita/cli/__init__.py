@@ -31,12 +31,14 @@ __all__ = ["main"]
 #: Sub-command modules, in the order ``repetita --help`` lists them.
 COMMANDS = (
     "demo",
+    "model",
     "floquet",
     "simulate",
     "robustness",
     "optimize",
     "learn",
     "report",
+    "sweep",
 )
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from repetita.errors import EXIT_DIVERGED, InputError
@@ -102,7 +103,11 @@ def add_cycle_arguments(parser, *, system: bool = True) -> None:
         Also accept a periodic linear system file.
     """
     parser.add_argument("cycle", nargs="?", type=Path, help="cycle CSV (t,q… or t,u…)")
-    parser.add_argument("--model", default=None, help="preset name or model TOML (default: scara)")
+    parser.add_argument(
+        "--model",
+        default=None,
+        help="preset name, model TOML, .urdf, MJCF .xml or overlay TOML (default: scara)",
+    )
     parser.add_argument(
         "--period",
         type=float,
@@ -306,4 +311,22 @@ def open_results_folder(args, outdir, inputs=(), *, title=None):
 
         return write_reports(path, title=title)
 
-    return results_folder(outdir, getattr(args, "argv", []), inputs, after=report)
+    return _interrupt_aware(results_folder(outdir, getattr(args, "argv", []), inputs, after=report))
+
+
+@contextmanager
+def _interrupt_aware(folder_context):
+    """``folder_context``, where an error after a Ctrl-C is recorded as the interrupt.
+
+    A SIGINT that lands inside CasADi surfaces as another exception
+    (:func:`repetita.cli.main` then exits 130); the manifest records 130 too.
+    """
+    with folder_context as folder:
+        try:
+            yield folder
+        except Exception as exc:
+            from repetita import cli
+
+            if cli._SIGINT_SEEN:
+                raise KeyboardInterrupt from exc
+            raise

@@ -40,7 +40,8 @@ def register(sub) -> None:
         "robustness",
         help="certify robust open-loop stability (seed 000, Algorithm 1) and audit it",
         description=(
-            "Certified margin eps_x against uncertain stiffness, damping or matrix entries, "
+            "Certified margin eps_x against uncertain stiffness, damping, payload mass or "
+            "matrix entries, "
             "checked by the Floquet multipliers of vertex and random systems."
         ),
     )
@@ -66,6 +67,14 @@ def register(sub) -> None:
         metavar="J=B",
         help="uncertain damping on joint J (1-based), bound B in Nms/rad; repeatable "
         "(default: none)",
+    )
+    p.add_argument(
+        "--mass",
+        action="append",
+        default=[],
+        metavar="J=B",
+        help="uncertain payload at the centre of mass of body J (1-based, URDF/MJCF models), "
+        "bound B in kg; repeatable (default: none)",
     )
     p.add_argument(
         "--method",
@@ -126,10 +135,11 @@ def _uncertainty(args, n_joints):
 
     given = [parse_joint_bound(s, "stiffness") for s in args.stiffness]
     given += [parse_joint_bound(s, "damping") for s in args.damping]
+    given += [parse_joint_bound(s, "mass") for s in args.mass]
     if args.uncertainty is not None and given:
         from repetita.errors import InputError
 
-        raise InputError("give either --uncertainty or --stiffness/--damping, not both")
+        raise InputError("give either --uncertainty or --stiffness/--damping/--mass, not both")
     if args.uncertainty is not None:
         return load_uncertainty(args.uncertainty)
     if given:
@@ -167,8 +177,10 @@ def run(args) -> int:
 
     _check_args(args)
     if args.system is not None:
-        if args.stiffness or args.damping:
-            raise InputError("--stiffness/--damping need an arm; a --system takes 'matrix' entries")
+        if args.stiffness or args.damping or args.mass:
+            raise InputError(
+                "--stiffness/--damping/--mass need an arm; a --system takes 'matrix' entries"
+            )
         if args.cycle is not None:
             raise InputError("give either a cycle CSV or --system, not both")
         if args.model is not None:
@@ -180,7 +192,7 @@ def run(args) -> int:
         unc = _uncertainty(args, cycle.arm.n)
         if unc is None:
             raise InputError("no uncertainty given: pass --uncertainty U.toml or --stiffness J=B")
-        unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "--stiffness/--damping")
+        unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "--stiffness/--damping/--mass")
         usys = UncertainSystem.from_cycle(cycle, unc)
     where = str(args.system if args.system is not None else args.cycle)
     check_max_step(args.max_step, usys.system.period)
