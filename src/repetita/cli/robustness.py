@@ -58,7 +58,7 @@ def register(sub) -> None:
         default=[],
         metavar="J=B",
         help="uncertain payload at the centre of mass of body J (1-based, URDF/MJCF models), "
-        "bound B in kg; repeatable",
+        "bound B in kg; repeatable (default: none)",
     )
     p.add_argument(
         "--method",
