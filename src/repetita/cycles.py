@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from repetita.errors import ConvergenceError, InputError
 from repetita.models.arm import Arm
@@ -368,6 +367,10 @@ def joint_trajectory(
     if (qd is None or qdd is None) and len(t) < 6:
         raise InputError(f"{where}: need at least 6 samples to derive velocities")
     _check_closes(t, period, q, qd, where)
+    if qd is None or qdd is None:
+        # Only samples without derivatives need the spline, and scipy.interpolate
+        # costs more to import than a whole Floquet analysis.
+        from scipy.interpolate import make_interp_spline
     knots = np.append(t, period)
     if qd is None:
         spl = make_interp_spline(knots, np.vstack([q, q[:1]]), k=5, bc_type="periodic")

@@ -8,7 +8,6 @@ from dataclasses import dataclass
 
 import casadi as cs
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from repetita.errors import ConvergenceError
 from repetita.models.arm import Arm
@@ -115,6 +114,10 @@ def simulate(
     ConvergenceError
         When the integrator fails.
     """
+    # Imported here: the fixed-step sweeps the analyses use need none of
+    # scipy.integrate, which costs a tenth of a second to import.
+    from scipy.integrate import solve_ivp
+
     t_eval = np.asarray(t_eval, float)
     y = np.asarray(x0, float)
     fun = arm.cs_dynamics

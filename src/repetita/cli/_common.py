@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 from repetita.errors import InputError
-from repetita.io import to_jsonable
 
 __all__ = [
     "add_cycle_arguments",
@@ -43,6 +42,8 @@ def print_json(obj) -> None:
     obj : object
         Converted with :func:`repetita.io.to_jsonable` (NaN becomes null).
     """
+    from repetita.io import to_jsonable
+
     sys.stdout.write(json.dumps(to_jsonable(obj), allow_nan=False) + "\n")
 
 

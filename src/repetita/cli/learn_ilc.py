@@ -10,8 +10,6 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from repetita.errors import InputError
 
 __all__ = ["register"]
@@ -111,6 +109,8 @@ ILC_UNITS = ("m", "m")
 
 
 def _parse_q0(text: str | None):
+    import numpy as np
+
     if text is None:
         return None
     try:
@@ -124,6 +124,8 @@ def _parse_q0(text: str | None):
 
 def _plant(args):
     """The simulated arm of the options (with --log: the model of the arm) and the path."""
+    import numpy as np
+
     from repetita.learning.cartesian import CartesianGains, SingularityAvoidance
     from repetita.learning.paths import csv_path, example_path
     from repetita.learning.redundant import RedundantArmPlant
@@ -230,6 +232,8 @@ def _table(result, conv) -> None:
 
 def _run_logged(args) -> int:
     """Replay the logged trials of ``args.log`` and write the next feedforward."""
+    import numpy as np
+
     from repetita.cli._common import check_log_mode
     from repetita.learning.cartesian import task_rotation
     from repetita.learning.logged import (

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from repetita.errors import InputError
 
 __all__ = ["register"]
@@ -230,6 +228,8 @@ def _run(args) -> int:
 
 def _run_logged(args) -> int:
     """Replay the logged cycles of ``args.log`` and write the next feedforward."""
+    import numpy as np
+
     from repetita.cli._common import check_log_mode, console, print_json
 
     out_path = check_log_mode(
