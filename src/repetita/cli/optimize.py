@@ -61,6 +61,9 @@ def register(sub) -> None:
     p.add_argument("--starts", type=int, default=None, help="number of starts (first: quintic)")
     p.add_argument("--seed", type=int, default=None, help="seed of the random starts")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--no-plots", action="store_true", help="skip the four figures (CSV, JSON and task only)"
+    )
     p.set_defaults(func=run)
 
 
@@ -132,7 +135,7 @@ def run(args) -> int:
         if args.json:
             print_json(result.to_dict())
         return 1
-    paths = write_design(result, args.output.parent, args.output.stem)
+    paths = write_design(result, args.output.parent, args.output.stem, plots=not args.no_plots)
     if args.json:
         print_json(result.to_dict())
         return 0

@@ -90,7 +90,9 @@ def design(task: Task, progress: Progress | None = None, **overrides) -> DesignR
     return certify_design(result)
 
 
-def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "cycle") -> dict:
+def write_design(
+    result: DesignResult, outdir: str | os.PathLike, stem: str = "cycle", plots: bool = True
+) -> dict:
     """Write the cycle CSV, JSON summary, resolved task and plots; returns the paths.
 
     Parameters
@@ -100,33 +102,26 @@ def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "c
         Folder for the files (created if needed).
     stem : str
         File name stem (module docstring lists the files).
+    plots : bool
+        Also draw the four figures. Without them matplotlib is not imported,
+        which is most of the time of a short design.
 
     Returns
     -------
     dict of str to Path
-        ``cycle``, ``summary``, ``task``, ``joints``, ``workspace``,
-        ``multipliers``, ``input``.
+        ``cycle``, ``summary``, ``task`` and, with ``plots``, ``joints``,
+        ``workspace``, ``multipliers``, ``input``.
     """
     import tomli_w
 
     from repetita.formats import write_cycle_csv
-    from repetita.io import atomic_write_text, save_figure, write_json
-    from repetita.plots.design import (
-        design_input_plot,
-        design_multipliers_plot,
-        design_workspace_plot,
-        joint_plot,
-    )
+    from repetita.io import atomic_write_text, write_json
 
     out = Path(outdir)
     paths = {
         "cycle": out / f"{stem}.csv",
         "summary": out / f"{stem}.json",
         "task": out / f"{stem}.task.toml",
-        "joints": out / f"{stem}.joints.png",
-        "workspace": out / f"{stem}.workspace.png",
-        "multipliers": out / f"{stem}.multipliers.png",
-        "input": out / f"{stem}.input.png",
     }
     write_cycle_csv(paths["cycle"], result.cycle)
     summary = result.to_dict()
@@ -134,10 +129,24 @@ def write_design(result: DesignResult, outdir: str | os.PathLike, stem: str = "c
         summary["robustness"] = result.certificate.to_dict()
     write_json(paths["summary"], summary)
     atomic_write_text(paths["task"], tomli_w.dumps(_toml_safe(result.task.to_mapping())))
-    save_figure(joint_plot(result), paths["joints"])
-    save_figure(design_workspace_plot(result), paths["workspace"])
-    save_figure(design_multipliers_plot(result), paths["multipliers"])
-    save_figure(design_input_plot(result), paths["input"])
+    if plots:
+        from repetita.io import save_figure
+        from repetita.plots.design import (
+            design_input_plot,
+            design_multipliers_plot,
+            design_workspace_plot,
+            joint_plot,
+        )
+
+        figures = {
+            "joints": joint_plot,
+            "workspace": design_workspace_plot,
+            "multipliers": design_multipliers_plot,
+            "input": design_input_plot,
+        }
+        for name, draw in figures.items():
+            paths[name] = out / f"{stem}.{name}.png"
+            save_figure(draw(result), paths[name])
     return paths
 
 
