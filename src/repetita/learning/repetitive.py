@@ -233,12 +233,12 @@ class LiftedCycle:
 def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     """Periodic piecewise-linear hat functions with knots every ``spacing`` samples, (N, K)."""
     n_knots = int(np.ceil(n_samples / spacing))
-    k = np.arange(n_samples)
-    basis = np.zeros((n_samples, n_knots))
-    for j in range(n_knots):
-        # Distance to knot j on the circle of N samples.
-        dist = np.abs((k - j * spacing + n_samples / 2) % n_samples - n_samples / 2)
-        basis[:, j] = np.clip(1.0 - dist / spacing, 0.0, None)
+    k = np.arange(n_samples)[:, None]
+    j = np.arange(n_knots)[None, :]
+    # Twice the distance of every sample to every knot on the circle of N
+    # samples, in integers (N may be odd; an integer modulo is the cheaper one).
+    dist2 = np.abs((2 * (k - j * spacing) + n_samples) % (2 * n_samples) - n_samples)
+    basis = np.clip(1.0 - dist2 / (2.0 * spacing), 0.0, None)
     return basis / basis.sum(axis=1, keepdims=True)
 
 
@@ -287,20 +287,23 @@ def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle
     basis = _hat_basis(n_samples, knot_spacing)
     n_knots = basis.shape[1]
     n_w = n_knots * m
-    # Input change per sample for every basis column: (N, m, n_w).
-    U = np.zeros((n_samples, m, n_w))
+    # One recursion for the input responses X_k and the free responses
+    # F_k = Φ(t_k, 0), side by side: Z_k = [X_k | F_k], Z_{k+1} = Φ_k Z_k + [Γ_k U_k | 0],
+    # with input i on knot j as column j m + i. Each sample has at most two
+    # knots with a non-zero weight, so Γ_k U_k is written in place first.
+    Z = np.zeros((n_samples + 1, nx, n_w + nx))
+    Z[0, :, n_w:] = np.eye(nx)
+    rows, knots = np.nonzero(basis)
     for i in range(m):
-        U[:, i, i::m] = basis
-    X = np.zeros((nx, n_w))
-    F = np.eye(nx)
-    G = np.empty((n_samples, n, n_w))
-    O = np.empty((n_samples, n, nx))
+        Z[rows + 1, :, knots * m + i] = Gamma[rows, :, i] * basis[rows, knots][:, None]
     for k in range(n_samples):
-        G[k], O[k] = X[:n], F[:n]
-        X = Phi[k] @ X + Gamma[k] @ U[k]
-        F = Phi[k] @ F
+        Z[k + 1] += Phi[k] @ Z[k]
+    G = Z[:-1, :n, :n_w]
+    O = Z[:-1, :n, n_w:]
     x_ref = cycle.state_at(t_grid)
-    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, F, X)
+    return LiftedCycle(
+        float(dt), x_ref, Phi, Gamma, basis, O, G, Z[-1, :, n_w:], Z[-1, :, :n_w]
+    )
 
 
 @dataclass(frozen=True)
@@ -570,11 +573,15 @@ class ModelRC:
         self._stack = 2 if s.horizon == "both" else 1
         H = Gs.T @ Gs
         lam = s.regularisation * float(np.mean(np.diag(H)))
-        factor = cho_factor(H + lam * np.eye(H.shape[0]))
-        self._K = cho_solve(factor, Gs.T)  # (n_w, rows)
-        self._KO = self._K @ Os
-        self._G = G
-        self._O_pinv = np.linalg.pinv(O)
+        # Factor the (n_w × n_w) normal matrix once and solve for one vector per
+        # update: the gain (H + λI)⁻¹ Gsᵀ itself (n_w × rows) cost a triangular
+        # solve with thousands of right-hand sides, most of the set-up time.
+        self._factor = cho_factor(H + lam * np.eye(H.shape[0]))
+        self._Gs = Gs
+        self._GsO = Gs.T @ Os  # (n_w, nx)
+        O_pinv = np.linalg.pinv(O)
+        self._O_pinv = O_pinv
+        self._O_pinv_G = O_pinv @ G  # (nx, n_w): the start-state change a known δw explains
         self._q_ref = L.x_ref[:n_samples, : self.n]
         arm = cycle.arm
         q, qd = cs.SX.sym("q", self.n), cs.SX.sym("qd", self.n)
@@ -640,10 +647,11 @@ class ModelRC:
             last_dq, last_dw = self._last
             # The change of the start state since the last cycle, from the
             # whole cycle: Δy = O Δx0 + G δw with δw the last update (known).
-            step_now = self._O_pinv @ (dq - last_dq - self._G @ last_dw)
+            step_now = self._O_pinv @ (dq - last_dq) - self._O_pinv_G @ last_dw
             step_next = self.lifted.monodromy @ step_now + self.lifted.Gamma_N @ last_dw
         dq_rows = np.tile(dq, self._stack)
-        dw = -s.gain * (self._K @ dq_rows + self._KO @ step_next)
+        rhs = self._Gs.T @ dq_rows + self._GsO @ step_next
+        dw = -s.gain * cho_solve(self._factor, rhs)
         self._last = (dq, dw)
         m = trial.feedforward.shape[1]
         return trial.feedforward + self.lifted.basis @ dw.reshape(-1, m)
