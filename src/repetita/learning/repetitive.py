@@ -301,9 +301,7 @@ def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle
     G = Z[:-1, :n, :n_w]
     O = Z[:-1, :n, n_w:]
     x_ref = cycle.state_at(t_grid)
-    return LiftedCycle(
-        float(dt), x_ref, Phi, Gamma, basis, O, G, Z[-1, :, n_w:], Z[-1, :, :n_w]
-    )
+    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, Z[-1, :, n_w:], Z[-1, :, :n_w])
 
 
 @dataclass(frozen=True)
