@@ -26,6 +26,7 @@ from scipy.linalg import cho_factor, cho_solve
 from repetita.cycles import Cycle
 from repetita.floquet import PeriodicSystem, floquet, step_matrices
 from repetita.learning.api import LearningHistory, Trial
+from repetita.learning.savgol import savgol_periodic
 from repetita.learning.windows import apply_window, parabolic_window
 from repetita.models.arm import Arm
 from repetita.recovery import (
@@ -393,15 +394,13 @@ def identify_mismatch(
     friction_velocity : float
         Velocity scale of the friction sign, rad/s.
     """
-    from scipy.signal import savgol_filter
-
     rows = {j: ([], []) for j in range(arm.n)}
     for q_meas, u in records:
         q = np.roll(np.asarray(q_meas, float), -delay, axis=0)
         # The last `delay` rows wrap to the cycle's start: drop them below.
-        qs = savgol_filter(q, window, 3, axis=0, mode="wrap")
-        qd = savgol_filter(q, window, 3, deriv=1, delta=dt, axis=0, mode="wrap")
-        qdd = savgol_filter(q, window, 3, deriv=2, delta=dt, axis=0, mode="wrap")
+        qs = savgol_periodic(q, window, 3)
+        qd = savgol_periodic(q, window, 3, deriv=1, delta=dt)
+        qdd = savgol_periodic(q, window, 3, deriv=2, delta=dt)
         u_id = arm.inverse_dynamics(qs, qd, qdd)
         um = 0.5 * (u + np.roll(u, 1, axis=0))
         keep = slice(window, len(q) - window - delay)

@@ -22,7 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
+
+from repetita.learning.lowpass import LowPass, butterworth
 
 __all__ = ["SensorModel", "SensorParams"]
 
@@ -97,7 +98,9 @@ class SensorModel:
                 f"velocity_cutoff {params.velocity_cutoff:g} Hz must be below the "
                 f"Nyquist frequency {nyquist:g} Hz"
             )
-        self._b, self._a = signal.butter(params.velocity_order, params.velocity_cutoff / nyquist)
+        self._filter = LowPass(
+            *butterworth(params.velocity_order, params.velocity_cutoff / nyquist)
+        )
         self._rng = np.random.default_rng(params.seed)
         self.reset(np.zeros(self.n))
 
@@ -139,8 +142,7 @@ class SensorModel:
         q0 = np.asarray(q0, float)
         qd0 = np.zeros(self.n) if qd0 is None else np.asarray(qd0, float)
         self._last = self.quantise(q0) - qd0 * self.dt
-        zi = signal.lfilter_zi(self._b, self._a)
-        self._zi = zi[:, None] * qd0[None, :]
+        self._zi = self._filter.steady_state(qd0)
         d = int(self.params.delay)
         self._delay_q = np.tile(self.quantise(q0), (d, 1))
         self._delay_v = np.tile(qd0, (d, 1))
@@ -165,7 +167,7 @@ class SensorModel:
         qq = self.quantise(q)
         diff = np.diff(np.vstack([self._last[None], qq]), axis=0) / self.dt
         self._last = qq[-1].copy()
-        v, self._zi = signal.lfilter(self._b, self._a, diff, axis=0, zi=self._zi)
+        v, self._zi = self._filter.run(diff, self._zi)
         d = int(self.params.delay)
         if d == 0:
             return qq, v

@@ -9,9 +9,8 @@ shows only some samples later (seed 000 §3.4).
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import correlate1d
 
-__all__ = ["apply_window", "parabolic_window"]
+__all__ = ["apply_window", "correlate_periodic", "parabolic_window"]
 
 
 def parabolic_window(length: int = 50) -> np.ndarray:
@@ -67,6 +66,33 @@ def apply_window(e: np.ndarray, window: np.ndarray) -> np.ndarray:
     window = np.asarray(window, float)
     if len(window) > len(e):
         raise ValueError("the window is longer than the cycle")
-    # correlate1d sums w[k] e[j + k − c], c = L // 2 + origin; origin = −(L // 2)
-    # makes c = 0, the forward-looking window.
-    return correlate1d(e, window, axis=0, mode="wrap", origin=-(len(window) // 2))
+    return correlate_periodic(e, window, 0)
+
+
+def correlate_periodic(x: np.ndarray, weights: np.ndarray, first: int) -> np.ndarray:
+    """``out[j] = Σ_i weights[i] x[(j + first + i) mod N]`` along axis 0 of one cycle.
+
+    The weighted sum over a window of a periodic signal, as
+    ``scipy.ndimage.correlate1d(x, weights, axis=0, mode="wrap")`` with the
+    window starting ``first`` samples from ``j``; in numpy, because importing
+    ``scipy.ndimage`` costs more than the sums of a whole learning run.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N,) or (N, k)
+        One cycle.
+    weights : ndarray, shape (L,)
+        ``L <= N``.
+    first : int
+        Offset of ``weights[0]`` from the output sample (0: forward-looking,
+        ``−(L // 2)``: centred).
+
+    Returns
+    -------
+    ndarray, same shape as ``x``
+    """
+    x = np.asarray(x, float)
+    weights = np.asarray(weights, float)
+    n = len(x)
+    idx = (np.arange(n)[:, None] + first + np.arange(len(weights))[None, :]) % n
+    return np.einsum("ji...,i->j...", x[idx], weights)
