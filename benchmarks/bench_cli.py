@@ -1,0 +1,181 @@
+"""Start-up and whole-process speed of the command line, each beside a plain baseline.
+
+Run: ``PYTHONPATH=$PWD/src python benchmarks/bench_cli.py [--runs 7] [--json]``
+
+Every command runs as a whole process (``python -m repetita ...``) next to its
+baseline, interleaved run by run, so that both see the same load on a shared
+machine; the table gives the medians and their ratio:
+
+* ``repetita floquet CYCLE.csv --json`` against
+  ``python -c "import numpy, scipy.linalg, casadi"`` (target ratio ≤ 1.3);
+* ``repetita --help`` against ``python -c "import numpy"`` (target ≤ 0.7);
+* ``repetita optimize --no-plots --json`` on the default task (target: ≤ 1.5 s
+  of wall time), beside the numerics import baseline;
+* ``repetita learn rc --law model --cycles 40 --no-plots --json``: 128 s of
+  simulated motion (40 cycles of 3.2 s), target ≥ 300× real time, beside the
+  same baseline.
+
+Then the same learning in this process, ``run_repetitive`` with its set-up
+(the plant, the learner and its lifted cycle map built every call): simulated
+seconds over wall seconds, target ≥ 1000×. Every process, and this one, run
+with the single-thread BLAS that ``repetita.cli`` sets.
+"""
+
+from __future__ import annotations
+
+import os
+
+# As repetita.cli does, before numpy is imported here (in-process measure).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+#: Learning cycles of the RC rows, and the seed cycle's period (s).
+RC_CYCLES = 40
+PERIOD = 3.2
+RC_FLAGS = ("--no-plots", "--json")
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env["MPLBACKEND"] = "Agg"
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def _wall(argv, env, cwd) -> float:
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}):\n{proc.stderr}")
+    return dt
+
+
+def _pair(cmd, base, runs, env, cwd):
+    """Medians of ``cmd`` and ``base``, run alternately ``runs`` times after one warm-up each."""
+    _wall(cmd, env, cwd)
+    _wall(base, env, cwd)
+    a, b = [], []
+    for _ in range(runs):
+        a.append(_wall(cmd, env, cwd))
+        b.append(_wall(base, env, cwd))
+    return statistics.median(a), statistics.median(b)
+
+
+def _in_process(runs: int) -> tuple[float, float]:
+    """First and median wall time of ``run_repetitive`` (model law, set-up included)."""
+    from repetita.cycles import seed_cycle
+    from repetita.learning.repetitive import run_repetitive
+
+    times = []
+    for _ in range(runs + 1):
+        t0 = time.perf_counter()
+        run_repetitive(seed_cycle(), law="model", cycles=RC_CYCLES)
+        times.append(time.perf_counter() - t0)
+    return times[0], statistics.median(times[1:])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=7, help="runs of each command (default 7)")
+    ap.add_argument("--json", action="store_true", help="print the rows as one JSON object")
+    args = ap.parse_args()
+    runs = max(args.runs, 1)
+    env = _env()
+    py = sys.executable
+    rep = [py, "-m", "repetita"]
+    numerics = [py, "-c", "import numpy, scipy.linalg, casadi"]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        cycle_csv = Path(tmp) / "cycle.csv"
+        subprocess.run(
+            [
+                py,
+                "-c",
+                "import sys; from repetita.cycles import seed_cycle; "
+                "from repetita.formats import write_cycle_csv; "
+                "write_cycle_csv(sys.argv[1], seed_cycle())",
+                str(cycle_csv),
+            ],
+            env=env,
+            check=True,
+        )
+        cases = [
+            ("floquet --json", [*rep, "floquet", str(cycle_csv), "--json"], numerics),
+            ("--help", [*rep, "--help"], [py, "-c", "import numpy"]),
+            (
+                "optimize --no-plots --json",
+                [*rep, "optimize", "--no-plots", "--json", "-o", str(Path(tmp) / "opt.csv")],
+                numerics,
+            ),
+            (
+                "learn rc (model, 40 cycles)",
+                [*rep, "learn", "rc", "--law", "model", "--cycles", str(RC_CYCLES), *RC_FLAGS],
+                numerics,
+            ),
+        ]
+        for name, cmd, base in cases:
+            t_cmd, t_base = _pair(cmd, base, runs, env, tmp)
+            rows.append(
+                {
+                    "command": name,
+                    "median_s": t_cmd,
+                    "baseline": base[-1] if base[1] == "-c" else " ".join(base),
+                    "baseline_median_s": t_base,
+                    "ratio": t_cmd / t_base,
+                }
+            )
+    first, median = _in_process(runs)
+    by = {r["command"]: r for r in rows}
+    sim = RC_CYCLES * PERIOD
+    by["floquet --json"].update(target="ratio <= 1.3", ok=by["floquet --json"]["ratio"] <= 1.3)
+    by["--help"].update(target="ratio <= 0.7", ok=by["--help"]["ratio"] <= 0.7)
+    opt = by["optimize --no-plots --json"]
+    opt.update(target="<= 1.5 s", ok=opt["median_s"] <= 1.5)
+    rc = by["learn rc (model, 40 cycles)"]
+    rc["realtime_factor"] = sim / rc["median_s"]
+    rc.update(target=">= 300x real time", ok=rc["realtime_factor"] >= 300)
+    rows.append(
+        {
+            "command": "run_repetitive in-process",
+            "median_s": median,
+            "first_call_s": first,
+            "realtime_factor": sim / median,
+            "target": ">= 1000x real time",
+            "ok": sim / median >= 1000,
+        }
+    )
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    if args.json:
+        print(json.dumps({"bench": "cli", "runs": runs, "load_1min": load, "rows": rows}))
+        return
+    print(f"median of {runs} interleaved runs each; 1-min load average {load:.1f}")
+    head = f"{'command':30s} {'median':>8s} {'baseline':>36s} {'base':>7s} {'ratio':>6s}"
+    print(head + f" {'x real':>7s}  {'target':20s} ok")
+    for r in rows:
+        base = r.get("baseline", "")
+        t_base = f"{r['baseline_median_s']:.3f}" if "baseline_median_s" in r else ""
+        ratio = f"{r['ratio']:.2f}" if "ratio" in r else ""
+        speed = f"{r['realtime_factor']:.0f}" if "realtime_factor" in r else ""
+        print(
+            f"{r['command']:30s} {r['median_s']:8.3f} {base:>36s} {t_base:>7s} {ratio:>6s} "
+            f"{speed:>7s}  {r['target']:20s} {'yes' if r['ok'] else 'NO'}"
+        )
+    print(
+        f"in-process first call (cold caches in this process): {first:.3f} s, "
+        f"{sim / first:.0f}x real time"
+    )
+
+
+if __name__ == "__main__":
+    main()
