@@ -100,8 +100,9 @@ def test_model_update_matches_the_dense_norm_optimal_gain(seed_cycle, lifted):
     step_now = np.linalg.pinv(O) @ (dq2 - dq1 - G @ dw1)
     step_next = lifted.monodromy @ step_now + lifted.Gamma_N @ dw1
     dense, _, _ = _dense_step(lifted, settings, dq2, step_next)
-    # H + λI has a condition number of about 1/regularisation = 500 (λ is
-    # 2e-3 of the mean diagonal): a Cholesky and an LU solve agree to ~1e-13
-    # relative; 1e-10 leaves room for the summation order of Gᵀ dq.
-    np.testing.assert_allclose(dw2, dense, rtol=0, atol=1e-10 * np.abs(dense).max())
+    # H + λI has a condition number of 1.5e5 here (bound: 1 + n_w/regularisation
+    # = 1.6e5): an inverse through Cholesky and an LU solve may differ by
+    # cond · eps ≈ 3e-11 of the result; measured 1.6e-11. 1e-10 keeps a margin.
+    err = np.abs(dw2 - dense).max() / np.abs(dense).max()
+    assert err < 1e-10, err
     assert np.abs(dense).max() > 0

@@ -21,7 +21,6 @@ from dataclasses import dataclass, field
 
 import casadi as cs
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
 
 from repetita.cycles import Cycle
 from repetita.floquet import PeriodicSystem, floquet, step_matrices
@@ -570,10 +569,15 @@ class ModelRC:
         self._stack = 2 if s.horizon == "both" else 1
         H = Gs.T @ Gs
         lam = s.regularisation * float(np.mean(np.diag(H)))
-        # Factor the (n_w × n_w) normal matrix once and solve for one vector per
-        # update: the gain (H + λI)⁻¹ Gsᵀ itself (n_w × rows) cost a triangular
-        # solve with thousands of right-hand sides, most of the set-up time.
-        self._factor = cho_factor(H + lam * np.eye(H.shape[0]))
+        # Invert the (n_w × n_w) normal matrix once, through its Cholesky factor,
+        # and apply it to one vector per update: the gain (H + λI)⁻¹ Gsᵀ itself
+        # (n_w × rows) cost a triangular solve with thousands of right-hand
+        # sides, most of the set-up time. λ bounds the condition number by
+        # 1 + n_w / regularisation (λ_max ≤ trace H), so the explicit inverse
+        # loses at most that factor of round-off; numpy alone keeps scipy.linalg
+        # out of the command's imports.
+        inv_chol = np.linalg.inv(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
+        self._normal_inv = inv_chol.T @ inv_chol
         self._Gs = Gs
         self._GsO = Gs.T @ Os  # (n_w, nx)
         O_pinv = np.linalg.pinv(O)
@@ -648,7 +652,7 @@ class ModelRC:
             step_next = self.lifted.monodromy @ step_now + self.lifted.Gamma_N @ last_dw
         dq_rows = np.tile(dq, self._stack)
         rhs = self._Gs.T @ dq_rows + self._GsO @ step_next
-        dw = -s.gain * cho_solve(self._factor, rhs)
+        dw = -s.gain * (self._normal_inv @ rhs)
         self._last = (dq, dw)
         m = trial.feedforward.shape[1]
         return trial.feedforward + self.lifted.basis @ dw.reshape(-1, m)
