@@ -16,7 +16,6 @@ sampled positions to an input change and to the state the cycle starts in.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass, field
 
 import casadi as cs
@@ -276,12 +275,10 @@ def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle
     aug_system = PeriodicSystem(cycle.period, aug, nx + m, tuple(cycle.rest))
     t_grid = np.arange(n_samples + 1) * dt
     # Steps inside a rest interval have a constant A: one exact expm each.
-    constant = np.array(
-        [
-            any(a - 1e-12 <= t0 and t1 <= b + 1e-12 for a, b in cycle.rest)
-            for t0, t1 in itertools.pairwise(t_grid)
-        ]
-    )
+    t0, t1 = t_grid[:-1], t_grid[1:]
+    constant = np.zeros(n_samples, bool)
+    for a, b in cycle.rest:
+        constant |= (a - 1e-12 <= t0) & (t1 <= b + 1e-12)
     S = step_matrices(aug_system, t_grid, constant)
     Phi, Gamma = S[:, :nx, :nx], S[:, :nx, nx:]
     basis = _hat_basis(n_samples, knot_spacing)
