@@ -31,6 +31,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import resource  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -52,37 +53,46 @@ def _env() -> dict:
     return env
 
 
-def _wall(argv, env, cwd) -> float:
-    t0 = time.perf_counter()
+def _cpu_children() -> float:
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
+def _wall(argv, env, cwd) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system) of one whole process."""
+    c0, t0 = _cpu_children(), time.perf_counter()
     proc = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True)
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, _cpu_children() - c0
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(argv)} failed ({proc.returncode}):\n{proc.stderr}")
-    return dt
+    return dt, cpu
 
 
 def _pair(cmd, base, runs, env, cwd):
-    """Medians of ``cmd`` and ``base``, run alternately ``runs`` times after one warm-up each."""
+    """Median (wall, CPU) of ``cmd`` and of ``base``, run alternately after one warm-up each."""
     _wall(cmd, env, cwd)
     _wall(base, env, cwd)
     a, b = [], []
     for _ in range(runs):
         a.append(_wall(cmd, env, cwd))
         b.append(_wall(base, env, cwd))
-    return statistics.median(a), statistics.median(b)
+    med = [statistics.median(col) for col in (*zip(*a), *zip(*b))]
+    return med[0], med[1], med[2], med[3]
 
 
-def _in_process(runs: int) -> tuple[float, float]:
-    """First and median wall time of ``run_repetitive`` (model law, set-up included)."""
+def _in_process(runs: int) -> tuple[float, float, float]:
+    """First and median wall time, and median CPU time, of ``run_repetitive`` (model law,
+    set-up included)."""
     from repetita.cycles import seed_cycle
     from repetita.learning.repetitive import run_repetitive
 
-    times = []
+    times, cpu = [], []
     for _ in range(runs + 1):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         run_repetitive(seed_cycle(), law="model", cycles=RC_CYCLES)
         times.append(time.perf_counter() - t0)
-    return times[0], statistics.median(times[1:])
+        cpu.append(time.process_time() - c0)
+    return times[0], statistics.median(times[1:]), statistics.median(cpu[1:])
 
 
 def main() -> None:
@@ -125,17 +135,20 @@ def main() -> None:
             ),
         ]
         for name, cmd, base in cases:
-            t_cmd, t_base = _pair(cmd, base, runs, env, tmp)
+            t_cmd, cpu_cmd, t_base, cpu_base = _pair(cmd, base, runs, env, tmp)
             rows.append(
                 {
                     "command": name,
                     "median_s": t_cmd,
+                    "cpu_s": cpu_cmd,
                     "baseline": base[-1] if base[1] == "-c" else " ".join(base),
                     "baseline_median_s": t_base,
+                    "baseline_cpu_s": cpu_base,
                     "ratio": t_cmd / t_base,
+                    "ratio_cpu": cpu_cmd / cpu_base,
                 }
             )
-    first, median = _in_process(runs)
+    first, median, cpu = _in_process(runs)
     by = {r["command"]: r for r in rows}
     sim = RC_CYCLES * PERIOD
     by["floquet --json"].update(target="ratio <= 1.3", ok=by["floquet --json"]["ratio"] <= 1.3)
@@ -149,6 +162,7 @@ def main() -> None:
         {
             "command": "run_repetitive in-process",
             "median_s": median,
+            "cpu_s": cpu,
             "first_call_s": first,
             "realtime_factor": sim / median,
             "target": ">= 1000x real time",
@@ -160,16 +174,20 @@ def main() -> None:
         print(json.dumps({"bench": "cli", "runs": runs, "load_1min": load, "rows": rows}))
         return
     print(f"median of {runs} interleaved runs each; 1-min load average {load:.1f}")
-    head = f"{'command':30s} {'median':>8s} {'baseline':>36s} {'base':>7s} {'ratio':>6s}"
-    print(head + f" {'x real':>7s}  {'target':20s} ok")
+    print("wall and CPU (user + system) seconds; targets are on wall time")
+    head = f"{'command':28s} {'wall':>6s} {'cpu':>6s} {'baseline':>35s} {'wall':>6s} {'cpu':>6s}"
+    print(head + f" {'ratio':>5s} {'cpu':>5s} {'x real':>6s}  {'target':18s} ok")
     for r in rows:
         base = r.get("baseline", "")
         t_base = f"{r['baseline_median_s']:.3f}" if "baseline_median_s" in r else ""
+        c_base = f"{r['baseline_cpu_s']:.3f}" if "baseline_cpu_s" in r else ""
         ratio = f"{r['ratio']:.2f}" if "ratio" in r else ""
+        r_cpu = f"{r['ratio_cpu']:.2f}" if "ratio_cpu" in r else ""
         speed = f"{r['realtime_factor']:.0f}" if "realtime_factor" in r else ""
         print(
-            f"{r['command']:30s} {r['median_s']:8.3f} {base:>36s} {t_base:>7s} {ratio:>6s} "
-            f"{speed:>7s}  {r['target']:20s} {'yes' if r['ok'] else 'NO'}"
+            f"{r['command']:28s} {r['median_s']:6.3f} {r['cpu_s']:6.3f} {base:>35s} "
+            f"{t_base:>6s} {c_base:>6s} {ratio:>5s} {r_cpu:>5s} {speed:>6s}  "
+            f"{r['target']:18s} {'yes' if r['ok'] else 'NO'}"
         )
     print(
         f"in-process first call (cold caches in this process): {first:.3f} s, "
