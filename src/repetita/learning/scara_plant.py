@@ -399,6 +399,7 @@ class ScaraPlant:
         ee = self.model.arm.cs_end_effector.map(n_samples)(states[:n_q, :])
         self._roll_vm = cs.Function("plant_cycle", [x0_sym, u_sym], [X_sym, ee])
         self._roll, self.compiled = compile_function(self._roll_vm)
+        self._buffer = self._roll.buffer()
         self.sensor = SensorModel(p.sensor, self.model.gear, p.dt)
         self.reset(x0)
 
@@ -477,8 +478,21 @@ class ScaraPlant:
         return X
 
     def _cycle(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        X, ee = self._roll(self._x, u.T)
-        return np.vstack([self._x[None], np.asarray(X).T]), np.asarray(ee).T
+        x0 = np.array(self._x, float)
+        X = np.empty((self.N + 1, self.nx))
+        X[0] = x0
+        ee = np.empty((self.N, 2))
+        # CasADi reads and writes numpy memory directly (its column-major
+        # 2 × N is numpy's row-major N × 2): converting to and from DM took a
+        # third of the time of a whole cycle.
+        buf, evaluate = self._buffer
+        u = np.ascontiguousarray(u, float)
+        buf.set_arg(0, memoryview(x0))
+        buf.set_arg(1, memoryview(u))
+        buf.set_res(0, memoryview(X[1:]))
+        buf.set_res(1, memoryview(ee))
+        evaluate()
+        return X, ee
 
     def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
         """Run one cycle from the current state; see :class:`~repetita.learning.api.Trial`.
