@@ -47,6 +47,9 @@ def test_lowpass_blocks_match_lfilter_with_state(order, cutoff):
     # is within 3e-13 on these filters (‖h‖₁ ≈ 1.3, |x| < 5), so 1e-12.
     np.testing.assert_allclose(np.vstack(out), np.vstack(ref), rtol=0, atol=1e-12)
     np.testing.assert_allclose(state, ref_state, rtol=0, atol=1e-12)
+    empty, same = filt.run(np.zeros((0, 3)), state)
+    assert empty.shape == (0, 3)
+    np.testing.assert_array_equal(same, state)
 
 
 @pytest.mark.parametrize("first", [0, -3, -6])

@@ -102,9 +102,12 @@ class LowPass:
     def _block(self, length: int):
         """Impulse response spectrum, free response, and final-state maps of one block."""
         if length not in self._blocks:
+            if len(self._blocks) >= 4:
+                # Plants run blocks of one length; only odd callers see more.
+                self._blocks.clear()
             p = self.order
             # powers[k] = A^k, k = 0 … L, one product per sample as the recursion
-            # itself runs: squaring instead lost four digits on a 4th-order
+            # itself runs: squaring instead lost three digits on a 4th-order
             # filter at 0.05 Nyquist, whose companion matrix is far from normal.
             powers = np.empty((length + 1, p, p))
             powers[0] = np.eye(p)
@@ -137,6 +140,8 @@ class LowPass:
         """
         x = np.asarray(x, float)
         length = len(x)
+        if length == 0:
+            return x.copy(), np.array(state, float)
         spectrum, n_fft, free, a_pow, into_state = self._block(length)
         y = np.fft.irfft(np.fft.rfft(x, n_fft, axis=0) * spectrum[:, None], n_fft, axis=0)
         y = y[:length] + free @ state
