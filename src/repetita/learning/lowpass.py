@@ -4,7 +4,7 @@ The velocity estimate of the simulated encoders (:mod:`repetita.learning.sensors
 filters one cycle of differenced angles at a time and carries the filter state
 on to the next cycle. ``scipy.signal`` does this (``butter``, ``lfilter`` with
 ``zi``), but importing it takes longer than a whole ``learn rc`` run of 40
-cycles (0.3–0.5 s on the reference machine against 0.2 s), so the same
+cycles (about 0.4 s by ``python -X importtime``, against 0.2 s), so the same
 filter is written here on its state-space form, and tests check it against
 ``scipy.signal.butter``, ``lfilter`` and ``lfilter_zi``.
 
