@@ -286,19 +286,33 @@ def lifted_cycle(cycle: Cycle, dt: float, knot_spacing: int = 10) -> LiftedCycle
     n_w = n_knots * m
     # One recursion for the input responses X_k and the free responses
     # F_k = Φ(t_k, 0), side by side: Z_k = [X_k | F_k], Z_{k+1} = Φ_k Z_k + [Γ_k U_k | 0],
-    # with input i on knot j as column j m + i. Each sample has at most two
-    # knots with a non-zero weight, so Γ_k U_k is written in place first.
-    Z = np.zeros((n_samples + 1, nx, n_w + nx))
-    Z[0, :, n_w:] = np.eye(nx)
+    # with input i on knot j as column j m + i. Each sample has at most a few
+    # knots with a non-zero weight, so Γ_k U_k is written in place first. The
+    # recursion runs in chunks of samples through one small buffer, of which
+    # only the position rows are kept: a buffer for the whole cycle was twice
+    # the size of G, and first touching that memory cost more than the sums.
     rows, knots = np.nonzero(basis)
-    for i in range(m):
-        Z[rows + 1, :, knots * m + i] = Gamma[rows, :, i] * basis[rows, knots][:, None]
-    for k in range(n_samples):
-        Z[k + 1] += Phi[k] @ Z[k]
-    G = Z[:-1, :n, :n_w]
-    O = Z[:-1, :n, n_w:]
+    weights = basis[rows, knots]
+    G = np.empty((n_samples, n, n_w))
+    O = np.empty((n_samples, n, nx))
+    chunk = 64
+    Z = np.zeros((chunk + 1, nx, n_w + nx))
+    Z[0, :, n_w:] = np.eye(nx)
+    for start in range(0, n_samples, chunk):
+        stop = min(start + chunk, n_samples)
+        Z[1:] = 0.0
+        sel = slice(*np.searchsorted(rows, [start, stop]))
+        r, c, w = rows[sel] - start, knots[sel] * m, weights[sel][:, None]
+        for i in range(m):
+            Z[r + 1, :, c + i] = Gamma[rows[sel], :, i] * w
+        for k in range(stop - start):
+            Z[k + 1] += Phi[start + k] @ Z[k]
+        G[start:stop] = Z[: stop - start, :n, :n_w]
+        O[start:stop] = Z[: stop - start, :n, n_w:]
+        Z[0] = Z[stop - start]
     x_ref = cycle.state_at(t_grid)
-    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, Z[-1, :, n_w:], Z[-1, :, :n_w])
+    monodromy, Gamma_N = Z[0, :, n_w:].copy(), Z[0, :, :n_w].copy()
+    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, monodromy, Gamma_N)
 
 
 @dataclass(frozen=True)
@@ -555,7 +569,8 @@ class ModelRC:
         # Without further updates, the start states approach a periodic
         # motion: summing Δx over all later cycles gives (I − M)⁻¹.
         S = np.linalg.inv(np.eye(len(L.monodromy)) - L.monodromy)
-        G_per = G + O @ S @ L.Gamma_N
+        G_per = O @ S @ L.Gamma_N
+        G_per += G
         O_per = O @ S
         if s.horizon == "next":
             Gs, Os = G, O
