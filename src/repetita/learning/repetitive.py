@@ -521,7 +521,8 @@ class ModelRC:
     The lifted map is first that of the nominal model. After the cycles in
     ``identify_after``, the gain, stiffness, damping and friction errors are
     estimated by :func:`identify_mismatch` from the recorded cycles, and the
-    cycle is re-lifted on the corrected model. Without this step the extra
+    cycle is re-lifted on the corrected model (with cycle 0 among them, the
+    default, no update uses the nominal map, so it is not built). Without this step the extra
     joint-2 stiffness of the default plant leaves the nominal map
     qualitatively wrong at low frequencies (nominal joint 2 has no spring), and
     the learning needs about twice as many cycles.
@@ -551,9 +552,14 @@ class ModelRC:
         self.estimate: MismatchEstimate | None = None
         self._records: list[tuple[np.ndarray, np.ndarray]] = []
         self._last = None
-        self._set_model(
-            cycle, lifted_cycle(cycle, dt, s.knot_spacing) if lifted is None else lifted
-        )
+        self.model_cycle = cycle
+        self.lifted: LiftedCycle | None = None
+        if lifted is not None:
+            self._set_model(cycle, lifted)
+        elif 0 not in s.identify_after:
+            self._set_model(cycle, lifted_cycle(cycle, dt, s.knot_spacing))
+        # Otherwise the first update re-lifts on the identified model before it
+        # uses any map, and the nominal one is built only if it is ever needed.
 
     def _set_model(self, cycle: Cycle, lifted: LiftedCycle) -> None:
         """Build the update gains from the lifted map of ``cycle`` (its arm is the model)."""
@@ -647,6 +653,8 @@ class ModelRC:
             if trial.index in s.identify_after:
                 self._identify()
                 self._records = self._records[-3:]
+        if self.lifted is None:
+            self._set_model(self.cycle, lifted_cycle(self.cycle, self.dt, s.knot_spacing))
         n, valid = self.n, self._valid
         dq = (q_meas[s.delay :] - self._q_ref[:valid]).reshape(-1)
         if self._last is None:
