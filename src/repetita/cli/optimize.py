@@ -96,6 +96,9 @@ def register(sub) -> None:
         help="also write the arm performing the designed cycle as "
         "FILE.gif or FILE.mp4 (default: none)",
     )
+    p.add_argument(
+        "--no-plots", action="store_true", help="skip the four figures (CSV, JSON and task only)"
+    )
     p.set_defaults(func=run)
 
 
@@ -177,7 +180,7 @@ def run(args) -> int:
             with open_results_folder(args, outdir, [args.task]) as folder:
                 result = design(task, progress=progress)
                 if result.success:
-                    paths = write_design(result, outdir, "cycle")
+                    paths = write_design(result, outdir, "cycle", plots=not args.no_plots)
                 folder.status = 0 if result.success else 1
     if not result.success:
         err.print(f"[red]no cycle written[/red]: {result.message}")

@@ -16,16 +16,15 @@ sampled positions to an input change and to the state the cycle starts in.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass, field
 
 import casadi as cs
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
 
 from repetita.cycles import Cycle
 from repetita.floquet import PeriodicSystem, floquet, step_matrices
 from repetita.learning.api import LearningHistory, Trial
+from repetita.learning.savgol import savgol_periodic
 from repetita.learning.windows import apply_window, parabolic_window
 from repetita.models.arm import Arm
 from repetita.recovery import (
@@ -236,12 +235,12 @@ class LiftedCycle:
 def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     """Periodic piecewise-linear hat functions with knots every ``spacing`` samples, (N, K)."""
     n_knots = int(np.ceil(n_samples / spacing))
-    k = np.arange(n_samples)
-    basis = np.zeros((n_samples, n_knots))
-    for j in range(n_knots):
-        # Distance to knot j on the circle of N samples.
-        dist = np.abs((k - j * spacing + n_samples / 2) % n_samples - n_samples / 2)
-        basis[:, j] = np.clip(1.0 - dist / spacing, 0.0, None)
+    k = np.arange(n_samples)[:, None]
+    j = np.arange(n_knots)[None, :]
+    # Twice the distance of every sample to every knot on the circle of N
+    # samples, in integers (N may be odd; an integer modulo is the cheaper one).
+    dist2 = np.abs((2 * (k - j * spacing) + n_samples) % (2 * n_samples) - n_samples)
+    basis = np.clip(1.0 - dist2 / (2.0 * spacing), 0.0, None)
     return basis / basis.sum(axis=1, keepdims=True)
 
 
@@ -285,31 +284,44 @@ def lifted_cycle(
     aug_system = PeriodicSystem(cycle.period, aug, nx + m, tuple(cycle.rest))
     t_grid = np.arange(n_samples + 1) * dt
     # Steps inside a rest interval have a constant A: one exact expm each.
-    constant = np.array(
-        [
-            any(a - 1e-12 <= t0 and t1 <= b + 1e-12 for a, b in cycle.rest)
-            for t0, t1 in itertools.pairwise(t_grid)
-        ]
-    )
+    t0, t1 = t_grid[:-1], t_grid[1:]
+    constant = np.zeros(n_samples, bool)
+    for a, b in cycle.rest:
+        constant |= (a - 1e-12 <= t0) & (t1 <= b + 1e-12)
     S = step_matrices(aug_system, t_grid, constant)
     Phi, Gamma = S[:, :nx, :nx], S[:, :nx, nx:]
     basis = _hat_basis(n_samples, knot_spacing)
     n_knots = basis.shape[1]
     n_w = n_knots * m
-    # Input change per sample for every basis column: (N, m, n_w).
-    U = np.zeros((n_samples, m, n_w))
-    for i in range(m):
-        U[:, i, i::m] = basis
-    X = np.zeros((nx, n_w))
-    F = np.eye(nx)
+    # One recursion for the input responses X_k and the free responses
+    # F_k = Φ(t_k, 0), side by side: Z_k = [X_k | F_k], Z_{k+1} = Φ_k Z_k + [Γ_k U_k | 0],
+    # with input i on knot j as column j m + i. Each sample has at most a few
+    # knots with a non-zero weight, so Γ_k U_k is written in place first. The
+    # recursion runs in chunks of samples through one small buffer, of which
+    # only the position rows are kept: a buffer for the whole cycle was twice
+    # the size of G, and first touching that memory cost more than the sums.
+    rows, knots = np.nonzero(basis)
+    weights = basis[rows, knots]
     G = np.empty((n_samples, n, n_w))
     O = np.empty((n_samples, n, nx))
-    for k in range(n_samples):
-        G[k], O[k] = X[:n], F[:n]
-        X = Phi[k] @ X + Gamma[k] @ U[k]
-        F = Phi[k] @ F
+    chunk = 64
+    Z = np.zeros((chunk + 1, nx, n_w + nx))
+    Z[0, :, n_w:] = np.eye(nx)
+    for start in range(0, n_samples, chunk):
+        stop = min(start + chunk, n_samples)
+        Z[1:] = 0.0
+        sel = slice(*np.searchsorted(rows, [start, stop]))
+        r, c, w = rows[sel] - start, knots[sel] * m, weights[sel][:, None]
+        for i in range(m):
+            Z[r + 1, :, c + i] = Gamma[rows[sel], :, i] * w
+        for k in range(stop - start):
+            Z[k + 1] += Phi[start + k] @ Z[k]
+        G[start:stop] = Z[: stop - start, :n, :n_w]
+        O[start:stop] = Z[: stop - start, :n, n_w:]
+        Z[0] = Z[stop - start]
     x_ref = cycle.state_at(t_grid)
-    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, F, X)
+    monodromy, Gamma_N = Z[0, :, n_w:].copy(), Z[0, :, :n_w].copy()
+    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, monodromy, Gamma_N)
 
 
 @dataclass(frozen=True)
@@ -401,15 +413,13 @@ def identify_mismatch(
     friction_velocity : float
         Velocity scale of the friction sign, rad/s.
     """
-    from scipy.signal import savgol_filter
-
     rows = {j: ([], []) for j in range(arm.n)}
     for q_meas, u in records:
         q = np.roll(np.asarray(q_meas, float), -delay, axis=0)
         # The last `delay` rows wrap to the cycle's start: drop them below.
-        qs = savgol_filter(q, window, 3, axis=0, mode="wrap")
-        qd = savgol_filter(q, window, 3, deriv=1, delta=dt, axis=0, mode="wrap")
-        qdd = savgol_filter(q, window, 3, deriv=2, delta=dt, axis=0, mode="wrap")
+        qs = savgol_periodic(q, window, 3)
+        qd = savgol_periodic(q, window, 3, deriv=1, delta=dt)
+        qdd = savgol_periodic(q, window, 3, deriv=2, delta=dt)
         u_id = arm.inverse_dynamics(qs, qd, qdd)
         um = 0.5 * (u + np.roll(u, 1, axis=0))
         keep = slice(window, len(q) - window - delay)
@@ -537,7 +547,8 @@ class ModelRC:
     The lifted map is first that of the nominal model. After the cycles in
     ``identify_after``, the gain, stiffness, damping and friction errors are
     estimated by :func:`identify_mismatch` from the recorded cycles, and the
-    cycle is re-lifted on the corrected model. Without this step the extra
+    cycle is re-lifted on the corrected model (with cycle 0 among them, the
+    default, no update uses the nominal map, so it is not built). Without this step the extra
     joint-2 stiffness of the default plant leaves the nominal map
     qualitatively wrong at low frequencies (nominal joint 2 has no spring), and
     the learning needs about twice as many cycles. The identified Coulomb
@@ -574,9 +585,14 @@ class ModelRC:
         self.model_system: PeriodicSystem | None = None
         self._records: list[tuple[np.ndarray, np.ndarray]] = []
         self._last = None
-        self._set_model(
-            cycle, lifted_cycle(cycle, dt, s.knot_spacing) if lifted is None else lifted
-        )
+        self.model_cycle = cycle
+        self.lifted: LiftedCycle | None = None
+        if lifted is not None:
+            self._set_model(cycle, lifted)
+        elif 0 not in s.identify_after:
+            self._set_model(cycle, lifted_cycle(cycle, dt, s.knot_spacing))
+        # Otherwise the first update re-lifts on the identified model before it
+        # uses any map, and the nominal one is built only if it is ever needed.
 
     def _set_model(self, cycle: Cycle, lifted: LiftedCycle) -> None:
         """Build the update gains from the lifted map of ``cycle`` (its arm is the model)."""
@@ -592,7 +608,8 @@ class ModelRC:
         # Without further updates, the start states approach a periodic
         # motion: summing Δx over all later cycles gives (I − M)⁻¹.
         S = np.linalg.inv(np.eye(len(L.monodromy)) - L.monodromy)
-        G_per = G + O @ S @ L.Gamma_N
+        G_per = O @ S @ L.Gamma_N
+        G_per += G
         O_per = O @ S
         if s.horizon == "next":
             Gs, Os = G, O
@@ -603,11 +620,20 @@ class ModelRC:
         self._stack = 2 if s.horizon == "both" else 1
         H = Gs.T @ Gs
         lam = s.regularisation * float(np.mean(np.diag(H)))
-        factor = cho_factor(H + lam * np.eye(H.shape[0]))
-        self._K = cho_solve(factor, Gs.T)  # (n_w, rows)
-        self._KO = self._K @ Os
-        self._G = G
-        self._O_pinv = np.linalg.pinv(O)
+        # Invert the (n_w × n_w) normal matrix once, through its Cholesky factor,
+        # and apply it to one vector per update: the gain (H + λI)⁻¹ Gsᵀ itself
+        # (n_w × rows) cost a triangular solve with thousands of right-hand
+        # sides, most of the set-up time. λ bounds the condition number by
+        # 1 + n_w / regularisation (λ_max ≤ trace H), so the explicit inverse
+        # loses at most that factor of round-off; numpy alone keeps scipy.linalg
+        # out of the command's imports.
+        inv_chol = np.linalg.inv(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
+        self._normal_inv = inv_chol.T @ inv_chol
+        self._Gs = Gs
+        self._GsO = Gs.T @ Os  # (n_w, nx)
+        O_pinv = np.linalg.pinv(O)
+        self._O_pinv = O_pinv
+        self._O_pinv_G = O_pinv @ G  # (nx, n_w): the start-state change a known δw explains
         self._q_ref = L.x_ref[:n_samples, : self.n]
         arm = cycle.arm
         q, qd = cs.SX.sym("q", self.n), cs.SX.sym("qd", self.n)
@@ -666,6 +692,8 @@ class ModelRC:
             if trial.index in s.identify_after:
                 self._identify()
                 self._records = self._records[-3:]
+        if self.lifted is None:
+            self._set_model(self.cycle, lifted_cycle(self.cycle, self.dt, s.knot_spacing))
         n, valid = self.n, self._valid
         dq = (q_meas[s.delay :] - self._q_ref[:valid]).reshape(-1)
         if self._last is None:
@@ -679,10 +707,11 @@ class ModelRC:
             last_dq, last_dw = self._last
             # The change of the start state since the last cycle, from the
             # whole cycle: Δy = O Δx0 + G δw with δw the last update (known).
-            step_now = self._O_pinv @ (dq - last_dq - self._G @ last_dw)
+            step_now = self._O_pinv @ (dq - last_dq) - self._O_pinv_G @ last_dw
             step_next = self.lifted.monodromy @ step_now + self.lifted.Gamma_N @ last_dw
         dq_rows = np.tile(dq, self._stack)
-        dw = -s.gain * (self._K @ dq_rows + self._KO @ step_next)
+        rhs = self._Gs.T @ dq_rows + self._GsO @ step_next
+        dw = -s.gain * (self._normal_inv @ rhs)
         self._last = (dq, dw)
         m = trial.feedforward.shape[1]
         return trial.feedforward + self.lifted.basis @ dw.reshape(-1, m)
