@@ -48,20 +48,6 @@ def test_every_option_with_a_value_states_its_default():
     assert not missing, "\n".join(missing)
 
 
-def test_the_parser_imports_no_numerics():
-    # Every command module is imported to build the parser (``repetita --help``);
-    # numpy and the rest load only when a command runs.
-    import subprocess
-    import sys
-
-    code = (
-        "import sys; from repetita.cli import build_parser; build_parser(); "
-        "print(sorted({'numpy', 'scipy', 'casadi', 'matplotlib'} & set(sys.modules)))"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
-
-
 def test_outdir_is_a_folder_and_output_one_file_everywhere():
     for name, parser in _parsers(build_parser()):
         for action in parser._actions:

@@ -130,10 +130,10 @@ ILC_UNITS = ("m", "m")
 
 
 def _parse_q0(text: str | None):
-    if text is None:
-        return None
     import numpy as np
 
+    if text is None:
+        return None
     try:
         q = [float(v) for v in text.split(",")]
     except ValueError:

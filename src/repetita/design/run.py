@@ -103,35 +103,26 @@ def write_design(
     stem : str
         File name stem (module docstring lists the files).
     plots : bool
-        Also write the four figures.
+        Also draw the four figures and the animation. Without them matplotlib
+        is not imported, which is most of the time of a short design.
 
     Returns
     -------
     dict of str to Path
-        ``cycle``, ``summary``, ``task``, and with ``plots`` ``joints``,
+        ``cycle``, ``summary``, ``task`` and, with ``plots``, ``joints``,
         ``workspace``, ``multipliers``, ``input`` and ``animation`` (the arm
         performing the cycle, an HTML player for the folder's report).
     """
     import tomli_w
 
     from repetita.formats import write_cycle_csv
-    from repetita.io import atomic_write_text, save_figure, write_json
-    from repetita.plots.design import (
-        design_input_plot,
-        design_multipliers_plot,
-        design_workspace_plot,
-        joint_plot,
-    )
+    from repetita.io import atomic_write_text, write_json
 
     out = Path(outdir)
     paths = {
         "cycle": out / f"{stem}.csv",
         "summary": out / f"{stem}.json",
         "task": out / f"{stem}.task.toml",
-        "joints": out / f"{stem}.joints.png",
-        "workspace": out / f"{stem}.workspace.png",
-        "multipliers": out / f"{stem}.multipliers.png",
-        "input": out / f"{stem}.input.png",
     }
     write_cycle_csv(paths["cycle"], result.cycle)
     summary = result.to_dict()
@@ -139,17 +130,28 @@ def write_design(
         summary["robustness"] = result.certificate.to_dict()
     write_json(paths["summary"], summary)
     atomic_write_text(paths["task"], tomli_w.dumps(_toml_safe(result.task.to_mapping())))
-    if not plots:
-        return {k: paths[k] for k in ("cycle", "summary", "task")}
-    save_figure(joint_plot(result), paths["joints"])
-    save_figure(design_workspace_plot(result), paths["workspace"])
-    save_figure(design_multipliers_plot(result), paths["multipliers"])
-    save_figure(design_input_plot(result), paths["input"])
-    from repetita.report.animate import cycle_animation, write_animation_html
+    if plots:
+        from repetita.io import save_figure
+        from repetita.plots.design import (
+            design_input_plot,
+            design_multipliers_plot,
+            design_workspace_plot,
+            joint_plot,
+        )
+        from repetita.report.animate import cycle_animation, write_animation_html
 
-    paths["animation"] = write_animation_html(
-        cycle_animation(result.cycle), out / f"{stem}.animation.html", alt="the designed cycle"
-    )
+        figures = {
+            "joints": joint_plot,
+            "workspace": design_workspace_plot,
+            "multipliers": design_multipliers_plot,
+            "input": design_input_plot,
+        }
+        for name, draw in figures.items():
+            paths[name] = out / f"{stem}.{name}.png"
+            save_figure(draw(result), paths[name])
+        paths["animation"] = write_animation_html(
+            cycle_animation(result.cycle), out / f"{stem}.animation.html", alt="the designed cycle"
+        )
     return paths
 
 
