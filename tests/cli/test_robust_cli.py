@@ -121,3 +121,26 @@ def test_unknown_key_in_uncertainty_toml(seed_csv, tmp_path):
     u.write_text('[[parameters]]\nkind = "stiffness"\njoint = 1\nbound = 0.3\nwhy = 1\n')
     r = run(seed_csv, "--uncertainty", u)
     assert r.returncode == 2 and "unknown key 'why'" in r.stderr
+
+
+def test_montecarlo_next_to_the_certificate(seed_csv):
+    r = run(seed_csv, "--random", "2", "--montecarlo", "30", "--seed", "4", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    mc = out["monte_carlo"]
+    assert mc["eps"] == out["eps_x"] == mc["eps_x"] and mc["n_samples"] == 30
+    for key in ("fraction_recovered", "fraction_settled", "tol_m", "friction_nm", "knock_q_rad"):
+        assert key in mc
+    # Inside the certified box every sampled plant settles (test_montecarlo.py
+    # checks settling against the Floquet multipliers of each plant).
+    assert mc["fraction_settled"] == 1.0 and 0 < mc["fraction_recovered"] <= 1
+    human = run(seed_csv, "--random", "2", "--montecarlo", "30", "--seed", "4")
+    assert human.returncode == 0, human.stderr
+    assert "Monte Carlo" in human.stdout and "recovered within 1 mm" in human.stdout
+
+
+def test_montecarlo_bad_input(mathieu_npz, seed_csv):
+    r = run("--system", mathieu_npz, "--montecarlo", "10")
+    assert r.returncode == 2 and "needs a cycle" in r.stderr and "Traceback" not in r.stderr
+    r = run(seed_csv, "--montecarlo", "-1")
+    assert r.returncode == 2 and "--montecarlo" in r.stderr

@@ -82,3 +82,36 @@ def test_bad_arguments(cycle):
         monte_carlo(cycle, SEED_UNCERTAINTY, 0.1, dt=0.003)
     with pytest.raises(ValueError, match="feedforward"):
         monte_carlo(cycle, SEED_UNCERTAINTY, 0.1, feedforward="learned")
+
+
+def test_audit_monte_carlo_settles_exactly_where_the_floquet_multipliers_say(cycle, robust):
+    # Vertices at 1.5 × the audit's first unstable ε: whether a nonlinear plant
+    # with friction and a 10 mrad knock settles is decided independently by the
+    # Floquet multipliers of its linearised system (ρ ≈ 1.26 or ≈ 0.5 at the
+    # four vertices of the seed cycle): 30 cycles at ρ = 1.26 grow a knock ~1000×.
+    from repetita.robust import UncertainSystem, monte_carlo_audit
+
+    eps = 1.5 * robust.audit.eps_unstable
+    out = monte_carlo_audit(
+        robust, cycle, SEED_UNCERTAINTY, 16, eps=eps, sampling="vertices", cycles=30, seed=1
+    )
+    mc = out.monte_carlo
+    usys = UncertainSystem.from_cycle(cycle, SEED_UNCERTAINTY)
+    rho = np.array([floquet(usys.perturbed(d)).spectral_radius for d in mc.deltas])
+    assert np.any(rho > 1) and np.any(rho < 1)  # both kinds of vertex were drawn
+    assert list(mc.settled) == list(rho < 1)
+    assert mc.friction == (0.18, 0.05)  # the compiled SCARA plant's friction, by default
+    d = out.to_dict()["monte_carlo"]
+    assert d["eps"] == eps and d["eps_x"] == robust.eps_x
+    assert d["fraction_settled"] == float(np.mean(rho < 1))
+
+
+def test_audit_monte_carlo_at_zero_box_every_knocked_plant_recovers(cycle, robust):
+    # ε = 0: every plant is the nominal arm with friction and a knock; the
+    # nominal cycle is stable (ρ ≈ 0.62) and the linear recovery prediction
+    # from a 10 mrad knock is a few cycles, so all recover within 10.
+    from repetita.robust import monte_carlo_audit
+
+    mc = monte_carlo_audit(robust, cycle, SEED_UNCERTAINTY, 20, eps=0.0).monte_carlo
+    assert np.all(mc.deltas == 0) and mc.fraction_recovered == 1.0
+    assert mc.knocks[:, :2].max() > 5e-3  # the knocks were drawn, ±10 mrad

@@ -91,6 +91,15 @@ def register(sub) -> None:
         default=None,
         help="largest integration step, s (default: period / 500)",
     )
+    p.add_argument(
+        "--montecarlo",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also simulate N plants drawn from the certified box open-loop on the nonlinear "
+        "arm with Coulomb friction and 10 mrad knocks, and report the fraction back within "
+        "1 mm in 10 cycles (seeded by --seed; default 0: none)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--plot",
@@ -142,6 +151,7 @@ def run(args) -> int:
     from repetita.robust.system import UncertainSystem, load_uncertain_system
 
     _check_args(args)
+    _check_montecarlo(args)
     if args.system is not None:
         if args.stiffness or args.damping:
             raise InputError("--stiffness/--damping need an arm; a --system takes 'matrix' entries")
@@ -157,6 +167,7 @@ def run(args) -> int:
         if unc is None:
             raise InputError("no uncertainty given: pass --uncertainty U.toml or --stiffness J=B")
         unc.check(cycle.arm.nx, cycle.arm.n, args.uncertainty or "uncertainty")
+        _check_montecarlo(args, unc)
         usys = UncertainSystem.from_cycle(cycle, unc)
     from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 
@@ -187,6 +198,12 @@ def run(args) -> int:
             max_step=args.max_step,
             progress=progress,
         )
+    if args.montecarlo:
+        from repetita.robust.api import monte_carlo_audit
+
+        with stderr_progress(TextColumn("{task.description}"), transient=True) as bar:
+            bar.add_task(f"Monte Carlo: {args.montecarlo} plants", total=None)
+            result = monte_carlo_audit(result, cycle, unc, args.montecarlo, seed=args.seed)
     if args.plot:
         from repetita.io import save_figure
 
@@ -218,3 +235,40 @@ def _print_table(result) -> None:
         table.add_row("sound", "yes" if result.sound else "NO")
     out.print(table)
     out.print(result.message)
+    if result.monte_carlo is not None:
+        _print_monte_carlo(result.monte_carlo, out)
+
+
+def _check_montecarlo(args, unc=None) -> None:
+    from repetita.errors import InputError
+
+    if args.montecarlo < 0:
+        raise InputError(f"--montecarlo must be non-negative, got {args.montecarlo}")
+    if args.montecarlo and args.system is not None:
+        raise InputError("--montecarlo needs a cycle CSV: a --system has no nonlinear plant")
+    if args.montecarlo and unc is not None and any(p.kind == "matrix" for p in unc.parameters):
+        raise InputError("--montecarlo takes stiffness and damping: a 'matrix' entry has no plant")
+
+
+def _print_monte_carlo(mc, out) -> None:
+    from rich.table import Table
+
+    d = mc.to_dict()
+    table = Table(title="Monte Carlo of the nonlinear plant, open loop")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("eps (certified eps_x)", f"{d['eps']:.5g}")
+    table.add_row("plants", str(d["n_samples"]))
+    table.add_row("Coulomb friction (Nm)", ", ".join(f"{c:g}" for c in d["friction_nm"]))
+    table.add_row("knock (mrad)", f"±{1e3 * d['knock_q_rad']:g}")
+    table.add_row(
+        f"recovered within {1e3 * d['tol_m']:g} mm in {d['cycles']} cycles",
+        f"{100 * d['fraction_recovered']:.1f} %",
+    )
+    table.add_row("settled (periodic)", f"{100 * d['fraction_settled']:.1f} %")
+    med = d["median_cycles_to_recover"]
+    table.add_row("median cycles to recover", "-" if med is None else f"{med:g}")
+    table.add_row("worst final error (mm)", f"{1e3 * d['worst_final_error_m']:.3g}")
+    table.add_row("blown up", str(d["blown_up"]))
+    out.print(table)
+    out.print(mc.message)

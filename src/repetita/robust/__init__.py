@@ -10,7 +10,13 @@
 * :mod:`~repetita.robust.montecarlo` — sampled perturbed plants simulated open-loop.
 """
 
-from repetita.robust.api import METHODS, RobustnessResult, certify
+from repetita.robust.api import (
+    METHODS,
+    RobustnessResult,
+    certify,
+    default_friction,
+    monte_carlo_audit,
+)
 from repetita.robust.audit import AuditResult, audit
 from repetita.robust.certificate import (
     Certificate,
@@ -48,10 +54,12 @@ __all__ = [
     "audit",
     "certificate_grid",
     "certify",
+    "default_friction",
     "load_uncertain_system",
     "load_uncertainty",
     "lyapunov_certificate",
     "monte_carlo",
+    "monte_carlo_audit",
     "optimized_certificate",
     "paper_certificate",
     "periodic_lyapunov",

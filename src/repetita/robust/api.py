@@ -7,6 +7,7 @@ the audit's ``eps_unstable`` makes the result **unsound** (CLI exit status 3).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,10 +15,11 @@ import numpy as np
 from repetita.floquet import floquet
 from repetita.robust.audit import AuditResult, audit
 from repetita.robust.certificate import Certificate, lyapunov_certificate, paper_certificate
+from repetita.robust.montecarlo import MonteCarloResult, monte_carlo
 from repetita.robust.optimize import optimized_certificate
 from repetita.robust.system import UncertainSystem, certificate_grid
 
-__all__ = ["METHODS", "RobustnessResult", "certify"]
+__all__ = ["METHODS", "RobustnessResult", "certify", "default_friction", "monte_carlo_audit"]
 
 #: The certificate methods, default last.
 METHODS = ("paper", "lyapunov", "optimized")
@@ -43,6 +45,9 @@ class RobustnessResult:
     success : bool
         A certificate was found (``eps_x > 0``) and it is not refuted.
     message : str
+    monte_carlo : MonteCarloResult or None
+        Open-loop runs of sampled nonlinear plants at the certified ε_x
+        (:func:`monte_carlo_audit`); None when not run.
     """
 
     certificate: Certificate
@@ -53,6 +58,7 @@ class RobustnessResult:
     bounds: np.ndarray
     success: bool
     message: str
+    monte_carlo: MonteCarloResult | None = None
 
     @property
     def eps_x(self) -> float:
@@ -92,6 +98,7 @@ class RobustnessResult:
             ],
             "details": info,
             "message": self.message,
+            "monte_carlo": None if self.monte_carlo is None else self.monte_carlo.to_dict(),
         }
 
     def _repr_html_(self) -> str:
@@ -216,3 +223,100 @@ def certify(
     return RobustnessResult(
         cert, result_audit, float(rho), sound, usys.labels, np.asarray(usys.bounds), success, msg
     )
+
+
+def default_friction(arm) -> tuple[float, ...]:
+    """Coulomb friction per joint of the plant ``repetita learn rc`` simulates, Nm.
+
+    The compiled SCARA plant's (:class:`~repetita.learning.scara_plant.ScaraPlantParams`)
+    for a two-joint arm, none for any other (no simulated plant states one).
+
+    Parameters
+    ----------
+    arm : Arm
+
+    Returns
+    -------
+    tuple of float, length n
+    """
+    if arm.n == 2:
+        from repetita.learning.scara_plant import ScaraPlantParams
+
+        return tuple(ScaraPlantParams().coulomb)
+    return (0.0,) * arm.n
+
+
+def monte_carlo_audit(
+    result: RobustnessResult,
+    cycle,
+    uncertainty,
+    n_samples: int = 200,
+    *,
+    eps: float | None = None,
+    seed: int = 0,
+    cycles: int = 10,
+    tol: float = 1e-3,
+    friction=None,
+    knock_q: float = 0.01,
+    sampling: str = "uniform",
+) -> RobustnessResult:
+    """The certificate with a Monte Carlo of the nonlinear plant at its ε_x.
+
+    Draws ``n_samples`` plants from the certified box ``δ ∈ [−ε_x b, ε_x b]``
+    and initial knocks, runs each open-loop with Coulomb friction and the
+    matched feedforward (:func:`~repetita.robust.montecarlo.monte_carlo`), and
+    reports the fraction back within ``tol`` of pick and place next to the
+    linear certificate (issue: the linearisation of seed 000 §2.3 says nothing
+    about friction or about knocks outside the linear regime).
+
+    Parameters
+    ----------
+    result : RobustnessResult
+        Of :func:`certify` on ``cycle`` and ``uncertainty``.
+    cycle : Cycle
+    uncertainty : Uncertainty
+        Stiffness and damping parameters (a ``matrix`` entry has no plant).
+    n_samples : int
+        Plants drawn.
+    eps : float, optional
+        Box size instead of the certified ε_x (e.g. beyond the audit's
+        ``eps_unstable``), as a fraction of the bounds.
+    seed : int
+        Seed of the draws.
+    cycles : int
+        Open-loop cycles per plant.
+    tol : float
+        Distance from the desired pick and place counted as recovered, m.
+    friction : sequence of float, optional
+        Coulomb friction per joint, Nm; default :func:`default_friction`.
+    knock_q : float
+        Initial joint offsets drawn uniformly in ``[−knock_q, knock_q]``, rad.
+    sampling : {"uniform", "vertices"}
+
+    Returns
+    -------
+    RobustnessResult
+        ``result`` with :attr:`~RobustnessResult.monte_carlo` set; its
+        ``eps_x`` is the certificate's.
+    """
+    if friction is None:
+        friction = default_friction(cycle.arm)
+    eps_x = result.eps_x
+    if eps is None:
+        if not np.isfinite(eps_x):
+            raise ValueError("the certified eps_x is not finite: give eps for the Monte Carlo")
+        eps = eps_x
+    mc = monte_carlo(
+        cycle,
+        uncertainty,
+        eps,
+        n_samples=n_samples,
+        seed=seed,
+        cycles=cycles,
+        tol=tol,
+        friction=friction,
+        knock_q=knock_q,
+        sampling=sampling,
+        eps_x=eps_x,
+    )
+    return dataclasses.replace(result, monte_carlo=mc)

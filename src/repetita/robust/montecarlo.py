@@ -88,6 +88,12 @@ class MonteCarloResult:
         The certified ε_x of the cycle, when given, for comparison.
     elapsed_s : float
         Wall time of the simulation, s.
+    friction : tuple of float
+        Coulomb friction per joint on every plant, Nm.
+    knock_q, knock_qd : float
+        Half-widths of the uniform initial-state offsets, rad and rad/s.
+    sampling : str
+        ``"uniform"`` in the box or ``"vertices"``.
     """
 
     success: bool
@@ -104,6 +110,10 @@ class MonteCarloResult:
     cycles: int
     eps_x: float | None = None
     elapsed_s: float = 0.0
+    friction: tuple[float, ...] = ()
+    knock_q: float = 0.0
+    knock_qd: float = 0.0
+    sampling: str = "uniform"
 
     @property
     def n_samples(self) -> int:
@@ -166,6 +176,10 @@ class MonteCarloResult:
             "max_cycles_to_recover": int(rec.max()) if len(rec) else None,
             "worst_final_error_m": float(np.max(final)) if self.n_samples else None,
             "labels": list(self.labels),
+            "sampling": self.sampling,
+            "friction_nm": [float(c) for c in self.friction],
+            "knock_q_rad": self.knock_q,
+            "knock_qd_rad_s": self.knock_qd,
             "elapsed_s": self.elapsed_s,
         }
 
@@ -452,6 +466,10 @@ def monte_carlo(
         cycles=int(cycles),
         eps_x=None if eps_x is None else float(eps_x),
         elapsed_s=time.perf_counter() - started,
+        friction=tuple(float(c) for c in fr),
+        knock_q=float(knock_q),
+        knock_qd=float(knock_qd),
+        sampling=sampling,
     )
     msg = (
         f"{100 * res.fraction_recovered:.1f} % of {S} plants at eps = {eps:.3g} back within "
