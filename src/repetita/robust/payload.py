@@ -1,0 +1,202 @@
+"""The payload mass as an uncertain parameter of a pick-and-place cycle.
+
+Between the pick and the place the arm carries a payload
+(:class:`~repetita.models.mjcf_export.Payload`, merged into the last link by
+:func:`~repetita.hybrid.payload_arm`); outside it carries nothing. Both
+switches happen at rest (:mod:`repetita.hybrid`). In the momentum coordinates
+``(q, p)`` of the model the state jumps there by ``p⁺ = M⁺ M⁻⁻¹ p``, which a
+continuous-time certificate (seed 000 §2.3) cannot express; in velocity
+coordinates ``y = (q, q̇)`` the jump of an at-rest switch is the identity. So
+this module writes the hybrid cycle's linearisation in velocity coordinates,
+
+    ẏ = A_v(t) y,   A_v = ∂(q̇, q̈(q, q̇, u; mode))/∂(q, q̇),
+
+with the loaded arm's ``A_v`` in ``[pick, place)`` and the bare arm's
+elsewhere, evaluated along the desired cycle with each mode's
+inverse-dynamics input (the input repetitive control converges to, as in the
+``matched`` Monte Carlo). Floquet multipliers do not depend on the
+coordinates, and the change ``(q, p) ↦ (q, q̇)`` is periodic, so without a
+payload this system has the multipliers of
+:meth:`~repetita.floquet.PeriodicSystem.from_cycle`.
+
+The payload mass ``m = m₀ + δ`` enters through ``M(q)`` and ``M(q)⁻¹``, not
+affinely, so its ``Δ`` is the first-order term ``∂A_v/∂m`` at ``m₀``
+(a central difference of two exact CasADi Jacobians; the truncation error is
+``O(h²)`` relative, far below anything the certificate resolves), zero
+outside ``[pick, place)``. The certificate and audit of
+:func:`~repetita.robust.certify` then handle it as they handle stiffness.
+Stiffness and damping parameters are carried over to the same coordinates:
+with the matched feedforward their extra torque vanishes on the cycle and
+``Δ = [[0, 0], [−M(q)⁻¹ e_j e_jᵀ, 0]]`` (stiffness) or ``[[0, 0], [0,
+−M(q)⁻¹ e_j e_jᵀ]]`` (damping), with the mode's ``M``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import casadi as cs
+import numpy as np
+
+from repetita.cycles import Cycle, pick_place_times
+from repetita.floquet import PeriodicSystem
+from repetita.hybrid import payload_arm
+from repetita.models.arm import Arm
+from repetita.models.mjcf_export import Payload
+from repetita.robust.system import UncertainSystem, _Memo
+
+__all__ = ["payload_bound", "payload_uncertain_system", "velocity_jacobian"]
+
+
+def velocity_jacobian(arm: Arm) -> cs.Function:
+    """``(q, q̇, u) → ∂(q̇, q̈)/∂(q, q̇)``: the arm's linearisation in velocity coordinates.
+
+    Parameters
+    ----------
+    arm : Arm
+
+    Returns
+    -------
+    casadi.Function
+        Inputs ``q`` (n,), ``q̇`` (n,), ``u`` (m,); output (2n, 2n), 1/s and 1/s².
+    """
+    n = arm.n
+    q, v, u = cs.SX.sym("q", n), cs.SX.sym("v", n), cs.SX.sym("u", arm.m)
+    x = cs.vertcat(q, arm.cs_mass(q) @ v)
+    y = cs.vertcat(q, v)
+    f = cs.vertcat(v, arm.cs_acceleration(x, u))
+    return cs.Function("A_v", [q, v, u], [cs.jacobian(f, y)])
+
+
+def payload_bound(mass: float, mass_bounds) -> float:
+    """Half-width ``b`` of the symmetric box ``[m₀ − b, m₀ + b]`` that covers the bounds, kg.
+
+    Parameters
+    ----------
+    mass : float
+        Nominal payload mass ``m₀``, kg.
+    mass_bounds : (float, float)
+        ``(m_lo, m_hi)`` with ``0 ≤ m_lo ≤ m₀ ≤ m_hi`` and ``m_lo < m_hi``, kg.
+
+    Returns
+    -------
+    float
+    """
+    lo, hi = (float(v) for v in mass_bounds)
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo <= mass <= hi and lo < hi):
+        raise ValueError(
+            f"mass_bounds must satisfy 0 <= lo <= mass <= hi with lo < hi, "
+            f"got [{lo:g}, {hi:g}] around {mass:g} kg"
+        )
+    return max(hi - mass, mass - lo)
+
+
+def _mode_jacobian(arm: Arm, cycle: Cycle, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    q, qd, qdd = cycle.joint_at(t)
+    u = arm.inverse_dynamics(q, qd, qdd)
+    fn = velocity_jacobian(arm).map(len(t), "serial")
+    A = np.asarray(fn(q.T, qd.T, u.T)).reshape(2 * arm.n, len(t), 2 * arm.n).transpose(1, 0, 2)
+    return A, arm.mass_matrix(q).reshape(len(t), arm.n, arm.n)
+
+
+def payload_uncertain_system(
+    cycle: Cycle,
+    payload: Payload,
+    mass_bounds,
+    uncertainty=None,
+    *,
+    step: float = 1e-4,
+) -> UncertainSystem:
+    """The hybrid cycle's linearisation with the payload mass as an uncertain parameter.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle on the arm without payload; the payload is held in
+        ``[pick, place)`` of :func:`~repetita.cycles.pick_place_times`.
+    payload : Payload
+        Its ``mass`` is the nominal ``m₀``, kg.
+    mass_bounds : (float, float)
+        Payload masses to certify, kg; the box is ``m₀ ± ε b`` with ``b`` of
+        :func:`payload_bound`.
+    uncertainty : Uncertainty, optional
+        Further stiffness and damping parameters, listed before the payload.
+    step : float
+        Relative central-difference step of ``∂A_v/∂m``.
+
+    Returns
+    -------
+    UncertainSystem
+        In velocity coordinates ``(q, q̇)``; the last parameter is
+        ``payload_mass`` in kg.
+
+    Raises
+    ------
+    ValueError
+        For bounds that do not contain the mass, a pick not before the place,
+        or ``matrix`` parameters (their entries refer to ``(q, p)``).
+    """
+    bound = payload_bound(payload.mass, mass_bounds)
+    t_pick, t_place = (float(v) for v in pick_place_times(cycle))
+    if not t_pick < t_place:
+        raise ValueError("the payload needs the pick before the place within the period")
+    params = () if uncertainty is None else uncertainty.parameters
+    for p in params:
+        if p.kind == "matrix":
+            raise ValueError("a 'matrix' entry refers to (q, p); give stiffness or damping")
+    if uncertainty is not None:
+        uncertainty.check(cycle.arm.nx, cycle.arm.n)
+    bare = cycle.arm
+    h = step * max(payload.mass, bound)
+    modes = {
+        key: Arm(payload_arm(bare.params, dataclasses.replace(payload, mass=payload.mass + dm)))
+        for key, dm in (("loaded", 0.0), ("plus", h), ("minus", -h))
+        if payload.mass + dm >= 0.0
+    }
+    n, nx = bare.n, bare.nx
+
+    def loaded_at(t):
+        tau = np.mod(t, cycle.period)
+        return (tau >= t_pick) & (tau < t_place)
+
+    def A_fn(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        A, _ = _mode_jacobian(bare, cycle, t)
+        inside = loaded_at(t)
+        if np.any(inside):
+            A[inside] = _mode_jacobian(modes["loaded"], cycle, t[inside])[0]
+        return A
+
+    def delta_fn(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        out = np.zeros((len(params) + 1, len(t), nx, nx))
+        inside = loaded_at(t)
+        M = bare.mass_matrix(cycle.joint_at(t)[0]).reshape(len(t), n, n)
+        if np.any(inside):
+            ti = t[inside]
+            M[inside] = _mode_jacobian(modes["loaded"], cycle, ti)[1]
+            hi = modes["plus"]
+            lo = modes.get("minus", modes["loaded"])
+            width = h if "minus" not in modes else 2 * h  # one-sided at m₀ = 0
+            out[-1, inside] = (
+                _mode_jacobian(hi, cycle, ti)[0] - _mode_jacobian(lo, cycle, ti)[0]
+            ) / width
+        Minv = np.linalg.inv(M)
+        for k, p in enumerate(params):
+            col = p.joint if p.kind == "stiffness" else n + p.joint
+            out[k, :, n:, col] = -Minv[:, :, p.joint]
+        return out
+
+    rest = []
+    for a, b in cycle.rest:
+        cuts = [a] + [s for s in (t_pick, t_place) if a < s < b] + [b]
+        rest += list(zip(cuts[:-1], cuts[1:]))
+
+    def state_fn(t):
+        q, qd, _ = cycle.joint_at(t)
+        return np.hstack([q, qd])
+
+    system = PeriodicSystem(cycle.period, _Memo(A_fn), nx, tuple(rest), (t_pick, t_place), state_fn)
+    labels = (*(p.label() for p in params), "payload_mass")
+    bounds = np.append([p.bound for p in params], bound)
+    return UncertainSystem(system, _Memo(delta_fn), bounds, labels)
