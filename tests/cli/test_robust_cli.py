@@ -144,3 +144,20 @@ def test_montecarlo_bad_input(mathieu_npz, seed_csv):
     assert r.returncode == 2 and "needs a cycle" in r.stderr and "Traceback" not in r.stderr
     r = run(seed_csv, "--montecarlo", "-1")
     assert r.returncode == 2 and "--montecarlo" in r.stderr
+
+
+def test_payload_uncertainty_toml(seed_csv, tmp_path):
+    toml = tmp_path / "payload.toml"
+    toml.write_text(
+        '[[parameters]]\nkind = "stiffness"\njoint = 2\nbound = 1.0\n\n'
+        "[payload]\nmass = 0.2\nmass_bounds = [0.0, 0.4]\n"
+    )
+    r = run(seed_csv, "--uncertainty", toml, "--random", "2", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    names = [p["name"] for p in out["parameters"]]
+    assert names == ["stiffness[2]", "payload_mass"] and out["parameters"][1]["bound"] == 0.2
+    assert out["sound"] is True and 0 < out["eps_x"] < out["audit"]["eps_unstable"]
+    toml.write_text("[payload]\nmass = 0.5\nmass_bounds = [0.0, 0.4]\n")
+    r = run(seed_csv, "--uncertainty", toml)
+    assert r.returncode == 2 and "mass_bounds" in r.stderr and "Traceback" not in r.stderr

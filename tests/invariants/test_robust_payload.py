@@ -8,7 +8,8 @@ from repetita.floquet import PeriodicSystem, floquet
 from repetita.hybrid import hybrid_floquet
 from repetita.models.mjcf_export import Payload
 from repetita.robust import SEED_UNCERTAINTY, UncertainSystem, certify
-from repetita.robust.payload import payload_bound, payload_uncertain_system
+from repetita.robust.payload import payload_uncertain_system
+from repetita.robust.uncertainty import PayloadUncertainty
 
 
 @pytest.fixture(scope="module")
@@ -66,9 +67,9 @@ def test_certificate_and_audit_take_the_payload_like_stiffness(cycle):
 
 
 def test_bad_payload_bounds(cycle):
-    assert payload_bound(0.2, (0.1, 0.5)) == pytest.approx(0.3)
+    assert PayloadUncertainty(Payload(0.2), (0.1, 0.5)).bound == pytest.approx(0.3)
     with pytest.raises(ValueError, match="mass_bounds"):
-        payload_bound(0.2, (0.3, 0.5))
+        PayloadUncertainty(Payload(0.2), (0.3, 0.5))
     from repetita.robust import UncertainParameter, Uncertainty
 
     matrix = Uncertainty((UncertainParameter("matrix", 1.0, row=2, col=0),))

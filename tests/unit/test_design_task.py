@@ -217,3 +217,26 @@ def test_resolved_task_round_trips(tmp_path):
     assert again.design == task.design
     assert again.uncertainty == task.uncertainty
     assert again.target_spectral_radius == task.target_spectral_radius
+
+
+def test_task_payload_mass_bounds(tmp_path):
+    text = CARTESIAN.replace(
+        "[design]", "[payload]\nmass = 0.2\nmass_bounds = [0.1, 0.4]\n[design]"
+    )
+    pu = load_task(_write(tmp_path, text)).uncertainty.payload
+    assert pu.payload.mass == 0.2 and pu.mass_bounds == (0.1, 0.4)
+    assert pu.bound == pytest.approx(0.2)  # the box m₀ ± b covers both bounds
+    for table, message in (
+        ("mass = 0.2", "mass_bounds"),
+        ("mass = 0.2\nmass_bounds = [0.3, 0.4]", "lo <= mass <= hi"),
+        ("mass_bounds = [0.0, 0.4]", "'mass' is missing"),
+        ("mass = 0.2\nmass_bounds = [0.0, 0.4]\ncolour = 1", "unknown key 'colour'"),
+    ):
+        bad = CARTESIAN.replace("[design]", f"[payload]\n{table}\n[design]")
+        with pytest.raises(InputError, match=message):
+            load_task(_write(tmp_path, bad))
+    robust = text.replace(
+        'parametrization = "pwl"', 'parametrization = "pwl"\nobjective = "robust"'
+    )
+    with pytest.raises(InputError, match="robust design does not take"):
+        load_task(_write(tmp_path, robust))

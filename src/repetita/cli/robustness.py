@@ -248,6 +248,8 @@ def _check_montecarlo(args, unc=None) -> None:
         raise InputError("--montecarlo needs a cycle CSV: a --system has no nonlinear plant")
     if args.montecarlo and unc is not None and any(p.kind == "matrix" for p in unc.parameters):
         raise InputError("--montecarlo takes stiffness and damping: a 'matrix' entry has no plant")
+    if args.montecarlo and unc is not None and unc.payload is not None:
+        raise InputError("--montecarlo samples stiffness and damping, not a [payload]")
 
 
 def _print_monte_carlo(mc, out) -> None:

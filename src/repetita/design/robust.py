@@ -88,6 +88,11 @@ def vertex_matrices(task: Task) -> np.ndarray:
     from repetita.robust.certificate import vertex_perturbations
 
     unc = task.uncertainty
+    if unc.payload is not None:
+        raise InputError(
+            "robust design does not take a payload uncertainty; the certificate of the "
+            "design does (drop design.robust or the [payload] table)"
+        )
     for p in unc.parameters:
         if p.kind not in ("stiffness", "matrix"):
             raise InputError(

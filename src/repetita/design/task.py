@@ -22,6 +22,10 @@ A task TOML file looks like (the built-in default is seed 000, §3.2–3.3)::
     [uncertainty]                    # optional, the form of repetita.robust.uncertainty
     parameters = [{ kind = "stiffness", joint = 1, bound = 0.3 }]
 
+    [payload]                        # optional: carried from the first waypoint's dwell
+    mass = 0.2                       # to the second's, kg; its certificate covers
+    mass_bounds = [0.0, 0.4]         # these masses (repetita.robust.payload)
+
     [design]                         # optional, see DesignOptions
     parametrization = "joint"
 
@@ -376,7 +380,14 @@ def task_from_mapping(
     """
     from repetita.models.loader import params_from_mapping
 
-    allowed = {"model", "input_bound", "target_spectral_radius", "waypoints", "uncertainty"}
+    allowed = {
+        "model",
+        "input_bound",
+        "target_spectral_radius",
+        "waypoints",
+        "uncertainty",
+        "payload",
+    }
     check_keys(data, allowed | {"design"}, where)
     model = data.get("model", "scara")
     if isinstance(model, Mapping):
@@ -415,11 +426,31 @@ def task_from_mapping(
 
         uncertainty = uncertainty_from_mapping(data["uncertainty"], where=f"{where}: uncertainty")
         uncertainty.check(2 * n, n, where=f"{where}: uncertainty")
+    if "payload" in data:
+        uncertainty = _with_payload(uncertainty, data["payload"], f"{where} [payload]")
     design = _design_options(data.get("design", {}), where)
+    if design.objective == "robust" and uncertainty is not None and uncertainty.payload:
+        raise InputError(
+            f"{where}: the robust design does not take a [payload]; the design's certificate does"
+        )
     try:
         return Task(params, waypoints, bounds, target, uncertainty, design, model_label)
     except ValueError as exc:
         raise InputError(f"{where}: {exc}") from None
+
+
+def _with_payload(uncertainty, table, where):
+    """The task's uncertainty with the ``[payload]`` table's mass bounds added."""
+    import dataclasses
+
+    from repetita.robust.uncertainty import Uncertainty, payload_uncertainty_from_mapping
+
+    if uncertainty is not None and uncertainty.payload is not None:
+        raise InputError(f"{where}: give the payload once, not also under [uncertainty]")
+    payload = payload_uncertainty_from_mapping(table, where)
+    if uncertainty is None:
+        return Uncertainty((), payload)
+    return dataclasses.replace(uncertainty, payload=payload)
 
 
 def load_task(path: str | os.PathLike | None = None) -> Task:

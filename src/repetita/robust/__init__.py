@@ -7,7 +7,9 @@
 * :mod:`~repetita.robust.optimize` — the optimised certificate (``optimized``);
 * :mod:`~repetita.robust.audit` — Floquet multipliers of systems in the box;
 * :mod:`~repetita.robust.api` — :func:`certify`, all of it in one call;
-* :mod:`~repetita.robust.montecarlo` — sampled perturbed plants simulated open-loop.
+* :mod:`~repetita.robust.montecarlo` — sampled perturbed plants simulated open-loop;
+* :mod:`~repetita.robust.payload` — the payload mass between pick and place as
+  an uncertain parameter of the hybrid cycle.
 """
 
 from repetita.robust.api import (
@@ -27,6 +29,7 @@ from repetita.robust.certificate import (
 )
 from repetita.robust.montecarlo import MonteCarloResult, monte_carlo
 from repetita.robust.optimize import optimized_certificate
+from repetita.robust.payload import payload_uncertain_system
 from repetita.robust.system import (
     CertificateGrid,
     UncertainSystem,
@@ -35,6 +38,7 @@ from repetita.robust.system import (
 )
 from repetita.robust.uncertainty import (
     SEED_UNCERTAINTY,
+    PayloadUncertainty,
     UncertainParameter,
     Uncertainty,
     load_uncertainty,
@@ -47,6 +51,7 @@ __all__ = [
     "Certificate",
     "CertificateGrid",
     "MonteCarloResult",
+    "PayloadUncertainty",
     "RobustnessResult",
     "UncertainParameter",
     "UncertainSystem",
@@ -62,6 +67,7 @@ __all__ = [
     "monte_carlo_audit",
     "optimized_certificate",
     "paper_certificate",
+    "payload_uncertain_system",
     "periodic_lyapunov",
     "sample_eps",
 ]

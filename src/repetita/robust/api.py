@@ -299,6 +299,8 @@ def monte_carlo_audit(
         ``result`` with :attr:`~RobustnessResult.monte_carlo` set; its
         ``eps_x`` is the certificate's.
     """
+    if getattr(uncertainty, "payload", None) is not None:
+        raise ValueError("the Monte Carlo samples stiffness and damping, not a payload")
     if friction is None:
         friction = default_friction(cycle.arm)
     eps_x = result.eps_x

@@ -44,8 +44,9 @@ from repetita.hybrid import payload_arm
 from repetita.models.arm import Arm
 from repetita.models.mjcf_export import Payload
 from repetita.robust.system import UncertainSystem, _Memo
+from repetita.robust.uncertainty import PayloadUncertainty
 
-__all__ = ["payload_bound", "payload_uncertain_system", "velocity_jacobian"]
+__all__ = ["payload_uncertain_system", "velocity_jacobian"]
 
 
 def velocity_jacobian(arm: Arm) -> cs.Function:
@@ -66,29 +67,6 @@ def velocity_jacobian(arm: Arm) -> cs.Function:
     y = cs.vertcat(q, v)
     f = cs.vertcat(v, arm.cs_acceleration(x, u))
     return cs.Function("A_v", [q, v, u], [cs.jacobian(f, y)])
-
-
-def payload_bound(mass: float, mass_bounds) -> float:
-    """Half-width ``b`` of the symmetric box ``[m₀ − b, m₀ + b]`` that covers the bounds, kg.
-
-    Parameters
-    ----------
-    mass : float
-        Nominal payload mass ``m₀``, kg.
-    mass_bounds : (float, float)
-        ``(m_lo, m_hi)`` with ``0 ≤ m_lo ≤ m₀ ≤ m_hi`` and ``m_lo < m_hi``, kg.
-
-    Returns
-    -------
-    float
-    """
-    lo, hi = (float(v) for v in mass_bounds)
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo <= mass <= hi and lo < hi):
-        raise ValueError(
-            f"mass_bounds must satisfy 0 <= lo <= mass <= hi with lo < hi, "
-            f"got [{lo:g}, {hi:g}] around {mass:g} kg"
-        )
-    return max(hi - mass, mass - lo)
 
 
 def _mode_jacobian(arm: Arm, cycle: Cycle, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -118,7 +96,7 @@ def payload_uncertain_system(
         Its ``mass`` is the nominal ``m₀``, kg.
     mass_bounds : (float, float)
         Payload masses to certify, kg; the box is ``m₀ ± ε b`` with ``b`` of
-        :func:`payload_bound`.
+        :attr:`~repetita.robust.uncertainty.PayloadUncertainty.bound`.
     uncertainty : Uncertainty, optional
         Further stiffness and damping parameters, listed before the payload.
     step : float
@@ -136,7 +114,7 @@ def payload_uncertain_system(
         For bounds that do not contain the mass, a pick not before the place,
         or ``matrix`` parameters (their entries refer to ``(q, p)``).
     """
-    bound = payload_bound(payload.mass, mass_bounds)
+    bound = PayloadUncertainty(payload, mass_bounds).bound
     t_pick, t_place = (float(v) for v in pick_place_times(cycle))
     if not t_pick < t_place:
         raise ValueError("the payload needs the pick before the place within the period")

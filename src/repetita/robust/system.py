@@ -103,12 +103,20 @@ class UncertainSystem:
         cycle : Cycle
             ``A(t) = ∂f/∂x`` along it (:meth:`PeriodicSystem.from_cycle`).
         uncertainty : Uncertainty
-            Gives ``Δ_j(x(t))``, the bounds ``b_j`` and the labels.
+            Gives ``Δ_j(x(t))``, the bounds ``b_j`` and the labels. With a
+            ``payload`` the system is the hybrid cycle's, in velocity
+            coordinates (:func:`~repetita.robust.payload.payload_uncertain_system`).
 
         Returns
         -------
         UncertainSystem
         """
+        if getattr(uncertainty, "payload", None) is not None:
+            from repetita.robust.payload import payload_uncertain_system
+
+            pu = uncertainty.payload
+            rest = type(uncertainty)(uncertainty.parameters) if uncertainty.parameters else None
+            return payload_uncertain_system(cycle, pu.payload, pu.mass_bounds, rest)
         nominal = PeriodicSystem.from_cycle(cycle)
         delta_x = uncertainty.delta_function(cycle.arm)
         system = dataclasses.replace(nominal, A_fn=_Memo(nominal.A_fn))

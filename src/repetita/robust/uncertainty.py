@@ -34,6 +34,18 @@ TOML form (joint, row and col are 1-based)::
     row = 3
     col = 1
     bound = 0.5
+
+    [payload]                 # optional: the payload mass between pick and place
+    mass = 0.2                # nominal, kg
+    mass_bounds = [0.0, 0.4]  # certified range, kg
+    inertia = 0.0             # optional, kg m² about its centre
+    com = [0.0, 0.0]          # optional, m in the tip frame
+
+A payload is not a Δ of the arm's own linearisation: it is active only from
+the pick to the place, and its Δ comes from the hybrid cycle
+(:mod:`repetita.robust.payload`, which
+:meth:`~repetita.robust.UncertainSystem.from_cycle` calls when the
+uncertainty has one). With a payload the ``[[parameters]]`` may be left out.
 """
 
 from __future__ import annotations
@@ -52,10 +64,12 @@ from repetita.errors import InputError
 
 __all__ = [
     "SEED_UNCERTAINTY",
+    "PayloadUncertainty",
     "UncertainParameter",
     "Uncertainty",
     "load_uncertainty",
     "parse_joint_bound",
+    "payload_uncertainty_from_mapping",
     "uncertainty_from_mapping",
     "vertex_signs",
 ]
@@ -104,19 +118,58 @@ class UncertainParameter:
 
 
 @dataclass(frozen=True)
+class PayloadUncertainty:
+    """A payload held from the pick to the place, its mass uncertain within bounds.
+
+    Attributes
+    ----------
+    payload : Payload
+        Its ``mass`` is the nominal mass ``m₀``, kg.
+    mass_bounds : (float, float)
+        ``(m_lo, m_hi)``, kg, with ``0 ≤ m_lo ≤ m₀ ≤ m_hi`` and ``m_lo < m_hi``.
+    """
+
+    payload: Any
+    mass_bounds: tuple[float, float]
+
+    def __post_init__(self):
+        object.__setattr__(self, "mass_bounds", tuple(float(v) for v in self.mass_bounds))
+        if len(self.mass_bounds) != 2:
+            raise ValueError("mass_bounds needs two masses [lo, hi], kg")
+        lo, hi = self.mass_bounds
+        m = self.payload.mass
+        if not (np.isfinite(lo) and np.isfinite(hi) and 0.0 <= lo <= m <= hi and lo < hi):
+            raise ValueError(
+                f"mass_bounds must satisfy 0 <= lo <= mass <= hi with lo < hi, "
+                f"got [{lo:g}, {hi:g}] around {m:g} kg"
+            )
+
+    @property
+    def bound(self) -> float:
+        """Half-width ``b`` of the symmetric box ``m₀ ± b`` that covers the bounds, kg."""
+        lo, hi = self.mass_bounds
+        return max(hi - self.payload.mass, self.payload.mass - lo)
+
+
+@dataclass(frozen=True)
 class Uncertainty:
     """A list of uncertain parameters (the box of seed 000, §2.3).
 
     Attributes
     ----------
     parameters : tuple of UncertainParameter
+    payload : PayloadUncertainty, optional
+        A payload mass between pick and place; :attr:`bounds` and
+        :meth:`delta_function` cover only ``parameters``, the payload's Δ
+        comes from the hybrid cycle (:mod:`repetita.robust.payload`).
     """
 
     parameters: tuple[UncertainParameter, ...]
+    payload: PayloadUncertainty | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "parameters", tuple(self.parameters))
-        if not self.parameters:
+        if not self.parameters and self.payload is None:
             raise ValueError("an uncertainty needs at least one parameter")
 
     @property
@@ -139,7 +192,16 @@ class Uncertainty:
             else:
                 d["joint"] = p.joint + 1
             out.append(d)
-        return {"parameters": out}
+        mapping: dict[str, Any] = {"parameters": out} if out else {}
+        if self.payload is not None:
+            pl = self.payload.payload
+            mapping["payload"] = {
+                "mass": pl.mass,
+                "mass_bounds": list(self.payload.mass_bounds),
+                "inertia": pl.inertia,
+                "com": list(pl.com),
+            }
+        return mapping
 
     def check(self, nx: int, n_joints: int | None, where: str = "uncertainty") -> None:
         """Raise :class:`InputError` if an index does not fit the system.
@@ -181,6 +243,8 @@ class Uncertainty:
         callable
             ``fn(x)`` with ``x`` of shape (K, 2n) returns ``Δ`` of shape (m, K, 2n, 2n).
         """
+        if self.payload is not None:
+            raise ValueError("a payload's Δ comes from the hybrid cycle: use UncertainSystem")
         self.check(arm.nx, arm.n)
         n, nx = arm.n, arm.nx
         const = np.zeros((self.m, nx, nx))
@@ -247,9 +311,12 @@ def uncertainty_from_mapping(data: Mapping[str, Any], where: str = "uncertainty"
     InputError
         On an unknown key or kind, a missing or non-positive bound, or a bad index.
     """
-    check_keys(data, {"parameters"}, where)
-    items = data.get("parameters")
-    if not isinstance(items, list) or not items:
+    check_keys(data, {"parameters", "payload"}, where)
+    payload = None
+    if "payload" in data:
+        payload = payload_uncertainty_from_mapping(data["payload"], f"{where} [payload]")
+    items = data.get("parameters", [] if payload is not None else None)
+    if not isinstance(items, list) or (not items and payload is None):
         raise InputError(f"{where}: 'parameters' must be a non-empty array of tables")
     params = []
     for i, item in enumerate(items, start=1):
@@ -278,7 +345,46 @@ def uncertainty_from_mapping(data: Mapping[str, Any], where: str = "uncertainty"
             params.append(
                 UncertainParameter(kind, bound, joint=_index(item["joint"], f"{w}.joint"))
             )
-    return Uncertainty(tuple(params))
+    return Uncertainty(tuple(params), payload)
+
+
+def payload_uncertainty_from_mapping(data: Mapping[str, Any], where: str) -> PayloadUncertainty:
+    """A ``[payload]`` table (``mass``, ``mass_bounds``, optional ``inertia``, ``com``).
+
+    Parameters
+    ----------
+    data : mapping
+    where : str
+        Location named in error messages.
+
+    Returns
+    -------
+    PayloadUncertainty
+
+    Raises
+    ------
+    InputError
+        On an unknown or missing key or values out of range.
+    """
+    from repetita.config import dataclass_from_mapping
+    from repetita.models.mjcf_export import Payload
+
+    if not isinstance(data, Mapping):
+        raise InputError(f"{where}: must be a table")
+    data = dict(data)
+    if "mass_bounds" not in data:
+        raise InputError(f"{where}: key 'mass_bounds' is missing (the certified masses, kg)")
+    bounds = data.pop("mass_bounds")
+    if not isinstance(bounds, list) or len(bounds) != 2:
+        raise InputError(f"{where}.mass_bounds: must be [lo, hi] in kg")
+    bounds = tuple(require_finite(v, f"{where}.mass_bounds") for v in bounds)
+    if "mass" not in data:
+        raise InputError(f"{where}: key 'mass' is missing")
+    payload = dataclass_from_mapping(Payload, data, where)
+    try:
+        return PayloadUncertainty(payload, bounds)
+    except ValueError as exc:
+        raise InputError(f"{where}: {exc}") from None
 
 
 def load_uncertainty(path: str | os.PathLike) -> Uncertainty:
