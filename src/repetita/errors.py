@@ -7,6 +7,7 @@ like any ``ValueError`` / ``RuntimeError``.
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_DIVERGED",
     "EXIT_UNSOUND",
     "ConvergenceError",
     "InputError",
@@ -16,6 +17,8 @@ __all__ = [
 EXIT_BAD_INPUT = 2
 #: Exit status for a certificate that the audit refutes.
 EXIT_UNSOUND = 3
+#: Exit status for learning that diverged or a simulation that blew up.
+EXIT_DIVERGED = 4
 
 
 class InputError(ValueError):

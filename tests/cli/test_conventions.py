@@ -84,15 +84,17 @@ def test_demos_write_to_separate_default_folders(tmp_path, monkeypatch):
     # The pipelines themselves are tested elsewhere; here only where they write.
     monkeypatch.setattr(demo, "_scara", fake("scara"))
     monkeypatch.setattr(demo, "_redundant", fake("redundant"))
+    monkeypatch.setattr(demo, "_payload", fake("payload"))
     monkeypatch.chdir(tmp_path)
     assert main(["demo"]) == 0
     assert main(["demo", "redundant"]) == 0
-    for kind in ("scara", "redundant"):
+    assert main(["demo", "payload"]) == 0
+    for kind in ("scara", "redundant", "payload"):
         folder = tmp_path / "repetita-out" / kind
         assert json.loads((folder / "summary.json").read_text()) == {"demo": kind}
         manifest = json.loads((folder / "manifest.json").read_text())
         assert manifest["complete"] is True
-        assert manifest["command"] == ["repetita", "demo"] + (["redundant"] * (kind != "scara"))
+        assert manifest["command"] == ["repetita", "demo"] + ([kind] * (kind != "scara"))
         # The run's file, and the report page built from the finished folder.
         assert [f["path"] for f in manifest["files"]] == ["report.html", "summary.json"]
 

@@ -4,7 +4,9 @@
 audits its robustness (§2.3, Algorithm 1 and the optimised certificate),
 learns its input by repetitive control on the realistic simulated arm (§2.4,
 §3.4), and runs the learned input with the feedback off. ``repetita demo
-redundant`` runs the three examples of seed 002.
+redundant`` runs the three examples of seed 002. ``repetita demo payload``
+runs the seed task with a 0.2 kg payload picked and placed
+(:mod:`repetita.payload_demo`).
 """
 
 from __future__ import annotations
@@ -31,29 +33,33 @@ def register(sub) -> None:
     """
     p = sub.add_parser(
         "demo",
-        help=f"run the built-in demonstration; results in {DEFAULT_OUTDIR}/scara or "
-        f"{DEFAULT_OUTDIR}/redundant",
+        help=f"run the built-in demonstration; results in {DEFAULT_OUTDIR}/scara, "
+        f"{DEFAULT_OUTDIR}/redundant or {DEFAULT_OUTDIR}/payload",
         description=(
             "scara: design the seed-000 pick-and-place cycle, certify and audit it, learn its "
             "input by repetitive control on a simulated arm with model errors, then run it "
-            "open-loop. redundant: the three seed-002 examples of Cartesian ILC. The results go "
-            f"to {DEFAULT_OUTDIR}/scara or {DEFAULT_OUTDIR}/redundant unless --outdir is given."
+            "open-loop. redundant: the three seed-002 examples of Cartesian ILC. payload: the seed "
+            "task with a 0.2 kg payload picked and placed: hybrid Floquet analysis, certificate "
+            "with the payload mass uncertain in [0, 0.4] kg, and the model law on the MuJoCo "
+            f"plant carrying it. The results go to {DEFAULT_OUTDIR}/scara, "
+            f"{DEFAULT_OUTDIR}/redundant or {DEFAULT_OUTDIR}/payload unless --outdir is given."
         ),
     )
     p.add_argument(
         "which",
         nargs="?",
         default="scara",
-        choices=["scara", "redundant"],
-        help="scara: the seed-000 pipeline (default); redundant: the seed-002 examples",
+        choices=["scara", "redundant", "payload"],
+        help="scara: the seed-000 pipeline (default); redundant: the seed-002 examples; "
+        "payload: the seed task with a payload (needs the mujoco extra)",
     )
     p.add_argument(
         "--outdir",
         type=Path,
         default=None,
         metavar="DIR",
-        help=f"folder for the results and manifest.json (default: {DEFAULT_OUTDIR}/scara for "
-        f"scara, {DEFAULT_OUTDIR}/redundant for redundant; earlier results there are replaced)",
+        help=f"folder for the results and manifest.json (default: {DEFAULT_OUTDIR}/WHICH, "
+        "e.g. repetita-out/scara; earlier results there are replaced)",
     )
     p.set_defaults(func=run)
 
@@ -64,7 +70,9 @@ def run(args) -> int:
 
     out = Path(DEFAULT_OUTDIR, args.which) if args.outdir is None else Path(args.outdir)
     with open_results_folder(args, out, title=_TITLES[args.which]) as folder:
-        folder.status = _redundant(out) if args.which == "redundant" else _scara(out)
+        # Looked up at run time, so that each pipeline can be replaced in tests.
+        runs = {"scara": _scara, "redundant": _redundant, "payload": _payload}
+        folder.status = runs[args.which](out)
     console(stderr=True).print(f"open {out / 'report.html'}")
     return folder.status
 
@@ -72,6 +80,7 @@ def run(args) -> int:
 _TITLES = {
     "scara": "seed-000 pipeline: SCARA pick and place",
     "redundant": "seed-002 examples: Cartesian ILC on the 3R arm",
+    "payload": "seed task with a payload: hybrid cycle, certificate and RC on MuJoCo",
 }
 
 
@@ -248,3 +257,58 @@ def _redundant(out: Path) -> int:
     console().print(table)
     err.print(f"wrote one folder per example, summary.json and manifest.json to {out}/")
     return 0
+
+
+def _payload(out: Path) -> int:
+    from rich.table import Table
+
+    from repetita.payload_demo import DEMO_PAYLOAD, run_payload_demo
+
+    err = console(stderr=True)
+    err.print(
+        f"[bold]repetita demo payload[/bold]: the seed task with {DEMO_PAYLOAD.mass:g} kg "
+        f"picked and placed -> {out}/"
+    )
+    s = run_payload_demo(out, progress=True, stage=lambda text: _stage(err, text))
+    if s["status"] == 1:
+        err.print(f"design failed: {s['design']['message']}")
+        return 1
+    h, r, rc = s["hybrid"], s["robustness"]["optimized"], s["learning"]["model"]
+    mm = 1e3
+    table = Table(title=f"seed task with a {DEMO_PAYLOAD.mass:g} kg payload")
+    table.add_column("stage")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("design", "spectral radius (no payload)", f"{s['design']['spectral_radius']:.4f}")
+    table.add_row("hybrid", "spectral radius with the payload", f"{h['spectral_radius']:.6f}")
+    for m, rho in h["spectral_radius_at_mass_kg"].items():
+        table.add_row("", f"  at {m} kg", f"{rho:.6f}")
+    eu = (r["audit"] or {}).get("eps_unstable")
+    verdict = {True: "sound", False: "UNSOUND", None: "no audit"}[r["sound"]]
+    table.add_row("certify", "ε_x (optimized)", f"{r['eps_x']:.4f} ({verdict})")
+    table.add_row("", "audit: unstable at ε", "none found" if eu is None else f"{eu:.4f}")
+    for p in r["parameters"]:
+        unit = "kg" if p["name"] == "payload_mass" else "Nm/rad"
+        table.add_row("", f"  certified |{p['name']}|", f"{p['certified']:.4g} {unit}")
+    lo, hi = s["certified_payload_mass_kg"]
+    table.add_row("", "  certified payload mass", f"{lo:.3g} to {hi:.3g} kg")
+    table.add_row(
+        "learn",
+        f"model law on MuJoCo: pick/place, cycle {rc['cycles']}",
+        f"{rc['pick_error_m_last'] * mm:.3f} / {rc['place_error_m_last'] * mm:.3f} mm",
+    )
+    first = rc["first_cycle_within_1mm"]
+    table.add_row("", "first cycle within 1 mm", "never" if first is None else str(first))
+    rec, pred = rc["open_loop_cycles_to_recover"], rc["open_loop_predicted_cycles_to_recover"]
+    table.add_row(
+        "open loop",
+        "cycles until back within 1 mm (predicted)",
+        ("not within the run" if rec is None else str(rec))
+        + f" ({'more' if pred is None else pred})",
+    )
+    console().print(table)
+    err.print(
+        f"wrote design/, hybrid/, robustness/, learning/, summary.json and manifest.json to "
+        f"{out}/ in {s['elapsed_s']:.1f} s"
+    )
+    return s["status"]

@@ -1,0 +1,185 @@
+"""The seed task with a payload, end to end: ``repetita demo payload``.
+
+The SCARA of seed 000 picks a part at the first dwell and places it at the
+second (seed 000 §5.3 names the hybrid model as the next step). The pipeline:
+
+1. design the seed task's cycle (§3.3; the cycle is the arm's own, the
+   payload changes the input, not the joint motion);
+2. the hybrid Floquet analysis across the pick and the place
+   (:func:`~repetita.hybrid.hybrid_floquet`), at the nominal payload and at
+   both mass bounds (exact in the mass, unlike the certificate's first-order Δ);
+3. the certificate against joint stiffness and the payload mass, and its
+   audit (:func:`~repetita.robust.payload.payload_uncertain_system`);
+4. repetitive control, model law, on the MuJoCo plant carrying the payload,
+   then the learned input open-loop from the perturbed start of Fig. 4.
+
+The payload, :data:`DEMO_PAYLOAD`, is 0.2 kg at the gripper: the largest
+payload in steps of 0.1 kg on which the model law converges on the MuJoCo
+plant (its identified model has no payload term; measured: 0.3 kg diverges
+at cycle 11, 0.4 kg at 6, 0.5 kg at 5, in 15 cycles). It is a small part for
+this arm, 0.2 kg × (0.45 m)² ≈ 0.04 kg m² on link 2's 0.26 kg m² about joint
+2, and raises the peak joint-2 voltage of the seed cycle from 1.97 V to 2.19 V,
+well inside the 5 V of the task. :data:`DEMO_MASS_BOUNDS` (0 to 0.4 kg) asks
+the certificate for anything from no part to twice the nominal one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+
+from repetita.errors import EXIT_DIVERGED, EXIT_UNSOUND
+from repetita.models.mjcf_export import Payload
+
+__all__ = ["DEMO_MASS_BOUNDS", "DEMO_PAYLOAD", "run_payload_demo"]
+
+#: The demo's payload: 0.2 kg point mass at the gripper (module docstring).
+DEMO_PAYLOAD = Payload(0.2)
+#: Payload masses the demo certifies, kg.
+DEMO_MASS_BOUNDS = (0.0, 0.4)
+
+
+def run_payload_demo(
+    outdir,
+    *,
+    payload: Payload = DEMO_PAYLOAD,
+    mass_bounds=DEMO_MASS_BOUNDS,
+    cycles: int = 15,
+    open_loop_cycles: int = 10,
+    progress: bool = False,
+    design_progress=None,
+    stage=None,
+) -> dict:
+    """Design, hybrid Floquet, certificate with payload, RC on MuJoCo with payload.
+
+    Writes ``design/``, ``hybrid/floquet.json`` and ``hybrid/multipliers.png``,
+    ``robustness/optimized.json`` and ``.png``, ``learning/rc-model/`` and
+    ``summary.json`` into ``outdir``.
+
+    Parameters
+    ----------
+    outdir : path-like
+        The results folder.
+    payload : Payload
+        Carried from the pick to the place; its mass is the nominal one, kg.
+    mass_bounds : (float, float)
+        Payload masses to certify, kg.
+    cycles : int
+        Learning cycles of the model law.
+    open_loop_cycles : int
+        Least number of open-loop cycles after learning.
+    progress : bool
+        Progress bar of the learning on stderr.
+    design_progress : callable, optional
+        Receives the design's IPOPT iterations.
+    stage : callable, optional
+        ``stage(text)`` when a stage starts.
+
+    Returns
+    -------
+    dict
+        The summary (also written to ``summary.json``), SI units in the keys;
+        ``robustness`` and ``learning`` are keyed by method and law as in
+        ``repetita demo``; ``status`` is 0, 1 (design failed), 3 (certificate refuted) or 4
+        (learning diverged).
+    """
+    from repetita.design import default_task, run_design
+    from repetita.hybrid import hybrid_floquet
+    from repetita.io import save_figure, write_json
+    from repetita.learning.repetitive import run_repetitive, write_repetitive
+    from repetita.learning.scara_plant import ScaraPlantParams
+    from repetita.robust import PayloadUncertainty, certify
+
+    out = Path(outdir)
+    say = stage or (lambda text: None)
+    started = time.perf_counter()
+    task = default_task()
+    pu = PayloadUncertainty(payload, mass_bounds)
+    task = dataclasses.replace(task, uncertainty=dataclasses.replace(task.uncertainty, payload=pu))
+
+    say("design: minimise the spectral radius of the seed task's cycle (IPOPT)")
+    design = run_design(task, out / "design", progress=design_progress)
+    summary: dict = {"design": design.to_dict(), "payload": _payload_dict(pu)}
+    if not design.success:
+        summary["status"] = 1
+        write_json(out / "summary.json", summary)
+        return summary
+    cycle = design.cycle
+
+    say(f"hybrid Floquet: {payload.mass:g} kg picked and placed at rest, and at the mass bounds")
+    hyb = hybrid_floquet(cycle, payload)
+    rho_at = {
+        f"{m:g}": hybrid_floquet(cycle, dataclasses.replace(payload, mass=m)).spectral_radius
+        for m in (0.0, *pu.mass_bounds)
+    }
+    hybrid = {
+        "spectral_radius": hyb.spectral_radius,
+        "multipliers_abs": [float(v) for v in np.abs(hyb.multipliers)],
+        "spectral_radius_at_mass_kg": rho_at,
+        "message": hyb.message,
+    }
+    write_json(out / "hybrid" / "floquet.json", hybrid)
+    save_figure(hyb.plot(), out / "hybrid" / "multipliers.png")
+
+    say("certify: joint stiffness and payload mass, optimised certificate with audit")
+    rob = certify(cycle, task.uncertainty, "optimized")
+    write_json(out / "robustness" / "optimized.json", rob.to_dict())
+    save_figure(rob.plot(), out / "robustness" / "optimized.png")
+    half = rob.eps_x * pu.bound
+    certified = [max(0.0, payload.mass - half), payload.mass + half]
+
+    say(f"learn: repetitive control, model law, on the MuJoCo plant with {payload.mass:g} kg")
+    plant = ScaraPlantParams(engine="mujoco", payload=payload)
+    rc = run_repetitive(
+        cycle,
+        law="model",
+        plant_params=plant,
+        cycles=cycles,
+        open_loop_cycles=open_loop_cycles,
+        progress=progress,
+    )
+    write_repetitive(rc, out / "learning" / "rc-model", cycle, plant)
+    worst = np.maximum(rc.pick_error, rc.place_error)
+    within = np.nonzero(worst <= 1e-3)[0]
+    summary.update(
+        hybrid=hybrid,
+        robustness={"optimized": rob.to_dict()},
+        certified_payload_mass_kg=certified,
+        learning={
+            "model": {
+                "plant": "mujoco",
+                "cycles": len(worst),
+                "law": "model",
+                "pick_error_m_last": float(rc.pick_error[-1]),
+                "place_error_m_last": float(rc.place_error[-1]),
+                "first_cycle_within_1mm": int(within[0]) + 1 if len(within) else None,
+                "open_loop_cycles_to_recover": rc.cycles_to_recover,
+                "open_loop_predicted_cycles_to_recover": rc.predicted.cycles_to_recover,
+                "prediction_model": rc.prediction_model,
+                "diverged": bool(rc.history.diverged),
+                "message": rc.message,
+            }
+        },
+        elapsed_s=time.perf_counter() - started,
+    )
+    status = 0
+    if rob.sound is False:
+        status = EXIT_UNSOUND
+    elif rc.history.diverged:
+        status = EXIT_DIVERGED
+    summary["status"] = status
+    write_json(out / "summary.json", summary)
+    return summary
+
+
+def _payload_dict(pu) -> dict:
+    pl = pu.payload
+    return {
+        "mass_kg": pl.mass,
+        "inertia_kg_m2": pl.inertia,
+        "com_m": list(pl.com),
+        "mass_bounds_kg": list(pu.mass_bounds),
+    }
