@@ -91,7 +91,7 @@ def vertex_matrices(task: Task) -> np.ndarray:
     if unc.payload is not None:
         raise InputError(
             "robust design does not take a payload uncertainty; the certificate of the "
-            "design does (drop objective = \"robust\" or the [payload] table)"
+            'design does (drop objective = "robust" or the [payload] table)'
         )
     for p in unc.parameters:
         if p.kind not in ("stiffness", "matrix"):
