@@ -11,10 +11,20 @@ velocity is continuous across a switch (a gripper closing on a part at rest,
 as the MuJoCo plant switches the payload's mass), so in the momentum
 coordinates of the model the state jumps by ``p⁺ = M⁺(q) M⁻(q)⁻¹ p``; at rest
 ``p = 0``, the orbit does not jump, and the linearised jump is
-``J = [[I, 0], [∂(M⁺ M⁻⁻¹ p)/∂q, M⁺ M⁻⁻¹]]`` with the first block row zero at
+``J = [[I, 0], [∂(M⁺ M⁻⁻¹ p)/∂q, M⁺ M⁻⁻¹]]`` with the lower-left block zero at
 ``p = 0``. In velocity coordinates it is the identity: an at-rest switch needs
-no jump map. (A switch during motion would add the saltation term of the
-switching surface; it is not handled here.)
+no jump map.
+
+A switch may also be given *during motion* (``switches``: the samples of the
+pick and the place), velocity still continuous (a part caught at the
+gripper's own speed, as MuJoCo switches a body's mass). The orbit's momentum
+then jumps, ``p⁺ = M⁺(q) M⁻(q)⁻¹ p ≠ p``, and ``J`` has its full lower-left
+block. The switch is *time-triggered* (at a fixed sample), so ``J`` is the
+whole saltation matrix: the general saltation matrix of a switching surface
+``h(x, t) = 0`` is ``J + (f⁺ − J f⁻) ∇ₓhᵀ / (∂h/∂t + ∇ₓh · f⁻)``, and with
+``h = t − t_s`` its correction vanishes because ``∇ₓh = 0``. A
+state-triggered switch (the gripper closing when the tip reaches a point)
+would need that correction; it is not handled here.
 
 The input is held over each sample (the 500 Hz controller), so the periodic
 orbit is that of the sampled system. It is found by Newton shooting on the
@@ -80,7 +90,9 @@ def _switch_samples(cycle: Cycle, dt: float, n_samples: int) -> tuple[int, int]:
     return tuple(int(np.argmin(np.abs(t - tk))) for tk in pick_place_times(cycle))
 
 
-def hybrid_feedforward(cycle: Cycle, payload: Payload, dt: float) -> np.ndarray:
+def hybrid_feedforward(
+    cycle: Cycle, payload: Payload, dt: float, *, switches: tuple[int, int] | None = None
+) -> np.ndarray:
     """The held input of the cycle with the payload: each mode's inverse dynamics, (N, m).
 
     The nominal input of :meth:`Cycle.zoh_input` (mid-sample inverse
@@ -95,6 +107,9 @@ def hybrid_feedforward(cycle: Cycle, payload: Payload, dt: float) -> np.ndarray:
     payload : Payload
     dt : float
         Sample time, s.
+    switches : (int, int), optional
+        Samples of the pick and the place; default the samples nearest
+        :func:`~repetita.cycles.pick_place_times` (in the dwells).
 
     Returns
     -------
@@ -106,10 +121,20 @@ def hybrid_feedforward(cycle: Cycle, payload: Payload, dt: float) -> np.ndarray:
     c = cycle
     loaded_cycle = Cycle(loaded, c.period, c.t, c.q, c.qd, c.qdd, c.u, c.rest, c.kind, c.input_hold)
     u = cycle.zoh_input(t, dt)
-    a, b = _switch_samples(cycle, dt, n_samples)
+    a, b = _check_switches(cycle, dt, n_samples, switches)
     held = _held(a, b, n_samples)
     u[held] = loaded_cycle.zoh_input(t[held], dt)
     return u
+
+
+def _check_switches(cycle, dt, n_samples, switches) -> tuple[int, int]:
+    if switches is None:
+        return _switch_samples(cycle, dt, n_samples)
+    a, b = switches
+    for k in (a, b):
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n_samples:
+            raise ValueError(f"switch samples must be integers in [0, {n_samples}), got {k!r}")
+    return int(a), int(b)
 
 
 def _held(a: int, b: int, n: int) -> np.ndarray:
@@ -184,6 +209,7 @@ def hybrid_floquet(
     feedforward: np.ndarray | None = None,
     tol: float = 1e-13,
     max_iter: int = 20,
+    switches: tuple[int, int] | None = None,
 ) -> HybridFloquetResult:
     """Floquet analysis across the payload switches of a sampled cycle (module docstring).
 
@@ -199,10 +225,14 @@ def hybrid_floquet(
     substeps : int
         RK4 steps per sample.
     feedforward : ndarray, shape (N, m), optional
-        The held input; default :func:`hybrid_feedforward`.
+        The held input; default :func:`hybrid_feedforward` (with the same ``switches``).
     tol : float
         Newton tolerance on ``‖x(T) − x(0)‖∞``.
     max_iter : int
+    switches : (int, int), optional
+        Samples of the pick and the place (the payload is held in
+        ``[pick, place)``), at rest or during motion (module docstring);
+        default the samples nearest :func:`~repetita.cycles.pick_place_times`.
 
     Returns
     -------
@@ -218,11 +248,12 @@ def hybrid_floquet(
         raise ValueError(f"the period {cycle.period:g} s is not a whole number of {dt:g} s samples")
     bare = cycle.arm
     loaded = Arm(payload_arm(bare.params, payload))
-    u = hybrid_feedforward(cycle, payload, dt) if feedforward is None else feedforward
-    u = np.asarray(u, float)
+    a, b = _check_switches(cycle, dt, n_samples, switches)
+    if feedforward is None:
+        feedforward = hybrid_feedforward(cycle, payload, dt, switches=(a, b))
+    u = np.asarray(feedforward, float)
     if u.shape != (n_samples, bare.m):
         raise ValueError(f"feedforward must have shape ({n_samples}, {bare.m})")
-    a, b = _switch_samples(cycle, dt, n_samples)
     if a >= b:
         raise ValueError("the hybrid cycle needs the pick before the place within the period")
     pick, place = _jump_function(bare, loaded), _jump_function(loaded, bare)

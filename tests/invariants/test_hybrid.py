@@ -82,3 +82,37 @@ def test_switches_at_rest_do_not_jump_the_orbit(seed_cycle):
         np.testing.assert_array_equal(J[:2], np.hstack([np.eye(2), np.zeros((2, 2))]))
         # ∂p⁺/∂q is proportional to p, which is the ZOH orbit's ~1e-6 at the dwell.
         assert np.abs(J[2:, :2]).max() < 1e-4
+
+
+def test_switches_during_motion_match_mujoco_finite_differences(seed_cycle):
+    """Pick at 0.8 s and place at 2.4 s, both in the middle of a move.
+
+    The momentum jumps there (p⁺ = M⁺ M⁻⁻¹ p with p ≠ 0), and the jump's
+    ∂p⁺/∂q block enters the monodromy: the time-triggered saltation matrix.
+    MuJoCo switches the payload body's mass at the same samples with the
+    velocity continuous; its finite-difference monodromy is independent of
+    the jump algebra. Same 5e-7 bound as at rest (measured 2.6e-10).
+    """
+    switches = (400, 1200)  # samples of 2 ms: 0.8 s and 2.4 s
+    res = hybrid_floquet(seed_cycle, LOAD, switches=switches)
+    assert res.success
+    # Moving at the switch: the jump's lower-left block is not small (measured 0.015).
+    assert np.abs(res.jumps[0][2:, :2]).max() > 1e-3
+    ff = hybrid_feedforward(seed_cycle, LOAD, 0.002, switches=switches)
+    plant = MujocoScaraPlant(
+        seed_cycle, ScaraPlantParams.nominal(engine="mujoco", integrator="RK4", payload=LOAD)
+    )
+    plant.pick_index, plant.place_index = switches
+
+    def period_map(x):
+        plant.reset(x)
+        return plant.simulate(ff)[-1]
+
+    q0, qd0, _ = seed_cycle.joint_at(np.array([0.0]))
+    _, J = finite_difference_monodromy(period_map, np.concatenate([q0[0], qd0[0]]))
+    rho_fd = np.abs(np.linalg.eigvals(J)).max()
+    assert res.spectral_radius == pytest.approx(rho_fd, rel=5e-7)
+    # Where the payload is held matters: at rest the same payload gives 0.6130.
+    assert abs(res.spectral_radius - hybrid_floquet(seed_cycle, LOAD).spectral_radius) > 1e-2
+    with pytest.raises(ValueError, match="switch samples"):
+        hybrid_floquet(seed_cycle, LOAD, switches=(400, 1600))

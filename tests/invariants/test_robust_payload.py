@@ -75,3 +75,15 @@ def test_bad_payload_bounds(cycle):
     matrix = Uncertainty((UncertainParameter("matrix", 1.0, row=2, col=0),))
     with pytest.raises(ValueError, match="matrix"):
         payload_uncertain_system(cycle, Payload(0.2), (0.0, 0.4), matrix)
+
+
+def test_switches_during_motion_need_no_jump_in_velocity_coordinates(cycle):
+    # Velocity continuous across a switch in motion: in (q, q̇) only A_v
+    # changes, and the multipliers equal the sampled hybrid map's, whose
+    # momentum jumps with its saltation matrix. Measured 9.5e-9 apart at 2 ms
+    # (the adaptive Floquet integration's level); 1e-6 relative as at rest.
+    load = Payload(0.2, inertia=1e-4, com=(0.02, 0.0))
+    us = payload_uncertain_system(cycle, load, (0.0, 0.4), switch_times=(0.8, 2.4))
+    rho = floquet(us.system).spectral_radius
+    hyb = hybrid_floquet(cycle, load, switches=(400, 1200)).spectral_radius
+    assert abs(rho - hyb) < 1e-6 * hyb

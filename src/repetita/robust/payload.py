@@ -3,7 +3,7 @@
 Between the pick and the place the arm carries a payload
 (:class:`~repetita.models.mjcf_export.Payload`, merged into the last link by
 :func:`~repetita.hybrid.payload_arm`); outside it carries nothing. Both
-switches happen at rest (:mod:`repetita.hybrid`). In the momentum coordinates
+switches happen at rest by default (:mod:`repetita.hybrid`). In the momentum coordinates
 ``(q, p)`` of the model the state jumps there by ``p⁺ = M⁺ M⁻⁻¹ p``, which a
 continuous-time certificate (seed 000 §2.3) cannot express; in velocity
 coordinates ``y = (q, q̇)`` the jump of an at-rest switch is the identity. So
@@ -84,6 +84,7 @@ def payload_uncertain_system(
     uncertainty=None,
     *,
     step: float = 1e-4,
+    switch_times=None,
 ) -> UncertainSystem:
     """The hybrid cycle's linearisation with the payload mass as an uncertain parameter.
 
@@ -101,6 +102,11 @@ def payload_uncertain_system(
         Further stiffness and damping parameters, listed before the payload.
     step : float
         Relative central-difference step of ``∂A_v/∂m``.
+    switch_times : (float, float), optional
+        Times of the pick and the place, s; default
+        :func:`~repetita.cycles.pick_place_times` (in the dwells). A switch
+        during motion with the velocity continuous is no jump in velocity
+        coordinates either, only a change of ``A_v``.
 
     Returns
     -------
@@ -115,7 +121,8 @@ def payload_uncertain_system(
         or ``matrix`` parameters (their entries refer to ``(q, p)``).
     """
     bound = PayloadUncertainty(payload, mass_bounds).bound
-    t_pick, t_place = (float(v) for v in pick_place_times(cycle))
+    times = pick_place_times(cycle) if switch_times is None else switch_times
+    t_pick, t_place = (float(v) for v in times)
     if not t_pick < t_place:
         raise ValueError("the payload needs the pick before the place within the period")
     params = () if uncertainty is None else uncertainty.parameters
