@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as cs
 import numpy as np
@@ -246,7 +247,11 @@ def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
 
 
 def lifted_cycle(
-    cycle: Cycle, dt: float, knot_spacing: int = 10, friction: PeriodicSystem | None = None
+    cycle: Cycle,
+    dt: float,
+    knot_spacing: int = 10,
+    friction: PeriodicSystem | None = None,
+    payload=None,
 ) -> LiftedCycle:
     """Lift the linearisation of ``cycle`` on the nominal model to a cycle map.
 
@@ -268,11 +273,22 @@ def lifted_cycle(
         The cycle's linearisation with Coulomb friction
         (:func:`~repetita.learning.friction.friction_system`) to lift instead
         of the arm's own.
+    payload : Payload, optional
+        Held from the pick sample to the place sample
+        (:func:`~repetita.learning.scara_plant.pick_place_indices`): the steps
+        in between are the loaded arm's (:func:`~repetita.hybrid.payload_arm`)
+        and the map includes the jumps ``J`` of :mod:`repetita.hybrid` at both
+        switches, so that its monodromy is the hybrid one.
     """
     arm = cycle.arm
     n_samples = round(cycle.period / dt)
     nx, m, n = arm.nx, arm.m, arm.n
     system = PeriodicSystem.from_cycle(cycle) if friction is None else friction
+    jumps = {}
+    if payload is not None:
+        if friction is not None:
+            raise ValueError("lift either the friction or the payload, not both")
+        system, jumps = _hybrid_system(cycle, payload, dt, n_samples)
     B = arm.B
 
     def aug(t):
@@ -305,11 +321,47 @@ def lifted_cycle(
     G = np.empty((n_samples, n, n_w))
     O = np.empty((n_samples, n, nx))
     for k in range(n_samples):
+        if k in jumps:  # the payload switches at the start of sample k
+            X, F = jumps[k] @ X, jumps[k] @ F
         G[k], O[k] = X[:n], F[:n]
         X = Phi[k] @ X + Gamma[k] @ U[k]
         F = Phi[k] @ F
     x_ref = cycle.state_at(t_grid)
     return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, F, X)
+
+
+def _hybrid_system(cycle: Cycle, payload, dt: float, n_samples: int):
+    """``A(t)`` of the two modes on the cycle, and the jumps ``{sample: J}``."""
+    from repetita.hybrid import _jump_function, payload_arm
+    from repetita.learning.scara_plant import pick_place_indices
+
+    bare = cycle.arm
+    loaded = Arm(payload_arm(bare.params, payload))
+    a, b = pick_place_indices(cycle, np.arange(n_samples) * dt)
+    if not a < b:
+        raise ValueError("the payload needs the pick before the place within the period")
+    ta, tb = a * dt, b * dt
+
+    def A_fn(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        A = bare.jacobian(cycle.state_at(t)).reshape(len(t), bare.nx, bare.nx)
+        tau = np.mod(t, cycle.period)
+        inside = (tau >= ta - 1e-12) & (tau < tb - 1e-12)
+        if np.any(inside):
+            q, qd, _ = cycle.joint_at(t[inside])
+            A[inside] = loaded.jacobian(loaded.state(q, qd)).reshape(-1, bare.nx, bare.nx)
+        return A
+
+    rest = []
+    for r0, r1 in cycle.rest:
+        cuts = [r0] + [x for x in (ta, tb) if r0 < x < r1] + [r1]
+        rest += list(itertools.pairwise(cuts))
+    system = PeriodicSystem(cycle.period, A_fn, bare.nx, tuple(rest), (ta, tb))
+    jumps = {}
+    for k, before, after in ((a, bare, loaded), (b, loaded, bare)):
+        q, qd, _ = cycle.joint_at(np.array([k * dt]))
+        jumps[k] = np.asarray(_jump_function(before, after)(before.state(q[0], qd[0]))[1])
+    return system, jumps
 
 
 @dataclass(frozen=True)
@@ -372,6 +424,8 @@ def identify_mismatch(
     *,
     window: int = 41,
     friction_velocity: float = 0.01,
+    payload=None,
+    held=None,
 ) -> MismatchEstimate:
     """Least-squares estimate of gain, stiffness, damping and friction errors.
 
@@ -400,8 +454,21 @@ def identify_mismatch(
         Savitzky–Golay window, samples (odd).
     friction_velocity : float
         Velocity scale of the friction sign, rad/s.
+    payload : Payload, optional
+        Carried on the samples ``held``: there the nominal inverse dynamics is
+        the loaded arm's (:func:`~repetita.hybrid.payload_arm`).
+    held : ndarray of bool, shape (N,), optional
+        The samples with the payload (required with ``payload``).
     """
     from scipy.signal import savgol_filter
+
+    if payload is not None:
+        from repetita.hybrid import payload_arm
+
+        if held is None:
+            raise ValueError("a payload needs the samples that hold it")
+        held = np.asarray(held, bool)
+        loaded = Arm(payload_arm(arm.params, payload))
 
     rows = {j: ([], []) for j in range(arm.n)}
     for q_meas, u in records:
@@ -411,6 +478,8 @@ def identify_mismatch(
         qd = savgol_filter(q, window, 3, deriv=1, delta=dt, axis=0, mode="wrap")
         qdd = savgol_filter(q, window, 3, deriv=2, delta=dt, axis=0, mode="wrap")
         u_id = arm.inverse_dynamics(qs, qd, qdd)
+        if payload is not None:
+            u_id[held] = loaded.inverse_dynamics(qs[held], qd[held], qdd[held])
         um = 0.5 * (u + np.roll(u, 1, axis=0))
         keep = slice(window, len(q) - window - delay)
         for j in range(arm.n):
@@ -478,6 +547,10 @@ class ModelRCSettings:
     friction_velocity : float
         Velocity scale of the friction sign in the identification and the
         linearisation, rad/s (default 0.01, the plant's ``coulomb_velocity``).
+    payload : Payload, optional
+        A payload the model knows, held from the pick sample to the place
+        sample: the lifted map is the hybrid cycle's and the identification
+        uses the loaded arm there (default None: the model carries nothing).
     """
 
     gain: float = 1.0
@@ -490,6 +563,7 @@ class ModelRCSettings:
     horizon: str = "periodic"
     lift_friction: bool = False
     friction_velocity: float = 0.01
+    payload: Any = None
 
     def __post_init__(self):
         if not 0 < self.gain <= 2:
@@ -503,6 +577,8 @@ class ModelRCSettings:
             raise ValueError("horizon must be 'next', 'periodic' or 'both'")
         if not self.friction_velocity > 0:
             raise ValueError("friction_velocity must be positive")
+        if self.payload is not None and self.lift_friction:
+            raise ValueError("lift_friction and payload cannot be combined")
 
 
 class ModelRC:
@@ -574,9 +650,9 @@ class ModelRC:
         self.model_system: PeriodicSystem | None = None
         self._records: list[tuple[np.ndarray, np.ndarray]] = []
         self._last = None
-        self._set_model(
-            cycle, lifted_cycle(cycle, dt, s.knot_spacing) if lifted is None else lifted
-        )
+        if lifted is None:
+            lifted = lifted_cycle(cycle, dt, s.knot_spacing, payload=s.payload)
+        self._set_model(cycle, lifted)
 
     def _set_model(self, cycle: Cycle, lifted: LiftedCycle) -> None:
         """Build the update gains from the lifted map of ``cycle`` (its arm is the model)."""
@@ -619,8 +695,21 @@ class ModelRC:
     def _identify(self) -> None:
         """Estimate the mismatch from the cycles so far and re-lift on the corrected model."""
         s = self.settings
+        held = None
+        if s.payload is not None:
+            from repetita.hybrid import _held
+            from repetita.learning.scara_plant import pick_place_indices
+
+            a, b = pick_place_indices(self.cycle, np.arange(self.N) * self.dt)
+            held = _held(a, b, self.N)
         est = identify_mismatch(
-            self.cycle.arm, self._records, self.dt, s.delay, friction_velocity=s.friction_velocity
+            self.cycle.arm,
+            self._records,
+            self.dt,
+            s.delay,
+            friction_velocity=s.friction_velocity,
+            payload=s.payload,
+            held=held,
         )
         self.estimate = est
         arm = est.arm(self.cycle.arm)
@@ -630,7 +719,8 @@ class ModelRC:
 
         self.model_system = friction_system(corrected, est.coulomb, s.friction_velocity)
         lift = self.model_system if s.lift_friction else None
-        self._set_model(corrected, lifted_cycle(corrected, self.dt, s.knot_spacing, lift))
+        lifted = lifted_cycle(corrected, self.dt, s.knot_spacing, lift, payload=s.payload)
+        self._set_model(corrected, lifted)
 
     def _state_deviation(self, dq: np.ndarray, k: float, rows: slice) -> np.ndarray:
         """``δx = (δq, δp)`` at sample ``k`` from a line fit to ``dq[rows]``."""

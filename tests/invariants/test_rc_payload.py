@@ -1,0 +1,49 @@
+"""The model law with the payload in its model: the hybrid cycle's lifted map."""
+
+import numpy as np
+import pytest
+
+from repetita.hybrid import hybrid_floquet
+from repetita.learning.repetitive import ModelRCSettings, lifted_cycle, run_repetitive
+from repetita.learning.scara_plant import ScaraPlantParams
+from repetita.models.mjcf_export import Payload
+from repetita.recovery import cycles_to_recover
+
+
+def test_lifted_map_with_payload_has_the_hybrid_monodromy(seed_cycle):
+    # The lifted map linearises along the desired cycle, hybrid_floquet along
+    # the sampled orbit of the held input: they differ by the hold's O(dt²)
+    # (measured 3.3e-7 on the entries, 2.3e-7 on ρ). Without the jumps at
+    # the switches the map would be that of a different system.
+    load = Payload(0.2)
+    L = lifted_cycle(seed_cycle, 0.002, payload=load)
+    hyb = hybrid_floquet(seed_cycle, load)
+    np.testing.assert_allclose(L.monodromy, hyb.monodromy, atol=1e-6)
+    rho = np.abs(np.linalg.eigvals(L.monodromy)).max()
+    assert rho == pytest.approx(hyb.spectral_radius, rel=1e-6)
+    bare = np.abs(np.linalg.eigvals(lifted_cycle(seed_cycle, 0.002).monodromy)).max()
+    assert abs(bare - rho) > 1e-3  # the payload is in the map
+
+
+def test_model_law_learns_a_half_kilogram_payload_it_knows(seed_cycle):
+    # 0.5 kg on the MuJoCo plant with the default mismatch and friction: the
+    # model law without the payload diverges (measured: at cycle 5); with the
+    # payload in its lifted map and identification it is within 1 mm at pick
+    # and place for good from cycle 6 (measured), inside the issue's 15.
+    load = Payload(0.5)
+    plant = ScaraPlantParams(engine="mujoco", payload=load)
+    known = run_repetitive(
+        seed_cycle,
+        law="model",
+        plant_params=plant,
+        cycles=15,
+        settings=ModelRCSettings(payload=load),
+    )
+    worst = np.maximum(known.pick_error, known.place_error)
+    assert not known.history.diverged and len(worst) == 15
+    k = cycles_to_recover(worst[:, None], 1e-3)
+    assert k is not None and k < 15
+    blind = run_repetitive(seed_cycle, law="model", plant_params=plant, cycles=15)
+    assert blind.history.diverged
+    with pytest.raises(ValueError, match="lift_friction"):
+        ModelRCSettings(payload=load, lift_friction=True)
