@@ -10,17 +10,20 @@ second (seed 000 §5.3 names the hybrid model as the next step). The pipeline:
    both mass bounds (exact in the mass, unlike the certificate's first-order Δ);
 3. the certificate against joint stiffness and the payload mass, and its
    audit (:func:`~repetita.robust.payload.payload_uncertain_system`);
-4. repetitive control, model law, on the MuJoCo plant carrying the payload,
-   then the learned input open-loop from the perturbed start of Fig. 4.
+4. repetitive control, model law with the payload in its model, on the
+   MuJoCo plant carrying it, then the learned input open-loop from the
+   perturbed start of Fig. 4.
 
-The payload, :data:`DEMO_PAYLOAD`, is 0.2 kg at the gripper: the largest
-payload in steps of 0.1 kg on which the model law converges on the MuJoCo
-plant (its identified model has no payload term; measured: 0.3 kg diverges
-at cycle 11, 0.4 kg at 6, 0.5 kg at 5, in 15 cycles). It is a small part for
-this arm, 0.2 kg × (0.45 m)² ≈ 0.04 kg m² on link 2's 0.26 kg m² about joint
-2, and raises the peak joint-2 voltage of the seed cycle from 1.97 V to 2.19 V,
-well inside the 5 V of the task. :data:`DEMO_MASS_BOUNDS` (0 to 0.4 kg) asks
-the certificate for anything from no part to twice the nominal one.
+The payload, :data:`DEMO_PAYLOAD`, is 0.5 kg at the gripper, and the model
+law knows it (:attr:`~repetita.learning.repetitive.ModelRCSettings.payload`:
+the hybrid cycle's lifted map). It is a real part for this arm:
+0.5 kg × (0.45 m)² ≈ 0.10 kg m², 40 % of link 2's 0.26 kg m² about joint 2.
+The model law without the payload in its model cannot learn it (on the seed
+cycle it diverges at cycle 5; it already diverges from 0.3 kg, at cycle 11),
+so the demo shows what the hybrid model adds. It raises the peak joint-2
+voltage of the seed cycle from 1.97 V to 2.51 V, half the task's 5 V (1 kg:
+3.07 V). :data:`DEMO_MASS_BOUNDS` (0 to 1 kg) asks the certificate for
+anything from no part to twice the nominal one.
 """
 
 from __future__ import annotations
@@ -36,10 +39,10 @@ from repetita.models.mjcf_export import Payload
 
 __all__ = ["DEMO_MASS_BOUNDS", "DEMO_PAYLOAD", "run_payload_demo"]
 
-#: The demo's payload: 0.2 kg point mass at the gripper (module docstring).
-DEMO_PAYLOAD = Payload(0.2)
+#: The demo's payload: 0.5 kg point mass at the gripper (module docstring).
+DEMO_PAYLOAD = Payload(0.5)
 #: Payload masses the demo certifies, kg.
-DEMO_MASS_BOUNDS = (0.0, 0.4)
+DEMO_MASS_BOUNDS = (0.0, 1.0)
 
 
 def run_payload_demo(
@@ -89,7 +92,7 @@ def run_payload_demo(
     from repetita.design import default_task, run_design
     from repetita.hybrid import hybrid_floquet
     from repetita.io import save_figure, write_json
-    from repetita.learning.repetitive import run_repetitive, write_repetitive
+    from repetita.learning.repetitive import ModelRCSettings, run_repetitive, write_repetitive
     from repetita.learning.scara_plant import ScaraPlantParams
     from repetita.robust import PayloadUncertainty, certify
 
@@ -139,6 +142,7 @@ def run_payload_demo(
         plant_params=plant,
         cycles=cycles,
         open_loop_cycles=open_loop_cycles,
+        settings=ModelRCSettings(payload=payload),
         progress=progress,
     )
     write_repetitive(rc, out / "learning" / "rc-model", cycle, plant)
@@ -153,6 +157,7 @@ def run_payload_demo(
                 "plant": "mujoco",
                 "cycles": len(worst),
                 "law": "model",
+                "model_payload_kg": payload.mass,
                 "pick_error_m_last": float(rc.pick_error[-1]),
                 "place_error_m_last": float(rc.place_error[-1]),
                 "first_cycle_within_1mm": int(within[0]) + 1 if len(within) else None,

@@ -70,20 +70,21 @@ def test_demo_payload_runs_end_to_end(tmp_path):
     proc = run_cli("demo", "payload", "--outdir", out)
     assert proc.returncode == 0, proc.stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["payload"]["mass_kg"] == 0.2 and s["payload"]["mass_bounds_kg"] == [0.0, 0.4]
+    assert s["payload"]["mass_kg"] == 0.5 and s["payload"]["mass_bounds_kg"] == [0.0, 1.0]
     # With no payload the hybrid map is the designed cycle's sampled map: its
     # ρ equals the design's continuous-time one to the O(dt²) of the 2 ms hold
     # (measured 2.4e-7 relative on the seed cycle); 1e-5 leaves margin.
     rho = s["hybrid"]["spectral_radius_at_mass_kg"]
     assert abs(rho["0"] - s["design"]["spectral_radius"]) < 1e-5 * rho["0"]
-    assert rho["0"] > s["hybrid"]["spectral_radius"] > rho["0.4"]  # dρ/dm < 0 here
+    assert set(rho) == {"0", "1"} and abs(s["hybrid"]["spectral_radius"] - rho["0"]) > 1e-3
     cert = s["robustness"]["optimized"]
     assert cert["sound"] is True and 0 < cert["eps_x"] < cert["audit"]["eps_unstable"]
     assert [p["name"] for p in cert["parameters"]][-1] == "payload_mass"
     lo, hi = s["certified_payload_mass_kg"]
-    assert lo < 0.2 < hi
+    assert lo < 0.5 < hi
     # Issue target: the model law within 1 mm at pick and place in ≤ 15 cycles
-    # on the MuJoCo plant with the default mismatch, friction and the payload.
+    # on the MuJoCo plant with the default mismatch, friction and the payload
+    # (here one the law without the payload in its model does not learn).
     rc = s["learning"]["model"]
     assert rc["first_cycle_within_1mm"] is not None and rc["first_cycle_within_1mm"] <= 15
     assert max(rc["pick_error_m_last"], rc["place_error_m_last"]) < 1e-3

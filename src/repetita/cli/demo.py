@@ -5,7 +5,7 @@ audits its robustness (§2.3, Algorithm 1 and the optimised certificate),
 learns its input by repetitive control on the realistic simulated arm (§2.4,
 §3.4), and runs the learned input with the feedback off. ``repetita demo
 redundant`` runs the three examples of seed 002. ``repetita demo payload``
-runs the seed task with a 0.2 kg payload picked and placed
+runs the seed task with a 0.5 kg payload picked and placed
 (:mod:`repetita.payload_demo`).
 """
 
@@ -39,9 +39,9 @@ def register(sub) -> None:
             "scara: design the seed-000 pick-and-place cycle, certify and audit it, learn its "
             "input by repetitive control on a simulated arm with model errors, then run it "
             "open-loop. redundant: the three seed-002 examples of Cartesian ILC. payload: the seed "
-            "task with a 0.2 kg payload picked and placed: hybrid Floquet analysis, certificate "
-            "with the payload mass uncertain in [0, 0.4] kg, and the model law on the MuJoCo "
-            f"plant carrying it. The results go to {DEFAULT_OUTDIR}/scara, "
+            "task with a 0.5 kg payload picked and placed: hybrid Floquet analysis, certificate "
+            "with the payload mass uncertain in [0, 1] kg, and the model law with the payload in "
+            f"its model on the MuJoCo plant carrying it. The results go to {DEFAULT_OUTDIR}/scara, "
             f"{DEFAULT_OUTDIR}/redundant or {DEFAULT_OUTDIR}/payload unless --outdir is given."
         ),
     )
@@ -294,7 +294,7 @@ def _payload(out: Path) -> int:
     table.add_row("", "  certified payload mass", f"{lo:.3g} to {hi:.3g} kg")
     table.add_row(
         "learn",
-        f"model law on MuJoCo: pick/place, cycle {rc['cycles']}",
+        f"model law with the payload on MuJoCo: pick/place, cycle {rc['cycles']}",
         f"{rc['pick_error_m_last'] * mm:.3f} / {rc['place_error_m_last'] * mm:.3f} mm",
     )
     first = rc["first_cycle_within_1mm"]
