@@ -73,7 +73,7 @@ def test_bad_payload_bounds(cycle):
     from repetita.robust import UncertainParameter, Uncertainty
 
     matrix = Uncertainty((UncertainParameter("matrix", 1.0, row=2, col=0),))
-    with pytest.raises(ValueError, match="matrix"):
+    with pytest.raises(ValueError, match="'matrix' parameter"):
         payload_uncertain_system(cycle, Payload(0.2), (0.0, 0.4), matrix)
 
 

@@ -246,10 +246,12 @@ def _check_montecarlo(args, unc=None) -> None:
         raise InputError(f"--montecarlo must be non-negative, got {args.montecarlo}")
     if args.montecarlo and args.system is not None:
         raise InputError("--montecarlo needs a cycle CSV: a --system has no nonlinear plant")
-    if args.montecarlo and unc is not None and any(p.kind == "matrix" for p in unc.parameters):
-        raise InputError("--montecarlo takes stiffness and damping: a 'matrix' entry has no plant")
-    if args.montecarlo and unc is not None and unc.payload is not None:
-        raise InputError("--montecarlo samples stiffness and damping, not a [payload]")
+    if args.montecarlo:
+        from repetita.robust.api import monte_carlo_problem
+
+        problem = monte_carlo_problem(unc)
+        if problem:
+            raise InputError(f"--montecarlo: {problem}")
 
 
 def _print_monte_carlo(mc, out) -> None:

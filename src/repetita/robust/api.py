@@ -19,7 +19,14 @@ from repetita.robust.montecarlo import MonteCarloResult, monte_carlo
 from repetita.robust.optimize import optimized_certificate
 from repetita.robust.system import UncertainSystem, certificate_grid
 
-__all__ = ["METHODS", "RobustnessResult", "certify", "default_friction", "monte_carlo_audit"]
+__all__ = [
+    "METHODS",
+    "RobustnessResult",
+    "certify",
+    "default_friction",
+    "monte_carlo_audit",
+    "monte_carlo_problem",
+]
 
 #: The certificate methods, default last.
 METHODS = ("paper", "lyapunov", "optimized")
@@ -246,6 +253,30 @@ def default_friction(arm) -> tuple[float, ...]:
     return (0.0,) * arm.n
 
 
+def monte_carlo_problem(uncertainty) -> str | None:
+    """Why the Monte Carlo cannot sample this uncertainty, or None when it can.
+
+    Its plants take extra joint stiffness and damping; a ``matrix`` entry has
+    no plant, and payloads (``[payload]``, ``mass``) are not sampled.
+
+    Parameters
+    ----------
+    uncertainty : Uncertainty or None
+
+    Returns
+    -------
+    str or None
+    """
+    if uncertainty is None:
+        return None
+    other = sorted({p.kind for p in uncertainty.parameters} - {"stiffness", "damping"})
+    if getattr(uncertainty, "payload", None) is not None:
+        other.append("[payload]")
+    if other:
+        return f"the Monte Carlo samples stiffness and damping only, not {', '.join(other)}"
+    return None
+
+
 def monte_carlo_audit(
     result: RobustnessResult,
     cycle,
@@ -299,8 +330,9 @@ def monte_carlo_audit(
         ``result`` with :attr:`~RobustnessResult.monte_carlo` set; its
         ``eps_x`` is the certificate's.
     """
-    if getattr(uncertainty, "payload", None) is not None:
-        raise ValueError("the Monte Carlo samples stiffness and damping, not a payload")
+    problem = monte_carlo_problem(uncertainty)
+    if problem:
+        raise ValueError(problem)
     if friction is None:
         friction = default_friction(cycle.arm)
     eps_x = result.eps_x

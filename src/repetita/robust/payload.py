@@ -127,8 +127,10 @@ def payload_uncertain_system(
         raise ValueError("the payload needs the pick before the place within the period")
     params = () if uncertainty is None else uncertainty.parameters
     for p in params:
-        if p.kind == "matrix":
-            raise ValueError("a 'matrix' entry refers to (q, p); give stiffness or damping")
+        if p.kind not in ("stiffness", "damping"):
+            raise ValueError(
+                f"a '{p.kind}' parameter is not carried over; give stiffness or damping"
+            )
     if uncertainty is not None:
         uncertainty.check(cycle.arm.nx, cycle.arm.n)
     bare = cycle.arm
