@@ -45,5 +45,6 @@ def test_model_law_learns_a_half_kilogram_payload_it_knows(seed_cycle):
     assert k is not None and k < 15
     blind = run_repetitive(seed_cycle, law="model", plant_params=plant, cycles=15)
     assert blind.history.diverged
-    with pytest.raises(ValueError, match="lift_friction"):
-        ModelRCSettings(payload=load, lift_friction=True)
+    for bad in ({"lift_friction": True}, {"identify_after": ()}):
+        with pytest.raises(ValueError, match="identify_after with 0"):
+            ModelRCSettings(payload=load, **bad)

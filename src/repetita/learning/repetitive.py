@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import itertools
 from dataclasses import dataclass, field
-from typing import Any
 
 import casadi as cs
 import numpy as np
@@ -29,6 +28,7 @@ from repetita.floquet import PeriodicSystem, floquet, step_matrices
 from repetita.learning.api import LearningHistory, Trial
 from repetita.learning.windows import apply_window, parabolic_window
 from repetita.models.arm import Arm
+from repetita.models.mjcf_export import Payload
 from repetita.recovery import (
     RecoveryPrediction,
     RecoveryRadius,
@@ -288,7 +288,9 @@ def lifted_cycle(
     if payload is not None:
         if friction is not None:
             raise ValueError("lift either the friction or the payload, not both")
-        system, jumps = _hybrid_system(cycle, payload, dt, n_samples)
+        from repetita.learning.payload_model import hybrid_lift
+
+        system, jumps = hybrid_lift(cycle, payload, dt)
     B = arm.B
 
     def aug(t):
@@ -309,6 +311,10 @@ def lifted_cycle(
     )
     S = step_matrices(aug_system, t_grid, constant)
     Phi, Gamma = S[:, :nx, :nx], S[:, :nx, nx:]
+    for k, J in jumps.items():
+        # The jump at the start of sample k ends step k − 1 (k ≥ 1); it keeps
+        # the positions, so the sampled positions O and G are unchanged by it.
+        Phi[k - 1], Gamma[k - 1] = J @ Phi[k - 1], J @ Gamma[k - 1]
     basis = _hat_basis(n_samples, knot_spacing)
     n_knots = basis.shape[1]
     n_w = n_knots * m
@@ -321,47 +327,11 @@ def lifted_cycle(
     G = np.empty((n_samples, n, n_w))
     O = np.empty((n_samples, n, nx))
     for k in range(n_samples):
-        if k in jumps:  # the payload switches at the start of sample k
-            X, F = jumps[k] @ X, jumps[k] @ F
         G[k], O[k] = X[:n], F[:n]
         X = Phi[k] @ X + Gamma[k] @ U[k]
         F = Phi[k] @ F
     x_ref = cycle.state_at(t_grid)
     return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, F, X)
-
-
-def _hybrid_system(cycle: Cycle, payload, dt: float, n_samples: int):
-    """``A(t)`` of the two modes on the cycle, and the jumps ``{sample: J}``."""
-    from repetita.hybrid import _jump_function, payload_arm
-    from repetita.learning.scara_plant import pick_place_indices
-
-    bare = cycle.arm
-    loaded = Arm(payload_arm(bare.params, payload))
-    a, b = pick_place_indices(cycle, np.arange(n_samples) * dt)
-    if not a < b:
-        raise ValueError("the payload needs the pick before the place within the period")
-    ta, tb = a * dt, b * dt
-
-    def A_fn(t):
-        t = np.atleast_1d(np.asarray(t, float))
-        A = bare.jacobian(cycle.state_at(t)).reshape(len(t), bare.nx, bare.nx)
-        tau = np.mod(t, cycle.period)
-        inside = (tau >= ta - 1e-12) & (tau < tb - 1e-12)
-        if np.any(inside):
-            q, qd, _ = cycle.joint_at(t[inside])
-            A[inside] = loaded.jacobian(loaded.state(q, qd)).reshape(-1, bare.nx, bare.nx)
-        return A
-
-    rest = []
-    for r0, r1 in cycle.rest:
-        cuts = [r0] + [x for x in (ta, tb) if r0 < x < r1] + [r1]
-        rest += list(itertools.pairwise(cuts))
-    system = PeriodicSystem(cycle.period, A_fn, bare.nx, tuple(rest), (ta, tb))
-    jumps = {}
-    for k, before, after in ((a, bare, loaded), (b, loaded, bare)):
-        q, qd, _ = cycle.joint_at(np.array([k * dt]))
-        jumps[k] = np.asarray(_jump_function(before, after)(before.state(q[0], qd[0]))[1])
-    return system, jumps
 
 
 @dataclass(frozen=True)
@@ -462,6 +432,7 @@ def identify_mismatch(
     """
     from scipy.signal import savgol_filter
 
+    rows = {j: ([], []) for j in range(arm.n)}
     if payload is not None:
         from repetita.hybrid import payload_arm
 
@@ -469,8 +440,6 @@ def identify_mismatch(
             raise ValueError("a payload needs the samples that hold it")
         held = np.asarray(held, bool)
         loaded = Arm(payload_arm(arm.params, payload))
-
-    rows = {j: ([], []) for j in range(arm.n)}
     for q_meas, u in records:
         q = np.roll(np.asarray(q_meas, float), -delay, axis=0)
         # The last `delay` rows wrap to the cycle's start: drop them below.
@@ -549,8 +518,10 @@ class ModelRCSettings:
         linearisation, rad/s (default 0.01, the plant's ``coulomb_velocity``).
     payload : Payload, optional
         A payload the model knows, held from the pick sample to the place
-        sample: the lifted map is the hybrid cycle's and the identification
-        uses the loaded arm there (default None: the model carries nothing).
+        sample (:mod:`repetita.learning.payload_model`): the identification
+        uses the loaded arm there and the identified model's lifted map is
+        the hybrid cycle's (default None: the model carries nothing). It
+        enters with the identification, so ``identify_after`` must hold 0.
     """
 
     gain: float = 1.0
@@ -563,7 +534,7 @@ class ModelRCSettings:
     horizon: str = "periodic"
     lift_friction: bool = False
     friction_velocity: float = 0.01
-    payload: Any = None
+    payload: Payload | None = None
 
     def __post_init__(self):
         if not 0 < self.gain <= 2:
@@ -577,8 +548,8 @@ class ModelRCSettings:
             raise ValueError("horizon must be 'next', 'periodic' or 'both'")
         if not self.friction_velocity > 0:
             raise ValueError("friction_velocity must be positive")
-        if self.payload is not None and self.lift_friction:
-            raise ValueError("lift_friction and payload cannot be combined")
+        if self.payload is not None and (self.lift_friction or 0 not in self.identify_after):
+            raise ValueError("a payload needs identify_after with 0 and no lift_friction")
 
 
 class ModelRC:
@@ -650,9 +621,9 @@ class ModelRC:
         self.model_system: PeriodicSystem | None = None
         self._records: list[tuple[np.ndarray, np.ndarray]] = []
         self._last = None
-        if lifted is None:
-            lifted = lifted_cycle(cycle, dt, s.knot_spacing, payload=s.payload)
-        self._set_model(cycle, lifted)
+        self._set_model(
+            cycle, lifted_cycle(cycle, dt, s.knot_spacing) if lifted is None else lifted
+        )
 
     def _set_model(self, cycle: Cycle, lifted: LiftedCycle) -> None:
         """Build the update gains from the lifted map of ``cycle`` (its arm is the model)."""
@@ -697,11 +668,9 @@ class ModelRC:
         s = self.settings
         held = None
         if s.payload is not None:
-            from repetita.hybrid import _held
-            from repetita.learning.scara_plant import pick_place_indices
+            from repetita.learning.payload_model import held_samples
 
-            a, b = pick_place_indices(self.cycle, np.arange(self.N) * self.dt)
-            held = _held(a, b, self.N)
+            held = held_samples(self.cycle, self.dt)
         est = identify_mismatch(
             self.cycle.arm,
             self._records,
