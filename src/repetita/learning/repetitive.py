@@ -27,6 +27,7 @@ from repetita.learning.api import LearningHistory, Trial
 from repetita.learning.savgol import savgol_periodic
 from repetita.learning.windows import apply_window, parabolic_window
 from repetita.models.arm import Arm
+from repetita.models.mjcf_export import Payload
 from repetita.recovery import (
     RecoveryPrediction,
     RecoveryRadius,
@@ -245,7 +246,11 @@ def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
 
 
 def lifted_cycle(
-    cycle: Cycle, dt: float, knot_spacing: int = 10, friction: PeriodicSystem | None = None
+    cycle: Cycle,
+    dt: float,
+    knot_spacing: int = 10,
+    friction: PeriodicSystem | None = None,
+    payload=None,
 ) -> LiftedCycle:
     """Lift the linearisation of ``cycle`` on the nominal model to a cycle map.
 
@@ -267,11 +272,24 @@ def lifted_cycle(
         The cycle's linearisation with Coulomb friction
         (:func:`~repetita.learning.friction.friction_system`) to lift instead
         of the arm's own.
+    payload : Payload, optional
+        Held from the pick sample to the place sample
+        (:func:`~repetita.learning.scara_plant.pick_place_indices`): the steps
+        in between are the loaded arm's (:func:`~repetita.hybrid.payload_arm`)
+        and the map includes the jumps ``J`` of :mod:`repetita.hybrid` at both
+        switches, so that its monodromy is the hybrid one.
     """
     arm = cycle.arm
     n_samples = round(cycle.period / dt)
     nx, m, n = arm.nx, arm.m, arm.n
     system = PeriodicSystem.from_cycle(cycle) if friction is None else friction
+    jumps = {}
+    if payload is not None:
+        if friction is not None:
+            raise ValueError("lift either the friction or the payload, not both")
+        from repetita.learning.payload_model import hybrid_lift
+
+        system, jumps = hybrid_lift(cycle, payload, dt)
     B = arm.B
 
     def aug(t):
@@ -290,6 +308,10 @@ def lifted_cycle(
         constant |= (a - 1e-12 <= t0) & (t1 <= b + 1e-12)
     S = step_matrices(aug_system, t_grid, constant)
     Phi, Gamma = S[:, :nx, :nx], S[:, :nx, nx:]
+    for k, J in jumps.items():
+        # The jump at the start of sample k ends step k − 1 (k ≥ 1); it keeps
+        # the positions, so the sampled positions O and G are unchanged by it.
+        Phi[k - 1], Gamma[k - 1] = J @ Phi[k - 1], J @ Gamma[k - 1]
     basis = _hat_basis(n_samples, knot_spacing)
     n_knots = basis.shape[1]
     n_w = n_knots * m
@@ -384,6 +406,8 @@ def identify_mismatch(
     *,
     window: int = 41,
     friction_velocity: float = 0.01,
+    payload=None,
+    held=None,
 ) -> MismatchEstimate:
     """Least-squares estimate of gain, stiffness, damping and friction errors.
 
@@ -412,8 +436,20 @@ def identify_mismatch(
         Savitzky–Golay window, samples (odd).
     friction_velocity : float
         Velocity scale of the friction sign, rad/s.
+    payload : Payload, optional
+        Carried on the samples ``held``: there the nominal inverse dynamics is
+        the loaded arm's (:func:`~repetita.hybrid.payload_arm`).
+    held : ndarray of bool, shape (N,), optional
+        The samples with the payload (required with ``payload``).
     """
     rows = {j: ([], []) for j in range(arm.n)}
+    if payload is not None:
+        from repetita.hybrid import payload_arm
+
+        if held is None:
+            raise ValueError("a payload needs the samples that hold it")
+        held = np.asarray(held, bool)
+        loaded = Arm(payload_arm(arm.params, payload))
     for q_meas, u in records:
         q = np.roll(np.asarray(q_meas, float), -delay, axis=0)
         # The last `delay` rows wrap to the cycle's start: drop them below.
@@ -421,6 +457,8 @@ def identify_mismatch(
         qd = savgol_periodic(q, window, 3, deriv=1, delta=dt)
         qdd = savgol_periodic(q, window, 3, deriv=2, delta=dt)
         u_id = arm.inverse_dynamics(qs, qd, qdd)
+        if payload is not None:
+            u_id[held] = loaded.inverse_dynamics(qs[held], qd[held], qdd[held])
         um = 0.5 * (u + np.roll(u, 1, axis=0))
         keep = slice(window, len(q) - window - delay)
         for j in range(arm.n):
@@ -488,6 +526,12 @@ class ModelRCSettings:
     friction_velocity : float
         Velocity scale of the friction sign in the identification and the
         linearisation, rad/s (default 0.01, the plant's ``coulomb_velocity``).
+    payload : Payload, optional
+        A payload the model knows, held from the pick sample to the place
+        sample (:mod:`repetita.learning.payload_model`): the identification
+        uses the loaded arm there and the identified model's lifted map is
+        the hybrid cycle's (default None: the model carries nothing). It
+        enters with the identification, so ``identify_after`` must hold 0.
     """
 
     gain: float = 1.0
@@ -500,6 +544,7 @@ class ModelRCSettings:
     horizon: str = "periodic"
     lift_friction: bool = False
     friction_velocity: float = 0.01
+    payload: Payload | None = None
 
     def __post_init__(self):
         if not 0 < self.gain <= 2:
@@ -513,6 +558,8 @@ class ModelRCSettings:
             raise ValueError("horizon must be 'next', 'periodic' or 'both'")
         if not self.friction_velocity > 0:
             raise ValueError("friction_velocity must be positive")
+        if self.payload is not None and (self.lift_friction or 0 not in self.identify_after):
+            raise ValueError("a payload needs identify_after with 0 and no lift_friction")
 
 
 class ModelRC:
@@ -645,8 +692,19 @@ class ModelRC:
     def _identify(self) -> None:
         """Estimate the mismatch from the cycles so far and re-lift on the corrected model."""
         s = self.settings
+        held = None
+        if s.payload is not None:
+            from repetita.learning.payload_model import held_samples
+
+            held = held_samples(self.cycle, self.dt)
         est = identify_mismatch(
-            self.cycle.arm, self._records, self.dt, s.delay, friction_velocity=s.friction_velocity
+            self.cycle.arm,
+            self._records,
+            self.dt,
+            s.delay,
+            friction_velocity=s.friction_velocity,
+            payload=s.payload,
+            held=held,
         )
         self.estimate = est
         arm = est.arm(self.cycle.arm)
@@ -656,7 +714,8 @@ class ModelRC:
 
         self.model_system = friction_system(corrected, est.coulomb, s.friction_velocity)
         lift = self.model_system if s.lift_friction else None
-        self._set_model(corrected, lifted_cycle(corrected, self.dt, s.knot_spacing, lift))
+        lifted = lifted_cycle(corrected, self.dt, s.knot_spacing, lift, payload=s.payload)
+        self._set_model(corrected, lifted)
 
     def _state_deviation(self, dq: np.ndarray, k: float, rows: slice) -> np.ndarray:
         """``δx = (δq, δp)`` at sample ``k`` from a line fit to ``dq[rows]``."""
