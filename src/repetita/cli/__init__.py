@@ -102,7 +102,10 @@ def main(argv: list[str] | None = None) -> int:
 def _run(args) -> int:
     """Run the parsed sub-command; every error a user can cause becomes one line."""
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        # A SIGINT whose KeyboardInterrupt was swallowed inside C code (CasADi
+        # checks for signals itself) still ends the command as interrupted.
+        return _interrupted() if _SIGINT_SEEN else status
     except InputError as exc:
         sys.stderr.write(f"repetita {args.command}: error: {exc}\n")
         return EXIT_BAD_INPUT

@@ -318,15 +318,19 @@ def open_results_folder(args, outdir, inputs=(), *, title=None):
 def _interrupt_aware(folder_context):
     """``folder_context``, where an error after a Ctrl-C is recorded as the interrupt.
 
-    A SIGINT that lands inside CasADi surfaces as another exception
-    (:func:`repetita.cli.main` then exits 130); the manifest records 130 too.
+    A SIGINT that lands inside CasADi surfaces as another exception, or is
+    swallowed by the C code altogether; either way, once a SIGINT was seen the
+    run is recorded as interrupted (130, ``"complete": false``), never as a
+    finished one, and :func:`repetita.cli.main` exits 130.
     """
+    from repetita import cli
+
     with folder_context as folder:
         try:
             yield folder
         except Exception as exc:
-            from repetita import cli
-
             if cli._SIGINT_SEEN:
                 raise KeyboardInterrupt from exc
             raise
+        if cli._SIGINT_SEEN:
+            raise KeyboardInterrupt
