@@ -148,15 +148,22 @@ def figure_html(fig, caption, anchor: str) -> str:
 
 
 def docs_root() -> Path | None:
-    """The project's ``docs/`` folder next to the installed sources, if it is there.
+    """The project's ``docs/`` folder: the checkout's, else the installed copy.
+
+    A checkout (an editable install, a clone) has ``docs/`` beside ``src/``;
+    an installed package carries the same pages in ``PREFIX/share/repetita/docs``.
 
     Returns
     -------
     Path or None
+        None when neither is there (the links are then plain text).
     """
+    import sys
+
     here = Path(__file__).resolve()
-    for parent in here.parents[:5]:
-        cand = parent / "docs"
+    candidates = [parent / "docs" for parent in here.parents[:5]]
+    candidates.append(Path(sys.prefix) / "share" / "repetita" / "docs")
+    for cand in candidates:
         if (cand / "architecture.md").is_file():
             return cand
     return None
