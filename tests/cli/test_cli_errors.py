@@ -137,6 +137,7 @@ def test_a_cycle_with_rho_one_is_refused(files, command):
     [
         (("robustness", "{d}/C.csv", "--segments", "100000"), "--segments: 100000 is over"),
         (("robustness", "{d}/C.csv", "--random", "100000000"), "--random: 1e+08 is over"),
+        (("robustness", "{d}/C.csv", "--montecarlo", "10000000"), "--montecarlo: 1e+07 is over"),
         (("simulate", "{d}/C.csv", "--cycles", "100000"), "samples is over the limit"),
         (("simulate", "{d}/C.csv", "--rate", "1e9"), "samples is over the limit"),
         (("learn", "rc", "--cycles", "10000000"), "--cycles: 1e+07 is over"),

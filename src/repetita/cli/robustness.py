@@ -16,7 +16,7 @@ from repetita.cli._common import (
     require_stable,
 )
 
-__all__ = ["MAX_RANDOM", "MAX_SEGMENTS", "register"]
+__all__ = ["MAX_MONTECARLO", "MAX_RANDOM", "MAX_SEGMENTS", "register"]
 
 #: Largest ``--segments``: the SDP of the optimised certificate grows with the
 #: square of the segments (measured on the seed cycle, 2 cores: 24 segments
@@ -25,6 +25,9 @@ MAX_SEGMENTS = 100
 #: Largest ``--random``: each random system costs one Floquet analysis, about
 #: 1 ms on the seed cycle, so the limit stays within a few minutes.
 MAX_RANDOM = 100_000
+#: Largest ``--montecarlo``: each sampled plant is simulated for 10 cycles,
+#: about 14 ms here (1000 plants took 13.9 s), so the limit is ~25 min.
+MAX_MONTECARLO = 100_000
 
 
 def register(sub) -> None:
@@ -177,6 +180,7 @@ def _check_args(args):
         raise InputError(f"--random must be non-negative, got {args.random}")
     check_size("--segments", args.segments, MAX_SEGMENTS, "96 took 34 s and 1 GB, growing ~ n²")
     check_size("--random", args.random, MAX_RANDOM, "about 1 ms each: 100000 take ~2 min")
+    check_size("--montecarlo", args.montecarlo, MAX_MONTECARLO, "about 14 ms each: ~25 min")
 
 
 def run(args) -> int:
