@@ -11,6 +11,12 @@ the learned feedforward force in the same task frame, and
 the feedforward. ``u`` is the generalised force in absolute angles; the motor
 torques are ``u_θ = Tᵀ u`` (eq. 20, :func:`repetita.models.motor_torques`).
 
+The same law serves a planar arm (2-D tip, tangent and normal) and a spatial
+chain (3-D tip, the position rows of the tip Jacobian; ``R`` has the rows
+tangent, normal and binormal of the path's frame, see
+:meth:`repetita.learning.paths.CartesianPath.frame_rotation`). The joint
+damping acts on the joint angles θ = S q of the arm (:func:`arm_joint_damping`).
+
 The law is built once as a CasADi function, so the same expression serves the
 compiled trial simulation and the per-sample evaluation of the recorded
 signals.
@@ -28,25 +34,65 @@ from repetita.models import Arm
 __all__ = [
     "CartesianGains",
     "SingularityAvoidance",
+    "arm_joint_damping",
     "feedback_function",
+    "frame_size",
     "joint_damping_matrix",
     "manipulability",
     "manipulability_function",
+    "task_dimension",
     "task_rotation",
 ]
 
 
-def joint_damping_matrix(damping) -> np.ndarray:
-    """``K_D`` in absolute angles for diagonal dampings ``D_i`` on the joint angles θ (eq. 24).
+def task_dimension(arm: Arm) -> int:
+    """Number of task coordinates of ``arm``: 2 for a planar arm, 3 for a spatial chain.
 
-    A damping torque ``u_θ = −diag(D) θ̇`` with ``θ = T⁻¹ q`` gives
-    ``u = T⁻ᵀ u_θ = −T⁻ᵀ diag(D) T⁻¹ q̇``; for three joints this is the
-    tridiagonal matrix of eq. 24.
+    Parameters
+    ----------
+    arm : Arm
+
+    Returns
+    -------
+    int
+        The length of the tip position ``arm.end_effector(q)``.
+    """
+    return int(arm.cs_end_effector.size1_out(0))
+
+
+def frame_size(d: int) -> int:
+    """Length of the path-frame input of the law: 1 (tangent angle) for d = 2, 9 for d = 3.
+
+    Parameters
+    ----------
+    d : int
+        Task dimension, 2 or 3.
+
+    Returns
+    -------
+    int
+        1: the tangent angle φ of :func:`task_rotation`; 9: the rows of the
+        3×3 rotation (tangent, normal, binormal), row-major.
+    """
+    if d not in (2, 3):
+        raise ValueError(f"the task has 2 or 3 coordinates, not {d}")
+    return 1 if d == 2 else 9
+
+
+def joint_damping_matrix(damping, coordinates=None) -> np.ndarray:
+    """``K_D`` in model coordinates for diagonal dampings ``D_i`` on the joint angles θ (eq. 24).
+
+    A damping torque ``u_θ = −diag(D) θ̇`` with ``θ = S q`` gives
+    ``u = Sᵀ u_θ = −Sᵀ diag(D) S q̇``. The default ``S = T⁻¹`` is the map from
+    absolute to relative angles of a planar arm; for three joints this is
+    the tridiagonal matrix of eq. 24.
 
     Parameters
     ----------
     damping : sequence of float, length n
         Joint dampings ``D_i``, N m s/rad.
+    coordinates : array_like, shape (n, n), optional
+        ``S`` of ``θ = S q``; default ``T⁻¹`` (absolute angles of a planar arm).
 
     Returns
     -------
@@ -55,8 +101,37 @@ def joint_damping_matrix(damping) -> np.ndarray:
     D = np.asarray(damping, float)
     if D.ndim != 1 or np.any(D <= 0) or not np.all(np.isfinite(D)):
         raise ValueError("joint dampings must be a 1-D sequence of positive numbers")
-    Tinv = np.linalg.inv(np.tril(np.ones((D.size, D.size))))
-    return Tinv.T @ np.diag(D) @ Tinv
+    if coordinates is None:
+        S = np.linalg.inv(np.tril(np.ones((D.size, D.size))))
+    else:
+        S = np.asarray(coordinates, float)
+        if S.shape != (D.size, D.size):
+            raise ValueError(f"{S.shape[0]} joint dampings needed, got {D.size}")
+    return S.T @ np.diag(D) @ S
+
+
+def arm_joint_damping(arm: Arm, damping) -> np.ndarray:
+    """``K_D = Sᵀ diag(D) S`` for ``arm``'s own joint angles ``θ = S q`` (eq. 24).
+
+    Planar arms in absolute angles have ``S = T⁻¹`` (eq. 24 as printed), in
+    relative angles ``S = I``; a spatial chain has its ``coordinate_map``.
+
+    Parameters
+    ----------
+    arm : Arm
+    damping : sequence of float, length n
+        Joint dampings ``D_i``, N m s/rad (N s/m on a prismatic joint).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+    """
+    P = arm.params
+    if hasattr(P, "coordinate_map"):
+        return joint_damping_matrix(damping, P.coordinate_map)
+    if P.angles == "relative":
+        return joint_damping_matrix(damping, np.eye(P.n))
+    return joint_damping_matrix(damping)
 
 
 @dataclass(frozen=True)
@@ -66,14 +141,17 @@ class CartesianGains:
     Attributes
     ----------
     kp : tuple of float
-        Diagonal of K_P in the task frame, N/m (eq. 29: 200, 200).
+        Diagonal of K_P in the task frame, N/m (eq. 29: 200, 200); three
+        entries for a spatial task.
     kv : tuple of float
-        Diagonal of K_V, N s/m (eq. 29: 40, 40).
+        Diagonal of K_V, N s/m (eq. 29: 40, 40); as many entries as ``kp``.
     damping : tuple of float
-        Joint dampings D_i giving K_D by eq. 24, N m s/rad (eq. 29: 30, 30, 20).
+        Joint dampings D_i giving K_D by eq. 24, N m s/rad (eq. 29: 30, 30, 20);
+        one per joint.
     rotate : bool
-        Use the task rotation R(p_d) into tangential/normal components (Fig. 3).
-        The feedforward and feedback forces are then in that frame.
+        Use the task rotation R(p_d) into tangential/normal(/binormal)
+        components (Fig. 3). The feedforward and feedback forces are then in
+        that frame.
     """
 
     kp: tuple[float, ...] = (200.0, 200.0)
@@ -84,15 +162,18 @@ class CartesianGains:
     def __post_init__(self):
         for name in ("kp", "kv", "damping"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
-        if len(self.kp) != 2 or len(self.kv) != 2:
-            raise ValueError("kp and kv need two entries (planar task)")
+        if len(self.kp) not in (2, 3) or len(self.kv) != len(self.kp):
+            raise ValueError("kp and kv need two entries (planar task) or three (spatial task)")
         if min(self.kp) <= 0 or min(self.kv) < 0:
             raise ValueError("the Theorem of seed 002 needs K_P > 0 and K_V >= 0")
         joint_damping_matrix(self.damping)  # validates D > 0
 
     @property
     def KD(self) -> np.ndarray:
-        """Joint damping matrix in absolute angles (eq. 24), shape (n, n)."""
+        """Joint damping matrix in absolute angles of a planar arm (eq. 24), shape (n, n).
+
+        For any arm, :func:`arm_joint_damping` (``arm, gains.damping``).
+        """
         return joint_damping_matrix(self.damping)
 
 
@@ -154,8 +235,9 @@ def manipulability_function(arm: Arm) -> cs.Function:
     Returns
     -------
     casadi.Function
-        Input ``q`` (n,), absolute angles, rad; outputs ``H`` (1,), m², and
-        ``grad`` = ∇_q H (n,), m²/rad. ``grad`` is computed as
+        Input ``q`` (n,), rad; outputs ``H`` (1,), m² (planar) or m³
+        (spatial, 3 rows of the tip Jacobian), and ``grad`` = ∇_q H (n,),
+        per rad: CasADi's exact derivative. ``grad`` is computed as
         ``∇(H²)/(2H)``, so it is not finite at a singular ``q`` (H = 0).
     """
     q = cs.SX.sym("q", arm.n)
@@ -199,14 +281,17 @@ def feedback_function(
     term (eqs. 33–34, ``K_S = g/H · I``) only with ``avoidance``. The joint
     velocity comes from the momentum, ``q̇ = M(q)⁻¹ p``.
 
-    Inputs ``(x, pd, pd_dot, phi, v)``: state ``x = (q, p)`` (2n,), desired
-    position (2,), m, and velocity (2,), m/s, path tangent angle (rad,
-    ignored without rotation) and feedforward force in the task frame (2,), N.
+    With ``d`` task coordinates (2 planar, 3 spatial: :func:`task_dimension`),
+    inputs ``(x, pd, pd_dot, phi, v)``: state ``x = (q, p)`` (2n,), desired
+    position (d,), m, and velocity (d,), m/s, path frame (ignored without
+    rotation; :func:`frame_size`: the tangent angle, rad, for d = 2, the
+    rows tangent, normal, binormal of R for d = 3) and feedforward force in
+    the task frame (d,), N.
 
-    Outputs ``(u, uprime, e, edot, H)``: generalised force in absolute angles
-    (n,), N m; feedback force ``u' = K_P R e + K_V R ė`` (2,), N; task-frame
-    error ``R e`` (2,), m, and error rate ``R ė`` (2,), m/s; manipulability
-    (1,), m².
+    Outputs ``(u, uprime, e, edot, H)``: generalised force in the arm's
+    coordinates (n,), N m; feedback force ``u' = K_P R e + K_V R ė`` (d,), N;
+    task-frame error ``R e`` (d,), m, and error rate ``R ė`` (d,), m/s;
+    manipulability (1,), m² (planar) or m³ (spatial).
 
     Parameters
     ----------
@@ -225,24 +310,32 @@ def feedback_function(
     Raises
     ------
     ValueError
-        When ``gains.damping`` does not have one entry per joint.
+        When ``gains.damping`` does not have one entry per joint or the gains
+        not one per task coordinate.
     """
-    n = arm.n
+    n, d = arm.n, task_dimension(arm)
     if len(gains.damping) != n:
         raise ValueError(f"{n} joint dampings needed, got {len(gains.damping)}")
+    if len(gains.kp) != d:
+        raise ValueError(f"the task has {d} coordinates: kp and kv need {d} entries")
     x = cs.SX.sym("x", 2 * n)
-    pd = cs.SX.sym("pd", 2)
-    pd_dot = cs.SX.sym("pd_dot", 2)
-    phi = cs.SX.sym("phi")
-    v = cs.SX.sym("v", 2)
+    pd = cs.SX.sym("pd", d)
+    pd_dot = cs.SX.sym("pd_dot", d)
+    phi = cs.SX.sym("phi", frame_size(d))
+    v = cs.SX.sym("v", d)
     q, p = x[:n], x[n:]
     qd = arm.cs_velocity(q, p)
     J = arm.cs_task_jacobian(q)
-    R = task_rotation(phi) if gains.rotate else cs.SX.eye(2)
+    if not gains.rotate:
+        R = cs.SX.eye(d)
+    elif d == 2:
+        R = task_rotation(phi)
+    else:
+        R = cs.reshape(phi, 3, 3).T  # the input holds the rows of R, row-major
     e = R @ (pd - arm.cs_end_effector(q))
     edot = R @ (pd_dot - J @ qd)
     uprime = cs.diag(cs.DM(gains.kp)) @ e + cs.diag(cs.DM(gains.kv)) @ edot
-    u = J.T @ (R.T @ (uprime + v)) - cs.DM(gains.KD) @ qd
+    u = J.T @ (R.T @ (uprime + v)) - cs.DM(arm_joint_damping(arm, gains.damping)) @ qd
     H, gradH = manipulability_function(arm)(q)
     if avoidance is not None and avoidance.gain > 0:
         u = u + (avoidance.gain / H) * gradH

@@ -5,6 +5,11 @@ and tangent direction at any time in ``[0, duration]``. The seed's paths are
 the straight line of eq. 31 (bang-coast-bang), the parabola of eq. 32
 (sinusoidal speed) and the straight line of the singularity example; a circle
 and any path read from a ``t,x,y`` CSV file are also provided.
+
+Spatial paths (3-D tip positions, for arms read from URDF/MJCF) carry a
+moving frame instead of a tangent angle: the rows tangent, normal and
+binormal (:func:`frenet_frame`); a circle in a tilted plane
+(:func:`circle3d_path`) and ``t,x,y,z`` CSV files give them.
 """
 
 from __future__ import annotations
@@ -26,9 +31,11 @@ __all__ = [
     "EXAMPLES",
     "CartesianPath",
     "bang_coast_bang",
+    "circle3d_path",
     "circle_path",
     "csv_path",
     "example_path",
+    "frenet_frame",
     "parabola_path",
     "rest_configuration",
     "singular_path",
@@ -39,7 +46,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class CartesianPath:
-    """A desired planar end-effector motion over one trial.
+    """A desired end-effector motion over one trial, in the plane (d = 2) or in space (d = 3).
 
     Attributes
     ----------
@@ -47,13 +54,18 @@ class CartesianPath:
     duration : float
         Trial length T, s.
     position, velocity, acceleration : callable
-        ``f(t)`` for ``t`` of shape (N,), returning (N, 2) in m, m/s, m/s².
-    tangent_angle : callable
-        ``f(t)`` -> (N,) angle of the path tangent, rad; defined also where
-        the path is at rest (from the path's geometry).
+        ``f(t)`` for ``t`` of shape (N,), returning (N, d) in m, m/s, m/s².
+    tangent_angle : callable or None
+        Planar paths: ``f(t)`` -> (N,) angle of the path tangent, rad;
+        defined also where the path is at rest (from the path's geometry).
+        None for a spatial path.
     q0 : tuple of float, optional
         The start configuration the seed gives for this path (absolute
         angles, rad), or None.
+    frame : callable or None
+        Spatial paths: ``f(t)`` -> (N, 3, 3) rotations whose rows are the
+        unit tangent, normal and binormal (world axes), defined also at rest.
+        None for a planar path (its frame comes from ``tangent_angle``).
     """
 
     name: str
@@ -61,8 +73,38 @@ class CartesianPath:
     position: Callable[[np.ndarray], np.ndarray]
     velocity: Callable[[np.ndarray], np.ndarray]
     acceleration: Callable[[np.ndarray], np.ndarray]
-    tangent_angle: Callable[[np.ndarray], np.ndarray]
+    tangent_angle: Callable[[np.ndarray], np.ndarray] | None
     q0: tuple[float, ...] | None = None
+    frame: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def __post_init__(self):
+        if (self.tangent_angle is None) == (self.frame is None):
+            raise ValueError("a path has a tangent angle (planar) or a frame (spatial)")
+
+    @property
+    def dim(self) -> int:
+        """Number of coordinates of the path: 2 (planar) or 3 (spatial)."""
+        return 2 if self.frame is None else 3
+
+    def frame_rotation(self, t) -> np.ndarray:
+        """World-to-task rotations ``R(t)``, rows tangent, normal (and binormal), (N, d, d).
+
+        Parameters
+        ----------
+        t : float or array_like, shape (N,)
+            Times, s, clipped to ``[0, duration]``.
+
+        Returns
+        -------
+        ndarray, shape (N, d, d)
+            ``task_rotation(tangent_angle)`` for a planar path (Fig. 3).
+        """
+        from repetita.learning.cartesian import task_rotation
+
+        tc = np.clip(np.atleast_1d(np.asarray(t, float)), 0.0, self.duration)
+        if self.frame is None:
+            return task_rotation(self.tangent_angle(tc)).reshape(tc.size, 2, 2)
+        return np.asarray(self.frame(tc), float).reshape(tc.size, 3, 3)
 
     def sample(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(p, ṗ, p̈, φ)`` at times ``t``, clipped to ``[0, duration]``.
@@ -84,8 +126,9 @@ class CartesianPath:
             Desired velocity, m/s.
         pdd : ndarray, shape (N, 2)
             Desired acceleration, m/s².
-        phi : ndarray, shape (N,)
-            Tangent angle of the path, rad.
+        phi : ndarray, shape (N,) or (N, 9)
+            Planar: tangent angle of the path, rad. Spatial: the rows of
+            :meth:`frame_rotation`, row-major (the law's frame input).
         """
         t = np.atleast_1d(np.asarray(t, float))
         tc = np.clip(t, 0.0, self.duration)
@@ -93,7 +136,9 @@ class CartesianPath:
         p = self.position(tc)
         v = self.velocity(tc) * moving[:, None]
         a = self.acceleration(tc) * moving[:, None]
-        return p, v, a, self.tangent_angle(tc)
+        if self.frame is None:
+            return p, v, a, self.tangent_angle(tc)
+        return p, v, a, self.frame_rotation(tc).reshape(tc.size, 9)
 
 
 def bang_coast_bang(length: float, duration: float = 1.0, accel_fraction: float = 0.2):
@@ -314,14 +359,138 @@ def circle_path(
     return CartesianPath("circle", duration, pos, vel, acc, lambda t: ang(t)[0] + np.pi / 2)
 
 
+def _nearest(ok: np.ndarray) -> np.ndarray:
+    """Index of the nearest True sample of ``ok`` for every sample (``ok`` has one)."""
+    good = np.flatnonzero(ok)
+    return good[np.abs(np.arange(ok.size)[:, None] - good[None, :]).argmin(axis=1)]
+
+
+def frenet_frame(velocity, acceleration, rtol: float = 1e-6) -> np.ndarray:
+    """Rows tangent, normal, binormal of a spatial path from its velocity and acceleration.
+
+    ``t = ṗ/|ṗ|``, ``n`` the unit part of ``p̈`` normal to ``t`` (towards the
+    centre of curvature), ``b = t × n``. Where the path is at rest (speed
+    below ``rtol`` of the peak) the nearest moving sample's tangent is used;
+    where it does not bend (normal acceleration below ``rtol`` of the peak)
+    the nearest bending sample's normal, made normal to ``t``; on a path
+    that never bends, the world axis least aligned with ``t``, made normal
+    to ``t``.
+
+    Parameters
+    ----------
+    velocity, acceleration : array_like, shape (N, 3)
+        ``ṗ_d`` (m/s) and ``p̈_d`` (m/s²) at N samples.
+    rtol : float
+        Relative threshold of "at rest" and "straight".
+
+    Returns
+    -------
+    ndarray, shape (N, 3, 3)
+        Rotations from world to task frame (rows t, n, b), right-handed.
+    """
+    v = np.asarray(velocity, float).reshape(-1, 3)
+    a = np.asarray(acceleration, float).reshape(-1, 3)
+    speed = np.linalg.norm(v, axis=1)
+    moving = speed > rtol * max(speed.max(), 1e-300)
+    if not moving.any():
+        t = np.tile([1.0, 0.0, 0.0], (v.shape[0], 1))
+    else:
+        t = (v / np.where(moving, speed, 1.0)[:, None])[_nearest(moving)]
+    an = a - np.sum(a * t, axis=1)[:, None] * t
+    bend = np.linalg.norm(an, axis=1)
+    bending = bend > rtol * max(bend.max(), 1e-300) if bend.max() > 0 else np.zeros_like(moving)
+    if bending.any():
+        n = an[_nearest(bending)]
+    else:
+        n = np.eye(3)[np.abs(t).argmin(axis=1)]
+    n = n - np.sum(n * t, axis=1)[:, None] * t  # normal to this sample's tangent
+    n = n / np.linalg.norm(n, axis=1)[:, None]
+    return np.stack([t, n, np.cross(t, n)], axis=1)
+
+
+def circle3d_path(
+    center=(0.45, 0.0, 0.45),
+    radius: float = 0.1,
+    normal=(0.5, 0.0, 0.8660254037844386),
+    duration: float = 2.0,
+    start_angle: float = -np.pi / 2,
+) -> CartesianPath:
+    """A full circle in a tilted plane in ``duration`` s, at rest at both ends.
+
+    ``p_d = c + r (cos θ e₁ + sin θ e₂)`` with ``θ`` by the sinusoidal-speed
+    law of eq. 32 (as :func:`circle_path`), counter-clockwise about the unit
+    plane normal ``N``; ``e₁`` is the horizontal unit vector ``N × z`` (x when
+    ``N`` is vertical) and ``e₂ = N × e₁``. The frame is exact: tangent
+    ``−sin θ e₁ + cos θ e₂``, normal towards the centre, binormal ``N``.
+    The default is a 0.1 m circle in a plane tilted 30° from horizontal about
+    the y axis, in front of the Panda's home posture. Not in the seed.
+
+    Parameters
+    ----------
+    center : array_like, shape (3,)
+        Centre c, m.
+    radius : float
+        Radius r, m.
+    normal : array_like, shape (3,)
+        Normal of the circle's plane (normalised here).
+    duration : float
+        Trial length T, s.
+    start_angle : float
+        θ₀ of the start point, rad.
+
+    Returns
+    -------
+    CartesianPath
+        Spatial (``frame`` set), no ``q0``.
+    """
+    c = np.asarray(center, float)
+    N = np.asarray(normal, float)
+    if c.shape != (3,) or N.shape != (3,) or not np.linalg.norm(N) > 0 or not radius > 0:
+        raise ValueError("a 3-D circle needs a centre (3,), a non-zero normal (3,), radius > 0")
+    N = N / np.linalg.norm(N)
+    e1 = np.cross(N, [0.0, 0.0, 1.0])
+    e1 = e1 / np.linalg.norm(e1) if np.linalg.norm(e1) > 1e-9 else np.array([1.0, 0.0, 0.0])
+    e2 = np.cross(N, e1)
+    prof = _sinusoidal_speed(duration)
+
+    def ang(t):
+        s, sd, sdd = prof(t)
+        return start_angle + 2 * np.pi * s, 2 * np.pi * sd, 2 * np.pi * sdd
+
+    def radial(th):
+        return np.multiply.outer(np.cos(th), e1) + np.multiply.outer(np.sin(th), e2)
+
+    def tang(th):
+        return -np.multiply.outer(np.sin(th), e1) + np.multiply.outer(np.cos(th), e2)
+
+    def pos(t):
+        return c + radius * radial(ang(t)[0])
+
+    def vel(t):
+        th, w, _ = ang(t)
+        return radius * w[:, None] * tang(th)
+
+    def acc(t):
+        th, w, a = ang(t)
+        return radius * (a[:, None] * tang(th) - (w**2)[:, None] * radial(th))
+
+    def frame(t):
+        th = ang(t)[0]
+        return np.stack([tang(th), -radial(th), np.broadcast_to(N, (th.size, 3))], axis=1)
+
+    return CartesianPath("circle3d", duration, pos, vel, acc, None, frame=frame)
+
+
 def csv_path(path: str | os.PathLike) -> CartesianPath:
-    """A path read from a CSV file with header ``t,x,y`` (s, m, m).
+    """A path read from a CSV file with header ``t,x,y`` (s, m, m) or ``t,x,y,z``.
 
     Times must start at 0 and increase strictly; at least 4 rows. The samples
     are interpolated by a not-a-knot cubic spline, which gives velocity and
     acceleration. The tangent is the direction of the spline velocity; where
     the path is at rest (speed below 1e-6 of its peak) the nearest moving
-    sample's direction is used. Lines starting with ``#`` are skipped.
+    sample's direction is used. With a ``z`` column the path is spatial and
+    its frame is :func:`frenet_frame` of the spline's derivatives. Lines
+    starting with ``#`` are skipped.
 
     Parameters
     ----------
@@ -347,13 +516,16 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
     for col in ("t", "x", "y"):
         if col not in header:
             raise InputError(f"{path}: column '{col}' is missing (header must be t,x,y)")
-    idx = [header.index(c) for c in ("t", "x", "y")]
+    cols = ("t", "x", "y", "z") if "z" in header else ("t", "x", "y")
+    idx = [header.index(c) for c in cols]
     data = []
     for lineno, row in enumerate(rows[1:], start=2):
         try:
             vals = [float(row[i]) for i in idx]
         except (ValueError, IndexError):
-            raise InputError(f"{path}: row {lineno} is not three numbers t,x,y") from None
+            raise InputError(
+                f"{path}: row {lineno} is not {len(cols)} numbers {','.join(cols)}"
+            ) from None
         if not all(np.isfinite(vals)):
             raise InputError(f"{path}: row {lineno} has a non-finite value")
         data.append(vals)
@@ -369,6 +541,16 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
 
     spline = CubicSpline(t, xy, axis=0)
     dspl, ddspl = spline.derivative(1), spline.derivative(2)
+    if xy.shape[1] == 3:
+        return CartesianPath(
+            path.stem,
+            float(t[-1]),
+            spline,
+            dspl,
+            ddspl,
+            None,
+            frame=lambda tt: frenet_frame(dspl(tt), ddspl(tt)),
+        )
 
     def tangent(tt):
         v = dspl(tt)
@@ -391,11 +573,12 @@ EXAMPLES: dict[str, Callable[[], CartesianPath]] = {
     "parabola": parabola_path,
     "singular": singular_path,
     "circle": circle_path,
+    "circle3d": circle3d_path,
 }
 
 
 def example_path(name: str) -> CartesianPath:
-    """The path of a named example (``straight``, ``parabola``, ``singular``, ``circle``).
+    """The path of a named example: a key of :data:`EXAMPLES` (``circle3d`` is spatial).
 
     Parameters
     ----------
@@ -427,16 +610,20 @@ def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
     ``guess`` (default: the links fanned around the direction of ``point``,
     elbows to the left, ``angle + (−1, 0, 1)`` rad for three links, in general
     ``n`` angles evenly spaced from ``angle − 1`` to ``angle + 1``), which fixes
-    the branch.
+    the branch. A spatial chain (3-D ``point``) takes instead the posture
+    nearest ``guess`` within its joint limits
+    (:func:`repetita.models.ik.inverse_kinematics`; default guess: the middle
+    of the limits).
 
     Parameters
     ----------
     arm : Arm
         The arm; its task Jacobian and end-effector map are used.
-    point : array_like, shape (2,)
+    point : array_like, shape (2,) or (3,)
         End-effector position to reach, m.
     guess : array_like, shape (n,), optional
-        Starting point of IPOPT, absolute angles, rad.
+        Starting point of IPOPT, absolute angles, rad (spatial: model
+        coordinates).
 
     Returns
     -------
@@ -449,6 +636,10 @@ def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
         When ``point`` is out of reach (IPOPT finds no configuration).
     """
     point = np.asarray(point, float)
+    if point.size == 3:
+        from repetita.models.ik import inverse_kinematics
+
+        return inverse_kinematics(arm, point, guess, where="the path's first point")
     q = cs.SX.sym("q", arm.n)
     J = arm.cs_task_jacobian(q)
     if guess is None:

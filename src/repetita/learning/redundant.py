@@ -25,6 +25,7 @@ from repetita.learning.cartesian import (
     CartesianGains,
     SingularityAvoidance,
     feedback_function,
+    task_dimension,
     task_rotation,
 )
 from repetita.learning.filters import trial_factors
@@ -113,6 +114,9 @@ class RedundantArmPlant:
             raise ValueError("substeps must be at least 1")
         self.arm = arm
         self.path = path
+        d = self.task_dim = task_dimension(arm)
+        if path.dim != d:
+            raise ValueError(f"the path has {path.dim} coordinates, the arm's tip {d}")
         self.gains = gains or CartesianGains()
         self.avoidance = avoidance
         self.dt = float(dt)
@@ -135,10 +139,12 @@ class RedundantArmPlant:
         self._grid = _Grid(t, stage)
         p, v, _, phi = path.sample(stage.ravel())
         S2 = 2 * self.substeps + 1
-        # Reference per interval: rows (pd_x, pd_y, vd_x, vd_y, phi) at each stage time.
-        # Flattened stage-major so that CasADi's column-major reshape reads (5, S2).
-        ref = np.concatenate([p, v, phi[:, None]], axis=1).reshape(n_int, S2 * 5)
-        self._ref = ref.T  # (5*S2, N-1)
+        # Reference per interval: rows (pd, vd, frame) at each stage time, planar
+        # (pd_x, pd_y, vd_x, vd_y, phi). Flattened stage-major so that CasADi's
+        # column-major reshape reads (width, S2).
+        ref = np.concatenate([p, v, phi.reshape(p.shape[0], -1)], axis=1)
+        self._width = ref.shape[1]
+        self._ref = ref.reshape(n_int, S2 * self._width).T  # (width*S2, N-1)
         self.p_ref, self.v_ref, _, self.phi_ref = path.sample(t)
 
     # -- the protocol -------------------------------------------------------------------
@@ -153,17 +159,18 @@ class RedundantArmPlant:
         return np.concatenate([self.q0, np.zeros(self.arm.n)])
 
     def initial_feedforward(self) -> np.ndarray:
-        """``v_0 = 0`` (seed 002, §5), shape (N, 2)."""
-        return np.zeros((self.t.size, 2))
+        """``v_0 = 0`` (seed 002, §5), shape (N, d)."""
+        return np.zeros((self.t.size, self.task_dim))
 
     def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
-        """Run one trial from rest at ``q0`` with task-frame feedforward ``v`` (N, 2).
+        """Run one trial from rest at ``q0`` with task-frame feedforward ``v`` (N, d).
 
         Parameters
         ----------
-        feedforward : ndarray, shape (N, 2)
+        feedforward : ndarray, shape (N, d)
             The feedforward force v at the sample times :attr:`t`, in the task
-            frame of the law (tangential, normal; x, y without rotation), N.
+            frame of the law (tangential, normal(, binormal); world axes
+            without rotation), N; d = 2 planar, 3 spatial.
         index : int
             Trial number, 0-based, stored in the returned trial.
 
@@ -175,21 +182,22 @@ class RedundantArmPlant:
         Raises
         ------
         ValueError
-            When ``feedforward`` does not have shape (N, 2).
+            When ``feedforward`` does not have shape (N, d).
         """
         v = np.asarray(feedforward, float)
-        if v.shape != (self.t.size, 2):
-            raise ValueError(f"feedforward must have shape ({self.t.size}, 2), got {v.shape}")
+        shape = (self.t.size, self.task_dim)
+        if v.shape != shape:
+            raise ValueError(f"feedforward must have shape {shape}, got {v.shape}")
         X = self.simulate(v)
         return self._record(X, v, index)
 
     # -- simulation ---------------------------------------------------------------------
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
-        """States at the sample times, shape (N, 2n), for feedforward (N, 2).
+        """States at the sample times, shape (N, 2n), for feedforward (N, d).
 
         Parameters
         ----------
-        feedforward : ndarray, shape (N, 2)
+        feedforward : ndarray, shape (N, d)
             Task-frame feedforward force v at the sample times, N; linear in
             time between samples.
 
@@ -216,20 +224,20 @@ class RedundantArmPlant:
     @cached_property
     def _step(self) -> cs.Function:
         """``(x, ref, v0, v1) -> x⁺``: ``substeps`` RK4 steps over one sample interval."""
-        arm, S = self.arm, self.substeps
+        arm, S, d, w = self.arm, self.substeps, self.task_dim, self._width
         nx = arm.nx
         h = self.dt / S
         x = cs.SX.sym("x", nx)
-        ref = cs.SX.sym("ref", 5 * (2 * S + 1))
-        v0 = cs.SX.sym("v0", 2)
-        v1 = cs.SX.sym("v1", 2)
-        R = cs.reshape(ref, 5, 2 * S + 1)
+        ref = cs.SX.sym("ref", w * (2 * S + 1))
+        v0 = cs.SX.sym("v0", d)
+        v1 = cs.SX.sym("v1", d)
+        R = cs.reshape(ref, w, 2 * S + 1)
 
         def rhs(xx, j):
             # j indexes half-steps within the interval; v is linear in time.
             lam = j / (2.0 * S)
             v = (1 - lam) * v0 + lam * v1
-            u = self._law(xx, R[0:2, j], R[2:4, j], R[4, j], v)[0]
+            u = self._law(xx, R[0:d, j], R[d : 2 * d, j], R[2 * d :, j], v)[0]
             return arm.cs_dynamics(xx, u)
 
         xk = x
@@ -248,7 +256,7 @@ class RedundantArmPlant:
         law = self._law.map(N)
         u, up, e, edot, H = (
             np.asarray(o.full()).T
-            for o in law(X.T, self.p_ref.T, self.v_ref.T, self.phi_ref[None, :], v.T)
+            for o in law(X.T, self.p_ref.T, self.v_ref.T, self._frame_ref, v.T)
         )
         q, qd = self.arm.split(X)
         y = self.arm.end_effector(q)
@@ -258,13 +266,25 @@ class RedundantArmPlant:
             "q": q,
             "qd": qd,
             "u": u,
-            "torques": motor_torques(u),
+            "torques": self._joint_torques(u),
             "manipulability": H.ravel(),
             "tangent_angle": self.phi_ref.copy(),
-            # Tangential and normal error whether or not the law rotates (Fig. 6).
-            "path_error": np.einsum("kij,kj->ki", task_rotation(self.phi_ref), self.p_ref - y),
+            # Tangential and normal (and binormal) error whether or not the law rotates (Fig. 6).
+            "path_error": np.einsum("kij,kj->ki", self.path.frame_rotation(self.t), self.p_ref - y),
         }
         return Trial(index, self.t.copy(), v.copy(), up, y, self.p_ref.copy(), X, extras)
+
+    @property
+    def _frame_ref(self) -> np.ndarray:
+        """The law's frame input at the samples, shape (k, N) (k = 1 planar, 9 spatial)."""
+        return self.phi_ref.reshape(self.t.size, -1).T
+
+    def _joint_torques(self, u: np.ndarray) -> np.ndarray:
+        """Torques on the joint angles θ = S q from generalised forces u: ``S⁻ᵀ u`` (eq. 20)."""
+        P = self.arm.params
+        if hasattr(P, "coordinate_map"):
+            return np.linalg.solve(P.coordinate_map.T, u.T).T
+        return motor_torques(u) if P.angles == "absolute" else u
 
     # -- linearisation for norm-optimal ILC -----------------------------------------------
     def lifted_jacobian(self, feedforward: np.ndarray | None = None) -> np.ndarray:
@@ -273,40 +293,38 @@ class RedundantArmPlant:
         The lifted linearisation of the closed loop (default: the trial without
         feedforward). Rows are the task-frame error samples, columns the
         feedforward samples, both time-major (sample k, component j at
-        ``2k + j``); shape (2N, 2N). Exact: the per-interval sensitivities
+        ``dk + j``, d = 2 planar, 3 spatial); shape (dN, dN). Exact: the per-interval sensitivities
         of the compiled RK4 step come from CasADi's automatic differentiation
         and are chained along the trajectory. Used by norm-optimal ILC.
 
         Parameters
         ----------
-        feedforward : ndarray, shape (N, 2), optional
+        feedforward : ndarray, shape (N, d), optional
             Task-frame feedforward v of the trial to linearise along, N;
             default :meth:`initial_feedforward` (zero).
 
         Returns
         -------
-        ndarray, shape (2N, 2N)
-            ``G[2k + i, 2l + j] = ∂(R e)_i(t_k) / ∂v_j(t_l)``, m/N. The first
-            two rows are zero: the state at ``t_0`` does not depend on v.
+        ndarray, shape (dN, dN)
+            ``G[dk + i, dl + j] = ∂(R e)_i(t_k) / ∂v_j(t_l)``, m/N. The first
+            d rows are zero: the state at ``t_0`` does not depend on v.
         """
-        N, nx = self.t.size, self.arm.nx
+        N, nx, d = self.t.size, self.arm.nx, self.task_dim
         v = self.initial_feedforward() if feedforward is None else np.asarray(feedforward, float)
         X = self.simulate(v)
         A, B0, B1 = self._step_sensitivities(X[:-1].T, self._ref, v[:-1].T, v[1:].T)
         A = np.asarray(A.full()).reshape(nx, N - 1, nx).transpose(1, 0, 2)
-        B0 = np.asarray(B0.full()).reshape(nx, N - 1, 2).transpose(1, 0, 2)
-        B1 = np.asarray(B1.full()).reshape(nx, N - 1, 2).transpose(1, 0, 2)
-        Cx = self._error_sensitivity(
-            X.T, self.p_ref.T, self.v_ref.T, self.phi_ref[None, :], v.T
-        ).full()
-        Cx = np.asarray(Cx).reshape(2, N, nx).transpose(1, 0, 2)
-        G = np.zeros((2 * N, 2 * N))
-        S = np.zeros((nx, 2 * N))  # ∂x_k/∂vec(v); x_0 does not depend on v
+        B0 = np.asarray(B0.full()).reshape(nx, N - 1, d).transpose(1, 0, 2)
+        B1 = np.asarray(B1.full()).reshape(nx, N - 1, d).transpose(1, 0, 2)
+        Cx = self._error_sensitivity(X.T, self.p_ref.T, self.v_ref.T, self._frame_ref, v.T).full()
+        Cx = np.asarray(Cx).reshape(d, N, nx).transpose(1, 0, 2)
+        G = np.zeros((d * N, d * N))
+        S = np.zeros((nx, d * N))  # ∂x_k/∂vec(v); x_0 does not depend on v
         for k in range(1, N):
             S = A[k - 1] @ S
-            S[:, 2 * (k - 1) : 2 * k] += B0[k - 1]
-            S[:, 2 * k : 2 * k + 2] += B1[k - 1]
-            G[2 * k : 2 * k + 2] = Cx[k] @ S
+            S[:, d * (k - 1) : d * k] += B0[k - 1]
+            S[:, d * k : d * k + d] += B1[k - 1]
+            G[d * k : d * k + d] = Cx[k] @ S
         return G
 
     @cached_property
@@ -329,10 +347,11 @@ class RedundantArmPlant:
         return cs.Function("de_dx", ins, [cs.jacobian(e, ins[0])]).map(self.t.size)
 
     def rotation(self) -> np.ndarray:
-        """World-to-task rotations at the samples, shape (N, 2, 2) (identity without rotation)."""
+        """World-to-task rotations at the samples, shape (N, d, d) (identity without rotation)."""
         if not self.gains.rotate:
-            return np.broadcast_to(np.eye(2), (self.t.size, 2, 2)).copy()
-        return task_rotation(self.phi_ref)
+            d = self.task_dim
+            return np.broadcast_to(np.eye(d), (self.t.size, d, d)).copy()
+        return self.path.frame_rotation(self.t)
 
 
 # -- linearised closed loop and convergence analysis (seed 002, eqs. 10–11, 25–26) -------
@@ -756,6 +775,8 @@ class ILCResult:
     message : str
     learner : Learner
         The learning law that was run.
+    rms_binormal : ndarray, shape (n_trials,), or None
+        RMS binormal error of a spatial path, m; None for a planar one.
     """
 
     name: str
@@ -769,9 +790,13 @@ class ILCResult:
     success: bool
     message: str
     learner: object = None
+    rms_binormal: np.ndarray | None = None
 
     def convergence(self) -> dict | None:
         """Eqs. 10–11 for a :class:`~repetita.learning.ilc.DeLucaLearner` run, else None.
+
+        Planar arms only (the loop of eq. 26 is written for two task
+        coordinates); None on a spatial chain.
 
         Condition (10) on the loop linearised at the start configuration
         (``analysis``), and the limit error of eq. 11 on the loop linearised
@@ -779,7 +804,7 @@ class ILCResult:
         """
         from repetita.learning.ilc import DeLucaLearner
 
-        if not isinstance(self.learner, DeLucaLearner):
+        if not isinstance(self.learner, DeLucaLearner) or self.plant.task_dim != 2:
             return None
         pl = self.plant
         start = linearised_loop(pl.arm, pl.gains, pl.q0, pl.phi_ref[0])
@@ -818,12 +843,14 @@ class ILCResult:
 
     def summary(self) -> dict:
         """The JSON summary of the CLI (SI units, named in the keys)."""
-        return {
+        out = {
             "rms_error_m": self.rms_error,
             "rms_tangential_m": self.rms_tangential,
             "rms_normal_m": self.rms_normal,
-            "final_over_initial": self.final_over_initial,
         }
+        if self.rms_binormal is not None:
+            out["rms_binormal_m"] = self.rms_binormal
+        return out | {"final_over_initial": self.final_over_initial}
 
     def _repr_html_(self) -> str:
         """A short table and the RMS error per trial, for notebooks."""
@@ -979,6 +1006,7 @@ def run_ilc(
         rms_error=rms,
         rms_tangential=comp[:, 0],
         rms_normal=comp[:, 1],
+        rms_binormal=comp[:, 2] if comp.shape[1] == 3 else None,
         final_over_initial=float(rms[-1] / rms[0]),
         success=hist.success,
         message=hist.message,
