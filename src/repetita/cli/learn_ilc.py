@@ -37,15 +37,27 @@ def register(laws) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument(
         "--example",
-        choices=("straight", "parabola", "singular", "circle"),
-        help="a path of the seed (eq. 31, eq. 32, §5) or a 1 s circle",
+        choices=("straight", "parabola", "singular", "circle", "circle3d"),
+        help="a path of the seed (eq. 31, eq. 32, §5), a 1 s circle, or a 2 s circle in a "
+        "tilted plane for a spatial arm (circle3d)",
     )
-    src.add_argument("--path", metavar="PATH.csv", help="a path from a CSV file with t,x,y")
+    src.add_argument(
+        "--path",
+        metavar="PATH.csv",
+        help="a path from a CSV file with t,x,y (planar arm) or t,x,y,z (spatial arm)",
+    )
+    p.add_argument(
+        "--model",
+        metavar="MODEL",
+        help="the arm: preset name, model TOML, .urdf, MJCF .xml or overlay TOML "
+        "(default: deluca3r, the 3R arm of seed 002)",
+    )
     p.add_argument(
         "--q0",
-        metavar="Q1,Q2,Q3",
-        help="start configuration at rest, absolute angles in rad (default: the seed's, or the "
-        "most manipulable configuration at the path's first point)",
+        metavar="Q1,Q2,...",
+        help="start configuration at rest, one angle per joint in rad (default: the seed's, or "
+        "at the path's first point the most manipulable configuration (planar) or the one "
+        "nearest the middle of the joint limits (spatial))",
     )
     # None marks "not given", so that --log can reject it.
     p.add_argument("--trials", type=int, default=None, help="number of trials (default 10)")
@@ -127,34 +139,41 @@ ILC_OUTPUTS = ("x", "y")
 ILC_UNITS = ("m", "m")
 
 
-def _parse_q0(text: str | None):
+def _parse_q0(text: str | None, n: int = 3):
     if text is None:
         return None
     try:
         q = [float(v) for v in text.split(",")]
     except ValueError:
-        raise InputError(f"--q0: expected three numbers Q1,Q2,Q3, got {text!r}") from None
-    if len(q) != 3 or not all(np.isfinite(q)):
-        raise InputError(f"--q0: expected three finite numbers Q1,Q2,Q3, got {text!r}")
+        raise InputError(f"--q0: expected {n} numbers Q1,...,Q{n}, got {text!r}") from None
+    if len(q) != n or not all(np.isfinite(q)):
+        raise InputError(f"--q0: expected {n} finite numbers Q1,...,Q{n}, got {text!r}")
     return np.array(q)
 
 
 def _plant(args):
     """The simulated arm of the options (with --log: the model of the arm) and the path."""
     from repetita.config import load_toml
-    from repetita.learning.cartesian import CartesianGains, SingularityAvoidance
+    from repetita.learning.cartesian import SingularityAvoidance, default_gains, task_dimension
     from repetita.learning.ilc_plant import ilc_plant_params_from_mapping, make_ilc_plant
     from repetita.learning.paths import csv_path, example_path
-    from repetita.models import deluca3r
+    from repetita.models.loader import load_arm
 
     if not (np.isfinite(args.avoidance_gain) and args.avoidance_gain >= 0):
         raise InputError(f"--avoidance-gain must be finite and >= 0, got {args.avoidance_gain}")
-    q0 = _parse_q0(args.q0)
+    arm = load_arm(getattr(args, "model", None) or "deluca3r")
+    q0 = _parse_q0(args.q0, arm.n)
     params = None
     if getattr(args, "plant", None) is not None:
         params = ilc_plant_params_from_mapping(load_toml(args.plant), str(args.plant))
     path = example_path(args.example) if args.example else csv_path(args.path)
-    arm = deluca3r()
+    d = task_dimension(arm)
+    if path.dim != d:
+        kind = "t,x,y,z" if d == 3 else "t,x,y"
+        raise InputError(
+            f"path '{path.name}' has {path.dim} coordinates but the arm's tip has {d}: "
+            f"give a {kind} path"
+        )
     if q0 is not None:
         gap = np.linalg.norm(arm.end_effector(q0) - path.position(np.array([0.0]))[0])
         if gap > 1e-3:
@@ -163,7 +182,7 @@ def _plant(args):
         plant = make_ilc_plant(
             arm,
             path,
-            CartesianGains(rotate=not args.no_rotation),
+            default_gains(arm, rotate=not args.no_rotation),
             q0,
             params,
             avoidance=SingularityAvoidance(args.avoidance_gain) if args.avoidance == "on" else None,
@@ -201,7 +220,8 @@ def _run(args) -> int:
     else:
         from repetita.cli._common import open_results_folder
 
-        with open_results_folder(args, args.outdir, [args.path, args.plant]):
+        model_file = args.model if args.model and Path(args.model).is_file() else None
+        with open_results_folder(args, args.outdir, [args.path, args.plant, model_file]):
             result = run_ilc(plant, args.method, args.trials, progress=True)
             _write_outdir(args, result, plant, path)
             result.write_animation(Path(args.outdir) / "animation.html")
@@ -236,6 +256,7 @@ def _write_outdir(args, result, plant, path) -> None:
         summary
         | {
             "path": path.name,
+            "model": plant.arm.params.name,
             "method": args.method,
             "trials": args.trials,
             "q0": plant.q0,
@@ -318,6 +339,8 @@ def _run_logged(args) -> int:
     # frame and, for norm-optimal ILC, the lifted linearisation. Nothing is run on it
     # except that linearisation.
     model, path = _plant(args)
+    if model.task_dim != 2:
+        raise InputError("--log replays planar logs (outputs x, y); the arm's tip is spatial")
     plant = LoggedPlant(
         args.log,
         model.t,

@@ -35,6 +35,7 @@ __all__ = [
     "CartesianGains",
     "SingularityAvoidance",
     "arm_joint_damping",
+    "default_gains",
     "feedback_function",
     "frame_size",
     "joint_damping_matrix",
@@ -175,6 +176,39 @@ class CartesianGains:
         For any arm, :func:`arm_joint_damping` (``arm, gains.damping``).
         """
         return joint_damping_matrix(self.damping)
+
+
+#: Joint damping of :func:`default_gains` on a spatial chain, N m s/rad per joint.
+SPATIAL_DAMPING = 3.0
+
+
+def default_gains(arm: Arm, rotate: bool = True) -> CartesianGains:
+    """The feedback gains documented for ``arm``.
+
+    A planar arm gets eq. 29 (:class:`CartesianGains` defaults). A spatial
+    chain gets eq. 29's task gains on each of its three task coordinates
+    (K_P = 200 N/m, K_V = 40 N s/m) and ``SPATIAL_DAMPING`` = 3 N m s/rad
+    on every joint: the Panda's own joint damping of
+    ``data/robots/panda.toml`` on joints 1–4, with which the Panda circle of
+    docs/ilc.md learns (eq. 29's 30/30/20 N m s/rad are for the 3R arm's
+    0.5 m, 10 kg links).
+
+    Parameters
+    ----------
+    arm : Arm
+    rotate : bool
+        Learn in the path's frame (tangential, normal, binormal) or world axes.
+
+    Returns
+    -------
+    CartesianGains
+    """
+    d = task_dimension(arm)
+    if d == 2:
+        return CartesianGains(rotate=rotate)
+    return CartesianGains(
+        kp=(200.0,) * d, kv=(40.0,) * d, damping=(SPATIAL_DAMPING,) * arm.n, rotate=rotate
+    )
 
 
 @dataclass(frozen=True)

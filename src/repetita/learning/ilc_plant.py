@@ -118,7 +118,9 @@ def make_ilc_plant(
     q0 : array_like, shape (n,), optional
         Start configuration at rest.
     params : ILCPlantParams, optional
-        Default: no mismatch, compiled engine (the model itself).
+        Default: no mismatch, compiled engine (the model itself). Planar
+        arms only: a spatial chain (URDF/MJCF) runs its model, so its
+        ``params`` must be None.
     dt : float
         Learning sample time, s.
     avoidance : SingularityAvoidance, optional
@@ -132,6 +134,14 @@ def make_ilc_plant(
     """
     from repetita.learning.redundant import RedundantArmPlant
 
+    if not hasattr(model.params, "links"):
+        # A spatial chain: its plant is the model itself; per-link mismatch is
+        # written for the planar arms' links.
+        if params is not None:
+            raise ValueError("plant settings apply to planar arms; a spatial chain runs its model")
+        plant = RedundantArmPlant(model, path, gains, q0, dt=dt, avoidance=avoidance)
+        plant.model_plant = plant
+        return plant
     params = ILCPlantParams() if params is None else params
     if params.engine == "mujoco":
         from repetita.learning.mujoco_ilc import MujocoRedundantPlant

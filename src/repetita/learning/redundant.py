@@ -899,8 +899,13 @@ class ILCResult:
         return ilc_animation(
             self.history,
             self.plant.arm,
-            title=f"3R arm, {self.name}, {self.method}: trial by trial",
+            title=f"{self._arm_label}, {self.name}, {self.method}: trial by trial",
         )
+
+    @property
+    def _arm_label(self) -> str:
+        """ "3R arm" for the planar arm of the seed, else the arm's name."""
+        return "3R arm" if self.plant.task_dim == 2 else self.plant.arm.params.name
 
     def write_animation(self, path):
         """Write :meth:`animation` as the HTML player a report embeds.
@@ -924,7 +929,8 @@ class ILCResult:
 
         h, arm = self.history, self.plant.arm
         first, last = h.trials[0], h.trials[-1]
-        names = ("tangential", "normal") if self.plant.gains.rotate else ("x", "y")
+        d = self.plant.task_dim
+        names = (("tangential", "normal", "binormal") if self.plant.gains.rotate else "xyz")[:d]
         figs = {
             "rms": P.ilc_rms_plot(h),
             "paths": P.ilc_paths_plot(h),
@@ -935,7 +941,11 @@ class ILCResult:
             "learned_tangential": P.force_plot(h, "feedforward", 0, names=names),
             "learned_normal": P.force_plot(h, "feedforward", 1, names=names),
             "torques": P.joint_torque_plot(last),
-        } | ({"nyquist": conv["analysis"].plot()} if (conv := self.convergence()) else {})
+        }
+        if d == 3:
+            figs["feedback_binormal"] = P.force_plot(h, "feedback", 2, names=names)
+            figs["learned_binormal"] = P.force_plot(h, "feedforward", 2, names=names)
+        figs |= {"nyquist": conv["analysis"].plot()} if (conv := self.convergence()) else {}
         # Every figure names the example, the law and, where it shows one, the trial.
         what = {
             "rms": "RMS error per trial",
@@ -946,6 +956,8 @@ class ILCResult:
             "feedback_normal": f"feedback force, {names[1]}",
             "learned_tangential": f"learned force, {names[0]}",
             "learned_normal": f"learned force, {names[1]}",
+            "feedback_binormal": f"feedback force, {names[-1]}",
+            "learned_binormal": f"learned force, {names[-1]}",
             "torques": f"motor torques, trial {last.index + 1}",
             "nyquist": "condition (10) at the start",
         }
