@@ -724,7 +724,7 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
     Raises
     ------
     ValueError
-        For an unknown method.
+        For an unknown method, or ``deluca-designed`` on a spatial arm.
     """
     from repetita.learning.ilc import DeLucaLearner, NormOptimalLearner, PDLearner, PLearner
 
@@ -750,6 +750,8 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
             )
         if method == "norm-optimal":
             return NormOptimalLearner(-nominal.lifted_jacobian(), weight=1.0, effort=1e-8)
+        if nominal.task_dim != 2:
+            raise ValueError("deluca-designed designs on the planar loop of eq. 26 (planar arms)")
         from repetita.learning.filter_design import design_for_plant
 
         return design_for_plant(nominal).learner()
