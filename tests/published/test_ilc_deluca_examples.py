@@ -108,13 +108,21 @@ def _measures(result):
     return H.min(), np.abs(qd).max()
 
 
-def test_figs17_18_avoidance_raises_the_minimum_manipulability(singular_runs):
+def test_figs17_18_avoidance_raises_the_minimum_manipulability(arm, singular_runs):
     # Eq. 33 pushes along ∇H; over all ten trials the smallest H(q) must be larger
-    # with it than without it.
+    # with it than without it. With eq. 34's numerator 0.025 the rise is 0.2 %
+    # (0.09356 to 0.09373), which says little; with numerator 10 (not the seed's
+    # datum, docs/ilc.md) it was measured at 44 % (0.0936 to 0.1345), so a rise below
+    # 30 % means the term no longer climbs ∇H.
     off, on = singular_runs
     h_off, _ = _measures(off)
     h_on, _ = _measures(on)
     assert h_on > h_off
+    strong = run_ilc(
+        RedundantArmPlant(arm, singular_path(), avoidance=SingularityAvoidance(10.0)), "deluca", 10
+    )
+    h_strong, _ = _measures(strong)
+    assert h_strong > 1.3 * h_off
 
 
 @pytest.mark.xfail(
