@@ -371,10 +371,10 @@ def frenet_frame(velocity, acceleration, rtol: float = 1e-6) -> np.ndarray:
     ``t = ṗ/|ṗ|``, ``n`` the unit part of ``p̈`` normal to ``t`` (towards the
     centre of curvature), ``b = t × n``. Where the path is at rest (speed
     below ``rtol`` of the peak) the nearest moving sample's tangent is used;
-    where it does not bend (normal acceleration below ``rtol`` of the peak)
-    the nearest bending sample's normal, made normal to ``t``; on a path
-    that never bends, the world axis least aligned with ``t``, made normal
-    to ``t``.
+    where it does not bend (normal acceleration below ``rtol`` of the peak
+    acceleration) the nearest bending sample's normal, made normal to ``t``;
+    on a path that never bends, the world axis least aligned with ``t``, made
+    normal to ``t``.
 
     Parameters
     ----------
@@ -398,12 +398,14 @@ def frenet_frame(velocity, acceleration, rtol: float = 1e-6) -> np.ndarray:
         t = (v / np.where(moving, speed, 1.0)[:, None])[_nearest(moving)]
     an = a - np.sum(a * t, axis=1)[:, None] * t
     bend = np.linalg.norm(an, axis=1)
-    bending = bend > rtol * max(bend.max(), 1e-300) if bend.max() > 0 else np.zeros_like(moving)
-    if bending.any():
-        n = an[_nearest(bending)]
-    else:
-        n = np.eye(3)[np.abs(t).argmin(axis=1)]
+    # Relative to the peak acceleration, so that rounding on a straight path is not a bend.
+    bending = bend > rtol * max(np.linalg.norm(a, axis=1).max(), 1e-300)
+    axis = np.eye(3)[np.abs(t).argmin(axis=1)]
+    n = an[_nearest(bending)] if bending.any() else axis
     n = n - np.sum(n * t, axis=1)[:, None] * t  # normal to this sample's tangent
+    # A borrowed normal parallel to this tangent (a sharp turn): fall back to the axis.
+    small = np.linalg.norm(n, axis=1) < 1e-3
+    n[small] = axis[small] - np.sum(axis[small] * t[small], axis=1)[:, None] * t[small]
     n = n / np.linalg.norm(n, axis=1)[:, None]
     return np.stack([t, n, np.cross(t, n)], axis=1)
 
