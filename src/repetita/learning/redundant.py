@@ -86,13 +86,16 @@ class RedundantArmPlant:
     -----
     The trial's signals are recorded at the sample times. :meth:`run`
     returns a :class:`~repetita.learning.api.Trial` whose ``feedforward`` and
-    ``feedback`` are the task-frame forces ``v`` and ``u'`` (N, 2), ``y`` and
-    ``y_ref`` the actual and desired end-effector positions (N, 2), and whose
-    ``extras`` hold ``path_error`` (tangential and normal components of the
-    error, with or without rotation in the law), ``task_error`` and
-    ``task_error_rate`` (rotated like the
+    ``feedback`` are the task-frame forces ``v`` and ``u'`` (N, d), ``y`` and
+    ``y_ref`` the actual and desired end-effector positions (N, d), and whose
+    ``extras`` hold ``path_error`` (tangential and normal (and binormal)
+    components of the error, with or without rotation in the law),
+    ``task_error`` and ``task_error_rate`` (rotated like the
     forces), ``q``, ``qd``, ``u`` (generalised forces), ``torques``
-    (``u_θ = Tᵀ u``), ``manipulability`` and ``tangent_angle``.
+    (joint torques ``S⁻ᵀ u``; ``u_θ = Tᵀ u`` for the planar arm),
+    ``manipulability`` and ``tangent_angle`` (for a spatial path the law's
+    frame input, the rows of R, (N, 9)). d = 2 for a planar arm, 3 for a
+    spatial chain (:attr:`task_dim`).
     """
 
     resets = True
