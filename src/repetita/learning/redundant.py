@@ -24,6 +24,7 @@ from repetita.learning.api import Trial
 from repetita.learning.cartesian import (
     CartesianGains,
     SingularityAvoidance,
+    arm_joint_damping,
     feedback_function,
     task_dimension,
     task_rotation,
@@ -499,7 +500,7 @@ def linearised_loop(arm: Arm, gains: CartesianGains, q, phi: float = 0.0) -> Lin
         R=R,
         KP=np.diag(gains.kp),
         KV=np.diag(gains.kv),
-        KD=gains.KD,
+        KD=arm_joint_damping(arm, gains.damping),  # the plant's K_D (eq. 24 for deluca3r)
     )
 
 
