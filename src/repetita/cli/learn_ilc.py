@@ -285,12 +285,15 @@ def _table(result, conv) -> None:
     from rich.table import Table
 
     table = Table(title=f"ILC on '{result.name}' ({result.method})")
-    for col in ("trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"):
+    cols = [result.rms_error, result.rms_tangential, result.rms_normal]
+    names = ["trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"]
+    if result.rms_binormal is not None:
+        cols.append(result.rms_binormal)
+        names.append("binormal (mm)")
+    for col in names:
         table.add_column(col, justify="right")
-    for k, (a, b, c) in enumerate(
-        zip(result.rms_error, result.rms_tangential, result.rms_normal), start=1
-    ):
-        table.add_row(str(k), *_mm(a, b, c))
+    for k, row in enumerate(zip(*cols), start=1):
+        table.add_row(str(k), *_mm(*row))
     con = Console()
     con.print(table)
     con.print(f"final / initial RMS error: {result.final_over_initial:.3g}. {result.message}")
