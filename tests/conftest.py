@@ -11,6 +11,15 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+# The property-based tests explore new random inputs on every local run; in CI
+# they replay one fixed sequence, so that a landing is judged on the code, not
+# on the draw (a failure found locally becomes a fixed example in the test).
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("ci", derandomize=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
+
 
 @pytest.fixture(scope="module")
 def scara_arm():

@@ -39,15 +39,27 @@ def register(laws) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument(
         "--example",
-        choices=("straight", "parabola", "singular", "circle"),
-        help="a path of the seed (eq. 31, eq. 32, §5) or a 1 s circle",
+        choices=("straight", "parabola", "singular", "circle", "circle3d"),
+        help="a path of the seed (eq. 31, eq. 32, §5), a 1 s circle, or a 2 s circle in a "
+        "tilted plane for a spatial arm (circle3d)",
     )
-    src.add_argument("--path", metavar="PATH.csv", help="a path from a CSV file with t,x,y")
+    src.add_argument(
+        "--path",
+        metavar="PATH.csv",
+        help="a path from a CSV file with t,x,y (planar arm) or t,x,y,z (spatial arm)",
+    )
+    p.add_argument(
+        "--model",
+        metavar="MODEL",
+        help="the arm: preset name, model TOML, .urdf, MJCF .xml or overlay TOML "
+        "(default: deluca3r, the 3R arm of seed 002)",
+    )
     p.add_argument(
         "--q0",
-        metavar="Q1,Q2,Q3",
-        help="start configuration at rest, absolute angles in rad (default: the seed's, or the "
-        "most manipulable configuration at the path's first point)",
+        metavar="Q1,Q2,...",
+        help="start configuration at rest, one angle per joint in rad (default: the seed's, or "
+        "at the path's first point the most manipulable configuration (planar) or the one "
+        "nearest the middle of the joint limits (spatial))",
     )
     # None marks "not given", so that --log can reject it.
     p.add_argument("--trials", type=int, default=None, help="number of trials (default 10)")
@@ -129,7 +141,7 @@ ILC_OUTPUTS = ("x", "y")
 ILC_UNITS = ("m", "m")
 
 
-def _parse_q0(text: str | None):
+def _parse_q0(text: str | None, n: int = 3):
     import numpy as np
 
     if text is None:
@@ -137,9 +149,9 @@ def _parse_q0(text: str | None):
     try:
         q = [float(v) for v in text.split(",")]
     except ValueError:
-        raise InputError(f"--q0: expected three numbers Q1,Q2,Q3, got {text!r}") from None
-    if len(q) != 3 or not all(np.isfinite(q)):
-        raise InputError(f"--q0: expected three finite numbers Q1,Q2,Q3, got {text!r}")
+        raise InputError(f"--q0: expected {n} numbers Q1,...,Q{n}, got {text!r}") from None
+    if len(q) != n or not all(np.isfinite(q)):
+        raise InputError(f"--q0: expected {n} finite numbers Q1,...,Q{n}, got {text!r}")
     return np.array(q)
 
 
@@ -148,19 +160,28 @@ def _plant(args):
     import numpy as np
 
     from repetita.config import load_toml
-    from repetita.learning.cartesian import CartesianGains, SingularityAvoidance
+    from repetita.learning.cartesian import SingularityAvoidance, default_gains, task_dimension
     from repetita.learning.ilc_plant import ilc_plant_params_from_mapping, make_ilc_plant
     from repetita.learning.paths import csv_path, example_path
-    from repetita.models import deluca3r
+    from repetita.models.loader import load_arm
 
     if not (np.isfinite(args.avoidance_gain) and args.avoidance_gain >= 0):
         raise InputError(f"--avoidance-gain must be finite and >= 0, got {args.avoidance_gain}")
-    q0 = _parse_q0(args.q0)
+    arm = load_arm(getattr(args, "model", None) or "deluca3r")
+    q0 = _parse_q0(args.q0, arm.n)
     params = None
     if getattr(args, "plant", None) is not None:
         params = ilc_plant_params_from_mapping(load_toml(args.plant), str(args.plant))
     path = example_path(args.example) if args.example else csv_path(args.path)
-    arm = deluca3r()
+    d = task_dimension(arm)
+    if path.dim != d:
+        kind = "t,x,y,z" if d == 3 else "t,x,y"
+        raise InputError(
+            f"path '{path.name}' has {path.dim} coordinates but the arm's tip has {d}: "
+            f"give a {kind} path"
+        )
+    if d == 3 and args.method == "deluca-designed":
+        raise InputError("--method deluca-designed designs on the planar loop; planar arms only")
     if q0 is not None:
         gap = np.linalg.norm(arm.end_effector(q0) - path.position(np.array([0.0]))[0])
         if gap > 1e-3:
@@ -169,7 +190,7 @@ def _plant(args):
         plant = make_ilc_plant(
             arm,
             path,
-            CartesianGains(rotate=not args.no_rotation),
+            default_gains(arm, rotate=not args.no_rotation),
             q0,
             params,
             avoidance=SingularityAvoidance(args.avoidance_gain) if args.avoidance == "on" else None,
@@ -216,7 +237,8 @@ def _run(args) -> int:
     else:
         from repetita.cli._common import open_results_folder
 
-        with open_results_folder(args, args.outdir, [args.path, args.plant]) as folder:
+        model_file = args.model if args.model and Path(args.model).is_file() else None
+        with open_results_folder(args, args.outdir, [args.path, args.plant, model_file]) as folder:
             result = run_ilc(plant, args.method, args.trials, progress=True)
             _write_outdir(args, result, plant, path)
             result.write_animation(Path(args.outdir) / "animation.html")
@@ -252,6 +274,7 @@ def _write_outdir(args, result, plant, path) -> None:
         summary
         | {
             "path": path.name,
+            "model": plant.arm.params.name,
             "method": args.method,
             "trials": args.trials,
             "q0": plant.q0,
@@ -282,12 +305,15 @@ def _table(result, conv) -> None:
     from rich.table import Table
 
     table = Table(title=f"ILC on '{result.name}' ({result.method})")
-    for col in ("trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"):
+    cols = [result.rms_error, result.rms_tangential, result.rms_normal]
+    names = ["trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"]
+    if result.rms_binormal is not None:
+        cols.append(result.rms_binormal)
+        names.append("binormal (mm)")
+    for col in names:
         table.add_column(col, justify="right")
-    for k, (a, b, c) in enumerate(
-        zip(result.rms_error, result.rms_tangential, result.rms_normal), start=1
-    ):
-        table.add_row(str(k), *_mm(a, b, c))
+    for k, row in enumerate(zip(*cols), start=1):
+        table.add_row(str(k), *_mm(*row))
     con = Console()
     con.print(table)
     con.print(f"final / initial RMS error: {result.final_over_initial:.3g}. {result.message}")
@@ -340,6 +366,8 @@ def _run_logged(args) -> int:
     # frame and, for norm-optimal ILC, the lifted linearisation. Nothing is run on it
     # except that linearisation.
     model, path = _plant(args)
+    if model.task_dim != 2:
+        raise InputError("--log replays planar logs (outputs x, y); the arm's tip is spatial")
     plant = LoggedPlant(
         args.log,
         model.t,

@@ -60,6 +60,12 @@ class Motor:
     def __post_init__(self):
         if self.kt <= 0 or self.gear <= 0 or self.resistance <= 0:
             raise ValueError("motor kt, gear and resistance must be positive")
+        if self.damping is not None and not (
+            isinstance(self.damping, int | float)
+            and not isinstance(self.damping, bool)
+            and 0 <= self.damping < np.inf
+        ):
+            raise ValueError(f"motor damping must be a non-negative number, got {self.damping!r}")
 
     @property
     def voltage_gain(self) -> float:
