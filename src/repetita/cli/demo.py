@@ -178,6 +178,8 @@ def _summary(design, robustness, learning, elapsed) -> dict:
 def _table(summary: dict) -> None:
     from rich.table import Table
 
+    from repetita.learning.repetitive import model_words
+
     d = summary["design"]
     table = Table(title="seed-000 pipeline: SCARA pick and place")
     table.add_column("stage")
@@ -224,7 +226,7 @@ def _table(summary: dict) -> None:
         table.add_row(
             "",
             f"{law} law: largest start at rest back within 1 mm in "
-            f"{r['recovery_radius_cycles']} cycles ({r['prediction_model']} model)",
+            f"{r['recovery_radius_cycles']} cycles ({model_words(r['prediction_model'])})",
             f"{r['recovery_radius_m'] * mm:.2f} mm",
             "",
         )

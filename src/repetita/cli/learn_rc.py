@@ -304,10 +304,9 @@ def _recovery_sentence(result) -> str:
 
 
 def _model_name(result) -> str:
-    """The model the recovery was predicted on, in words."""
-    if result.prediction_model == "identified with friction":
-        return "identified model with its Coulomb friction"
-    return f"{result.prediction_model} model"
+    from repetita.learning.repetitive import model_words
+
+    return model_words(result.prediction_model)
 
 
 def _inputs(args):

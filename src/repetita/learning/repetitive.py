@@ -54,6 +54,7 @@ __all__ = [
     "learner_for",
     "lifted_cycle",
     "make_learner",
+    "model_words",
     "nominal_feedforward",
     "run_repetitive",
     "run_repetitive_demo",
@@ -792,6 +793,24 @@ OPEN_LOOP_MARGIN = 2
 OPEN_LOOP_MAX_CYCLES = 30
 
 
+def model_words(prediction_model: str) -> str:
+    """The model a recovery was predicted on, in words, for tables and titles.
+
+    Parameters
+    ----------
+    prediction_model : {"nominal", "identified", "identified with friction"}
+        :attr:`RepetitiveResult.prediction_model`.
+
+    Returns
+    -------
+    str
+        For example ``"identified model with its Coulomb friction"``.
+    """
+    if prediction_model == "identified with friction":
+        return "identified model with its Coulomb friction"
+    return f"{prediction_model} model"
+
+
 @dataclass(frozen=True, eq=False)
 class RepetitiveResult:
     """Learning by repetitive control, then the open-loop check (seed 000 §4.2).
@@ -1308,7 +1327,7 @@ def write_repetitive(
                     result.predicted,
                     measured=result.deviation,
                     title=f"SCARA, {result.law} law: open-loop recovery after the knock "
-                    f"(prediction on the {result.prediction_model} model)",
+                    f"(prediction on the {model_words(result.prediction_model)})",
                 ),
                 out / "recovery.png",
             )
