@@ -46,7 +46,7 @@ from repetita.models.mjcf_export import Payload
 from repetita.robust.system import UncertainSystem, _Memo
 from repetita.robust.uncertainty import PayloadUncertainty
 
-__all__ = ["payload_uncertain_system", "velocity_jacobian"]
+__all__ = ["payload_system", "payload_uncertain_system", "velocity_jacobian"]
 
 
 def velocity_jacobian(arm: Arm) -> cs.Function:
@@ -75,6 +75,118 @@ def _mode_jacobian(arm: Arm, cycle: Cycle, t: np.ndarray) -> tuple[np.ndarray, n
     fn = velocity_jacobian(arm).map(len(t), "serial")
     A = np.asarray(fn(q.T, qd.T, u.T)).reshape(2 * arm.n, len(t), 2 * arm.n).transpose(1, 0, 2)
     return A, arm.mass_matrix(q).reshape(len(t), arm.n, arm.n)
+
+
+def _switch_times(cycle: Cycle, switch_times) -> tuple[float, float]:
+    times = pick_place_times(cycle) if switch_times is None else switch_times
+    t_pick, t_place = (float(v) for v in times)
+    if not t_pick < t_place:
+        raise ValueError("the payload needs the pick before the place within the period")
+    return t_pick, t_place
+
+
+def _rest_pieces(cycle: Cycle, t_pick: float, t_place: float) -> tuple:
+    """The cycle's rest intervals cut at the switches (``A_v`` is constant on each piece)."""
+    pieces = []
+    for a, b in cycle.rest:
+        cuts = [a] + [s for s in (t_pick, t_place) if a < s < b] + [b]
+        pieces += list(zip(cuts[:-1], cuts[1:]))
+    return tuple(pieces)
+
+
+def _velocity_states(cycle: Cycle):
+    def state_fn(t):
+        q, qd, _ = cycle.joint_at(t)
+        return np.hstack([q, qd])
+
+    return state_fn
+
+
+def _held_at(cycle: Cycle, t: np.ndarray, t_pick: float, t_place: float) -> np.ndarray:
+    tau = np.mod(t, cycle.period)
+    return (tau >= t_pick) & (tau < t_place)
+
+
+def _hybrid_A(cycle: Cycle, loaded: Arm, t_pick: float, t_place: float):
+    """``t ↦ A_v(t)``, (K, 2n, 2n): the loaded arm's in ``[pick, place)``, the bare arm's else."""
+
+    def A_fn(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        A, _ = _mode_jacobian(cycle.arm, cycle, t)
+        inside = _held_at(cycle, t, t_pick, t_place)
+        if np.any(inside):
+            A[inside] = _mode_jacobian(loaded, cycle, t[inside])[0]
+        return A
+
+    return A_fn
+
+
+def payload_system(
+    cycle: Cycle,
+    payload: Payload,
+    *,
+    coulomb=None,
+    friction_velocity: float = 0.01,
+    switch_times=None,
+) -> PeriodicSystem:
+    """The hybrid cycle's nominal linearisation in velocity coordinates (module docstring).
+
+    The system :func:`payload_uncertain_system` certifies, without its
+    uncertain parameters, optionally with the plant's smoothed Coulomb
+    friction ``−F tanh(q̇/v_c)`` linearised as in
+    :mod:`repetita.learning.friction`: in velocity coordinates it adds
+    ``−M(q)⁻¹ diag(F/v_c · sech²(q̇/v_c))`` to ``∂q̈/∂q̇``, with the mode's ``M``.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle on the arm without payload.
+    payload : Payload
+        Held in ``[pick, place)``.
+    coulomb : array_like, shape (n,), optional
+        Coulomb friction of each joint, Nm (negative values count as 0); default none.
+    friction_velocity : float
+        Velocity scale ``v_c`` of the ``tanh``, rad/s.
+    switch_times : (float, float), optional
+        Times of the pick and the place, s; default
+        :func:`~repetita.cycles.pick_place_times`.
+
+    Returns
+    -------
+    PeriodicSystem
+        ``A_v(t)`` of size ``2n`` in ``(q, q̇)``; its states are ``(q, q̇)`` of the cycle.
+    """
+    t_pick, t_place = _switch_times(cycle, switch_times)
+    bare = cycle.arm
+    n = bare.n
+    loaded = Arm(payload_arm(bare.params, payload))
+    base = _hybrid_A(cycle, loaded, t_pick, t_place)
+    A_fn = base
+    if coulomb is not None:
+        F = np.clip(np.asarray(coulomb, float), 0.0, None)
+        if F.shape != (n,):
+            raise ValueError(f"coulomb needs {n} values, one per joint")
+        if not friction_velocity > 0:
+            raise ValueError("friction_velocity must be positive")
+
+        def A_fn(t):
+            t = np.atleast_1d(np.asarray(t, float))
+            A = base(t)
+            q, qd, _ = cycle.joint_at(t)
+            inside = _held_at(cycle, t, t_pick, t_place)
+            M = bare.mass_matrix(q).reshape(len(t), n, n)
+            if np.any(inside):
+                M[inside] = loaded.mass_matrix(q[inside]).reshape(-1, n, n)
+            v = np.clip(qd / friction_velocity, -350, 350)
+            gain = F / friction_velocity / np.cosh(v) ** 2  # (K, n), Nms/rad
+            # −M⁻¹ diag(gain): column j of M⁻¹ scaled by joint j's gain.
+            A[:, n:, n:] -= np.linalg.inv(M) * gain[:, None, :]
+            return A
+
+    rest = _rest_pieces(cycle, t_pick, t_place)
+    return PeriodicSystem(
+        cycle.period, _Memo(A_fn), 2 * n, rest, (t_pick, t_place), _velocity_states(cycle)
+    )
 
 
 def payload_uncertain_system(
@@ -121,10 +233,7 @@ def payload_uncertain_system(
         or ``matrix`` parameters (their entries refer to ``(q, p)``).
     """
     bound = PayloadUncertainty(payload, mass_bounds).bound
-    times = pick_place_times(cycle) if switch_times is None else switch_times
-    t_pick, t_place = (float(v) for v in times)
-    if not t_pick < t_place:
-        raise ValueError("the payload needs the pick before the place within the period")
+    t_pick, t_place = _switch_times(cycle, switch_times)
     params = () if uncertainty is None else uncertainty.parameters
     for p in params:
         if p.kind not in ("stiffness", "damping"):
@@ -143,16 +252,9 @@ def payload_uncertain_system(
     n, nx = bare.n, bare.nx
 
     def loaded_at(t):
-        tau = np.mod(t, cycle.period)
-        return (tau >= t_pick) & (tau < t_place)
+        return _held_at(cycle, t, t_pick, t_place)
 
-    def A_fn(t):
-        t = np.atleast_1d(np.asarray(t, float))
-        A, _ = _mode_jacobian(bare, cycle, t)
-        inside = loaded_at(t)
-        if np.any(inside):
-            A[inside] = _mode_jacobian(modes["loaded"], cycle, t[inside])[0]
-        return A
+    A_fn = _hybrid_A(cycle, modes["loaded"], t_pick, t_place)
 
     def delta_fn(t):
         t = np.atleast_1d(np.asarray(t, float))
@@ -174,16 +276,10 @@ def payload_uncertain_system(
             out[k, :, n:, col] = -Minv[:, :, p.joint]
         return out
 
-    rest = []
-    for a, b in cycle.rest:
-        cuts = [a] + [s for s in (t_pick, t_place) if a < s < b] + [b]
-        rest += list(zip(cuts[:-1], cuts[1:]))
-
-    def state_fn(t):
-        q, qd, _ = cycle.joint_at(t)
-        return np.hstack([q, qd])
-
-    system = PeriodicSystem(cycle.period, _Memo(A_fn), nx, tuple(rest), (t_pick, t_place), state_fn)
+    rest = _rest_pieces(cycle, t_pick, t_place)
+    system = PeriodicSystem(
+        cycle.period, _Memo(A_fn), nx, rest, (t_pick, t_place), _velocity_states(cycle)
+    )
     labels = (*(p.label() for p in params), "payload_mass")
     bounds = np.append([p.bound for p in params], bound)
     return UncertainSystem(system, _Memo(delta_fn), bounds, labels)
