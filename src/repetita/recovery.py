@@ -99,9 +99,15 @@ def _transition_at(system: PeriodicSystem, fl: FloquetResult, times: np.ndarray)
     return out
 
 
-def _output_maps(cycle: Cycle, times: np.ndarray, fl: FloquetResult | None):
-    """``C(t) Φ(t)`` at ``times`` and the monodromy: gripper offset per state offset."""
-    system = PeriodicSystem.from_cycle(cycle)
+def _output_maps(
+    cycle: Cycle, times: np.ndarray, fl: FloquetResult | None, system: PeriodicSystem | None = None
+):
+    """``C(t) Φ(t)`` at ``times`` and the monodromy: gripper offset per state offset.
+
+    ``system`` is the linearisation, default the cycle's own in ``(q, p)``;
+    both coordinates have ``δq`` first.
+    """
+    system = PeriodicSystem.from_cycle(cycle) if system is None else system
     fl = floquet(system) if fl is None else fl
     Phi_t = _transition_at(system, fl, times)
     q, _, _ = cycle.joint_at(times)
@@ -112,13 +118,15 @@ def _output_maps(cycle: Cycle, times: np.ndarray, fl: FloquetResult | None):
     return C, fl
 
 
-def _state_offset(cycle: Cycle, perturbation) -> np.ndarray:
+def _state_offset(cycle: Cycle, perturbation, velocity: bool = False) -> np.ndarray:
     d = np.asarray(perturbation, float).ravel()
     n = cycle.n
     if d.shape != (2 * n,) or not np.all(np.isfinite(d)):
         raise ValueError(
             f"perturbation must be {2 * n} finite numbers (Δq and Δq̇, rad and rad/s), got {d.size}"
         )
+    if velocity:
+        return d  # in (q, q̇) the offset is the perturbation itself
     q0, qd0 = cycle.q[0], cycle.qd[0]
     # The exact state difference of the perturbed start, not its linearisation:
     # this is the state a simulator or a reset arm starts from.
@@ -190,6 +198,7 @@ def predict_recovery(
     cycles: int = 20,
     times=None,
     floquet_result: FloquetResult | None = None,
+    velocity_system: PeriodicSystem | None = None,
 ) -> RecoveryPrediction:
     """Predict, to first order, how the gripper returns to the cycle from a perturbed start.
 
@@ -208,7 +217,12 @@ def predict_recovery(
         Points of the cycle to check, s; default the pick and the place
         (:func:`~repetita.cycles.pick_place_times`).
     floquet_result : FloquetResult, optional
-        A Floquet analysis of ``cycle`` already at hand, to reuse.
+        A Floquet analysis of ``cycle`` (of ``velocity_system`` when given)
+        already at hand, to reuse.
+    velocity_system : PeriodicSystem, optional
+        The linearisation to predict on, in velocity coordinates ``(q, q̇)``,
+        instead of the cycle's own in ``(q, p)``: the hybrid cycle of a
+        payload (:func:`~repetita.robust.payload.payload_system`).
 
     Returns
     -------
@@ -224,8 +238,8 @@ def predict_recovery(
     if int(cycles) < 1:
         raise ValueError(f"cycles must be at least 1, got {cycles}")
     t = _point_times(cycle, times)
-    dx0 = _state_offset(cycle, perturbation)
-    C, fl = _output_maps(cycle, t, floquet_result)
+    dx0 = _state_offset(cycle, perturbation, velocity_system is not None)
+    C, fl = _output_maps(cycle, t, floquet_result, velocity_system)
     dev = np.empty((int(cycles), len(t)))
     dx = dx0
     for k in range(int(cycles)):
@@ -316,6 +330,7 @@ def recovery_radius(
     tol: float = 1e-3,
     times=None,
     floquet_result: FloquetResult | None = None,
+    velocity_system: PeriodicSystem | None = None,
 ) -> RecoveryRadius:
     """The largest start offset that the cycle brings back within ``tol`` in ``cycles`` cycles.
 
@@ -339,7 +354,12 @@ def recovery_radius(
     times : array_like, shape (P,), optional
         Points of the cycle to check, s; default the pick and the place.
     floquet_result : FloquetResult, optional
-        A Floquet analysis of ``cycle`` already at hand, to reuse.
+        A Floquet analysis of ``cycle`` (of ``velocity_system`` when given)
+        already at hand, to reuse.
+    velocity_system : PeriodicSystem, optional
+        The linearisation to predict on, in velocity coordinates ``(q, q̇)``,
+        instead of the cycle's own in ``(q, p)``: the hybrid cycle of a
+        payload (:func:`~repetita.robust.payload.payload_system`).
 
     Returns
     -------
@@ -355,9 +375,12 @@ def recovery_radius(
     if N < 0:
         raise ValueError(f"cycles must be 0 or more, got {cycles}")
     t = _point_times(cycle, times)
-    C, fl = _output_maps(cycle, t, floquet_result)
+    C, fl = _output_maps(cycle, t, floquet_result, velocity_system)
     rho = float(fl.spectral_radius)
-    X = _position_offset_map(cycle)
+    if velocity_system is None:
+        X = _position_offset_map(cycle)
+    else:
+        X = np.eye(2 * cycle.n)[:, : cycle.n]  # in (q, q̇) a position change is δq itself
     d = cycle.arm.cs_end_effector.size1_out(0)
     J0 = cycle.arm.task_jacobian(cycle.q[0]).reshape(d, cycle.n)
     P = X @ np.linalg.pinv(J0)

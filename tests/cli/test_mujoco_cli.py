@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from tests.cli.helpers import assert_bad_input, run_cli, run_json
 
 
@@ -95,3 +97,27 @@ def test_demo_payload_runs_end_to_end(tmp_path):
     for name in ("report.html", "hybrid/floquet.json", "robustness/optimized.json"):
         assert name in listed
     assert (out / "learning" / "rc-model" / "learned_input.csv").stat().st_size > 500
+
+
+def test_rc_model_law_is_told_the_plant_payload(tmp_path):
+    # 0.5 kg in the plant file: before the model law was told it, the same
+    # command diverged at cycle 6 (exit 4, measured); now it converges and the
+    # recovery is predicted on the hybrid cycle with the payload.
+    plant = tmp_path / "plant.toml"
+    plant.write_text('engine = "mujoco"\n[payload]\nmass = 0.5\n')
+    out = run_json("learn", "rc", "--law", "model", "--plant", plant, "--cycles", "15", "--json")
+    assert out["success"] and out["stopped_at"] is None
+    assert max(out["pick_error_m"][-1], out["place_error_m"][-1]) < 1e-3
+    ol = out["open_loop"]
+    assert ol["prediction_model"] == "identified with friction and payload"
+    # Against the MuJoCo open-loop run, an independent simulation: the
+    # predicted recovery is right to a cycle (measured 6 and 6), and the
+    # predicted decay per cycle late in the run, where the linearisation
+    # holds, within 10 % of the measured one (measured 0.48 against 0.50: the
+    # identified model's own error).
+    assert abs(ol["predicted_cycles_to_recover"] - ol["cycles_to_recover"]) <= 1
+    measured = np.array(ol["deviation_m"])
+    predicted = np.array(ol["predicted_deviation_m"])
+    rate = measured[6] / measured[5]
+    rate_pred = predicted[6] / predicted[5]
+    np.testing.assert_allclose(rate_pred, rate, rtol=0.10)

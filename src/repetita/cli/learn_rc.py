@@ -307,6 +307,8 @@ def _model_name(result) -> str:
     """The model the recovery was predicted on, in words."""
     if result.prediction_model == "identified with friction":
         return "identified model with its Coulomb friction"
+    if result.prediction_model == "identified with friction and payload":
+        return "identified hybrid model with its Coulomb friction and the payload"
     return f"{result.prediction_model} model"
 
 

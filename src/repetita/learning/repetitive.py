@@ -838,14 +838,17 @@ class RepetitiveResult:
         ``recover_tol`` in :data:`RECOVERY_RADIUS_CYCLES` cycles
         (:func:`repetita.recovery.recovery_radius`).
     predicted_without_friction : RecoveryPrediction or None
-        With ``"identified with friction"``: the same prediction with the
+        With ``"identified with friction"`` (and payload): the same prediction with the
         friction left out, which shows what friction changes (on the default
         plant one cycle more: the dwells hold the arm). None otherwise.
-    prediction_model : {"nominal", "identified", "identified with friction"}
+    prediction_model : {"nominal", "identified", "identified with friction", \
+"identified with friction and payload"}
         ``"identified"`` when the learner corrected the model from data (the
         model law), ``"identified with friction"`` when that model also has
         the identified Coulomb friction (:mod:`repetita.learning.friction`),
-        else the nominal model.
+        ``"... and payload"`` when the model law knows a payload: then the
+        prediction is the hybrid cycle's, in velocity coordinates
+        (:func:`repetita.robust.payload.payload_system`), else the nominal model.
     success : bool
     message : str
     """
@@ -1113,6 +1116,9 @@ def run_repetitive(
         Distance from the unperturbed motion counted as recovered, m.
     gains, settings
         Learner settings (see :class:`SeedRCGains`, :class:`ModelRCSettings`).
+        With ``law="model"``, no ``settings`` and a plant that carries a
+        payload, the model law is told that payload as its nominal one
+        (``ModelRCSettings(delay=sensor delay, payload=plant payload)``).
     progress : bool
         Show a progress bar on stderr.
     """
@@ -1122,6 +1128,11 @@ def run_repetitive(
     if open_loop_cycles < 1:
         raise ValueError("open_loop_cycles must be at least 1")
     plant = make_scara_plant(cycle, plant_params)
+    carried = plant.params.payload
+    if law == "model" and settings is None and carried is not None:
+        # The model law is told the payload the plant file declares, as its
+        # nominal one (the task's [payload] mass is the same statement).
+        settings = ModelRCSettings(delay=int(plant.params.sensor.delay), payload=carried)
     learner = make_learner(law, plant, cycle, gains=gains, settings=settings)
     history = run_learning(
         plant,
@@ -1149,15 +1160,39 @@ def run_repetitive(
     # With the identified Coulomb friction, linearised: at the dwells it holds
     # the arm (module repetita.learning.friction).
     system = getattr(learner, "model_system", None)
+    known = getattr(getattr(learner, "settings", None), "payload", None)
+    frictionless = None
+    if known is not None and system is not None:
+        # A payload the model knows: the recovery is the hybrid cycle's, in
+        # velocity coordinates (the switches are no jumps there), with the
+        # identified friction and without it.
+        from repetita.robust.payload import payload_system
+
+        system = payload_system(
+            model_cycle,
+            known,
+            coulomb=learner.estimate.coulomb,
+            friction_velocity=learner.settings.friction_velocity,
+        )
+        frictionless = payload_system(model_cycle, known)
     fl = floquet(model_cycle if system is None else system)
+    velocity = None if frictionless is None else system
     cap = max(open_loop_cycles, OPEN_LOOP_MAX_CYCLES)
-    predicted = predict_recovery(model_cycle, pert, tol=recover_tol, cycles=cap, floquet_result=fl)
+    predicted = predict_recovery(
+        model_cycle, pert, tol=recover_tol, cycles=cap, floquet_result=fl, velocity_system=velocity
+    )
     radius = recovery_radius(
-        model_cycle, RECOVERY_RADIUS_CYCLES, tol=recover_tol, floquet_result=fl
+        model_cycle,
+        RECOVERY_RADIUS_CYCLES,
+        tol=recover_tol,
+        floquet_result=fl,
+        velocity_system=velocity,
     )
     without = None
     if system is not None:
-        without = predict_recovery(model_cycle, pert, tol=recover_tol, cycles=cap)
+        without = predict_recovery(
+            model_cycle, pert, tol=recover_tol, cycles=cap, velocity_system=frictionless
+        )
     ref_ee = plant.reference_end_effector
     idx = [plant.pick_index, plant.place_index]
     steady_ee = steady.extras["end_effector"][idx]
@@ -1210,7 +1245,11 @@ def run_repetitive(
         prediction_model=(
             "nominal"
             if model_cycle is cycle
-            else ("identified" if system is None else "identified with friction")
+            else (
+                "identified"
+                if system is None
+                else "identified with friction" + ("" if frictionless is None else " and payload")
+            )
         ),
         success=history.success,
         message=message,
