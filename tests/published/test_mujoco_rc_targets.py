@@ -20,7 +20,8 @@ PLANT = ScaraPlantParams(engine="mujoco", payload=Payload(mass=0.2))
 
 
 def test_model_law_reaches_1_mm_within_15_cycles(seed_cycle):
-    """Target ≤ 15 cycles to 1 mm at pick and place (measured: 12)."""
+    """Target ≤ 15 cycles to 1 mm at pick and place (measured: 5, the law told the
+    plant's payload; 12 when it was not)."""
     res = run_repetitive(seed_cycle, law="model", plant_params=PLANT, cycles=15, open_loop_cycles=1)
     assert res.success, res.message
     worst = np.maximum(res.pick_error, res.place_error)
