@@ -78,3 +78,42 @@ def test_ilc_plant_settings():
         ilc_plant_params_from_mapping({"coulomb": [0.5, 0.2, 0.1]})  # compiled engine
     with pytest.raises(InputError, match="unknown"):
         ilc_plant_params_from_mapping({"extra_stiffness": [0.1, 0.2]})
+
+
+def test_feedback_through_quantised_encoders_still_learns(arm):
+    """The [sensor] table: 2000 counts per joint revolution (3.1 mrad, coarse
+    for a gearless joint), filtered velocity, one feedback step of delay. The
+    sensor acts (the first trial's motion moves off the true-state loop's) and
+    norm-optimal ILC still reaches 1/100 of trial 1's RMS error within 15
+    trials (measured: 4, as without the sensor)."""
+    params = ilc_plant_params_from_mapping(
+        {
+            "engine": "mujoco",
+            "mass_scale": [1.1, 0.9, 1.1],
+            "inertia_scale": [0.9, 1.1, 0.9],
+            "sensor": {"counts_per_rev": 2000, "delay": 1},
+        }
+    )
+    assert params.sensor.counts_per_rev == 2000
+    path = example_path("straight")
+    plant = make_ilc_plant(arm, path, params=params)
+    v = np.zeros((plant.t.size, 2))
+    ideal = make_ilc_plant(arm, path, params=MISMATCH).simulate(v)
+    # Measured 3.8e-3 rad apart; 1e-6 is far above round-off and far below that.
+    assert np.abs(plant.simulate(v)[:, :3] - ideal[:, :3]).max() > 1e-6
+    result = run_ilc(plant, "norm-optimal", trials=15)
+    assert result.success
+    n = result.trials_to(0.01)
+    assert n is not None and n <= 15, result.rms_error / result.rms_error[0]
+
+
+def test_sensor_is_off_by_default_and_mujoco_only():
+    # Off by default: the feedback reads the true state by the unchanged code
+    # path (the default plant's trial was compared with the previous release:
+    # bit-identical arrays).
+    assert ILCPlantParams(engine="mujoco").sensor is None
+    assert ilc_plant_params_from_mapping({"engine": "mujoco"}).sensor is None
+    with pytest.raises(InputError, match="sensor"):
+        ilc_plant_params_from_mapping({"sensor": {"delay": 1}})  # compiled engine
+    with pytest.raises(InputError, match="unknown"):
+        ilc_plant_params_from_mapping({"engine": "mujoco", "sensor": {"gear": 2}})

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from repetita.learning.scara_plant import ENGINES
+from repetita.learning.sensors import SensorParams
 from repetita.models.arm import Arm, ArmParams
 
 __all__ = ["ILCPlantParams", "ilc_plant_params_from_mapping", "make_ilc_plant", "plant_arm"]
@@ -48,6 +49,15 @@ class ILCPlantParams:
     substeps : int or None
         Physics (and feedback) steps per learning sample of 25 ms. None: 8 on
         the compiled engine (its default), 25 on MuJoCo (a 1 kHz controller).
+    sensor : SensorParams or None
+        What the digital feedback reads (:class:`~repetita.learning.sensors.SensorModel`:
+        encoder quantisation, differenced and filtered velocity, delay), at the
+        feedback rate ``dt / substeps``; the delay counts feedback steps. The
+        encoders sit on the motor joints (the relative angles θ), with
+        ``counts_per_rev`` per joint revolution (the 3R model has no gearbox).
+        Default None: the feedback reads the true state. MuJoCo engine only
+        (the compiled feedback runs in continuous time). The recorded trial
+        is the true motion either way.
     """
 
     engine: str = "compiled"
@@ -57,6 +67,7 @@ class ILCPlantParams:
     armature: tuple[float, ...] = (0.0, 0.0, 0.0)
     integrator: str | None = None
     substeps: int | None = None
+    sensor: SensorParams | None = None
 
     def __post_init__(self):
         for name in ("mass_scale", "inertia_scale", "coulomb", "armature"):
@@ -78,6 +89,8 @@ class ILCPlantParams:
             max(self.coulomb) > 0 or max(self.armature) > 0 or self.integrator is not None
         ):
             raise ValueError('coulomb, armature and integrator need engine = "mujoco"')
+        if self.engine == "compiled" and self.sensor is not None:
+            raise ValueError('the sensor model needs engine = "mujoco"')
 
 
 def plant_arm(nominal: ArmParams, params: ILCPlantParams) -> ArmParams:
@@ -154,7 +167,7 @@ def ilc_plant_params_from_mapping(mapping, where: str = "plant") -> ILCPlantPara
     ----------
     mapping : mapping
         The plant TOML's top-level table (per-link and per-joint settings as
-        lists).
+        lists); an optional ``[sensor]`` table holds :class:`SensorParams`.
     where : str
         Location named in error messages.
 
@@ -169,4 +182,10 @@ def ilc_plant_params_from_mapping(mapping, where: str = "plant") -> ILCPlantPara
     """
     from repetita.config import dataclass_from_mapping
 
-    return dataclass_from_mapping(ILCPlantParams, mapping, where)
+    data = dict(mapping)
+    overrides = {}
+    if "sensor" in data:
+        overrides["sensor"] = dataclass_from_mapping(
+            SensorParams, data.pop("sensor"), f"{where} [sensor]"
+        )
+    return dataclass_from_mapping(ILCPlantParams, data, where, **overrides)

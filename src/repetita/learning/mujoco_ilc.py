@@ -17,6 +17,13 @@ coordinates; the tendons of the MJCF turn it into the motor torques
 ``Tᵀ u`` of eq. 20) over the step. The compiled plant instead integrates the
 feedback in continuous time.
 
+With :attr:`~repetita.learning.ilc_plant.ILCPlantParams.sensor` the
+feedback reads the motor-joint encoders through a
+:class:`~repetita.learning.sensors.SensorModel` at the feedback rate
+(quantised, delayed angles and the filtered difference as the velocity),
+turned into absolute coordinates as the true state is; without it (the
+default) the feedback reads the true state, bit for bit as before.
+
 The recorded states are ``x = (q, M̂(q) q̇)`` with ``M̂`` the *model's* mass
 matrix, so that every signal of the trial (``Trial.extras``) is computed by
 the same code as on the compiled plant. The model-based learning laws
@@ -34,6 +41,7 @@ import numpy as np
 from repetita.learning.ilc_plant import ILCPlantParams, plant_arm
 from repetita.learning.mujoco_plant import DEFAULT_INTEGRATOR, require_mujoco
 from repetita.learning.redundant import RedundantArmPlant
+from repetita.learning.sensors import SensorModel
 from repetita.models import Arm
 from repetita.models.mjcf_export import coordinate_matrix, to_mjcf
 
@@ -112,6 +120,8 @@ class MujocoRedundantPlant(RedundantArmPlant):
         pd, vd, _, phi = path.sample(ts)
         self._step_ref = np.column_stack([pd, vd, phi])
         self._step_lambda = (np.arange(n_steps) % substeps) / substeps
+        # The encoders at the feedback rate; counts per joint revolution.
+        self.sensor = None if p.sensor is None else SensorModel(p.sensor, np.ones(n), h)
 
     @cached_property
     def _law_qqd(self) -> cs.Function:
@@ -153,9 +163,17 @@ class MujocoRedundantPlant(RedundantArmPlant):
         qds = np.empty((N, n))
         qs[0], qds[0] = self.q0, 0.0
         buf = np.empty(2 * n + 7)
+        sensor = self.sensor
+        if sensor is not None:
+            sensor.reset(d.qpos)  # at rest at q0 since long before the trial
         for i in range(inputs.shape[0]):
-            buf[:n] = T @ d.qpos
-            buf[n : 2 * n] = T @ d.qvel
+            if sensor is None:
+                buf[:n] = T @ d.qpos
+                buf[n : 2 * n] = T @ d.qvel
+            else:
+                theta, theta_dot = sensor.measure(d.qpos[None, :])
+                buf[:n] = T @ theta[0]
+                buf[n : 2 * n] = T @ theta_dot[0]
             buf[2 * n :] = inputs[i]
             d.ctrl[:] = law(buf).full().ravel()
             mj.mj_step(m, d)
