@@ -89,3 +89,35 @@ def test_certificate_Q_reproduces_the_optimised_certificate(task):
     again = lyapunov_certificate(grid, Q)
     # Same grid, same M(t) up to rounding in the Stein solve.
     assert again.eps_x == pytest.approx(opt.eps_x, rel=1e-6)
+
+
+def test_robust_design_with_a_payload_is_judged_by_the_payload_certificate(task):
+    # Stiffness of the seed task and a 0.2 kg payload in [0, 0.4] kg. The
+    # stand-in sees the stiffness only; the kept cycle and the reported eps_x
+    # are the full certificate's with the payload mass (module docstring).
+    # Re-certified here from scratch with the audit on: the same routine on the
+    # same cycle gives the same eps_x, and the audit must not refute it.
+    import dataclasses
+
+    from repetita.design.robust import robust_design
+    from repetita.errors import InputError
+    from repetita.models.mjcf_export import Payload
+    from repetita.robust import PayloadUncertainty
+
+    pu = PayloadUncertainty(Payload(0.2), (0.0, 0.4))
+    unc = dataclasses.replace(task.uncertainty, payload=pu)
+    loaded = dataclasses.replace(task, uncertainty=unc)
+    result = robust_design(loaded, rounds=1)
+    assert result.success, result.message
+    assert result.spectral_radius <= task.target_spectral_radius
+    assert result.eps_x >= result.starts[0]["eps_x"]  # never worse than the start
+    check = certify(result.cycle, unc, "optimized", run_audit=True)
+    assert check.eps_x >= result.eps_x * (1 - 1e-9)
+    assert check.sound is not False, check.message
+    # The payload is in the figure: without it the same cycle certifies more
+    # (measured 0.393 against 0.386).
+    bare = certify(result.cycle, task.uncertainty, "optimized", run_audit=False)
+    assert bare.eps_x > result.eps_x * 1.001
+    only = dataclasses.replace(task, uncertainty=dataclasses.replace(unc, parameters=()))
+    with pytest.raises(InputError, match="stiffness or matrix parameters"):
+        robust_design(only, rounds=1)

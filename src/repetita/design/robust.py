@@ -34,7 +34,19 @@ optimised certificate itself, the result keeps whichever cycle has the larger
 certified ε_x, and the reported ε_x always comes from :mod:`repetita.robust`.
 
 Only constant ``Δ_j`` (``stiffness`` and ``matrix`` uncertainties) and the
-joint-space parametrisation are supported.
+joint-space parametrisation are supported in the stand-in.
+
+**A payload mass** (``[payload]`` of the task) is taken by the certificate,
+not by the stand-in: its ``Δ`` lives in the hybrid cycle's velocity
+coordinates and changes with the cycle (:mod:`repetita.robust.payload`),
+while the stand-in differentiates constant ``Δ_v`` in the bare arm's ``(q,
+p)``. So with a payload the stand-in and its ``Q(t)`` use the stiffness and
+matrix parameters only (the certificate of that part), and every cycle is
+judged, kept or rejected by the full certificate with the payload mass
+(``certify(cycle, task.uncertainty, "optimized")``), recomputed on each
+round's cycle; the reported ε_x is that certificate's. The payload steers the
+choice between rounds, not the steps within one. A task whose only
+uncertainty is the payload has no stand-in and is refused.
 """
 
 from __future__ import annotations
@@ -90,8 +102,8 @@ def vertex_matrices(task: Task) -> np.ndarray:
     unc = task.uncertainty
     if unc.payload is not None:
         raise InputError(
-            "robust design does not take a payload uncertainty; the certificate of the "
-            'design does (drop objective = "robust" or the [payload] table)'
+            "the payload's Δ is not constant; robust_design judges it by the certificate "
+            "(vertex_matrices takes the task without the payload)"
         )
     for p in unc.parameters:
         if p.kind not in ("stiffness", "matrix"):
@@ -202,7 +214,8 @@ def robust_design(
     Parameters
     ----------
     task : Task
-        With an ``uncertainty`` (stiffness or matrix entries) and a target.
+        With an ``uncertainty`` (stiffness or matrix entries, and optionally a
+        payload mass: module docstring) and a target.
     start : DesignResult, optional
         The ρ-optimal joint-space design to start from (computed if None).
     progress : callable, optional
@@ -228,11 +241,27 @@ def robust_design(
         raise InputError("robust design needs target_spectral_radius in the task")
     report = progress or (lambda r: None)
     t0 = time.perf_counter()
-    Delta_v = vertex_matrices(task)
+    unc = task.uncertainty
+    if unc.payload is not None and not unc.parameters:
+        raise InputError(
+            "robust design needs stiffness or matrix parameters next to the payload "
+            "(the payload is judged by the certificate only; module docstring)"
+        )
+    # The stand-in's part of the uncertainty: without the payload (module docstring).
+    proxy_unc = replace(unc, payload=None)
+    Delta_v = vertex_matrices(replace(task, uncertainty=proxy_unc))
     if start is None or start.parametrization != "joint":
         start = optimize_cycle(task, parametrization="joint", progress=progress)
+
+    def certify_both(cycle):
+        """The full certificate (judges and reports) and the stand-in's (gives Q(t))."""
+        full = certify(cycle, unc, "optimized", run_audit=False)
+        if unc.payload is None:
+            return full, full
+        return full, certify(cycle, proxy_unc, "optimized", run_audit=False)
+
     report(IterationReport("certify start", 0, float("nan")))
-    cert0 = certify(start.cycle, task.uncertainty, "optimized", run_audit=False)
+    cert0, cert0_q = certify_both(start.cycle)
     from repetita.design.optimize import parametrization_for
 
     par = parametrization_for(task, "joint")
@@ -246,6 +275,7 @@ def robust_design(
     best = {
         "theta": start.theta,
         "cert": cert0,
+        "cert_q": cert0_q,
         "cycle": start.cycle,
         "floquet": start.floquet,
         "umax": start.max_abs_input,
@@ -264,7 +294,7 @@ def robust_design(
     for r in range(rounds):
         # Fix Q(t) at the optimised certificate of the current best cycle: the stand-in
         # then matches that certificate's C4 at the start of the round.
-        Q = certificate_Q(best["cert"].certificate, t_grid, task.period)
+        Q = certificate_Q(best["cert_q"].certificate, t_grid, task.period)
 
         def objective(theta, Phi, Q=Q):
             steps = par.transition_steps(theta, dwell_steps=4)
@@ -281,7 +311,7 @@ def robust_design(
         report(IterationReport(f"certify {r + 1}/{rounds}", 0, float("nan")))
         cycle = par.cycle(theta)
         fl = floquet(cycle)
-        cert = certify(cycle, task.uncertainty, "optimized", run_audit=False)
+        cert, cert_q = certify_both(cycle)
         records.append(
             {
                 "stage": stage,
@@ -302,6 +332,7 @@ def robust_design(
         best = {
             "theta": theta,
             "cert": cert,
+            "cert_q": cert_q,
             "cycle": cycle,
             "floquet": fl,
             "umax": umax,

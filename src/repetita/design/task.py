@@ -436,9 +436,15 @@ def task_from_mapping(
     if "payload" in data:
         uncertainty = _with_payload(uncertainty, data["payload"], f"{where} [payload]")
     design = _design_options(data.get("design", {}), where)
-    if design.objective == "robust" and uncertainty is not None and uncertainty.payload:
+    if (
+        design.objective == "robust"
+        and uncertainty is not None
+        and uncertainty.payload
+        and not uncertainty.parameters
+    ):
         raise InputError(
-            f"{where}: the robust design does not take a [payload]; the design's certificate does"
+            f"{where}: the robust design needs stiffness or matrix parameters next to the "
+            "[payload] (the payload is judged by the certificate only)"
         )
     try:
         return Task(params, waypoints, bounds, target, uncertainty, design, model_label)
