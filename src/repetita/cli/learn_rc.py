@@ -304,6 +304,7 @@ def _recovery_sentence(result) -> str:
 
 
 def _model_name(result) -> str:
+    """The model the recovery was predicted on, in words."""
     from repetita.learning.repetitive import model_words
 
     return model_words(result.prediction_model)
