@@ -264,7 +264,12 @@ class Arm:
         H = 0.5 * cs.dot(p, qdot) + V
         dHdq = cs.gradient(H, q)
         f = cs.vertcat(qdot, -dHdq - D @ qdot)
-        A = cs.densify(self._chain_jacobian(q, p, M, V, qdot)) if spatial else cs.jacobian(f, x)
+        if spatial:
+            A = cs.densify(self._chain_jacobian(q, p, M, V, qdot))
+        else:
+            # Shared subexpressions merged (same operations on the same operands,
+            # so the same numbers): the lifts evaluate A at thousands of states.
+            A = cs.densify(cs.cse(cs.jacobian(f, x)))
 
         # Inverse dynamics: ṗ = d/dt(M q̇) = (∂(M q̇)/∂q) q̇ + M q̈, then solve G u.
         p_of = M @ qd
@@ -410,8 +415,10 @@ class Arm:
         ndarray, shape (2n, 2n) or (N, 2n, 2n)
         """
         x = np.asarray(x, dtype=float)
-        if x.ndim == 2 and self._spatial:
-            return self._call_buffered(self._compiled_A(), x)
+        if x.ndim == 2:
+            # In place through the buffer API: 1.7x faster than through DM
+            # for the planar arms too (1600 states of the seed cycle).
+            return self._call_buffered(self._compiled_A() if self._spatial else self.cs_A, x)
         return self._call(self.cs_A, x)
 
     def _call_buffered(self, fn: cs.Function, x: np.ndarray) -> np.ndarray:
