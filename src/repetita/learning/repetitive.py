@@ -245,6 +245,29 @@ def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     return basis / basis.sum(axis=1, keepdims=True)
 
 
+def _causal_bands(basis: np.ndarray, n: int, valid: int, m: int, bands: int = 16):
+    """Row bands of the lifted ``G`` (``valid·n`` rows) and the columns each needs.
+
+    Sample ``k`` responds only to the knots with a weight on a sample before
+    ``k`` (the zero-order hold acts from the next sample on), and these are
+    the first knots: column ``j m + i`` is zero above the first sample of knot
+    ``j``. Returns ``(row_start, row_stop, n_columns)`` per band, the columns
+    to the right of ``n_columns`` being zero in the band's rows.
+    """
+    first = np.argmax(basis > 0, axis=0)  # first weighted sample of each knot
+    edges = np.linspace(0, valid, bands + 1).round().astype(int)
+    out = []
+    for k0, k1 in zip(edges[:-1], edges[1:]):
+        if k1 > k0:
+            # Rows of samples < k1 see the knots whose first sample is < k1 − 1.
+            seen = np.flatnonzero(first <= k1 - 2)
+            # A prefix of the columns: the knots are in time order except where
+            # a hat wraps around the end of the cycle.
+            knots = int(seen.max()) + 1 if len(seen) else 0
+            out.append((int(k0) * n, int(k1) * n, knots * m))
+    return out
+
+
 def lifted_cycle(
     cycle: Cycle,
     dt: float,
@@ -664,7 +687,6 @@ class ModelRC:
             Gs, Os = G_per, O_per
         else:
             Gs, Os = np.vstack([G, G_per]), np.vstack([O, O_per])
-        self._stack = 2 if s.horizon == "both" else 1
         H = Gs.T @ Gs
         lam = s.regularisation * float(np.mean(np.diag(H)))
         # Invert the (n_w × n_w) normal matrix once, through its Cholesky factor,
@@ -676,7 +698,17 @@ class ModelRC:
         # out of the command's imports.
         inv_chol = np.linalg.inv(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
         self._normal_inv = inv_chol.T @ inv_chol
-        self._Gs = Gs
+        # Gsᵀ δq without Gs: every block of Gs is G, or G + O S Γ_N on the
+        # periodic horizon, so Gsᵀ δq = c_G Gᵀ δq + (S Γ_N)ᵀ (c_O Oᵀ δq) with
+        # c_G blocks of G and c_O periodic ones. G is causal (knot j moves no
+        # sample before it), and its rows come in bands that skip the zero
+        # columns: about half of the 8 MB that a full pass would read.
+        n_per = {"next": 0, "periodic": 1, "both": 1}[s.horizon]
+        self._n_G = 2 if s.horizon == "both" else 1
+        self._O = O
+        self._SGamma = (S @ L.Gamma_N) * n_per  # (nx, n_w), zero without a periodic block
+        self._G = G
+        self._G_bands = _causal_bands(L.basis, self.n, valid, L.G.shape[2] // L.basis.shape[1])
         self._GsO = Gs.T @ Os  # (n_w, nx)
         O_pinv = np.linalg.pinv(O)
         self._O_pinv = O_pinv
@@ -768,8 +800,10 @@ class ModelRC:
             # whole cycle: Δy = O Δx0 + G δw with δw the last update (known).
             step_now = self._O_pinv @ (dq - last_dq) - self._O_pinv_G @ last_dw
             step_next = self.lifted.monodromy @ step_now + self.lifted.Gamma_N @ last_dw
-        dq_rows = np.tile(dq, self._stack)
-        rhs = self._Gs.T @ dq_rows + self._GsO @ step_next
+        rhs = self._GsO @ step_next
+        rhs += self._SGamma.T @ (self._O.T @ dq)
+        for r0, r1, c in self._G_bands:
+            rhs[:c] += self._n_G * (self._G[r0:r1, :c].T @ dq[r0:r1])
         dw = -s.gain * (self._normal_inv @ rhs)
         self._last = (dq, dw)
         m = trial.feedforward.shape[1]
