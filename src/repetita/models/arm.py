@@ -341,6 +341,12 @@ class Arm:
             out = fn(*arrs)
             return np.array(out.full()).squeeze(axis=-1) if out.size2() == 1 else out.full()
         N = arrs[0].shape[0]
+        if fn.sparsity_out(0).is_dense() and all(
+            a.ndim == 2 and a.shape[0] == N and fn.size_in(i) == (a.shape[1], 1)
+            for i, a in enumerate(arrs)
+        ):
+            out = self._call_buffered(fn, *arrs)
+            return out[:, :, 0] if out.shape[2] == 1 else out
         key = (id(fn), N)
         mapped = self._maps.get(key)
         if mapped is None:
@@ -421,15 +427,15 @@ class Arm:
             return self._call_buffered(self._compiled_A() if self._spatial else self.cs_A, x)
         return self._call(self.cs_A, x)
 
-    def _call_buffered(self, fn: cs.Function, x: np.ndarray) -> np.ndarray:
+    def _call_buffered(self, fn: cs.Function, *args: np.ndarray) -> np.ndarray:
         """Batched ``fn`` with one dense (r, c) output, through CasADi's buffer API.
 
-        The mapped function reads the (N, nx) array in place (its memory is
-        CasADi's column-major (nx, N)) and writes straight into an (N, c, r)
+        The mapped function reads each (N, k) argument in place (its memory is
+        CasADi's column-major (k, N)) and writes straight into an (N, c, r)
         array, which avoids two conversions through ``DM`` that otherwise
-        cost four times the evaluation.
+        cost four times the evaluation. Returns the (N, r, c) view of it.
         """
-        N = x.shape[0]
+        N = args[0].shape[0]
         key = (id(fn), -N)
         entry = self._maps.get(key)
         if entry is None:
@@ -437,9 +443,11 @@ class Arm:
             self._maps[key] = entry
         buf, evaluate = entry
         rows, cols = fn.size_out(0)
-        xin = np.ascontiguousarray(x, dtype=float)
+        # Kept referenced until the evaluation: CasADi holds only the pointers.
+        ins = [np.ascontiguousarray(a, dtype=float) for a in args]
         out = np.empty((N, cols, rows))
-        buf.set_arg(0, memoryview(xin))
+        for i, a in enumerate(ins):
+            buf.set_arg(i, memoryview(a))
         buf.set_res(0, memoryview(out))
         evaluate()
         return out.transpose(0, 2, 1)
