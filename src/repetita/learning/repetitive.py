@@ -678,16 +678,34 @@ class ModelRC:
         # Without further updates, the start states approach a periodic
         # motion: summing Δx over all later cycles gives (I − M)⁻¹.
         S = np.linalg.inv(np.eye(len(L.monodromy)) - L.monodromy)
-        G_per = O @ S @ L.Gamma_N
-        G_per += G
-        O_per = O @ S
-        if s.horizon == "next":
-            Gs, Os = G, O
-        elif s.horizon == "periodic":
-            Gs, Os = G_per, O_per
-        else:
-            Gs, Os = np.vstack([G, G_per]), np.vstack([O, O_per])
-        H = Gs.T @ Gs
+        # The stacked Gs (rows of G, or of G_per = G + O P with P = S Γ_N on the
+        # periodic horizon) is never formed: with c_G blocks of G and c_P
+        # periodic ones, Gsᵀ Gs = c_G Gᵀ G + c_P (Gᵀ O P + Pᵀ Oᵀ G + Pᵀ Oᵀ O P),
+        # and G is causal (knot j moves no sample before it), so its products
+        # run over row bands that skip its zero columns: a third of the work
+        # of Gsᵀ Gs and half the memory of every Gᵀ δq.
+        P = S @ L.Gamma_N  # (nx, n_w)
+        n_G = 2 if s.horizon == "both" else 1
+        n_P = 0 if s.horizon == "next" else 1
+        bands = _causal_bands(L.basis, self.n, valid, L.G.shape[2] // L.basis.shape[1])
+        O_pinv = np.linalg.pinv(O)
+        n_w = G.shape[1]
+        GtG = np.zeros((n_w, n_w))
+        GtO = np.zeros((n_w, O.shape[1]))
+        O_pinv_G = np.zeros((O.shape[1], n_w))
+        for r0, r1, c in bands:
+            Gb = G[r0:r1, :c]
+            GtG[:c, :c] += Gb.T @ Gb
+            GtO[:c] += Gb.T @ O[r0:r1]
+            O_pinv_G[:, :c] += O_pinv[:, r0:r1] @ Gb
+        OtO = O.T @ O
+        H = n_G * GtG
+        if n_P:
+            cross = GtO @ P
+            H += cross + cross.T + P.T @ OtO @ P
+        # Gsᵀ Os: Gᵀ O on the next-cycle block, G_perᵀ O S on the periodic one.
+        per_O = (GtO + P.T @ OtO) @ S
+        GsO = {"next": GtO, "periodic": per_O, "both": GtO + per_O}[s.horizon]
         lam = s.regularisation * float(np.mean(np.diag(H)))
         # Invert the (n_w × n_w) normal matrix once, through its Cholesky factor,
         # and apply it to one vector per update: the gain (H + λI)⁻¹ Gsᵀ itself
@@ -698,21 +716,15 @@ class ModelRC:
         # out of the command's imports.
         inv_chol = np.linalg.inv(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
         self._normal_inv = inv_chol.T @ inv_chol
-        # Gsᵀ δq without Gs: every block of Gs is G, or G + O S Γ_N on the
-        # periodic horizon, so Gsᵀ δq = c_G Gᵀ δq + (S Γ_N)ᵀ (c_O Oᵀ δq) with
-        # c_G blocks of G and c_O periodic ones. G is causal (knot j moves no
-        # sample before it), and its rows come in bands that skip the zero
-        # columns: about half of the 8 MB that a full pass would read.
-        n_per = {"next": 0, "periodic": 1, "both": 1}[s.horizon]
-        self._n_G = 2 if s.horizon == "both" else 1
+        # Gsᵀ δq = c_G Gᵀ δq + c_P Pᵀ (Oᵀ δq), over the same bands.
+        self._n_G = n_G
         self._O = O
-        self._SGamma = (S @ L.Gamma_N) * n_per  # (nx, n_w), zero without a periodic block
+        self._SGamma = P * n_P  # zero without a periodic block
         self._G = G
-        self._G_bands = _causal_bands(L.basis, self.n, valid, L.G.shape[2] // L.basis.shape[1])
-        self._GsO = Gs.T @ Os  # (n_w, nx)
-        O_pinv = np.linalg.pinv(O)
+        self._G_bands = bands
+        self._GsO = GsO  # (n_w, nx)
         self._O_pinv = O_pinv
-        self._O_pinv_G = O_pinv @ G  # (nx, n_w): the start-state change a known δw explains
+        self._O_pinv_G = O_pinv_G  # (nx, n_w): the start-state change a known δw explains
         self._q_ref = L.x_ref[:n_samples, : self.n]
         arm = cycle.arm
         q, qd = cs.SX.sym("q", self.n), cs.SX.sym("qd", self.n)

@@ -267,9 +267,9 @@ class Arm:
         if spatial:
             A = cs.densify(self._chain_jacobian(q, p, M, V, qdot))
         else:
-            # Shared subexpressions merged (same operations on the same operands,
-            # so the same numbers): the lifts evaluate A at thousands of states.
-            A = cs.densify(cs.cse(cs.jacobian(f, x)))
+            # Dense for the buffered batch call. Merging its common subexpressions
+            # (cs.cse) took longer than it saved on a run of repetitive control.
+            A = cs.densify(cs.jacobian(f, x))
 
         # Inverse dynamics: ṗ = d/dt(M q̇) = (∂(M q̇)/∂q) q̇ + M q̈, then solve G u.
         p_of = M @ qd
