@@ -164,6 +164,13 @@ class SeedRC:
         t = (index * n_samples + np.arange(n_samples)) * self.dt
         return np.clip(1.0 - t / self.gains.t_final, 0.0, 1.0)
 
+    def _stacked_transpose(self, dq: np.ndarray) -> np.ndarray:
+        """``Gsᵀ δq`` for the horizon's stack of ``δq`` (each block the same), (n_w,)."""
+        out = self._SGamma.T @ (self._O.T @ dq)
+        for r0, r1, c in self._G_bands:
+            out[:c] += self._n_G * (self._G[r0:r1, :c].T @ dq[r0:r1])
+        return out
+
     def update(self, trial: Trial) -> np.ndarray:
         """The input of the next cycle, shape (N, m) (eq. 13).
 
@@ -243,6 +250,27 @@ def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     dist2 = np.abs((2 * (k - j * spacing) + n_samples) % (2 * n_samples) - n_samples)
     basis = np.clip(1.0 - dist2 / (2.0 * spacing), 0.0, None)
     return basis / basis.sum(axis=1, keepdims=True)
+
+
+def _lower_inverse(L: np.ndarray, leaf: int = 64) -> np.ndarray:
+    """Inverse of the lower-triangular ``L`` (n, n), by halves.
+
+    ``[[A, 0], [B, C]]⁻¹ = [[A⁻¹, 0], [−C⁻¹ B A⁻¹, C⁻¹]]``, recursively down to
+    blocks of ``leaf``: n³/3 operations instead of the 2n³ of a general
+    inverse, and for the 320 × 320 factor of the model law a tenth of the time
+    of ``np.linalg.inv`` (which does not know the zeros).
+    """
+    n = len(L)
+    if n <= leaf:
+        return np.linalg.inv(L)
+    h = n // 2
+    A = _lower_inverse(L[:h, :h], leaf)
+    C = _lower_inverse(L[h:, h:], leaf)
+    out = np.zeros_like(L)
+    out[:h, :h] = A
+    out[h:, h:] = C
+    out[h:, :h] = -C @ (L[h:, :h] @ A)
+    return out
 
 
 def _causal_bands(basis: np.ndarray, n: int, valid: int, m: int, bands: int = 16):
@@ -714,7 +742,7 @@ class ModelRC:
         # 1 + n_w / regularisation (λ_max ≤ trace H), so the explicit inverse
         # loses at most that factor of round-off; numpy alone keeps scipy.linalg
         # out of the command's imports.
-        inv_chol = np.linalg.inv(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
+        inv_chol = _lower_inverse(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
         self._normal_inv = inv_chol.T @ inv_chol
         # Gsᵀ δq = c_G Gᵀ δq + c_P Pᵀ (Oᵀ δq), over the same bands.
         self._n_G = n_G
@@ -771,6 +799,13 @@ class ModelRC:
         d_p = self._dp[0] @ d_q + self._dp[1] @ d_qd
         return np.concatenate([d_q, d_p])
 
+    def _stacked_transpose(self, dq: np.ndarray) -> np.ndarray:
+        """``Gsᵀ δq`` for the horizon's stack of ``δq`` (each block the same), (n_w,)."""
+        out = self._SGamma.T @ (self._O.T @ dq)
+        for r0, r1, c in self._G_bands:
+            out[:c] += self._n_G * (self._G[r0:r1, :c].T @ dq[r0:r1])
+        return out
+
     def update(self, trial: Trial) -> np.ndarray:
         """The input of the next cycle, shape (N, m).
 
@@ -812,10 +847,7 @@ class ModelRC:
             # whole cycle: Δy = O Δx0 + G δw with δw the last update (known).
             step_now = self._O_pinv @ (dq - last_dq) - self._O_pinv_G @ last_dw
             step_next = self.lifted.monodromy @ step_now + self.lifted.Gamma_N @ last_dw
-        rhs = self._GsO @ step_next
-        rhs += self._SGamma.T @ (self._O.T @ dq)
-        for r0, r1, c in self._G_bands:
-            rhs[:c] += self._n_G * (self._G[r0:r1, :c].T @ dq[r0:r1])
+        rhs = self._GsO @ step_next + self._stacked_transpose(dq)
         dw = -s.gain * (self._normal_inv @ rhs)
         self._last = (dq, dw)
         m = trial.feedforward.shape[1]
