@@ -243,6 +243,15 @@ class LiftedCycle:
 def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     """Periodic piecewise-linear hat functions with knots every ``spacing`` samples, (N, K)."""
     n_knots = int(np.ceil(n_samples / spacing))
+    if n_samples >= 2 * spacing:
+        # Only the 2 spacing − 1 samples around each knot carry its hat, and on
+        # a circle of at least 2 spacing samples the offset d from the knot is
+        # the circular distance: write those, not all N × K distances.
+        basis = np.zeros((n_samples, n_knots))
+        j = np.arange(n_knots)
+        for d in range(1 - spacing, spacing):
+            basis[(j * spacing + d) % n_samples, j] = 1.0 - abs(2 * d) / (2.0 * spacing)
+        return basis / basis.sum(axis=1, keepdims=True)
     k = np.arange(n_samples)[:, None]
     j = np.arange(n_knots)[None, :]
     # Twice the distance of every sample to every knot on the circle of N
