@@ -27,12 +27,8 @@ unrolled over one cycle with ``mapaccum``: one call per cycle.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
-import shutil
-import subprocess
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import casadi as cs
 import numpy as np
@@ -321,18 +317,15 @@ def _rk4_step(xdot: cs.Function, nx: int, dt: float, substeps: int) -> cs.Functi
     return cs.Function("plant_step", [x, u], [y])
 
 
-def _cache_dir() -> Path:
-    return Path(os.environ.get("REPETITA_CACHE_DIR", Path.home() / ".cache" / "repetita"))
-
-
 def compile_function(fn: cs.Function) -> tuple[cs.Function, bool]:
     """``fn`` compiled to machine code with the C compiler, or ``fn`` itself.
 
-    The generated C code is hashed and the shared library kept in
-    ``$REPETITA_CACHE_DIR`` (default ``~/.cache/repetita``), so a plant with
-    the same parameters compiles once. Without a working C compiler (``$CC``
-    or ``cc``) the function runs in CasADi's virtual machine, about five
-    times slower; results are the same.
+    Through :func:`repetita.models.compiled.compiled_function` at ``-O2``: the
+    shared library is kept in its on-disk cache (``$REPETITA_CACHE``, default
+    ``~/.cache/repetita``), keyed by the generated C code, so a plant with the
+    same parameters compiles once, in any process. ``REPETITA_NO_COMPILE`` (or
+    ``REPETITA_COMPILE=0``), or no working C compiler, leaves the function in
+    CasADi's virtual machine, about five times slower; results are the same.
 
     Parameters
     ----------
@@ -344,38 +337,12 @@ def compile_function(fn: cs.Function) -> tuple[cs.Function, bool]:
     (Function, bool)
         The function to call and whether it is compiled.
     """
-    compiler = shutil.which(os.environ.get("CC", "cc"))
-    if compiler is None or os.environ.get("REPETITA_NO_COMPILE"):
+    from repetita.models.compiled import compiled_function
+
+    if os.environ.get("REPETITA_NO_COMPILE"):
         return fn, False
-    try:
-        cache = _cache_dir()
-        cache.mkdir(parents=True, exist_ok=True)
-        name = fn.name()
-        gen = cs.CodeGenerator(f"{name}.c", {"with_header": False})
-        gen.add(fn)
-        code = gen.dump()
-        digest = hashlib.sha256(code.encode()).hexdigest()[:16]
-        lib = cache / f"{name}_{digest}.so"
-        if not lib.exists():
-            # Process-private source and output, then an atomic rename: parallel
-            # test workers may compile the same function at once.
-            src = cache / f"{name}_{digest}.{os.getpid()}.c"
-            src.write_text(code)
-            tmp = lib.with_suffix(f".{os.getpid()}.tmp")
-            try:
-                subprocess.run(
-                    [compiler, "-O2", "-shared", "-fPIC", str(src), "-o", str(tmp), "-lm"],
-                    check=True,
-                    capture_output=True,
-                    timeout=120,
-                )
-                os.replace(tmp, lib)
-            finally:
-                src.unlink(missing_ok=True)
-                tmp.unlink(missing_ok=True)
-        return cs.external(name, str(lib)), True
-    except (OSError, subprocess.SubprocessError, RuntimeError):
-        return fn, False
+    fast = compiled_function(fn, "-O2")
+    return (fn, False) if fast is None else (fast, True)
 
 
 def pick_place_indices(cycle: Cycle, t: np.ndarray) -> tuple[int, int]:

@@ -5,13 +5,13 @@ function written out as C by CasADi's code generator and compiled runs
 tens of times faster. For the Panda's ``∂f/∂x`` at 882 points it was 39 ms
 interpreted against 1.7 ms compiled (``benchmarks/bench_spatial.py``).
 
-The library is keyed by the SHA-256 of the generated C source, so a change
-of the model, of repetita or of CasADi gives a new file and a stale one can
-never be loaded. It lives in ``$XDG_CACHE_HOME/repetita`` (default
-``~/.cache/repetita``); ``REPETITA_CACHE`` names another folder and
-``REPETITA_COMPILE=0`` turns compilation off (the virtual machine gives the
-same numbers to round-off). Without a C compiler the functions stay
-interpreted.
+The library is keyed by the SHA-256 of the generated C source (with the
+CasADi version and the optimisation flag), so a change of the model, of
+repetita or of CasADi gives a new file and a stale one can never be loaded.
+It lives in ``$XDG_CACHE_HOME/repetita`` (default ``~/.cache/repetita``);
+``REPETITA_CACHE`` names another folder and ``REPETITA_COMPILE=0`` turns
+compilation off (the virtual machine gives the same numbers to round-off).
+Without a C compiler the functions stay interpreted.
 """
 
 from __future__ import annotations
@@ -49,13 +49,18 @@ def _compiler() -> str | None:
     return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
 
 
-def compiled_function(fn: cs.Function) -> cs.Function | None:
+def compiled_function(fn: cs.Function, optimisation: str = "-O1") -> cs.Function | None:
     """``fn`` compiled to a shared library, from the cache when it is there.
 
     Parameters
     ----------
     fn : casadi.Function
-        An ``SX`` function.
+        A CasADi function (``SX``, or ``MX`` made of ``SX`` calls).
+    optimisation : str
+        The compiler's optimisation flag (part of the cache key). ``-O1`` by
+        default: the Panda's straight-line arithmetic runs no faster with
+        ``-O2``, which takes longer to compile; loops over samples (a plant's
+        cycle) gain a few per cent from ``-O2``.
 
     Returns
     -------
@@ -68,32 +73,33 @@ def compiled_function(fn: cs.Function) -> cs.Function | None:
     if cc is None:
         return None
     name = fn.name()
-    with tempfile.TemporaryDirectory() as tmp:
-        src = Path(tmp) / f"{name}.c"
-        gen = cs.CodeGenerator(src.name, {"with_header": False})
-        gen.add(fn)
-        gen.generate(tmp + os.sep)
-        code = src.read_bytes()
-        key = hashlib.sha256(code + cs.__version__.encode()).hexdigest()[:24]
-        folder = cache_dir()
-        lib = folder / f"{name}-{key}.so"
-        if not lib.is_file():
-            try:
-                folder.mkdir(parents=True, exist_ok=True)
+    gen = cs.CodeGenerator(f"{name}.c", {"with_header": False})
+    gen.add(fn)
+    # The source text in memory: on a cache hit nothing is written to disk.
+    code = gen.dump().encode()
+    key = hashlib.sha256(code + cs.__version__.encode() + optimisation.encode()).hexdigest()[:24]
+    folder = cache_dir()
+    lib = folder / f"{name}-{key}.so"
+    if not lib.is_file():
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory() as tmp:
+                src = Path(tmp) / f"{name}.c"
+                src.write_bytes(code)
                 part = Path(tmp) / "lib.so"
-                # -O1: the generated code is straight-line arithmetic; -O2 takes
-                # longer to compile and runs no faster (measured on the Panda).
                 subprocess.run(
-                    [cc, "-shared", "-fPIC", "-O1", str(src), "-o", str(part)],
+                    [cc, "-shared", "-fPIC", optimisation, str(src), "-o", str(part), "-lm"],
                     check=True,
                     capture_output=True,
                     timeout=120,
                 )
+                # Staged in the cache folder, then renamed: parallel processes
+                # may compile the same function at once.
                 staged = folder / f".{lib.name}.{os.getpid()}"
                 shutil.copyfile(part, staged)
                 os.replace(staged, lib)
-            except (OSError, subprocess.SubprocessError):
-                return None
+        except (OSError, subprocess.SubprocessError):
+            return None
     try:
         return cs.external(name, str(lib))
     except RuntimeError:
