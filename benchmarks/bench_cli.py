@@ -19,6 +19,13 @@ Then the same learning in this process, ``run_repetitive`` with its set-up
 (the plant, the learner and its lifted cycle map built every call): simulated
 seconds over wall seconds, target ≥ 1000×. Every process, and this one, run
 with the single-thread BLAS that ``repetita.cli`` sets.
+
+The one thing kept between calls and processes is the on-disk cache of
+compiled CasADi functions (:mod:`repetita.models.compiled`; the plant's cycle
+is compiled C). The rows above run with the cache warm, as any second use of
+the command does. The cold figures run with ``REPETITA_CACHE`` pointing at an
+empty folder: one whole process (``learn rc, cold cache``) and the first
+in-process call, each of which compiles the plant.
 """
 
 from __future__ import annotations
@@ -80,12 +87,13 @@ def _pair(cmd, base, runs, env, cwd):
     return med[0], med[1], med[2], med[3]
 
 
-def _in_process(runs: int) -> tuple[float, float, float]:
+def _in_process(runs: int, cold_cache: str) -> tuple[float, float, float]:
     """First and median wall time, and median CPU time, of ``run_repetitive`` (model law,
-    set-up included)."""
+    set-up included); the first call starts from the empty compile cache ``cold_cache``."""
     from repetita.cycles import seed_cycle
     from repetita.learning.repetitive import run_repetitive
 
+    os.environ["REPETITA_CACHE"] = cold_cache
     times, cpu = [], []
     for _ in range(runs + 1):
         c0, t0 = time.process_time(), time.perf_counter()
@@ -134,6 +142,9 @@ def main() -> None:
                 numerics,
             ),
         ]
+        cold_env = dict(env, REPETITA_CACHE=str(Path(tmp) / "cold-process"))
+        rc_cmd = cases[-1][1]
+        t_cold, cpu_cold = _wall(rc_cmd, cold_env, tmp)
         for name, cmd, base in cases:
             t_cmd, cpu_cmd, t_base, cpu_base = _pair(cmd, base, runs, env, tmp)
             rows.append(
@@ -148,7 +159,7 @@ def main() -> None:
                     "ratio_cpu": cpu_cmd / cpu_base,
                 }
             )
-    first, median, cpu = _in_process(runs)
+        first, median, cpu = _in_process(runs, str(Path(tmp) / "cold-in-process"))
     by = {r["command"]: r for r in rows}
     sim = RC_CYCLES * PERIOD
     by["floquet --json"].update(target="ratio <= 1.3", ok=by["floquet --json"]["ratio"] <= 1.3)
@@ -158,6 +169,16 @@ def main() -> None:
     rc = by["learn rc (model, 40 cycles)"]
     rc["realtime_factor"] = sim / rc["median_s"]
     rc.update(target=">= 300x real time", ok=rc["realtime_factor"] >= 300)
+    rows.append(
+        {
+            "command": "learn rc, cold cache",
+            "median_s": t_cold,
+            "cpu_s": cpu_cold,
+            "realtime_factor": sim / t_cold,
+            "target": "none (one run)",
+            "ok": None,
+        }
+    )
     rows.append(
         {
             "command": "run_repetitive in-process",
@@ -187,10 +208,10 @@ def main() -> None:
         print(
             f"{r['command']:28s} {r['median_s']:6.3f} {r['cpu_s']:6.3f} {base:>35s} "
             f"{t_base:>6s} {c_base:>6s} {ratio:>5s} {r_cpu:>5s} {speed:>6s}  "
-            f"{r['target']:18s} {'yes' if r['ok'] else 'NO'}"
+            f"{r['target']:18s} {'' if r['ok'] is None else 'yes' if r['ok'] else 'NO'}"
         )
     print(
-        f"in-process first call (cold caches in this process): {first:.3f} s, "
+        f"in-process first call (empty compile cache, cold process): {first:.3f} s, "
         f"{sim / first:.0f}x real time"
     )
 
