@@ -270,7 +270,12 @@ class Arm:
         H = 0.5 * cs.dot(p, qdot) + V
         dHdq = cs.gradient(H, q)
         f = cs.vertcat(qdot, -dHdq - D @ qdot)
-        A = cs.densify(self._chain_jacobian(q, p, M, V, qdot)) if spatial else cs.jacobian(f, x)
+        if spatial:
+            A = cs.densify(self._chain_jacobian(q, p, M, V, qdot))
+        else:
+            # Dense for the buffered batch call. Merging its common subexpressions
+            # (cs.cse) took longer than it saved on a run of repetitive control.
+            A = cs.densify(cs.jacobian(f, x))
 
         # Inverse dynamics: ṗ = d/dt(M q̇) = (∂(M q̇)/∂q) q̇ + M q̈, then solve G u.
         p_of = M @ qd
@@ -342,6 +347,12 @@ class Arm:
             out = fn(*arrs)
             return np.array(out.full()).squeeze(axis=-1) if out.size2() == 1 else out.full()
         N = arrs[0].shape[0]
+        if fn.sparsity_out(0).is_dense() and all(
+            a.ndim == 2 and a.shape[0] == N and fn.size_in(i) == (a.shape[1], 1)
+            for i, a in enumerate(arrs)
+        ):
+            out = self._call_buffered(fn, *arrs)
+            return out[:, :, 0] if out.shape[2] == 1 else out
         key = (id(fn), N)
         mapped = self._maps.get(key)
         if mapped is None:
@@ -416,19 +427,21 @@ class Arm:
         ndarray, shape (2n, 2n) or (N, 2n, 2n)
         """
         x = np.asarray(x, dtype=float)
-        if x.ndim == 2 and self._spatial:
-            return self._call_buffered(self._compiled_A(), x)
+        if x.ndim == 2:
+            # In place through the buffer API: 1.7x faster than through DM
+            # for the planar arms too (1600 states of the seed cycle).
+            return self._call_buffered(self._compiled_A() if self._spatial else self.cs_A, x)
         return self._call(self.cs_A, x)
 
-    def _call_buffered(self, fn: cs.Function, x: np.ndarray) -> np.ndarray:
+    def _call_buffered(self, fn: cs.Function, *args: np.ndarray) -> np.ndarray:
         """Batched ``fn`` with one dense (r, c) output, through CasADi's buffer API.
 
-        The mapped function reads the (N, nx) array in place (its memory is
-        CasADi's column-major (nx, N)) and writes straight into an (N, c, r)
+        The mapped function reads each (N, k) argument in place (its memory is
+        CasADi's column-major (k, N)) and writes straight into an (N, c, r)
         array, which avoids two conversions through ``DM`` that otherwise
-        cost four times the evaluation.
+        cost four times the evaluation. Returns the (N, r, c) view of it.
         """
-        N = x.shape[0]
+        N = args[0].shape[0]
         key = (id(fn), -N)
         entry = self._maps.get(key)
         if entry is None:
@@ -436,9 +449,11 @@ class Arm:
             self._maps[key] = entry
         buf, evaluate = entry
         rows, cols = fn.size_out(0)
-        xin = np.ascontiguousarray(x, dtype=float)
+        # Kept referenced until the evaluation: CasADi holds only the pointers.
+        ins = [np.ascontiguousarray(a, dtype=float) for a in args]
         out = np.empty((N, cols, rows))
-        buf.set_arg(0, memoryview(xin))
+        for i, a in enumerate(ins):
+            buf.set_arg(i, memoryview(a))
         buf.set_res(0, memoryview(out))
         evaluate()
         return out.transpose(0, 2, 1)
