@@ -238,5 +238,5 @@ def test_task_payload_mass_bounds(tmp_path):
     robust = text.replace(
         'parametrization = "pwl"', 'parametrization = "pwl"\nobjective = "robust"'
     )
-    with pytest.raises(InputError, match="needs stiffness or matrix parameters"):
+    with pytest.raises(InputError, match="needs stiffness parameters next to the"):
         load_task(_write(tmp_path, robust))

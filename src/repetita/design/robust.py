@@ -36,17 +36,36 @@ certified ε_x, and the reported ε_x always comes from :mod:`repetita.robust`.
 Only constant ``Δ_j`` (``stiffness`` and ``matrix`` uncertainties) and the
 joint-space parametrisation are supported in the stand-in.
 
-**A payload mass** (``[payload]`` of the task) is taken by the certificate,
-not by the stand-in: its ``Δ`` lives in the hybrid cycle's velocity
-coordinates and changes with the cycle (:mod:`repetita.robust.payload`),
-while the stand-in differentiates constant ``Δ_v`` in the bare arm's ``(q,
-p)``. So with a payload the stand-in and its ``Q(t)`` use the stiffness and
-matrix parameters only (the certificate of that part), and every cycle is
-judged, kept or rejected by the full certificate with the payload mass
-(``certify(cycle, task.uncertainty, "optimized")``), recomputed on each
-round's cycle; the reported ε_x is that certificate's. The payload steers the
-choice between rounds, not the steps within one. A task whose only
-uncertainty is the payload has no stand-in and is refused.
+**A payload mass** (``[payload]`` of the task) enters the stand-in too. Its
+``Δ`` is ``∂A_v/∂m`` of :mod:`repetita.robust.payload`: the hybrid cycle's
+linearisation in velocity coordinates ``y = (q, q̇)``, nonzero in ``[pick,
+place)`` and dependent on the cycle. The stand-in works in the bare arm's
+``x = (q, p)``, ``p = M(q) q̇``; along the cycle ``δx = T(t) δy`` with
+
+    T = [[I, 0], [∂(M(q) q̇)/∂q, M(q)]],
+
+a time-varying change of coordinates that does not depend on the payload
+mass, so a perturbation of ``A_v`` maps to ``Δ_x = T Δ_v T⁻¹`` (the ``Ṫ T⁻¹``
+term of ``A_x = T A_v T⁻¹ + Ṫ T⁻¹`` has no ``m`` in it), and a Lyapunov
+weight to ``Q_x = T⁻ᵀ Q_v T⁻¹`` (``V = yᵀ M_v y`` is one function in both
+coordinates). In the dwells ``q̇ = 0`` and ``T = diag(I, M(q))``. The same map
+sends the velocity-coordinate stiffness ``Δ`` to the constant one of ``(q,
+p)`` (:func:`payload_vertex_matrices` is tested on that).
+
+Each round freezes the payload's ``Δ_x(t_k)`` and ``Q_x(t_k)`` along the
+round's starting cycle: ``Q_v`` is the full certificate's (stiffness and
+payload, :func:`~repetita.robust.certify`), and the payload's ``Δ_x`` joins
+the stiffness vertices with its bound ``b``. Within the round the stand-in
+sees how the cycle's transition matrices weigh that frozen ``Δ_x``, not how
+``Δ_x`` itself moves with the cycle (it moves in the loaded move only; in the
+dwells it is fixed by the waypoints); the next round re-evaluates it. The
+stand-in's nominal ``A`` stays the bare arm's, while ``Δ_v`` is taken on the
+loaded arm. Every cycle is kept or rejected by the full certificate with the
+payload mass, and the reported ε_x is that certificate's. Matrix parameters
+have no velocity-coordinate form (:func:`~repetita.robust.payload_uncertain_system`)
+and are refused next to a payload; a task whose only uncertainty is the
+payload is refused too (the seed's design always has a stiffness part to
+start from).
 """
 
 from __future__ import annotations
@@ -73,7 +92,14 @@ from repetita.design.task import Task
 from repetita.errors import InputError
 from repetita.floquet import floquet
 
-__all__ = ["certificate_Q", "robust_design", "robustness_proxy", "vertex_matrices"]
+__all__ = [
+    "certificate_Q",
+    "coordinate_change",
+    "payload_vertex_matrices",
+    "robust_design",
+    "robustness_proxy",
+    "vertex_matrices",
+]
 
 
 def vertex_matrices(task: Task) -> np.ndarray:
@@ -115,6 +141,79 @@ def vertex_matrices(task: Task) -> np.ndarray:
     return vertex_perturbations(Delta, unc.bounds)[:, 0]
 
 
+def coordinate_change(cycle, t: np.ndarray) -> np.ndarray:
+    """``T(t) = ∂x/∂y`` from velocity ``y = (q, q̇)`` to momentum ``x = (q, p)`` coordinates.
+
+    ``p = M(q) q̇`` of the cycle's arm (the bare arm), so ``T = [[I, 0],
+    [∂(M(q) q̇)/∂q, M(q)]]`` along the cycle (module docstring); exact CasADi
+    Jacobian.
+
+    Parameters
+    ----------
+    cycle : Cycle
+    t : ndarray, shape (K,)
+        Times, s.
+
+    Returns
+    -------
+    ndarray, shape (K, 2n, 2n)
+    """
+    arm = cycle.arm
+    n = arm.n
+    q, v = cs.SX.sym("q", n), cs.SX.sym("v", n)
+    y = cs.vertcat(q, v)
+    fn = cs.Function("T", [q, v], [cs.jacobian(cs.vertcat(q, arm.cs_mass(q) @ v), y)])
+    qs, qds, _ = cycle.joint_at(np.atleast_1d(np.asarray(t, float)))
+    T = fn.map(len(qs), "serial")(qs.T, qds.T)
+    return np.asarray(T).reshape(2 * n, len(qs), 2 * n).transpose(1, 0, 2)
+
+
+def payload_vertex_matrices(task: Task, cycle, t: np.ndarray) -> np.ndarray:
+    """The stand-in's vertices with the payload: ``Δ_x = T Δ_v T⁻¹`` at times ``t``, (V, K, 2n, 2n).
+
+    All ``Δ_j`` (stiffness and damping parameters, then the payload mass) are
+    those the certificate uses, :func:`~repetita.robust.payload_uncertain_system`
+    in velocity coordinates along ``cycle``, carried to the bare arm's ``(q,
+    p)`` by :func:`coordinate_change` (module docstring).
+
+    Parameters
+    ----------
+    task : Task
+        With ``uncertainty.payload``.
+    cycle : Cycle
+        The cycle the payload's ``Δ`` is evaluated along.
+    t : ndarray, shape (K,)
+        Times, s.
+
+    Returns
+    -------
+    ndarray, shape (V, K, 2n, 2n)
+        ``V = 2^m`` with ``m`` the number of parameters without the payload.
+
+    Raises
+    ------
+    InputError
+        For a task without a payload or with parameters other than stiffness
+        and damping.
+    """
+    from repetita.robust.certificate import vertex_perturbations
+    from repetita.robust.payload import payload_uncertain_system
+
+    unc = task.uncertainty
+    if unc is None or unc.payload is None:
+        raise InputError("payload_vertex_matrices needs a task with a payload")
+    try:
+        system = payload_uncertain_system(
+            cycle, unc.payload.payload, unc.payload.mass_bounds, replace(unc, payload=None)
+        )
+    except ValueError as err:
+        raise InputError(f"robust design with a payload: {err}") from None
+    t = np.atleast_1d(np.asarray(t, float))
+    T = coordinate_change(cycle, t)
+    Delta = T @ system.delta_fn(t) @ np.linalg.inv(T)  # (m, K, 2n, 2n), broadcast over m
+    return vertex_perturbations(Delta, system.bounds)
+
+
 def robustness_proxy(steps, Delta_v: np.ndarray, power: int = 8, Q=None):
     """``log ε_proxy`` of the module docstring from symbolic step matrices.
 
@@ -122,14 +221,15 @@ def robustness_proxy(steps, Delta_v: np.ndarray, power: int = 8, Q=None):
     ----------
     steps : list of (E_k, h_k)
         Step transition matrices over one period (CasADi) and step lengths, s.
-    Delta_v : ndarray, shape (V, n, n)
+    Delta_v : ndarray, shape (V, n, n) or (V, K, n, n)
+        Vertex perturbations, constant or one per step start ``t_k``.
     power : int
         ``p`` of the p-norm over samples and vertices.
     Q : ndarray, shape (K+1, n, n), optional
         A fixed positive definite ``Q(t_k)`` on the step grid (default ``I``). With
         ``Q ≠ I`` C4 reads ``ε ‖L_k S L_kᵀ‖₂ < 1`` with ``L_k = chol(Q_k)⁻¹``.
     """
-    n = Delta_v.shape[1]
+    n = np.shape(Delta_v)[-1]
     K = len(steps)
     if Q is None:
         Q = np.broadcast_to(np.eye(n), (K + 1, n, n))
@@ -150,10 +250,13 @@ def robustness_proxy(steps, Delta_v: np.ndarray, power: int = 8, Q=None):
     A = cs.DM.eye(n * n) - cs.kron(Phi.T, Phi.T)
     M0 = cs.reshape(cs.solve(A, cs.vec(W[0])), n, n)
     M0 = 0.5 * (M0 + M0.T)
+    Delta_v = np.asarray(Delta_v, float)
+    if Delta_v.ndim == 3:
+        Delta_v = np.broadcast_to(Delta_v[:, None], (len(Delta_v), K, n, n))
     terms = []
     for k in range(K):
         Mk = W[k] + P[k].T @ M0 @ P[k]
-        for D in Delta_v:
+        for D in Delta_v[:, k]:
             S = cs.DM(D).T @ Mk + Mk @ cs.DM(D)
             terms.append(cs.sumsqr(L[k] @ S @ L[k].T))
     terms = cs.vertcat(*terms)
@@ -244,24 +347,20 @@ def robust_design(
     unc = task.uncertainty
     if unc.payload is not None and not unc.parameters:
         raise InputError(
-            "robust design needs stiffness or matrix parameters next to the payload "
-            "(the payload is judged by the certificate only; module docstring)"
+            "robust design needs stiffness parameters next to the payload "
+            "(the design starts from their stand-in; module docstring)"
         )
-    # The stand-in's part of the uncertainty: without the payload (module docstring).
-    proxy_unc = replace(unc, payload=None)
-    Delta_v = vertex_matrices(replace(task, uncertainty=proxy_unc))
+    # The constant vertices of the stiffness part; with a payload the stand-in's
+    # vertices are rebuilt along each round's cycle (module docstring).
+    Delta_v = vertex_matrices(replace(task, uncertainty=replace(unc, payload=None)))
     if start is None or start.parametrization != "joint":
         start = optimize_cycle(task, parametrization="joint", progress=progress)
 
-    def certify_both(cycle):
-        """The full certificate (judges and reports) and the stand-in's (gives Q(t))."""
-        full = certify(cycle, unc, "optimized", run_audit=False)
-        if unc.payload is None:
-            return full, full
-        return full, certify(cycle, proxy_unc, "optimized", run_audit=False)
+    def certify_full(cycle):
+        return certify(cycle, unc, "optimized", run_audit=False)
 
     report(IterationReport("certify start", 0, float("nan")))
-    cert0, cert0_q = certify_both(start.cycle)
+    cert0 = certify_full(start.cycle)
     from repetita.design.optimize import parametrization_for
 
     par = parametrization_for(task, "joint")
@@ -275,7 +374,6 @@ def robust_design(
     best = {
         "theta": start.theta,
         "cert": cert0,
-        "cert_q": cert0_q,
         "cycle": start.cycle,
         "floquet": start.floquet,
         "umax": start.max_abs_input,
@@ -294,11 +392,20 @@ def robust_design(
     for r in range(rounds):
         # Fix Q(t) at the optimised certificate of the current best cycle: the stand-in
         # then matches that certificate's C4 at the start of the round.
-        Q = certificate_Q(best["cert_q"].certificate, t_grid, task.period)
+        Q = certificate_Q(best["cert"].certificate, t_grid, task.period)
+        Dv = Delta_v
+        if unc.payload is not None:
+            # The certificate's Q_v and the payload's Δ in velocity coordinates, carried
+            # to the stand-in's (q, p) along this round's starting cycle.
+            Dv = payload_vertex_matrices(task, best["cycle"], t_grid[:-1])
+            if Q is not None:
+                Ti = np.linalg.inv(coordinate_change(best["cycle"], t_grid))
+                Q = np.swapaxes(Ti, -1, -2) @ Q @ Ti
+                Q = 0.5 * (Q + np.swapaxes(Q, -1, -2))
 
-        def objective(theta, Phi, Q=Q):
+        def objective(theta, Phi, Q=Q, Dv=Dv):
             steps = par.transition_steps(theta, dwell_steps=4)
-            return -robustness_proxy(steps, Delta_v, power, Q)
+            return -robustness_proxy(steps, Dv, power, Q)
 
         solver = _Solver(par, objective, rho_constraint, max_iter=task.design.max_iter)
         stage = f"robust {r + 1}/{rounds}"
@@ -311,7 +418,7 @@ def robust_design(
         report(IterationReport(f"certify {r + 1}/{rounds}", 0, float("nan")))
         cycle = par.cycle(theta)
         fl = floquet(cycle)
-        cert, cert_q = certify_both(cycle)
+        cert = certify_full(cycle)
         records.append(
             {
                 "stage": stage,
@@ -332,7 +439,6 @@ def robust_design(
         best = {
             "theta": theta,
             "cert": cert,
-            "cert_q": cert_q,
             "cycle": cycle,
             "floquet": fl,
             "umax": umax,

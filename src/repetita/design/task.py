@@ -443,8 +443,8 @@ def task_from_mapping(
         and not uncertainty.parameters
     ):
         raise InputError(
-            f"{where}: the robust design needs stiffness or matrix parameters next to the "
-            "[payload] (the payload is judged by the certificate only)"
+            f"{where}: the robust design needs stiffness parameters next to the "
+            "[payload] (its stand-in starts from them)"
         )
     try:
         return Task(params, waypoints, bounds, target, uncertainty, design, model_label)
