@@ -317,8 +317,8 @@ def robust_design(
     Parameters
     ----------
     task : Task
-        With an ``uncertainty`` (stiffness or matrix entries, and optionally a
-        payload mass: module docstring) and a target.
+        With an ``uncertainty`` (stiffness or matrix entries, or stiffness
+        entries and a payload mass: module docstring) and a target.
     start : DesignResult, optional
         The ρ-optimal joint-space design to start from (computed if None).
     progress : callable, optional
