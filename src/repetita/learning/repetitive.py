@@ -50,6 +50,7 @@ __all__ = [
     "SeedRC",
     "SeedRCGains",
     "cycle_reference",
+    "default_perturbation",
     "identify_mismatch",
     "learner_for",
     "lifted_cycle",
@@ -375,28 +376,43 @@ class MismatchEstimate:
         """The nominal arm with this mismatch (Coulomb friction has no place in it and is left out).
 
         The estimates are clipped to a physical range: a gain factor in
-        [0.5, 2], a total stiffness and damping that stay non-negative.
+        [0.5, 2], a total stiffness and damping that stay non-negative. A
+        joint with a motor takes the gain factor on its torque constant and
+        the damping change on the motor's damping; a joint without one (a
+        torque-driven chain) takes the damping change on its own damping and
+        keeps its unit gain: the gain factor has no parameter there to go to,
+        and the norm-optimal update tolerates a few per cent of gain error.
 
         Parameters
         ----------
         nominal : Arm
-            An arm with a motor on every joint (the ``scara`` preset).
+            A planar arm (the ``scara`` preset) or a spatial chain, every
+            joint actuated.
 
         Returns
         -------
         Arm
         """
-        links = []
-        for j, lk in enumerate(nominal.params.links):
-            mot = lk.motor
+        from repetita.models.chain import ChainParams
+
+        P = nominal.params
+        parts = P.joints if isinstance(P, ChainParams) else P.links
+        out = []
+        for j, part in enumerate(parts):
+            mot = part.motor
+            stiffness = max(part.stiffness + float(self.extra_stiffness[j]), 0.0)
+            if mot is None:
+                damping = max(part.damping + float(self.extra_damping[j]), 0.1 * part.damping)
+                out.append(dataclasses.replace(part, stiffness=stiffness, damping=damping))
+                continue
             gain = float(np.clip(self.gain_scale[j], 0.5, 2.0))
             damping = max(
                 mot.back_emf_damping + float(self.extra_damping[j]), 0.1 * mot.back_emf_damping
             )
-            stiffness = max(lk.stiffness + float(self.extra_stiffness[j]), 0.0)
             new_motor = dataclasses.replace(mot, kt=mot.kt * gain, damping=damping)
-            links.append(dataclasses.replace(lk, stiffness=stiffness, motor=new_motor))
-        return Arm(dataclasses.replace(nominal.params, links=tuple(links)))
+            out.append(dataclasses.replace(part, stiffness=stiffness, motor=new_motor))
+        field_name = "joints" if isinstance(P, ChainParams) else "links"
+        return Arm(dataclasses.replace(P, **{field_name: tuple(out)}))
 
 
 def identify_mismatch(
@@ -782,6 +798,26 @@ class ModelRC:
 #: at rest 0.1 rad off on both joints (1.75 cm at the gripper on the seed cycle).
 DEFAULT_PERTURBATION = (0.1, -0.1, 0.0, 0.0)
 
+
+def default_perturbation(n: int) -> tuple[float, ...]:
+    """The open-loop check's start offset for ``n`` joints: ±0.1 rad in turn, at rest.
+
+    The rule of :data:`DEFAULT_PERTURBATION` (seed 000 Fig. 4) for any number
+    of joints: joint ``j`` starts ``0.1 (−1)^j`` rad off, every velocity zero.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    tuple of 2n floats
+        ``(Δq, Δq̇)``, rad and rad/s.
+    """
+    return tuple(0.1 * (-1.0) ** j for j in range(n)) + (0.0,) * n
+
+
 #: Open-loop cycles for which :func:`run_repetitive` reports the recovery radius
 #: (the two cycles of seed 000 §4.2).
 RECOVERY_RADIUS_CYCLES = 2
@@ -1099,7 +1135,7 @@ def run_repetitive(
     plant_params=None,
     cycles: int = 40,
     open_loop_cycles: int = 6,
-    perturbation=DEFAULT_PERTURBATION,
+    perturbation=None,
     recover_tol: float = 1e-3,
     gains: SeedRCGains | None = None,
     settings: ModelRCSettings | None = None,
@@ -1132,8 +1168,9 @@ def run_repetitive(
         Learning cycles.
     open_loop_cycles : int
         Least number of cycles of the perturbed open-loop run.
-    perturbation : sequence of 4 floats
-        ``(Δq1, Δq2, Δq̇1, Δq̇2)`` in rad and rad/s.
+    perturbation : sequence of 2n floats, optional
+        ``(Δq, Δq̇)`` in rad and rad/s; default :func:`default_perturbation`
+        (:data:`DEFAULT_PERTURBATION` on the SCARA).
     recover_tol : float
         Distance from the unperturbed motion counted as recovered, m.
     gains, settings
@@ -1172,7 +1209,10 @@ def run_repetitive(
     # depend on how long the perturbed run is.
     settle = [plant.run(ff, i) for i in range(OPEN_LOOP_SETTLE_CYCLES)]
     steady = settle[-1]
-    pert = np.asarray(perturbation, float)
+    n = cycle.arm.n
+    pert = np.asarray(default_perturbation(n) if perturbation is None else perturbation, float)
+    if pert.shape != (2 * n,):
+        raise ValueError(f"perturbation needs {2 * n} numbers (Δq, Δq̇) of the {n} joints")
     # What the cycle's linearisation predicts for the same start, and how large
     # a start offset it takes back within the tolerance in two cycles: the
     # bound the cycle, not the learning, puts on the recovery. The model law

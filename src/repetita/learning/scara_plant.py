@@ -89,6 +89,18 @@ class FlexibleLink:
             raise ValueError("flexible link frequency must be positive and damping non-negative")
 
 
+#: The per-joint (and per-link) settings of :class:`ScaraPlantParams`: lists of
+#: one value per joint of the arm the plant is built for.
+_PER_JOINT = (
+    "extra_stiffness",
+    "damping_scale",
+    "gain_scale",
+    "coulomb",
+    "mass_scale",
+    "inertia_scale",
+    "armature",
+)
+
 #: Simulators of the plant (:attr:`ScaraPlantParams.engine`).
 ENGINES = ("compiled", "mujoco")
 
@@ -175,12 +187,14 @@ class ScaraPlantParams:
     payload: Payload | None = None
 
     def __post_init__(self):
-        names = ("extra_stiffness", "damping_scale", "gain_scale", "coulomb")
-        for name in (*names, "mass_scale", "inertia_scale", "armature"):
-            value = tuple(float(v) for v in getattr(self, name))
-            if len(value) != 2 or not np.all(np.isfinite(value)):
-                raise ValueError(f"{name} needs two finite values, one per joint")
+        for name in _PER_JOINT:
+            value = tuple(float(v) for v in np.atleast_1d(getattr(self, name)))
+            if not value or not np.all(np.isfinite(value)):
+                raise ValueError(f"{name} needs finite values, one per joint")
             object.__setattr__(self, name, value)
+        lengths = {len(getattr(self, name)) for name in _PER_JOINT}
+        if len(lengths) != 1:
+            raise ValueError(f"{', '.join(_PER_JOINT)} need one value per joint, the same number")
         if min(self.damping_scale) <= 0 or min(self.gain_scale) <= 0:
             raise ValueError("damping_scale and gain_scale must be positive")
         if min(self.coulomb) < 0 or self.coulomb_velocity <= 0:
@@ -249,27 +263,32 @@ def _split_link(link: Link, split: float) -> tuple[Link, Link]:
 
 @dataclass(frozen=True, eq=False)
 class _PlantModel:
-    arm: Arm  # torque-input arm in absolute angles (2 or 3 coordinates)
-    xdot: cs.Function  # (x, u_voltage) -> ẋ
+    arm: Arm  # torque-input arm (one more coordinate with the flexible link)
+    xdot: cs.Function  # (x, u) -> ẋ, u in the nominal arm's input unit
     gear: np.ndarray  # motor gear ratios of the measured coordinates
 
 
-def _build_model(nominal: ArmParams, p: ScaraPlantParams) -> _PlantModel:
-    if nominal.n != 2 or nominal.input_kind != "voltage" or nominal.angles != "absolute":
-        raise ValueError("the SCARA plant needs a 2-joint voltage-driven arm in absolute angles")
-    links = []
-    gains = []
+def _check_lengths(p: ScaraPlantParams, n: int) -> None:
+    """Every per-joint and per-link list of ``p`` has one value for each of ``n`` joints."""
+    for name in _PER_JOINT:
+        if len(getattr(p, name)) != n:
+            raise ValueError(f"{name} needs {n} values, one per joint, not {len(getattr(p, name))}")
+
+
+def _mismatched_planar(nominal: ArmParams, p: ScaraPlantParams):
+    """Planar arm: links with the mismatch, the motors taken out (their gains returned)."""
+    links, gains = [], []
     for j, lk in enumerate(nominal.links):
         mot = lk.motor
-        damping = (lk.damping + mot.back_emf_damping) * p.damping_scale[j]
-        gains.append(mot.voltage_gain * p.gain_scale[j])
+        back_emf = mot.back_emf_damping if mot else 0.0
+        gains.append((mot.voltage_gain if mot else 1.0) * p.gain_scale[j])
         links.append(
             dataclasses.replace(
                 lk,
                 mass=lk.mass * p.mass_scale[j],
                 inertia=lk.inertia * p.inertia_scale[j],
                 stiffness=lk.stiffness + p.extra_stiffness[j],
-                damping=damping,
+                damping=(lk.damping + back_emf) * p.damping_scale[j],
                 motor=None,
             )
         )
@@ -277,17 +296,73 @@ def _build_model(nominal: ArmParams, p: ScaraPlantParams) -> _PlantModel:
         prox, dist = _split_link(links[1], p.flexible.split)
         prox = dataclasses.replace(prox, stiffness=links[1].stiffness, damping=links[1].damping)
         links = [links[0], prox, dist]
-    params = dataclasses.replace(nominal, links=tuple(links), name=f"{nominal.name}-plant")
+    return dataclasses.replace(nominal, links=tuple(links)), gains, links
+
+
+def _mismatched_chain(nominal, p: ScaraPlantParams):
+    """Spatial chain: joints and bodies with the mismatch, the motors taken out.
+
+    The same ``dataclasses.replace`` on the chain's own parameters as for the
+    planar links: the plant is the model's Hamiltonian with other numbers.
+    """
+    joints, bodies, gains = [], [], []
+    for j, (jt, body) in enumerate(zip(nominal.joints, nominal.bodies, strict=True)):
+        mot = jt.motor
+        back_emf = mot.back_emf_damping if mot else 0.0
+        gains.append((mot.voltage_gain if mot else 1.0) * p.gain_scale[j])
+        joints.append(
+            dataclasses.replace(
+                jt,
+                stiffness=jt.stiffness + p.extra_stiffness[j],
+                damping=(jt.damping + back_emf) * p.damping_scale[j],
+                motor=None,
+            )
+        )
+        inertia = np.asarray(body.inertia) * p.inertia_scale[j]
+        bodies.append(dataclasses.replace(body, mass=body.mass * p.mass_scale[j], inertia=inertia))
+    params = dataclasses.replace(nominal, joints=tuple(joints), bodies=tuple(bodies))
+    return params, gains
+
+
+def _build_model(nominal, p: ScaraPlantParams) -> _PlantModel:
+    """The plant's torque-input arm and ``ẋ(x, u)`` for a planar arm or a chain of n joints.
+
+    ``u`` is the nominal arm's input (volts with motors, newton metres
+    without); it is saturated at ``voltage_limit`` and multiplied by the
+    motor gain times ``gain_scale`` of each actuated joint.
+    """
+    from repetita.models.chain import ChainParams
+
+    n = nominal.n
+    _check_lengths(p, n)
+    chain = isinstance(nominal, ChainParams)
+    if chain:
+        if p.flexible is not None:
+            raise ValueError("the flexible link needs a planar 2-joint arm")
+        params, gains = _mismatched_chain(nominal, p)
+        actuated = [i for i, jt in enumerate(nominal.joints) if jt.actuated]
+        gear = [jt.motor.gear if jt.motor else 1.0 for jt in nominal.joints]
+    else:
+        if p.flexible is not None and n != 2:
+            raise ValueError("the flexible link needs a planar 2-joint arm")
+        params, gains, links = _mismatched_planar(nominal, p)
+        actuated = list(range(n))
+        gear = [lk.motor.gear if lk.motor else 1.0 for lk in nominal.links]
+    params = dataclasses.replace(params, name=f"{nominal.name}-plant")
     arm = Arm(params)
-    n = arm.n
-    x = cs.SX.sym("x", 2 * n)
-    u = cs.SX.sym("u", 2)
-    q, pm = x[:n], x[n:]
+    n_plant = arm.n
+    x = cs.SX.sym("x", 2 * n_plant)
+    m = len(actuated)
+    u = cs.SX.sym("u", m)
+    q, pm = x[:n_plant], x[n_plant:]
     qd = arm.cs_velocity(q, pm)
     us = cs.fmin(cs.fmax(u, -p.voltage_limit), p.voltage_limit)
-    tau = [gains[0] * us[0], gains[1] * us[1]] + [0] * (n - 2)
-    for j in range(2):
-        tau[j] = tau[j] - p.coulomb[j] * cs.tanh(qd[j] / p.coulomb_velocity)
+    tau = [0] * n_plant
+    for col, j in enumerate(actuated):
+        tau[j] = gains[j] * us[col]
+    for j in range(n):
+        if p.coulomb[j]:
+            tau[j] = tau[j] - p.coulomb[j] * cs.tanh(qd[j] / p.coulomb_velocity)
     if p.flexible is not None:
         dist = links[2]
         j_hinge = dist.inertia + dist.mass * dist.com**2
@@ -296,10 +371,11 @@ def _build_model(nominal: ArmParams, p: ScaraPlantParams) -> _PlantModel:
         bend = k_b * (q[2] - q[1]) + c_b * (qd[2] - qd[1])
         tau[1] = tau[1] + bend
         tau[2] = tau[2] - bend
-    xdot = arm.cs_dynamics(x, cs.vertcat(*tau))
+    # The plant arm has no motors: the torques above enter the momentum
+    # equation directly, on every coordinate (passive joints get friction only).
+    xdot = arm.cs_f(x) + cs.vertcat(cs.SX.zeros(n_plant), cs.vertcat(*tau))
     fn = cs.Function("plant_xdot", [x, u], [xdot], ["x", "u"], ["xdot"])
-    gear = np.array([lk.motor.gear for lk in nominal.links])
-    return _PlantModel(arm, fn, gear)
+    return _PlantModel(arm, fn, np.array(gear))
 
 
 def _rk4_step(xdot: cs.Function, nx: int, dt: float, substeps: int) -> cs.Function:
@@ -440,9 +516,12 @@ class ScaraPlant:
         self.pick_index, self.place_index = pick_place_indices(cycle, self._t)
         self.model = _build_model(cycle.arm.params, p)
         self.nx = self.model.arm.nx
+        # Measured joints (the nominal arm's) and inputs; a chain's gripper is 3-D.
+        self.n, self.m = cycle.arm.n, cycle.arm.m
+        self._n_ee = int(cycle.arm.cs_end_effector.size1_out(0))
         step = _rk4_step(self.model.xdot, self.nx, p.dt, p.substeps)
         x0_sym = cs.MX.sym("x0", self.nx)
-        u_sym = cs.MX.sym("u", 2, n_samples)
+        u_sym = cs.MX.sym("u", self.m, n_samples)
         roll = step.mapaccum("plant_cycle_map", n_samples)
         X_sym = roll(x0_sym, u_sym)
         # The gripper positions at the sample instants 0..N−1, in the same call.
@@ -481,7 +560,7 @@ class ScaraPlant:
             State ``(q, p)`` of the plant's arm (n = 3 with the flexible link).
         """
         q, qd = np.asarray(q, float), np.asarray(qd, float)
-        if self.model.arm.n == 3:
+        if self.params.flexible is not None:
             q, qd = np.append(q, q[1]), np.append(qd, qd[1])
         return self.model.arm.state(q, qd)
 
@@ -496,10 +575,11 @@ class ScaraPlant:
             rad and rad/s.
         """
         x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
-        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
-            raise ValueError("x0 must be four finite numbers (q1, q2, qd1, qd2)")
-        self._x = self.joint_state(x0[:2], x0[2:])
-        self.sensor.reset(x0[:2], x0[2:])
+        n = self.n
+        if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"x0 must be {2 * n} finite numbers (q, qd) of the {n} joints")
+        self._x = self.joint_state(x0[:n], x0[n:])
+        self.sensor.reset(x0[:n], x0[n:])
         self._time = 0.0
 
     def initial_feedforward(self) -> np.ndarray:
@@ -524,8 +604,8 @@ class ScaraPlant:
             Plant states ``(q, p)``, the current one first.
         """
         u = np.asarray(feedforward, float)
-        if u.shape != (self.N, 2):
-            raise ValueError(f"feedforward must have shape ({self.N}, 2), got {u.shape}")
+        if u.shape != (self.N, self.m):
+            raise ValueError(f"feedforward must have shape ({self.N}, {self.m}), got {u.shape}")
         X, _ = self._cycle(u)
         return X
 
@@ -533,7 +613,7 @@ class ScaraPlant:
         x0 = np.array(self._x, float)
         X = np.empty((self.N + 1, self.nx))
         X[0] = x0
-        ee = np.empty((self.N, 2))
+        ee = np.empty((self.N, self._n_ee))
         # CasADi reads and writes numpy memory directly (its column-major
         # 2 × N is numpy's row-major N × 2): converting to and from DM took a
         # third of the time of a whole cycle.
@@ -567,11 +647,11 @@ class ScaraPlant:
         Trial
         """
         u = np.asarray(feedforward, float)
-        if u.shape != (self.N, 2):
-            raise ValueError(f"feedforward must have shape ({self.N}, 2), got {u.shape}")
+        if u.shape != (self.N, self.m):
+            raise ValueError(f"feedforward must have shape ({self.N}, {self.m}), got {u.shape}")
         X, ee = self._cycle(u)
         x = X[:-1]
-        q = x[:, :2]
+        q = x[:, : self.n]
         q_meas, qd_meas = self.sensor.measure(q)
         self._x = X[-1].copy()
         self._time += self.N * self.dt
