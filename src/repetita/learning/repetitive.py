@@ -112,6 +112,54 @@ class SeedRCGains:
         object.__setattr__(self, "P", P)
         object.__setattr__(self, "D", D)
 
+    @classmethod
+    def for_arm(cls, arm: Arm, q=None, **changes) -> SeedRCGains:
+        """Table 2 carried over to an arm of n joints by each joint's inertia over its gain.
+
+        The rule: a gain of Table 2 times the SCARA joint's input gain ``G_jj``
+        (Nm per input unit) over its effective inertia ``M_jj`` (kg m², at the
+        seed cycle's start) is the angular acceleration the correction asks
+        for per radian (or radian per second) of error. Each joint of the new
+        arm keeps that acceleration: its gain is the same ratio times its own
+        ``M_jj / G_jj``. The first joint takes the ratios of SCARA joint 1
+        (it carries the whole arm), every further joint those of SCARA joint 2
+        (the D gain included, which Table 2 gives on joint 2 only). On the
+        SCARA itself the rule returns Table 2.
+
+        Parameters
+        ----------
+        arm : Arm
+            Fully actuated: one input per joint.
+        q : array_like, shape (n,), optional
+            Posture at which ``M`` is taken, rad (pass the cycle's start);
+            default zero.
+        **changes
+            Other fields (``t_final``, ``window``, ``scale``).
+
+        Returns
+        -------
+        SeedRCGains
+        """
+        from repetita.cycles import seed_cycle
+        from repetita.models.presets import scara
+
+        ref_arm = scara()
+        ref_q = seed_cycle(ref_arm).q[0]
+        ratio_ref = np.diag(ref_arm.G) / np.diag(ref_arm.mass_matrix(ref_q))
+        P0, D0 = _table2_p(), _table2_d()
+        # Normalised gains of the SCARA joints: (position, velocity, D) per joint.
+        norm = np.array([[P0[j, j], P0[j, 2 + j], D0[j, j]] for j in range(2)]) * ratio_ref[:, None]
+        n = arm.n
+        if arm.m != n:
+            raise ValueError("the seed law needs one input per joint")
+        q = np.zeros(n) if q is None else np.asarray(q, float)
+        scale = np.diag(arm.mass_matrix(q)) / np.diag(arm.G)
+        P, D = np.zeros((n, 2 * n)), np.zeros((n, 2 * n))
+        for j in range(n):
+            pos, vel, dmp = norm[min(j, 1)] * scale[j]
+            P[j, j], P[j, n + j], D[j, j] = pos, vel, dmp
+        return cls(P=P, D=D, **changes)
+
 
 class SeedRC:
     """The repetitive controller of seed 000, eqs. 13–16 with 17–20.
