@@ -103,11 +103,19 @@ def _with_body():
     chain_from_planar(scara_params()).with_body(0, bogus=1)
 
 
+def _seed_gains_for_arm():
+    from repetita.learning.repetitive import SeedRCGains
+    from repetita.models.presets import scara
+
+    SeedRCGains.for_arm(scara(), bogus=1)
+
+
 #: One call with a bogus keyword per ``**kwargs`` function.
 CALLS = {
     "repetita.config.dataclass_from_mapping": _dataclass_from_mapping,
     "repetita.design.run.design": _design,
     "repetita.design.run.run_design": _run_design,
+    "repetita.learning.repetitive.SeedRCGains.for_arm": _seed_gains_for_arm,
     "repetita.learning.scara_plant.ScaraPlantParams.nominal": _nominal,
     "repetita.models.arm.Arm.with_params": _with_params,
     "repetita.models.arm.ArmParams.with_link": _with_link,
