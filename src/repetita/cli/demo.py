@@ -6,7 +6,9 @@ learns its input by repetitive control on the realistic simulated arm (§2.4,
 §3.4), and runs the learned input with the feedback off. ``repetita demo
 redundant`` runs the three examples of seed 002. ``repetita demo payload``
 runs the seed task with a 0.5 kg payload picked and placed
-(:mod:`repetita.payload_demo`).
+(:mod:`repetita.payload_demo`). ``repetita demo panda`` runs the Franka
+Panda: a stable rest-to-rest cycle, certificates with audit, the model law on
+a mismatched simulated Panda and the open-loop run (:mod:`repetita.panda_demo`).
 """
 
 from __future__ import annotations
@@ -34,24 +36,34 @@ def register(sub) -> None:
     p = sub.add_parser(
         "demo",
         help=f"run the built-in demonstration; results in {DEFAULT_OUTDIR}/scara, "
-        f"{DEFAULT_OUTDIR}/redundant or {DEFAULT_OUTDIR}/payload",
+        f"{DEFAULT_OUTDIR}/redundant, {DEFAULT_OUTDIR}/payload or {DEFAULT_OUTDIR}/panda",
         description=(
             "scara: design the seed-000 pick-and-place cycle, certify and audit it, learn its "
             "input by repetitive control on a simulated arm with model errors, then run it "
             "open-loop. redundant: the three seed-002 examples of Cartesian ILC. payload: the seed "
             "task with a 0.5 kg payload picked and placed: hybrid Floquet analysis, certificate "
             "with the payload mass uncertain in [0, 1] kg, and the model law with the payload in "
-            f"its model on the MuJoCo plant carrying it. The results go to {DEFAULT_OUTDIR}/scara, "
-            f"{DEFAULT_OUTDIR}/redundant or {DEFAULT_OUTDIR}/payload unless --outdir is given."
+            f"its model on the MuJoCo plant carrying it. panda: the Franka Panda (needs "
+            "example-robot-data): a stable rest-to-rest cycle, certificates with audit, the model "
+            "law on a mismatched simulated Panda, the open-loop run. The results go to "
+            f"{DEFAULT_OUTDIR}/WHICH unless --outdir is given."
         ),
     )
     p.add_argument(
         "which",
         nargs="?",
         default="scara",
-        choices=["scara", "redundant", "payload"],
+        choices=["scara", "redundant", "payload", "panda"],
         help="scara: the seed-000 pipeline (default); redundant: the seed-002 examples; "
-        "payload: the seed task with a payload (needs the mujoco extra)",
+        "payload: the seed task with a payload (needs the mujoco extra); panda: the Franka "
+        "Panda (needs example-robot-data)",
+    )
+    p.add_argument(
+        "--cycles",
+        type=int,
+        default=None,
+        metavar="N",
+        help="panda only: learning cycles (default 15)",
     )
     p.add_argument(
         "--outdir",
@@ -67,14 +79,30 @@ def register(sub) -> None:
 def run(args) -> int:
     """Run the chosen demonstration; returns the exit status."""
     from repetita.cli._common import open_results_folder
+    from repetita.errors import InputError
     from repetita.outputs import check_output_dir
 
     out = Path(DEFAULT_OUTDIR, args.which) if args.outdir is None else Path(args.outdir)
     check_output_dir(out, "--outdir")
+    cycles = getattr(args, "cycles", None)
+    if cycles is not None and args.which != "panda":
+        raise InputError(f"--cycles applies to demo panda, not demo {args.which}")
+    if cycles is not None and not 1 <= cycles <= 200:
+        raise InputError(f"--cycles must lie in 1 to 200, got {cycles}")
+    if args.which == "panda":
+        from repetita.models.robot_data import example_robot_dir
+
+        if example_robot_dir() is None:
+            raise InputError(
+                'demo panda needs example-robot-data: pip install "repetita[urdf,robots]"'
+            )
     with open_results_folder(args, out, title=_TITLES[args.which]) as folder:
         # Looked up at run time, so that each pipeline can be replaced in tests.
-        runs = {"scara": _scara, "redundant": _redundant, "payload": _payload}
-        folder.status = runs[args.which](out)
+        runs = {"scara": _scara, "redundant": _redundant, "payload": _payload, "panda": _panda}
+        if args.which == "panda":
+            folder.status = runs["panda"](out, 15 if cycles is None else cycles)
+        else:
+            folder.status = runs[args.which](out)
     console(stderr=True).print(f"open {out / 'report.html'}")
     return folder.status
 
@@ -83,6 +111,7 @@ _TITLES = {
     "scara": "seed-000 pipeline: SCARA pick and place",
     "redundant": "seed-002 examples: Cartesian ILC on the 3R arm",
     "payload": "seed task with a payload: hybrid cycle, certificate and RC on MuJoCo",
+    "panda": "Franka Panda: stable cycle, certificates and RC on a mismatched simulated Panda",
 }
 
 
@@ -314,5 +343,49 @@ def _payload(out: Path) -> int:
     err.print(
         f"wrote design/, hybrid/, robustness/, learning/, summary.json and manifest.json to "
         f"{out}/ in {s['elapsed_s']:.1f} s"
+    )
+    return s["status"]
+
+
+def _panda(out: Path, cycles: int = 15) -> int:
+    from rich.table import Table
+
+    from repetita.panda_demo import run_panda_demo
+
+    err = console(stderr=True)
+    err.print(f"[bold]repetita demo panda[/bold]: the Franka Panda -> {out}/")
+    s = run_panda_demo(out, cycles=cycles, progress=True, stage=lambda text: _stage(err, text))
+    mm = 1e3
+    table = Table(title="Franka Panda, rest-to-rest pick and place")
+    table.add_column("stage")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("cycle", "spectral radius (Floquet)", f"{s['spectral_radius']:.4f}")
+    for method, r in s["robustness"].items():
+        verdict = {True: "sound", False: "UNSOUND", None: "no audit"}[r["sound"]]
+        eu = r["eps_unstable"]
+        table.add_row(
+            "certify", f"ε_x ({method}, {r['elapsed_s']:.0f} s)", f"{r['eps_x']:.4f} ({verdict})"
+        )
+        table.add_row("", "  audit: unstable at ε", "none found" if eu is None else f"{eu:.4f}")
+    rc = s["learning"]
+    table.add_row(
+        "learn",
+        f"model law: pick/place, cycle {rc['cycles']}",
+        f"{rc['pick_error_m_last'] * mm:.3f} / {rc['place_error_m_last'] * mm:.3f} mm",
+    )
+    first = rc["first_cycle_within_1mm"]
+    table.add_row("", "first cycle within 1 mm", "never" if first is None else str(first))
+    rec, pred = rc["open_loop_cycles_to_recover"], rc["open_loop_predicted_cycles_to_recover"]
+    table.add_row(
+        "open loop",
+        "cycles until back within 1 mm (predicted)",
+        ("not within the run" if rec is None else str(rec))
+        + f" ({'more' if pred is None else pred})",
+    )
+    console().print(table)
+    err.print(
+        f"wrote cycle/, robustness/, learning/, summary.json and manifest.json to {out}/ "
+        f"in {s['elapsed_s']:.1f} s"
     )
     return s["status"]

@@ -1,0 +1,199 @@
+"""The Franka Panda end to end: ``repetita demo panda``.
+
+The Panda of example-robot-data with the springs and dampers of the bundled
+overlay (``data/robots/panda.toml``, springs chosen so that the home posture
+stands still with zero input), torque-driven, 7 joints. The pipeline:
+
+1. the cycle: a rest-to-rest joint-space pick and place between the home
+   posture and a second posture (:data:`PICK`, :data:`PLACE`), minimum-jerk
+   moves, checked open-loop stable by Floquet (ρ < 1). Designing the cycle
+   by IPOPT, as the SCARA demo does, is not used: on the Panda it had not
+   converged after 300 iterations in 5 minutes;
+2. the certificate against an extra stiffness on all seven joints and its
+   audit, by the ``paper`` and ``lyapunov`` methods on a coarse grid
+   (``max_step`` :data:`CERTIFICATE_MAX_STEP` s, :data:`AUDIT_RANDOM` random
+   systems). The ``optimized`` certificate is left out: at that grid it had
+   not finished in 300 s;
+3. repetitive control with the model law on the mismatched simulated Panda
+   of ``data/robots/panda-plant.toml`` (the compiled RK4 plant of the same
+   chain, the mismatch applied to its parameters), then the learned input
+   open-loop from a start 0.1 rad off on every joint
+   (:func:`~repetita.learning.repetitive.default_perturbation`).
+
+The compiled plant, not MuJoCo on the URDF, is the simulator: it is the
+chain's own Hamiltonian with other numbers (the mismatch is a
+``dataclasses.replace`` of the parameters, exactly what the certificate's
+uncertainty means), it needs no mesh handling, and the same code serves the
+SCARA plant.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from repetita.errors import EXIT_DIVERGED, EXIT_UNSOUND
+
+__all__ = [
+    "AUDIT_RANDOM",
+    "CERTIFICATE_MAX_STEP",
+    "PICK",
+    "PLACE",
+    "STIFFNESS_BOUNDS",
+    "panda_cycle",
+    "run_panda_demo",
+]
+
+#: Pick posture: the overlay's home posture, rad.
+PICK = (0.0, -0.3, 0.0, -2.0, 0.0, 1.7, 0.785)
+#: Place posture, rad.
+PLACE = (0.6, 0.0, 0.2, -1.7, -0.3, 1.4, 1.185)
+#: Stiffness uncertainty bounds per joint, Nm/rad: 10 % of the overlay's springs.
+STIFFNESS_BOUNDS = (6.0, 6.0, 6.0, 6.0, 2.0, 2.0, 2.0)
+#: Largest step of the certificate's grid and of its audit, s (coarse: ≤ 2 min demo).
+CERTIFICATE_MAX_STEP = 0.05
+#: Random systems the audit tests.
+AUDIT_RANDOM = 4
+
+
+def panda_cycle(arm, dt: float = 0.002):
+    """The demo's rest-to-rest cycle: 0.3 s dwells, 0.9 s moves (period 2.4 s).
+
+    Parameters
+    ----------
+    arm : Arm
+        The Panda of ``panda.toml``.
+    dt : float
+        Sample spacing, s.
+
+    Returns
+    -------
+    Cycle
+    """
+    from repetita.cycles import rest_to_rest
+
+    return rest_to_rest(arm, [PICK, PLACE], dwell=0.3, move=0.9, dt=dt)
+
+
+def run_panda_demo(outdir, *, cycles: int = 15, progress: bool = False, stage=None) -> dict:
+    """Cycle, Floquet, certificates with audit, model-law RC and the open-loop run.
+
+    Writes ``cycle/`` (``floquet.json``), ``robustness/`` (one JSON and
+    figure per method), ``learning/`` (the files of
+    :func:`~repetita.learning.repetitive.write_repetitive`, with the error and
+    recovery figures) and ``summary.json`` to ``outdir``.
+
+    Parameters
+    ----------
+    outdir : str or path-like
+        Folder of the results.
+    cycles : int
+        Learning cycles.
+    progress : bool
+        Progress bar of the learning on stderr.
+    stage : callable, optional
+        ``stage(text)`` at the start of each step.
+
+    Returns
+    -------
+    dict
+        The summary; ``status`` is the exit status (0, 3 if an audit refutes
+        a certificate, 4 if the learning diverged).
+    """
+    from repetita.config import load_toml
+    from repetita.floquet import floquet
+    from repetita.io import save_figure, write_json
+    from repetita.learning.repetitive import run_repetitive, write_repetitive
+    from repetita.learning.scara_plant import plant_params_from_mapping
+    from repetita.models.arm import Arm
+    from repetita.models.loader import load_params
+    from repetita.models.robot_data import bundled_robot
+    from repetita.plots.recovery import recovery_plot
+    from repetita.plots.repetitive import error_plot
+    from repetita.robust import certify
+    from repetita.robust.uncertainty import UncertainParameter, Uncertainty
+
+    say = stage or (lambda text: None)
+    out = Path(outdir)
+    started = time.perf_counter()
+    arm = Arm(load_params(bundled_robot("panda.toml")))
+    cycle = panda_cycle(arm)
+
+    say("cycle: rest-to-rest pick and place, open-loop stability by Floquet")
+    fl = floquet(cycle)
+    write_json(
+        out / "cycle" / "floquet.json",
+        {
+            "spectral_radius": fl.spectral_radius,
+            "period_s": cycle.period,
+            "pick": PICK,
+            "place": PLACE,
+        },
+    )
+
+    say("certify: paper and lyapunov certificates against stiffness on all joints, with audit")
+    unc = Uncertainty(
+        tuple(UncertainParameter("stiffness", b, joint=j) for j, b in enumerate(STIFFNESS_BOUNDS))
+    )
+    robustness = {}
+    for method in ("paper", "lyapunov"):
+        t0 = time.perf_counter()
+        res = certify(cycle, unc, method, max_step=CERTIFICATE_MAX_STEP, n_random=AUDIT_RANDOM)
+        robustness[method] = (res, time.perf_counter() - t0)
+        write_json(out / "robustness" / f"{method}.json", res.to_dict())
+        save_figure(res.plot(), out / "robustness" / f"{method}.png")
+
+    say("learn: repetitive control, model law, on the mismatched simulated Panda")
+    plant_file = bundled_robot("panda-plant.toml")
+    params = plant_params_from_mapping(load_toml(plant_file), str(plant_file))
+    rc = run_repetitive(cycle, law="model", plant_params=params, cycles=cycles, progress=progress)
+    learn = out / "learning"
+    write_repetitive(rc, learn, cycle, params, plots=False)
+    save_figure(error_plot(rc), learn / "errors.png")
+    save_figure(
+        recovery_plot(
+            rc.predicted,
+            measured=rc.deviation,
+            title="Panda, model law: open-loop recovery from the perturbed start",
+        ),
+        learn / "recovery.png",
+    )
+    worst = np.maximum(rc.pick_error, rc.place_error)
+    within = np.nonzero(worst < 1e-3)[0]
+    sound = all(r.sound is not False for r, _ in robustness.values())
+    status = 0 if sound else EXIT_UNSOUND
+    if not rc.success:
+        status = EXIT_DIVERGED
+    summary = {
+        "status": status,
+        "spectral_radius": fl.spectral_radius,
+        "robustness": {
+            m: {
+                "eps_x": r.certificate.eps_x,
+                "sound": r.sound,
+                "eps_unstable": None if r.audit is None else r.audit.eps_unstable,
+                "elapsed_s": dt,
+                "max_step_s": CERTIFICATE_MAX_STEP,
+                "message": r.message,
+            }
+            for m, (r, dt) in robustness.items()
+        },
+        "learning": {
+            "law": "model",
+            "cycles": len(worst),
+            "pick_error_m_last": rc.pick_error[-1],
+            "place_error_m_last": rc.place_error[-1],
+            "first_cycle_within_1mm": None if len(within) == 0 else int(within[0]) + 1,
+            "open_loop_cycles_to_recover": rc.cycles_to_recover,
+            "open_loop_predicted_cycles_to_recover": rc.predicted.cycles_to_recover,
+            "steady_pick_error_m": rc.steady_error[0],
+            "steady_place_error_m": rc.steady_error[1],
+            "success": rc.success,
+            "message": rc.message,
+        },
+    }
+    summary["elapsed_s"] = time.perf_counter() - started
+    write_json(out / "summary.json", summary)
+    return summary
