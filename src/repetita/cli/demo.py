@@ -46,7 +46,8 @@ def register(sub) -> None:
             f"its model on the MuJoCo plant carrying it. panda: the Franka Panda (needs "
             "example-robot-data): a stable rest-to-rest cycle, certificates with audit, the model "
             "law on a mismatched simulated Panda, the open-loop run. The results go to "
-            f"{DEFAULT_OUTDIR}/WHICH unless --outdir is given."
+            f"{DEFAULT_OUTDIR}/scara, {DEFAULT_OUTDIR}/redundant, {DEFAULT_OUTDIR}/payload or "
+            f"{DEFAULT_OUTDIR}/panda unless --outdir is given."
         ),
     )
     p.add_argument(

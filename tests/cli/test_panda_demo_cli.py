@@ -1,0 +1,50 @@
+"""``repetita demo panda`` through the real command."""
+
+import json
+
+import pytest
+
+from repetita.models.robot_data import example_robot_dir
+from tests.cli.helpers import assert_bad_input, run_cli
+
+
+@pytest.mark.skipif(example_robot_dir() is None, reason="example-robot-data is not installed")
+def test_demo_panda_learns_and_certifies(tmp_path):
+    out = tmp_path / "panda"
+    # Six learning cycles keep the test near 15 s; the demo's default is 15.
+    proc = run_cli("demo", "panda", "--outdir", out, "--cycles", "6")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["spectral_radius"] < 1.0
+    for method in ("paper", "lyapunov"):
+        r = s["robustness"][method]
+        # A certificate was found, and its audit found no unstable system below it.
+        assert r["eps_x"] > 0 and r["sound"] is True
+    rc = s["learning"]
+    # The nominal input misses by centimetres on this plant (unit test of the
+    # chain plant); within 1 mm at pick and place in the 6 cycles run.
+    assert rc["first_cycle_within_1mm"] is not None and rc["first_cycle_within_1mm"] <= 6
+    assert max(rc["pick_error_m_last"], rc["place_error_m_last"]) < 1e-3
+    assert rc["open_loop_cycles_to_recover"] is not None
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is True and manifest["status"] == 0
+    listed = {f["path"] for f in manifest["files"]}
+    assert {"summary.json", "learning/learned_input.csv", "robustness/paper.json"} <= listed
+    assert (out / "report.html").is_file()
+
+
+def test_demo_panda_without_example_robot_data_says_how_to_install(tmp_path, monkeypatch, capsys):
+    import repetita.models.robot_data as robot_data
+    from repetita.cli import main
+
+    monkeypatch.setattr(robot_data, "example_robot_dir", lambda: None)
+    out = tmp_path / "panda"
+    assert main(["demo", "panda", "--outdir", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and 'pip install "repetita[urdf,robots]"' in err
+    assert not out.exists()
+
+
+def test_demo_cycles_is_for_the_panda_only(tmp_path):
+    proc = run_cli("demo", "scara", "--outdir", tmp_path / "x", "--cycles", "3")
+    assert_bad_input(proc, "--cycles applies to demo panda")
