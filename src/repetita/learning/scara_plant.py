@@ -1,5 +1,11 @@
 """A realistic simulated SCARA: the stand-in for the hardware of seed 000.
 
+The same plant serves any arm of n joints, planar or a spatial chain, with
+torque or voltage input: the per-joint settings are lists of one value per
+joint, and the mismatch is applied to the arm's own parameters (links, or a
+chain's joints and bodies) with ``dataclasses.replace``; see
+``docs/repetitive.md``. What follows describes the SCARA.
+
 The plant is *not* the nominal model. It has deliberate, configurable
 mismatch and the sensors of a 500 Hz real-time target (see
 :mod:`repetita.learning.sensors`), and it implements the
@@ -110,7 +116,9 @@ class ScaraPlantParams:
     """Mismatch, actuator and sensor settings of the simulated SCARA.
 
     Every default is a plausible error of the seed-000 arm, not a fitted
-    value; the source of each is given.
+    value; the source of each is given. Every per-joint and per-link setting
+    is a tuple of one value per joint of the arm (2 for the SCARA, the
+    defaults below; 7 for the Panda of ``data/robots/panda-plant.toml``).
 
     Attributes
     ----------
@@ -137,7 +145,7 @@ class ScaraPlantParams:
         The optional bending degree of freedom of link 2 (default off).
     voltage_limit : float
         Saturation of the amplifier output, V (default 24: the motor's
-        nominal voltage).
+        nominal voltage); for a torque-driven arm the torque limit, Nm.
     dt : float
         Sample time, s (default 0.002: the 500 Hz real-time target of seed
         000 §2.4).
