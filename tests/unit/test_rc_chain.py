@@ -125,3 +125,22 @@ def test_model_law_brings_the_mismatched_panda_within_a_millimetre():
     assert worst[0] > 0.01
     assert worst[-1] < 1e-3
     assert np.all(np.isfinite(res.feedforward))
+
+
+@pytest.mark.skipif(example_robot_dir() is None, reason="example-robot-data is not installed")
+def test_seed_law_with_the_gain_rule_learns_on_the_panda():
+    from repetita.config import load_toml
+    from repetita.learning.scara_plant import plant_params_from_mapping
+    from repetita.panda_demo import panda_cycle
+
+    cycle = panda_cycle(Arm(load_params(bundled_robot("panda.toml"))))
+    plant = plant_params_from_mapping(load_toml(bundled_robot("panda-plant.toml")))
+    gains = SeedRCGains.for_arm(cycle.arm, cycle.q[0])
+    res = run_repetitive(
+        cycle, law="seed", gains=gains, plant_params=plant, cycles=10, open_loop_cycles=1
+    )
+    # Measured: place error 36.6 mm in cycle 1, 9.7 mm in cycle 10 (6.3 mm at
+    # 25, where α has faded); gains too high for a joint would diverge and
+    # too low ones would leave the first error, so halving it is the check.
+    assert res.success
+    assert res.place_error[-1] < 0.5 * res.place_error[0]
