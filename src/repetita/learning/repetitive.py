@@ -50,6 +50,7 @@ __all__ = [
     "SeedRC",
     "SeedRCGains",
     "cycle_reference",
+    "default_perturbation",
     "identify_mismatch",
     "learner_for",
     "lifted_cycle",
@@ -110,6 +111,54 @@ class SeedRCGains:
             raise ValueError("t_final must be positive, window at least 3, scale non-negative")
         object.__setattr__(self, "P", P)
         object.__setattr__(self, "D", D)
+
+    @classmethod
+    def for_arm(cls, arm: Arm, q=None, **changes) -> SeedRCGains:
+        """Table 2 carried over to an arm of n joints by each joint's inertia over its gain.
+
+        The rule: a gain of Table 2 times the SCARA joint's input gain ``G_jj``
+        (Nm per input unit) over its effective inertia ``M_jj`` (kg m², at the
+        seed cycle's start) is the angular acceleration the correction asks
+        for per radian (or radian per second) of error. Each joint of the new
+        arm keeps that acceleration: its gain is the same ratio times its own
+        ``M_jj / G_jj``. The first joint takes the ratios of SCARA joint 1
+        (it carries the whole arm), every further joint those of SCARA joint 2
+        (the D gain included, which Table 2 gives on joint 2 only). On the
+        SCARA itself the rule returns Table 2.
+
+        Parameters
+        ----------
+        arm : Arm
+            Fully actuated: one input per joint.
+        q : array_like, shape (n,), optional
+            Posture at which ``M`` is taken, rad (pass the cycle's start);
+            default zero.
+        **changes
+            Other fields (``t_final``, ``window``, ``scale``).
+
+        Returns
+        -------
+        SeedRCGains
+        """
+        from repetita.cycles import seed_cycle
+        from repetita.models.presets import scara
+
+        ref_arm = scara()
+        ref_q = seed_cycle(ref_arm).q[0]
+        ratio_ref = np.diag(ref_arm.G) / np.diag(ref_arm.mass_matrix(ref_q))
+        P0, D0 = _table2_p(), _table2_d()
+        # Normalised gains of the SCARA joints: (position, velocity, D) per joint.
+        norm = np.array([[P0[j, j], P0[j, 2 + j], D0[j, j]] for j in range(2)]) * ratio_ref[:, None]
+        n = arm.n
+        if arm.m != n:
+            raise ValueError("the seed law needs one input per joint")
+        q = np.zeros(n) if q is None else np.asarray(q, float)
+        scale = np.diag(arm.mass_matrix(q)) / np.diag(arm.G)
+        P, D = np.zeros((n, 2 * n)), np.zeros((n, 2 * n))
+        for j in range(n):
+            pos, vel, dmp = norm[min(j, 1)] * scale[j]
+            P[j, j], P[j, n + j], D[j, j] = pos, vel, dmp
+        return cls(P=P, D=D, **changes)
 
 
 class SeedRC:
@@ -435,28 +484,43 @@ class MismatchEstimate:
         """The nominal arm with this mismatch (Coulomb friction has no place in it and is left out).
 
         The estimates are clipped to a physical range: a gain factor in
-        [0.5, 2], a total stiffness and damping that stay non-negative.
+        [0.5, 2], a total stiffness and damping that stay non-negative. A
+        joint with a motor takes the gain factor on its torque constant and
+        the damping change on the motor's damping; a joint without one (a
+        torque-driven chain) takes the damping change on its own damping and
+        keeps its unit gain: the gain factor has no parameter there to go to,
+        and the norm-optimal update tolerates a few per cent of gain error.
 
         Parameters
         ----------
         nominal : Arm
-            An arm with a motor on every joint (the ``scara`` preset).
+            A planar arm (the ``scara`` preset) or a spatial chain, every
+            joint actuated.
 
         Returns
         -------
         Arm
         """
-        links = []
-        for j, lk in enumerate(nominal.params.links):
-            mot = lk.motor
+        from repetita.models.chain import ChainParams
+
+        P = nominal.params
+        parts = P.joints if isinstance(P, ChainParams) else P.links
+        out = []
+        for j, part in enumerate(parts):
+            mot = part.motor
+            stiffness = max(part.stiffness + float(self.extra_stiffness[j]), 0.0)
+            if mot is None:
+                damping = max(part.damping + float(self.extra_damping[j]), 0.1 * part.damping)
+                out.append(dataclasses.replace(part, stiffness=stiffness, damping=damping))
+                continue
             gain = float(np.clip(self.gain_scale[j], 0.5, 2.0))
             damping = max(
                 mot.back_emf_damping + float(self.extra_damping[j]), 0.1 * mot.back_emf_damping
             )
-            stiffness = max(lk.stiffness + float(self.extra_stiffness[j]), 0.0)
             new_motor = dataclasses.replace(mot, kt=mot.kt * gain, damping=damping)
-            links.append(dataclasses.replace(lk, stiffness=stiffness, motor=new_motor))
-        return Arm(dataclasses.replace(nominal.params, links=tuple(links)))
+            out.append(dataclasses.replace(part, stiffness=stiffness, motor=new_motor))
+        field_name = "joints" if isinstance(P, ChainParams) else "links"
+        return Arm(dataclasses.replace(P, **{field_name: tuple(out)}))
 
 
 def identify_mismatch(
@@ -869,6 +933,26 @@ class ModelRC:
 #: at rest 0.1 rad off on both joints (1.75 cm at the gripper on the seed cycle).
 DEFAULT_PERTURBATION = (0.1, -0.1, 0.0, 0.0)
 
+
+def default_perturbation(n: int) -> tuple[float, ...]:
+    """The open-loop check's start offset for ``n`` joints: ±0.1 rad in turn, at rest.
+
+    The rule of :data:`DEFAULT_PERTURBATION` (seed 000 Fig. 4) for any number
+    of joints: joint ``j`` starts ``0.1 (−1)^j`` rad off, every velocity zero.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+
+    Returns
+    -------
+    tuple of 2n floats
+        ``(Δq, Δq̇)``, rad and rad/s.
+    """
+    return tuple(0.1 * (-1.0) ** j for j in range(n)) + (0.0,) * n
+
+
 #: Open-loop cycles for which :func:`run_repetitive` reports the recovery radius
 #: (the two cycles of seed 000 §4.2).
 RECOVERY_RADIUS_CYCLES = 2
@@ -1186,7 +1270,7 @@ def run_repetitive(
     plant_params=None,
     cycles: int = 40,
     open_loop_cycles: int = 6,
-    perturbation=DEFAULT_PERTURBATION,
+    perturbation=None,
     recover_tol: float = 1e-3,
     gains: SeedRCGains | None = None,
     settings: ModelRCSettings | None = None,
@@ -1219,8 +1303,9 @@ def run_repetitive(
         Learning cycles.
     open_loop_cycles : int
         Least number of cycles of the perturbed open-loop run.
-    perturbation : sequence of 4 floats
-        ``(Δq1, Δq2, Δq̇1, Δq̇2)`` in rad and rad/s.
+    perturbation : sequence of 2n floats, optional
+        ``(Δq, Δq̇)`` in rad and rad/s; default :func:`default_perturbation`
+        (:data:`DEFAULT_PERTURBATION` on the SCARA).
     recover_tol : float
         Distance from the unperturbed motion counted as recovered, m.
     gains, settings
@@ -1259,7 +1344,10 @@ def run_repetitive(
     # depend on how long the perturbed run is.
     settle = [plant.run(ff, i) for i in range(OPEN_LOOP_SETTLE_CYCLES)]
     steady = settle[-1]
-    pert = np.asarray(perturbation, float)
+    n = cycle.arm.n
+    pert = np.asarray(default_perturbation(n) if perturbation is None else perturbation, float)
+    if pert.shape != (2 * n,):
+        raise ValueError(f"perturbation needs {2 * n} numbers (Δq, Δq̇) of the {n} joints")
     # What the cycle's linearisation predicts for the same start, and how large
     # a start offset it takes back within the tolerance in two cycles: the
     # bound the cycle, not the learning, puts on the recovery. The model law
