@@ -308,7 +308,6 @@ def _payload(out: Path) -> int:
         err.print(f"design failed: {s['design']['message']}")
         return 1
     h, r, rc = s["hybrid"], s["robustness"]["optimized"], s["learning"]["model"]
-    mm = 1e3
     table = Table(title=f"seed task with a {DEMO_PAYLOAD.mass:g} kg payload")
     table.add_column("stage")
     table.add_column("quantity")
@@ -326,9 +325,21 @@ def _payload(out: Path) -> int:
         table.add_row("", f"  certified |{p['name']}|", f"{p['certified']:.4g} {unit}")
     lo, hi = s["certified_payload_mass_kg"]
     table.add_row("", "  certified payload mass", f"{lo:.3g} to {hi:.3g} kg")
+    _learning_rows(table, rc, "model law with the payload on MuJoCo")
+    console().print(table)
+    err.print(
+        f"wrote design/, hybrid/, robustness/, learning/, summary.json and manifest.json to "
+        f"{out}/ in {s['elapsed_s']:.1f} s"
+    )
+    return s["status"]
+
+
+def _learning_rows(table, rc: dict, law: str) -> None:
+    """The learning and open-loop rows of a demo's table, in mm, from its summary."""
+    mm = 1e3
     table.add_row(
         "learn",
-        f"model law with the payload on MuJoCo: pick/place, cycle {rc['cycles']}",
+        f"{law}: pick/place, cycle {rc['cycles']}",
         f"{rc['pick_error_m_last'] * mm:.3f} / {rc['place_error_m_last'] * mm:.3f} mm",
     )
     first = rc["first_cycle_within_1mm"]
@@ -340,12 +351,6 @@ def _payload(out: Path) -> int:
         ("not within the run" if rec is None else str(rec))
         + f" ({'more' if pred is None else pred})",
     )
-    console().print(table)
-    err.print(
-        f"wrote design/, hybrid/, robustness/, learning/, summary.json and manifest.json to "
-        f"{out}/ in {s['elapsed_s']:.1f} s"
-    )
-    return s["status"]
 
 
 def _panda(out: Path, cycles: int = 15) -> int:
@@ -356,7 +361,6 @@ def _panda(out: Path, cycles: int = 15) -> int:
     err = console(stderr=True)
     err.print(f"[bold]repetita demo panda[/bold]: the Franka Panda -> {out}/")
     s = run_panda_demo(out, cycles=cycles, progress=True, stage=lambda text: _stage(err, text))
-    mm = 1e3
     table = Table(title="Franka Panda, rest-to-rest pick and place")
     table.add_column("stage")
     table.add_column("quantity")
@@ -370,20 +374,7 @@ def _panda(out: Path, cycles: int = 15) -> int:
         )
         table.add_row("", "  audit: unstable at ε", "none found" if eu is None else f"{eu:.4f}")
     rc = s["learning"]
-    table.add_row(
-        "learn",
-        f"model law: pick/place, cycle {rc['cycles']}",
-        f"{rc['pick_error_m_last'] * mm:.3f} / {rc['place_error_m_last'] * mm:.3f} mm",
-    )
-    first = rc["first_cycle_within_1mm"]
-    table.add_row("", "first cycle within 1 mm", "never" if first is None else str(first))
-    rec, pred = rc["open_loop_cycles_to_recover"], rc["open_loop_predicted_cycles_to_recover"]
-    table.add_row(
-        "open loop",
-        "cycles until back within 1 mm (predicted)",
-        ("not within the run" if rec is None else str(rec))
-        + f" ({'more' if pred is None else pred})",
-    )
+    _learning_rows(table, rc, "model law")
     console().print(table)
     err.print(
         f"wrote cycle/, robustness/, learning/, summary.json and manifest.json to {out}/ "

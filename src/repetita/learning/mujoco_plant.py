@@ -42,7 +42,7 @@ import numpy as np
 from repetita.cycles import Cycle
 from repetita.errors import InputError
 from repetita.learning.api import Trial
-from repetita.learning.scara_plant import ScaraPlantParams, pick_place_indices
+from repetita.learning.scara_plant import ScaraPlantParams, cycle_trial, pick_place_indices
 from repetita.learning.sensors import SensorModel
 from repetita.models.arm import ArmParams
 from repetita.models.mjcf_export import coordinate_matrix, to_mjcf
@@ -268,26 +268,7 @@ class MujocoScaraPlant:
         self._x, self._warm = X[-1].copy(), warm
         x = X[:-1]
         q = x[:, :2]
-        q_meas, qd_meas = self.sensor.measure(q)
-        ee = self.cycle.arm.end_effector(q)
-        err = np.linalg.norm(ee - self.reference_end_effector, axis=1)
-        lim = self.params.voltage_limit
-        extras = {
-            "q": q,
-            "end_effector": ee,
-            "u": np.clip(u, -lim, lim),
-            "pick_place_error": np.array([err[self.pick_index], err[self.place_index]]),
-        }
-        return Trial(
-            index=int(index),
-            t=self._t,
-            feedforward=u.copy(),
-            feedback=np.zeros_like(u),
-            y=np.hstack([q_meas, qd_meas]),
-            y_ref=self.reference,
-            x=x,
-            extras=extras,
-        )
+        return cycle_trial(self, index, u, x, q, self.cycle.arm.end_effector(q))
 
     # -- simulation ------------------------------------------------------------------------
     def _check(self, feedforward) -> np.ndarray:

@@ -51,6 +51,7 @@ __all__ = [
     "ScaraPlant",
     "ScaraPlantParams",
     "compile_function",
+    "cycle_trial",
     "make_scara_plant",
     "pick_place_indices",
     "plant_params_from_mapping",
@@ -628,29 +629,58 @@ class ScaraPlant:
         if u.shape != (self.N, self.m):
             raise ValueError(f"feedforward must have shape ({self.N}, {self.m}), got {u.shape}")
         X, ee = self._cycle(u)
-        x = X[:-1]
-        q = x[:, : self.n]
-        q_meas, qd_meas = self.sensor.measure(q)
         self._x = X[-1].copy()
         self._time += self.N * self.dt
-        err = np.linalg.norm(ee - self.reference_end_effector, axis=1)
-        lim = self.params.voltage_limit
-        extras = {
-            "q": q,
-            "end_effector": ee,
-            "u": np.clip(u, -lim, lim),
-            "pick_place_error": np.array([err[self.pick_index], err[self.place_index]]),
-        }
-        return Trial(
-            index=int(index),
-            t=self._t,
-            feedforward=u.copy(),
-            feedback=np.zeros_like(u),
-            y=np.hstack([q_meas, qd_meas]),
-            y_ref=self.reference,
-            x=x,
-            extras=extras,
-        )
+        x = X[:-1]
+        return cycle_trial(self, index, u, x, x[:, : self.n], ee)
+
+
+def cycle_trial(plant, index: int, u, x, q, ee) -> Trial:
+    """The :class:`~repetita.learning.api.Trial` of one simulated cycle of an RC plant.
+
+    One place for what the compiled and the MuJoCo plant report: the sensor's
+    view of ``q``, the saturated input and the gripper's errors at the pick and
+    the place.
+
+    Parameters
+    ----------
+    plant : ScaraPlant or MujocoScaraPlant
+        Gives ``sensor``, ``params.voltage_limit``, ``reference``,
+        ``reference_end_effector``, ``pick_index``, ``place_index`` and ``_t``.
+    index : int
+        Cycle number, 0-based.
+    u : ndarray, shape (N, m)
+        The feedforward as given (before saturation), V or Nm.
+    x : ndarray, shape (N, 2n)
+        The true states at the samples.
+    q : ndarray, shape (N, n)
+        The true joint coordinates, rad.
+    ee : ndarray, shape (N, d)
+        The true gripper positions, m.
+
+    Returns
+    -------
+    Trial
+    """
+    q_meas, qd_meas = plant.sensor.measure(q)
+    err = np.linalg.norm(ee - plant.reference_end_effector, axis=1)
+    lim = plant.params.voltage_limit
+    extras = {
+        "q": q,
+        "end_effector": ee,
+        "u": np.clip(u, -lim, lim),
+        "pick_place_error": np.array([err[plant.pick_index], err[plant.place_index]]),
+    }
+    return Trial(
+        index=int(index),
+        t=plant._t,
+        feedforward=u.copy(),
+        feedback=np.zeros_like(u),
+        y=np.hstack([q_meas, qd_meas]),
+        y_ref=plant.reference,
+        x=x,
+        extras=extras,
+    )
 
 
 def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams:
