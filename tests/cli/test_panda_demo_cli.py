@@ -48,3 +48,22 @@ def test_demo_panda_without_example_robot_data_says_how_to_install(tmp_path, mon
 def test_demo_cycles_is_for_the_panda_only(tmp_path):
     proc = run_cli("demo", "scara", "--outdir", tmp_path / "x", "--cycles", "3")
     assert_bad_input(proc, "--cycles applies to demo panda")
+
+
+def test_demo_payload_without_mujoco_says_how_to_install_before_any_work(
+    tmp_path, monkeypatch, capsys
+):
+    import importlib.util
+
+    from repetita.cli import main
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "mujoco" else real(name, *a)
+    )
+    out = tmp_path / "payload"
+    assert main(["demo", "payload", "--outdir", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and 'pip install "repetita[mujoco]"' in err
+    # Refused before the design stage: nothing was written.
+    assert not out.exists()

@@ -90,12 +90,18 @@ def run(args) -> int:
         raise InputError(f"--cycles applies to demo panda, not demo {args.which}")
     if cycles is not None and not 1 <= cycles <= 200:
         raise InputError(f"--cycles must lie in 1 to 200, got {cycles}")
+    # Missing extras are found before anything runs or is written.
+    from importlib.util import find_spec
+
+    if args.which == "payload" and find_spec("mujoco") is None:
+        raise InputError('demo payload needs MuJoCo: pip install "repetita[mujoco]"')
     if args.which == "panda":
         from repetita.models.robot_data import example_robot_dir
 
-        if example_robot_dir() is None:
+        if example_robot_dir() is None or find_spec("pinocchio") is None:
             raise InputError(
-                'demo panda needs example-robot-data: pip install "repetita[urdf,robots]"'
+                "demo panda needs Pinocchio and example-robot-data: "
+                'pip install "repetita[urdf,robots]"'
             )
     with open_results_folder(args, out, title=_TITLES[args.which]) as folder:
         # Looked up at run time, so that each pipeline can be replaced in tests.
