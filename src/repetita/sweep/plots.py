@@ -173,7 +173,6 @@ def sweep_plots(kind: str, rows, outdir) -> list:
     from pathlib import Path
 
     from repetita.io import save_figure
-    from repetita.sweep.table import follow_umask
 
     out = Path(outdir)
     paths = []
@@ -181,8 +180,8 @@ def sweep_plots(kind: str, rows, outdir) -> list:
         if any(r.get(name) is not None for r in rows) and kind in ("design", "certify"):
             fig = figure_map(rows, name, lower)
             stem = "rho_map" if name == "spectral_radius" else "eps_x_map"
-            paths.append(follow_umask(save_figure(fig, out / f"{stem}.png")))
+            paths.append(save_figure(fig, out / f"{stem}.png"))
     if kind == "montecarlo" and rows:
         fig = montecarlo_plot(rows)
-        paths.append(follow_umask(save_figure(fig, out / "montecarlo.png")))
+        paths.append(save_figure(fig, out / "montecarlo.png"))
     return paths

@@ -176,10 +176,9 @@ def connect(workers: int | None = None, scheduler: str | None = None):
 
 def _write_files(folder: Path, files: dict[str, bytes]) -> None:
     from repetita.io import atomic_write
-    from repetita.sweep.table import follow_umask
 
     for name, data in files.items():
-        follow_umask(atomic_write(folder / name, lambda p, d=data: p.write_bytes(d)))
+        atomic_write(folder / name, lambda p, d=data: p.write_bytes(d))
 
 
 def run_sweep(
@@ -285,9 +284,8 @@ def run_sweep(
     summary = sweep_summary(spec.kind, rows, skipped)
     summary["elapsed_s"] = time.perf_counter() - started
     from repetita.io import write_json
-    from repetita.sweep.table import follow_umask
 
-    follow_umask(write_json(out / "summary.json", summary))
+    write_json(out / "summary.json", summary)
     counts = dict(summary["counts"], skipped=skipped)
     success = counts["ok"] == len(unique)
     bad = len(unique) - counts["ok"]

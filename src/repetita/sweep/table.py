@@ -12,7 +12,7 @@ import json
 import os
 from pathlib import Path
 
-__all__ = ["LEADING_COLUMNS", "ResultsTable", "follow_umask", "input_columns"]
+__all__ = ["LEADING_COLUMNS", "ResultsTable", "input_columns"]
 
 #: Columns first in every table.
 LEADING_COLUMNS = ("key", "index", "kind", "status", "error")
@@ -132,26 +132,4 @@ class ResultsTable:
         table = self.to_arrow()
         atomic_write(self.parquet, lambda p: pq.write_table(table, p))
         atomic_write(self.csv, lambda p: pcsv.write_csv(table, p))
-        for p in (self.parquet, self.csv):
-            follow_umask(p)
         self._dirty = False
-
-
-def follow_umask(path: Path) -> Path:
-    """Give a file written through a temporary file the permissions the umask allows.
-
-    ``tempfile.mkstemp`` creates files readable by their owner only; results
-    are shared like any other file the user writes.
-
-    Parameters
-    ----------
-    path : Path
-
-    Returns
-    -------
-    Path
-    """
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(path, 0o666 & ~mask)
-    return path
