@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from repetita.report.tables import lookup
+from repetita.report.tables import is_number, lookup, number_text
 
 __all__ = ["Comparison", "comparisons"]
 
@@ -44,10 +44,7 @@ class Comparison:
 
 
 def _fmt(value, fmt=".4g", scale=1.0, unit=""):
-    if not isinstance(value, int | float) or isinstance(value, bool):
-        return "not recorded"
-    shown = round(value * scale) if fmt == "d" else value * scale
-    return format(shown, fmt) + (f" {unit}" if unit else "")
+    return number_text(value, fmt, scale, unit) if is_number(value) else "not recorded"
 
 
 def _rho(rho) -> Comparison:

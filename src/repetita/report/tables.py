@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Cell", "Table", "lookup", "summary_tables"]
+__all__ = ["Cell", "Table", "is_number", "lookup", "number_text", "summary_tables"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,44 @@ class Table:
     title: str
     columns: tuple
     rows: tuple
+
+
+def is_number(value) -> bool:
+    """Whether a JSON value is a number (``True``/``False`` are not).
+
+    Parameters
+    ----------
+    value : object
+
+    Returns
+    -------
+    bool
+    """
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def number_text(value: float, fmt: str = ".4g", scale: float = 1.0, unit: str = "") -> str:
+    """A number as displayed: scaled, formatted, with its unit.
+
+    Parameters
+    ----------
+    value : float
+        The JSON value.
+    fmt : str
+        Format spec; ``"d"`` rounds to an integer count first.
+    scale : float
+        Display value = value × scale (1000 for m shown in mm).
+    unit : str
+        Appended after a space, if not empty.
+
+    Returns
+    -------
+    str
+    """
+    shown = value * scale
+    if fmt == "d":  # integer counts stay integers (scale 1)
+        shown = round(shown)
+    return format(shown, fmt) + (f" {unit}" if unit else "")
 
 
 def lookup(obj, path: str):
@@ -86,13 +124,9 @@ class _Reader:
 
     def num(self, path: str, fmt: str = ".4g", scale: float = 1.0, unit: str = "") -> Cell:
         value = lookup(self.data, path)
-        if not isinstance(value, int | float) or isinstance(value, bool):
+        if not is_number(value):
             return Cell("—" if value is None else str(value))
-        shown = value * scale
-        if fmt == "d":  # integer counts stay integers (scale 1)
-            shown = round(shown)
-        text = format(shown, fmt) + (f" {unit}" if unit else "")
-        return Cell(text, f"{self.name}:{path}", scale)
+        return Cell(number_text(value, fmt, scale, unit), f"{self.name}:{path}", scale)
 
     def text(self, path: str) -> Cell:
         value = lookup(self.data, path)
