@@ -238,9 +238,13 @@ def build_report(path, *, title: str | None = None) -> str:
     str
         A self-contained page.
     """
+    return _page(read_folder(path), title)
+
+
+def _page(folder, title: str | None) -> str:
+    """The report page of a folder already read (:func:`read_folder`)."""
     from repetita import __version__
 
-    folder = read_folder(path)
     e = html.escape
     tables, kinds = summary_tables(folder.data)
     figures = sorted(folder.figures, key=lambda f: (figure_order(f.stem), f.stem))
@@ -308,10 +312,14 @@ def write_report(path, *, title: str | None = None) -> Path:
     Path
         The report's path.
     """
+    return _write(read_folder(path), title)
+
+
+def _write(folder, title: str | None = None) -> Path:
+    """Write the report of a folder already read, atomically."""
     from repetita.io import atomic_write_text
 
-    path = Path(path)
-    return atomic_write_text(path / REPORT_NAME, build_report(path, title=title))
+    return atomic_write_text(folder.path / REPORT_NAME, _page(folder, title))
 
 
 def write_reports(path, *, title: str | None = None) -> list[Path]:
@@ -331,10 +339,13 @@ def write_reports(path, *, title: str | None = None) -> list[Path]:
     list of Path
         The reports written, the folder's own last.
     """
+    # Each folder is read once; a report.html is not a result, so writing the
+    # deeper reports first does not change what the outer folders read.
     written = []
-    for sub in read_folder(path).subfolders:
-        for deeper in read_folder(sub).subfolders:
+    top = read_folder(path)
+    for sub in map(read_folder, top.subfolders):
+        for deeper in sub.subfolders:
             written.append(write_report(deeper))
-        written.append(write_report(sub))
-    written.append(write_report(path, title=title))
+        written.append(_write(sub))
+    written.append(_write(top, title))
     return written
