@@ -42,7 +42,11 @@ import numpy as np
 from repetita.cycles import Cycle
 from repetita.errors import InputError
 from repetita.learning.api import Trial
-from repetita.learning.scara_plant import ScaraPlantParams, cycle_trial, pick_place_indices
+from repetita.learning.scara_plant import (
+    ScaraPlantParams,
+    _SampledCyclePlant,
+    cycle_trial,
+)
 from repetita.learning.sensors import SensorModel
 from repetita.models.arm import ArmParams
 from repetita.models.mjcf_export import coordinate_matrix, to_mjcf
@@ -117,7 +121,7 @@ def scara_plant_arm(nominal: ArmParams, params: ScaraPlantParams) -> ArmParams:
     return dataclasses.replace(nominal, links=tuple(links), name=f"{nominal.name}-mujoco")
 
 
-class MujocoScaraPlant:
+class MujocoScaraPlant(_SampledCyclePlant):
     """The SCARA plant simulated by MuJoCo (module docstring).
 
     Parameters
@@ -142,8 +146,6 @@ class MujocoScaraPlant:
         The MJCF text of the plant's arm.
     """
 
-    resets = False
-
     def __init__(self, cycle: Cycle, params: ScaraPlantParams | None = None, x0=None):
         mujoco = require_mujoco()
         self._mj = mujoco
@@ -151,17 +153,7 @@ class MujocoScaraPlant:
         self.params = p = ScaraPlantParams() if params is None else params
         if p.flexible is not None:
             raise ValueError("the flexible link is not available on the MuJoCo plant")
-        n_samples = round(cycle.period / p.dt)
-        if abs(n_samples * p.dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
-            raise ValueError(
-                f"the period {cycle.period:g} s is not a whole number of {p.dt:g} s samples"
-            )
-        self.dt, self.N = p.dt, n_samples
-        self._t = np.arange(n_samples) * p.dt
-        q, qd, _ = cycle.joint_at(self._t)
-        self.reference = np.hstack([q, qd])
-        self.reference_end_effector = cycle.arm.end_effector(q)
-        self.pick_index, self.place_index = pick_place_indices(cycle, self._t)
+        self._sample_cycle(cycle, p.dt)
         arm_params = scara_plant_arm(cycle.arm.params, p)
         payload = p.payload
         self.mjcf = to_mjcf(
@@ -199,11 +191,6 @@ class MujocoScaraPlant:
 
     # -- the protocol --------------------------------------------------------------------
     @property
-    def t(self) -> np.ndarray:
-        """Sample times of one cycle, s, shape (N,)."""
-        return self._t
-
-    @property
     def state(self) -> np.ndarray:
         """The current ``(q, q̇)`` in the arm's coordinates, shape (4,)."""
         return self._x.copy()
@@ -224,10 +211,6 @@ class MujocoScaraPlant:
         self._x = x0.copy()
         self._warm = np.zeros(self.model.nv)
         self.sensor.reset(x0[:2], x0[2:])
-
-    def initial_feedforward(self) -> np.ndarray:
-        """The nominal model's input held over each sample, its mid-sample value, (N, 2)."""
-        return self.cycle.zoh_input(self._t, self.dt)
 
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
         """``(q, q̇)`` at the N+1 instants of one cycle from the current state, which is kept.
@@ -271,12 +254,6 @@ class MujocoScaraPlant:
         return cycle_trial(self, index, u, x, q, self.cycle.arm.end_effector(q))
 
     # -- simulation ------------------------------------------------------------------------
-    def _check(self, feedforward) -> np.ndarray:
-        u = np.asarray(feedforward, float)
-        if u.shape != (self.N, 2):
-            raise ValueError(f"feedforward must have shape ({self.N}, 2), got {u.shape}")
-        return u
-
     def _phases(self) -> list[tuple[int, int, bool]]:
         """``(start, stop, payload held)`` sample ranges of one cycle."""
         if self._payload_id is None:

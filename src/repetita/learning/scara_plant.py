@@ -452,7 +452,51 @@ def pick_place_indices(cycle: Cycle, t: np.ndarray) -> tuple[int, int]:
     return idx[0], idx[1]
 
 
-class ScaraPlant:
+class _SampledCyclePlant:
+    """What the compiled and the MuJoCo SCARA plants share: one cycle's sample grid.
+
+    Sets ``dt``, ``N``, the sample times, the reference ``(q, q̇)`` and
+    gripper path and the pick and place samples; gives :attr:`t`,
+    :meth:`initial_feedforward` and the feedforward's shape check.
+    """
+
+    resets = False
+
+    def _sample_cycle(self, cycle: Cycle, dt: float) -> None:
+        n_samples = round(cycle.period / dt)
+        if abs(n_samples * dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
+            raise ValueError(
+                f"the period {cycle.period:g} s is not a whole number of {dt:g} s samples"
+            )
+        self.dt, self.N = dt, n_samples
+        self._t = np.arange(n_samples) * dt
+        q, qd, _ = cycle.joint_at(self._t)
+        self.reference = np.hstack([q, qd])
+        self.reference_end_effector = cycle.arm.end_effector(q)
+        self.pick_index, self.place_index = pick_place_indices(cycle, self._t)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times of one cycle, s, shape (N,)."""
+        return self._t
+
+    def initial_feedforward(self) -> np.ndarray:
+        """The nominal model's input, held over each sample: its value mid-sample, (N, 2).
+
+        Taking the inverse-dynamics input at the middle of each hold interval
+        makes the zero-order hold second-order accurate in ``dt``.
+        """
+        return self.cycle.zoh_input(self._t, self.dt)
+
+    def _check(self, feedforward) -> np.ndarray:
+        u = np.asarray(feedforward, float)
+        m = self.cycle.arm.m
+        if u.shape != (self.N, m):
+            raise ValueError(f"feedforward must have shape ({self.N}, {m}), got {u.shape}")
+        return u
+
+
+class ScaraPlant(_SampledCyclePlant):
     """The simulated SCARA as a repetitive-control :class:`~repetita.learning.api.Plant`.
 
     Parameters
@@ -475,24 +519,12 @@ class ScaraPlant:
         Samples of the pick and the place (:func:`pick_place_indices`).
     """
 
-    resets = False
-
     def __init__(self, cycle: Cycle, params: ScaraPlantParams | None = None, x0=None):
         self.cycle = cycle
         self.params = ScaraPlantParams() if params is None else params
         p = self.params
-        n_samples = round(cycle.period / p.dt)
-        if abs(n_samples * p.dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
-            raise ValueError(
-                f"the period {cycle.period:g} s is not a whole number of {p.dt:g} s samples"
-            )
-        self.dt = p.dt
-        self.N = n_samples
-        self._t = np.arange(n_samples) * p.dt
-        q, qd, _ = cycle.joint_at(self._t)
-        self.reference = np.hstack([q, qd])
-        self.reference_end_effector = cycle.arm.end_effector(q)
-        self.pick_index, self.place_index = pick_place_indices(cycle, self._t)
+        self._sample_cycle(cycle, p.dt)
+        n_samples = self.N
         self.model = _build_model(cycle.arm.params, p)
         self.nx = self.model.arm.nx
         # Measured joints (the nominal arm's) and inputs; a chain's gripper is 3-D.
@@ -512,11 +544,6 @@ class ScaraPlant:
         self._buffer = self._roll.buffer()
         self.sensor = SensorModel(p.sensor, self.model.gear, p.dt)
         self.reset(x0)
-
-    @property
-    def t(self) -> np.ndarray:
-        """Sample times of one cycle, s, shape (N,)."""
-        return self._t
 
     @property
     def state(self) -> np.ndarray:
@@ -561,14 +588,6 @@ class ScaraPlant:
         self.sensor.reset(x0[:n], x0[n:])
         self._time = 0.0
 
-    def initial_feedforward(self) -> np.ndarray:
-        """The nominal model's input, held over each sample: its value mid-sample, (N, 2).
-
-        Taking the inverse-dynamics input at the middle of each hold interval
-        makes the zero-order hold second-order accurate in ``dt``.
-        """
-        return self.cycle.zoh_input(self._t, self.dt)
-
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
         """States at the N+1 instants of one cycle from the current state, which is kept.
 
@@ -582,9 +601,7 @@ class ScaraPlant:
         ndarray, shape (N+1, 2n)
             Plant states ``(q, p)``, the current one first.
         """
-        u = np.asarray(feedforward, float)
-        if u.shape != (self.N, self.m):
-            raise ValueError(f"feedforward must have shape ({self.N}, {self.m}), got {u.shape}")
+        u = self._check(feedforward)
         X, _ = self._cycle(u)
         return X
 
@@ -625,9 +642,7 @@ class ScaraPlant:
         -------
         Trial
         """
-        u = np.asarray(feedforward, float)
-        if u.shape != (self.N, self.m):
-            raise ValueError(f"feedforward must have shape ({self.N}, {self.m}), got {u.shape}")
+        u = self._check(feedforward)
         X, ee = self._cycle(u)
         self._x = X[-1].copy()
         self._time += self.N * self.dt
