@@ -214,13 +214,6 @@ class SeedRC:
         t = (index * n_samples + np.arange(n_samples)) * self.dt
         return np.clip(1.0 - t / self.gains.t_final, 0.0, 1.0)
 
-    def _stacked_transpose(self, dq: np.ndarray) -> np.ndarray:
-        """``Gsᵀ δq`` for the horizon's stack of ``δq`` (each block the same), (n_w,)."""
-        out = self._SGamma.T @ (self._O.T @ dq)
-        for r0, r1, c in self._G_bands:
-            out[:c] += self._n_G * (self._G[r0:r1, :c].T @ dq[r0:r1])
-        return out
-
     def update(self, trial: Trial) -> np.ndarray:
         """The input of the next cycle, shape (N, m) (eq. 13).
 

@@ -455,7 +455,8 @@ def pick_place_indices(cycle: Cycle, t: np.ndarray) -> tuple[int, int]:
 class _SampledCyclePlant:
     """What the compiled and the MuJoCo SCARA plants share: one cycle's sample grid.
 
-    Sets ``dt``, ``N``, the sample times, the reference ``(q, q̇)`` and
+    Sets ``dt``, ``N``, the sample times and reference ``(q, q̇)`` of
+    :func:`~repetita.learning.repetitive.cycle_reference`, the reference
     gripper path and the pick and place samples; gives :attr:`t`,
     :meth:`initial_feedforward` and the feedforward's shape check.
     """
@@ -463,16 +464,11 @@ class _SampledCyclePlant:
     resets = False
 
     def _sample_cycle(self, cycle: Cycle, dt: float) -> None:
-        n_samples = round(cycle.period / dt)
-        if abs(n_samples * dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
-            raise ValueError(
-                f"the period {cycle.period:g} s is not a whole number of {dt:g} s samples"
-            )
-        self.dt, self.N = dt, n_samples
-        self._t = np.arange(n_samples) * dt
-        q, qd, _ = cycle.joint_at(self._t)
-        self.reference = np.hstack([q, qd])
-        self.reference_end_effector = cycle.arm.end_effector(q)
+        from repetita.learning.repetitive import cycle_reference
+
+        self._t, self.reference = cycle_reference(cycle, dt)
+        self.dt, self.N = dt, self._t.size
+        self.reference_end_effector = cycle.arm.end_effector(self.reference[:, : cycle.arm.n])
         self.pick_index, self.place_index = pick_place_indices(cycle, self._t)
 
     @property
