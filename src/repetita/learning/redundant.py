@@ -255,12 +255,20 @@ class RedundantArmPlant:
         return cs.Function("interval", [x, ref, v0, v1], [xk])
 
     # -- recorded signals --------------------------------------------------------------
+    @cached_property
+    def _law_at_samples(self) -> cs.Function:
+        """The law mapped over the N samples of a trial, built once per plant."""
+        return self._law.map(self.t.size)
+
+    @cached_property
+    def _path_rotation(self) -> np.ndarray:
+        """The path's frame rotation at the samples, (N, d, d): the same every trial."""
+        return self.path.frame_rotation(self.t)
+
     def _record(self, X: np.ndarray, v: np.ndarray, index: int) -> Trial:
-        N = self.t.size
-        law = self._law.map(N)
         u, up, e, edot, H = (
             np.asarray(o.full()).T
-            for o in law(X.T, self.p_ref.T, self.v_ref.T, self._frame_ref, v.T)
+            for o in self._law_at_samples(X.T, self.p_ref.T, self.v_ref.T, self._frame_ref, v.T)
         )
         q, qd = self.arm.split(X)
         y = self.arm.end_effector(q)
@@ -274,7 +282,7 @@ class RedundantArmPlant:
             "manipulability": H.ravel(),
             "tangent_angle": self.phi_ref.copy(),
             # Tangential and normal (and binormal) error whether or not the law rotates (Fig. 6).
-            "path_error": np.einsum("kij,kj->ki", self.path.frame_rotation(self.t), self.p_ref - y),
+            "path_error": np.einsum("kij,kj->ki", self._path_rotation, self.p_ref - y),
         }
         return Trial(index, self.t.copy(), v.copy(), up, y, self.p_ref.copy(), X, extras)
 
