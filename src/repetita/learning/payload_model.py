@@ -37,11 +37,18 @@ def held_samples(cycle: Cycle, dt: float) -> np.ndarray:
         True from the pick sample up to (not including) the place sample.
     """
     from repetita.hybrid import _held
+
+    a, b, n_samples = _switch_samples(cycle, dt)
+    return _held(a, b, n_samples)
+
+
+def _switch_samples(cycle: Cycle, dt: float) -> tuple[int, int, int]:
+    """Pick and place samples on the controller's grid, and its N samples."""
     from repetita.learning.scara_plant import pick_place_indices
 
     n_samples = round(cycle.period / dt)
     a, b = pick_place_indices(cycle, np.arange(n_samples) * dt)
-    return _held(a, b, n_samples)
+    return a, b, n_samples
 
 
 def hybrid_lift(cycle: Cycle, payload, dt: float) -> tuple[PeriodicSystem, dict[int, np.ndarray]]:
@@ -69,12 +76,10 @@ def hybrid_lift(cycle: Cycle, payload, dt: float) -> tuple[PeriodicSystem, dict[
         When the pick is not after the first sample and before the place.
     """
     from repetita.hybrid import _jump_function, payload_arm
-    from repetita.learning.scara_plant import pick_place_indices
 
     bare = cycle.arm
     loaded = Arm(payload_arm(bare.params, payload))
-    n_samples = round(cycle.period / dt)
-    a, b = pick_place_indices(cycle, np.arange(n_samples) * dt)
+    a, b, _ = _switch_samples(cycle, dt)
     if not 0 < a < b:
         raise ValueError("the payload needs the pick after the first sample and before the place")
     ta, tb = a * dt, b * dt
