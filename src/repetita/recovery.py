@@ -387,7 +387,7 @@ def recovery_radius(
     if not rho < 1.0:
         return RecoveryRadius(N, tol, 0.0, np.eye(d)[0], 0.0, rho)
     Mk = np.linalg.matrix_power(fl.monodromy, N)
-    worst, worst_dir = 0.0, np.array([1.0, 0.0])
+    worst, worst_dir = 0.0, np.eye(d)[0]  # d-vector, as for an unstable cycle
     worst_joint = 0.0
     start_norm = np.linalg.norm(Mk, 2)
     for _ in range(_MAX_HORIZON):

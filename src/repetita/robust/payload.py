@@ -69,12 +69,21 @@ def velocity_jacobian(arm: Arm) -> cs.Function:
     return cs.Function("A_v", [q, v, u], [cs.jacobian(f, y)])
 
 
-def _mode_jacobian(arm: Arm, cycle: Cycle, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _mode_jacobian(arm: Arm, jac: cs.Function, cycle: Cycle, t: np.ndarray) -> np.ndarray:
+    """``A_v`` of one mode along the cycle, (K, 2n, 2n); ``jac`` from :func:`velocity_jacobian`."""
     q, qd, qdd = cycle.joint_at(t)
     u = arm.inverse_dynamics(q, qd, qdd)
-    fn = velocity_jacobian(arm).map(len(t), "serial")
-    A = np.asarray(fn(q.T, qd.T, u.T)).reshape(2 * arm.n, len(t), 2 * arm.n).transpose(1, 0, 2)
-    return A, arm.mass_matrix(q).reshape(len(t), arm.n, arm.n)
+    fn = jac.map(len(t), "serial")
+    return np.asarray(fn(q.T, qd.T, u.T)).reshape(2 * arm.n, len(t), 2 * arm.n).transpose(1, 0, 2)
+
+
+def _mode_mass(bare: Arm, loaded: Arm, q: np.ndarray, inside: np.ndarray) -> np.ndarray:
+    """``M(q)`` of the mode at each sample, (K, n, n): the loaded arm's where ``inside``."""
+    n = bare.n
+    M = bare.mass_matrix(q).reshape(len(q), n, n)
+    if np.any(inside):
+        M[inside] = loaded.mass_matrix(q[inside]).reshape(-1, n, n)
+    return M
 
 
 def _switch_times(cycle: Cycle, switch_times) -> tuple[float, float]:
@@ -110,12 +119,15 @@ def _held_at(cycle: Cycle, t: np.ndarray, t_pick: float, t_place: float) -> np.n
 def _hybrid_A(cycle: Cycle, loaded: Arm, t_pick: float, t_place: float):
     """``t ↦ A_v(t)``, (K, 2n, 2n): the loaded arm's in ``[pick, place)``, the bare arm's else."""
 
+    # Built once: the symbolic Jacobians cost more than evaluating them.
+    jac_bare, jac_loaded = velocity_jacobian(cycle.arm), velocity_jacobian(loaded)
+
     def A_fn(t):
         t = np.atleast_1d(np.asarray(t, float))
-        A, _ = _mode_jacobian(cycle.arm, cycle, t)
+        A = _mode_jacobian(cycle.arm, jac_bare, cycle, t)
         inside = _held_at(cycle, t, t_pick, t_place)
         if np.any(inside):
-            A[inside] = _mode_jacobian(loaded, cycle, t[inside])[0]
+            A[inside] = _mode_jacobian(loaded, jac_loaded, cycle, t[inside])
         return A
 
     return A_fn
@@ -173,10 +185,7 @@ def payload_system(
             t = np.atleast_1d(np.asarray(t, float))
             A = base(t)
             q, qd, _ = cycle.joint_at(t)
-            inside = _held_at(cycle, t, t_pick, t_place)
-            M = bare.mass_matrix(q).reshape(len(t), n, n)
-            if np.any(inside):
-                M[inside] = loaded.mass_matrix(q[inside]).reshape(-1, n, n)
+            M = _mode_mass(bare, loaded, q, _held_at(cycle, t, t_pick, t_place))
             v = np.clip(qd / friction_velocity, -350, 350)
             gain = F / friction_velocity / np.cosh(v) ** 2  # (K, n), Nms/rad
             # −M⁻¹ diag(gain): column j of M⁻¹ scaled by joint j's gain.
@@ -255,20 +264,20 @@ def payload_uncertain_system(
         return _held_at(cycle, t, t_pick, t_place)
 
     A_fn = _hybrid_A(cycle, modes["loaded"], t_pick, t_place)
+    hi = modes["plus"]
+    lo = modes.get("minus", modes["loaded"])
+    width = h if "minus" not in modes else 2 * h  # one-sided at m₀ = 0
+    jac_hi, jac_lo = velocity_jacobian(hi), velocity_jacobian(lo)
 
     def delta_fn(t):
         t = np.atleast_1d(np.asarray(t, float))
         out = np.zeros((len(params) + 1, len(t), nx, nx))
         inside = loaded_at(t)
-        M = bare.mass_matrix(cycle.joint_at(t)[0]).reshape(len(t), n, n)
+        M = _mode_mass(bare, modes["loaded"], cycle.joint_at(t)[0], inside)
         if np.any(inside):
             ti = t[inside]
-            M[inside] = _mode_jacobian(modes["loaded"], cycle, ti)[1]
-            hi = modes["plus"]
-            lo = modes.get("minus", modes["loaded"])
-            width = h if "minus" not in modes else 2 * h  # one-sided at m₀ = 0
             out[-1, inside] = (
-                _mode_jacobian(hi, cycle, ti)[0] - _mode_jacobian(lo, cycle, ti)[0]
+                _mode_jacobian(hi, jac_hi, cycle, ti) - _mode_jacobian(lo, jac_lo, cycle, ti)
             ) / width
         Minv = np.linalg.inv(M)
         for k, p in enumerate(params):
