@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import casadi as cs
 import numpy as np
 
-from repetita.cycles import Cycle, pick_place_times
+from repetita.cycles import Cycle
 from repetita.errors import ConvergenceError
 from repetita.models.arm import Arm, ArmParams
 from repetita.models.mjcf_export import Payload
@@ -85,11 +85,6 @@ def payload_arm(params: ArmParams, payload: Payload) -> ArmParams:
     return dataclasses.replace(merged, name=f"{params.name}+payload")
 
 
-def _switch_samples(cycle: Cycle, dt: float, n_samples: int) -> tuple[int, int]:
-    t = np.arange(n_samples) * dt
-    return tuple(int(np.argmin(np.abs(t - tk))) for tk in pick_place_times(cycle))
-
-
 def hybrid_feedforward(
     cycle: Cycle, payload: Payload, dt: float, *, switches: tuple[int, int] | None = None
 ) -> np.ndarray:
@@ -129,7 +124,9 @@ def hybrid_feedforward(
 
 def _check_switches(cycle, dt, n_samples, switches) -> tuple[int, int]:
     if switches is None:
-        return _switch_samples(cycle, dt, n_samples)
+        from repetita.learning.scara_plant import pick_place_indices
+
+        return pick_place_indices(cycle, np.arange(n_samples) * dt)
     a, b = switches
     for k in (a, b):
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < n_samples:
