@@ -40,7 +40,7 @@ import casadi as cs
 import numpy as np
 
 from repetita.cycles import Cycle
-from repetita.recovery import cycles_to_recover
+from repetita.recovery import _check_tol, cycles_to_recover
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
 
@@ -377,8 +377,7 @@ def monte_carlo(
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
     if not (np.isfinite(eps) and eps >= 0):
         raise ValueError(f"eps must be a non-negative number, got {eps!r}")
-    if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a positive distance in m, got {tol!r}")
+    tol = _check_tol(tol)
     if knock_q < 0 or knock_qd < 0 or not friction_velocity > 0:
         raise ValueError("knock_q and knock_qd must be >= 0 and friction_velocity > 0")
     arm = cycle.arm
