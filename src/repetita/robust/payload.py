@@ -103,12 +103,15 @@ def _rest_pieces(cycle: Cycle, t_pick: float, t_place: float) -> tuple:
     return tuple(pieces)
 
 
-def _velocity_states(cycle: Cycle):
+def _velocity_system(cycle: Cycle, A_fn, t_pick: float, t_place: float) -> PeriodicSystem:
+    """The hybrid cycle's ``A_v`` as a periodic system whose states are ``(q, q̇)``."""
+
     def state_fn(t):
         q, qd, _ = cycle.joint_at(t)
         return np.hstack([q, qd])
 
-    return state_fn
+    rest = _rest_pieces(cycle, t_pick, t_place)
+    return PeriodicSystem(cycle.period, _Memo(A_fn), 2 * cycle.n, rest, (t_pick, t_place), state_fn)
 
 
 def _held_at(cycle: Cycle, t: np.ndarray, t_pick: float, t_place: float) -> np.ndarray:
@@ -192,10 +195,7 @@ def payload_system(
             A[:, n:, n:] -= np.linalg.inv(M) * gain[:, None, :]
             return A
 
-    rest = _rest_pieces(cycle, t_pick, t_place)
-    return PeriodicSystem(
-        cycle.period, _Memo(A_fn), 2 * n, rest, (t_pick, t_place), _velocity_states(cycle)
-    )
+    return _velocity_system(cycle, A_fn, t_pick, t_place)
 
 
 def payload_uncertain_system(
@@ -285,10 +285,7 @@ def payload_uncertain_system(
             out[k, :, n:, col] = -Minv[:, :, p.joint]
         return out
 
-    rest = _rest_pieces(cycle, t_pick, t_place)
-    system = PeriodicSystem(
-        cycle.period, _Memo(A_fn), nx, rest, (t_pick, t_place), _velocity_states(cycle)
-    )
+    system = _velocity_system(cycle, A_fn, t_pick, t_place)
     labels = (*(p.label() for p in params), "payload_mass")
     bounds = np.append([p.bound for p in params], bound)
     return UncertainSystem(system, _Memo(delta_fn), bounds, labels)
