@@ -116,7 +116,8 @@ def run_payload_demo(
     hyb = hybrid_floquet(cycle, payload)
     rho_at = {
         f"{m:g}": hybrid_floquet(cycle, dataclasses.replace(payload, mass=m)).spectral_radius
-        for m in (0.0, *pu.mass_bounds)
+        # No part and the bounds; the lower bound is often no part: analyse it once.
+        for m in dict.fromkeys((0.0, *pu.mass_bounds))
     }
     hybrid = {
         "spectral_radius": hyb.spectral_radius,
