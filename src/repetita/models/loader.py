@@ -154,6 +154,8 @@ def load_params(spec: str | os.PathLike) -> ArmParams | ChainParams:
         return params_from_mapping(data, where=spec_s)
     if Path(spec_s).exists():
         return chain_from_file(spec_s)
+    if suffix in (".urdf", ".xml"):
+        raise InputError(f"{spec_s}: file not found")
     known = ", ".join(sorted(PRESETS))
     raise InputError(
         f"unknown model '{spec_s}' (presets: {known}; or give a .toml, .urdf or MJCF .xml file)"
