@@ -12,6 +12,7 @@ from repetita.errors import EXIT_DIVERGED, InputError
 __all__ = [
     "MAX_GRID_STEPS",
     "add_cycle_arguments",
+    "check_learning_outputs",
     "check_log_mode",
     "check_max_step",
     "check_size",
@@ -261,6 +262,30 @@ def check_size(option: str, value: float, limit: float, cost: str, what: str = "
     if value > limit:
         unit = f" {what}" if what else ""
         raise InputError(f"{option}: {value:g}{unit} is over the limit of {limit:g} ({cost})")
+
+
+def check_learning_outputs(args) -> None:
+    """Check ``--outdir`` and ``--write-logs`` of a simulated learning run before any work.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``outdir`` and ``write_logs`` (each a path or None).
+
+    Raises
+    ------
+    InputError
+        When a folder cannot be written, or ``--write-logs`` already holds a log.
+    """
+    from repetita.outputs import check_output_dir
+
+    if args.outdir is not None:
+        check_output_dir(args.outdir)
+    if args.write_logs is not None:
+        from repetita.learning.logged import check_empty_log
+
+        check_output_dir(args.write_logs, "--write-logs")
+        check_empty_log(args.write_logs)
 
 
 def learning_status(success: bool) -> int:

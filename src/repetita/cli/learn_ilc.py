@@ -6,8 +6,6 @@ of the next trial is written to ``-o FILE.csv``."""
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 
 from repetita.errors import InputError
@@ -222,15 +220,9 @@ def _run(args) -> int:
     from repetita.cli._common import check_size
 
     check_size("--trials", args.trials, MAX_TRIALS, "each trial is kept in memory")
-    from repetita.outputs import check_output_dir
+    from repetita.cli._common import check_learning_outputs
 
-    if args.outdir is not None:
-        check_output_dir(args.outdir)
-    if args.write_logs is not None:
-        from repetita.learning.logged import check_empty_log
-
-        check_output_dir(args.write_logs, "--write-logs")
-        check_empty_log(args.write_logs)
+    check_learning_outputs(args)
     plant, path = _plant(args)
     if not args.outdir:
         result = run_ilc(plant, args.method, args.trials, progress=True)
@@ -254,9 +246,9 @@ def _run(args) -> int:
     summary = result.summary()
     conv = result.convergence()
     if args.json:
-        from repetita.io import to_jsonable
+        from repetita.cli._common import print_json
 
-        sys.stdout.write(json.dumps(to_jsonable(summary), allow_nan=False) + "\n")
+        print_json(summary)
     else:
         _table(result, conv)
     return learning_status(result.success)
@@ -393,7 +385,7 @@ def _run_logged(args) -> int:
     ).reshape(-1, 2)
     rms = [tr.rms_error for tr in trials]
     if args.json:
-        from repetita.io import to_jsonable
+        from repetita.cli._common import print_json
 
         obj = {
             "method": args.method,
@@ -407,7 +399,7 @@ def _run_logged(args) -> int:
             "stopped_at": None if history is None else history.stopped_at,
             "output": str(out),
         }
-        sys.stdout.write(json.dumps(to_jsonable(obj), allow_nan=False) + "\n")
+        print_json(obj)
         return learning_status(success)
     from rich.console import Console
     from rich.table import Table

@@ -156,15 +156,9 @@ def _load(args):
     if args.open_loop_cycles < 1:
         raise InputError(f"--open-loop-cycles must be at least 1, got {args.open_loop_cycles}")
     args.gain_scale = _gain_scale(args)
-    from repetita.outputs import check_output_dir
+    from repetita.cli._common import check_learning_outputs
 
-    if args.outdir is not None:
-        check_output_dir(args.outdir)
-    if args.write_logs is not None:
-        from repetita.learning.logged import check_empty_log
-
-        check_output_dir(args.write_logs, "--write-logs")
-        check_empty_log(args.write_logs)
+    check_learning_outputs(args)
     from repetita.config import load_toml
     from repetita.learning.scara_plant import ScaraPlantParams, plant_params_from_mapping
 
