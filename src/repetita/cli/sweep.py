@@ -128,10 +128,11 @@ def run(args) -> int:
 
     err = console(stderr=True)
     if args.dry_run:
+        distinct = len({j.key for j in jobs})
         if args.json:
-            print_json({"kind": spec.kind, "jobs": len({j.key for j in jobs})})
+            print_json({"kind": spec.kind, "jobs": distinct})
         else:
-            err.print(f"{args.sweep}: {len({j.key for j in jobs})} {spec.kind} jobs")
+            err.print(f"{args.sweep}: {distinct} {spec.kind} jobs")
         return 0
     from repetita.sweep.run import connect
 
