@@ -116,6 +116,7 @@ class ResultsFolder:
         self._started_ns = time.time_ns()
         self._input_entries: list[dict] = []
         self._finished: str | None = None
+        self._status: int | None = None  # recorded by finish(), reused by extend()
 
     def add(self, path: str | os.PathLike) -> Path:
         """Register a file of the run (also found by the final scan if inside the folder).
