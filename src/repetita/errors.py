@@ -8,6 +8,7 @@ exit status 4. Library users catch them like any ``ValueError`` /
 
 __all__ = [
     "EXIT_BAD_INPUT",
+    "EXIT_DESIGN_FAILED",
     "EXIT_DIVERGED",
     "EXIT_UNSOUND",
     "ConvergenceError",
@@ -15,6 +16,8 @@ __all__ = [
     "InputError",
 ]
 
+#: Exit status for a design that failed (IPOPT did not converge, a bound is exceeded, ...).
+EXIT_DESIGN_FAILED = 1
 #: Exit status for bad input: a missing column, NaN, an unknown key, ...
 EXIT_BAD_INPUT = 2
 #: Exit status for a certificate that the audit refutes.

@@ -4,11 +4,14 @@ The Panda of example-robot-data with the springs and dampers of the bundled
 overlay (``data/robots/panda.toml``, springs chosen so that the home posture
 stands still with zero input), torque-driven, 7 joints. The pipeline:
 
-1. the cycle: a rest-to-rest joint-space pick and place between the home
-   posture and a second posture (:data:`PICK`, :data:`PLACE`), minimum-jerk
-   moves, checked open-loop stable by Floquet (ρ < 1). Designing the cycle
-   by IPOPT, as the SCARA demo does, is not used: on the Panda it had not
-   converged after 300 iterations in 5 minutes;
+1. the design: the pick and place of ``data/robots/panda-task.toml`` (home
+   posture and a second posture, 0.3 s dwells, 0.9 s moves, period 2.4 s)
+   optimised by IPOPT for the smallest spectral radius, as the SCARA demo
+   does, within the Panda's torque limits and its joint position and speed
+   limits (all from the URDF). The task has two shape coefficients per joint
+   and move and stops at ρ ≤ 0.2: the minimum within the limits is near 0.16
+   and IPOPT crawls towards it for minutes (about 260 iterations), while
+   the good-enough stop takes about 50 (20 s);
 2. the certificate against an extra stiffness on all seven joints and its
    audit, by the ``paper`` and ``lyapunov`` methods on a coarse grid
    (``max_step`` :data:`CERTIFICATE_MAX_STEP` s, :data:`AUDIT_RANDOM` random
@@ -34,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repetita.errors import EXIT_DIVERGED, EXIT_UNSOUND
+from repetita.errors import EXIT_DESIGN_FAILED, EXIT_DIVERGED, EXIT_UNSOUND
 
 __all__ = [
     "AUDIT_RANDOM",
@@ -42,11 +45,14 @@ __all__ = [
     "PICK",
     "PLACE",
     "STIFFNESS_BOUNDS",
+    "TASK",
     "panda_cycle",
     "run_panda_demo",
 ]
 
-#: Pick posture: the overlay's home posture, rad.
+#: The task the demo designs, in ``repetita/data/robots``.
+TASK = "panda-task.toml"
+#: Pick posture: the overlay's home posture, rad (the task's first waypoint).
 PICK = (0.0, -0.3, 0.0, -2.0, 0.0, 1.7, 0.785)
 #: Place posture, rad.
 PLACE = (0.6, 0.0, 0.2, -1.7, -0.3, 1.4, 1.185)
@@ -59,7 +65,7 @@ AUDIT_RANDOM = 4
 
 
 def panda_cycle(arm, dt: float = 0.002):
-    """The demo's rest-to-rest cycle: 0.3 s dwells, 0.9 s moves (period 2.4 s).
+    """The task's rest-to-rest cycle, the design's start: 0.3 s dwells, 0.9 s moves.
 
     Parameters
     ----------
@@ -77,13 +83,15 @@ def panda_cycle(arm, dt: float = 0.002):
     return rest_to_rest(arm, [PICK, PLACE], dwell=0.3, move=0.9, dt=dt)
 
 
-def run_panda_demo(outdir, *, cycles: int = 15, progress: bool = False, stage=None) -> dict:
-    """Cycle, Floquet, certificates with audit, model-law RC and the open-loop run.
+def run_panda_demo(
+    outdir, *, cycles: int = 15, progress: bool = False, stage=None, design_progress=None
+) -> dict:
+    """Design, Floquet, certificates with audit, model-law RC and the open-loop run.
 
-    Writes ``cycle/`` (``floquet.json``), ``robustness/`` (one JSON and
-    figure per method), ``learning/`` (the files of
-    :func:`~repetita.learning.repetitive.write_repetitive`, with the error and
-    recovery figures) and ``summary.json`` to ``outdir``.
+    Writes ``design/`` (the files of :func:`~repetita.design.run.write_design`),
+    ``robustness/`` (one JSON and figure per method), ``learning/`` (the files
+    of :func:`~repetita.learning.repetitive.write_repetitive`, with the error
+    and recovery figures) and ``summary.json`` to ``outdir``.
 
     Parameters
     ----------
@@ -95,20 +103,23 @@ def run_panda_demo(outdir, *, cycles: int = 15, progress: bool = False, stage=No
         Progress bar of the learning on stderr.
     stage : callable, optional
         ``stage(text)`` at the start of each step.
+    design_progress : callable, optional
+        Receives an :class:`~repetita.design.optimize.IterationReport` per IPOPT iteration.
 
     Returns
     -------
     dict
-        The summary; ``status`` is the exit status (0, 3 if an audit refutes
-        a certificate, 4 if the learning diverged).
+        The summary; ``status`` is the exit status (0, 1 if the design failed,
+        3 if an audit refutes a certificate, 4 if the learning diverged).
     """
     from repetita.config import load_toml
+    from repetita.design.optimize import optimize_cycle
+    from repetita.design.run import write_design
+    from repetita.design.task import load_task
     from repetita.floquet import floquet
     from repetita.io import save_figure, write_json
     from repetita.learning.repetitive import run_repetitive, write_repetitive
     from repetita.learning.scara_plant import plant_params_from_mapping
-    from repetita.models.arm import Arm
-    from repetita.models.loader import load_params
     from repetita.models.robot_data import bundled_robot
     from repetita.plots.recovery import recovery_plot
     from repetita.plots.repetitive import error_plot
@@ -118,20 +129,34 @@ def run_panda_demo(outdir, *, cycles: int = 15, progress: bool = False, stage=No
     say = stage or (lambda text: None)
     out = Path(outdir)
     started = time.perf_counter()
-    arm = Arm(load_params(bundled_robot("panda.toml")))
-    cycle = panda_cycle(arm)
+    task = load_task(bundled_robot(TASK))
 
-    say("cycle: rest-to-rest pick and place, open-loop stability by Floquet")
-    fl = floquet(cycle)
-    write_json(
-        out / "cycle" / "floquet.json",
-        {
-            "spectral_radius": fl.spectral_radius,
-            "period_s": cycle.period,
-            "pick": PICK,
-            "place": PLACE,
-        },
+    say(
+        "design: minimise the spectral radius within the torque, joint and speed limits "
+        f"(IPOPT, good enough at rho <= {task.design.stop_spectral_radius:g})"
     )
+    design = optimize_cycle(task, progress=design_progress)
+    summary = {
+        "status": 0,
+        "arm": task.arm.params.name,
+        "design": {
+            "spectral_radius": design.spectral_radius,
+            "success": design.success,
+            "message": design.message,
+            "iterations": design.iterations,
+            "max_abs_input_nm": [float(v) for v in design.max_abs_input],
+            "elapsed_s": design.elapsed_s,
+        },
+    }
+    if not design.success:
+        summary["status"] = EXIT_DESIGN_FAILED
+        summary["elapsed_s"] = time.perf_counter() - started
+        write_json(out / "summary.json", summary)
+        return summary
+    write_design(design, out / "design")
+    cycle = design.cycle
+    quintic = floquet(panda_cycle(task.arm, dt=cycle.t[1] - cycle.t[0]))
+    summary["design"]["quintic_spectral_radius"] = quintic.spectral_radius
 
     say("certify: paper and lyapunov certificates against stiffness on all joints, with audit")
     unc = Uncertainty(
@@ -166,10 +191,10 @@ def run_panda_demo(outdir, *, cycles: int = 15, progress: bool = False, stage=No
     status = 0 if sound else EXIT_UNSOUND
     if not rc.success:
         status = EXIT_DIVERGED
-    summary = {
-        "status": status,
-        "spectral_radius": fl.spectral_radius,
-        "robustness": {
+    summary.update(
+        status=status,
+        spectral_radius=design.spectral_radius,
+        robustness={
             m: {
                 "eps_x": r.certificate.eps_x,
                 "sound": r.sound,
@@ -180,7 +205,7 @@ def run_panda_demo(outdir, *, cycles: int = 15, progress: bool = False, stage=No
             }
             for m, (r, dt) in robustness.items()
         },
-        "learning": {
+        learning={
             "law": "model",
             "cycles": len(worst),
             "pick_error_m_last": rc.pick_error[-1],
@@ -193,7 +218,7 @@ def run_panda_demo(outdir, *, cycles: int = 15, progress: bool = False, stage=No
             "success": rc.success,
             "message": rc.message,
         },
-    }
+    )
     summary["elapsed_s"] = time.perf_counter() - started
     write_json(out / "summary.json", summary)
     return summary

@@ -15,7 +15,12 @@ def test_demo_panda_learns_and_certifies(tmp_path):
     proc = run_cli("demo", "panda", "--outdir", out, "--cycles", "6")
     assert proc.returncode == 0, proc.stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["spectral_radius"] < 1.0
+    d = s["design"]
+    # IPOPT's good-enough stop (ρ ≤ 0.2 of panda-task.toml) on a stable design that
+    # improves on its quintic start (ρ 0.2567, docs/repetitive.md).
+    assert d["success"] and s["spectral_radius"] == d["spectral_radius"]
+    assert s["spectral_radius"] <= 0.2 * (1 + 1e-3) < d["quintic_spectral_radius"]
+    _assert_within_the_urdf_limits(out / "design" / "cycle.csv")
     for method in ("paper", "lyapunov"):
         r = s["robustness"][method]
         # A certificate was found, and its audit found no unstable system below it.
@@ -29,8 +34,35 @@ def test_demo_panda_learns_and_certifies(tmp_path):
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is True and manifest["status"] == 0
     listed = {f["path"] for f in manifest["files"]}
-    assert {"summary.json", "learning/learned_input.csv", "robustness/paper.json"} <= listed
+    assert {
+        "summary.json",
+        "design/cycle.csv",
+        "learning/learned_input.csv",
+        "robustness/paper.json",
+    } <= listed
     assert (out / "report.html").is_file()
+
+
+def _assert_within_the_urdf_limits(cycle_csv):
+    """Joint angles and speeds of the written cycle against the Panda URDF's <limit>s."""
+    import xml.etree.ElementTree as ET
+
+    import numpy as np
+
+    from repetita.models.robot_data import example_robot
+
+    lines = [ln for ln in cycle_csv.read_text().splitlines() if not ln.startswith("#")]
+    columns = lines[0].split(",")
+    table = np.loadtxt(lines[1:], delimiter=",")
+    data = {name: table[:, i] for i, name in enumerate(columns)}
+    root = ET.parse(example_robot("panda")).getroot()
+    limits = {j.get("name"): j.find("limit") for j in root.iter("joint")}
+    for k in range(7):
+        el = limits[f"panda_joint{k + 1}"]
+        q, qd = data[f"q{k + 1}"], data[f"qd{k + 1}"]
+        # The CSV's 17 significant digits: the limit to rounding.
+        assert float(el.get("lower")) - 1e-9 <= q.min() and q.max() <= float(el.get("upper")) + 1e-9
+        assert np.abs(qd).max() <= float(el.get("velocity")) * (1 + 1e-9)
 
 
 def test_demo_panda_without_example_robot_data_says_how_to_install(tmp_path, monkeypatch, capsys):

@@ -7,13 +7,15 @@ learns its input by repetitive control on the realistic simulated arm (§2.4,
 redundant`` runs the three examples of seed 002. ``repetita demo payload``
 runs the seed task with a 0.5 kg payload picked and placed
 (:mod:`repetita.payload_demo`). ``repetita demo panda`` runs the Franka
-Panda: a stable rest-to-rest cycle, certificates with audit, the model law on
-a mismatched simulated Panda and the open-loop run (:mod:`repetita.panda_demo`).
+Panda: a cycle designed within its torque, joint and speed limits,
+certificates with audit, the model law on a mismatched simulated Panda and the
+open-loop run (:mod:`repetita.panda_demo`).
 """
 
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from repetita.cli._common import console
@@ -44,8 +46,9 @@ def register(sub) -> None:
             "task with a 0.5 kg payload picked and placed: hybrid Floquet analysis, certificate "
             "with the payload mass uncertain in [0, 1] kg, and the model law with the payload in "
             f"its model on the MuJoCo plant carrying it. panda: the Franka Panda (needs "
-            "example-robot-data): a stable rest-to-rest cycle, certificates with audit, the model "
-            "law on a mismatched simulated Panda, the open-loop run. The results go to "
+            "example-robot-data): a cycle designed within its torque, joint and speed limits, "
+            "certificates with audit, the model law on a mismatched simulated Panda, the "
+            "open-loop run. The results go to "
             f"{DEFAULT_OUTDIR}/scara, {DEFAULT_OUTDIR}/redundant, {DEFAULT_OUTDIR}/payload or "
             f"{DEFAULT_OUTDIR}/panda unless --outdir is given."
         ),
@@ -122,25 +125,13 @@ _TITLES = {
 }
 
 
-def _stage(err, text):
-    err.print(f"[bold cyan]▸[/bold cyan] {text}")
-
-
-def _scara(out: Path) -> int:
+@contextmanager
+def _design_progress():
+    """A transient bar of IPOPT's iterations; yields the design's progress function."""
     from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
 
-    from repetita.design import default_task, run_design
-    from repetita.io import save_figure, write_json
-    from repetita.learning.repetitive import run_repetitive_demo
     from repetita.progress import stderr_progress
-    from repetita.robust import certify
 
-    err = console(stderr=True)
-    err.print(f"[bold]repetita demo[/bold]: the seed-000 pipeline -> {out}/")
-    started = time.perf_counter()
-    task = default_task()
-
-    _stage(err, "design: minimise the spectral radius of the pick-and-place cycle (IPOPT)")
     with stderr_progress(
         TextColumn("  {task.description}"),
         BarColumn(bar_width=None),
@@ -155,6 +146,26 @@ def _scara(out: Path) -> int:
             value = it.stage if it.value != it.value else f"{it.stage}: objective {it.value:.4g}"
             bar.update(task_id, advance=1, value=value)
 
+        yield report
+
+
+def _stage(err, text):
+    err.print(f"[bold cyan]▸[/bold cyan] {text}")
+
+
+def _scara(out: Path) -> int:
+    from repetita.design import default_task, run_design
+    from repetita.io import save_figure, write_json
+    from repetita.learning.repetitive import run_repetitive_demo
+    from repetita.robust import certify
+
+    err = console(stderr=True)
+    err.print(f"[bold]repetita demo[/bold]: the seed-000 pipeline -> {out}/")
+    started = time.perf_counter()
+    task = default_task()
+
+    _stage(err, "design: minimise the spectral radius of the pick-and-place cycle (IPOPT)")
+    with _design_progress() as report:
         design = run_design(task, out / "design", progress=report)
     if not design.success:
         err.print(f"design failed: {design.message}")
@@ -366,12 +377,28 @@ def _panda(out: Path, cycles: int = 15) -> int:
 
     err = console(stderr=True)
     err.print(f"[bold]repetita demo panda[/bold]: the Franka Panda -> {out}/")
-    s = run_panda_demo(out, cycles=cycles, progress=True, stage=lambda text: _stage(err, text))
-    table = Table(title="Franka Panda, rest-to-rest pick and place")
+    with _design_progress() as report:
+        s = run_panda_demo(
+            out,
+            cycles=cycles,
+            progress=True,
+            stage=lambda text: _stage(err, text),
+            design_progress=report,
+        )
+    d = s["design"]
+    if not d["success"]:
+        err.print(f"design failed: {d['message']}")
+        return s["status"]
+    table = Table(title="Franka Panda, designed pick and place")
     table.add_column("stage")
     table.add_column("quantity")
     table.add_column("value", justify="right")
-    table.add_row("cycle", "spectral radius (Floquet)", f"{s['spectral_radius']:.4f}")
+    table.add_row(
+        "design",
+        f"spectral radius (Floquet), {d['iterations']} IPOPT iterations",
+        f"{d['spectral_radius']:.4f}",
+    )
+    table.add_row("", "  quintic start", f"{d['quintic_spectral_radius']:.4f}")
     for method, r in s["robustness"].items():
         verdict = {True: "sound", False: "UNSOUND", None: "no audit"}[r["sound"]]
         eu = r["eps_unstable"]
@@ -383,7 +410,7 @@ def _panda(out: Path, cycles: int = 15) -> int:
     _learning_rows(table, rc, "model law")
     console().print(table)
     err.print(
-        f"wrote cycle/, robustness/, learning/, summary.json and manifest.json to {out}/ "
+        f"wrote design/, robustness/, learning/, summary.json and manifest.json to {out}/ "
         f"in {s['elapsed_s']:.1f} s"
     )
     return s["status"]

@@ -99,7 +99,24 @@ class JointSpaceMoves:
         )
         self._steps_map = self._step.map(self.steps)
         self._input_map = self._input.map(self.input_points - 1)
+        self._joint_grid = self._joint.map(self.input_points - 1)
         self._maps: dict[int, cs.Function] = {}
+        # Joint limits of a chain read from its file (the presets have none): the
+        # finite ones become constraints on the same grid as the input bound.
+        S, lo, hi, vmax = (
+            arm.params.limits()
+            if hasattr(arm.params, "limits")
+            else (np.eye(n), np.full(n, -np.inf), np.full(n, np.inf), np.full(n, np.inf))
+        )
+        pos = np.isfinite(lo) | np.isfinite(hi)
+        vel = np.isfinite(vmax)
+        self._S_pos, self._S_vel = cs.DM(S[pos]), cs.DM(S[vel])
+        self._pos_bounds = (lo[pos], hi[pos])
+        self._vel_bound = vmax[vel]
+        #: Fraction of each joint's limits the NLP allows (position range about its
+        #: middle, and speed); the optimiser lowers it when the motion pokes through
+        #: between grid points.
+        self.limit_scale = 1.0
 
     # -- parameters ---------------------------------------------------------------------
     def blocks(self, theta):
@@ -218,11 +235,13 @@ class JointSpaceMoves:
         return Phi
 
     def nlp(self, theta):
-        """Symbolic ``(Φ(T), g)`` with ``g`` the inputs on the constraint grid.
+        """Symbolic ``(Φ(T), g)`` with ``g`` the inputs and limited joints on the grid.
 
         ``g`` stacks, move by move and point by point, the m inputs at
-        ``s = k/P``, ``k = 1 … P−1``. At ``s = 0, 1`` the input is the holding
-        input of the waypoint, which the task check covers.
+        ``s = k/P``, ``k = 1 … P−1``; then, for a chain with joint limits in its
+        file, the limited joint values ``S q`` and the speeds ``S q̇`` of the
+        joints with a velocity limit at the same points (linear in ``θ``). At
+        ``s = 0, 1`` the arm rests at the waypoint, which the task check covers.
 
         Parameters
         ----------
@@ -232,18 +251,22 @@ class JointSpaceMoves:
         Returns
         -------
         Phi : casadi expression, shape (2n, 2n)
-        g : casadi expression, shape (moves·(P−1)·m,)
-            Inputs, V or Nm.
+        g : casadi expression, shape (moves·(P−1)·(m + l + v),)
+            Inputs, V or Nm; ``l`` limited joint values, rad or m; ``v`` joint
+            speeds, rad/s or m/s.
         """
         blocks = self.blocks(theta)
         s = cs.DM(np.arange(1, self.input_points) / self.input_points).T
-        parts = [
-            cs.vec(self._input_map(*self._move_args(m, blocks[m]), s)) for m in range(len(blocks))
-        ]
+        args = [self._move_args(m, blocks[m]) for m in range(len(blocks))]
+        parts = [cs.vec(self._input_map(*a, s)) for a in args]
+        if self._S_pos.shape[0] or self._S_vel.shape[0]:
+            grids = [self._joint_grid(*a, s) for a in args]
+            parts += [cs.vec(self._S_pos @ q) for q, _, _ in grids]
+            parts += [cs.vec(self._S_vel @ qd) for _, qd, _ in grids]
         return self.monodromy(theta), cs.vertcat(*parts)
 
     def constraint_bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
-        """``−ū ≤ g ≤ ū`` joint by joint, matching the order of :meth:`nlp`.
+        """``−ū ≤ u ≤ ū`` and the joint limits, matching the order of :meth:`nlp`.
 
         Parameters
         ----------
@@ -252,10 +275,18 @@ class JointSpaceMoves:
 
         Returns
         -------
-        lower, upper : ndarray, shape (moves·(P−1)·m,)
+        lower, upper : ndarray, shape (moves·(P−1)·(m + l + v),)
         """
-        b = np.tile(np.asarray(bound, float), (self.input_points - 1) * len(self.moves))
-        return -b, b
+        reps = (self.input_points - 1) * len(self.moves)
+        b = np.tile(np.asarray(bound, float), reps)
+        lo, hi = self._pos_bounds
+        # Narrow both-sided limits about their middle; a one-sided one stays as it is.
+        with np.errstate(invalid="ignore"):
+            half = np.where(np.isfinite(hi - lo), 0.5 * (hi - lo), 0.0)
+        cut = (1.0 - self.limit_scale) * half
+        lo, hi = np.tile(lo + cut, reps), np.tile(hi - cut, reps)
+        v = np.tile(self._vel_bound * self.limit_scale, reps)
+        return np.concatenate([-b, lo, -v]), np.concatenate([b, hi, v])
 
     # -- numeric results ---------------------------------------------------------------------
     def joint_at(self, theta: np.ndarray, t: np.ndarray):

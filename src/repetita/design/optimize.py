@@ -45,8 +45,11 @@ __all__ = [
     "parametrization_for",
 ]
 
-#: IPOPT statuses that count as a converged solve.
-SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+#: Status of a solve stopped by ``DesignOptions.stop_spectral_radius``.
+GOOD_ENOUGH = "Stopped_Good_Enough"
+
+#: IPOPT statuses that count as a converged solve (and the good-enough stop).
+SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level", GOOD_ENOUGH)
 
 #: Relative slack on the input bound when checking a design (rounding only).
 _BOUND_RTOL = 1e-9
@@ -136,6 +139,7 @@ class DesignResult:
     def to_dict(self) -> dict:
         """The JSON summary (``spectral_radius``, ``eps_x``, ``max_abs_input``, ...)."""
         return {
+            "arm": self.task.arm.params.name,
             "spectral_radius": float(self.spectral_radius),
             "eps_x": None if self.eps_x is None else float(self.eps_x),
             "max_abs_input": [float(v) for v in self.max_abs_input],
@@ -187,9 +191,9 @@ class DesignResult:
 
 
 class _IterationCallback(cs.Callback):
-    """Forwards IPOPT's iterations to a progress function."""
+    """Forwards IPOPT's iterations to ``report(k, f, g)``; a true return stops IPOPT."""
 
-    def __init__(self, nx: int, ng: int, report: Callable[[int, float], None]):
+    def __init__(self, nx: int, ng: int, report: Callable[[int, float, np.ndarray], bool]):
         cs.Callback.__init__(self)
         self.nx, self.ng, self.report = nx, ng, report
         self.k = 0
@@ -219,8 +223,9 @@ class _IterationCallback(cs.Callback):
 
     def eval(self, arg):
         self.k += 1
-        self.report(self.k, float(arg[1]))  # outputs of nlpsol: x, f, g, ...
-        return [0]
+        # Outputs of nlpsol: x, f, g, ...; a non-zero return asks IPOPT to stop.
+        stop = self.report(self.k, float(arg[1]), np.asarray(arg[2]).ravel())
+        return [1 if stop else 0]
 
 
 def parametrization_for(task: Task, name: str | None = None):
@@ -266,7 +271,9 @@ class _Solver:
             g = cs.vertcat(g, c)
         self.ng = g.shape[0]
         self._report: Callable[[int, float], None] = lambda k, v: None
-        self._cb = _IterationCallback(par.n_params, self.ng, lambda k, v: self._report(k, v))
+        self._stop: Callable[[float, np.ndarray], bool] | None = None
+        self._stopped = False
+        self._cb = _IterationCallback(par.n_params, self.ng, self._iteration)
         opts = {
             "print_time": False,
             "iteration_callback": self._cb,
@@ -296,12 +303,33 @@ class _Solver:
             self._warm_solver = cs.nlpsol("design_warm", "ipopt", self._nlp, self._opts | warm)
         return self._warm_solver
 
-    def solve(self, x0, lbx, ubx, lbg, ubg, report, warm: bool = False):
-        """Run IPOPT; returns ``(theta, J, status, iterations)``."""
+    def _iteration(self, k: int, f: float, g: np.ndarray) -> bool:
+        self._report(k, f)
+        if self._stop is not None and self._stop(f, g):
+            self._stopped = True
+        return self._stopped
+
+    def solve(self, x0, lbx, ubx, lbg, ubg, report, warm: bool = False, stop_rho=None):
+        """Run IPOPT; returns ``(theta, J, status, iterations)``.
+
+        With ``stop_rho``, IPOPT stops at the first iterate whose constraints hold
+        and whose stand-in ``exp(J)`` is at or below it; the status is then
+        :data:`GOOD_ENOUGH`. ``exp(J)`` bounds the discretised ρ from above, so the
+        stopped iterate's ρ is no larger than ``stop_rho``.
+        """
         self._cb.k = 0
         self._report = report
         lbg = np.concatenate([lbg, self.extra_lbg])
         ubg = np.concatenate([ubg, self.extra_ubg])
+        self._stopped = False
+        self._stop = None
+        if stop_rho is not None:
+            # Feasible to rounding: the input bound is checked again on a fine grid.
+            slack = 1e-9 * np.maximum(1.0, np.maximum(np.abs(lbg), np.abs(ubg)))
+            log_stop = float(np.log(stop_rho))
+            self._stop = lambda f, g: bool(
+                f <= log_stop and np.all(g >= lbg - slack) and np.all(g <= ubg + slack)
+            )
         args = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if warm and self.last is not None:
@@ -313,7 +341,7 @@ class _Solver:
         return (
             np.array(sol["x"]).ravel(),
             float(sol["f"]),
-            stats["return_status"],
+            GOOD_ENOUGH if self._stopped else stats["return_status"],
             stats["iter_count"],
         )
 
@@ -334,15 +362,69 @@ def _rest_error(task: Task, cycle: Cycle) -> float:
     return err
 
 
-def _max_abs_input(par, theta, task: Task, per_move: int = 4000) -> np.ndarray:
-    """``max |u_j|`` of the design on a fine uniform grid (4000 points per waypoint)."""
+def _fine_grid(task: Task, per_move: int = 4000) -> np.ndarray:
+    """Uniform times over one period, 4000 per waypoint, s: where a design is checked."""
     n_t = per_move * len(task.waypoints)
-    t = np.arange(n_t) * (task.period / n_t)
-    return np.max(np.abs(par.input_at(theta, t)), axis=0)
+    return np.arange(n_t) * (task.period / n_t)
+
+
+def _max_abs_input(par, theta, task: Task) -> np.ndarray:
+    """``max |u_j|`` of the design on the fine grid of :func:`_fine_grid`."""
+    return np.max(np.abs(par.input_at(theta, _fine_grid(task))), axis=0)
+
+
+def _joint_limits(arm):
+    """``(S, lower, upper, velocity)`` of a chain with limits, or None (the presets)."""
+    return arm.params.limits() if hasattr(arm.params, "limits") else None
+
+
+def _limit_excess(task: Task, q: np.ndarray, qd: np.ndarray) -> tuple[float, str | None]:
+    """How far samples ``q, q̇`` (K, n) leave the joint limits of the task's chain.
+
+    Returns
+    -------
+    excess : float
+        Largest excess relative to the limit's range (positions) or to the
+        velocity limit; 0 within the limits, and for the presets (no limits).
+    message : str or None
+        The worst joint and value, when the excess is beyond rounding (1e-9).
+    """
+    limits = _joint_limits(task.arm)
+    if limits is None:
+        return 0.0, None
+    S, lower, upper, vmax = limits
+    theta, speed = q @ S.T, np.abs(qd @ S.T)
+    with np.errstate(invalid="ignore"):
+        span = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
+    finite_v = np.isfinite(vmax)
+    rows = np.stack(
+        [
+            (lower - theta.min(axis=0)) / span,
+            (theta.max(axis=0) - upper) / span,
+            np.where(finite_v, speed.max(axis=0) - vmax, -np.inf) / np.where(finite_v, vmax, 1.0),
+        ]
+    )
+    kind, j = np.unravel_index(int(np.argmax(rows)), rows.shape)
+    excess = max(0.0, float(rows[kind, j]))
+    if excess <= _BOUND_RTOL:
+        return excess, None
+    name = task.arm.params.joint_names[j]
+    if kind == 2:
+        return (
+            excess,
+            f"{name} moves at {speed[:, j].max():.4g}, above its velocity limit {vmax[j]:.4g}",
+        )
+    value = theta[:, j].min() if kind == 0 else theta[:, j].max()
+    return (
+        excess,
+        f"{name} reaches {value:.4g}, outside its limits [{lower[j]:.4g}, {upper[j]:.4g}]",
+    )
 
 
 def check_task(task: Task, where: str = "task") -> None:
     """Raise :class:`InputError` if a waypoint cannot be held within the input bound.
+
+    A waypoint outside the joint limits of a chain's file is refused too.
 
     Parameters
     ----------
@@ -355,6 +437,18 @@ def check_task(task: Task, where: str = "task") -> None:
     from repetita.errors import InputError
 
     arm = task.arm
+    limits = _joint_limits(arm)
+    if limits is not None:
+        S, lower, upper, _ = limits
+        theta = np.atleast_2d(task.q) @ S.T
+        for k, w in enumerate(task.waypoints):
+            out = (theta[k] < lower) | (theta[k] > upper)
+            if np.any(out):
+                j = int(np.argmax(out))
+                raise InputError(
+                    f"{where}: waypoint {w.name!r}: {arm.params.joint_names[j]} = "
+                    f"{theta[k, j]:.4g} is outside its limits [{lower[j]:.4g}, {upper[j]:.4g}]"
+                )
     hold = arm.inverse_dynamics(task.q, np.zeros_like(task.q), np.zeros_like(task.q))
     bound = np.asarray(task.input_bound)
     for k, w in enumerate(task.waypoints):
@@ -412,7 +506,11 @@ def optimize_cycle(
         stage = f"start {i + 1}/{n_starts}"
         report(IterationReport(stage, 0, float("nan")))
         theta, f, status, its = solver.solve(
-            x0, *par.bounds(bound), *par.constraint_bounds(bound), _relay(report, stage)
+            x0,
+            *par.bounds(bound),
+            *par.constraint_bounds(bound),
+            _relay(report, stage),
+            stop_rho=opts.stop_spectral_radius,
         )
         iterations += its
         rho_d = solver.rho(theta)
@@ -423,7 +521,9 @@ def optimize_cycle(
         if best is None or (ok, -rho_d) > (best[0], -best[1]):
             best = (ok, rho_d, theta, f, status, solver.last)
     _, _, theta, f, status, solver.last = best
-    theta, f, status, its, umax = _enforce_bound(par, solver, task, theta, f, status, report)
+    theta, f, status, its, umax = _enforce_bound(
+        par, solver, task, theta, f, status, report, stop_rho=opts.stop_spectral_radius
+    )
     iterations += its
 
     if hasattr(par, "polish"):
@@ -434,9 +534,15 @@ def optimize_cycle(
     result = floquet(cycle)
     rest_error = _rest_error(task, cycle)
     within = bool(np.all(umax <= bound * (1 + _BOUND_RTOL)))
-    success = status in SOLVED and within and result.stable
+    _, outside = _limit_excess(task, cycle.q, cycle.qd)
+    success = status in SOLVED and within and result.stable and outside is None
     if success:
         message = f"{result.message}; |u| within the bound"
+        limits = _joint_limits(task.arm)
+        if limits is not None and not np.all(np.isinf(np.concatenate(limits[1:]))):
+            message += " and the joints within their limits"
+    elif outside is not None:
+        message = f"the cycle leaves the joint limits: {outside}"
     elif not within:
         message = f"the input exceeds its bound: max |u| = {np.array2string(umax, precision=4)}"
     elif not result.stable:
@@ -468,24 +574,36 @@ def _relay(report: Progress, stage: str) -> Callable[[int, float], None]:
     return lambda k, v: report(IterationReport(stage, k, float(np.exp(v))))
 
 
-def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5):
-    """Re-solve until the input bound holds on the fine grid, not just on the NLP grid.
+def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5, stop_rho=None):
+    """Re-solve until the input bound and joint limits hold on a fine grid, not just the NLP's.
 
     The optimal input rides the bound with sharp turns that can poke through
     between the grid points of the NLP. Each round lowers the bound in the NLP
-    by 1.2 times the excess found on the fine grid and re-solves warm-started.
+    by 1.2 times the excess found on the fine grid, narrows the joint limits
+    (``par.limit_scale``, joint-space design) by 1.2 times their relative
+    excess, and re-solves warm-started.
 
     Returns ``(theta, f, status, iterations, max_abs_input)``.
     """
     bound = np.asarray(task.input_bound, float)
     nlp_bound = bound.copy()
-    umax = _max_abs_input(par, theta, task)
+    tighten_limits = hasattr(par, "limit_scale")
+    t_fine = _fine_grid(task)
+
+    def excesses(theta):
+        umax = np.max(np.abs(par.input_at(theta, t_fine)), axis=0)
+        limit = _limit_excess(task, *par.joint_at(theta, t_fine)[:2])[0] if tighten_limits else 0
+        return umax, limit
+
+    umax, limit = excesses(theta)
     iterations = 0
     for k in range(rounds):
         excess = umax - bound
-        if np.all(excess <= _BOUND_RTOL * bound):
+        if np.all(excess <= _BOUND_RTOL * bound) and limit <= _BOUND_RTOL:
             break
         nlp_bound = np.where(excess > 0, nlp_bound - 1.2 * excess, nlp_bound)
+        if limit > _BOUND_RTOL:
+            par.limit_scale -= 1.2 * limit
         stage = f"input bound {k + 1}"
         report(IterationReport(stage, 0, float("nan")))
         theta, f, status, its = solver.solve(
@@ -494,7 +612,8 @@ def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5)
             *par.constraint_bounds(nlp_bound),
             _relay(report, stage),
             warm=True,
+            stop_rho=stop_rho,
         )
         iterations += its
-        umax = _max_abs_input(par, theta, task)
+        umax, limit = excesses(theta)
     return theta, f, status, iterations, umax

@@ -82,6 +82,7 @@ from repetita.design.optimize import (
     IterationReport,
     Progress,
     _enforce_bound,
+    _limit_excess,
     _relay,
     _rest_error,
     _Solver,
@@ -433,6 +434,7 @@ def robust_design(
             status in SOLVED
             and bool(np.all(umax <= bound * (1 + 1e-9)))
             and fl.spectral_radius <= target
+            and _limit_excess(task, cycle.q, cycle.qd)[1] is None
         )
         if not (good and cert.eps_x > best["cert"].eps_x):
             break

@@ -111,6 +111,12 @@ class DesignOptions:
         Seed of the random starts.
     max_iter : int
         Iteration limit of each IPOPT run.
+    stop_spectral_radius : float, optional
+        Good enough: the ``spectral_radius`` objective stops at the first IPOPT
+        iterate that meets the constraints with the stand-in ``exp(J)`` (an upper
+        bound of the discretised ρ) at or below this value, and counts as solved.
+        For stiff, damped arms whose ρ keeps falling below 0.01 while the stand-in
+        crawls; ``None`` runs IPOPT to convergence.
     """
 
     parametrization: Literal["joint", "pwl"] = "joint"
@@ -120,6 +126,7 @@ class DesignOptions:
     starts: int = 1
     seed: int = 0
     max_iter: int = 300
+    stop_spectral_radius: float | None = None
 
     def __post_init__(self):
         if self.parametrization not in PARAMETRIZATIONS:
@@ -137,6 +144,11 @@ class DesignOptions:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ValueError(f"seed must be an integer, got {self.seed!r}")
+        stop = self.stop_spectral_radius
+        if stop is not None and (
+            isinstance(stop, bool) or not isinstance(stop, (int, float)) or not 0.0 < stop < 1.0
+        ):
+            raise ValueError(f"stop_spectral_radius must be a number in (0, 1), got {stop!r}")
 
 
 def decimal_sum(values) -> float:
@@ -268,6 +280,8 @@ class Task:
                 "max_iter": self.design.max_iter,
             },
         }
+        if self.design.stop_spectral_radius is not None:
+            out["design"]["stop_spectral_radius"] = self.design.stop_spectral_radius
         if self.target_spectral_radius is not None:
             out["target_spectral_radius"] = self.target_spectral_radius
         if self.uncertainty is not None:
@@ -359,6 +373,7 @@ def _design_options(data, where: str) -> DesignOptions:
         "starts",
         "seed",
         "max_iter",
+        "stop_spectral_radius",
     }
     check_keys(data, names, f"{where}: design")
     try:

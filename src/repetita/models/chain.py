@@ -127,6 +127,8 @@ class ChainJoint:
         False for a passive joint: it has no input.
     lower, upper : float
         Joint limits of ``θ_i`` (rad or m); ±inf when there are none.
+    velocity_limit : float
+        Largest ``|θ̇_i|`` (rad/s or m/s, the URDF's ``velocity``); inf when there is none.
     """
 
     name: str
@@ -141,6 +143,7 @@ class ChainJoint:
     actuated: bool = True
     lower: float = -np.inf
     upper: float = np.inf
+    velocity_limit: float = np.inf
 
     def __post_init__(self):
         if self.kind not in ("revolute", "prismatic"):
@@ -157,6 +160,8 @@ class ChainJoint:
         object.__setattr__(self, "translation", _vec3(self.translation, "translation"))
         if self.stiffness < 0 or self.damping < 0:
             raise ValueError(f"joint {self.name!r}: stiffness and damping must be non-negative")
+        if not self.velocity_limit > 0:
+            raise ValueError(f"joint {self.name!r}: velocity_limit must be positive")
 
 
 def absolute_map(n: int) -> tuple[tuple[float, ...], ...]:
@@ -261,6 +266,25 @@ class ChainParams:
     def coordinate_map(self) -> np.ndarray:
         """``S`` of ``θ = S q``, shape (n, n)."""
         return np.eye(self.n) if self.coordinates is None else np.array(self.coordinates)
+
+    def limits(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The joint limits as rows on the model coordinates.
+
+        Returns
+        -------
+        S : ndarray, shape (n, n)
+            :attr:`coordinate_map`: the file's joint values are ``θ = S q``.
+        lower, upper : ndarray, shape (n,)
+            ``lower ≤ S q ≤ upper``, rad or m (±inf where there is no limit).
+        velocity : ndarray, shape (n,)
+            ``|S q̇| ≤ velocity``, rad/s or m/s (inf where there is no limit).
+        """
+        return (
+            self.coordinate_map,
+            np.array([j.lower for j in self.joints]),
+            np.array([j.upper for j in self.joints]),
+            np.array([j.velocity_limit for j in self.joints]),
+        )
 
     @property
     def input_matrix(self) -> np.ndarray:

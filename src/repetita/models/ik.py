@@ -26,13 +26,9 @@ _OPTS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.
 
 def _limits(arm):
     """Joint-limit rows ``lower ≤ S q ≤ upper`` of a chain (none for planar arms)."""
-    params = arm.params
-    joints = getattr(params, "joints", None)
-    if joints is None:
+    if not hasattr(arm.params, "limits"):
         return None, None, None
-    S = params.coordinate_map
-    lower = np.array([j.lower for j in joints])
-    upper = np.array([j.upper for j in joints])
+    S, lower, upper, _ = arm.params.limits()
     return S, lower, upper
 
 

@@ -313,6 +313,10 @@ def chain_from_file(
             upper = float(model.upperPositionLimit[jm.idx_q])
             if not (np.isfinite(lower) and np.isfinite(upper)) or lower >= upper:
                 lower, upper = -np.inf, np.inf
+        # URDF <limit velocity>; Pinocchio fills a missing one with 0 or the largest float.
+        vmax = float(model.velocityLimit[jm.idx_v]) if jm.nv == 1 else np.inf
+        if not (0.0 < vmax < 1e10):
+            vmax = np.inf
         pl = model.jointPlacements[i]
         extra = _joint_overlay(joints.get(jname, {}), f"{where}: joints.{jname}")
         # The file's own viscous damping (URDF <dynamics damping>) unless the overlay sets it.
@@ -326,6 +330,7 @@ def chain_from_file(
                 translation=tuple(np.array(pl.translation)),
                 lower=lower,
                 upper=upper,
+                velocity_limit=vmax,
                 **extra,
             )
         )

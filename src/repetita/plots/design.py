@@ -88,7 +88,8 @@ def design_workspace_plot(result, ax=None):
         # A spatial chain's tip (x, y, z) is drawn projected on the world x–y plane.
         ax.annotate(w.name, xy[:2], textcoords="offset points", xytext=(6, 6), fontsize=8)
     outside_legend(ax)
-    ax.set_title(f"designed cycle ({result.parametrization}): gripper path", fontsize=10)
+    view = " (top view, x–y)" if len(ref[0]) == 3 else ""
+    ax.set_title(f"designed cycle ({result.parametrization}): gripper path{view}", fontsize=10)
     return fig
 
 

@@ -203,7 +203,8 @@ def comparisons(data: dict, folder_name: str = "") -> list[Comparison]:
     """
     out: list[Comparison] = []
     for obj in data.values():
-        if not isinstance(obj, dict):
+        # The seeds' figures are for their own arms: another arm's run has nothing to match.
+        if not isinstance(obj, dict) or obj.get("arm", "scara") not in ("scara", "deluca3r"):
             continue
         if "design" in obj and ("learning" in obj or "robustness" in obj):
             out.append(_rho(lookup(obj, "design.spectral_radius")))
