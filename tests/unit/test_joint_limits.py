@@ -1,4 +1,4 @@
-"""Joint limits read from a robot file, and a task waypoint outside them."""
+"""Joint limits read from a robot file, task waypoints outside them, and ``xyz`` waypoints."""
 
 from __future__ import annotations
 
@@ -56,3 +56,57 @@ def test_a_waypoint_outside_the_joint_limits_is_bad_input(tmp_path):
     proc = run_cli("optimize", task, "--outdir", out, "--no-plots")
     assert_bad_input(proc, "waypoint 'place': panda_joint4 = 0.5 is outside its limits")
     assert not out.exists()
+
+
+HOME = [0.0, -0.3, 0.0, -2.0, 0.0, 1.7, 0.785]
+
+
+def _panda_task(tmp_path, pick: str, place: str):
+    task = tmp_path / "task.toml"
+    task.write_text(
+        f'model = "{bundled_robot("panda.toml")}"\n'
+        "input_bound = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]\n"
+        f"[[waypoints]]\nname = 'pick'\n{pick}\ndwell = 0.3\nmove = 0.9\n"
+        f"[[waypoints]]\nname = 'place'\n{place}\ndwell = 0.3\nmove = 0.9\n"
+    )
+    return task
+
+
+@needs_panda
+def test_xyz_waypoints_are_solved_within_the_limits_near_the_reference(tmp_path):
+    pytest.importorskip("pinocchio")
+    from repetita.design.task import load_task
+    from repetita.models import Arm
+
+    arm = Arm(load_params(bundled_robot("panda.toml")))
+    home_tip = [float(v) for v in arm.end_effector(np.array(HOME))]
+    task = load_task(
+        _panda_task(
+            tmp_path,
+            f"xyz = {home_tip}\nnear = {HOME}",
+            "xyz = [0.45, 0.25, 0.35]",
+        )
+    )
+    # The home posture is the unique posture nearest itself with its own tip
+    # (IPOPT to 1e-12; 1e-6 rad after the solve, as tests/unit/test_ik.py).
+    assert np.max(np.abs(task.q[0] - HOME)) < 1e-6
+    # The place point, solved from the pick posture, is reached within the limits.
+    assert np.linalg.norm(task.arm.end_effector(task.q[1]) - [0.45, 0.25, 0.35]) < 1e-9
+    _, lower, upper, _ = task.params.limits()
+    assert np.all(task.q[1] >= lower - 1e-9) and np.all(task.q[1] <= upper + 1e-9)
+
+
+@needs_panda
+@pytest.mark.parametrize(
+    ("pick", "message"),
+    [
+        ("xyz = [2.0, 0.0, 0.3]", "point (2.0, 0.0, 0.3) is out of reach of 'panda'"),
+        ("xy = [0.4, 0.1]\nelbow = 'positive'", "'xy' is for planar 2-link models"),
+        (f"q = {HOME}\nnear = {HOME}", "'near' only applies to Cartesian 'xyz' waypoints"),
+        ("xyz = [0.4, 0.1]", "waypoints[1].xyz"),
+    ],
+)
+def test_bad_cartesian_waypoints_of_a_chain_are_bad_input(tmp_path, pick, message):
+    task = _panda_task(tmp_path, pick, "xyz = [0.45, 0.25, 0.35]")
+    proc = run_cli("optimize", task, "--outdir", tmp_path / "out", "--no-plots")
+    assert_bad_input(proc, message)

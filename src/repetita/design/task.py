@@ -333,19 +333,27 @@ def _vector(value, n: int, where: str) -> tuple[float, ...]:
     return tuple(require_finite(v, f"{where}[{i + 1}]") for i, v in enumerate(value))
 
 
-def _waypoint(item, k: int, params: ArmParams, where: str) -> Waypoint:
+def _waypoint(item, k: int, params: ArmParams, where: str, previous=None) -> Waypoint:
     w = f"{where}: waypoints[{k}]"
     if not isinstance(item, Mapping):
         raise InputError(f"{w}: must be a table")
-    check_keys(item, {"name", "q", "xy", "elbow", "dwell", "move"}, w)
+    check_keys(item, {"name", "q", "xy", "xyz", "near", "elbow", "dwell", "move"}, w)
     name = str(item.get("name", f"waypoint {k}"))
-    if ("q" in item) == ("xy" in item):
-        raise InputError(f"{w}: give exactly one of 'q' (rad) or 'xy' (m)")
+    if sum(key in item for key in ("q", "xy", "xyz")) != 1:
+        raise InputError(f"{w}: give exactly one of 'q' (rad), 'xy' or 'xyz' (m)")
+    if "elbow" in item and "xy" not in item:
+        raise InputError(f"{w}: 'elbow' only applies to Cartesian 'xy' waypoints")
+    if "near" in item and "xyz" not in item:
+        raise InputError(f"{w}: 'near' only applies to Cartesian 'xyz' waypoints")
     if "q" in item:
-        if "elbow" in item:
-            raise InputError(f"{w}: 'elbow' only applies to Cartesian 'xy' waypoints")
         q = _vector(item["q"], params.n, f"{w}.q")
+    elif "xyz" in item:
+        q = _spatial_waypoint(item, params, w, name, previous)
     else:
+        if hasattr(params, "joints"):
+            raise InputError(
+                f"{w}: 'xy' is for planar 2-link models; give a chain's tip as 'xyz' (m)"
+            )
         if "elbow" not in item:
             raise InputError(f"{w}: a Cartesian waypoint needs 'elbow' ({' or '.join(ELBOWS)})")
         xy = _vector(item["xy"], 2, f"{w}.xy")
@@ -360,6 +368,24 @@ def _waypoint(item, k: int, params: ArmParams, where: str) -> Waypoint:
     if move <= 0:
         raise InputError(f"{w}.move: must be > 0 s, got {move:g}")
     return Waypoint(name, q, dwell, move)
+
+
+def _spatial_waypoint(item, params, w: str, name: str, previous) -> tuple[float, ...]:
+    """Joint values of an ``xyz`` tip point of a chain, within its joint limits.
+
+    The posture nearest ``near`` (rad), else the previous waypoint's, else the
+    middle of the limits (:func:`repetita.models.ik.inverse_kinematics`).
+    """
+    from repetita.models.ik import inverse_kinematics as chain_ik
+
+    if not hasattr(params, "joints"):
+        raise InputError(
+            f"{w}: 'xyz' waypoints need a spatial chain (a URDF, MJCF or overlay model)"
+        )
+    point = _vector(item["xyz"], 3, f"{w}.xyz")
+    ref = _vector(item["near"], params.n, f"{w}.near") if "near" in item else previous
+    q = chain_ik(_arm(params), point, ref, where=f"{w} ({name!r}): point")
+    return tuple(float(v) for v in q)
 
 
 def _design_options(data, where: str) -> DesignOptions:
@@ -436,7 +462,11 @@ def task_from_mapping(
     items = data.get("waypoints")
     if not isinstance(items, list) or len(items) < 2:
         raise InputError(f"{where}: 'waypoints' must be an array of at least 2 tables")
-    waypoints = tuple(_waypoint(it, k, params, where) for k, it in enumerate(items, start=1))
+    waypoints: list[Waypoint] = []
+    for k, it in enumerate(items, start=1):
+        prev = waypoints[-1].q if waypoints else None
+        waypoints.append(_waypoint(it, k, params, where, prev))
+    waypoints = tuple(waypoints)
     target = data.get("target_spectral_radius")
     if target is not None:
         target = require_finite(target, f"{where}.target_spectral_radius")
