@@ -276,6 +276,10 @@ def _write_outdir(args, result, plant, path) -> None:
             "plant": None if args.plant is None else str(args.plant),
             "success": result.success,
             "message": result.message,
+            # How near each trial came to a singularity (H of eq. 34, m² planar, m³
+            # spatial) and how fast the joints moved: the figures of docs/ilc.md.
+            "min_manipulability_per_trial": result.min_manipulability,
+            "peak_joint_speed_rad_s": result.peak_joint_speed,
         }
         | ({"convergence": {k: v for k, v in conv.items() if k != "analysis"}} if conv else {}),
     )

@@ -860,6 +860,23 @@ class ILCResult:
         """Trial (1-based) at which the learning was stopped for diverging, or None."""
         return self.history.stopped_at
 
+    @property
+    def min_manipulability(self) -> np.ndarray:
+        """Smallest ``H(q)`` of eq. 34 in each trial, shape (n_trials,).
+
+        m² on a planar arm, m³ on a spatial chain (three rows of the tip
+        Jacobian): how near each trial came to a singularity.
+        """
+        return np.array([tr.extras["manipulability"].min() for tr in self.history.trials])
+
+    @property
+    def peak_joint_speed(self) -> np.ndarray:
+        """Largest ``|q̇_i|`` over the joints and samples of each trial, shape (n_trials,).
+
+        In the model's coordinates ``q``, rad/s (m/s on a prismatic joint).
+        """
+        return np.array([np.abs(tr.extras["qd"]).max() for tr in self.history.trials])
+
     def summary(self) -> dict:
         """The JSON summary of the CLI (SI units, named in the keys)."""
         out = {
@@ -1116,12 +1133,11 @@ def run_redundant_demo(outdir, trials: int = 10, progress: bool = False, cases=D
         for stem, fig in res.figures().items():
             save_figure(fig, d / f"{stem}.png")
         res.write_animation(d / "animation.html")
-        last = res.history.trials[-1]
         summary = res.summary() | {
             "path": path.name,
             "method": method,
-            "min_manipulability": float(last.extras["manipulability"].min()),
-            "peak_joint_speed": float(np.abs(last.extras["qd"]).max()),
+            "min_manipulability": float(res.min_manipulability[-1]),
+            "peak_joint_speed": float(res.peak_joint_speed[-1]),
         }
         write_json(d / "result.json", summary)
         out[key] = to_jsonable(summary)
