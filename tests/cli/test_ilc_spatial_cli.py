@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -63,3 +65,50 @@ def test_xyz_path_on_the_planar_arm_is_bad_input():
     r = _run("--example", "circle3d")
     assert r.returncode == 2
     assert "give a t,x,y path" in r.stderr
+
+
+DATA = Path(__file__).resolve().parent.parent / "data"
+#: The turntable arm's start posture of tests/invariants/test_ilc_singularity.py.
+TURNTABLE_Q0 = "0,-1.5707963267948966,1.5707963267948966,1.5707963267948966"
+
+
+def test_the_fold_csv_is_the_documented_circle():
+    # The CSV of docs/ilc.md's command is circle3d_path's circle sampled at the
+    # trial's 25 ms (rounded to 1e-9 m: 9 decimals in the file).
+    from repetita.learning.paths import csv_path
+
+    tilt = np.radians(30.0)
+    exact = circle3d_path(
+        center=(0, 0, 0), radius=0.5, normal=(0, np.sin(tilt), np.cos(tilt)), duration=4.0,
+        start_angle=0.0,
+    )  # fmt: skip
+    t = np.linspace(0.0, 4.0, 161)
+    path = csv_path(DATA / "turntable3r_fold.csv")
+    assert path.duration == 4.0
+    assert np.max(np.abs(path.position(t) - exact.position(t))) < 1e-9
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("pinocchio") is None, reason="reading MJCF needs Pinocchio"
+)
+@pytest.mark.parametrize("avoidance", ["off", "on"])
+def test_turntable_arm_fold_from_the_command_line(tmp_path, avoidance):
+    # The command of docs/ilc.md; the figures are those of the library run in
+    # tests/invariants/test_ilc_singularity.py (world axes), with the same thresholds:
+    # without avoidance H falls below h0/50 (measured 0.0037 m³), with K_S = 20/H it
+    # stays above 0.3 h0 (0.096) and the joints below twice the path's π²/T (2.6 rad/s).
+    r = _run(
+        "--model", str(DATA / "turntable3r.xml"), "--path", str(DATA / "turntable3r_fold.csv"),
+        "--q0", TURNTABLE_Q0, "--no-rotation", "--trials", "20",
+        "--avoidance", avoidance, "--avoidance-gain", "20", "--outdir", str(tmp_path / "out"),
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    res = json.loads((tmp_path / "out" / "result.json").read_text())
+    h, w = res["min_manipulability_per_trial"], res["peak_joint_speed_rad_s"]
+    assert len(h) == len(w) == 20
+    h0 = 0.2165  # H at the start posture, m³ (tests/invariants/test_ilc_singularity.py)
+    if avoidance == "off":
+        assert min(h) < h0 / 50
+    else:
+        assert min(h) > 0.3 * h0 and max(w) < 2 * np.pi**2 / 4.0
+    assert res["rms_error_m"][-1] < 0.2 * res["rms_error_m"][0]  # learned in both

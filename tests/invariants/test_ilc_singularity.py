@@ -16,7 +16,8 @@ centrifugal load drives the free self-motion of the links towards the
 posture of largest inertia about the yaw axis, and with the tip held 0.5 m
 from the shoulder that posture is the fold. The seed's law (eq. 19, data 30)
 learns the path with or without avoidance; without it H falls below 1/50 of
-its start, with K_S = 20/H it stays above 0.3 of it.
+its start, with K_S = 20/H it stays above 0.3 of it. Norm-optimal ILC, from
+the same fold, blows the joint speeds up without avoidance and learns with it.
 """
 
 from __future__ import annotations
@@ -142,9 +143,9 @@ def test_with_avoidance_the_turntable_arm_stays_off_the_fold(turntable_runs):
     arm, q0, runs = turntable_runs
     off, on = runs["off"], runs["on"]
     h0 = manipulability(arm, q0)
-    # Measured 0.094 (rotated) and 0.096 (world axes) over 20 trials, 0.44 h0: H levels
-    # off from trial 15 on (docs/ilc.md, 40 trials). Bounded: above 0.3 h0, and more
-    # than 10 times the run without.
+    # Measured 0.094 (rotated) and 0.096 (world axes) over 20 trials, 0.43-0.44 h0: H
+    # levels off by trial 20 (0.0935 at worst over 40 trials, docs/ilc.md). Bounded:
+    # above 0.3 h0, and more than 10 times the run without.
     h = on.min_manipulability.min()
     assert h > 0.3 * h0 and h > 10 * off.min_manipulability.min()
     # Joint speeds bounded by the path's own: following the circle turns the yaw
@@ -154,3 +155,35 @@ def test_with_avoidance_the_turntable_arm_stays_off_the_fold(turntable_runs):
     # last-trial error or less (measured 7.4 mm rotated and 9.7 mm in world axes,
     # against 15.6 mm and 15.0 mm).
     assert on.success and on.rms_error[-1] <= off.rms_error[-1]
+
+
+@pytest.fixture(scope="module")
+def turntable_norm_optimal():
+    """5 trials of norm-optimal ILC without and with avoidance (K_S = 20/H), path frame."""
+    pytest.importorskip("pinocchio")
+    from repetita.models.loader import load_arm
+
+    arm = load_arm(TURNTABLE)
+    q0 = np.array(TURNTABLE_Q0)
+    runs = {}
+    for key, avoid in (("off", None), ("on", SingularityAvoidance(20.0))):
+        plant = RedundantArmPlant(arm, fold_circle(), default_gains(arm), q0=q0, avoidance=avoid)
+        runs[key] = run_ilc(plant, "norm-optimal", 5)
+    return manipulability(arm, q0), runs
+
+
+def test_norm_optimal_ilc_blows_up_the_joint_speeds_without_avoidance(turntable_norm_optimal):
+    # Norm-optimal ILC pushes harder than eq. 19: after trial 1's fold (H 0.006) the
+    # learned feedforward flings the arm about, as on the planar circle. Blow-up: a
+    # joint faster than ten times the π²/T (2.47 rad/s) the path needs; measured
+    # 59.6 rad/s in trial 5 (3.2 in trial 1), while the RMS error grows 180 -> 614 mm.
+    # With avoidance the speeds stay below twice π²/T (measured 3.1 rad/s), H above
+    # h0/5 (measured 0.064, 0.30 h0) and the law learns (336 -> 48 mm).
+    h0, runs = turntable_norm_optimal
+    off, on = runs["off"], runs["on"]
+    speed = np.pi**2 / FOLD_CIRCLE_T
+    assert off.peak_joint_speed.max() > 10 * speed
+    assert off.rms_error[-1] > off.rms_error[0]
+    assert on.peak_joint_speed.max() < 2 * speed
+    assert on.min_manipulability.min() > h0 / 5
+    assert on.rms_error[-1] < 0.2 * on.rms_error[0]
