@@ -93,13 +93,14 @@ def test_the_fold_csv_is_the_documented_circle():
 )
 @pytest.mark.parametrize("avoidance", ["off", "on"])
 def test_turntable_arm_fold_from_the_command_line(tmp_path, avoidance):
-    # The command of docs/ilc.md; the figures are those of the library run in
-    # tests/invariants/test_ilc_singularity.py (world axes), with the same thresholds:
-    # without avoidance H falls below h0/50 (measured 0.0037 m³), with K_S = 20/H it
-    # stays above 0.3 h0 (0.096) and the joints below twice the path's π²/T (2.6 rad/s).
+    # The command of docs/ilc.md (task frame, through the CSV's spline); the figures
+    # are those of the library run on the exact circle in
+    # tests/invariants/test_ilc_singularity.py, with the same thresholds: without
+    # avoidance H falls below h0/50 (measured 0.00174 m³), with K_S = 20/H it stays
+    # above 0.3 h0 (0.0940) and the joints below twice the path's π²/T (2.69 rad/s).
     r = _run(
         "--model", str(DATA / "turntable3r.xml"), "--path", str(DATA / "turntable3r_fold.csv"),
-        "--q0", TURNTABLE_Q0, "--no-rotation", "--trials", "20",
+        "--q0", TURNTABLE_Q0, "--trials", "20",
         "--avoidance", avoidance, "--avoidance-gain", "20", "--outdir", str(tmp_path / "out"),
     )  # fmt: skip
     assert r.returncode == 0, r.stderr

@@ -70,3 +70,27 @@ def test_csv_with_z_is_a_spatial_path(tmp_path):
     f.write_text("t,x,y,z\n0,1,2,3\n1,1,2\n2,1,2,3\n3,1,2,3\n")
     with pytest.raises(InputError, match="line 3 has 3 fields, the header has 4"):
         csv_path(f)
+
+
+def test_csv_frame_at_the_resting_ends_is_the_analytic_frame():
+    """The fold circle of tests/data as CSV: its frame matches circle3d_path's everywhere.
+
+    Near the resting ends the spline's speed (1.3e-5 of the peak at the end samples)
+    and normal acceleration are mostly interpolation error; the frame there must
+    come from the path, not from that error (it used to flip, off by 2). Checked at
+    the stage times of the trial (8 substeps of 25 ms), where the law reads it.
+    """
+    from pathlib import Path
+
+    tilt = np.radians(30.0)
+    exact = circle3d_path(
+        center=(0, 0, 0), radius=0.5, normal=(0, np.sin(tilt), np.cos(tilt)), duration=4.0,
+        start_angle=0.0,
+    )  # fmt: skip
+    path = csv_path(Path(__file__).resolve().parent.parent / "data" / "turntable3r_fold.csv")
+    t = np.arange(160) * 0.025
+    stage = (t[:, None] + 0.025 / 16 * np.arange(17)[None, :]).ravel()
+    err = np.abs(path.frame_rotation(stage) - exact.frame_rotation(stage)).max(axis=(1, 2))
+    # The spline's derivatives (measured 2.9e-4 at worst, near the ends, where the
+    # frame is borrowed from a sample a few ms later): well below a flip's 2.
+    assert err.max() < 1e-2

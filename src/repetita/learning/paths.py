@@ -482,14 +482,24 @@ def circle3d_path(
     return CartesianPath("circle3d", duration, pos, vel, acc, None, frame=frame)
 
 
+#: "At rest" and "straight" for a spline through CSV samples: speed, and normal
+#: acceleration, below this fraction of their peaks. Near a rest a cubic spline's
+#: derivatives are mostly interpolation error: on tests/data/turntable3r_fold.csv
+#: (25 ms samples) a speed of 1.3e-5 of the peak at the ends and an acceleration
+#: error of 8e-4 of the peak, more than the centripetal part there, so that the
+#: Frenet normal flips. Below 1 % (ten times that error) the frame comes from the
+#: nearest faster or bending sample, the limit the path's own frame tends to.
+SPLINE_REST_RTOL = 1e-2
+
+
 def csv_path(path: str | os.PathLike) -> CartesianPath:
     """A path read from a CSV file with header ``t,x,y`` (s, m, m) or ``t,x,y,z``.
 
     Times must start at 0 and increase strictly; at least 4 rows. The samples
     are interpolated by a not-a-knot cubic spline, which gives velocity and
     acceleration. The tangent is the direction of the spline velocity; where
-    the path is at rest (speed below 1e-6 of its peak) the nearest moving
-    sample's direction is used. With a ``z`` column the path is spatial and
+    the path is at rest (speed below :data:`SPLINE_REST_RTOL` of its peak) the
+    nearest moving sample's direction is used. With a ``z`` column the path is spatial and
     its frame is :func:`frenet_frame` of the spline's derivatives. Lines
     starting with ``#`` are skipped.
 
@@ -548,14 +558,14 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
             dspl,
             ddspl,
             None,
-            frame=lambda tt: frenet_frame(dspl(tt), ddspl(tt)),
+            frame=lambda tt: frenet_frame(dspl(tt), ddspl(tt), rtol=SPLINE_REST_RTOL),
         )
 
     def tangent(tt):
         v = dspl(tt)
         speed = np.linalg.norm(v, axis=1)
         ref = np.linalg.norm(dspl(np.linspace(0, t[-1], 512)), axis=1).max()
-        ok = speed > 1e-6 * max(ref, 1e-300)
+        ok = speed > SPLINE_REST_RTOL * max(ref, 1e-300)
         ang = np.arctan2(v[:, 1], v[:, 0])
         if not ok.any():
             return np.zeros_like(tt)
