@@ -14,6 +14,7 @@ __all__ = [
     "ConvergenceError",
     "DivergenceError",
     "InputError",
+    "needs_extra",
 ]
 
 #: Exit status for a design that failed (IPOPT did not converge, a bound is exceeded, ...).
@@ -45,3 +46,25 @@ class DivergenceError(RuntimeError):
     ``"the state is not finite at t = 1.204 s"``. The command line prints it
     and exits with :data:`EXIT_DIVERGED`.
     """
+
+
+def needs_extra(what: str, packages: str, extra: str) -> str:
+    """The one wording of "install this extra": ``'<what> needs <packages>: pip install ...'``.
+
+    Double quotes, so that the command works as printed in POSIX shells and on Windows.
+
+    Parameters
+    ----------
+    what : str
+        What needs it, e.g. ``"demo payload"``.
+    packages : str
+        The missing packages, e.g. ``"MuJoCo"``.
+    extra : str
+        The extra (or extras, comma-separated) of ``repetita`` that installs them.
+
+    Returns
+    -------
+    str
+        One line.
+    """
+    return f'{what} needs {packages}: pip install "repetita[{extra}]"'

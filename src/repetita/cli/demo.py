@@ -83,7 +83,7 @@ def register(sub) -> None:
 def run(args) -> int:
     """Run the chosen demonstration; returns the exit status."""
     from repetita.cli._common import open_results_folder
-    from repetita.errors import InputError
+    from repetita.errors import InputError, needs_extra
     from repetita.outputs import check_output_dir
 
     out = Path(DEFAULT_OUTDIR, args.which) if args.outdir is None else Path(args.outdir)
@@ -97,14 +97,13 @@ def run(args) -> int:
     from importlib.util import find_spec
 
     if args.which == "payload" and find_spec("mujoco") is None:
-        raise InputError('demo payload needs MuJoCo: pip install "repetita[mujoco]"')
+        raise InputError(needs_extra("demo payload", "MuJoCo", "mujoco"))
     if args.which == "panda":
         from repetita.models.robot_data import example_robot_dir
 
         if example_robot_dir() is None or find_spec("pinocchio") is None:
             raise InputError(
-                "demo panda needs Pinocchio and example-robot-data: "
-                'pip install "repetita[urdf,robots]"'
+                needs_extra("demo panda", "Pinocchio and example-robot-data", "urdf,robots")
             )
     with open_results_folder(args, out, title=_TITLES[args.which]) as folder:
         # Looked up at run time, so that each pipeline can be replaced in tests.

@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
-from repetita.errors import InputError
+from repetita.errors import InputError, needs_extra
 
 __all__ = ["register"]
 
@@ -69,9 +69,7 @@ def register(sub) -> None:
 def _check_extra() -> None:
     missing = [m for m in EXTRA if importlib.util.find_spec(m) is None]
     if missing:
-        raise InputError(
-            f"the sweep command needs {', '.join(missing)}: pip install 'repetita[sweep]'"
-        )
+        raise InputError(needs_extra("the sweep command", ", ".join(missing), "sweep"))
 
 
 def _check_outdir(out: Path) -> None:

@@ -40,7 +40,7 @@ import dataclasses
 import numpy as np
 
 from repetita.cycles import Cycle
-from repetita.errors import InputError
+from repetita.errors import InputError, needs_extra
 from repetita.learning.api import Trial
 from repetita.learning.scara_plant import (
     ScaraPlantParams,
@@ -57,7 +57,7 @@ __all__ = ["MujocoScaraPlant", "require_mujoco", "scara_plant_arm"]
 DEFAULT_INTEGRATOR = "implicitfast"
 
 #: The one-line hint when MuJoCo is missing.
-INSTALL_HINT = 'the MuJoCo engine needs the mujoco package: pip install "repetita[mujoco]"'
+INSTALL_HINT = needs_extra("the MuJoCo engine", "the mujoco package", "mujoco")
 
 
 def require_mujoco():

@@ -12,7 +12,7 @@ import sys
 import sysconfig
 from pathlib import Path
 
-from repetita.errors import InputError
+from repetita.errors import InputError, needs_extra
 
 __all__ = ["EXAMPLE_ROBOTS", "bundled_robot", "example_robot", "example_robot_dir"]
 
@@ -66,9 +66,7 @@ def example_robot(name: str) -> Path:
     folder = example_robot_dir()
     path = None if folder is None else folder / EXAMPLE_ROBOTS[name]
     if path is None or not path.is_file():
-        raise InputError(
-            f"the {name} model needs example-robot-data: pip install 'repetita[robots]'"
-        )
+        raise InputError(needs_extra(f"the {name} model", "example-robot-data", "robots"))
     return path
 
 

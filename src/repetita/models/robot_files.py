@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from repetita.config import check_keys, dataclass_from_mapping, load_toml, require_finite
-from repetita.errors import InputError
+from repetita.errors import InputError, needs_extra
 from repetita.models.arm import Motor
 from repetita.models.chain import Body, ChainJoint, ChainParams, absolute_map
 
@@ -72,9 +72,7 @@ def _pin():
     try:
         import pinocchio
     except ImportError:
-        raise InputError(
-            "reading URDF/MJCF needs Pinocchio: pip install 'repetita[urdf]'"
-        ) from None
+        raise InputError(needs_extra("reading URDF/MJCF", "Pinocchio", "urdf")) from None
     return pinocchio
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repetita.errors import InputError
+from repetita.errors import InputError, needs_extra
 
 __all__ = [
     "ANIMATION_SUFFIXES",
@@ -76,8 +76,7 @@ def check_animation_path(path) -> Path:
         raise InputError(f"--animation {path}: folder {path.parent} does not exist")
     if path.suffix.lower() == ".mp4" and _ffmpeg() is None:
         raise InputError(
-            f"--animation {path}: MP4 needs ffmpeg (pip install 'repetita[report]'); "
-            "write a .gif instead"
+            f"--animation {path}: {needs_extra('MP4', 'ffmpeg', 'report')}, or write a .gif instead"
         )
     return path
 

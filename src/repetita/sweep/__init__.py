@@ -6,7 +6,7 @@
 * :mod:`~repetita.sweep.run` — :func:`run_sweep` on a local or an existing Dask cluster;
 * :mod:`~repetita.sweep.plots` — maps over the grid and Monte Carlo histograms.
 
-Needs the ``sweep`` extra (``pip install 'repetita[sweep]'``): Dask and pyarrow.
+Needs the ``sweep`` extra (``pip install "repetita[sweep]"``): Dask and pyarrow.
 """
 
 from repetita.sweep.spec import KINDS, Job, SweepSpec, load_sweep, sweep_from_mapping
