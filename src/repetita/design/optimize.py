@@ -587,7 +587,7 @@ def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5,
     """
     bound = np.asarray(task.input_bound, float)
     nlp_bound = bound.copy()
-    tighten_limits = hasattr(par, "limit_scale")
+    tighten_limits = hasattr(par, "limit_scale") and _joint_limits(task.arm) is not None
     t_fine = _fine_grid(task)
 
     def excesses(theta):
