@@ -52,13 +52,32 @@ def test_panda_tracks_a_xyz_csv(tmp_path):
     [
         (("--example", "straight"), "give a t,x,y,z path"),
         (("--example", "circle3d", "--q0", "0,0,0"), "expected 7"),
-        (("--example", "circle3d", "--method", "deluca-designed"), "planar arms only"),
     ],
 )
 def test_spatial_bad_input_is_one_line_and_exit_2(args, needle):
     r = _run("--model", str(bundled_robot("panda.toml")), *args)
     assert r.returncode == 2
     assert needle in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+@needs_panda
+def test_panda_learns_with_designed_filters_from_the_command_line():
+    # deluca-designed on the spatial arm: α̂ per tangential, normal and binormal
+    # direction from the 3×3 loop; the table reports condition (10) on it. Measured
+    # over 3 trials: 0.373 and 0.109 of trial 1 (docs/ilc.md).
+    r = _run(
+        "--model", str(bundled_robot("panda.toml")), "--example", "circle3d",
+        "--method", "deluca-designed", "--trials", "3",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    text = " ".join(r.stdout.split())  # rich wraps the lines at the terminal width
+    assert "(binormal)" in text and "condition (10) holds" in text
+    r = _run(
+        "--model", str(bundled_robot("panda.toml")), "--example", "circle3d",
+        "--method", "deluca-designed", "--trials", "3", "--json",
+    )  # fmt: skip
+    rms = json.loads(r.stdout)["rms_error_m"]
+    assert rms[2] < 0.2 * rms[0]
 
 
 def test_xyz_path_on_the_planar_arm_is_bad_input():

@@ -178,8 +178,6 @@ def _plant(args):
             f"path '{path.name}' has {path.dim} coordinates but the arm's tip has {d}: "
             f"give a {kind} path"
         )
-    if d == 3 and args.method == "deluca-designed":
-        raise InputError("--method deluca-designed designs on the planar loop; planar arms only")
     if q0 is not None:
         gap = np.linalg.norm(arm.end_effector(q0) - path.position(np.array([0.0]))[0])
         if gap > 1e-3:

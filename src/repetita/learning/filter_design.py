@@ -17,7 +17,7 @@ frequency up to Nyquist. ``F`` is the outer WCAM filter of eq. 19 and
 α̂_j is evaluated exactly as :class:`~repetita.learning.filters.LeadLag`
 applies it (Tustin-discretised rational part times the integer advance), so
 the design is a statement about the update that actually runs. The filters
-are then checked on the full 2×2 W(jω): the spectral radius of
+are then checked on the full d×d W(jω) (d = 2 planar, 3 spatial): the spectral radius of
 ``F (β̂ I − diag(α̂) W(jω))``, which the seed's diagonal design ignores.
 
 Several loops may be given (for instance the arm linearised at several
@@ -338,7 +338,7 @@ def design_lead_lag(
     :meth:`~repetita.learning.filters.LeadLag.response` with ``dt``, the
     discrete filter that :class:`~repetita.learning.ilc.DeLucaLearner` runs.
     The result is then checked on a finer grid (``n_check`` points) on the
-    diagonal and on the full 2×2 loop, and compared with eq. 30.
+    diagonal and on the full m×m loop, and compared with eq. 30.
 
     Parameters
     ----------
@@ -524,8 +524,8 @@ def design_lead_lag(
     message = (
         f"band {lo:.3g}–{hi:.3g} rad/s: worst factor "
         + ", ".join(f"{n} {c:.3f} (eq. 30: {r:.3f})" for n, c, r in pairs)
-        + f"; full 2×2 {design.band_spectral:.3f}; up to Nyquist "
-        f"{design.max_contraction.max():.3f} (2×2: {design.max_spectral:.3f}): condition (10) "
+        + f"; full {m}×{m} {design.band_spectral:.3f}; up to Nyquist "
+        f"{design.max_contraction.max():.3f} ({m}×{m}: {design.max_spectral:.3f}): condition (10) "
         + ("holds" if ok else "fails")
     )
     return replace(design, success=ok, message=message, design_time=time.perf_counter() - t_start)
@@ -579,16 +579,18 @@ def design_for_plant(
     ValueError
         When ``every`` is not positive, or from :func:`design_lead_lag`.
     """
-    from repetita.learning.redundant import linearised_loop
+    from repetita.learning.redundant import linearised_loop, task_names
 
     if every < 1:
         raise ValueError(f"every must be a positive number of samples, got {every}")
     q = plant.arm.split(plant.simulate(plant.initial_feedforward()))[0]
-    phi = plant.phi_ref  # ignored by linearised_loop without the task rotation
+    # The frame at each sample: tangent angle (planar) or the rows of R (spatial);
+    # ignored by linearised_loop without the task rotation.
+    phi = plant.phi_ref
     loops = [linearised_loop(plant.arm, plant.gains, plant.q0, phi[0])] + [
         linearised_loop(plant.arm, plant.gains, q[k], phi[k])
         for k in range(every, plant.t.size, every)
     ]
-    names = ("tangential", "normal") if plant.gains.rotate else ("x", "y")
+    names = task_names(plant.task_dim, plant.gains.rotate)
     beta = wcam_flat(2) if beta is None else beta
     return design_lead_lag(loops, plant.dt, beta=beta, outer=beta, band=band, names=names)

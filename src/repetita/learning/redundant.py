@@ -41,11 +41,13 @@ __all__ = [
     "LinearisedLoop",
     "RedundantArmPlant",
     "convergence_analysis",
+    "frame_matrix",
     "linearised_loop",
     "make_learner",
     "predicted_limit_error",
     "run_ilc",
     "run_redundant_demo",
+    "task_names",
 ]
 
 
@@ -373,20 +375,31 @@ class RedundantArmPlant:
 class LinearisedLoop:
     """The closed loop of eq. 25 linearised at rest at ``q̄`` (seed 002, eq. 26).
 
+    Written for d task coordinates: d = 2 on a planar arm (the seed's), d = 3
+    on a spatial chain (the three position rows of the tip Jacobian, R the
+    path's frame with rows tangent, normal, binormal).
+
     Attributes
     ----------
     q : ndarray, shape (n,)
         Linearisation configuration q̄, rad.
-    J : ndarray, shape (2, n)
+    J : ndarray, shape (d, n)
         J̄ = J(q̄).
     B : ndarray, shape (n, n)
         B̄ = B(q̄), the inertia matrix.
-    R : ndarray, shape (2, 2)
+    R : ndarray, shape (d, d)
         Task rotation R̄ (identity without rotation).
-    KP, KV : ndarray, shape (2, 2)
+    KP, KV : ndarray, shape (d, d)
         Diagonal task-frame gains.
     KD : ndarray, shape (n, n)
-        Joint damping in absolute angles (eq. 24).
+        Joint damping of the law in the arm's coordinates (eq. 24).
+    stiffness : ndarray, shape (n, n), optional
+        The arm's own ``∂²V/∂q²`` at q̄ (springs and gravity), N m/rad;
+        None: none (the seed's arm, eq. 26 as printed).
+    damping : ndarray, shape (n, n), optional
+        The arm's own joint damping on q̇ (``Arm.D``), N m s/rad; None: none.
+    gain : ndarray, shape (n, n), optional
+        The arm's input gain ``G`` of ``ṗ = … + G u`` (``Arm.G``); None: I.
     """
 
     q: np.ndarray
@@ -396,22 +409,38 @@ class LinearisedLoop:
     KP: np.ndarray
     KV: np.ndarray
     KD: np.ndarray
+    stiffness: np.ndarray | None = None
+    damping: np.ndarray | None = None
+    gain: np.ndarray | None = None
+
+    @property
+    def dim(self) -> int:
+        """Number of task coordinates d."""
+        return self.J.shape[0]
 
     def _z(self, s):
         KPh = self.R.T @ self.KP @ self.R
         KVh = self.R.T @ self.KV @ self.R
+        n = self.B.shape[0]
+        G = np.eye(n) if self.gain is None else self.gain
+        D = np.zeros((n, n)) if self.damping is None else self.damping
+        K = np.zeros((n, n)) if self.stiffness is None else self.stiffness
         Z = (
             np.multiply.outer(s**2, self.B)
-            + np.multiply.outer(s, self.J.T @ KVh @ self.J + self.KD)
-            + self.J.T @ KPh @ self.J
+            + np.multiply.outer(s, G @ (self.J.T @ KVh @ self.J + self.KD) + D)
+            + G @ self.J.T @ KPh @ self.J
+            + K
         )
-        return Z, KPh, KVh
+        return Z, KPh, KVh, G
 
     def W(self, omega) -> np.ndarray:
-        """``W(jω)`` from Δp_d to Δp in world axes (eq. 26), shape (K, 2, 2).
+        """``W(jω)`` from Δp_d to Δp in world axes (eq. 26), shape (K, d, d).
 
         ``W(s) = J̄ [s² B̄ + s (J̄ᵀ K̂_V J̄ + K_D) + J̄ᵀ K̂_P J̄]⁻¹ J̄ᵀ (s K̂_V + K̂_P)``
-        with ``K̂ = R̄ᵀ K R̄``, at ``s = jω``.
+        with ``K̂ = R̄ᵀ K R̄``, at ``s = jω``. An arm with its own springs,
+        gravity, damping or input gain adds its ``∂²V/∂q²`` to the bracket's
+        constant term, its damping to the ``s`` term, and ``G`` in front of
+        every term of the law (``G Jᵀ``); all are zero (G = I) on the seed's arm.
 
         Parameters
         ----------
@@ -420,16 +449,16 @@ class LinearisedLoop:
 
         Returns
         -------
-        ndarray of complex, shape (K, 2, 2)
+        ndarray of complex, shape (K, d, d)
             Dimensionless (m/m).
         """
         s = 1j * np.atleast_1d(np.asarray(omega, float))
-        Z, KPh, KVh = self._z(s)
-        rhs = self.J.T @ (np.multiply.outer(s, KVh) + KPh)
+        Z, KPh, KVh, G = self._z(s)
+        rhs = G @ self.J.T @ (np.multiply.outer(s, KVh) + KPh)
         return self.J @ np.linalg.solve(Z, rhs)
 
     def W_task(self, omega) -> np.ndarray:
-        """``R̄ W R̄ᵀ``: task-frame reference to task-frame position, shape (K, 2, 2).
+        """``R̄ W R̄ᵀ``: task-frame reference to task-frame position, shape (K, d, d).
 
         Parameters
         ----------
@@ -438,15 +467,15 @@ class LinearisedLoop:
 
         Returns
         -------
-        ndarray of complex, shape (K, 2, 2)
+        ndarray of complex, shape (K, d, d)
             Dimensionless (m/m).
         """
         return self.R @ self.W(omega) @ self.R.T
 
     def P_task(self, omega) -> np.ndarray:
-        """Task-frame feedforward force ``v`` to task-frame position, shape (K, 2, 2), m/N.
+        """Task-frame feedforward force ``v`` to task-frame position, shape (K, d, d), m/N.
 
-        ``P(s) = R̄ J̄ Z(s)⁻¹ J̄ᵀ R̄ᵀ`` with ``Z(s)`` the bracket of eq. 26, so
+        ``P(s) = R̄ J̄ Z(s)⁻¹ G J̄ᵀ R̄ᵀ`` with ``Z(s)`` the bracket of eq. 26, so
         that ``P C = W_task``.
 
         Parameters
@@ -456,15 +485,15 @@ class LinearisedLoop:
 
         Returns
         -------
-        ndarray of complex, shape (K, 2, 2)
+        ndarray of complex, shape (K, d, d)
             m/N.
         """
         s = 1j * np.atleast_1d(np.asarray(omega, float))
-        Z, _, _ = self._z(s)
-        return self.R @ self.J @ np.linalg.solve(Z, self.J.T @ self.R.T)
+        Z, _, _, G = self._z(s)
+        return self.R @ self.J @ np.linalg.solve(Z, G @ self.J.T @ self.R.T)
 
     def C_task(self, omega) -> np.ndarray:
-        """Feedback ``K_P + jω K_V`` in the task frame, shape (K, 2, 2), N/m.
+        """Feedback ``K_P + jω K_V`` in the task frame, shape (K, d, d), N/m.
 
         Parameters
         ----------
@@ -473,42 +502,117 @@ class LinearisedLoop:
 
         Returns
         -------
-        ndarray of complex, shape (K, 2, 2)
+        ndarray of complex, shape (K, d, d)
             N/m.
         """
         s = 1j * np.atleast_1d(np.asarray(omega, float))
         return np.multiply.outer(s, self.KV) + self.KP
 
 
-def linearised_loop(arm: Arm, gains: CartesianGains, q, phi: float = 0.0) -> LinearisedLoop:
-    """Linearise the law of eq. 25 on ``arm`` at rest at ``q`` (eq. 26).
+def task_names(d: int, rotate: bool = True) -> tuple[str, ...]:
+    """Names of the d task directions: tangential, normal(, binormal), or x, y(, z).
+
+    Parameters
+    ----------
+    d : int
+        Task dimension, 2 or 3.
+    rotate : bool
+        True: the path's frame (Fig. 3); False: world axes.
+
+    Returns
+    -------
+    tuple of str
+    """
+    return (("tangential", "normal", "binormal") if rotate else ("x", "y", "z"))[:d]
+
+
+def frame_matrix(phi, d: int, rotate: bool = True) -> np.ndarray:
+    """The task rotation R̄ of one sample from the law's frame input, shape (d, d).
+
+    Parameters
+    ----------
+    phi : float or array_like, shape (9,) or (3, 3)
+        Planar (d = 2): the tangent angle, rad (:func:`task_rotation`).
+        Spatial (d = 3): the rows tangent, normal, binormal of the path's
+        frame, row-major (a row of ``CartesianPath.sample``'s φ) or as a matrix.
+    d : int
+        Task dimension, 2 or 3.
+    rotate : bool
+        False: the identity (the law without rotation).
+
+    Returns
+    -------
+    ndarray, shape (d, d)
+
+    Raises
+    ------
+    ValueError
+        When ``phi`` does not fit ``d``, or a spatial frame is not a rotation.
+    """
+    if not rotate:
+        return np.eye(d)
+    if d == 2:
+        phi = np.asarray(phi, float)
+        if phi.size != 1:
+            raise ValueError("a planar frame is one tangent angle")
+        return task_rotation(phi.reshape(1))[0]
+    R = np.asarray(phi, float)
+    if d != 3 or R.size != 9:
+        raise ValueError("a spatial frame is a 3x3 rotation (9 numbers)")
+    R = R.reshape(3, 3)
+    # A frame that is not orthonormal would make K̂ = Rᵀ K R something else than the law's.
+    if not np.allclose(R @ R.T, np.eye(3), atol=1e-8):
+        raise ValueError("the spatial frame is not a rotation (R Rᵀ ≠ I)")
+    return R
+
+
+def linearised_loop(arm: Arm, gains: CartesianGains, q, phi=0.0) -> LinearisedLoop:
+    """Linearise the law of eq. 25 on ``arm`` at rest at ``q`` (eq. 26), d task coordinates.
+
+    The arm's own springs and gravity (``∂²V/∂q²`` at q̄, from the exact
+    ``∂f/∂x`` at rest), damping and input gain enter the loop; the seed's
+    3R arm has none, and its loop is eq. 26 as printed. The static load at
+    q̄ (springs and gravity not balanced there) only enters through second
+    derivatives of the tip and is left out, as in the seed's rest linearisation.
 
     Parameters
     ----------
     arm : Arm
-        The arm; gives J̄ = J(q̄) and B̄ = B(q̄) (its mass matrix).
+        The arm; gives J̄ = J(q̄) (d × n: 2 rows planar, 3 spatial) and
+        B̄ = B(q̄) (its mass matrix).
     gains : CartesianGains
         K_P, K_V, K_D (eq. 24) and the rotation switch.
     q : array_like, shape (n,)
-        Linearisation configuration q̄, absolute angles, rad.
-    phi : float
-        Path tangent angle at the linearisation point, rad (ignored without
-        rotation).
+        Linearisation configuration q̄, the arm's coordinates, rad.
+    phi : float or array_like, shape (9,) or (3, 3)
+        The path frame at the linearisation point (:func:`frame_matrix`):
+        tangent angle, rad, on a planar arm; the 3×3 rotation (rows
+        tangent, normal, binormal) on a spatial chain. Ignored without rotation.
 
     Returns
     -------
     LinearisedLoop
     """
     q = np.asarray(q, float)
-    R = task_rotation(np.array([phi]))[0] if gains.rotate else np.eye(2)
+    d = task_dimension(arm)
+    n = arm.n
+    A = arm.jacobian(np.concatenate([q, np.zeros(n)]))
+    # At p = 0: ∂ṗ/∂q = −∂²V/∂q² (the kinetic and damping terms vanish with p).
+    K = -A[n:, :n]
+    G = np.asarray(arm.G, float)
+    if G.shape != (n, n):
+        raise ValueError("the linearised loop needs an input on every joint")
     return LinearisedLoop(
         q=q,
         J=arm.task_jacobian(q),
         B=arm.mass_matrix(q),
-        R=R,
+        R=frame_matrix(phi, d, gains.rotate),
         KP=np.diag(gains.kp),
         KV=np.diag(gains.kv),
         KD=arm_joint_damping(arm, gains.damping),  # the plant's K_D (eq. 24 for deluca3r)
+        stiffness=0.5 * (K + K.T),
+        damping=np.asarray(arm.D, float),
+        gain=G,
     )
 
 
@@ -520,28 +624,28 @@ class ConvergenceAnalysis:
     ----------
     omega : ndarray, shape (K,)
         Frequencies from near 0 to Nyquist π/T_c, rad/s.
-    w : ndarray, shape (K, 2), complex
+    w : ndarray, shape (K, m), complex
         Diagonal elements of the task-frame ``W(jω)`` (eq. 26), the scalar
         loops the filters are designed for (seed 002, §4).
-    alpha : ndarray, shape (K, 2), complex
+    alpha : ndarray, shape (K, m), complex
         α̂_j as implemented (discrete, with the shift).
     beta, smoothing : ndarray, shape (K,)
         β̂ and the outer W⁽ⁿ⁾ (real, zero phase); smoothing is 1 without it.
-    contraction : ndarray, shape (K, 2), complex
+    contraction : ndarray, shape (K, m), complex
         ``β̂ − α̂_j w_jj``, the Nyquist curve of condition (10).
-    filtered : ndarray, shape (K, 2), complex
+    filtered : ndarray, shape (K, m), complex
         ``W⁽ⁿ⁾ (β̂ − α̂_j w_jj)``: the per-trial factor of the implemented eq. 19.
     spectral : ndarray, shape (K,)
-        Spectral radius of ``W⁽ⁿ⁾ (β̂ I − diag(α̂) W(jω))``, the full 2×2 loop.
-    max_contraction, max_filtered : ndarray, shape (2,)
+        Spectral radius of ``W⁽ⁿ⁾ (β̂ I − diag(α̂) W(jω))``, the full m×m loop (m = d).
+    max_contraction, max_filtered : ndarray, shape (m,)
         Maxima over frequency of ``|contraction|`` and ``|filtered|``.
     success : bool
         True when condition (10) holds for the implemented update, i.e.
-        ``max_filtered < 1`` in both directions and the coupled spectral
+        ``max_filtered < 1`` in every direction and the coupled spectral
         radius stays below 1.
     message : str
-    names : pair of str
-        Names of the two task directions.
+    names : tuple of str
+        Names of the task directions.
     """
 
     omega: np.ndarray
@@ -556,7 +660,7 @@ class ConvergenceAnalysis:
     max_filtered: np.ndarray
     success: bool
     message: str
-    names: tuple[str, str] = ("tangential", "normal")
+    names: tuple[str, ...] = ("tangential", "normal")
 
     def plot(self, ax=None):
         """Nyquist plot of ``β̂ − α̂ w`` per task direction with the unit circle.
@@ -577,9 +681,9 @@ class ConvergenceAnalysis:
         return nyquist_plot(self, ax=ax)
 
 
-def _learner_responses(learner, omega, dt):
-    """(alpha (K,2), beta (K,), smoothing (K,)) of a DeLucaLearner at ``omega``."""
-    alphas = learner._alphas(2)
+def _learner_responses(learner, omega, dt, m: int = 2):
+    """(alpha (K,m), beta (K,), smoothing (K,)) of a DeLucaLearner at ``omega``."""
+    alphas = learner._alphas(m)
     alpha = np.column_stack([a.response(omega, dt) for a in alphas])
     beta = learner.beta.response(omega, dt)
     F = (
@@ -605,8 +709,8 @@ def convergence_analysis(
         Sample time T_c, s.
     omega : array_like, optional
         Frequencies, rad/s; default 2000 points from 1e-3 to π/T_c.
-    names : pair of str
-        Names of the two task directions in the message.
+    names : tuple of str
+        Names of the task directions in the message.
 
     Returns
     -------
@@ -616,15 +720,21 @@ def convergence_analysis(
         omega = np.linspace(1e-3, np.pi / dt, 2000)
     omega = np.asarray(omega, float)
     Wt = loop.W_task(omega)
-    w = np.stack([Wt[:, 0, 0], Wt[:, 1, 1]], -1)
-    alpha, beta, F = _learner_responses(learner, omega, dt)
+    m = Wt.shape[-1]
+    if len(names) != m:
+        names = tuple(f"direction {j + 1}" for j in range(m))
+    w = np.diagonal(Wt, axis1=-2, axis2=-1)
+    alpha, beta, F = _learner_responses(learner, omega, dt, m)
     contraction, filtered, spectral = trial_factors(alpha, beta, F, Wt)
     max_c = np.abs(contraction).max(axis=0)
     max_f = np.abs(filtered).max(axis=0)
     ok = bool(np.all(max_f < 1) and spectral.max() < 1)
     msg = (
-        f"max |β̂ − α̂w| = {max_c[0]:.3f} ({names[0]}), {max_c[1]:.3f} ({names[1]}); "
-        f"with the outer WCAM {max_f[0]:.3f}, {max_f[1]:.3f}; coupled {spectral.max():.3f}: "
+        "max |β̂ − α̂w| = "
+        + ", ".join(f"{c:.3f} ({n})" for c, n in zip(max_c, names))
+        + "; with the outer WCAM "
+        + ", ".join(f"{c:.3f}" for c in max_f)
+        + f"; coupled {spectral.max():.3f}: "
         + ("condition (10) holds" if ok else "condition (10) fails")
     )
     return ConvergenceAnalysis(
@@ -633,7 +743,7 @@ def convergence_analysis(
 
 
 def predicted_limit_error(loop: LinearisedLoop, learner, t, p_ref) -> np.ndarray:
-    """The limit error of eq. 11 for a reference sampled on ``t``, task frame, shape (N, 2).
+    """The limit error of eq. 11 for a reference sampled on ``t``, task frame, shape (N, d).
 
     The trial is treated as one period of a repeated motion, as the seed's
     frequency-domain analysis does. To make that period continuous the
@@ -655,12 +765,12 @@ def predicted_limit_error(loop: LinearisedLoop, learner, t, p_ref) -> np.ndarray
         Gives α̂, β̂ and the outer WCAM filter F.
     t : array_like, shape (N,)
         Uniform sample times of the trial, s.
-    p_ref : array_like, shape (N, 2)
+    p_ref : array_like, shape (N, d)
         Desired end-effector positions at ``t``, world axes, m.
 
     Returns
     -------
-    ndarray, shape (N, 2)
+    ndarray, shape (N, d)
         The predicted limit error, task frame, m.
     """
     t = np.asarray(t, float)
@@ -672,7 +782,8 @@ def predicted_limit_error(loop: LinearisedLoop, learner, t, p_ref) -> np.ndarray
     omega = 2 * np.pi * np.fft.rfftfreq(M, dt)
     om = np.maximum(omega, 1e-9)  # W(0) is the limit s → 0; evaluate just above it
     Wt, P, C = loop.W_task(om), loop.P_task(om), loop.C_task(om)
-    alpha, beta, F = _learner_responses(learner, om, dt)
+    m = Wt.shape[-1]
+    alpha, beta, F = _learner_responses(learner, om, dt, m)
     with np.errstate(divide="ignore", invalid="ignore"):
         gain = F / (1 - F * beta + 0j)
         K = P @ (alpha[:, :, None] * C) * gain[:, None, None]
@@ -680,7 +791,7 @@ def predicted_limit_error(loop: LinearisedLoop, learner, t, p_ref) -> np.ndarray
     for k in range(len(om)):
         if not np.isfinite(gain[k]):
             continue  # 1 − Fβ̂ = 0: the learning is exact there (eq. 12), e∞ = 0
-        out[k] = np.linalg.solve(np.eye(2) + K[k], (np.eye(2) - Wt[k]) @ spec[k])
+        out[k] = np.linalg.solve(np.eye(m) + K[k], (np.eye(m) - Wt[k]) @ spec[k])
     e = np.fft.irfft(out, n=M, axis=0)
     return e[: r.shape[0]]
 
@@ -736,7 +847,7 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
     Raises
     ------
     ValueError
-        For an unknown method, or ``deluca-designed`` on a spatial arm.
+        For an unknown method.
     """
     from repetita.learning.ilc import DeLucaLearner, NormOptimalLearner, PDLearner, PLearner
 
@@ -762,8 +873,6 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
             )
         if method == "norm-optimal":
             return NormOptimalLearner(-nominal.lifted_jacobian(), weight=1.0, effort=1e-8)
-        if nominal.task_dim != 2:
-            raise ValueError("deluca-designed designs on the planar loop of eq. 26 (planar arms)")
         from repetita.learning.filter_design import design_for_plant
 
         return design_for_plant(nominal).learner()
@@ -809,20 +918,17 @@ class ILCResult:
     def convergence(self) -> dict | None:
         """Eqs. 10–11 for a :class:`~repetita.learning.ilc.DeLucaLearner` run, else None.
 
-        Planar arms only (the loop of eq. 26 is written for two task
-        coordinates); None on a spatial chain.
-
         Condition (10) on the loop linearised at the start configuration
         (``analysis``), and the limit error of eq. 11 on the loop linearised
         at mid-path of the last trial, against the last trial's RMS error.
         """
         from repetita.learning.ilc import DeLucaLearner
 
-        if not isinstance(self.learner, DeLucaLearner) or self.plant.task_dim != 2:
+        if not isinstance(self.learner, DeLucaLearner):
             return None
         pl = self.plant
         start = linearised_loop(pl.arm, pl.gains, pl.q0, pl.phi_ref[0])
-        names = ("tangential", "normal") if pl.gains.rotate else ("x", "y")
+        names = task_names(pl.task_dim, pl.gains.rotate)
         analysis = convergence_analysis(start, self.learner, pl.dt, names=names)
         mid = (pl.t.size - 1) // 2
         q_mid = self.history.trials[-1].extras["q"][mid]
@@ -969,7 +1075,7 @@ class ILCResult:
         h, arm = self.history, self.plant.arm
         first, last = h.trials[0], h.trials[-1]
         d = self.plant.task_dim
-        names = (("tangential", "normal", "binormal") if self.plant.gains.rotate else "xyz")[:d]
+        names = task_names(d, self.plant.gains.rotate)
         figs = {
             "rms": P.ilc_rms_plot(h),
             "paths": P.ilc_paths_plot(h),
