@@ -80,6 +80,39 @@ def test_panda_learns_with_designed_filters_from_the_command_line():
     assert rms[2] < 0.2 * rms[0]
 
 
+@needs_panda
+def test_panda_plant_file_changes_the_simulated_arm(tmp_path):
+    # tests/data/panda_ilc_plant.toml: masses, inertias, springs and dampers off on
+    # every joint. The simulated Panda is that arm (trial 1 differs from the model's:
+    # measured 41.22 against 41.39 mm), the designed filters still learn on it
+    # (measured 0.358 and 0.089 of trial 1 at trials 2 and 3), and the manifest
+    # names the plant file.
+    plant = DATA / "panda_ilc_plant.toml"
+    base = ("--model", str(bundled_robot("panda.toml")), "--example", "circle3d")
+    r = _run(*base, "--trials", "1", "--json")
+    nominal = json.loads(r.stdout)["rms_error_m"][0]
+    out = tmp_path / "out"
+    r = _run(*base, "--plant", str(plant), "--method", "deluca-designed", "--trials", "3",
+             "--outdir", str(out))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    res = json.loads((out / "result.json").read_text())
+    rms = res["rms_error_m"]
+    assert abs(rms[0] - nominal) > 1e-5 and rms[2] < 0.2 * rms[0]
+    assert res["plant"] == str(plant)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert any(Path(i["path"]).name == plant.name for i in manifest["inputs"])
+
+
+@needs_panda
+def test_panda_plant_file_with_a_wrong_list_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "plant.toml"
+    bad.write_text("mass_scale = [1.1, 0.9, 1.1]\n")
+    r = _run("--model", str(bundled_robot("panda.toml")), "--example", "circle3d",
+             "--plant", str(bad))  # fmt: skip
+    assert r.returncode == 2
+    assert "mass_scale needs 7 entries" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
 def test_xyz_path_on_the_planar_arm_is_bad_input():
     r = _run("--example", "circle3d")
     assert r.returncode == 2

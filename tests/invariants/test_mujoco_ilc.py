@@ -77,7 +77,7 @@ def test_ilc_plant_settings():
     with pytest.raises(InputError, match="coulomb"):
         ilc_plant_params_from_mapping({"coulomb": [0.5, 0.2, 0.1]})  # compiled engine
     with pytest.raises(InputError, match="unknown"):
-        ilc_plant_params_from_mapping({"extra_stiffness": [0.1, 0.2]})
+        ilc_plant_params_from_mapping({"gain_scale": [0.9, 0.9, 0.9]})  # RC only
 
 
 def test_feedback_through_quantised_encoders_still_learns(arm):

@@ -91,8 +91,9 @@ def register(laws) -> None:
     p.add_argument(
         "--plant",
         metavar="PLANT.toml",
-        help="plant settings: engine (compiled or mujoco), per-link mass_scale and "
-        "inertia_scale, per-joint coulomb and armature (default: the model itself)",
+        help="plant settings: engine (compiled, or mujoco for planar arms), per-joint "
+        "mass_scale, inertia_scale, extra_stiffness and damping_scale (planar arms and "
+        "spatial chains), coulomb and armature (mujoco) (default: the model itself)",
     )
     p.add_argument(
         "--outdir",

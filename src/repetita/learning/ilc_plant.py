@@ -4,10 +4,14 @@ differs from the model.
 Without settings :class:`~repetita.learning.redundant.RedundantArmPlant` runs
 the model itself. With an :class:`ILCPlantParams` the arm that is simulated
 has its own link masses and inertias (``mass_scale``, ``inertia_scale``, per
-link), and on the MuJoCo engine also Coulomb friction and rotor inertia on the
-motor joints; the learning laws that need a model (norm-optimal ILC and the
-designed filters) keep using the nominal model
-(:func:`~repetita.learning.redundant.make_learner` with ``model=``).
+link) and joint springs and dampers (``extra_stiffness``, ``damping_scale``,
+per joint), on a planar arm or a spatial chain (its bodies and joints, by
+:func:`~repetita.learning.mismatch.mismatched_params`, the function that
+repetitive control's plant uses too), and on the MuJoCo engine (planar arms)
+also Coulomb friction and rotor inertia on the motor joints. The learning
+laws that need a model (norm-optimal ILC and the designed filters) keep
+using the nominal model (:func:`~repetita.learning.redundant.make_learner`
+with ``model=``).
 """
 
 from __future__ import annotations
@@ -17,11 +21,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from repetita.learning.mismatch import mismatched_params
 from repetita.learning.scara_plant import ENGINES
 from repetita.learning.sensors import SensorParams
-from repetita.models.arm import Arm, ArmParams
+from repetita.models.arm import Arm
 
 __all__ = ["ILCPlantParams", "ilc_plant_params_from_mapping", "make_ilc_plant", "plant_arm"]
+
+
+#: The per-joint mismatch of :class:`ILCPlantParams`, with the value that means "none".
+_PER_JOINT = {
+    "mass_scale": 1.0,
+    "inertia_scale": 1.0,
+    "extra_stiffness": 0.0,
+    "damping_scale": 1.0,
+}
 
 
 @dataclass(frozen=True)
@@ -38,7 +52,15 @@ class ILCPlantParams:
         feedback is a digital controller at ``dt / substeps``).
     mass_scale, inertia_scale : tuple of float
         Factor on each link's mass and on its moment of inertia about its
-        centre of mass (default 1).
+        centre of mass (a chain body's 3×3 inertia tensor), one per joint;
+        default ``()``: 1 on every joint.
+    extra_stiffness : tuple of float
+        Stiffness added to each joint's spring, N m/rad, one per joint (the
+        arm's coordinates q); default ``()``: 0 on every joint.
+    damping_scale : tuple of float
+        Factor on each joint's viscous damping, one per joint; default
+        ``()``: 1 on every joint. (The 3R arm of seed 002 has neither springs
+        nor dampers; the Panda overlay has both.)
     coulomb : tuple of float
         Coulomb friction on each motor joint (the relative angles θ of seed
         002, eq. 20), N m, MuJoCo's ``frictionloss``. MuJoCo engine only.
@@ -61,22 +83,24 @@ class ILCPlantParams:
     """
 
     engine: str = "compiled"
-    mass_scale: tuple[float, ...] = (1.0, 1.0, 1.0)
-    inertia_scale: tuple[float, ...] = (1.0, 1.0, 1.0)
+    mass_scale: tuple[float, ...] = ()
+    inertia_scale: tuple[float, ...] = ()
     coulomb: tuple[float, ...] = (0.0, 0.0, 0.0)
     armature: tuple[float, ...] = (0.0, 0.0, 0.0)
     integrator: str | None = None
     substeps: int | None = None
     sensor: SensorParams | None = None
+    extra_stiffness: tuple[float, ...] = ()
+    damping_scale: tuple[float, ...] = ()
 
     def __post_init__(self):
-        for name in ("mass_scale", "inertia_scale", "coulomb", "armature"):
-            value = tuple(float(v) for v in getattr(self, name))
+        for name in (*_PER_JOINT, "coulomb", "armature"):
+            value = tuple(float(v) for v in np.atleast_1d(getattr(self, name)))
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"{name} must be finite")
             object.__setattr__(self, name, value)
-        if min(self.mass_scale) <= 0 or min(self.inertia_scale) <= 0:
-            raise ValueError("mass_scale and inertia_scale must be positive")
+        if min(self.mass_scale + self.inertia_scale + self.damping_scale, default=1.0) <= 0:
+            raise ValueError("mass_scale, inertia_scale and damping_scale must be positive")
         if min(self.coulomb) < 0 or min(self.armature) < 0:
             raise ValueError("coulomb and armature must be non-negative")
         if self.engine not in ENGINES:
@@ -93,27 +117,35 @@ class ILCPlantParams:
             raise ValueError('the sensor model needs engine = "mujoco"')
 
 
-def plant_arm(nominal: ArmParams, params: ILCPlantParams) -> ArmParams:
-    """The nominal arm with the plant's link masses and inertias.
+def plant_arm(nominal, params: ILCPlantParams):
+    """The nominal arm with the plant's masses, inertias, springs and dampers.
 
     Parameters
     ----------
-    nominal : ArmParams
+    nominal : ArmParams or ChainParams
+        A planar arm (its links) or a spatial chain (its bodies and joints).
     params : ILCPlantParams
-        ``mass_scale`` and ``inertia_scale`` need one entry per link.
+        Each per-joint list is empty (no change) or has one entry per joint.
 
     Returns
     -------
-    ArmParams
+    ArmParams or ChainParams
+        Named ``<model>-plant``.
+
+    Raises
+    ------
+    ValueError
+        When a list has another length, or a changed value is not valid.
     """
     n = nominal.n
-    if len(params.mass_scale) != n or len(params.inertia_scale) != n:
-        raise ValueError(f"mass_scale and inertia_scale need {n} entries, one per link")
-    links = tuple(
-        dataclasses.replace(lk, mass=lk.mass * ms, inertia=lk.inertia * js)
-        for lk, ms, js in zip(nominal.links, params.mass_scale, params.inertia_scale)
-    )
-    return dataclasses.replace(nominal, links=links, name=f"{nominal.name}-plant")
+    lists = {}
+    for name, neutral in _PER_JOINT.items():
+        values = getattr(params, name)
+        if values and len(values) != n:
+            raise ValueError(f"{name} needs {n} entries, one per joint, not {len(values)}")
+        lists[name] = values or (neutral,) * n
+    changed = mismatched_params(nominal, **lists)
+    return dataclasses.replace(changed, name=f"{nominal.name}-plant")
 
 
 def make_ilc_plant(
@@ -131,9 +163,8 @@ def make_ilc_plant(
     q0 : array_like, shape (n,), optional
         Start configuration at rest.
     params : ILCPlantParams, optional
-        Default: no mismatch, compiled engine (the model itself). Planar
-        arms only: a spatial chain (URDF/MJCF) runs its model, so its
-        ``params`` must be None.
+        Default: no mismatch, compiled engine (the model itself). On a
+        spatial chain (URDF/MJCF) the compiled engine only.
     dt : float
         Learning sample time, s.
     avoidance : SingularityAvoidance, optional
@@ -147,16 +178,17 @@ def make_ilc_plant(
     """
     from repetita.learning.redundant import RedundantArmPlant
 
-    if not hasattr(model.params, "links"):
-        # A spatial chain: its plant is the model itself; per-link mismatch is
-        # written for the planar arms' links.
-        if params is not None:
-            raise ValueError("plant settings apply to planar arms; a spatial chain runs its model")
+    planar = hasattr(model.params, "links")
+    if params is None and not planar:
+        # A spatial chain without settings runs its model.
         plant = RedundantArmPlant(model, path, gains, q0, dt=dt, avoidance=avoidance)
         plant.model_plant = plant
         return plant
     params = ILCPlantParams() if params is None else params
     if params.engine == "mujoco":
+        if not planar:
+            # The MuJoCo plant exports a planar arm (mjcf_export.to_mjcf).
+            raise ValueError('engine = "mujoco" runs planar arms; a spatial chain runs "compiled"')
         from repetita.learning.mujoco_ilc import MujocoRedundantPlant
 
         return MujocoRedundantPlant(

@@ -41,6 +41,7 @@ import numpy as np
 
 from repetita.cycles import Cycle, pick_place_times
 from repetita.learning.api import Trial
+from repetita.learning.mismatch import mismatched_params
 from repetita.learning.sensors import SensorModel, SensorParams
 from repetita.models.arm import Arm, ArmParams, Link
 from repetita.models.mjcf_export import Payload
@@ -280,23 +281,38 @@ def _check_lengths(p: ScaraPlantParams, n: int) -> None:
             raise ValueError(f"{name} needs {n} values, one per joint, not {len(getattr(p, name))}")
 
 
+def _unmotored(part, gains: list, gain_scale: float):
+    """``part`` (a link or a joint) without its motor, the back-EMF kept as damping.
+
+    Appends the motor gain times ``gain_scale`` (1 without a motor) to ``gains``.
+    """
+    mot = part.motor
+    gains.append((mot.voltage_gain if mot else 1.0) * gain_scale)
+    back_emf = mot.back_emf_damping if mot else 0.0
+    return dataclasses.replace(part, damping=part.damping + back_emf, motor=None)
+
+
+def _mismatched(nominal, p: ScaraPlantParams, parts: str):
+    """The arm with the mismatch (:func:`~repetita.learning.mismatch.mismatched_params`),
+    the motors of its ``parts`` ("links" or "joints") taken out; their gains returned."""
+    gains: list[float] = []
+    bare = tuple(
+        _unmotored(part, gains, p.gain_scale[j]) for j, part in enumerate(getattr(nominal, parts))
+    )
+    params = mismatched_params(
+        dataclasses.replace(nominal, **{parts: bare}),
+        p.mass_scale,
+        p.inertia_scale,
+        p.extra_stiffness,
+        p.damping_scale,
+    )
+    return params, gains
+
+
 def _mismatched_planar(nominal: ArmParams, p: ScaraPlantParams):
     """Planar arm: links with the mismatch, the motors taken out (their gains returned)."""
-    links, gains = [], []
-    for j, lk in enumerate(nominal.links):
-        mot = lk.motor
-        back_emf = mot.back_emf_damping if mot else 0.0
-        gains.append((mot.voltage_gain if mot else 1.0) * p.gain_scale[j])
-        links.append(
-            dataclasses.replace(
-                lk,
-                mass=lk.mass * p.mass_scale[j],
-                inertia=lk.inertia * p.inertia_scale[j],
-                stiffness=lk.stiffness + p.extra_stiffness[j],
-                damping=(lk.damping + back_emf) * p.damping_scale[j],
-                motor=None,
-            )
-        )
+    params, gains = _mismatched(nominal, p, "links")
+    links = list(params.links)
     if p.flexible is not None:
         prox, dist = _split_link(links[1], p.flexible.split)
         prox = dataclasses.replace(prox, stiffness=links[1].stiffness, damping=links[1].damping)
@@ -310,23 +326,7 @@ def _mismatched_chain(nominal, p: ScaraPlantParams):
     The same ``dataclasses.replace`` on the chain's own parameters as for the
     planar links: the plant is the model's Hamiltonian with other numbers.
     """
-    joints, bodies, gains = [], [], []
-    for j, (jt, body) in enumerate(zip(nominal.joints, nominal.bodies, strict=True)):
-        mot = jt.motor
-        back_emf = mot.back_emf_damping if mot else 0.0
-        gains.append((mot.voltage_gain if mot else 1.0) * p.gain_scale[j])
-        joints.append(
-            dataclasses.replace(
-                jt,
-                stiffness=jt.stiffness + p.extra_stiffness[j],
-                damping=(jt.damping + back_emf) * p.damping_scale[j],
-                motor=None,
-            )
-        )
-        inertia = np.asarray(body.inertia) * p.inertia_scale[j]
-        bodies.append(dataclasses.replace(body, mass=body.mass * p.mass_scale[j], inertia=inertia))
-    params = dataclasses.replace(nominal, joints=tuple(joints), bodies=tuple(bodies))
-    return params, gains
+    return _mismatched(nominal, p, "joints")
 
 
 def _build_model(nominal, p: ScaraPlantParams) -> _PlantModel:

@@ -1,0 +1,81 @@
+"""A simulated plant's mismatch applied to a model's own parameters.
+
+One function serves every plant that differs from its model by numbers
+(repetitive control's :mod:`~repetita.learning.scara_plant` and Cartesian
+ILC's :mod:`~repetita.learning.ilc_plant`), on planar arms and spatial chains
+alike: the plant is the model's Hamiltonian with other masses, inertias,
+springs and dampers, built by ``dataclasses.replace`` on the model's links
+(planar :class:`~repetita.models.arm.ArmParams`) or on its bodies and joints
+(:class:`~repetita.models.chain.ChainParams`). Motors are left as they are.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+__all__ = ["mismatched_params"]
+
+
+def mismatched_params(nominal, mass_scale, inertia_scale, extra_stiffness, damping_scale):
+    """``nominal`` with per-joint mass, inertia, spring and damper changes.
+
+    Parameters
+    ----------
+    nominal : ArmParams or ChainParams
+        The model: a planar arm (its links) or a spatial chain (joint ``j``
+        and the body it moves).
+    mass_scale : sequence of float, length n
+        Factor on each link's (body's) mass.
+    inertia_scale : sequence of float, length n
+        Factor on each link's moment of inertia about its centre of mass (a
+        body's whole 3×3 inertia tensor).
+    extra_stiffness : sequence of float, length n
+        Stiffness added to each joint's spring, N m/rad (N/m on a prismatic joint).
+    damping_scale : sequence of float, length n
+        Factor on each joint's viscous damping (a motor's back-EMF damping,
+        kept with the motor, is not scaled).
+
+    Returns
+    -------
+    ArmParams or ChainParams
+        Same type as ``nominal``, same name.
+
+    Raises
+    ------
+    ValueError
+        When a list does not have one value per joint, or a changed value is
+        not valid for the model (e.g. a negative spring).
+    """
+    from repetita.models.chain import ChainParams
+
+    n = nominal.n
+    lists = {
+        "mass_scale": mass_scale,
+        "inertia_scale": inertia_scale,
+        "extra_stiffness": extra_stiffness,
+        "damping_scale": damping_scale,
+    }
+    for name, values in lists.items():
+        if len(values) != n:
+            raise ValueError(f"{name} needs {n} values, one per joint, not {len(values)}")
+    per_joint = list(zip(mass_scale, inertia_scale, extra_stiffness, damping_scale, strict=True))
+    if not isinstance(nominal, ChainParams):
+        links = tuple(
+            dataclasses.replace(
+                lk,
+                mass=lk.mass * ms,
+                inertia=lk.inertia * js,
+                stiffness=lk.stiffness + k,
+                damping=lk.damping * c,
+            )
+            for lk, (ms, js, k, c) in zip(nominal.links, per_joint)
+        )
+        return dataclasses.replace(nominal, links=links)
+    joints, bodies = [], []
+    for jt, body, (ms, js, k, c) in zip(nominal.joints, nominal.bodies, per_joint, strict=True):
+        joints.append(dataclasses.replace(jt, stiffness=jt.stiffness + k, damping=jt.damping * c))
+        inertia = np.asarray(body.inertia) * js
+        bodies.append(dataclasses.replace(body, mass=body.mass * ms, inertia=inertia))
+    return dataclasses.replace(nominal, joints=tuple(joints), bodies=tuple(bodies))
