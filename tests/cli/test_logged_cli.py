@@ -7,12 +7,14 @@ the replay repeats the same operations, so they are compared for equality to
 1e-12 of the largest value (room for a change of BLAS summation order only).
 """
 
+import importlib.util
 import json
 import shutil
 
 import numpy as np
 import pytest
 
+from repetita.models.robot_data import bundled_robot, example_robot_dir
 from tests.cli.helpers import assert_bad_input, run_cli
 
 REL = 1e-12  # see the module docstring
@@ -79,6 +81,52 @@ def test_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
     direct = run_ilc(RedundantArmPlant(deluca3r(), example_path("straight")), "deluca", 4)
     ff = direct.history.feedforward
     np.testing.assert_allclose(_csv(nxt, 1)[:, 1:], ff, rtol=0, atol=REL * np.abs(ff).max())
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("pinocchio") is None or example_robot_dir() is None,
+    reason="the Panda needs Pinocchio and example-robot-data",
+)
+def test_spatial_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
+    # The Panda on the tilted circle: the log holds outputs x, y, z and three
+    # feedforward columns (tangential, normal, binormal); the replay gives the
+    # simulation's errors and the feedforward the library learns.
+    from repetita.learning.cartesian import default_gains
+    from repetita.learning.paths import circle3d_path, rest_configuration
+    from repetita.learning.redundant import RedundantArmPlant, run_ilc
+    from repetita.models import Arm, load_params
+
+    model = str(bundled_robot("panda.toml"))
+    base = ("learn", "ilc", "--model", model, "--example", "circle3d")
+    logs = tmp_path / "logs"
+    sim = run_cli(*base, "--trials", "3", "--write-logs", logs, "--json")
+    assert sim.returncode == 0, sim.stderr
+    assert 'outputs = ["x", "y", "z"]' in (logs / "plant.toml").read_text()
+    nxt = tmp_path / "next.csv"
+    proc = run_cli(*base, "--log", logs, "-o", nxt, "--json")
+    assert proc.returncode == 0, proc.stderr
+    data, sim_data = json.loads(proc.stdout), json.loads(sim.stdout)
+    for key in ("rms_error_m", "rms_tangential_m", "rms_normal_m", "rms_binormal_m"):
+        np.testing.assert_allclose(data[key], sim_data[key], rtol=REL)
+    panda = Arm(load_params(model))
+    path = circle3d_path()
+    q0 = rest_configuration(panda, path.position(np.array([0.0]))[0])
+    direct = run_ilc(RedundantArmPlant(panda, path, default_gains(panda), q0), "deluca", 3)
+    ff = direct.history.feedforward
+    assert ff.shape[1] == 3
+    np.testing.assert_allclose(_csv(nxt, 1)[:, 1:], ff, rtol=0, atol=REL * np.abs(ff).max())
+    # A planar log does not fit the spatial arm, nor the spatial log the planar arm.
+    planar = tmp_path / "planar"
+    planar.mkdir()
+    (planar / "plant.toml").write_text('resets = true\noutputs = ["x", "y"]\nunits = ["m", "m"]\n')
+    assert_bad_input(
+        run_cli(*base, "--log", planar, "-o", tmp_path / "n.csv"),
+        "ILC on this spatial arm needs outputs ['x', 'y', 'z']",
+    )
+    assert_bad_input(
+        run_cli("learn", "ilc", "--example", "straight", "--log", logs, "-o", tmp_path / "n.csv"),
+        "ILC on this planar arm needs outputs ['x', 'y']",
+    )
 
 
 def test_empty_log_gives_the_first_feedforward(tmp_path):

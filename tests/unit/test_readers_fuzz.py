@@ -330,6 +330,22 @@ def log_texts(tmp_path_factory):
     return (folder / "plant.toml").read_text(), trial_path(folder, 0).read_text()
 
 
+@pytest.fixture(scope="module")
+def log_texts_3d(tmp_path_factory):
+    """A spatial ILC log: outputs x, y, z, three feedforward and feedback columns."""
+    from repetita.cli.learn_ilc import ilc_outputs
+    from repetita.learning.api import Trial
+    from repetita.learning.logged import LogInfo, trial_path, write_log
+
+    folder = tmp_path_factory.mktemp("log3d")
+    t = np.arange(16) * 0.01
+    ff = np.column_stack([np.sin(t), np.cos(t), t**2])
+    y = np.column_stack([t, 2 * t, 0.5 - t])
+    trial = Trial(0, t, ff, 0.1 * ff, y, y + 0.01)
+    write_log(folder, LogInfo(True, *ilc_outputs(3)), [trial])
+    return (folder / "plant.toml").read_text(), trial_path(folder, 0).read_text(), y + 0.01
+
+
 @fuzz
 @given(changes=edits)
 def test_log_plant_toml(tmp_path, log_texts, changes):
@@ -349,6 +365,39 @@ def test_log_trial_csv(tmp_path, log_texts, changes):
 
     path = _write(tmp_path, "trial_000.csv", damage(log_texts[1], changes))
     read_or_refuse(lambda p: read_trial_csv(p, 2), path)
+
+
+@fuzz
+@given(changes=edits)
+def test_log_plant_toml_3d(tmp_path, log_texts_3d, changes):
+    from repetita.learning.logged import read_log_info
+
+    _write(tmp_path, "plant.toml", damage(log_texts_3d[0], changes))
+    try:
+        info = read_log_info(tmp_path)
+    except InputError as exc:
+        assert "\n" not in str(exc) and "plant.toml" in str(exc), str(exc)
+    else:
+        assert len(info.units) == len(info.outputs)
+
+
+@fuzz
+@given(changes=edits)
+def test_log_trial_csv_3d(tmp_path, log_texts_3d, changes):
+    # The spatial trial through the replay's reader (LoggedPlant.read: columns, the
+    # time grid, the task-frame error): a result of the right shape, or one line.
+    from repetita.learning.logged import LoggedPlant
+
+    plant_toml, trial_csv, y_ref = log_texts_3d
+    _write(tmp_path, "plant.toml", plant_toml)
+    path = _write(tmp_path, "trial_000.csv", damage(trial_csv, changes))
+    t = np.arange(16) * 0.01
+    frame = np.broadcast_to(np.eye(3), (16, 3, 3))
+    plant = LoggedPlant(tmp_path, t, y_ref, frame=frame)
+    out = read_or_refuse(lambda p: plant.read(0), path)
+    if out is not None:
+        assert out.y.shape == (16, 3) and out.extras["task_error"].shape == (16, 3)
+        assert np.all(np.isfinite(out.y))
 
 
 def test_damage_changes_the_file():

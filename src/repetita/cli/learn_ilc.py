@@ -10,7 +10,7 @@ from pathlib import Path
 
 from repetita.errors import InputError
 
-__all__ = ["MAX_TRIALS", "register"]
+__all__ = ["MAX_TRIALS", "ilc_outputs", "register"]
 
 #: Largest ``--trials``: every trial is kept in the history and plotted (the
 #: seed's examples run 10 to 50).
@@ -111,14 +111,16 @@ def register(laws) -> None:
     p.add_argument(
         "--log",
         metavar="DIR",
-        help="replay the hardware trials logged in DIR (plant.toml, trial_000.csv, ...) and "
-        "write the next feedforward to -o FILE.csv; nothing is simulated (default: simulate)",
+        help="replay the hardware trials logged in DIR (plant.toml with outputs x,y for a "
+        "planar arm or x,y,z for a spatial one, trial_000.csv, ...) and write the next "
+        "feedforward to -o FILE.csv; nothing is simulated (default: simulate)",
     )
     p.add_argument(
         "-o",
         "--output",
         metavar="FILE.csv",
-        help="with --log: the CSV of the next feedforward (t,ff1,ff2); required there, no default",
+        help="with --log: the CSV of the next feedforward (t,ff1,ff2 planar; t,ff1,ff2,ff3 "
+        "spatial); required there, no default",
     )
     p.add_argument(
         "--write-logs",
@@ -135,9 +137,23 @@ def register(laws) -> None:
     p.set_defaults(func=_run)
 
 
-#: Outputs of an ILC log: the measured end-effector position in world axes.
-ILC_OUTPUTS = ("x", "y")
-ILC_UNITS = ("m", "m")
+def ilc_outputs(d: int) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Names and units of the outputs of an ILC log for a tip with ``d`` coordinates.
+
+    The measured end-effector position in world axes.
+
+    Parameters
+    ----------
+    d : int
+        2 (planar arm) or 3 (spatial chain).
+
+    Returns
+    -------
+    (tuple of str, tuple of str)
+        ``("x", "y")`` or ``("x", "y", "z")``, and metres for each.
+    """
+    names = ("x", "y", "z")[:d]
+    return names, ("m",) * d
 
 
 def _parse_q0(text: str | None, n: int = 3):
@@ -241,7 +257,8 @@ def _run(args) -> int:
     if args.write_logs is not None:
         from repetita.learning.logged import LogInfo, write_log
 
-        write_log(args.write_logs, LogInfo(True, ILC_OUTPUTS, ILC_UNITS), result.history.trials)
+        outputs, units = ilc_outputs(plant.task_dim)
+        write_log(args.write_logs, LogInfo(True, outputs, units), result.history.trials)
     summary = result.summary()
     conv = result.convergence()
     if args.json:
@@ -326,7 +343,6 @@ def _run_logged(args) -> int:
     import numpy as np
 
     from repetita.cli._common import check_log_mode, learning_status
-    from repetita.learning.cartesian import task_rotation
     from repetita.learning.logged import (
         FEEDFORWARD_RTOL,
         LoggedPlant,
@@ -352,17 +368,18 @@ def _run_logged(args) -> int:
     where = Path(args.log) / "plant.toml"
     if not info.resets:
         raise InputError(f"{where}: resets = false is a repetitive-control log; use 'learn rc'")
-    if info.outputs != ILC_OUTPUTS:
-        raise InputError(
-            f"{where}: ILC needs outputs {list(ILC_OUTPUTS)} (end effector, world axes), "
-            f"got {list(info.outputs)}"
-        )
     # The simulated arm here is only the model: it gives the reference, the task
     # frame and, for norm-optimal ILC, the lifted linearisation. Nothing is run on it
     # except that linearisation.
     model, path = _plant(args)
-    if model.task_dim != 2:
-        raise InputError("--log replays planar logs (outputs x, y); the arm's tip is spatial")
+    d = model.task_dim
+    outputs = ilc_outputs(d)[0]
+    if info.outputs != outputs:
+        kind = "planar" if d == 2 else "spatial"
+        raise InputError(
+            f"{where}: ILC on this {kind} arm needs outputs {list(outputs)} (end effector, "
+            f"world axes), got {list(info.outputs)}"
+        )
     plant = LoggedPlant(
         args.log,
         model.t,
@@ -382,10 +399,11 @@ def _run_logged(args) -> int:
     out = write_feedforward_csv(out_path, model.t, ff)
     success = history is None or history.success
     trials = () if history is None else history.trials
-    R = task_rotation(model.phi_ref)
+    # Tangential, normal (and binormal) components in the path's frame, as in simulation.
+    R = model.path.frame_rotation(model.t)
     comp = np.array(
         [np.sqrt(np.mean(np.einsum("kij,kj->ki", R, tr.error) ** 2, axis=0)) for tr in trials]
-    ).reshape(-1, 2)
+    ).reshape(-1, d)
     rms = [tr.rms_error for tr in trials]
     if args.json:
         from repetita.cli._common import print_json
@@ -397,6 +415,7 @@ def _run_logged(args) -> int:
             "rms_error_m": rms,
             "rms_tangential_m": comp[:, 0],
             "rms_normal_m": comp[:, 1],
+            **({"rms_binormal_m": comp[:, 2]} if d == 3 else {}),
             "success": success,
             "message": message,
             "stopped_at": None if history is None else history.stopped_at,
@@ -408,10 +427,11 @@ def _run_logged(args) -> int:
     from rich.table import Table
 
     table = Table(title=f"logged trials in {args.log} on '{path.name}' ({args.method})")
-    for col in ("trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"):
+    cols = ["trial", "RMS error (mm)", "tangential (mm)", "normal (mm)"]
+    for col in cols + (["binormal (mm)"] if d == 3 else []):
         table.add_column(col, justify="right")
-    for k, (a, (b, c)) in enumerate(zip(rms, comp), start=1):
-        table.add_row(str(k), *_mm(a, b, c))
+    for k, (a, c) in enumerate(zip(rms, comp), start=1):
+        table.add_row(str(k), *_mm(a, *c))
     con = Console()
     con.print(table)
     con.print(message)
