@@ -290,6 +290,31 @@ def test_plant_toml(tmp_path, plant_text, changes):
     read_or_refuse(lambda p: plant_params_from_mapping(load_toml(p), str(p)), path)
 
 
+#: The ILC plant file of a spatial chain (docs/ilc.md): seven entries per list.
+ILC_PLANT_TEXT = (
+    "mass_scale = [1.1, 0.9, 1.1, 0.9, 1.1, 0.9, 1.1]\n"
+    "inertia_scale = [0.9, 1.1, 0.9, 1.1, 0.9, 1.1, 0.9]\n"
+    "extra_stiffness = [6.0, -6.0, 6.0, -6.0, 2.0, -2.0, 2.0]\n"
+    "damping_scale = [1.2, 0.8, 1.2, 0.8, 1.2, 0.8, 1.2]\n"
+)
+
+
+@fuzz
+@given(changes=edits)
+def test_ilc_plant_toml(tmp_path, changes):
+    # Read as `learn ilc --plant` does: a result with finite per-joint lists, or one line.
+    from repetita.config import load_toml
+    from repetita.learning.ilc_plant import ILCPlantParams, ilc_plant_params_from_mapping
+
+    path = _write(tmp_path, "plant.toml", damage(ILC_PLANT_TEXT, changes))
+    out = read_or_refuse(lambda p: ilc_plant_params_from_mapping(load_toml(p), str(p)), path)
+    assert out is None or isinstance(out, ILCPlantParams)
+    if out is not None:
+        for name in ("mass_scale", "inertia_scale", "extra_stiffness", "damping_scale"):
+            values = getattr(out, name)
+            assert all(isinstance(v, float) and np.isfinite(v) for v in values), (name, values)
+
+
 UNCERTAINTY_TEXT = (
     '[[parameters]]\nkind = "stiffness"\njoint = 1\nbound = 0.3\n\n'
     '[[parameters]]\nkind = "damping"\njoint = 2\nbound = 0.1\n\n'
