@@ -143,6 +143,9 @@ class LowPass:
         if length == 0:
             return x.copy(), np.array(state, float)
         spectrum, n_fft, free, a_pow, into_state = self._block(length)
-        y = np.fft.irfft(np.fft.rfft(x, n_fft, axis=0) * spectrum[:, None], n_fft, axis=0)
-        y = y[:length] + free @ state
+        # Each channel's samples contiguous: numpy's transforms and products
+        # along a last axis of k = 2 channels run slower (the same arithmetic).
+        spec_x = np.fft.rfft(np.ascontiguousarray(x.T), n_fft, axis=1)
+        spec_x *= spectrum
+        y = np.fft.irfft(spec_x, n_fft, axis=1)[:, :length].T + free @ state
         return y, a_pow @ state + into_state.T @ x

@@ -16,6 +16,7 @@ sampled positions to an input change and to the state the cycle starts in.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 
 import casadi as cs
@@ -24,6 +25,7 @@ import numpy as np
 from repetita.cycles import Cycle
 from repetita.floquet import PeriodicSystem, floquet, step_matrices
 from repetita.learning.api import LearningHistory, Trial
+from repetita.learning.lifted_chunks import ChunkedLift, chunked_lift
 from repetita.learning.savgol import savgol_periodic
 from repetita.learning.windows import apply_window, parabolic_window
 from repetita.models.arm import Arm
@@ -263,9 +265,10 @@ class LiftedCycle:
         Hat functions of the input change, one column per knot.
     O : ndarray, shape (N, n, nx)
         Position response to the initial state deviation.
-    G : ndarray, shape (N, n, K·m)
-        Position response to the knot weights (columns ordered knot-major:
-        ``(knot 0, input 0), (knot 0, input 1), …``).
+    response : ChunkedLift
+        ``[G | O]`` by chunks of samples
+        (:mod:`repetita.learning.lifted_chunks`), for products with ``G``
+        that never form it.
     monodromy : ndarray, shape (nx, nx)
         ``Φ_{N−1} ⋯ Φ_0``; equals the Floquet monodromy of the cycle.
     Gamma_N : ndarray, shape (nx, K·m)
@@ -278,22 +281,46 @@ class LiftedCycle:
     Gamma: np.ndarray
     basis: np.ndarray
     O: np.ndarray
-    G: np.ndarray
+    response: ChunkedLift
     monodromy: np.ndarray
     Gamma_N: np.ndarray
+
+    @functools.cached_property
+    def G(self) -> np.ndarray:
+        """Position response to the knot weights, shape (N, n, K·m), formed on first use.
+
+        Columns ordered knot-major: ``(knot 0, input 0), (knot 0, input 1), …``.
+        """
+        return self.response.dense()[:, :, : -self.O.shape[2]]
+
+
+def _hat_support(n_samples: int, spacing: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(rows, knots)`` of the non-zero hat weights in the order of ``np.nonzero``.
+
+    Only the 2 spacing − 1 samples around each knot carry its hat, and on a
+    circle of at least 2 spacing samples the offset from the knot is the
+    circular distance; None on a shorter circle.
+    """
+    if n_samples < 2 * spacing:
+        return None
+    n_knots = int(np.ceil(n_samples / spacing))
+    j = np.arange(n_knots)
+    rows = np.concatenate([(j * spacing + d) % n_samples for d in range(1 - spacing, spacing)])
+    knots = np.tile(j, 2 * spacing - 1)
+    order = np.argsort(rows * n_knots + knots)
+    return rows[order], knots[order]
 
 
 def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     """Periodic piecewise-linear hat functions with knots every ``spacing`` samples, (N, K)."""
     n_knots = int(np.ceil(n_samples / spacing))
-    if n_samples >= 2 * spacing:
-        # Only the 2 spacing − 1 samples around each knot carry its hat, and on
-        # a circle of at least 2 spacing samples the offset d from the knot is
-        # the circular distance: write those, not all N × K distances.
+    support = _hat_support(n_samples, spacing)
+    if support is not None:
+        # Write the samples of each hat (_hat_support), not all N × K distances.
+        rows, knots = support
         basis = np.zeros((n_samples, n_knots))
-        j = np.arange(n_knots)
-        for d in range(1 - spacing, spacing):
-            basis[(j * spacing + d) % n_samples, j] = 1.0 - abs(2 * d) / (2.0 * spacing)
+        d = (rows - knots * spacing + spacing) % n_samples - spacing
+        basis[rows, knots] = 1.0 - np.abs(2 * d) / (2.0 * spacing)
         return basis / basis.sum(axis=1, keepdims=True)
     k = np.arange(n_samples)[:, None]
     j = np.arange(n_knots)[None, :]
@@ -416,37 +443,17 @@ def lifted_cycle(
         # the positions, so the sampled positions O and G are unchanged by it.
         Phi[k - 1], Gamma[k - 1] = J @ Phi[k - 1], J @ Gamma[k - 1]
     basis = _hat_basis(n_samples, knot_spacing)
-    n_knots = basis.shape[1]
-    n_w = n_knots * m
-    # One recursion for the input responses X_k and the free responses
-    # F_k = Φ(t_k, 0), side by side: Z_k = [X_k | F_k], Z_{k+1} = Φ_k Z_k + [Γ_k U_k | 0],
-    # with input i on knot j as column j m + i. Each sample has at most a few
-    # knots with a non-zero weight, so Γ_k U_k is written in place first. The
-    # recursion runs in chunks of samples through one small buffer, of which
-    # only the position rows are kept: a buffer for the whole cycle was twice
-    # the size of G, and first touching that memory cost more than the sums.
-    rows, knots = np.nonzero(basis)
-    weights = basis[rows, knots]
-    G = np.empty((n_samples, n, n_w))
-    O = np.empty((n_samples, n, nx))
-    chunk = 64
-    Z = np.zeros((chunk + 1, nx, n_w + nx))
-    Z[0, :, n_w:] = np.eye(nx)
-    for start in range(0, n_samples, chunk):
-        stop = min(start + chunk, n_samples)
-        Z[1:] = 0.0
-        sel = slice(*np.searchsorted(rows, [start, stop]))
-        r, c, w = rows[sel] - start, knots[sel] * m, weights[sel][:, None]
-        for i in range(m):
-            Z[r + 1, :, c + i] = Gamma[rows[sel], :, i] * w
-        for k in range(stop - start):
-            Z[k + 1] += Phi[start + k] @ Z[k]
-        G[start:stop] = Z[: stop - start, :n, :n_w]
-        O[start:stop] = Z[: stop - start, :n, n_w:]
-        Z[0] = Z[stop - start]
+    n_w = basis.shape[1] * m
+    # The responses by chunks of samples (repetita.learning.lifted_chunks):
+    # rank nx from before each chunk plus the few knots inside it.
+    response, end = chunked_lift(
+        Phi, Gamma, basis, n, support=_hat_support(n_samples, knot_spacing)
+    )
+    O = np.matmul(response.through, response.start[:, :, n_w:])
+    O = O.reshape(-1, n, nx)[:n_samples]
     x_ref = cycle.state_at(t_grid)
-    monodromy, Gamma_N = Z[0, :, n_w:].copy(), Z[0, :, :n_w].copy()
-    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, G, monodromy, Gamma_N)
+    monodromy, Gamma_N = end[:, n_w:], end[:, :n_w]
+    return LiftedCycle(float(dt), x_ref, Phi, Gamma, basis, O, response, monodromy, Gamma_N)
 
 
 @dataclass(frozen=True)
@@ -764,11 +771,10 @@ class ModelRC:
         s = self.settings
         self.model_cycle = cycle
         self.lifted = L = lifted
-        n_samples = L.G.shape[0]
+        n_samples = len(L.O)
         self.N = n_samples
         valid = n_samples - s.delay
         self._valid = valid
-        G = L.G[:valid].reshape(valid * self.n, -1)
         O = L.O[:valid].reshape(valid * self.n, -1)
         # Without further updates, the start states approach a periodic
         # motion: summing Δx over all later cycles gives (I − M)⁻¹.
@@ -776,23 +782,17 @@ class ModelRC:
         # The stacked Gs (rows of G, or of G_per = G + O P with P = S Γ_N on the
         # periodic horizon) is never formed: with c_G blocks of G and c_P
         # periodic ones, Gsᵀ Gs = c_G Gᵀ G + c_P (Gᵀ O P + Pᵀ Oᵀ G + Pᵀ Oᵀ O P),
-        # and G is causal (knot j moves no sample before it), so its products
-        # run over row bands that skip its zero columns: a third of the work
-        # of Gsᵀ Gs and half the memory of every Gᵀ δq.
+        # and the products with G go through its chunks (ChunkedLift): a tenth
+        # of the work of the dense Gᵀ G, and no dense G at all.
         P = S @ L.Gamma_N  # (nx, n_w)
         n_G = 2 if s.horizon == "both" else 1
         n_P = 0 if s.horizon == "next" else 1
-        bands = _causal_bands(L.basis, self.n, valid, L.G.shape[2] // L.basis.shape[1])
+        response = L.response.first_rows(valid)
+        n_w = P.shape[1]
+        gram = response.gram()
+        GtG, GtO = gram[:n_w, :n_w], gram[:n_w, n_w:]
         O_pinv = np.linalg.pinv(O)
-        n_w = G.shape[1]
-        GtG = np.zeros((n_w, n_w))
-        GtO = np.zeros((n_w, O.shape[1]))
-        O_pinv_G = np.zeros((O.shape[1], n_w))
-        for r0, r1, c in bands:
-            Gb = G[r0:r1, :c]
-            GtG[:c, :c] += Gb.T @ Gb
-            GtO[:c] += Gb.T @ O[r0:r1]
-            O_pinv_G[:, :c] += O_pinv[:, r0:r1] @ Gb
+        O_pinv_G = response.rmatmul(O_pinv.T)[:n_w].T
         OtO = O.T @ O
         H = n_G * GtG
         if n_P:
@@ -813,10 +813,8 @@ class ModelRC:
         self._normal_inv = inv_chol.T @ inv_chol
         # Gsᵀ δq = c_G Gᵀ δq + c_P Pᵀ (Oᵀ δq), over the same bands.
         self._n_G = n_G
-        self._O = O
         self._SGamma = P * n_P  # zero without a periodic block
-        self._G = G
-        self._G_bands = bands
+        self._response = response
         self._GsO = GsO  # (n_w, nx)
         self._O_pinv = O_pinv
         self._O_pinv_G = O_pinv_G  # (nx, n_w): the start-state change a known δw explains
@@ -868,10 +866,9 @@ class ModelRC:
 
     def _stacked_transpose(self, dq: np.ndarray) -> np.ndarray:
         """``Gsᵀ δq`` for the horizon's stack of ``δq`` (each block the same), (n_w,)."""
-        out = self._SGamma.T @ (self._O.T @ dq)
-        for r0, r1, c in self._G_bands:
-            out[:c] += self._n_G * (self._G[r0:r1, :c].T @ dq[r0:r1])
-        return out
+        n_w = self._SGamma.shape[1]
+        both = self._response.rmatmul(dq)  # (Gᵀ δq, Oᵀ δq)
+        return self._n_G * both[:n_w] + self._SGamma.T @ both[n_w:]
 
     def update(self, trial: Trial) -> np.ndarray:
         """The input of the next cycle, shape (N, m).

@@ -674,13 +674,15 @@ def cycle_trial(plant, index: int, u, x, q, ee) -> Trial:
     Trial
     """
     q_meas, qd_meas = plant.sensor.measure(q)
-    err = np.linalg.norm(ee - plant.reference_end_effector, axis=1)
+    # The gripper's distance from the desired one at the two samples that count.
+    at = [plant.pick_index, plant.place_index]
+    err = np.linalg.norm(ee[at] - plant.reference_end_effector[at], axis=1)
     lim = plant.params.voltage_limit
     extras = {
         "q": q,
         "end_effector": ee,
         "u": np.clip(u, -lim, lim),
-        "pick_place_error": np.array([err[plant.pick_index], err[plant.place_index]]),
+        "pick_place_error": err,
     }
     return Trial(
         index=int(index),

@@ -127,7 +127,25 @@ class SensorModel:
         res = self.resolution
         if not np.any(res):
             return np.asarray(q, float)
-        return np.round(q / res) * res
+        q = np.asarray(q, float)
+        if q.ndim < 2:
+            return np.rint(q / res) * res
+        return self._quantise_channels(np.ascontiguousarray(q.T)).T
+
+    def _quantise_channels(self, qt: np.ndarray) -> np.ndarray:
+        """:meth:`quantise` of channel-major angles ``qt`` (n, ...), the samples last.
+
+        The same arithmetic as on ``(..., n)``: numpy's loops over a last axis
+        of n = 2 values cost about ten times those over the samples of a
+        channel (measured 20 µs against 2 µs for one cycle of 1600 samples).
+        """
+        res = self.resolution.reshape((-1,) + (1,) * (qt.ndim - 1))
+        if not np.any(res):
+            return qt
+        out = qt / res
+        np.rint(out, out=out)
+        out *= res
+        return out
 
     def reset(self, q0, qd0=None) -> None:
         """Set the internal state as if the arm had been at ``q0`` (moving at ``qd0``) for long.
@@ -164,10 +182,15 @@ class SensorModel:
         q = np.asarray(q, float)
         if self.params.position_noise > 0:
             q = q + self._rng.normal(0.0, self.params.position_noise, q.shape)
-        qq = self.quantise(q)
-        diff = np.diff(np.vstack([self._last[None], qq]), axis=0) / self.dt
-        self._last = qq[-1].copy()
-        v, self._zi = self._filter.run(diff, self._zi)
+        # Channel-major (n, N) until the delay line (see _quantise_channels).
+        qq_t = self._quantise_channels(np.ascontiguousarray(q.T))
+        diff_t = np.empty_like(qq_t)
+        diff_t[:, 0] = qq_t[:, 0] - self._last
+        np.subtract(qq_t[:, 1:], qq_t[:, :-1], out=diff_t[:, 1:])
+        diff_t /= self.dt
+        self._last = qq_t[:, -1].copy()
+        qq = qq_t.T
+        v, self._zi = self._filter.run(diff_t.T, self._zi)
         d = int(self.params.delay)
         if d == 0:
             return qq, v

@@ -27,8 +27,9 @@ acts on its joint angle.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import casadi as cs
 import numpy as np
@@ -193,6 +194,31 @@ def _link_angles(params: ArmParams, q):
     return out
 
 
+#: Points per call of a batched function (:meth:`Arm._call_buffered`).
+_MAP_BLOCK = 256
+
+
+class _Symbols(NamedTuple):
+    """The symbols and expressions an :class:`Arm`'s CasADi functions are built from."""
+
+    q: cs.SX
+    p: cs.SX
+    qd: cs.SX
+    qdd: cs.SX
+    u: cs.SX
+    x: cs.SX
+    M: cs.SX
+    V: cs.SX
+    D: np.ndarray
+    G: np.ndarray
+    ee: cs.SX
+    pts: cs.SX
+    qdot: cs.SX
+    H: cs.SX
+    dHdq: cs.SX
+    f: cs.SX
+
+
 class Arm:
     """An arm model: ``ẋ = f(x) + B u`` with exact derivatives.
 
@@ -245,6 +271,12 @@ class Arm:
         return M, V, np.diag(damping), np.diag(gain), joints[-1], cs.horzcat(*joints).T
 
     def _build(self):
+        """The Hamiltonian and ``f``; every CasADi function is built on first use.
+
+        An arm that only runs a plant never needs its ``∂f/∂x`` or inverse
+        dynamics, and each function costs 0.1–0.5 ms to build: the
+        ``cs_*`` functions below are cached properties over these symbols.
+        """
         from repetita.models.chain import ChainParams, chain_terms, ldl_solve
 
         P, n, m = self.params, self.n, self.m
@@ -256,13 +288,14 @@ class Arm:
         x = cs.vertcat(q, p)
 
         spatial = self._spatial = isinstance(P, ChainParams)
+        tip_rotation = None
         if spatial:
             terms = chain_terms(P, q)
             M, V, ee, pts = terms.M, terms.V, terms.tip, terms.points
             D, G = P.damping_matrix, P.input_matrix
             # A symbolic LDLᵀ keeps the graph of q̇ = M⁻¹ p small (n³/6 products).
             qdot = ldl_solve(M, p)
-            self.cs_tip_rotation = cs.Function("R", [q], [terms.tip_rotation])
+            tip_rotation = terms.tip_rotation
         else:
             M, V, D, G, ee, pts = self._planar_terms(q)
             qdot = cs.solve(M, p)
@@ -270,46 +303,108 @@ class Arm:
         H = 0.5 * cs.dot(p, qdot) + V
         dHdq = cs.gradient(H, q)
         f = cs.vertcat(qdot, -dHdq - D @ qdot)
-        if spatial:
-            A = cs.densify(self._chain_jacobian(q, p, M, V, qdot))
-        else:
-            # Dense for the buffered batch call. Merging its common subexpressions
-            # (cs.cse) took longer than it saved on a run of repetitive control.
-            A = cs.densify(cs.jacobian(f, x))
-
-        # Inverse dynamics: ṗ = d/dt(M q̇) = (∂(M q̇)/∂q) q̇ + M q̈, then solve G u.
-        p_of = M @ qd
-        pdot = cs.jacobian(p_of, q) @ qd + M @ qdd
-        dHdq_at = cs.substitute(dHdq, p, p_of)
-        rhs = pdot + dHdq_at + D @ qd
-        if G.shape[0] == G.shape[1]:
-            u_inv = cs.solve(cs.DM(G), rhs)
-        else:
-            # Under-actuated: the least-squares input; the passive rows are the
-            # motion's consistency condition, not met by every q(t).
-            u_inv = cs.DM(np.linalg.pinv(G)) @ rhs
-
-        # Forward dynamics in joint space: q̈ = d/dt(M⁻¹ p) along ẋ = f + B u.
-        xdot = f + cs.vertcat(cs.SX.zeros(n), G @ u)
-        qddot = cs.jtimes(qdot, x, xdot)
-
-        Jtask = cs.jacobian(ee, q)
 
         self.D = D
         self.G = G
         self.B = np.vstack([np.zeros((n, m)), G])
-        self.cs_f = cs.Function("f", [x], [f], ["x"], ["f"])
-        self.cs_dynamics = cs.Function("xdot", [x, u], [xdot])
-        self.cs_acceleration = cs.Function("qdd", [x, u], [qddot])
-        self.cs_A = cs.Function("A", [x], [A], ["x"], ["A"])
-        self.cs_mass = cs.Function("M", [q], [M])
-        self.cs_momentum = cs.Function("p", [q, qd], [p_of])
-        self.cs_velocity = cs.Function("qd", [q, p], [qdot])
-        self.cs_inverse_dynamics = cs.Function("u", [q, qd, qdd], [u_inv])
-        self.cs_energy = cs.Function("H", [x], [H])
-        self.cs_end_effector = cs.Function("ee", [q], [ee])
-        self.cs_task_jacobian = cs.Function("J", [q], [Jtask])
-        self.cs_points = cs.Function("points", [q], [pts])
+        self._sym = _Symbols(q, p, qd, qdd, u, x, M, V, D, G, ee, pts, qdot, H, dHdq, f)
+        self._tip_rotation = tip_rotation
+
+    @functools.cached_property
+    def cs_f(self) -> cs.Function:
+        """``x ↦ f(x)``, the drift of ``ẋ = f(x) + B u``."""
+        s = self._sym
+        return cs.Function("f", [s.x], [s.f], ["x"], ["f"])
+
+    @functools.cached_property
+    def cs_dynamics(self) -> cs.Function:
+        """``(x, u) ↦ ẋ = f(x) + B u``."""
+        s = self._sym
+        return cs.Function("xdot", [s.x, s.u], [self._xdot])
+
+    @functools.cached_property
+    def _xdot(self):
+        s = self._sym
+        return s.f + cs.vertcat(cs.SX.zeros(self.n), s.G @ s.u)
+
+    @functools.cached_property
+    def cs_acceleration(self) -> cs.Function:
+        """``(x, u) ↦ q̈``: ``d/dt(M⁻¹ p)`` along ``ẋ = f + B u``."""
+        s = self._sym
+        return cs.Function("qdd", [s.x, s.u], [cs.jtimes(s.qdot, s.x, self._xdot)])
+
+    @functools.cached_property
+    def cs_A(self) -> cs.Function:
+        """``x ↦ A(x) = ∂f/∂x``, dense (for the buffered batch call)."""
+        s = self._sym
+        if self._spatial:
+            A = cs.densify(self._chain_jacobian(s.q, s.p, s.M, s.V, s.qdot))
+        else:
+            # Merging its common subexpressions (cs.cse) took longer than it
+            # saved on a run of repetitive control.
+            A = cs.densify(cs.jacobian(s.f, s.x))
+        return cs.Function("A", [s.x], [A], ["x"], ["A"])
+
+    @functools.cached_property
+    def cs_mass(self) -> cs.Function:
+        """``q ↦ M(q)``."""
+        return cs.Function("M", [self._sym.q], [self._sym.M])
+
+    @functools.cached_property
+    def cs_momentum(self) -> cs.Function:
+        """``(q, q̇) ↦ p = M(q) q̇``."""
+        s = self._sym
+        return cs.Function("p", [s.q, s.qd], [s.M @ s.qd])
+
+    @functools.cached_property
+    def cs_velocity(self) -> cs.Function:
+        """``(q, p) ↦ q̇ = M(q)⁻¹ p``."""
+        s = self._sym
+        return cs.Function("qd", [s.q, s.p], [s.qdot])
+
+    @functools.cached_property
+    def cs_inverse_dynamics(self) -> cs.Function:
+        """``(q, q̇, q̈) ↦ u``: ``ṗ = (∂(M q̇)/∂q) q̇ + M q̈``, then ``G u`` solved for ``u``."""
+        s = self._sym
+        p_of = s.M @ s.qd
+        pdot = cs.jacobian(p_of, s.q) @ s.qd + s.M @ s.qdd
+        dHdq_at = cs.substitute(s.dHdq, s.p, p_of)
+        rhs = pdot + dHdq_at + s.D @ s.qd
+        if s.G.shape[0] == s.G.shape[1]:
+            u_inv = cs.solve(cs.DM(s.G), rhs)
+        else:
+            # Under-actuated: the least-squares input; the passive rows are the
+            # motion's consistency condition, not met by every q(t).
+            u_inv = cs.DM(np.linalg.pinv(s.G)) @ rhs
+        return cs.Function("u", [s.q, s.qd, s.qdd], [u_inv])
+
+    @functools.cached_property
+    def cs_energy(self) -> cs.Function:
+        """``x ↦ H(q, p)``."""
+        return cs.Function("H", [self._sym.x], [self._sym.H])
+
+    @functools.cached_property
+    def cs_end_effector(self) -> cs.Function:
+        """``q ↦`` the end-effector position."""
+        return cs.Function("ee", [self._sym.q], [self._sym.ee])
+
+    @functools.cached_property
+    def cs_task_jacobian(self) -> cs.Function:
+        """``q ↦ ∂(end effector)/∂q``."""
+        s = self._sym
+        return cs.Function("J", [s.q], [cs.jacobian(s.ee, s.q)])
+
+    @functools.cached_property
+    def cs_points(self) -> cs.Function:
+        """``q ↦`` base, joints and end effector."""
+        return cs.Function("points", [self._sym.q], [self._sym.pts])
+
+    @functools.cached_property
+    def cs_tip_rotation(self) -> cs.Function:
+        """``q ↦`` the tip frame's rotation (spatial chains only)."""
+        if self._tip_rotation is None:
+            raise AttributeError("cs_tip_rotation is defined for spatial chains")
+        return cs.Function("R", [self._sym.q], [self._tip_rotation])
 
     def _chain_jacobian(self, q, p, M, V, qdot):
         """``∂f/∂x`` of a chain from the second derivatives of its Lagrangian.
@@ -442,20 +537,26 @@ class Arm:
         cost four times the evaluation. Returns the (N, r, c) view of it.
         """
         N = args[0].shape[0]
-        key = (id(fn), -N)
-        entry = self._maps.get(key)
-        if entry is None:
-            entry = fn.map(N, "serial").buffer()
-            self._maps[key] = entry
-        buf, evaluate = entry
         rows, cols = fn.size_out(0)
         # Kept referenced until the evaluation: CasADi holds only the pointers.
         ins = [np.ascontiguousarray(a, dtype=float) for a in args]
         out = np.empty((N, cols, rows))
-        for i, a in enumerate(ins):
-            buf.set_arg(i, memoryview(a))
-        buf.set_res(0, memoryview(out))
-        evaluate()
+        # Blocks of _MAP_BLOCK points through one map, and one map for the
+        # rest: building a map costs about 0.3 µs per point, as much as
+        # evaluating a small arm's function there, and each new arm (the
+        # plant's, an identified one) would build one per batch size it meets.
+        for start in range(0, N, _MAP_BLOCK):
+            stop = min(start + _MAP_BLOCK, N)
+            key = (id(fn), start - stop)
+            entry = self._maps.get(key)
+            if entry is None:
+                entry = fn.map(stop - start, "serial").buffer()
+                self._maps[key] = entry
+            buf, evaluate = entry
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a[start:stop]))
+            buf.set_res(0, memoryview(out[start:stop]))
+            evaluate()
         return out.transpose(0, 2, 1)
 
     def _compiled_A(self) -> cs.Function:
