@@ -33,6 +33,7 @@ unrolled over one cycle with ``mapaccum``: one call per cycle.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from dataclasses import dataclass, field
 
@@ -429,6 +430,53 @@ def compile_function(fn: cs.Function) -> tuple[cs.Function, bool]:
     return (fn, False) if fast is None else (fast, True)
 
 
+def _plant_cycle(nominal, p: ScaraPlantParams, n_samples: int):
+    """The plant's model and its function of one cycle, ``(x0, u) ↦ (states, gripper)``.
+
+    A pure function of the parameters and of the compile settings in the
+    environment, kept for the process when they hash (a chain's parameters
+    hold arrays and do not): building the symbolic cycle and generating its C
+    source to look it up in the on-disk cache costs about 10 ms, a tenth of
+    a whole run of 40 cycles, and both laws of ``repetita demo`` or a sweep's
+    jobs build the same plant again.
+
+    Returns
+    -------
+    (_PlantModel, Function, Function, bool)
+        The model, the cycle in CasADi's virtual machine, the function to
+        call (compiled when it could be) and whether it is compiled.
+    """
+    from repetita.models.compiled import cache_dir
+
+    settings = tuple(os.environ.get(v) for v in ("REPETITA_NO_COMPILE", "REPETITA_COMPILE", "CC"))
+    key = (nominal, p, int(n_samples), settings, str(cache_dir()))
+    try:
+        hash(key)
+    except TypeError:
+        return _build_plant_cycle(*key)
+    return _cached_plant_cycle(*key)
+
+
+def _build_plant_cycle(nominal, p: ScaraPlantParams, n_samples: int, *_settings):
+    """:func:`_plant_cycle` without the process cache (``_settings`` only key it)."""
+    model = _build_model(nominal, p)
+    nx = model.arm.nx
+    step = _rk4_step(model.xdot, nx, p.dt, p.substeps)
+    x0_sym = cs.MX.sym("x0", nx)
+    u_sym = cs.MX.sym("u", step.size1_in(1), n_samples)
+    roll = step.mapaccum("plant_cycle_map", n_samples)
+    X_sym = roll(x0_sym, u_sym)
+    # The gripper positions at the sample instants 0..N−1, in the same call.
+    states = cs.horzcat(x0_sym, X_sym[:, :-1])
+    ee = model.arm.cs_end_effector.map(n_samples)(states[: model.arm.n, :])
+    vm = cs.Function("plant_cycle", [x0_sym, u_sym], [X_sym, ee])
+    fn, compiled = compile_function(vm)
+    return model, vm, fn, compiled
+
+
+_cached_plant_cycle = functools.lru_cache(maxsize=8)(_build_plant_cycle)
+
+
 def pick_place_indices(cycle: Cycle, t: np.ndarray) -> tuple[int, int]:
     """Sample indices of the pick and the place on the grid ``t``.
 
@@ -520,23 +568,13 @@ class ScaraPlant(_SampledCyclePlant):
         self.params = ScaraPlantParams() if params is None else params
         p = self.params
         self._sample_cycle(cycle, p.dt)
-        n_samples = self.N
-        self.model = _build_model(cycle.arm.params, p)
+        self.model, self._roll_vm, self._roll, self.compiled = _plant_cycle(
+            cycle.arm.params, p, self.N
+        )
         self.nx = self.model.arm.nx
         # Measured joints (the nominal arm's) and inputs; a chain's gripper is 3-D.
         self.n, self.m = cycle.arm.n, cycle.arm.m
         self._n_ee = int(cycle.arm.cs_end_effector.size1_out(0))
-        step = _rk4_step(self.model.xdot, self.nx, p.dt, p.substeps)
-        x0_sym = cs.MX.sym("x0", self.nx)
-        u_sym = cs.MX.sym("u", self.m, n_samples)
-        roll = step.mapaccum("plant_cycle_map", n_samples)
-        X_sym = roll(x0_sym, u_sym)
-        # The gripper positions at the sample instants 0..N−1, in the same call.
-        n_q = self.model.arm.n
-        states = cs.horzcat(x0_sym, X_sym[:, :-1])
-        ee = self.model.arm.cs_end_effector.map(n_samples)(states[:n_q, :])
-        self._roll_vm = cs.Function("plant_cycle", [x0_sym, u_sym], [X_sym, ee])
-        self._roll, self.compiled = compile_function(self._roll_vm)
         self._buffer = self._roll.buffer()
         self.sensor = SensorModel(p.sensor, self.model.gear, p.dt)
         self.reset(x0)
