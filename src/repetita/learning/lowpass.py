@@ -16,6 +16,7 @@ block length.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -74,15 +75,9 @@ class LowPass:
         if len(b) != len(a) or len(a) < 2 or a[0] == 0:
             raise ValueError("b and a must have the same length >= 2 and a[0] != 0")
         b, a = b / a[0], a / a[0]
-        p = len(a) - 1
-        # z_k = A z_{k−1} + B x_k, y_k = C z_{k−1} + D x_k.
-        self.A = np.zeros((p, p))
-        self.A[:, 0] = -a[1:]
-        self.A[:-1, 1:] += np.eye(p - 1)
-        self.B = b[1:] - a[1:] * b[0]
-        self.D = float(b[0])
-        self.order = p
-        self._blocks: dict[int, tuple] = {}
+        self._coefficients = (tuple(b), tuple(a))
+        self.A, self.B, self.D = _state_space(b, a)
+        self.order = len(a) - 1
 
     def steady_state(self, x) -> np.ndarray:
         """The state after a constant input ``x`` for ever, (p, k); ``lfilter_zi`` times ``x``.
@@ -101,26 +96,7 @@ class LowPass:
 
     def _block(self, length: int):
         """Impulse response spectrum, free response, and final-state maps of one block."""
-        if length not in self._blocks:
-            if len(self._blocks) >= 4:
-                # Plants run blocks of one length; only odd callers see more.
-                self._blocks.clear()
-            p = self.order
-            # powers[k] = A^k, k = 0 … L, one product per sample as the recursion
-            # itself runs: squaring instead lost three digits on a 4th-order
-            # filter at 0.05 Nyquist, whose companion matrix is far from normal.
-            powers = np.empty((length + 1, p, p))
-            powers[0] = np.eye(p)
-            for k in range(length):
-                np.matmul(self.A, powers[k], out=powers[k + 1])
-            free = powers[:length, 0, :]  # C A^k: output k of the start state, (L, p)
-            h = np.empty(length)
-            h[0] = self.D
-            h[1:] = powers[: length - 1, 0, :] @ self.B
-            n_fft = 1 << (2 * length - 1).bit_length()
-            into_state = powers[length - 1 :: -1] @ self.B  # A^{L−1−j} B, (L, p)
-            self._blocks[length] = (np.fft.rfft(h, n_fft), n_fft, free, powers[length], into_state)
-        return self._blocks[length]
+        return _block_maps(*self._coefficients, length)
 
     def run(self, x: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Filter one block along axis 0, starting from ``state``.
@@ -149,3 +125,42 @@ class LowPass:
         spec_x *= spectrum
         y = np.fft.irfft(spec_x, n_fft, axis=1)[:, :length].T + free @ state
         return y, a_pow @ state + into_state.T @ x
+
+
+def _state_space(b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(A, B, D)`` of the transposed direct form II of ``b/a`` (``a[0] = 1``)."""
+    p = len(a) - 1
+    # z_k = A z_{k−1} + B x_k, y_k = C z_{k−1} + D x_k.
+    A = np.zeros((p, p))
+    A[:, 0] = -a[1:]
+    A[:-1, 1:] += np.eye(p - 1)
+    return A, b[1:] - a[1:] * b[0], float(b[0])
+
+
+@functools.lru_cache(maxsize=8)
+def _block_maps(b: tuple, a: tuple, length: int) -> tuple:
+    """The maps of :meth:`LowPass.run` for blocks of ``length`` samples (read-only arrays).
+
+    A pure function of the coefficients, kept for the process: every plant
+    has its own sensors and filter, and a new plant of the same settings
+    would otherwise spend 2.5 ms on the powers of ``A`` for 1600 samples.
+    """
+    A, B, D = _state_space(np.array(b), np.array(a))
+    p = len(a) - 1
+    # powers[k] = A^k, k = 0 … L, one product per sample as the recursion
+    # itself runs: squaring instead lost three digits on a 4th-order
+    # filter at 0.05 Nyquist, whose companion matrix is far from normal.
+    powers = np.empty((length + 1, p, p))
+    powers[0] = np.eye(p)
+    for k in range(length):
+        np.matmul(A, powers[k], out=powers[k + 1])
+    free = powers[:length, 0, :]  # C A^k: output k of the start state, (L, p)
+    h = np.empty(length)
+    h[0] = D
+    h[1:] = powers[: length - 1, 0, :] @ B
+    n_fft = 1 << (2 * length - 1).bit_length()
+    into_state = powers[length - 1 :: -1] @ B  # A^{L−1−j} B, (L, p)
+    maps = (np.fft.rfft(h, n_fft), free, powers[length], into_state)
+    for m in maps:
+        m.setflags(write=False)
+    return maps[0], n_fft, *maps[1:]
