@@ -52,6 +52,8 @@ class ChunkedLift:
         (local columns of zeros).
     n_samples : int
         Samples of the cycle, N.
+    chunk : int
+        Samples per chunk, b.
     """
 
     start: np.ndarray
@@ -59,6 +61,7 @@ class ChunkedLift:
     local: np.ndarray
     columns: np.ndarray
     n_samples: int
+    chunk: int
 
     @property
     def width(self) -> int:
@@ -78,12 +81,12 @@ class ChunkedLift:
         ChunkedLift
         """
         n_chunks, rows, _ = self.through.shape
-        b = -(-self.n_samples // n_chunks)
+        b = self.chunk
         n = rows // b
         keep = (np.arange(n_chunks * b) < samples).reshape(n_chunks, b, 1, 1)
         through = (self.through.reshape(n_chunks, b, n, -1) * keep).reshape(self.through.shape)
         local = (self.local.reshape(n_chunks, b, n, -1) * keep).reshape(self.local.shape)
-        return ChunkedLift(self.start, through, local, self.columns, self.n_samples)
+        return ChunkedLift(self.start, through, local, self.columns, self.n_samples, b)
 
     def rmatmul(self, y: np.ndarray) -> np.ndarray:
         """``[G | O]ᵀ y``: the transpose applied to position deviations.
@@ -144,7 +147,7 @@ class ChunkedLift:
         for c, cols in enumerate(self.columns):
             real = cols < n_wx
             full[c][:, cols[real]] += self.local[c][:, real]
-        b = -(-self.n_samples // n_chunks)
+        b = self.chunk
         return full.reshape(n_chunks * b, rows // b, n_wx)[: self.n_samples]
 
 
@@ -229,5 +232,5 @@ def chunked_lift(
     positions = Z[:chunk, :, :n].transpose(1, 0, 2, 3) * rows_kept
     through = np.ascontiguousarray(positions[..., :nx]).reshape(n_chunks, chunk * n, nx)
     local = np.ascontiguousarray(positions[..., nx:]).reshape(n_chunks, chunk * n, -1)
-    lift = ChunkedLift(start[:n_chunks, :, :n_wx].copy(), through, local, columns, n_samples)
+    lift = ChunkedLift(start[:n_chunks, :, :n_wx].copy(), through, local, columns, n_samples, chunk)
     return lift, start[n_chunks, :, :n_wx].copy()
