@@ -61,7 +61,13 @@ class Trial:
     @property
     def rms_error(self) -> float:
         """RMS over time of the Euclidean norm of the error."""
-        return float(np.sqrt(np.mean(np.sum(self.error**2, axis=1))))
+        sq = self.error**2
+        # Column by column, the sum numpy's reduction over a row takes in the
+        # same order, at about half its cost over a last axis of a few channels.
+        total = sq[:, 0].copy()
+        for j in range(1, sq.shape[1]):
+            total += sq[:, j]
+        return float(np.sqrt(np.mean(total)))
 
     @property
     def u(self) -> np.ndarray:

@@ -359,7 +359,9 @@ def _causal_bands(basis: np.ndarray, n: int, valid: int, m: int, bands: int = 16
     ``k`` (the zero-order hold acts from the next sample on), and these are
     the first knots: column ``j m + i`` is zero above the first sample of knot
     ``j``. Returns ``(row_start, row_stop, n_columns)`` per band, the columns
-    to the right of ``n_columns`` being zero in the band's rows.
+    to the right of ``n_columns`` being zero in the band's rows. This is the
+    causality the chunked map (:mod:`repetita.learning.lifted_chunks`) rests
+    on; the update no longer needs the bands, the tests check ``G`` by them.
     """
     first = np.argmax(basis > 0, axis=0)  # first weighted sample of each knot
     edges = np.linspace(0, valid, bands + 1).round().astype(int)
@@ -802,16 +804,16 @@ class ModelRC:
         per_O = (GtO + P.T @ OtO) @ S
         GsO = {"next": GtO, "periodic": per_O, "both": GtO + per_O}[s.horizon]
         lam = s.regularisation * float(np.mean(np.diag(H)))
-        # Invert the (n_w × n_w) normal matrix once, through its Cholesky factor,
-        # and apply it to one vector per update: the gain (H + λI)⁻¹ Gsᵀ itself
-        # (n_w × rows) cost a triangular solve with thousands of right-hand
-        # sides, most of the set-up time. λ bounds the condition number by
-        # 1 + n_w / regularisation (λ_max ≤ trace H), so the explicit inverse
-        # loses at most that factor of round-off; numpy alone keeps scipy.linalg
-        # out of the command's imports.
-        inv_chol = _lower_inverse(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
-        self._normal_inv = inv_chol.T @ inv_chol
-        # Gsᵀ δq = c_G Gᵀ δq + c_P Pᵀ (Oᵀ δq), over the same bands.
+        # Invert the (n_w × n_w) normal matrix once, through its Cholesky factor
+        # L, and apply (H + λI)⁻¹ = L⁻ᵀ L⁻¹ to one vector per update: the gain
+        # (H + λI)⁻¹ Gsᵀ itself (n_w × rows) cost a triangular solve with
+        # thousands of right-hand sides, most of the set-up time, and two
+        # products with L⁻¹ per update cost less than forming L⁻ᵀ L⁻¹ once.
+        # λ bounds the condition number by 1 + n_w / regularisation (λ_max ≤
+        # trace H), so the explicit inverse loses at most that factor of
+        # round-off; numpy alone keeps scipy.linalg out of the command's imports.
+        self._inv_chol = _lower_inverse(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
+        # Gsᵀ δq = c_G Gᵀ δq + c_P Pᵀ (Oᵀ δq), through the chunks.
         self._n_G = n_G
         self._SGamma = P * n_P  # zero without a periodic block
         self._response = response
@@ -825,6 +827,11 @@ class ModelRC:
         jac = cs.Function("dp", [q, qd], [cs.jacobian(p, q), cs.jacobian(p, qd)])
         qs, qds, _ = cycle.joint_at(np.array([0.0]))
         self._dp = [a.full() for a in jac(qs[0], qds[0])]
+
+    @property
+    def _normal_inv(self) -> np.ndarray:
+        """``(H + λI)⁻¹``, the inverse normal matrix of the update, (n_w, n_w)."""
+        return self._inv_chol.T @ self._inv_chol
 
     def _identify(self) -> None:
         """Estimate the mismatch from the cycles so far and re-lift on the corrected model."""
@@ -912,7 +919,7 @@ class ModelRC:
             step_now = self._O_pinv @ (dq - last_dq) - self._O_pinv_G @ last_dw
             step_next = self.lifted.monodromy @ step_now + self.lifted.Gamma_N @ last_dw
         rhs = self._GsO @ step_next + self._stacked_transpose(dq)
-        dw = -s.gain * (self._normal_inv @ rhs)
+        dw = -s.gain * (self._inv_chol.T @ (self._inv_chol @ rhs))
         self._last = (dq, dw)
         m = trial.feedforward.shape[1]
         return trial.feedforward + self.lifted.basis @ dw.reshape(-1, m)
