@@ -34,7 +34,15 @@ from typing import Literal, NamedTuple
 import casadi as cs
 import numpy as np
 
-__all__ = ["Arm", "ArmParams", "Link", "Motor"]
+__all__ = [
+    "Arm",
+    "ArmParams",
+    "Link",
+    "Motor",
+    "hamiltonian_drift",
+    "inverse_dynamics_rhs",
+    "planar_mechanics",
+]
 
 
 @dataclass(frozen=True)
@@ -194,6 +202,99 @@ def _link_angles(params: ArmParams, q):
     return out
 
 
+def planar_mechanics(params, q):
+    """Mass matrix, potential, tip and link points of a planar arm.
+
+    Parameters
+    ----------
+    params : ArmParams
+        Or any object with its ``links`` (``mass``, ``length``, ``com``,
+        ``inertia``, ``stiffness``, ``rest_angle``), ``angles``, ``gravity`` and
+        ``n``, whose numbers may be CasADi symbols
+        (:mod:`repetita.models.planar_compiled`).
+    q : casadi.SX, shape (n,)
+        Joint coordinates.
+
+    Returns
+    -------
+    M : casadi.SX, shape (n, n)
+    V : casadi.SX
+        Springs and gravity, J.
+    tip : casadi.SX, shape (2,)
+    points : casadi.SX, shape (n + 1, 2)
+        Base, joints and tip.
+    """
+    n = params.n
+    phi = _link_angles(params, q)
+    joints = [cs.SX.zeros(2)]
+    coms = []
+    for i, lk in enumerate(params.links):
+        e = cs.vertcat(cs.cos(phi[i]), cs.sin(phi[i]))
+        coms.append(joints[-1] + lk.com * e)
+        joints.append(joints[-1] + lk.length * e)
+    M = cs.SX.zeros(n, n)
+    V = 0
+    for i, lk in enumerate(params.links):
+        Jc = cs.jacobian(coms[i], q)
+        Jphi = cs.jacobian(phi[i], q)
+        M += lk.mass * (Jc.T @ Jc) + lk.inertia * (Jphi.T @ Jphi)
+        V += 0.5 * lk.stiffness * (q[i] - lk.rest_angle) ** 2
+        V += lk.mass * params.gravity * coms[i][1]
+    return M, V, joints[-1], cs.horzcat(*joints).T
+
+
+def hamiltonian_drift(p, qdot, V, q, damp):
+    """``H``, ``∂H/∂q`` and ``f = (q̇, −∂H/∂q − D q̇)`` from ``q̇ = M⁻¹ p`` (seed 000, eq. 3).
+
+    Parameters
+    ----------
+    p : casadi.SX, shape (n,)
+        Momenta.
+    qdot : casadi.SX, shape (n,)
+        ``M(q)⁻¹ p``.
+    V : casadi.SX
+        Potential.
+    q : casadi.SX, shape (n,)
+        Joint coordinates.
+    damp : callable
+        ``damp(v)`` is ``D v``: a product with the damping matrix, or with
+        its diagonal as symbols.
+
+    Returns
+    -------
+    H, dHdq, f : casadi.SX
+        Shapes (), (n,) and (2n,).
+    """
+    H = 0.5 * cs.dot(p, qdot) + V
+    dHdq = cs.gradient(H, q)
+    return H, dHdq, cs.vertcat(qdot, -dHdq - damp(qdot))
+
+
+def inverse_dynamics_rhs(M, dHdq, q, p, qd, qdd, damp):
+    """``G u`` of a motion: ``ṗ + ∂H/∂q + D q̇`` with ``ṗ = (∂(M q̇)/∂q) q̇ + M q̈``.
+
+    Parameters
+    ----------
+    M : casadi.SX, shape (n, n)
+        Mass matrix in ``q``.
+    dHdq : casadi.SX, shape (n,)
+        ``∂H/∂q`` in ``(q, p)``.
+    q, p, qd, qdd : casadi.SX, shape (n,)
+        The symbols of the coordinates, momenta, velocities and accelerations.
+    damp : callable
+        ``damp(v)`` is ``D v``, as for :func:`hamiltonian_drift`.
+
+    Returns
+    -------
+    casadi.SX, shape (n,)
+        The joint torques, Nm.
+    """
+    p_of = M @ qd
+    pdot = cs.jacobian(p_of, q) @ qd + M @ qdd
+    dHdq_at = cs.substitute(dHdq, p, p_of)
+    return pdot + dHdq_at + damp(qd)
+
+
 #: Points per call of a batched function (:meth:`Arm._call_buffered`).
 _MAP_BLOCK = 256
 
@@ -242,6 +343,7 @@ class Arm:
         self.m = getattr(params, "m", params.n)
         self._maps: dict[tuple[int, int], cs.Function] = {}
         self._fast_A: cs.Function | None = None
+        self._planar = None  # see _planar_batch
         self._build()
 
     def __repr__(self) -> str:
@@ -249,26 +351,12 @@ class Arm:
 
     # -- construction ------------------------------------------------------------------
     def _planar_terms(self, q):
-        """Mass matrix, potential, tip and link points of a planar arm."""
-        P, n = self.params, self.n
-        phi = _link_angles(P, q)
-        joints = [cs.SX.zeros(2)]
-        coms = []
-        for i, lk in enumerate(P.links):
-            e = cs.vertcat(cs.cos(phi[i]), cs.sin(phi[i]))
-            coms.append(joints[-1] + lk.com * e)
-            joints.append(joints[-1] + lk.length * e)
-        M = cs.SX.zeros(n, n)
-        V = 0
-        for i, lk in enumerate(P.links):
-            Jc = cs.jacobian(coms[i], q)
-            Jphi = cs.jacobian(phi[i], q)
-            M += lk.mass * (Jc.T @ Jc) + lk.inertia * (Jphi.T @ Jphi)
-            V += 0.5 * lk.stiffness * (q[i] - lk.rest_angle) ** 2
-            V += lk.mass * P.gravity * coms[i][1]
+        """Mass matrix, potential, damping, gain, tip and link points of a planar arm."""
+        P = self.params
+        M, V, ee, pts = planar_mechanics(P, q)
         damping = [lk.damping + (lk.motor.back_emf_damping if lk.motor else 0.0) for lk in P.links]
         gain = [lk.motor.voltage_gain if lk.motor else 1.0 for lk in P.links]
-        return M, V, np.diag(damping), np.diag(gain), joints[-1], cs.horzcat(*joints).T
+        return M, V, np.diag(damping), np.diag(gain), ee, pts
 
     def _build(self):
         """The Hamiltonian and ``f``; every CasADi function is built on first use.
@@ -300,9 +388,7 @@ class Arm:
             M, V, D, G, ee, pts = self._planar_terms(q)
             qdot = cs.solve(M, p)
 
-        H = 0.5 * cs.dot(p, qdot) + V
-        dHdq = cs.gradient(H, q)
-        f = cs.vertcat(qdot, -dHdq - D @ qdot)
+        H, dHdq, f = hamiltonian_drift(p, qdot, V, q, lambda v: D @ v)
 
         self.D = D
         self.G = G
@@ -366,10 +452,7 @@ class Arm:
     def cs_inverse_dynamics(self) -> cs.Function:
         """``(q, q̇, q̈) ↦ u``: ``ṗ = (∂(M q̇)/∂q) q̇ + M q̈``, then ``G u`` solved for ``u``."""
         s = self._sym
-        p_of = s.M @ s.qd
-        pdot = cs.jacobian(p_of, s.q) @ s.qd + s.M @ s.qdd
-        dHdq_at = cs.substitute(s.dHdq, s.p, p_of)
-        rhs = pdot + dHdq_at + s.D @ s.qd
+        rhs = inverse_dynamics_rhs(s.M, s.dHdq, s.q, s.p, s.qd, s.qdd, lambda v: s.D @ v)
         if s.G.shape[0] == s.G.shape[1]:
             u_inv = cs.solve(cs.DM(s.G), rhs)
         else:
@@ -525,8 +608,30 @@ class Arm:
         if x.ndim == 2:
             # In place through the buffer API: 1.7x faster than through DM
             # for the planar arms too (1600 states of the seed cycle).
-            return self._call_buffered(self._compiled_A() if self._spatial else self.cs_A, x)
+            if self._spatial:
+                return self._call_buffered(self._compiled_A(), x)
+            fast = self._planar_batch(x)
+            if fast is not None:
+                return self._call_buffered(fast[0].A, x, fast[1])
+            return self._call_buffered(self.cs_A, x)
         return self._call(self.cs_A, x)
+
+    def _planar_batch(self, first):
+        """``(PlanarFunctions, θ)`` for a batch ``first`` (N, k) of a planar arm, or None.
+
+        The compiled functions shared by the planar arms of this structure
+        (:mod:`repetita.models.planar_compiled`), for batches only (one point
+        is not worth a call through a map), and None for a chain or without a
+        compiler.
+        """
+        if self._spatial or np.ndim(first) != 2:
+            return None
+        if self._planar is None:
+            from repetita.models.planar_compiled import planar_functions, planar_numbers
+
+            fns = planar_functions(self.n, self.params.angles)
+            self._planar = (False,) if fns is None else (fns, planar_numbers(self.params))
+        return None if self._planar[0] is False else self._planar
 
     def _call_buffered(self, fn: cs.Function, *args: np.ndarray) -> np.ndarray:
         """Batched ``fn`` with one dense (r, c) output, through CasADi's buffer API.
@@ -534,12 +639,15 @@ class Arm:
         The mapped function reads each (N, k) argument in place (its memory is
         CasADi's column-major (k, N)) and writes straight into an (N, c, r)
         array, which avoids two conversions through ``DM`` that otherwise
-        cost four times the evaluation. Returns the (N, r, c) view of it.
+        cost four times the evaluation. A 1-D argument is passed to every
+        point. Returns the (N, r, c) view of it.
         """
         N = args[0].shape[0]
         rows, cols = fn.size_out(0)
         # Kept referenced until the evaluation: CasADi holds only the pointers.
         ins = [np.ascontiguousarray(a, dtype=float) for a in args]
+        # A 1-D argument is the same for every point (a planar arm's numbers).
+        shared = [i for i, a in enumerate(ins) if a.ndim == 1]
         out = np.empty((N, cols, rows))
         # Blocks of _MAP_BLOCK points through one map, and one map for the
         # rest: building a map costs about 0.3 µs per point, as much as
@@ -550,11 +658,11 @@ class Arm:
             key = (id(fn), start - stop)
             entry = self._maps.get(key)
             if entry is None:
-                entry = fn.map(stop - start, "serial").buffer()
+                entry = fn.map(fn.name(), "serial", stop - start, shared, []).buffer()
                 self._maps[key] = entry
             buf, evaluate = entry
             for i, a in enumerate(ins):
-                buf.set_arg(i, memoryview(a[start:stop]))
+                buf.set_arg(i, memoryview(a if i in shared else a[start:stop]))
             buf.set_res(0, memoryview(out[start:stop]))
             evaluate()
         return out.transpose(0, 2, 1)
@@ -600,6 +708,9 @@ class Arm:
         -------
         ndarray, shape (n,) or (N, n)
         """
+        fast = self._planar_batch(q)
+        if fast is not None:
+            return self._call_buffered(fast[0].momentum, q, qd, fast[1])[:, :, 0]
         return self._call(self.cs_momentum, q, qd)
 
     def velocity(self, q, p) -> np.ndarray:
@@ -671,6 +782,12 @@ class Arm:
         ndarray, shape (m,) or (N, m)
             V (motors) or Nm (torque input).
         """
+        fast = self._planar_batch(q)
+        if fast is not None:
+            # G is diagonal for a planar arm: the arm's own function divides by
+            # it last, as here.
+            torque = self._call_buffered(fast[0].input_torque, q, qd, qdd, fast[1])[:, :, 0]
+            return torque / np.diag(self.G)
         return self._call(self.cs_inverse_dynamics, q, qd, qdd)
 
     def energy(self, x) -> np.ndarray | float:
