@@ -7,7 +7,7 @@ import pytest
 
 from repetita.models import deluca3r, scara
 from repetita.models.arm import Arm
-from repetita.models.planar_compiled import planar_functions
+from repetita.models.planar_compiled import KINDS, planar_function
 
 
 def _arms():
@@ -35,7 +35,7 @@ def test_batches_are_bit_for_bit_the_arms_own_functions(arm):
     The same operations on the same numbers (module docstring), so equality is
     exact, over batch sizes below, at and across the map's block of 256 points.
     """
-    if planar_functions(arm.n, arm.params.angles) is None:
+    if planar_function("A", arm.n, arm.params.angles) is None:
         pytest.skip("no C compiler: the arm keeps its own functions")
     rng = np.random.default_rng(arm.n)
     n = arm.n
@@ -55,9 +55,14 @@ def test_without_a_compiler_the_arm_keeps_its_own_functions(monkeypatch, tmp_pat
     """REPETITA_COMPILE=0: no shared functions, and the same numbers from the arm's own."""
     monkeypatch.setenv("REPETITA_COMPILE", "0")
     monkeypatch.setenv("REPETITA_CACHE", str(tmp_path))
-    assert planar_functions(2, "absolute") is None
+    assert all(planar_function(kind, 2, "absolute") is None for kind in KINDS)
     arm = scara()
     X = np.random.default_rng(1).standard_normal((10, 4))
     np.testing.assert_array_equal(arm.jacobian(X), arm._call_buffered(arm.cs_A, X))
-    assert arm._planar == (False,)
+    assert arm._planar_batch("A", X) is None
     assert not list(tmp_path.iterdir())
+
+
+def test_an_unknown_kind_is_refused():
+    with pytest.raises(ValueError, match="kind must be one of"):
+        planar_function("mass", 2, "absolute")

@@ -343,7 +343,7 @@ class Arm:
         self.m = getattr(params, "m", params.n)
         self._maps: dict[tuple[int, int], cs.Function] = {}
         self._fast_A: cs.Function | None = None
-        self._planar = None  # see _planar_batch
+        self._theta = None  # the numbers of a planar arm, see _planar_batch
         self._build()
 
     def __repr__(self) -> str:
@@ -610,28 +610,30 @@ class Arm:
             # for the planar arms too (1600 states of the seed cycle).
             if self._spatial:
                 return self._call_buffered(self._compiled_A(), x)
-            fast = self._planar_batch(x)
+            fast = self._planar_batch("A", x)
             if fast is not None:
-                return self._call_buffered(fast[0].A, x, fast[1])
+                return self._call_buffered(fast[0], x, fast[1])
             return self._call_buffered(self.cs_A, x)
         return self._call(self.cs_A, x)
 
-    def _planar_batch(self, first):
-        """``(PlanarFunctions, θ)`` for a batch ``first`` (N, k) of a planar arm, or None.
+    def _planar_batch(self, kind: str, first):
+        """``(function, θ)`` of :mod:`repetita.models.planar_compiled` for a batch, or None.
 
-        The compiled functions shared by the planar arms of this structure
-        (:mod:`repetita.models.planar_compiled`), for batches only (one point
-        is not worth a call through a map), and None for a chain or without a
-        compiler.
+        The compiled function ``kind`` that the planar arms of this structure
+        share, and this arm's numbers, for a batch ``first`` (N, k) only (one
+        point is not worth a call through a map); None for a chain or
+        without a compiler.
         """
         if self._spatial or np.ndim(first) != 2:
             return None
-        if self._planar is None:
-            from repetita.models.planar_compiled import planar_functions, planar_numbers
+        from repetita.models.planar_compiled import planar_function, planar_numbers
 
-            fns = planar_functions(self.n, self.params.angles)
-            self._planar = (False,) if fns is None else (fns, planar_numbers(self.params))
-        return None if self._planar[0] is False else self._planar
+        fn = planar_function(kind, self.n, self.params.angles)
+        if fn is None:
+            return None
+        if self._theta is None:
+            self._theta = planar_numbers(self.params)
+        return fn, self._theta
 
     def _call_buffered(self, fn: cs.Function, *args: np.ndarray) -> np.ndarray:
         """Batched ``fn`` with one dense (r, c) output, through CasADi's buffer API.
@@ -708,9 +710,9 @@ class Arm:
         -------
         ndarray, shape (n,) or (N, n)
         """
-        fast = self._planar_batch(q)
+        fast = self._planar_batch("momentum", q)
         if fast is not None:
-            return self._call_buffered(fast[0].momentum, q, qd, fast[1])[:, :, 0]
+            return self._call_buffered(fast[0], q, qd, fast[1])[:, :, 0]
         return self._call(self.cs_momentum, q, qd)
 
     def velocity(self, q, p) -> np.ndarray:
@@ -782,11 +784,11 @@ class Arm:
         ndarray, shape (m,) or (N, m)
             V (motors) or Nm (torque input).
         """
-        fast = self._planar_batch(q)
+        fast = self._planar_batch("input_torque", q)
         if fast is not None:
             # G is diagonal for a planar arm: the arm's own function divides by
             # it last, as here.
-            torque = self._call_buffered(fast[0].input_torque, q, qd, qdd, fast[1])[:, :, 0]
+            torque = self._call_buffered(fast[0], q, qd, qdd, fast[1])[:, :, 0]
             return torque / np.diag(self.G)
         return self._call(self.cs_inverse_dynamics, q, qd, qdd)
 

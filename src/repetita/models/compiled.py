@@ -19,8 +19,6 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
 import casadi as cs
@@ -81,6 +79,10 @@ def compiled_function(fn: cs.Function, optimisation: str = "-O1") -> cs.Function
     folder = cache_dir()
     lib = folder / f"{name}-{key}.so"
     if not lib.is_file():
+        # Only a miss runs the compiler: a command with a warm cache does not import these.
+        import subprocess
+        import tempfile
+
         try:
             folder.mkdir(parents=True, exist_ok=True)
             with tempfile.TemporaryDirectory() as tmp:

@@ -21,7 +21,6 @@ from __future__ import annotations
 import functools
 import os
 from types import SimpleNamespace
-from typing import NamedTuple
 
 import casadi as cs
 import numpy as np
@@ -33,32 +32,22 @@ from repetita.models.arm import (
     planar_mechanics,
 )
 
-__all__ = ["PlanarFunctions", "planar_functions", "planar_numbers"]
+__all__ = ["KINDS", "planar_function", "planar_numbers"]
 
 #: Numbers per link in :func:`planar_numbers`.
 _PER_LINK = ("mass", "length", "com", "inertia", "stiffness", "rest_angle", "damping")
 
 
-class PlanarFunctions(NamedTuple):
-    """Compiled functions of the planar arms of one structure, the numbers ``θ`` last.
-
-    Attributes
-    ----------
-    A : casadi.Function
-        ``(x, θ) ↦ ∂f/∂x``, dense (2n, 2n).
-    momentum : casadi.Function
-        ``(q, q̇, θ) ↦ p = M(q) q̇``.
-    input_torque : casadi.Function
-        ``(q, q̇, q̈, θ) ↦ G u``, the joint torques of the motion.
-    """
-
-    A: cs.Function
-    momentum: cs.Function
-    input_torque: cs.Function
+#: The functions :func:`planar_function` compiles, and their inputs (``θ`` last).
+KINDS = {
+    "A": "(x, θ) ↦ ∂f/∂x, dense (2n, 2n)",
+    "momentum": "(q, q̇, θ) ↦ p = M(q) q̇",
+    "input_torque": "(q, q̇, q̈, θ) ↦ G u, the joint torques of the motion",
+}
 
 
 def planar_numbers(params: ArmParams) -> np.ndarray:
-    """``θ``: the numbers of a planar arm in the order of :func:`planar_functions`.
+    """``θ``: the numbers of a planar arm in the order of :func:`planar_function`.
 
     Per link its mass, length, centre of mass, inertia, stiffness, rest angle
     and total damping (the joint's own plus the motor's back-EMF, as the arm
@@ -81,14 +70,17 @@ def planar_numbers(params: ArmParams) -> np.ndarray:
     return np.array(out, float)
 
 
-def planar_functions(n: int, angles: str) -> PlanarFunctions | None:
-    """The compiled functions of planar arms of ``n`` links, or None without a compiler.
+def planar_function(kind: str, n: int, angles: str) -> cs.Function | None:
+    """The compiled function ``kind`` of planar arms of ``n`` links, or None without a compiler.
 
     Built and looked up in the on-disk cache once per process, structure and
-    compile settings (``REPETITA_COMPILE``, ``CC``, ``REPETITA_CACHE``).
+    compile settings (``REPETITA_COMPILE``, ``CC``, ``REPETITA_CACHE``), and
+    only when first asked for.
 
     Parameters
     ----------
+    kind : {"A", "momentum", "input_torque"}
+        See :data:`KINDS`.
     n : int
         Links.
     angles : {"absolute", "relative"}
@@ -96,20 +88,29 @@ def planar_functions(n: int, angles: str) -> PlanarFunctions | None:
 
     Returns
     -------
-    PlanarFunctions or None
+    casadi.Function or None
         None when compilation is off or fails (:func:`~repetita.models.compiled.compiled_function`).
     """
     from repetita.models.compiled import cache_dir
 
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {', '.join(KINDS)}, not {kind!r}")
     settings = tuple(os.environ.get(v) for v in ("REPETITA_COMPILE", "CC"))
-    return _planar_functions(int(n), str(angles), settings, str(cache_dir()))
+    return _planar_function(kind, int(n), str(angles), settings, str(cache_dir()))
+
+
+@functools.lru_cache(maxsize=16)
+def _planar_function(kind: str, n: int, angles: str, *_settings) -> cs.Function | None:
+    """:func:`planar_function` for one structure; ``_settings`` only key the cache."""
+    from repetita.models.compiled import compiled_function
+
+    inputs, output = _planar_expressions(n, angles)[kind]
+    return compiled_function(cs.Function(f"planar{n}_{angles}_{kind}", inputs, [output]))
 
 
 @functools.lru_cache(maxsize=8)
-def _planar_functions(n: int, angles: str, *_settings) -> PlanarFunctions | None:
-    """:func:`planar_functions` for one structure; ``_settings`` only key the cache."""
-    from repetita.models.compiled import compiled_function
-
+def _planar_expressions(n: int, angles: str) -> dict:
+    """Inputs and output of each of :data:`KINDS`, on symbols for the numbers ``θ``."""
     theta = cs.SX.sym("theta", len(_PER_LINK) * n + 1)
     links = [
         SimpleNamespace(**{k: theta[len(_PER_LINK) * i + j] for j, k in enumerate(_PER_LINK)})
@@ -126,14 +127,8 @@ def _planar_functions(n: int, angles: str, *_settings) -> PlanarFunctions | None
         return damping * v
 
     _, dHdq, f = hamiltonian_drift(p, cs.solve(M, p), V, q, damp)
-    A = cs.Function(f"planar{n}_{angles}_A", [x, theta], [cs.densify(cs.jacobian(f, x))])
-    momentum = cs.Function(f"planar{n}_{angles}_p", [q, qd, theta], [M @ qd])
-    torque = cs.Function(
-        f"planar{n}_{angles}_Gu",
-        [q, qd, qdd, theta],
-        [inverse_dynamics_rhs(M, dHdq, q, p, qd, qdd, damp)],
-    )
-    compiled = [compiled_function(fn) for fn in (A, momentum, torque)]
-    if any(fn is None for fn in compiled):
-        return None
-    return PlanarFunctions(*compiled)
+    return {
+        "A": ([x, theta], cs.densify(cs.jacobian(f, x))),
+        "momentum": ([q, qd, theta], M @ qd),
+        "input_torque": ([q, qd, qdd, theta], inverse_dynamics_rhs(M, dHdq, q, p, qd, qdd, damp)),
+    }
