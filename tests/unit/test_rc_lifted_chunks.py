@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from repetita.learning.lifted_chunks import chunked_lift
-from repetita.learning.repetitive import _hat_basis, _hat_support, lifted_cycle
+from repetita.learning.repetitive import _basis_support, _hat_basis, _hat_support, lifted_cycle
 
 
 def _plain_lift(Phi, Gamma, basis, n):
@@ -85,6 +85,18 @@ def test_hat_support_is_the_nonzero_pattern(n_samples, spacing):
     rows, knots = np.nonzero(basis)
     np.testing.assert_array_equal(support[0], rows)
     np.testing.assert_array_equal(support[1], knots)
+
+
+def test_basis_support_is_np_nonzero_also_for_other_bases():
+    """The hats' own pattern where it is the basis's, np.nonzero where it is not."""
+    basis = _hat_basis(1600, 10)
+    other = basis.copy()
+    other[5, 100] = 0.1  # a weight outside every hat
+    for b, spacing in ((basis, 10), (other, 10), (basis, 9)):
+        rows, knots = _basis_support(b, spacing)
+        ref_rows, ref_knots = np.nonzero(b)
+        np.testing.assert_array_equal(rows, ref_rows)
+        np.testing.assert_array_equal(knots, ref_knots)
 
 
 def test_lifted_cycle_matches_the_plain_recursion(seed_cycle):

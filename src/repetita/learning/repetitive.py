@@ -331,6 +331,23 @@ def _hat_basis(n_samples: int, spacing: int) -> np.ndarray:
     return basis / basis.sum(axis=1, keepdims=True)
 
 
+def _basis_support(basis: np.ndarray, spacing: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(rows, knots)`` of the non-zero weights of ``basis``, as ``np.nonzero`` gives them.
+
+    From the hats' own pattern (:func:`_hat_support`) when ``basis`` has
+    exactly those non-zeros (``np.nonzero`` itself costs 1.5 ms on 1600 × 160).
+    """
+    support = _hat_support(len(basis), spacing)
+    if (
+        support is not None
+        and basis.shape[1] == int(np.ceil(len(basis) / spacing))
+        and np.all(basis[support] != 0)
+        and np.count_nonzero(basis) == len(support[0])
+    ):
+        return support
+    return np.nonzero(basis)
+
+
 def _lower_inverse(L: np.ndarray, leaf: int = 64) -> np.ndarray:
     """Inverse of the lower-triangular ``L`` (n, n), by halves.
 
@@ -821,6 +838,8 @@ class ModelRC:
         self._O_pinv = O_pinv
         self._O_pinv_G = O_pinv_G  # (nx, n_w): the start-state change a known δw explains
         self._q_ref = L.x_ref[:n_samples, : self.n]
+        rows, knots = _basis_support(L.basis, s.knot_spacing)
+        self._hats = (rows, knots, L.basis[rows, knots])
         arm = cycle.arm
         q, qd = cs.SX.sym("q", self.n), cs.SX.sym("qd", self.n)
         p = arm.cs_momentum(q, qd)
@@ -922,7 +941,13 @@ class ModelRC:
         dw = -s.gain * (self._inv_chol.T @ (self._inv_chol @ rhs))
         self._last = (dq, dw)
         m = trial.feedforward.shape[1]
-        return trial.feedforward + self.lifted.basis @ dw.reshape(-1, m)
+        # basis @ δw over the few hats of each sample (the dense basis is 2 MB).
+        rows, knots, weights = self._hats
+        W = dw.reshape(-1, m)
+        du = np.column_stack(
+            [np.bincount(rows, weights * W[knots, i], minlength=self.N) for i in range(m)]
+        )
+        return trial.feedforward + du
 
 
 # -- the whole experiment: learn, then run open-loop ------------------------------------------
