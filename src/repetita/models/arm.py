@@ -299,6 +299,17 @@ def inverse_dynamics_rhs(M, dHdq, q, p, qd, qdd, damp):
 _MAP_BLOCK = 256
 
 
+@functools.lru_cache(maxsize=128)
+def _serial_map(fn: cs.Function, n: int, shared: tuple[int, ...]) -> cs.Function:
+    """``fn`` mapped over ``n`` points, the inputs ``shared`` the same for all.
+
+    Kept for the process: functions shared between arms (the planar arms'
+    compiled ones) are mapped once, not once per arm; each arm keeps its own
+    buffers of the map.
+    """
+    return fn.map(fn.name(), "serial", n, list(shared), [])
+
+
 class _Symbols(NamedTuple):
     """The symbols and expressions an :class:`Arm`'s CasADi functions are built from."""
 
@@ -660,7 +671,7 @@ class Arm:
             key = (id(fn), start - stop)
             entry = self._maps.get(key)
             if entry is None:
-                entry = fn.map(fn.name(), "serial", stop - start, shared, []).buffer()
+                entry = _serial_map(fn, stop - start, tuple(shared)).buffer()
                 self._maps[key] = entry
             buf, evaluate = entry
             for i, a in enumerate(ins):
