@@ -17,9 +17,9 @@ of ``[G | O]`` is a product of rank ``nx`` plus a narrow block:
 
 Products with ``[G | O]`` then need ``nx`` numbers per chunk and the narrow
 blocks, never the dense ``G`` (8 MB for the seed cycle): the normal matrix of
-the model law's update costs a tenth of the dense product, and ``Gᵀ δq``
-a few per cent. The recursion itself runs over the ``b`` samples of every
-chunk at once.
+the model law's update costs a tenth of the dense product, and ``Gᵀ δq`` a
+fifth. The recursion itself runs over the ``b`` samples of every chunk at
+once.
 """
 
 from __future__ import annotations
