@@ -1,27 +1,35 @@
-"""A digital Butterworth low-pass filter run block by block, in numpy alone.
+"""A digital Butterworth low-pass filter run block by block, without scipy.
 
 The velocity estimate of the simulated encoders (:mod:`repetita.learning.sensors`)
 filters one cycle of differenced angles at a time and carries the filter state
 on to the next cycle. ``scipy.signal`` does this (``butter``, ``lfilter`` with
 ``zi``), but importing it takes longer than a whole ``learn rc`` run of 40
 cycles (about 0.4 s by ``python -X importtime``, against 0.2 s), so the same
-filter is written here on its state-space form, and tests check it against
-``scipy.signal.butter``, ``lfilter`` and ``lfilter_zi``.
+filter is written here, and tests check it against ``scipy.signal.butter``,
+``lfilter`` and ``lfilter_zi``.
 
-A block of L samples is a linear map of the input and the start state: a
-causal convolution with the impulse response (done by FFT) plus the free
-response, and a final state. The matrices of that map are computed once per
-block length.
+The filter runs ``lfilter``'s own recursion (the transposed direct form II),
+sample by sample, as a CasADi ``mapaccum`` over blocks of
+:data:`_BLOCK` samples compiled to C once per filter
+(:mod:`repetita.models.compiled`): 40 µs for a cycle of 1600 samples of two
+channels, against 95 µs for the FFT convolution this module used before, and
+the same numbers as ``lfilter`` to the bit (``tests/unit/test_lowpass_recursion.py``).
+Without a compiler the recursion runs in CasADi's virtual machine, about ten
+times slower.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+import os
 
 import numpy as np
 
 __all__ = ["LowPass", "butterworth"]
+
+#: Samples per call of the compiled recursion (:meth:`LowPass.run`).
+_BLOCK = 400
 
 
 def butterworth(order: int, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
@@ -75,9 +83,11 @@ class LowPass:
         if len(b) != len(a) or len(a) < 2 or a[0] == 0:
             raise ValueError("b and a must have the same length >= 2 and a[0] != 0")
         b, a = b / a[0], a / a[0]
-        self._coefficients = (tuple(b), tuple(a))
+        # Python floats: a numpy scalar times a CasADi symbol is not a symbol.
+        self._coefficients = (tuple(map(float, b)), tuple(map(float, a)))
         self.A, self.B, self.D = _state_space(b, a)
         self.order = len(a) - 1
+        self._buffers: dict[int, tuple] = {}  # per number of channels
 
     def steady_state(self, x) -> np.ndarray:
         """The state after a constant input ``x`` for ever, (p, k); ``lfilter_zi`` times ``x``.
@@ -93,10 +103,6 @@ class LowPass:
         """
         zi = np.linalg.solve(np.eye(self.order) - self.A, self.B)
         return np.multiply.outer(zi, np.asarray(x, float))
-
-    def _block(self, length: int):
-        """Impulse response spectrum, free response, and final-state maps of one block."""
-        return _block_maps(*self._coefficients, length)
 
     def run(self, x: np.ndarray, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Filter one block along axis 0, starting from ``state``.
@@ -115,16 +121,33 @@ class LowPass:
             The state after the block, for the next one.
         """
         x = np.asarray(x, float)
-        length = len(x)
+        state = np.asarray(state, float)
+        length, k = x.shape
         if length == 0:
-            return x.copy(), np.array(state, float)
-        spectrum, n_fft, free, a_pow, into_state = self._block(length)
-        # Each channel's samples contiguous: numpy's transforms and products
-        # along a last axis of k = 2 channels run slower (the same arithmetic).
-        spec_x = np.fft.rfft(np.ascontiguousarray(x.T), n_fft, axis=1)
-        spec_x *= spectrum
-        y = np.fft.irfft(spec_x, n_fft, axis=1)[:, :length].T + free @ state
-        return y, a_pow @ state + into_state.T @ x
+            return x.copy(), state.copy()
+        if k not in self._buffers:
+            self._buffers[k] = _block_function(*self._coefficients, k).buffer()
+        buf, evaluate = self._buffers[k]
+        p = self.order
+        # CasADi's column-major (p, k) state and (k, samples) signals are the
+        # row-major (k, p) and (samples, k) arrays here.
+        z = state.T.flatten()  # a copy: it is overwritten block by block
+        xs = np.zeros((_BLOCK, k))
+        states = np.empty((_BLOCK, p * k))
+        ys = np.empty((_BLOCK, k))
+        y = np.empty((length, k))
+        buf.set_arg(0, memoryview(z))
+        buf.set_arg(1, memoryview(xs))
+        buf.set_res(0, memoryview(states))
+        buf.set_res(1, memoryview(ys))
+        for start in range(0, length, _BLOCK):
+            stop = min(start + _BLOCK, length)
+            xs[: stop - start] = x[start:stop]
+            xs[stop - start :] = 0.0  # past the end: its outputs are dropped
+            evaluate()
+            y[start:stop] = ys[: stop - start]
+            z[:] = states[stop - start - 1]  # the state after the last sample kept
+        return y, z.reshape(k, p).T.copy()
 
 
 def _state_space(b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -137,30 +160,38 @@ def _state_space(b: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     return A, b[1:] - a[1:] * b[0], float(b[0])
 
 
-@functools.lru_cache(maxsize=8)
-def _block_maps(b: tuple, a: tuple, length: int) -> tuple:
-    """The maps of :meth:`LowPass.run` for blocks of ``length`` samples (read-only arrays).
+def _block_function(b: tuple, a: tuple, channels: int):
+    """The recursion over :data:`_BLOCK` samples of ``channels`` channels, compiled.
 
-    A pure function of the coefficients, kept for the process: every plant
-    has its own sensors and filter, and a new plant of the same settings
-    would otherwise spend 2.5 ms on the powers of ``A`` for 1600 samples.
+    ``(z, x) ↦ (states, y)``: from the state ``z`` (p·k), the inputs ``x``
+    (k, B) give the outputs (k, B) and the state after every sample (p·k, B);
+    one sample is ``y = b₀ x + z₀``, ``z_i ← b_{i+1} x + z_{i+1} − a_{i+1} y``.
     """
-    A, B, D = _state_space(np.array(b), np.array(a))
+    from repetita.models.compiled import cache_dir
+
+    settings = tuple(os.environ.get(v) for v in ("REPETITA_COMPILE", "CC"))
+    return _compiled_block(b, a, int(channels), settings, str(cache_dir()))
+
+
+@functools.lru_cache(maxsize=8)
+def _compiled_block(b: tuple, a: tuple, channels: int, *_settings):
+    """:func:`_block_function` kept per filter and settings (``_settings`` only key it)."""
+    import casadi as cs
+
+    from repetita.models.compiled import compiled_function
+
     p = len(a) - 1
-    # powers[k] = A^k, k = 0 … L, one product per sample as the recursion
-    # itself runs: squaring instead lost three digits on a 4th-order
-    # filter at 0.05 Nyquist, whose companion matrix is far from normal.
-    powers = np.empty((length + 1, p, p))
-    powers[0] = np.eye(p)
-    for k in range(length):
-        np.matmul(A, powers[k], out=powers[k + 1])
-    free = powers[:length, 0, :]  # C A^k: output k of the start state, (L, p)
-    h = np.empty(length)
-    h[0] = D
-    h[1:] = powers[: length - 1, 0, :] @ B
-    n_fft = 1 << (2 * length - 1).bit_length()
-    into_state = powers[length - 1 :: -1] @ B  # A^{L−1−j} B, (L, p)
-    maps = (np.fft.rfft(h, n_fft), free, powers[length], into_state)
-    for m in maps:
-        m.setflags(write=False)
-    return maps[0], n_fft, *maps[1:]
+    z = cs.SX.sym("z", p * channels)
+    x = cs.SX.sym("x", channels)
+    outputs, states = [], []
+    for c in range(channels):
+        zc = z[c * p : (c + 1) * p]
+        y = b[0] * x[c] + zc[0]
+        outputs.append(y)
+        for i in range(p):
+            following = zc[i + 1] if i + 1 < p else 0.0
+            states.append(b[i + 1] * x[c] + following - a[i + 1] * y)
+    step = cs.Function("lowpass_step", [z, x], [cs.vertcat(*states), cs.vertcat(*outputs)])
+    block = step.mapaccum(f"lowpass{p}_{channels}", _BLOCK)
+    fast = compiled_function(block)
+    return block if fast is None else fast
