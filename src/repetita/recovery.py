@@ -390,16 +390,21 @@ def recovery_radius(
     worst, worst_dir = 0.0, np.eye(d)[0]  # d-vector, as for an unstable cycle
     worst_joint = 0.0
     start_norm = np.linalg.norm(Mk, 2)
+    powers = []  # M^k from k = N until ‖M^k‖ has fallen a million-fold
     for _ in range(_MAX_HORIZON):
-        for Ci in C:
-            G = Ci @ Mk
-            _, s, vt = np.linalg.svd(G @ P)
-            if s[0] > worst:
-                worst, worst_dir = float(s[0]), vt[0]
-            worst_joint = max(worst_joint, float(np.linalg.svd(G @ X, compute_uv=False)[0]))
+        powers.append(Mk)
         if np.linalg.norm(Mk, 2) < 1e-6 * start_norm:
             break
         Mk = fl.monodromy @ Mk
+    # Every cycle and point at once (the same products, one SVD call per map):
+    # G[k, i] = C_i M^k, in the order of cycles, then points.
+    G = np.matmul(C[None], np.array(powers)[:, None])
+    _, s, vt = np.linalg.svd(G @ P)
+    s_joint = np.linalg.svd(G @ X, compute_uv=False)
+    first = np.unravel_index(np.argmax(s[..., 0]), s.shape[:2])
+    if s[first][0] > worst:
+        worst, worst_dir = float(s[first][0]), vt[first][0]
+    worst_joint = max(worst_joint, float(s_joint[..., 0].max()))
     radius = np.inf if worst == 0 else tol / worst
     joint = np.inf if worst_joint == 0 else tol / worst_joint
     # A unit direction is defined up to sign; report the one with a positive first entry.
