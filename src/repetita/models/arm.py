@@ -27,13 +27,22 @@ acts on its joint angle.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import casadi as cs
 import numpy as np
 
-__all__ = ["Arm", "ArmParams", "Link", "Motor"]
+__all__ = [
+    "Arm",
+    "ArmParams",
+    "Link",
+    "Motor",
+    "hamiltonian_drift",
+    "inverse_dynamics_rhs",
+    "planar_mechanics",
+]
 
 
 @dataclass(frozen=True)
@@ -193,6 +202,135 @@ def _link_angles(params: ArmParams, q):
     return out
 
 
+def planar_mechanics(params, q):
+    """Mass matrix, potential, tip and link points of a planar arm.
+
+    Parameters
+    ----------
+    params : ArmParams
+        Or any object with its ``links`` (``mass``, ``length``, ``com``,
+        ``inertia``, ``stiffness``, ``rest_angle``), ``angles``, ``gravity`` and
+        ``n``, whose numbers may be CasADi symbols
+        (:mod:`repetita.models.planar_compiled`).
+    q : casadi.SX, shape (n,)
+        Joint coordinates.
+
+    Returns
+    -------
+    M : casadi.SX, shape (n, n)
+    V : casadi.SX
+        Springs and gravity, J.
+    tip : casadi.SX, shape (2,)
+    points : casadi.SX, shape (n + 1, 2)
+        Base, joints and tip.
+    """
+    n = params.n
+    phi = _link_angles(params, q)
+    joints = [cs.SX.zeros(2)]
+    coms = []
+    for i, lk in enumerate(params.links):
+        e = cs.vertcat(cs.cos(phi[i]), cs.sin(phi[i]))
+        coms.append(joints[-1] + lk.com * e)
+        joints.append(joints[-1] + lk.length * e)
+    M = cs.SX.zeros(n, n)
+    V = 0
+    for i, lk in enumerate(params.links):
+        Jc = cs.jacobian(coms[i], q)
+        Jphi = cs.jacobian(phi[i], q)
+        M += lk.mass * (Jc.T @ Jc) + lk.inertia * (Jphi.T @ Jphi)
+        V += 0.5 * lk.stiffness * (q[i] - lk.rest_angle) ** 2
+        V += lk.mass * params.gravity * coms[i][1]
+    return M, V, joints[-1], cs.horzcat(*joints).T
+
+
+def hamiltonian_drift(p, qdot, V, q, damp):
+    """``H``, ``∂H/∂q`` and ``f = (q̇, −∂H/∂q − D q̇)`` from ``q̇ = M⁻¹ p`` (seed 000, eq. 3).
+
+    Parameters
+    ----------
+    p : casadi.SX, shape (n,)
+        Momenta.
+    qdot : casadi.SX, shape (n,)
+        ``M(q)⁻¹ p``.
+    V : casadi.SX
+        Potential.
+    q : casadi.SX, shape (n,)
+        Joint coordinates.
+    damp : callable
+        ``damp(v)`` is ``D v``: a product with the damping matrix, or with
+        its diagonal as symbols.
+
+    Returns
+    -------
+    H, dHdq, f : casadi.SX
+        Shapes (), (n,) and (2n,).
+    """
+    H = 0.5 * cs.dot(p, qdot) + V
+    dHdq = cs.gradient(H, q)
+    return H, dHdq, cs.vertcat(qdot, -dHdq - damp(qdot))
+
+
+def inverse_dynamics_rhs(M, dHdq, q, p, qd, qdd, damp):
+    """``G u`` of a motion: ``ṗ + ∂H/∂q + D q̇`` with ``ṗ = (∂(M q̇)/∂q) q̇ + M q̈``.
+
+    Parameters
+    ----------
+    M : casadi.SX, shape (n, n)
+        Mass matrix in ``q``.
+    dHdq : casadi.SX, shape (n,)
+        ``∂H/∂q`` in ``(q, p)``.
+    q, p, qd, qdd : casadi.SX, shape (n,)
+        The symbols of the coordinates, momenta, velocities and accelerations.
+    damp : callable
+        ``damp(v)`` is ``D v``, as for :func:`hamiltonian_drift`.
+
+    Returns
+    -------
+    casadi.SX, shape (n,)
+        The joint torques, Nm.
+    """
+    p_of = M @ qd
+    pdot = cs.jacobian(p_of, q) @ qd + M @ qdd
+    dHdq_at = cs.substitute(dHdq, p, p_of)
+    return pdot + dHdq_at + damp(qd)
+
+
+#: Points per call of a batched function (:meth:`Arm._call_buffered`).
+_MAP_BLOCK = 256
+
+
+@functools.lru_cache(maxsize=128)
+def _serial_map(fn: cs.Function, n: int, shared: tuple[int, ...]) -> cs.Function:
+    """``fn`` mapped over ``n`` points, the inputs ``shared`` the same for all.
+
+    Kept for the process: functions shared between arms (the planar arms'
+    compiled ones) are mapped once, not once per arm; each arm keeps its own
+    buffers of the map.
+    """
+    return fn.map(fn.name(), "serial", n, list(shared), [])
+
+
+class _Symbols(NamedTuple):
+    """The symbols and expressions an :class:`Arm`'s CasADi functions are built from."""
+
+    q: cs.SX
+    p: cs.SX
+    qd: cs.SX
+    qdd: cs.SX
+    u: cs.SX
+    x: cs.SX
+    M: cs.SX
+    V: cs.SX
+    D: np.ndarray
+    G: np.ndarray
+    ee: cs.SX
+    pts: cs.SX
+    qdot: cs.SX
+    H: cs.SX
+    dHdq: cs.SX
+    f: cs.SX
+
+
 class Arm:
     """An arm model: ``ẋ = f(x) + B u`` with exact derivatives.
 
@@ -216,6 +354,7 @@ class Arm:
         self.m = getattr(params, "m", params.n)
         self._maps: dict[tuple[int, int], cs.Function] = {}
         self._fast_A: cs.Function | None = None
+        self._theta = None  # the numbers of a planar arm, see _planar_batch
         self._build()
 
     def __repr__(self) -> str:
@@ -223,28 +362,20 @@ class Arm:
 
     # -- construction ------------------------------------------------------------------
     def _planar_terms(self, q):
-        """Mass matrix, potential, tip and link points of a planar arm."""
-        P, n = self.params, self.n
-        phi = _link_angles(P, q)
-        joints = [cs.SX.zeros(2)]
-        coms = []
-        for i, lk in enumerate(P.links):
-            e = cs.vertcat(cs.cos(phi[i]), cs.sin(phi[i]))
-            coms.append(joints[-1] + lk.com * e)
-            joints.append(joints[-1] + lk.length * e)
-        M = cs.SX.zeros(n, n)
-        V = 0
-        for i, lk in enumerate(P.links):
-            Jc = cs.jacobian(coms[i], q)
-            Jphi = cs.jacobian(phi[i], q)
-            M += lk.mass * (Jc.T @ Jc) + lk.inertia * (Jphi.T @ Jphi)
-            V += 0.5 * lk.stiffness * (q[i] - lk.rest_angle) ** 2
-            V += lk.mass * P.gravity * coms[i][1]
+        """Mass matrix, potential, damping, gain, tip and link points of a planar arm."""
+        P = self.params
+        M, V, ee, pts = planar_mechanics(P, q)
         damping = [lk.damping + (lk.motor.back_emf_damping if lk.motor else 0.0) for lk in P.links]
         gain = [lk.motor.voltage_gain if lk.motor else 1.0 for lk in P.links]
-        return M, V, np.diag(damping), np.diag(gain), joints[-1], cs.horzcat(*joints).T
+        return M, V, np.diag(damping), np.diag(gain), ee, pts
 
     def _build(self):
+        """The Hamiltonian and ``f``; every CasADi function is built on first use.
+
+        An arm that only runs a plant never needs its ``∂f/∂x`` or inverse
+        dynamics, and each function costs 0.1–0.5 ms to build: the
+        ``cs_*`` functions below are cached properties over these symbols.
+        """
         from repetita.models.chain import ChainParams, chain_terms, ldl_solve
 
         P, n, m = self.params, self.n, self.m
@@ -256,60 +387,118 @@ class Arm:
         x = cs.vertcat(q, p)
 
         spatial = self._spatial = isinstance(P, ChainParams)
+        tip_rotation = None
         if spatial:
             terms = chain_terms(P, q)
             M, V, ee, pts = terms.M, terms.V, terms.tip, terms.points
             D, G = P.damping_matrix, P.input_matrix
             # A symbolic LDLᵀ keeps the graph of q̇ = M⁻¹ p small (n³/6 products).
             qdot = ldl_solve(M, p)
-            self.cs_tip_rotation = cs.Function("R", [q], [terms.tip_rotation])
+            tip_rotation = terms.tip_rotation
         else:
             M, V, D, G, ee, pts = self._planar_terms(q)
             qdot = cs.solve(M, p)
 
-        H = 0.5 * cs.dot(p, qdot) + V
-        dHdq = cs.gradient(H, q)
-        f = cs.vertcat(qdot, -dHdq - D @ qdot)
-        if spatial:
-            A = cs.densify(self._chain_jacobian(q, p, M, V, qdot))
-        else:
-            # Dense for the buffered batch call. Merging its common subexpressions
-            # (cs.cse) took longer than it saved on a run of repetitive control.
-            A = cs.densify(cs.jacobian(f, x))
-
-        # Inverse dynamics: ṗ = d/dt(M q̇) = (∂(M q̇)/∂q) q̇ + M q̈, then solve G u.
-        p_of = M @ qd
-        pdot = cs.jacobian(p_of, q) @ qd + M @ qdd
-        dHdq_at = cs.substitute(dHdq, p, p_of)
-        rhs = pdot + dHdq_at + D @ qd
-        if G.shape[0] == G.shape[1]:
-            u_inv = cs.solve(cs.DM(G), rhs)
-        else:
-            # Under-actuated: the least-squares input; the passive rows are the
-            # motion's consistency condition, not met by every q(t).
-            u_inv = cs.DM(np.linalg.pinv(G)) @ rhs
-
-        # Forward dynamics in joint space: q̈ = d/dt(M⁻¹ p) along ẋ = f + B u.
-        xdot = f + cs.vertcat(cs.SX.zeros(n), G @ u)
-        qddot = cs.jtimes(qdot, x, xdot)
-
-        Jtask = cs.jacobian(ee, q)
+        H, dHdq, f = hamiltonian_drift(p, qdot, V, q, lambda v: D @ v)
 
         self.D = D
         self.G = G
         self.B = np.vstack([np.zeros((n, m)), G])
-        self.cs_f = cs.Function("f", [x], [f], ["x"], ["f"])
-        self.cs_dynamics = cs.Function("xdot", [x, u], [xdot])
-        self.cs_acceleration = cs.Function("qdd", [x, u], [qddot])
-        self.cs_A = cs.Function("A", [x], [A], ["x"], ["A"])
-        self.cs_mass = cs.Function("M", [q], [M])
-        self.cs_momentum = cs.Function("p", [q, qd], [p_of])
-        self.cs_velocity = cs.Function("qd", [q, p], [qdot])
-        self.cs_inverse_dynamics = cs.Function("u", [q, qd, qdd], [u_inv])
-        self.cs_energy = cs.Function("H", [x], [H])
-        self.cs_end_effector = cs.Function("ee", [q], [ee])
-        self.cs_task_jacobian = cs.Function("J", [q], [Jtask])
-        self.cs_points = cs.Function("points", [q], [pts])
+        self._sym = _Symbols(q, p, qd, qdd, u, x, M, V, D, G, ee, pts, qdot, H, dHdq, f)
+        self._tip_rotation = tip_rotation
+
+    @functools.cached_property
+    def cs_f(self) -> cs.Function:
+        """``x ↦ f(x)``, the drift of ``ẋ = f(x) + B u``."""
+        s = self._sym
+        return cs.Function("f", [s.x], [s.f], ["x"], ["f"])
+
+    @functools.cached_property
+    def cs_dynamics(self) -> cs.Function:
+        """``(x, u) ↦ ẋ = f(x) + B u``."""
+        s = self._sym
+        return cs.Function("xdot", [s.x, s.u], [self._xdot])
+
+    @functools.cached_property
+    def _xdot(self):
+        s = self._sym
+        return s.f + cs.vertcat(cs.SX.zeros(self.n), s.G @ s.u)
+
+    @functools.cached_property
+    def cs_acceleration(self) -> cs.Function:
+        """``(x, u) ↦ q̈``: ``d/dt(M⁻¹ p)`` along ``ẋ = f + B u``."""
+        s = self._sym
+        return cs.Function("qdd", [s.x, s.u], [cs.jtimes(s.qdot, s.x, self._xdot)])
+
+    @functools.cached_property
+    def cs_A(self) -> cs.Function:
+        """``x ↦ A(x) = ∂f/∂x``, dense (for the buffered batch call)."""
+        s = self._sym
+        if self._spatial:
+            A = cs.densify(self._chain_jacobian(s.q, s.p, s.M, s.V, s.qdot))
+        else:
+            # Merging its common subexpressions (cs.cse) took longer than it
+            # saved on a run of repetitive control.
+            A = cs.densify(cs.jacobian(s.f, s.x))
+        return cs.Function("A", [s.x], [A], ["x"], ["A"])
+
+    @functools.cached_property
+    def cs_mass(self) -> cs.Function:
+        """``q ↦ M(q)``."""
+        return cs.Function("M", [self._sym.q], [self._sym.M])
+
+    @functools.cached_property
+    def cs_momentum(self) -> cs.Function:
+        """``(q, q̇) ↦ p = M(q) q̇``."""
+        s = self._sym
+        return cs.Function("p", [s.q, s.qd], [s.M @ s.qd])
+
+    @functools.cached_property
+    def cs_velocity(self) -> cs.Function:
+        """``(q, p) ↦ q̇ = M(q)⁻¹ p``."""
+        s = self._sym
+        return cs.Function("qd", [s.q, s.p], [s.qdot])
+
+    @functools.cached_property
+    def cs_inverse_dynamics(self) -> cs.Function:
+        """``(q, q̇, q̈) ↦ u``: ``ṗ = (∂(M q̇)/∂q) q̇ + M q̈``, then ``G u`` solved for ``u``."""
+        s = self._sym
+        rhs = inverse_dynamics_rhs(s.M, s.dHdq, s.q, s.p, s.qd, s.qdd, lambda v: s.D @ v)
+        if s.G.shape[0] == s.G.shape[1]:
+            u_inv = cs.solve(cs.DM(s.G), rhs)
+        else:
+            # Under-actuated: the least-squares input; the passive rows are the
+            # motion's consistency condition, not met by every q(t).
+            u_inv = cs.DM(np.linalg.pinv(s.G)) @ rhs
+        return cs.Function("u", [s.q, s.qd, s.qdd], [u_inv])
+
+    @functools.cached_property
+    def cs_energy(self) -> cs.Function:
+        """``x ↦ H(q, p)``."""
+        return cs.Function("H", [self._sym.x], [self._sym.H])
+
+    @functools.cached_property
+    def cs_end_effector(self) -> cs.Function:
+        """``q ↦`` the end-effector position."""
+        return cs.Function("ee", [self._sym.q], [self._sym.ee])
+
+    @functools.cached_property
+    def cs_task_jacobian(self) -> cs.Function:
+        """``q ↦ ∂(end effector)/∂q``."""
+        s = self._sym
+        return cs.Function("J", [s.q], [cs.jacobian(s.ee, s.q)])
+
+    @functools.cached_property
+    def cs_points(self) -> cs.Function:
+        """``q ↦`` base, joints and end effector."""
+        return cs.Function("points", [self._sym.q], [self._sym.pts])
+
+    @functools.cached_property
+    def cs_tip_rotation(self) -> cs.Function:
+        """``q ↦`` the tip frame's rotation (spatial chains only)."""
+        if self._tip_rotation is None:
+            raise AttributeError("cs_tip_rotation is defined for spatial chains")
+        return cs.Function("R", [self._sym.q], [self._tip_rotation])
 
     def _chain_jacobian(self, q, p, M, V, qdot):
         """``∂f/∂x`` of a chain from the second derivatives of its Lagrangian.
@@ -430,8 +619,32 @@ class Arm:
         if x.ndim == 2:
             # In place through the buffer API: 1.7x faster than through DM
             # for the planar arms too (1600 states of the seed cycle).
-            return self._call_buffered(self._compiled_A() if self._spatial else self.cs_A, x)
+            if self._spatial:
+                return self._call_buffered(self._compiled_A(), x)
+            fast = self._planar_batch("A", x)
+            if fast is not None:
+                return self._call_buffered(fast[0], x, fast[1])
+            return self._call_buffered(self.cs_A, x)
         return self._call(self.cs_A, x)
+
+    def _planar_batch(self, kind: str, first):
+        """``(function, θ)`` of :mod:`repetita.models.planar_compiled` for a batch, or None.
+
+        The compiled function ``kind`` that the planar arms of this structure
+        share, and this arm's numbers, for a batch ``first`` (N, k) only (one
+        point is not worth a call through a map); None for a chain or
+        without a compiler.
+        """
+        if self._spatial or np.ndim(first) != 2:
+            return None
+        from repetita.models.planar_compiled import planar_function, planar_numbers
+
+        fn = planar_function(kind, self.n, self.params.angles)
+        if fn is None:
+            return None
+        if self._theta is None:
+            self._theta = planar_numbers(self.params)
+        return fn, self._theta
 
     def _call_buffered(self, fn: cs.Function, *args: np.ndarray) -> np.ndarray:
         """Batched ``fn`` with one dense (r, c) output, through CasADi's buffer API.
@@ -439,23 +652,32 @@ class Arm:
         The mapped function reads each (N, k) argument in place (its memory is
         CasADi's column-major (k, N)) and writes straight into an (N, c, r)
         array, which avoids two conversions through ``DM`` that otherwise
-        cost four times the evaluation. Returns the (N, r, c) view of it.
+        cost four times the evaluation. A 1-D argument is passed to every
+        point. Returns the (N, r, c) view of it.
         """
         N = args[0].shape[0]
-        key = (id(fn), -N)
-        entry = self._maps.get(key)
-        if entry is None:
-            entry = fn.map(N, "serial").buffer()
-            self._maps[key] = entry
-        buf, evaluate = entry
         rows, cols = fn.size_out(0)
         # Kept referenced until the evaluation: CasADi holds only the pointers.
         ins = [np.ascontiguousarray(a, dtype=float) for a in args]
+        # A 1-D argument is the same for every point (a planar arm's numbers).
+        shared = [i for i, a in enumerate(ins) if a.ndim == 1]
         out = np.empty((N, cols, rows))
-        for i, a in enumerate(ins):
-            buf.set_arg(i, memoryview(a))
-        buf.set_res(0, memoryview(out))
-        evaluate()
+        # Blocks of _MAP_BLOCK points through one map, and one map for the
+        # rest: building a map costs about 0.3 µs per point, as much as
+        # evaluating a small arm's function there, and each new arm (the
+        # plant's, an identified one) would build one per batch size it meets.
+        for start in range(0, N, _MAP_BLOCK):
+            stop = min(start + _MAP_BLOCK, N)
+            key = (id(fn), start - stop)
+            entry = self._maps.get(key)
+            if entry is None:
+                entry = _serial_map(fn, stop - start, tuple(shared)).buffer()
+                self._maps[key] = entry
+            buf, evaluate = entry
+            for i, a in enumerate(ins):
+                buf.set_arg(i, memoryview(a if i in shared else a[start:stop]))
+            buf.set_res(0, memoryview(out[start:stop]))
+            evaluate()
         return out.transpose(0, 2, 1)
 
     def _compiled_A(self) -> cs.Function:
@@ -499,6 +721,9 @@ class Arm:
         -------
         ndarray, shape (n,) or (N, n)
         """
+        fast = self._planar_batch("momentum", q)
+        if fast is not None:
+            return self._call_buffered(fast[0], q, qd, fast[1])[:, :, 0]
         return self._call(self.cs_momentum, q, qd)
 
     def velocity(self, q, p) -> np.ndarray:
@@ -570,6 +795,12 @@ class Arm:
         ndarray, shape (m,) or (N, m)
             V (motors) or Nm (torque input).
         """
+        fast = self._planar_batch("input_torque", q)
+        if fast is not None:
+            # G is diagonal for a planar arm: the arm's own function divides by
+            # it last, as here.
+            torque = self._call_buffered(fast[0], q, qd, qdd, fast[1])[:, :, 0]
+            return torque / np.diag(self.G)
         return self._call(self.cs_inverse_dynamics, q, qd, qdd)
 
     def energy(self, x) -> np.ndarray | float:
