@@ -34,6 +34,7 @@ __all__ = [
     "joint_trajectory",
     "pick_place_times",
     "rest_to_rest",
+    "samples_per_period",
     "seed_cycle",
     "step_grid",
 ]
@@ -42,6 +43,32 @@ __all__ = [
 SEED_WAYPOINTS = ((0.4, 0.1), (-0.2, -1.2))
 SEED_DWELL = 0.2
 SEED_MOVE = 1.4
+
+
+def samples_per_period(period: float, dt: float, error: type[Exception] = ValueError) -> int:
+    """The number N of ``dt`` samples in one period, which must be whole.
+
+    A controller or a held input runs on a fixed sample time, so the cycle
+    must repeat after a whole number of samples; 1e-9 of the period is
+    allowed for the rounding of decimal times (3.2 s of 2 ms samples).
+
+    Parameters
+    ----------
+    period, dt : float
+        Period and sample time, s.
+    error : type of Exception
+        Raised otherwise: ``ValueError`` for the library, ``InputError`` where
+        the values come from the user's files.
+
+    Returns
+    -------
+    int
+        ``N ≥ 1``.
+    """
+    n = round(period / dt)
+    if n < 1 or abs(n * dt - period) > 1e-9 * max(1.0, period):
+        raise error(f"the period {period:g} s is not a whole number of {dt:g} s samples")
+    return n
 
 
 def _quintic_coefficients(h, y0, d0, a0, y1, d1, a1):

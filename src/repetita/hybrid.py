@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import casadi as cs
 import numpy as np
 
-from repetita.cycles import Cycle
+from repetita.cycles import Cycle, samples_per_period
 from repetita.errors import ConvergenceError
 from repetita.models.arm import Arm, ArmParams
 from repetita.models.mjcf_export import Payload
@@ -240,9 +240,7 @@ def hybrid_floquet(
     ConvergenceError
         When shooting does not converge.
     """
-    n_samples = round(cycle.period / dt)
-    if abs(n_samples * dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
-        raise ValueError(f"the period {cycle.period:g} s is not a whole number of {dt:g} s samples")
+    n_samples = samples_per_period(cycle.period, dt)
     bare = cycle.arm
     loaded = Arm(payload_arm(bare.params, payload))
     a, b = _check_switches(cycle, dt, n_samples, switches)

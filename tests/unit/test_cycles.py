@@ -139,3 +139,16 @@ def _write(tmp_path, text, name="c.csv"):
 def test_bad_cycle_files(tmp_path, scara_arm, text, message):
     with pytest.raises(InputError, match=message):
         read_cycle_csv(_write(tmp_path, text), scara_arm)
+
+
+def test_samples_per_period_counts_whole_samples_only():
+    from repetita.cycles import samples_per_period
+    from repetita.errors import InputError
+
+    # 3.2 / 0.002 is 1599.9999999999998 in binary: the decimal count is meant.
+    assert samples_per_period(3.2, 0.002) == 1600
+    assert samples_per_period(2.4, 0.025) == 96
+    with pytest.raises(ValueError, match="3.2 s is not a whole number of 0.003 s samples"):
+        samples_per_period(3.2, 0.003)
+    with pytest.raises(InputError):
+        samples_per_period(0.001, 0.002, InputError)

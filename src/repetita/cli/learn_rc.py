@@ -160,6 +160,7 @@ def _load(args):
 
     check_learning_outputs(args)
     from repetita.config import load_toml
+    from repetita.cycles import samples_per_period
     from repetita.learning.scara_plant import ScaraPlantParams, plant_params_from_mapping
 
     cycle = _load_cycle(args)
@@ -167,11 +168,7 @@ def _load(args):
         params = plant_params_from_mapping(load_toml(args.plant), str(args.plant))
     else:
         params = ScaraPlantParams()
-    n = round(cycle.period / params.dt)
-    if abs(n * params.dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
-        raise InputError(
-            f"the period {cycle.period:g} s is not a whole number of {params.dt:g} s samples"
-        )
+    samples_per_period(cycle.period, params.dt, InputError)
     return cycle, params
 
 

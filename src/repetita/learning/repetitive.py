@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import casadi as cs
 import numpy as np
 
-from repetita.cycles import Cycle
+from repetita.cycles import Cycle, samples_per_period
 from repetita.floquet import PeriodicSystem, floquet, step_matrices
 from repetita.learning.api import LearningHistory, Trial
 from repetita.learning.lifted_chunks import ChunkedLift, chunked_lift
@@ -1254,9 +1254,7 @@ def cycle_reference(cycle: Cycle, dt: float) -> tuple[np.ndarray, np.ndarray]:
     reference : ndarray, shape (N, 2n)
         Desired joint angles (rad) and velocities (rad/s).
     """
-    n_samples = round(cycle.period / dt)
-    if abs(n_samples * dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
-        raise ValueError(f"the period {cycle.period:g} s is not a whole number of {dt:g} s samples")
+    n_samples = samples_per_period(cycle.period, dt)
     t = np.arange(n_samples) * dt
     q, qd, _ = cycle.joint_at(t)
     return t, np.hstack([q, qd])

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import casadi as cs
 import numpy as np
 
-from repetita.cycles import Cycle
+from repetita.cycles import Cycle, samples_per_period
 from repetita.recovery import _check_tol, cycles_to_recover
 
 __all__ = ["MonteCarloResult", "monte_carlo"]
@@ -385,9 +385,7 @@ def monte_carlo(
     fr = np.zeros(n) if friction is None else np.asarray(friction, float)
     if fr.shape != (n,) or np.any(fr < 0) or not np.all(np.isfinite(fr)):
         raise ValueError(f"friction needs {n} non-negative values, Nm")
-    N = round(cycle.period / dt)
-    if N < 1 or abs(N * dt - cycle.period) > 1e-9 * max(1.0, cycle.period):
-        raise ValueError(f"the period {cycle.period:g} s is not a whole number of {dt:g} s samples")
+    N = samples_per_period(cycle.period, dt)
 
     if feedforward not in FEEDFORWARDS:
         raise ValueError(
