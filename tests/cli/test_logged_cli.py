@@ -49,7 +49,7 @@ def test_rc_log_replay_writes_the_learned_input(rc_runs, law, tmp_path):
     proc = run_cli("learn", "rc", "--law", law, "--log", logs, "-o", nxt, "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
-    assert data["output"] == str(nxt) and data["trials"] == 3 and data["next_trial"] == 3
+    assert data["output"] == str(nxt) and data["cycles"] == 3 and data["next_cycle"] == 3
     assert nxt.read_text().splitlines()[0] == "t,ff1,ff2"
     # The simulation's learned input (learned_input.csv: '# period', then t,u1,u2).
     learned = _csv(out / "learned_input.csv", 2)
@@ -57,7 +57,8 @@ def test_rc_log_replay_writes_the_learned_input(rc_runs, law, tmp_path):
     np.testing.assert_array_equal(got[:, 0], learned[:, 0])
     np.testing.assert_allclose(got[:, 1:], learned[:, 1:], rtol=0, atol=REL * 24)
     history = json.loads((out / "history.json").read_text())
-    np.testing.assert_allclose(data["rms_error"], history["rms_error"], rtol=REL)
+    for key in ("rms_angle_error_rad", "rms_velocity_error_rad_s"):
+        np.testing.assert_allclose(data[key], history[key], rtol=REL)
 
 
 def test_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
@@ -137,7 +138,7 @@ def test_empty_log_gives_the_first_feedforward(tmp_path):
     nxt = tmp_path / "ff0.csv"
     proc = run_cli("learn", "rc", "--log", tmp_path, "-o", nxt, "--json")
     assert proc.returncode == 0, proc.stderr
-    assert json.loads(proc.stdout)["next_trial"] == 0
+    assert json.loads(proc.stdout)["next_cycle"] == 0
     from repetita.cycles import seed_cycle
     from repetita.learning.scara_plant import ScaraPlant
 

@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 from repetita.learning.repetitive import run_repetitive_demo
 
 
@@ -19,3 +21,24 @@ def test_rc_demo_writes_both_laws(seed_cycle, tmp_path):
         assert len(data["pick_error_m"]) == 3
         # Three cycles of learning already shrink the place error of the first cycle.
         assert results[law].place_error[-1] < 0.5 * results[law].place_error[0]
+
+
+def test_history_splits_the_rms_error_into_angles_and_velocities(tmp_path):
+    """history.json reports angle (rad) and velocity (rad/s) errors apart; in quadrature
+    they make the Euclidean RMS of the whole state error (mean of a sum of squares)."""
+    import json
+
+    from repetita.cycles import seed_cycle
+    from repetita.learning.repetitive import run_repetitive, write_repetitive
+    from repetita.learning.scara_plant import ScaraPlantParams
+
+    cycle = seed_cycle()
+    res = run_repetitive(cycle, law="model", cycles=3, open_loop_cycles=1)
+    write_repetitive(res, tmp_path, cycle, ScaraPlantParams(), plots=False)
+    h = json.loads((tmp_path / "history.json").read_text())
+    a, v = np.array(h["rms_angle_error_rad"]), np.array(h["rms_velocity_error_rad_s"])
+    assert len(a) == len(v) == 3 and "rms_error" not in h
+    # Rounding of two sums of squares: 1e-12 relative.
+    np.testing.assert_allclose(np.hypot(a, v), res.history.rms_error, rtol=1e-12)
+    # The model law learns: both parts fall from the nominal input's cycle.
+    assert a[-1] < 0.1 * a[0] and v[-1] < 0.5 * v[0]

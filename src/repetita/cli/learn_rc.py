@@ -353,6 +353,7 @@ def _run_logged(args) -> int:
         cycle_reference,
         learner_for,
         nominal_feedforward,
+        state_rms_errors,
     )
     from repetita.learning.scara_plant import ScaraPlantParams, pick_place_indices
 
@@ -406,17 +407,19 @@ def _run_logged(args) -> int:
             # The gripper error the encoders imply (the measured angles, delay undone).
             q = tr.y[[(i + info.delay) % len(t) for i in idx], :2]
             err = np.linalg.norm(cycle.arm.end_effector(q) - ref_ee, axis=1)
-            rows.append((tr.index, tr.rms_error, err[0], err[1]))
+            rows.append((tr.index, err[0], err[1]))
+    rms = state_rms_errors([] if history is None else history.trials, cycle.arm.n)
     success = history is None or history.success
     if args.json:
         print_json(
             {
                 "law": args.law,
-                "trials": len(rows),
-                "next_trial": n,
-                "rms_error": [r[1] for r in rows],
-                "pick_error_m": [r[2] for r in rows],
-                "place_error_m": [r[3] for r in rows],
+                "cycles": len(rows),
+                # The number of the log file the next cycle goes to (trial_NNN.csv).
+                "next_cycle": n,
+                **rms,
+                "pick_error_m": [r[1] for r in rows],
+                "place_error_m": [r[2] for r in rows],
                 "success": success,
                 "message": message,
                 "stopped_at": None if history is None else history.stopped_at,
@@ -428,11 +431,19 @@ def _run_logged(args) -> int:
 
     table = Table(title=f"logged cycles in {args.log}, {args.law} law")
     table.add_column("cycle", justify="right")
-    table.add_column("RMS error (rad, rad/s)", justify="right")
+    table.add_column("RMS angle error (mrad)", justify="right")
+    table.add_column("RMS velocity error (mrad/s)", justify="right")
     table.add_column("pick error (mm)", justify="right")
     table.add_column("place error (mm)", justify="right")
-    for k, rms, pick, place in rows:
-        table.add_row(str(k + 1), f"{rms:.3e}", f"{1e3 * pick:.2f}", f"{1e3 * place:.2f}")
+    angle, velocity = rms["rms_angle_error_rad"], rms["rms_velocity_error_rad_s"]
+    for (k, pick, place), ra, rv in zip(rows, angle, velocity):
+        table.add_row(
+            str(k + 1),
+            f"{1e3 * ra:.3f}",
+            f"{1e3 * rv:.3f}",
+            f"{1e3 * pick:.2f}",
+            f"{1e3 * place:.2f}",
+        )
     con = console()
     con.print(table)
     con.print(message)

@@ -61,7 +61,24 @@ class Trial:
     @property
     def rms_error(self) -> float:
         """RMS over time of the Euclidean norm of the error."""
-        sq = self.error**2
+        return self.rms_of(slice(None))
+
+    def rms_of(self, columns) -> float:
+        """RMS over time of the Euclidean norm of some error columns.
+
+        Parameters
+        ----------
+        columns : slice or sequence of int
+            Output columns of one unit, e.g. ``slice(0, n)`` for the joint angles
+            of a repetitive-control cycle (rad) and ``slice(n, 2 * n)`` for its
+            joint velocities (rad/s).
+
+        Returns
+        -------
+        float
+            In the unit of those columns.
+        """
+        sq = self.error[:, columns] ** 2
         # Column by column, the sum numpy's reduction over a row takes in the
         # same order, at about half its cost over a last axis of a few channels.
         total = sq[:, 0].copy()

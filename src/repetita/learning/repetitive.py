@@ -61,6 +61,7 @@ __all__ = [
     "nominal_feedforward",
     "run_repetitive",
     "run_repetitive_demo",
+    "state_rms_errors",
     "write_repetitive",
 ]
 
@@ -1480,6 +1481,31 @@ def _progress_text(trial) -> str:
     return f"pick error {1e3 * pick:.2f} mm, place error {1e3 * place:.2f} mm"
 
 
+def state_rms_errors(trials, n: int) -> dict[str, list[float]]:
+    """RMS over each cycle of the measured joint-angle and joint-velocity errors.
+
+    The measured output of a repetitive-control cycle is ``(q, q̇)``; the two
+    are reported apart, each in its own unit (the JSON convention: SI, the
+    unit in the key).
+
+    Parameters
+    ----------
+    trials : sequence of Trial
+        The cycles, outputs ``(q1..qn, q̇1..q̇n)``.
+    n : int
+        Joints.
+
+    Returns
+    -------
+    dict
+        ``rms_angle_error_rad`` and ``rms_velocity_error_rad_s``, one value per cycle.
+    """
+    return {
+        "rms_angle_error_rad": [tr.rms_of(slice(0, n)) for tr in trials],
+        "rms_velocity_error_rad_s": [tr.rms_of(slice(n, 2 * n)) for tr in trials],
+    }
+
+
 def write_repetitive(
     result: RepetitiveResult, outdir, cycle: Cycle, plant_params=None, *, plots=True
 ):
@@ -1534,7 +1560,7 @@ def write_repetitive(
     )
     files = [write_cycle_csv(out / "learned_input.csv", learned, input_only=True)]
     summary = result.to_dict()
-    summary["rms_error"] = result.history.rms_error
+    summary.update(state_rms_errors(result.history.trials, cycle.arm.n))
     files.append(write_json(out / "history.json", summary))
     buf = _io.StringIO()
     buf.write("cycle,phase,pick_error_m,place_error_m\n")
