@@ -283,8 +283,8 @@ class _Solver:
             "ipopt.max_iter": int(max_iter),
         }
         self._nlp = {"x": theta, "f": f, "g": g}
-        self._opts = opts
-        self.solver = cs.nlpsol("design", "ipopt", self._nlp, opts)
+        self._opts = opts | _compiled_derivatives(theta, f, g)
+        self.solver = cs.nlpsol("design", "ipopt", self._nlp, self._opts)
         self._warm_solver = None
         self.last = None
 
@@ -320,6 +320,30 @@ class _Solver:
     def rho(self, theta) -> float:
         """Spectral radius of the discretised monodromy at ``theta``."""
         return float(np.max(np.abs(np.linalg.eigvals(self.Phi_fn(theta).full()))))
+
+
+def _compiled_derivatives(theta, f, g) -> dict:
+    """IPOPT's ``grad_f`` and ``jac_g`` as compiled functions: nlpsol options, or ``{}``.
+
+    They are most of an iteration's time (the reverse sweep through the
+    Magnus steps of the monodromy, and the Jacobian of the inputs on the
+    constraint grid) and run about ten times faster as C than in CasADi's
+    virtual machine, with the same numbers. The libraries come from the disk
+    cache of :func:`repetita.models.compiled.compiled_function` (compiled on
+    the first use of a task, keyed by their C source); without a compiler,
+    or with ``REPETITA_COMPILE=0``, IPOPT differentiates the NLP itself.
+    """
+    from repetita.models.compiled import compiled_function
+
+    p = cs.MX.sym("p", 0)  # the NLP has no parameters; nlpsol's functions take (x, p)
+    grad_f = cs.Function(
+        "design_grad_f", [theta, p], [f, cs.gradient(f, theta)], ["x", "p"], ["f", "grad_f_x"]
+    )
+    jac_g = cs.Function(
+        "design_jac_g", [theta, p], [g, cs.jacobian(g, theta)], ["x", "p"], ["g", "jac_g_x"]
+    )
+    fast = {name: compiled_function(fn) for name, fn in (("grad_f", grad_f), ("jac_g", jac_g))}
+    return {} if None in fast.values() else fast
 
 
 def _rest_error(task: Task, cycle: Cycle) -> float:
