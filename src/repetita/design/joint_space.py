@@ -159,11 +159,55 @@ class JointSpaceMoves:
         return np.full(self.n_params, -np.inf), np.full(self.n_params, np.inf)
 
     # -- symbolic pieces of the NLP ----------------------------------------------------------
-    def _move_args(self, m: int, Cm):
+    def _move_args(self, m: int, Cm, p=None):
+        if p is not None:
+            return (Cm, *self._parameter_parts(p)[1][m])
         _, d, a, b = self.moves[m]
         return Cm, self.task.q[a], self.task.q[b], d
 
-    def transition_steps(self, theta, dwell_steps: int = 1) -> list[tuple]:
+    def _dwell_matrix(self, k: int, d: float) -> np.ndarray:
+        """``exp(A(x_k) d)``, (2n, 2n): the transition matrix of a dwell of ``d`` s at waypoint k."""
+        xk = self.arm.state(self.task.q[k], np.zeros(self.arm.n))
+        return expm(self.arm.jacobian(xk) * d)
+
+    def nlp_parameters(self) -> np.ndarray:
+        """The task's numbers in the NLP as one vector ``p`` (see :meth:`nlp`).
+
+        Dwell by dwell its transition matrix (row-major), and move by move
+        ``(q_a, q_b, τ)``. With them as parameters the NLP's functions are the
+        same for every task of one structure (model, waypoint count, dwells,
+        coefficients), so one compiled copy serves them all
+        (:mod:`repetita.design.optimize`).
+
+        Returns
+        -------
+        ndarray, shape (dwells·4n² + moves·(2n+1),)
+            Dimensionless transition matrices, rad and s.
+        """
+        parts, m = [], 0
+        for kind, _t0, d, k, _ in self.task.segments():
+            if kind == "dwell":
+                parts.append(self._dwell_matrix(k, d).ravel())
+                continue
+            _, d, a, b = self.moves[m]
+            parts.append(np.concatenate([self.task.q[a], self.task.q[b], [d]]))
+            m += 1
+        return np.concatenate(parts)
+
+    def _parameter_parts(self, p):
+        """``p`` of :meth:`nlp_parameters` split: dwell matrices, and ``(q_a, q_b, τ)`` per move."""
+        n, nx = self.arm.n, self.arm.nx
+        dwells, moves, i = [], [], 0
+        for kind, *_ in self.task.segments():
+            if kind == "dwell":
+                dwells.append(cs.reshape(p[i : i + nx * nx], nx, nx).T)  # row-major
+                i += nx * nx
+            else:
+                moves.append((p[i : i + n], p[i + n : i + 2 * n], p[i + 2 * n]))
+                i += 2 * n + 1
+        return dwells, moves
+
+    def transition_steps(self, theta, dwell_steps: int = 1, p=None) -> list[tuple]:
         """Step transition matrices over one period, in order: ``[(E_k, h_k), …]``.
 
         Dwells are ``dwell_steps`` exact exponentials each; moves are the
@@ -177,6 +221,9 @@ class JointSpaceMoves:
             Shape coefficients ``c``, rad, move by move, joint by joint.
         dwell_steps : int
             Equal steps per dwell (the exponential is exact for any number).
+        p : casadi.MX, shape of :meth:`nlp_parameters`, optional
+            The task's numbers as symbols (with ``dwell_steps = 1``); default
+            they are constants.
 
         Returns
         -------
@@ -186,19 +233,24 @@ class JointSpaceMoves:
         nx = self.arm.nx
         blocks = self.blocks(theta)
         s0 = cs.DM(np.arange(self.steps) / self.steps).T
-        out, m = [], 0
+        if p is not None and dwell_steps != 1:
+            raise ValueError("symbolic task parameters need dwell_steps = 1")
+        dwells = None if p is None else self._parameter_parts(p)[0]
+        out, m, j = [], 0, 0
         for kind, _t0, d, k, _ in self.task.segments():
             if kind == "dwell":
-                xk = self.arm.state(self.task.q[k], np.zeros(self.arm.n))
-                E = cs.DM(expm(self.arm.jacobian(xk) * (d / dwell_steps)))
+                if dwells is None:
+                    E = cs.DM(self._dwell_matrix(k, d / dwell_steps))
+                else:
+                    E, j = dwells[j], j + 1
                 out += [(E, d / dwell_steps)] * dwell_steps
                 continue
-            E = self._steps_map(*self._move_args(m, blocks[m]), s0)
+            E = self._steps_map(*self._move_args(m, blocks[m], p), s0)
             out += [(E[:, i * nx : (i + 1) * nx], d / self.steps) for i in range(self.steps)]
             m += 1
         return out
 
-    def monodromy(self, theta):
+    def monodromy(self, theta, p=None):
         """Symbolic monodromy ``Φ(T)``, (2n, 2n): dwells exact, moves by Magnus steps.
 
         The product of :meth:`transition_steps` (seed 000, eq. 7).
@@ -207,17 +259,19 @@ class JointSpaceMoves:
         ----------
         theta : ndarray or casadi.SX/MX, shape (moves·n·K,)
             Shape coefficients ``c``, rad, move by move, joint by joint.
+        p : casadi.MX, optional
+            The task's numbers as symbols (:meth:`nlp_parameters`).
 
         Returns
         -------
         casadi.DM or casadi.MX, shape (2n, 2n)
         """
         Phi = cs.MX.eye(self.arm.nx) if isinstance(theta, cs.MX) else cs.DM.eye(self.arm.nx)
-        for E, _ in self.transition_steps(theta):
+        for E, _ in self.transition_steps(theta, p=p):
             Phi = E @ Phi
         return Phi
 
-    def nlp(self, theta):
+    def nlp(self, theta, p=None):
         """Symbolic ``(Φ(T), g)`` with ``g`` the inputs on the constraint grid.
 
         ``g`` stacks, move by move and point by point, the m inputs at
@@ -228,6 +282,10 @@ class JointSpaceMoves:
         ----------
         theta : ndarray or casadi.SX/MX, shape (moves·n·K,)
             Shape coefficients ``c``, rad, move by move, joint by joint.
+        p : casadi.MX, optional
+            The task's waypoints, move times and dwell transition matrices as
+            symbols, to be given the values of :meth:`nlp_parameters`; default
+            they are constants.
 
         Returns
         -------
@@ -238,9 +296,10 @@ class JointSpaceMoves:
         blocks = self.blocks(theta)
         s = cs.DM(np.arange(1, self.input_points) / self.input_points).T
         parts = [
-            cs.vec(self._input_map(*self._move_args(m, blocks[m]), s)) for m in range(len(blocks))
+            cs.vec(self._input_map(*self._move_args(m, blocks[m], p), s))
+            for m in range(len(blocks))
         ]
-        return self.monodromy(theta), cs.vertcat(*parts)
+        return self.monodromy(theta, p), cs.vertcat(*parts)
 
     def constraint_bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
         """``−ū ≤ g ≤ ū`` joint by joint, matching the order of :meth:`nlp`.

@@ -251,13 +251,24 @@ class _Solver:
     A second instance of the same NLP is warm-started from a previous solution
     (its multipliers and a small barrier parameter) for the re-solves with a
     tightened input bound.
+
+    With ``compiled`` (and a parametrisation that states its task's numbers
+    as NLP parameters, ``nlp_parameters``), IPOPT's derivatives run as
+    compiled C (:func:`_compiled_derivatives`), which pays off because the
+    parameters make the compiled code the same for every task of one
+    structure. The robust design's objective holds each round's certificate
+    data as constants, so it stays interpreted.
     """
 
-    def __init__(self, par, objective_fn, g_extra=None, max_iter=300):
+    def __init__(self, par, objective_fn, g_extra=None, max_iter=300, compiled=False):
         theta = cs.MX.sym("theta", par.n_params)
-        Phi, g = par.nlp(theta)
+        compiled = compiled and hasattr(par, "nlp_parameters")
+        self.p_value = par.nlp_parameters() if compiled else np.zeros(0)
+        p = cs.MX.sym("p", len(self.p_value))
+        Phi, g = par.nlp(theta, p) if compiled else par.nlp(theta)
         self.theta = theta
-        self.Phi_fn = cs.Function("Phi", [theta], [Phi])
+        Phi_fn = cs.Function("Phi", [theta, p], [Phi])
+        self.Phi_fn = lambda th: Phi_fn(th, self.p_value)
         f = objective_fn(theta, Phi)
         # Extra constraints ``lo <= c(θ, Φ) <= hi`` after the parametrisation's own.
         self.extra_lbg = self.extra_ubg = np.zeros(0)
@@ -282,8 +293,8 @@ class _Solver:
             "ipopt.acceptable_iter": 3,
             "ipopt.max_iter": int(max_iter),
         }
-        self._nlp = {"x": theta, "f": f, "g": g}
-        self._opts = opts | _compiled_derivatives(theta, f, g)
+        self._nlp = {"x": theta, "p": p, "f": f, "g": g}
+        self._opts = opts | (_compiled_derivatives(theta, p, f, g) if compiled else {})
         self.solver = cs.nlpsol("design", "ipopt", self._nlp, self._opts)
         self._warm_solver = None
         self.last = None
@@ -302,7 +313,7 @@ class _Solver:
         self._report = report
         lbg = np.concatenate([lbg, self.extra_lbg])
         ubg = np.concatenate([ubg, self.extra_ubg])
-        args = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        args = {"x0": x0, "p": self.p_value, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if warm and self.last is not None:
             solver = self.warm_solver
@@ -322,20 +333,20 @@ class _Solver:
         return float(np.max(np.abs(np.linalg.eigvals(self.Phi_fn(theta).full()))))
 
 
-def _compiled_derivatives(theta, f, g) -> dict:
+def _compiled_derivatives(theta, p, f, g) -> dict:
     """IPOPT's ``grad_f`` and ``jac_g`` as compiled functions: nlpsol options, or ``{}``.
 
     They are most of an iteration's time (the reverse sweep through the
     Magnus steps of the monodromy, and the Jacobian of the inputs on the
     constraint grid) and run about ten times faster as C than in CasADi's
     virtual machine, with the same numbers. The libraries come from the disk
-    cache of :func:`repetita.models.compiled.compiled_function` (compiled on
-    the first use of a task, keyed by their C source); without a compiler,
-    or with ``REPETITA_COMPILE=0``, IPOPT differentiates the NLP itself.
+    cache of :func:`repetita.models.compiled.compiled_function`, keyed by
+    their C source: compiled (a few seconds) on the first use of a model and
+    task structure, loaded in milliseconds after that. Without a compiler, or
+    with ``REPETITA_COMPILE=0``, IPOPT differentiates the NLP itself.
     """
     from repetita.models.compiled import compiled_function
 
-    p = cs.MX.sym("p", 0)  # the NLP has no parameters; nlpsol's functions take (x, p)
     grad_f = cs.Function(
         "design_grad_f", [theta, p], [f, cs.gradient(f, theta)], ["x", "p"], ["f", "grad_f_x"]
     )
@@ -427,7 +438,9 @@ def optimize_cycle(
     report = progress or (lambda r: None)
     check_task(task)
     par = parametrization_for(task, name)
-    solver = _Solver(par, lambda theta, Phi: spectral_surrogate(Phi), max_iter=opts.max_iter)
+    solver = _Solver(
+        par, lambda theta, Phi: spectral_surrogate(Phi), max_iter=opts.max_iter, compiled=True
+    )
     bound = np.asarray(task.input_bound, float)
 
     records, best, iterations = [], None, 0
