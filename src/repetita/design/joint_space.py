@@ -23,11 +23,11 @@ from __future__ import annotations
 
 import casadi as cs
 import numpy as np
-from scipy.linalg import expm
 
 from repetita.cycles import Cycle, joint_trajectory
 from repetita.design.spectral import magnus4_step
 from repetita.design.task import Task
+from repetita.floquet import expm_batch
 
 __all__ = ["JointSpaceMoves"]
 
@@ -166,9 +166,10 @@ class JointSpaceMoves:
         return Cm, self.task.q[a], self.task.q[b], d
 
     def _dwell_matrix(self, k: int, d: float) -> np.ndarray:
-        """``exp(A(x_k) d)``, (2n, 2n): the transition matrix of a dwell of ``d`` s at waypoint k."""
+        """``exp(A(x_k) d)``, (2n, 2n): transition matrix of a dwell of ``d`` s at waypoint k."""
         xk = self.arm.state(self.task.q[k], np.zeros(self.arm.n))
-        return expm(self.arm.jacobian(xk) * d)
+        # numpy's exponential: scipy.linalg would add ~0.1 s of import to a design.
+        return expm_batch((self.arm.jacobian(xk) * d)[None])[0]
 
     def nlp_parameters(self) -> np.ndarray:
         """The task's numbers in the NLP as one vector ``p`` (see :meth:`nlp`).

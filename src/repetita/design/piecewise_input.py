@@ -26,10 +26,10 @@ from __future__ import annotations
 
 import casadi as cs
 import numpy as np
-from scipy.linalg import expm
 
 from repetita.cycles import Cycle, PeriodicInput, find_periodic_orbit
 from repetita.design.task import Task
+from repetita.floquet import expm_batch
 
 __all__ = ["PiecewiseLinearInput"]
 
@@ -68,7 +68,8 @@ class PiecewiseLinearInput:
         self._dwell = {}
         for kind, _t0, d, k, _ in task.segments():
             if kind == "dwell":
-                self._dwell[k] = expm(arm.jacobian(self.rest_states[k]) * d)
+                # numpy's exponential: scipy.linalg would add ~0.1 s of import to a design.
+                self._dwell[k] = expm_batch((arm.jacobian(self.rest_states[k]) * d)[None])[0]
 
     def _piece_function(self, substeps: int, with_jacobian: bool = True) -> cs.Function:
         """``(x, u0, u1, h) → (x⁺, ∂x⁺/∂x)``: one linear piece by RK4 sub-steps.

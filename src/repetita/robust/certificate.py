@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.linalg import expm, logm, solve_continuous_lyapunov
 
 from repetita.robust.system import CertificateGrid
 from repetita.robust.uncertainty import vertex_signs
@@ -339,6 +338,10 @@ def rcef(X: np.ndarray, tol: float = 1e-12) -> np.ndarray:
 
 def _expm_neg(Lam: np.ndarray, t: np.ndarray) -> np.ndarray:
     """``exp(−t_k Λ)`` for all k, by eigen-decomposition (or expm if Λ is defective)."""
+    # scipy.linalg is imported where the paper's method needs it: the other
+    # certificates run without it, and its import costs ~0.1 s of a short command.
+    from scipy.linalg import expm
+
     d, V = np.linalg.eig(Lam)
     if np.linalg.cond(V) < 1e8:
         Vinv = np.linalg.inv(V)
@@ -355,6 +358,8 @@ def _log_monodromy(Phi_T: np.ndarray) -> np.ndarray:
     branch of each eigenvalue and keeps a normal monodromy's logarithm normal;
     ``logm`` is the fallback for defective (ill-conditioned) eigenvectors.
     """
+    from scipy.linalg import logm
+
     d, V = np.linalg.eig(Phi_T)
     if np.all(d != 0) and np.linalg.cond(V) < 1e6:
         L = (V * np.log(d.astype(complex))) @ np.linalg.inv(V)
@@ -399,6 +404,8 @@ def paper_certificate(grid: CertificateGrid, tol: float = 1e-8) -> Certificate:
     tol : float
         Singular values of ``Φ(T)`` below it are treated as zero.
     """
+    from scipy.linalg import expm, solve_continuous_lyapunov
+
     Phi, t, T = grid.Phi, grid.t, grid.period
     n = Phi.shape[1]
     U, sv, _ = np.linalg.svd(Phi[-1])

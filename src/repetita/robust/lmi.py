@@ -25,8 +25,9 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-import scipy.sparse as sp
 
 __all__ = ["SOLVER", "SlotProblem", "direct_sdp_certificate", "svec_rows"]
 
@@ -36,6 +37,33 @@ SOLVER = "CLARABEL"
 # clarabel are imported where used: importing cvxpy costs about a second, which
 # every command-line call would pay otherwise.
 _OK = ("optimal", "optimal_inaccurate")
+
+
+@dataclass(frozen=True)
+class _Csc:
+    """A matrix in compressed sparse column form, with the attributes Clarabel reads.
+
+    ``scipy.sparse.csc_matrix`` carries the same five attributes, but importing
+    scipy.sparse costs about 0.1 s (its array-API layer imports all of numpy's
+    submodules), more than the rest of a certificate's set-up.
+    """
+
+    data: np.ndarray
+    indices: np.ndarray
+    indptr: np.ndarray
+    nnz: int
+    shape: tuple[int, int]
+    #: Sorted row indices, no duplicates: what :meth:`from_dense` builds.
+    has_canonical_format: bool = True
+
+    @classmethod
+    def from_dense(cls, X) -> _Csc:
+        """The nonzeros of a dense (m, n) array, column by column, rows ascending."""
+        X = np.asarray(X, float)
+        cols, rows = np.nonzero(X.T)
+        counts = np.bincount(cols, minlength=X.shape[1])
+        indptr = np.concatenate([[0], np.cumsum(counts)])
+        return cls(X[rows, cols], rows, indptr, len(rows), X.shape)
 
 
 def svec_rows(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -175,7 +203,7 @@ class SlotProblem:
         # form, so a 1e-7 gap is plenty and saves about a third of the iterations.
         settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-7
         solver = clarabel.DefaultSolver(
-            sp.csc_matrix((P + 1, P + 1)), q, sp.csc_matrix(A), b, cones, settings
+            _Csc.from_dense(np.zeros((P + 1, P + 1))), q, _Csc.from_dense(A), b, cones, settings
         )
         sol = solver.solve()
         if str(sol.status) not in ("Solved", "AlmostSolved"):

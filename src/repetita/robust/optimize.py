@@ -165,7 +165,8 @@ def _tight_triples(plus, minus, n_take):
 def _cover_triples(fam, V):
     """Samples at every node of ``Q(t)``, for every vertex and sign."""
     K = fam.H.shape[1] - 1
-    ks = np.unique(np.round(np.arange(fam.segments) * K / fam.segments).astype(int))
+    # sorted(set()) rather than np.unique, which imports numpy.ma (~10 ms) on first use.
+    ks = sorted(set(np.round(np.arange(fam.segments) * K / fam.segments).astype(int).tolist()))
     return [(int(k), v, sg) for k in ks for v in range(V) for sg in (1.0, -1.0)]
 
 
