@@ -199,3 +199,21 @@ def test_result_plot_marks_the_minimum():
     assert marker.get_xdata()[0] == res.certificate.t_min
     assert marker.get_ydata()[0] == res.eps_x
     assert any("audit" in t.get_text() for t in ax.get_legend().get_texts())
+
+
+def test_csc_holder_matches_scipy_sparse():
+    # The SDP's matrices reach Clarabel in this holder instead of scipy.sparse
+    # (robust/lmi.py); the reference is scipy's own conversion, entry for entry.
+    import scipy.sparse as sp
+
+    from repetita.robust.lmi import _Csc
+
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(7, 5)) * (rng.random((7, 5)) < 0.4)
+    X[:, 2] = 0.0  # an empty column
+    ours, ref = _Csc.from_dense(X), sp.csc_matrix(X)
+    assert ours.shape == ref.shape and ours.nnz == ref.nnz
+    np.testing.assert_array_equal(ours.indptr, ref.indptr)
+    np.testing.assert_array_equal(ours.indices, ref.indices)
+    np.testing.assert_array_equal(ours.data, ref.data)
+    assert _Csc.from_dense(np.zeros((3, 3))).nnz == 0
