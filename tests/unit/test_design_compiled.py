@@ -10,7 +10,7 @@ import pytest
 from scipy.linalg import expm
 
 from repetita.design.joint_space import JointSpaceMoves
-from repetita.design.optimize import _compiled_derivatives
+from repetita.design.optimize import _derivative_options
 from repetita.design.spectral import spectral_surrogate
 from repetita.design.task import default_task
 
@@ -54,8 +54,8 @@ def test_compiled_derivatives_match_the_interpreted_ones(moves):
     p = moves.nlp_parameters()
     P = cs.MX.sym("p", len(p))
     f, g, _ = _nlp(moves, theta, P)
-    fast = _compiled_derivatives(theta, P, f, g)
-    if not fast:
+    fast = _derivative_options(theta, P, f, g, moves.constraint_jacobian(theta, P), True)
+    if "grad_f" not in fast:
         pytest.skip("no C compiler (or REPETITA_COMPILE=0): the NLP stays interpreted")
     grad = cs.Function("gf", [theta, P], [f, cs.gradient(f, theta)])
     jac = cs.Function("jg", [theta, P], [g, cs.jacobian(g, theta)])
@@ -83,12 +83,34 @@ def test_tasks_of_one_structure_share_the_compiled_code(monkeypatch, tmp_path, m
         theta = cs.MX.sym("theta", par.n_params)
         p = cs.MX.sym("p", len(par.nlp_parameters()))
         f, g, _ = _nlp(par, theta, p)
-        if not _compiled_derivatives(theta, p, f, g):
+        if "grad_f" not in _derivative_options(
+            theta, p, f, g, par.constraint_jacobian(theta, p), True
+        ):
             pytest.skip("no C compiler (or REPETITA_COMPILE=0)")
         libraries.append(sorted(x.name for x in tmp_path.glob("*.so")))
     assert len(libraries[0]) == 2  # grad_f and jac_g
     assert libraries[1] == libraries[0]
     assert not np.allclose(JointSpaceMoves(other).nlp_parameters(), moves.nlp_parameters())
+
+
+def test_constraint_jacobian_is_the_ad_jacobian(moves):
+    # Independent: CasADi's AD through the mapped input function, on the NLP
+    # with constants and with parameters.
+    theta = cs.MX.sym("theta", moves.n_params)
+    p = moves.nlp_parameters()
+    P = cs.MX.sym("p", len(p))
+    th = np.random.default_rng(4).normal(0.0, 0.05, moves.n_params)
+    for sym, val in ((None, []), (P, p)):
+        args = [theta] if sym is None else [theta, sym]
+        _, g = moves.nlp(*args)
+        ours = moves.constraint_jacobian(*args)
+        ref = cs.jacobian(g, theta)
+        assert ours.sparsity() == ref.sparsity()  # block diagonal, dense blocks
+        fn = cs.Function("j", args, [ours, ref])
+        a, b = fn(th, *([val] if sym is not None else []))
+        # Forward AD of the same SX expressions in two orders: round-off only.
+        scale = float(np.max(np.abs(b.full())))
+        np.testing.assert_allclose(a.full(), b.full(), rtol=0, atol=1e-13 * scale)
 
 
 def test_symbolic_parameters_need_single_dwell_steps(moves):

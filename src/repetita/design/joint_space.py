@@ -99,6 +99,12 @@ class JointSpaceMoves:
         )
         self._steps_map = self._step.map(self.steps)
         self._input_map = self._input.map(self.input_points - 1)
+        # ∂u/∂c at one point, transposed (c = a move's coefficients as in θ), for
+        # constraint_jacobian: a per-point SX Jacobian instead of AD through the map.
+        c = cs.SX.sym("c", n * K)
+        u = self._input(cs.reshape(c, K, n).T, qa, qb, tau, s)
+        jac_T = cs.Function("du_dc_T", [c, qa, qb, tau, s], [cs.jacobian(u, c).T])
+        self._input_jac_map = jac_T.map(self.input_points - 1)
         self._maps: dict[int, cs.Function] = {}
 
     # -- parameters ---------------------------------------------------------------------
@@ -295,12 +301,45 @@ class JointSpaceMoves:
             Inputs, V or Nm.
         """
         blocks = self.blocks(theta)
-        s = cs.DM(np.arange(1, self.input_points) / self.input_points).T
+        s = self._input_grid()
         parts = [
             cs.vec(self._input_map(*self._move_args(m, blocks[m], p), s))
             for m in range(len(blocks))
         ]
         return self.monodromy(theta, p), cs.vertcat(*parts)
+
+    def _input_grid(self):
+        """``s = k/P``, ``k = 1 … P−1``: where :meth:`nlp` bounds the input, (1, P−1)."""
+        return cs.DM(np.arange(1, self.input_points) / self.input_points).T
+
+    def constraint_jacobian(self, theta, p=None):
+        """``∂g/∂θ`` of the inputs ``g`` of :meth:`nlp`, the same matrix as ``jacobian(g, θ)``.
+
+        Block diagonal, a move's inputs depending only on its own coefficients;
+        each block stacks the per-point Jacobians ``∂u(s_k)/∂c`` of the SX input
+        function. That is several times cheaper to evaluate, and to generate as
+        C, than CasADi's differentiation through the mapped input function.
+
+        Parameters
+        ----------
+        theta : casadi.MX, shape (moves·n·K,)
+            Shape coefficients ``c``, rad, move by move, joint by joint.
+        p : casadi.MX, optional
+            The task's numbers as symbols, as in :meth:`nlp`.
+
+        Returns
+        -------
+        casadi.MX, shape (moves·(P−1)·m, moves·n·K)
+            V/rad or Nm/rad.
+        """
+        n, K = self.arm.n, self.K
+        s = self._input_grid()
+        blocks = []
+        for m in range(len(self.moves)):
+            part = theta[m * n * K : (m + 1) * n * K]
+            # Columns (point, joint) of the map's output are g's rows in order.
+            blocks.append(self._input_jac_map(*self._move_args(m, part, p), s).T)
+        return cs.diagcat(*blocks)
 
     def constraint_bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
         """``−ū ≤ g ≤ ū`` joint by joint, matching the order of :meth:`nlp`.

@@ -254,7 +254,7 @@ class _Solver:
 
     With ``compiled`` (and a parametrisation that states its task's numbers
     as NLP parameters, ``nlp_parameters``), IPOPT's derivatives run as
-    compiled C (:func:`_compiled_derivatives`), which pays off because the
+    compiled C (:func:`_derivative_options`), which pays off because the
     parameters make the compiled code the same for every task of one
     structure. The robust design's objective holds each round's certificate
     data as constants, so it stays interpreted.
@@ -270,11 +270,17 @@ class _Solver:
         Phi_fn = cs.Function("Phi", [theta, p], [Phi])
         self.Phi_fn = lambda th: Phi_fn(th, self.p_value)
         f = objective_fn(theta, Phi)
+        # The parametrisation's own ∂g/∂θ where it has one (cheaper than AD through it).
+        jac = None
+        if hasattr(par, "constraint_jacobian"):
+            jac = par.constraint_jacobian(theta, p) if compiled else par.constraint_jacobian(theta)
         # Extra constraints ``lo <= c(θ, Φ) <= hi`` after the parametrisation's own.
         self.extra_lbg = self.extra_ubg = np.zeros(0)
         if g_extra is not None:
             c, self.extra_lbg, self.extra_ubg = g_extra(theta, Phi)
             g = cs.vertcat(g, c)
+            if jac is not None:
+                jac = cs.vertcat(jac, cs.jacobian(c, theta))
         self.ng = g.shape[0]
         self._report: Callable[[int, float], None] = lambda k, v: None
         self._cb = _IterationCallback(par.n_params, self.ng, lambda k, v: self._report(k, v))
@@ -294,7 +300,7 @@ class _Solver:
             "ipopt.max_iter": int(max_iter),
         }
         self._nlp = {"x": theta, "p": p, "f": f, "g": g}
-        self._opts = opts | (_compiled_derivatives(theta, p, f, g) if compiled else {})
+        self._opts = opts | _derivative_options(theta, p, f, g, jac, compiled)
         self.solver = cs.nlpsol("design", "ipopt", self._nlp, self._opts)
         self._warm_solver = None
         self.last = None
@@ -333,28 +339,33 @@ class _Solver:
         return float(np.max(np.abs(np.linalg.eigvals(self.Phi_fn(theta).full()))))
 
 
-def _compiled_derivatives(theta, p, f, g) -> dict:
-    """IPOPT's ``grad_f`` and ``jac_g`` as compiled functions: nlpsol options, or ``{}``.
+def _derivative_options(theta, p, f, g, jac=None, compiled: bool = False) -> dict:
+    """IPOPT's ``grad_f`` and ``jac_g`` as nlpsol options (those missing: CasADi's own).
 
-    They are most of an iteration's time (the reverse sweep through the
-    Magnus steps of the monodromy, and the Jacobian of the inputs on the
-    constraint grid) and run about ten times faster as C than in CasADi's
-    virtual machine, with the same numbers. The libraries come from the disk
-    cache of :func:`repetita.models.compiled.compiled_function`, keyed by
-    their C source: compiled (a few seconds) on the first use of a model and
-    task structure, loaded in milliseconds after that. Without a compiler, or
-    with ``REPETITA_COMPILE=0``, IPOPT differentiates the NLP itself.
+    ``jac`` is ``∂g/∂θ`` when the parametrisation states it (else CasADi
+    differentiates ``g``). With ``compiled``, both functions run as compiled
+    C, which takes most of an iteration's time away (the reverse sweep through
+    the Magnus steps of the monodromy, the input Jacobians on the constraint
+    grid): about ten times faster than CasADi's virtual machine, with the same
+    numbers. The libraries come from the disk cache of
+    :func:`repetita.models.compiled.compiled_function`, keyed by their C
+    source: compiled (a few seconds) on the first use of a model and task
+    structure, loaded in milliseconds after that. Without a compiler, or with
+    ``REPETITA_COMPILE=0``, they stay interpreted.
     """
-    from repetita.models.compiled import compiled_function
-
+    given = jac is not None
+    jac = jac if given else cs.jacobian(g, theta)
     grad_f = cs.Function(
         "design_grad_f", [theta, p], [f, cs.gradient(f, theta)], ["x", "p"], ["f", "grad_f_x"]
     )
-    jac_g = cs.Function(
-        "design_jac_g", [theta, p], [g, cs.jacobian(g, theta)], ["x", "p"], ["g", "jac_g_x"]
-    )
-    fast = {name: compiled_function(fn) for name, fn in (("grad_f", grad_f), ("jac_g", jac_g))}
-    return {} if None in fast.values() else fast
+    jac_g = cs.Function("design_jac_g", [theta, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+    if compiled:
+        from repetita.models.compiled import compiled_function
+
+        fast = {"grad_f": compiled_function(grad_f), "jac_g": compiled_function(jac_g)}
+        if None not in fast.values():
+            return fast
+    return {"jac_g": jac_g} if given else {}
 
 
 def _rest_error(task: Task, cycle: Cycle) -> float:
