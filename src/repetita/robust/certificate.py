@@ -263,11 +263,12 @@ def periodic_lyapunov(steps: np.ndarray, t: np.ndarray, Q: np.ndarray) -> np.nda
     G = np.empty((K1, n, n))
     Mz[K] = 0.0
     G[K] = np.eye(n)
-    # Row-major vec: vec(Fᵀ X F) = vec(X) @ kron(F, F), one small GEMM per step.
+    # Row-major vec: vec(Fᵀ X F) = vec(X) @ kron(F, F), one small GEMM per step;
+    # the Kronecker products of all steps at once (the same products as np.kron).
+    kron = np.einsum("kab,kcd->kacbd", steps, steps).reshape(K, nn, nn)
     for k in range(K - 1, -1, -1):
-        F = steps[k]
-        Mz[k] = (Mz[k + 1] + 0.5 * h[k] * Qf[:, k + 1]) @ np.kron(F, F) + 0.5 * h[k] * Qf[:, k]
-        G[k] = G[k + 1] @ F
+        Mz[k] = (Mz[k + 1] + 0.5 * h[k] * Qf[:, k + 1]) @ kron[k] + 0.5 * h[k] * Qf[:, k]
+        G[k] = G[k + 1] @ steps[k]
     PhiT = G[0]
     # Stein equation for all right-hand sides at once.
     lhs = np.eye(nn) - np.kron(PhiT, PhiT).T

@@ -287,7 +287,6 @@ def optimized_certificate(
         add = _tight_triples(p_sdp, m_sdp, 8) + _tight_triples(p_cur, m_cur, 8)
         curves = np.vstack([p_cur, m_cur])
         work = [w for w in dict.fromkeys(work + add) if curves[_row(w, V), w[0]] < 3 * best]
-    best_theta = theta
-    eps_bar, _, _, M = fam.evaluate(best_theta)
-    info["theta"] = best_theta
+    eps_bar, _, _, M = ev_cur  # the evaluation of θ, kept with it
+    info["theta"] = theta
     return _finish("optimized", grid.t, eps_bar, M, info)
