@@ -355,13 +355,13 @@ def _derivative_options(theta, p, f, g, jac=None, compiled: bool = False) -> dic
     """
     given = jac is not None
     jac = jac if given else cs.jacobian(g, theta)
-    grad_f = cs.Function(
-        "design_grad_f", [theta, p], [f, cs.gradient(f, theta)], ["x", "p"], ["f", "grad_f_x"]
-    )
     jac_g = cs.Function("design_jac_g", [theta, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
     if compiled:
         from repetita.models.compiled import compiled_function
 
+        grad_f = cs.Function(
+            "design_grad_f", [theta, p], [f, cs.gradient(f, theta)], ["x", "p"], ["f", "grad_f_x"]
+        )
         fast = {"grad_f": compiled_function(grad_f), "jac_g": compiled_function(jac_g)}
         if None not in fast.values():
             return fast
