@@ -445,7 +445,8 @@ def optimize_cycle(
     opts = task.design
     name = parametrization or opts.parametrization
     n_starts = opts.starts if starts is None else int(starts)
-    rng = np.random.default_rng(opts.seed if seed is None else seed)
+    # Built only for random starts: numpy.random is imported on first use (~6 ms).
+    rng = np.random.default_rng(opts.seed if seed is None else seed) if n_starts > 1 else None
     report = progress or (lambda r: None)
     check_task(task)
     par = parametrization_for(task, name)
