@@ -23,11 +23,11 @@ from __future__ import annotations
 
 import casadi as cs
 import numpy as np
-from scipy.linalg import expm
 
 from repetita.cycles import Cycle, joint_trajectory
 from repetita.design.spectral import magnus4_step
 from repetita.design.task import Task
+from repetita.floquet import expm_batch
 
 __all__ = ["JointSpaceMoves"]
 
@@ -99,7 +99,12 @@ class JointSpaceMoves:
         )
         self._steps_map = self._step.map(self.steps)
         self._input_map = self._input.map(self.input_points - 1)
-        self._joint_grid = self._joint.map(self.input_points - 1)
+        # ∂u/∂c at one point, transposed (c = a move's coefficients as in θ), for
+        # constraint_jacobian: a per-point SX Jacobian instead of AD through the map.
+        c = cs.SX.sym("c", n * K)
+        u = self._input(cs.reshape(c, K, n).T, qa, qb, tau, s)
+        jac_T = cs.Function("du_dc_T", [c, qa, qb, tau, s], [cs.jacobian(u, c).T])
+        self._input_jac_map = jac_T.map(self.input_points - 1)
         self._maps: dict[int, cs.Function] = {}
         # Joint limits of a chain read from its file (the presets have none): the
         # finite ones become constraints on the same grid as the input bound.
@@ -117,6 +122,17 @@ class JointSpaceMoves:
         #: middle, and speed); the optimiser lowers it when the motion pokes through
         #: between grid points.
         self.limit_scale = 1.0
+        # The limited joint values S q and speeds S q̇ at one point, and their
+        # Jacobian in c (both linear in c), mapped over the constraint grid.
+        self.n_limits = int(pos.sum() + vel.sum())
+        if self.n_limits:
+            qc, qdc, _ = self._joint(cs.reshape(c, K, n).T, qa, qb, tau, s)
+            lim = cs.vertcat(self._S_pos @ qc, self._S_vel @ qdc)
+            args_c = [c, qa, qb, tau, s]
+            self._limit_map = cs.Function("lim", args_c, [lim]).map(self.input_points - 1)
+            self._limit_jac_map = cs.Function("dlim_dc_T", args_c, [cs.jacobian(lim, c).T]).map(
+                self.input_points - 1
+            )
 
     # -- parameters ---------------------------------------------------------------------
     def blocks(self, theta):
@@ -176,11 +192,56 @@ class JointSpaceMoves:
         return np.full(self.n_params, -np.inf), np.full(self.n_params, np.inf)
 
     # -- symbolic pieces of the NLP ----------------------------------------------------------
-    def _move_args(self, m: int, Cm):
+    def _move_args(self, m: int, Cm, p=None):
+        if p is not None:
+            return (Cm, *self._parameter_parts(p)[1][m])
         _, d, a, b = self.moves[m]
         return Cm, self.task.q[a], self.task.q[b], d
 
-    def transition_steps(self, theta, dwell_steps: int = 1) -> list[tuple]:
+    def _dwell_matrix(self, k: int, d: float) -> np.ndarray:
+        """``exp(A(x_k) d)``, (2n, 2n): transition matrix of a dwell of ``d`` s at waypoint k."""
+        xk = self.arm.state(self.task.q[k], np.zeros(self.arm.n))
+        # numpy's exponential: scipy.linalg would add ~0.1 s of import to a design.
+        return expm_batch((self.arm.jacobian(xk) * d)[None])[0]
+
+    def nlp_parameters(self) -> np.ndarray:
+        """The task's numbers in the NLP as one vector ``p`` (see :meth:`nlp`).
+
+        Dwell by dwell its transition matrix (row-major), and move by move
+        ``(q_a, q_b, τ)``. With them as parameters the NLP's functions are the
+        same for every task of one structure (model, waypoint count, dwells,
+        coefficients), so one compiled copy serves them all
+        (:mod:`repetita.design.optimize`).
+
+        Returns
+        -------
+        ndarray, shape (dwells·4n² + moves·(2n+1),)
+            Dimensionless transition matrices, rad and s.
+        """
+        parts, m = [], 0
+        for kind, _t0, d, k, _ in self.task.segments():
+            if kind == "dwell":
+                parts.append(self._dwell_matrix(k, d).ravel())
+                continue
+            _, d, a, b = self.moves[m]
+            parts.append(np.concatenate([self.task.q[a], self.task.q[b], [d]]))
+            m += 1
+        return np.concatenate(parts)
+
+    def _parameter_parts(self, p):
+        """``p`` of :meth:`nlp_parameters` split: dwell matrices, and ``(q_a, q_b, τ)`` per move."""
+        n, nx = self.arm.n, self.arm.nx
+        dwells, moves, i = [], [], 0
+        for kind, *_ in self.task.segments():
+            if kind == "dwell":
+                dwells.append(cs.reshape(p[i : i + nx * nx], nx, nx).T)  # row-major
+                i += nx * nx
+            else:
+                moves.append((p[i : i + n], p[i + n : i + 2 * n], p[i + 2 * n]))
+                i += 2 * n + 1
+        return dwells, moves
+
+    def transition_steps(self, theta, dwell_steps: int = 1, p=None) -> list[tuple]:
         """Step transition matrices over one period, in order: ``[(E_k, h_k), …]``.
 
         Dwells are ``dwell_steps`` exact exponentials each; moves are the
@@ -194,6 +255,9 @@ class JointSpaceMoves:
             Shape coefficients ``c``, rad, move by move, joint by joint.
         dwell_steps : int
             Equal steps per dwell (the exponential is exact for any number).
+        p : casadi.MX, shape of :meth:`nlp_parameters`, optional
+            The task's numbers as symbols (with ``dwell_steps = 1``); default
+            they are constants.
 
         Returns
         -------
@@ -203,19 +267,24 @@ class JointSpaceMoves:
         nx = self.arm.nx
         blocks = self.blocks(theta)
         s0 = cs.DM(np.arange(self.steps) / self.steps).T
-        out, m = [], 0
+        if p is not None and dwell_steps != 1:
+            raise ValueError("symbolic task parameters need dwell_steps = 1")
+        dwells = None if p is None else self._parameter_parts(p)[0]
+        out, m, j = [], 0, 0
         for kind, _t0, d, k, _ in self.task.segments():
             if kind == "dwell":
-                xk = self.arm.state(self.task.q[k], np.zeros(self.arm.n))
-                E = cs.DM(expm(self.arm.jacobian(xk) * (d / dwell_steps)))
+                if dwells is None:
+                    E = cs.DM(self._dwell_matrix(k, d / dwell_steps))
+                else:
+                    E, j = dwells[j], j + 1
                 out += [(E, d / dwell_steps)] * dwell_steps
                 continue
-            E = self._steps_map(*self._move_args(m, blocks[m]), s0)
+            E = self._steps_map(*self._move_args(m, blocks[m], p), s0)
             out += [(E[:, i * nx : (i + 1) * nx], d / self.steps) for i in range(self.steps)]
             m += 1
         return out
 
-    def monodromy(self, theta):
+    def monodromy(self, theta, p=None):
         """Symbolic monodromy ``Φ(T)``, (2n, 2n): dwells exact, moves by Magnus steps.
 
         The product of :meth:`transition_steps` (seed 000, eq. 7).
@@ -224,29 +293,35 @@ class JointSpaceMoves:
         ----------
         theta : ndarray or casadi.SX/MX, shape (moves·n·K,)
             Shape coefficients ``c``, rad, move by move, joint by joint.
+        p : casadi.MX, optional
+            The task's numbers as symbols (:meth:`nlp_parameters`).
 
         Returns
         -------
         casadi.DM or casadi.MX, shape (2n, 2n)
         """
         Phi = cs.MX.eye(self.arm.nx) if isinstance(theta, cs.MX) else cs.DM.eye(self.arm.nx)
-        for E, _ in self.transition_steps(theta):
+        for E, _ in self.transition_steps(theta, p=p):
             Phi = E @ Phi
         return Phi
 
-    def nlp(self, theta):
+    def nlp(self, theta, p=None):
         """Symbolic ``(Φ(T), g)`` with ``g`` the inputs and limited joints on the grid.
 
         ``g`` stacks, move by move and point by point, the m inputs at
         ``s = k/P``, ``k = 1 … P−1``; then, for a chain with joint limits in its
-        file, the limited joint values ``S q`` and the speeds ``S q̇`` of the
-        joints with a velocity limit at the same points (linear in ``θ``). At
+        file, move by move and point by point, the limited joint values ``S q``
+        and the speeds ``S q̇`` of the joints with a velocity limit (linear in ``θ``). At
         ``s = 0, 1`` the arm rests at the waypoint, which the task check covers.
 
         Parameters
         ----------
         theta : ndarray or casadi.SX/MX, shape (moves·n·K,)
             Shape coefficients ``c``, rad, move by move, joint by joint.
+        p : casadi.MX, optional
+            The task's waypoints, move times and dwell transition matrices as
+            symbols, to be given the values of :meth:`nlp_parameters`; default
+            they are constants.
 
         Returns
         -------
@@ -256,14 +331,70 @@ class JointSpaceMoves:
             speeds, rad/s or m/s.
         """
         blocks = self.blocks(theta)
-        s = cs.DM(np.arange(1, self.input_points) / self.input_points).T
-        args = [self._move_args(m, blocks[m]) for m in range(len(blocks))]
-        parts = [cs.vec(self._input_map(*a, s)) for a in args]
-        if self._S_pos.shape[0] or self._S_vel.shape[0]:
-            grids = [self._joint_grid(*a, s) for a in args]
-            parts += [cs.vec(self._S_pos @ q) for q, _, _ in grids]
-            parts += [cs.vec(self._S_vel @ qd) for _, qd, _ in grids]
-        return self.monodromy(theta), cs.vertcat(*parts)
+        s = self._input_grid()
+        parts = [
+            cs.vec(self._input_map(*self._move_args(m, blocks[m], p), s))
+            for m in range(len(blocks))
+        ]
+        if self.n_limits:
+            for m in range(len(self.moves)):
+                part = self._coefficients(theta, m)
+                parts.append(cs.vec(self._limit_map(*self._move_args(m, part, p), s)))
+        return self.monodromy(theta, p), cs.vertcat(*parts)
+
+    def _input_grid(self):
+        """``s = k/P``, ``k = 1 … P−1``: where :meth:`nlp` bounds the input, (1, P−1)."""
+        return cs.DM(np.arange(1, self.input_points) / self.input_points).T
+
+    def _coefficients(self, theta, m: int):
+        """Move ``m``'s coefficients as they sit in ``θ`` (joint by joint, K each)."""
+        n, K = self.arm.n, self.K
+        return theta[m * n * K : (m + 1) * n * K]
+
+    def constraint_jacobian(self, theta, p=None):
+        """``∂g/∂θ`` of the constraints ``g`` of :meth:`nlp`, the same matrix as ``jacobian(g, θ)``.
+
+        Block diagonal in each part (inputs, then joint limits), a move's rows
+        depending only on its own coefficients; each block stacks the per-point
+        Jacobians ``∂u(s_k)/∂c`` (or of the limited joint values and speeds) of
+        the SX functions. That is several times cheaper to evaluate, and to
+        generate as C, than CasADi's differentiation through the mapped functions.
+
+        Parameters
+        ----------
+        theta : casadi.MX, shape (moves·n·K,)
+            Shape coefficients ``c``, rad, move by move, joint by joint.
+        p : casadi.MX, optional
+            The task's numbers as symbols, as in :meth:`nlp`.
+
+        Returns
+        -------
+        casadi.MX, shape (moves·(P−1)·(m + l + v), moves·n·K)
+            V/rad or Nm/rad for the inputs; rad/rad and 1/s for the limits.
+        """
+        s = self._input_grid()
+        moves = range(len(self.moves))
+        # Columns (point, row) of the maps' outputs are g's rows in order.
+        rows = [
+            cs.diagcat(
+                *(
+                    self._input_jac_map(*self._move_args(m, self._coefficients(theta, m), p), s).T
+                    for m in moves
+                )
+            )
+        ]
+        if self.n_limits:
+            rows.append(
+                cs.diagcat(
+                    *(
+                        self._limit_jac_map(
+                            *self._move_args(m, self._coefficients(theta, m), p), s
+                        ).T
+                        for m in moves
+                    )
+                )
+            )
+        return cs.vertcat(*rows)
 
     def constraint_bounds(self, bound) -> tuple[np.ndarray, np.ndarray]:
         """``−ū ≤ u ≤ ū`` and the joint limits, matching the order of :meth:`nlp`.
@@ -284,9 +415,11 @@ class JointSpaceMoves:
         with np.errstate(invalid="ignore"):
             half = np.where(np.isfinite(hi - lo), 0.5 * (hi - lo), 0.0)
         cut = (1.0 - self.limit_scale) * half
-        lo, hi = np.tile(lo + cut, reps), np.tile(hi - cut, reps)
-        v = np.tile(self._vel_bound * self.limit_scale, reps)
-        return np.concatenate([-b, lo, -v]), np.concatenate([b, hi, v])
+        v = self._vel_bound * self.limit_scale
+        # Per move and point, the limited joint values and then the speeds (nlp's order).
+        lo = np.tile(np.concatenate([lo + cut, -v]), reps)
+        hi = np.tile(np.concatenate([hi - cut, v]), reps)
+        return np.concatenate([-b, lo]), np.concatenate([b, hi])
 
     # -- numeric results ---------------------------------------------------------------------
     def joint_at(self, theta: np.ndarray, t: np.ndarray):

@@ -51,6 +51,9 @@ GOOD_ENOUGH = "Stopped_Good_Enough"
 #: IPOPT statuses that count as a converged solve (and the good-enough stop).
 SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level", GOOD_ENOUGH)
 
+#: Longest generated C of a design derivative that is compiled, bytes (_derivative_options).
+_MAX_COMPILED_SOURCE = 2_000_000
+
 #: Relative slack on the input bound when checking a design (rounding only).
 _BOUND_RTOL = 1e-9
 
@@ -256,19 +259,36 @@ class _Solver:
     A second instance of the same NLP is warm-started from a previous solution
     (its multipliers and a small barrier parameter) for the re-solves with a
     tightened input bound.
+
+    With ``compiled`` (and a parametrisation that states its task's numbers
+    as NLP parameters, ``nlp_parameters``), IPOPT's derivatives run as
+    compiled C (:func:`_derivative_options`), which pays off because the
+    parameters make the compiled code the same for every task of one
+    structure. The robust design's objective holds each round's certificate
+    data as constants, so it stays interpreted.
     """
 
-    def __init__(self, par, objective_fn, g_extra=None, max_iter=300):
+    def __init__(self, par, objective_fn, g_extra=None, max_iter=300, compiled=False):
         theta = cs.MX.sym("theta", par.n_params)
-        Phi, g = par.nlp(theta)
+        compiled = compiled and hasattr(par, "nlp_parameters")
+        self.p_value = par.nlp_parameters() if compiled else np.zeros(0)
+        p = cs.MX.sym("p", len(self.p_value))
+        Phi, g = par.nlp(theta, p) if compiled else par.nlp(theta)
         self.theta = theta
-        self.Phi_fn = cs.Function("Phi", [theta], [Phi])
+        Phi_fn = cs.Function("Phi", [theta, p], [Phi])
+        self.Phi_fn = lambda th: Phi_fn(th, self.p_value)
         f = objective_fn(theta, Phi)
+        # The parametrisation's own ∂g/∂θ where it has one (cheaper than AD through it).
+        jac = None
+        if hasattr(par, "constraint_jacobian"):
+            jac = par.constraint_jacobian(theta, p) if compiled else par.constraint_jacobian(theta)
         # Extra constraints ``lo <= c(θ, Φ) <= hi`` after the parametrisation's own.
         self.extra_lbg = self.extra_ubg = np.zeros(0)
         if g_extra is not None:
             c, self.extra_lbg, self.extra_ubg = g_extra(theta, Phi)
             g = cs.vertcat(g, c)
+            if jac is not None:
+                jac = cs.vertcat(jac, cs.jacobian(c, theta))
         self.ng = g.shape[0]
         self._report: Callable[[int, float], None] = lambda k, v: None
         self._stop: Callable[[float, np.ndarray], bool] | None = None
@@ -289,9 +309,9 @@ class _Solver:
             "ipopt.acceptable_iter": 3,
             "ipopt.max_iter": int(max_iter),
         }
-        self._nlp = {"x": theta, "f": f, "g": g}
-        self._opts = opts
-        self.solver = cs.nlpsol("design", "ipopt", self._nlp, opts)
+        self._nlp = {"x": theta, "p": p, "f": f, "g": g}
+        self._opts = opts | _derivative_options(theta, p, f, g, jac, compiled)
+        self.solver = cs.nlpsol("design", "ipopt", self._nlp, self._opts)
         self._warm_solver = None
         self.last = None
 
@@ -330,7 +350,7 @@ class _Solver:
             self._stop = lambda f, g: bool(
                 f <= log_stop and np.all(g >= lbg - slack) and np.all(g <= ubg + slack)
             )
-        args = {"x0": x0, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        args = {"x0": x0, "p": self.p_value, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
         solver = self.solver
         if warm and self.last is not None:
             solver = self.warm_solver
@@ -348,6 +368,41 @@ class _Solver:
     def rho(self, theta) -> float:
         """Spectral radius of the discretised monodromy at ``theta``."""
         return float(np.max(np.abs(np.linalg.eigvals(self.Phi_fn(theta).full()))))
+
+
+def _derivative_options(theta, p, f, g, jac=None, compiled: bool = False) -> dict:
+    """IPOPT's ``grad_f`` and ``jac_g`` as nlpsol options (those missing: CasADi's own).
+
+    ``jac`` is ``∂g/∂θ`` when the parametrisation states it (else CasADi
+    differentiates ``g``). With ``compiled``, both functions run as compiled
+    C, which takes most of an iteration's time away (the reverse sweep through
+    the Magnus steps of the monodromy, the input Jacobians on the constraint
+    grid): about ten times faster than CasADi's virtual machine, with the same
+    numbers. The libraries come from the disk cache of
+    :func:`repetita.models.compiled.compiled_function`, keyed by their C
+    source: compiled (a few seconds) on the first use of a model and task
+    structure, loaded in milliseconds after that. Without a compiler, or with
+    ``REPETITA_COMPILE=0``, they stay interpreted.
+    """
+    given = jac is not None
+    jac = jac if given else cs.jacobian(g, theta)
+    jac_g = cs.Function("design_jac_g", [theta, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+    if compiled:
+        from repetita.models.compiled import compiled_function
+
+        grad_f = cs.Function(
+            "design_grad_f", [theta, p], [f, cs.gradient(f, theta)], ["x", "p"], ["f", "grad_f_x"]
+        )
+        # gcc takes about 6 s per MB of this C: 2.5 s once for the SCARA's 0.4 MB,
+        # but more than the 120 s limit for the Panda's 8 MB gradient, far longer than
+        # its whole interpreted design (about 25 s). Beyond 2 MB a design stays interpreted.
+        fast = {
+            "grad_f": compiled_function(grad_f, max_source_bytes=_MAX_COMPILED_SOURCE),
+            "jac_g": compiled_function(jac_g, max_source_bytes=_MAX_COMPILED_SOURCE),
+        }
+        if None not in fast.values():
+            return fast
+    return {"jac_g": jac_g} if given else {}
 
 
 def _rest_error(task: Task, cycle: Cycle) -> float:
@@ -493,11 +548,14 @@ def optimize_cycle(
     opts = task.design
     name = parametrization or opts.parametrization
     n_starts = opts.starts if starts is None else int(starts)
-    rng = np.random.default_rng(opts.seed if seed is None else seed)
+    # Built only for random starts: numpy.random is imported on first use (~6 ms).
+    rng = np.random.default_rng(opts.seed if seed is None else seed) if n_starts > 1 else None
     report = progress or (lambda r: None)
     check_task(task)
     par = parametrization_for(task, name)
-    solver = _Solver(par, lambda theta, Phi: spectral_surrogate(Phi), max_iter=opts.max_iter)
+    solver = _Solver(
+        par, lambda theta, Phi: spectral_surrogate(Phi), max_iter=opts.max_iter, compiled=True
+    )
     bound = np.asarray(task.input_bound, float)
 
     records, best, iterations = [], None, 0

@@ -47,7 +47,9 @@ def _compiler() -> str | None:
     return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
 
 
-def compiled_function(fn: cs.Function, optimisation: str = "-O1") -> cs.Function | None:
+def compiled_function(
+    fn: cs.Function, optimisation: str = "-O1", max_source_bytes: int | None = None
+) -> cs.Function | None:
     """``fn`` compiled to a shared library, from the cache when it is there.
 
     Parameters
@@ -59,6 +61,10 @@ def compiled_function(fn: cs.Function, optimisation: str = "-O1") -> cs.Function
         default: the Panda's straight-line arithmetic runs no faster with
         ``-O2``, which takes longer to compile; loops over samples (a plant's
         cycle) gain a few per cent from ``-O2``.
+    max_source_bytes : int, optional
+        Keep ``fn`` interpreted (return None) when its generated C is longer:
+        the compile time grows with the source, and for a caller that runs the
+        function only a few hundred times a long compile costs more than it saves.
 
     Returns
     -------
@@ -75,6 +81,8 @@ def compiled_function(fn: cs.Function, optimisation: str = "-O1") -> cs.Function
     gen.add(fn)
     # The source text in memory: on a cache hit nothing is written to disk.
     code = gen.dump().encode()
+    if max_source_bytes is not None and len(code) > max_source_bytes:
+        return None
     key = hashlib.sha256(code + cs.__version__.encode() + optimisation.encode()).hexdigest()[:24]
     folder = cache_dir()
     lib = folder / f"{name}-{key}.so"

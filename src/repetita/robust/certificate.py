@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.linalg import expm, logm, solve_continuous_lyapunov
 
 from repetita.robust.system import CertificateGrid
 from repetita.robust.uncertainty import vertex_signs
@@ -264,11 +263,12 @@ def periodic_lyapunov(steps: np.ndarray, t: np.ndarray, Q: np.ndarray) -> np.nda
     G = np.empty((K1, n, n))
     Mz[K] = 0.0
     G[K] = np.eye(n)
-    # Row-major vec: vec(Fᵀ X F) = vec(X) @ kron(F, F), one small GEMM per step.
+    # Row-major vec: vec(Fᵀ X F) = vec(X) @ kron(F, F), one small GEMM per step;
+    # the Kronecker products of all steps at once (the same products as np.kron).
+    kron = np.einsum("kab,kcd->kacbd", steps, steps).reshape(K, nn, nn)
     for k in range(K - 1, -1, -1):
-        F = steps[k]
-        Mz[k] = (Mz[k + 1] + 0.5 * h[k] * Qf[:, k + 1]) @ np.kron(F, F) + 0.5 * h[k] * Qf[:, k]
-        G[k] = G[k + 1] @ F
+        Mz[k] = (Mz[k + 1] + 0.5 * h[k] * Qf[:, k + 1]) @ kron[k] + 0.5 * h[k] * Qf[:, k]
+        G[k] = G[k + 1] @ steps[k]
     PhiT = G[0]
     # Stein equation for all right-hand sides at once.
     lhs = np.eye(nn) - np.kron(PhiT, PhiT).T
@@ -339,6 +339,10 @@ def rcef(X: np.ndarray, tol: float = 1e-12) -> np.ndarray:
 
 def _expm_neg(Lam: np.ndarray, t: np.ndarray) -> np.ndarray:
     """``exp(−t_k Λ)`` for all k, by eigen-decomposition (or expm if Λ is defective)."""
+    # scipy.linalg is imported where the paper's method needs it: the other
+    # certificates run without it, and its import costs ~0.1 s of a short command.
+    from scipy.linalg import expm
+
     d, V = np.linalg.eig(Lam)
     if np.linalg.cond(V) < 1e8:
         Vinv = np.linalg.inv(V)
@@ -355,6 +359,8 @@ def _log_monodromy(Phi_T: np.ndarray) -> np.ndarray:
     branch of each eigenvalue and keeps a normal monodromy's logarithm normal;
     ``logm`` is the fallback for defective (ill-conditioned) eigenvectors.
     """
+    from scipy.linalg import logm
+
     d, V = np.linalg.eig(Phi_T)
     if np.all(d != 0) and np.linalg.cond(V) < 1e6:
         L = (V * np.log(d.astype(complex))) @ np.linalg.inv(V)
@@ -399,6 +405,8 @@ def paper_certificate(grid: CertificateGrid, tol: float = 1e-8) -> Certificate:
     tol : float
         Singular values of ``Φ(T)`` below it are treated as zero.
     """
+    from scipy.linalg import expm, solve_continuous_lyapunov
+
     Phi, t, T = grid.Phi, grid.t, grid.period
     n = Phi.shape[1]
     U, sv, _ = np.linalg.svd(Phi[-1])

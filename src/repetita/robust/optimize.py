@@ -165,7 +165,8 @@ def _tight_triples(plus, minus, n_take):
 def _cover_triples(fam, V):
     """Samples at every node of ``Q(t)``, for every vertex and sign."""
     K = fam.H.shape[1] - 1
-    ks = np.unique(np.round(np.arange(fam.segments) * K / fam.segments).astype(int))
+    # sorted(set()) rather than np.unique, which imports numpy.ma (~10 ms) on first use.
+    ks = sorted(set(np.round(np.arange(fam.segments) * K / fam.segments).astype(int).tolist()))
     return [(int(k), v, sg) for k in ks for v in range(V) for sg in (1.0, -1.0)]
 
 
@@ -286,7 +287,6 @@ def optimized_certificate(
         add = _tight_triples(p_sdp, m_sdp, 8) + _tight_triples(p_cur, m_cur, 8)
         curves = np.vstack([p_cur, m_cur])
         work = [w for w in dict.fromkeys(work + add) if curves[_row(w, V), w[0]] < 3 * best]
-    best_theta = theta
-    eps_bar, _, _, M = fam.evaluate(best_theta)
-    info["theta"] = best_theta
+    eps_bar, _, _, M = ev_cur  # the evaluation of θ, kept with it
+    info["theta"] = theta
     return _finish("optimized", grid.t, eps_bar, M, info)
