@@ -11,7 +11,7 @@ stands still with zero input), torque-driven, 7 joints. The pipeline:
    limits (all from the URDF). The task has two shape coefficients per joint
    and move and stops at ρ ≤ 0.2: the minimum within the limits is near 0.16
    and IPOPT crawls towards it for minutes (about 260 iterations), while
-   the good-enough stop takes about 50 (20 s);
+   the good-enough stop takes about 60 (25 s);
 2. the certificate against an extra stiffness on all seven joints and its
    audit, by the ``paper`` and ``lyapunov`` methods on a coarse grid
    (``max_step`` :data:`CERTIFICATE_MAX_STEP` s, :data:`AUDIT_RANDOM` random
