@@ -66,6 +66,13 @@ def example_robot(name: str) -> Path:
     folder = example_robot_dir()
     path = None if folder is None else folder / EXAMPLE_ROBOTS[name]
     if path is None or not path.is_file():
+        # Its URDF is read through Pinocchio: name that extra too when it is missing.
+        from importlib.util import find_spec
+
+        if find_spec("pinocchio") is None:
+            raise InputError(
+                needs_extra(f"the {name} model", "Pinocchio and example-robot-data", "urdf,robots")
+            )
         raise InputError(needs_extra(f"the {name} model", "example-robot-data", "robots"))
     return path
 
