@@ -19,8 +19,9 @@ def test_a_missing_robot_package_names_every_extra_it_needs(monkeypatch, pinocch
     monkeypatch.setattr(
         importlib.util,
         "find_spec",
+        # Any spec object stands for an installed Pinocchio.
         lambda name, *a: (
-            (real(name, *a) if pinocchio else None) if name == "pinocchio" else real(name, *a)
+            (object() if pinocchio else None) if name == "pinocchio" else real(name, *a)
         ),
     )
     with pytest.raises(InputError, match=r"pip install ") as err:
