@@ -111,7 +111,7 @@ def _output_maps(
     fl = floquet(system) if fl is None else fl
     Phi_t = _transition_at(system, fl, times)
     q, _, _ = cycle.joint_at(times)
-    d = cycle.arm.cs_end_effector.size1_out(0)  # 2 for planar arms, 3 for spatial chains
+    d = cycle.arm.task_dim
     J = cycle.arm.task_jacobian(q).reshape(len(times), d, cycle.n)
     # δ(gripper) = J δq; the state is (q, p), so δq is its first n entries.
     C = np.einsum("pij,pjk->pik", J, Phi_t[:, : cycle.n, :])
@@ -381,7 +381,7 @@ def recovery_radius(
         X = _position_offset_map(cycle)
     else:
         X = np.eye(2 * cycle.n)[:, : cycle.n]  # in (q, q̇) a position change is δq itself
-    d = cycle.arm.cs_end_effector.size1_out(0)
+    d = cycle.arm.task_dim
     J0 = cycle.arm.task_jacobian(cycle.q[0]).reshape(d, cycle.n)
     P = X @ np.linalg.pinv(J0)
     if not rho < 1.0:

@@ -58,7 +58,7 @@ def task_dimension(arm: Arm) -> int:
     int
         The length of the tip position ``arm.end_effector(q)``.
     """
-    return int(arm.cs_end_effector.size1_out(0))
+    return arm.task_dim
 
 
 def frame_size(d: int) -> int:

@@ -574,7 +574,7 @@ class ScaraPlant(_SampledCyclePlant):
         self.nx = self.model.arm.nx
         # Measured joints (the nominal arm's) and inputs; a chain's gripper is 3-D.
         self.n, self.m = cycle.arm.n, cycle.arm.m
-        self._n_ee = int(cycle.arm.cs_end_effector.size1_out(0))
+        self._n_ee = cycle.arm.task_dim
         self._buffer = self._roll.buffer()
         self.sensor = SensorModel(p.sensor, self.model.gear, p.dt)
         self.reset(x0)

@@ -360,6 +360,16 @@ class Arm:
     def __repr__(self) -> str:
         return f"Arm({self.params.name!r}, n={self.n}, input={self.params.input_kind})"
 
+    @property
+    def spatial(self) -> bool:
+        """True for a chain read from a URDF/MJCF file (3-D tip), False for a planar arm."""
+        return self._spatial
+
+    @property
+    def task_dim(self) -> int:
+        """Coordinates of the tip point: 2 for a planar arm, 3 for a spatial chain."""
+        return 3 if self._spatial else 2
+
     # -- construction ------------------------------------------------------------------
     def _planar_terms(self, q):
         """Mass matrix, potential, damping, gain, tip and link points of a planar arm."""

@@ -264,7 +264,7 @@ class Uncertainty:
             elif p.kind == "matrix":
                 const[i, p.row, p.col] = 1.0
             elif p.kind == "mass":
-                if not getattr(arm, "_spatial", False):
+                if not arm.spatial:
                     raise InputError("a 'mass' uncertainty needs a spatial chain (URDF/MJCF) model")
                 masses.append((i, arm.payload_sensitivity(p.joint)))
             else:
