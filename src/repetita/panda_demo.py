@@ -35,8 +35,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
 from repetita.errors import EXIT_DESIGN_FAILED, EXIT_DIVERGED, EXIT_UNSOUND
 
 __all__ = [
@@ -185,8 +183,6 @@ def run_panda_demo(
         ),
         learn / "recovery.png",
     )
-    worst = np.maximum(rc.pick_error, rc.place_error)
-    within = np.nonzero(worst < 1e-3)[0]
     sound = all(r.sound is not False for r, _ in robustness.values())
     status = 0 if sound else EXIT_UNSOUND
     if not rc.success:
@@ -205,19 +201,7 @@ def run_panda_demo(
             }
             for m, (r, dt) in robustness.items()
         },
-        learning={
-            "law": "model",
-            "cycles": len(worst),
-            "pick_error_m_last": rc.pick_error[-1],
-            "place_error_m_last": rc.place_error[-1],
-            "first_cycle_within_1mm": None if len(within) == 0 else int(within[0]) + 1,
-            "open_loop_cycles_to_recover": rc.cycles_to_recover,
-            "open_loop_predicted_cycles_to_recover": rc.predicted.cycles_to_recover,
-            "steady_pick_error_m": rc.steady_error[0],
-            "steady_place_error_m": rc.steady_error[1],
-            "success": rc.success,
-            "message": rc.message,
-        },
+        learning=rc.summary(),
     )
     summary["elapsed_s"] = time.perf_counter() - started
     write_json(out / "summary.json", summary)

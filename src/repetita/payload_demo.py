@@ -147,26 +147,16 @@ def run_payload_demo(
         progress=progress,
     )
     write_repetitive(rc, out / "learning" / "rc-model", cycle, plant)
-    worst = np.maximum(rc.pick_error, rc.place_error)
-    within = np.nonzero(worst <= 1e-3)[0]
     summary.update(
         hybrid=hybrid,
         robustness={"optimized": rob.to_dict()},
         certified_payload_mass_kg=certified,
         learning={
             "model": {
+                **rc.summary(),
                 "plant": "mujoco",
-                "cycles": len(worst),
-                "law": "model",
                 "model_payload_kg": payload.mass,
-                "pick_error_m_last": float(rc.pick_error[-1]),
-                "place_error_m_last": float(rc.place_error[-1]),
-                "first_cycle_within_1mm": int(within[0]) + 1 if len(within) else None,
-                "open_loop_cycles_to_recover": rc.cycles_to_recover,
-                "open_loop_predicted_cycles_to_recover": rc.predicted.cycles_to_recover,
-                "prediction_model": rc.prediction_model,
                 "diverged": bool(rc.history.diverged),
-                "message": rc.message,
             }
         },
         elapsed_s=time.perf_counter() - started,

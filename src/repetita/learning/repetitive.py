@@ -1097,6 +1097,40 @@ class RepetitiveResult:
         """Cycle (1-based) at which the learning was stopped for diverging, or None."""
         return self.history.stopped_at
 
+    def summary(self, tol: float = 1e-3) -> dict:
+        """The few figures a demonstration reports of the learning and the open-loop run.
+
+        Parameters
+        ----------
+        tol : float
+            "Within" means a gripper error at pick and at place of at most this, m.
+
+        Returns
+        -------
+        dict
+            ``law``, ``cycles``, the last cycle's ``pick_error_m_last`` and
+            ``place_error_m_last``, ``first_cycle_within_1mm`` (1-based, None if
+            never), the open-loop ``open_loop_cycles_to_recover`` and its
+            prediction, ``prediction_model``, the steady open-loop errors,
+            ``success`` and ``message``.
+        """
+        worst = np.maximum(self.pick_error, self.place_error)
+        within = np.nonzero(worst <= tol)[0]
+        return {
+            "law": self.law,
+            "cycles": len(worst),
+            "pick_error_m_last": float(self.pick_error[-1]),
+            "place_error_m_last": float(self.place_error[-1]),
+            "first_cycle_within_1mm": int(within[0]) + 1 if len(within) else None,
+            "open_loop_cycles_to_recover": self.cycles_to_recover,
+            "open_loop_predicted_cycles_to_recover": self.predicted.cycles_to_recover,
+            "prediction_model": self.prediction_model,
+            "steady_pick_error_m": float(self.steady_error[0]),
+            "steady_place_error_m": float(self.steady_error[1]),
+            "success": bool(self.success),
+            "message": self.message,
+        }
+
     def to_dict(self) -> dict:
         """The JSON summary (the ``repetita learn rc --json`` keys)."""
         return {
