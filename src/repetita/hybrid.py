@@ -50,6 +50,7 @@ from repetita.simulate import rk4_sweep
 __all__ = [
     "HybridFloquetResult",
     "finite_difference_monodromy",
+    "held_mask",
     "hybrid_feedforward",
     "hybrid_floquet",
     "payload_arm",
@@ -117,7 +118,7 @@ def hybrid_feedforward(
     loaded_cycle = Cycle(loaded, c.period, c.t, c.q, c.qd, c.qdd, c.u, c.rest, c.kind, c.input_hold)
     u = cycle.zoh_input(t, dt)
     a, b = _check_switches(cycle, dt, n_samples, switches)
-    held = _held(a, b, n_samples)
+    held = held_mask(a, b, n_samples)
     u[held] = loaded_cycle.zoh_input(t[held], dt)
     return u
 
@@ -134,7 +135,21 @@ def _check_switches(cycle, dt, n_samples, switches) -> tuple[int, int]:
     return int(a), int(b)
 
 
-def _held(a: int, b: int, n: int) -> np.ndarray:
+def held_mask(a: int, b: int, n: int) -> np.ndarray:
+    """Samples of a cycle during which the gripper holds the payload.
+
+    Parameters
+    ----------
+    a, b : int
+        Pick and place samples; ``a > b`` wraps round the end of the cycle.
+    n : int
+        Samples per cycle.
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+        True from sample ``a`` up to, not including, sample ``b``.
+    """
     k = np.arange(n)
     return (k >= a) & (k < b) if a <= b else (k >= a) | (k < b)
 

@@ -97,8 +97,9 @@ class MujocoRedundantPlant(RedundantArmPlant):
         for name in ("coulomb", "armature"):
             if len(getattr(p, name)) != n:
                 raise ValueError(f"{name} needs {n} entries, one per joint")
+        # The nominal model's own simulation (its default substeps), for the model-based laws.
         self.model_plant = RedundantArmPlant(
-            model, path, self.gains, self.q0, dt=dt, substeps=8, avoidance=avoidance
+            model, path, self.gains, self.q0, dt=dt, avoidance=avoidance
         )
         arm_params = plant_arm(model.params, p)
         self.mjcf = to_mjcf(

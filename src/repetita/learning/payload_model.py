@@ -36,10 +36,10 @@ def held_samples(cycle: Cycle, dt: float) -> np.ndarray:
     ndarray of bool, shape (N,)
         True from the pick sample up to (not including) the place sample.
     """
-    from repetita.hybrid import _held
+    from repetita.hybrid import held_mask
 
     a, b, n_samples = _switch_samples(cycle, dt)
-    return _held(a, b, n_samples)
+    return held_mask(a, b, n_samples)
 
 
 def _switch_samples(cycle: Cycle, dt: float) -> tuple[int, int, int]:
