@@ -28,6 +28,23 @@ def test_model_prints_joints_and_check_of_a_urdf_overlay():
     assert "joint3" in words and "3 joints" in words
 
 
+def test_model_shows_the_joint_limits_of_the_file():
+    from repetita.models.robot_data import example_robot_dir
+
+    if example_robot_dir() is None:
+        pytest.skip("example-robot-data is not installed")
+    out = run_json("model", ROBOTS / "panda.toml", "--no-check", "--json")
+    j4 = out["joints"][3]
+    # The URDF's <limit lower="-3.0718" upper="-0.0698" velocity="2.175"/> of panda_joint4.
+    assert (j4["lower"], j4["upper"], j4["velocity_limit"]) == (-3.0718, -0.0698, 2.175)
+    table = run_cli("model", ROBOTS / "panda.toml", "--no-check")
+    assert table.returncode == 0, table.stderr
+    words = " ".join(table.stdout.split())
+    assert "joint limits from the file" in words and "-3.072 rad" in words
+    # The planar presets have none: no limits table.
+    assert "joint limits" not in run_cli("model", "scara", "--no-check").stdout
+
+
 def test_model_of_a_mjcf_with_a_slide_and_a_site(tmp_path):
     overlay = tmp_path / "arm.toml"
     overlay.write_text(

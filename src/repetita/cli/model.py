@@ -47,6 +47,9 @@ def _summary(params) -> dict:
                     "damping": j.damping,
                     "lower": j.lower if abs(j.lower) != float("inf") else None,
                     "upper": j.upper if abs(j.upper) != float("inf") else None,
+                    "velocity_limit": (
+                        j.velocity_limit if j.velocity_limit != float("inf") else None
+                    ),
                     "mass_kg": b.mass,
                     "com_m": list(b.com),
                 }
@@ -138,6 +141,25 @@ def run(args) -> int:
             f"{j['damping']:g}",
         )
     out.print(table)
+    limited = [
+        j for j in summary["joints"] if j.get("lower") is not None or j.get("velocity_limit")
+    ]
+    if limited:
+        # The file's limits, which inverse kinematics and the design keep to.
+        lim = Table(title="joint limits from the file (kept by IK and the design)")
+        for col in ("joint", "lower", "upper", "max speed"):
+            lim.add_column(col, justify="left" if col == "joint" else "right")
+        unit = {"revolute": ("rad", "rad/s"), "prismatic": ("m", "m/s")}
+        for j in limited:
+            pos, vel = unit[j["kind"]]
+            lo, hi, v = j["lower"], j["upper"], j["velocity_limit"]
+            lim.add_row(
+                j["name"],
+                "none" if lo is None else f"{lo:.4g} {pos}",
+                "none" if hi is None else f"{hi:.4g} {pos}",
+                "none" if v is None else f"{v:.4g} {vel}",
+            )
+        out.print(lim)
     if report is not None:
         check = Table(title=f"conformance check: {report.message}")
         for col in ("check", "value", "tolerance", ""):
