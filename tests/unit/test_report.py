@@ -210,6 +210,17 @@ def test_unsound_certificate_is_called_unsound(tmp_path):
     assert "UNSOUND" in body
 
 
+def test_the_model_line_names_the_arm_of_the_results(tmp_path):
+    """A design of another arm is not described as the seed's SCARA, nor compared with it."""
+    design = {"arm": "panda", "spectral_radius": 0.1784, "parametrization": "joint"}
+    (tmp_path / "cycle.json").write_text(json.dumps(design))
+    body = " ".join(_parse(build_report(tmp_path)).text)
+    assert "panda (named in cycle.json)" in body and "SCARA of seed 000" not in body
+    assert "No published number applies" in body
+    (tmp_path / "cycle.json").write_text(json.dumps(design | {"arm": "scara"}))
+    assert "SCARA of seed 000" in " ".join(_parse(build_report(tmp_path)).text)
+
+
 def test_header_reads_the_manifest(tmp_path, rc_folder):
     import shutil
 

@@ -39,6 +39,13 @@ def _model_lines(folder, kinds) -> list[tuple[str, str]]:
         if m:
             lines.append(("model", f"{m.group(1)} (from {toml.name})"))
     if not lines:
+        # The arm a result names ("arm" in cycle.json and in demo panda's summary.json).
+        for name, obj in sorted(folder.data.items()):
+            arm = obj.get("arm") if isinstance(obj, dict) else None
+            if isinstance(arm, str) and arm not in ("scara", "deluca3r"):
+                lines.append(("model", f"{arm} (named in {name})"))
+                break
+    if not lines:
         if kinds & {"scara_overview", "design", "certificate", "repetitive"}:
             lines.append(("model", _SEED_ARM))
         if kinds & {"ilc", "redundant_overview"}:
