@@ -104,13 +104,22 @@ def test_panda_plant_file_changes_the_simulated_arm(tmp_path):
 
 
 @needs_panda
-def test_panda_plant_file_with_a_wrong_list_is_one_line_and_exit_2(tmp_path):
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ("mass_scale = [1.1, 0.9, 1.1]", "plant.toml: mass_scale needs 7 entries"),
+        ('extra_stiffness = ["a", 0, 0, 0, 0, 0, 0]', "extra_stiffness needs finite numbers"),
+        ("damping_scale = [true, 1, 1, 1, 1, 1, 1]", "got True"),
+    ],
+)
+def test_panda_plant_file_with_a_bad_list_is_one_line_and_exit_2(tmp_path, line, message):
     bad = tmp_path / "plant.toml"
-    bad.write_text("mass_scale = [1.1, 0.9, 1.1]\n")
+    bad.write_text(line + "\n")
     r = _run("--model", str(bundled_robot("panda.toml")), "--example", "circle3d",
              "--plant", str(bad))  # fmt: skip
     assert r.returncode == 2
-    assert "mass_scale needs 7 entries" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in r.stderr
 
 
 def test_xyz_path_on_the_planar_arm_is_bad_input():

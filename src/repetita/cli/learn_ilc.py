@@ -209,7 +209,8 @@ def _plant(args):
             avoidance=SingularityAvoidance(args.avoidance_gain) if args.avoidance == "on" else None,
         )
     except ValueError as exc:
-        raise InputError(str(exc)) from None
+        where = f"{args.plant}: " if params is not None else ""
+        raise InputError(f"{where}{exc}") from None
     return plant, path
 
 

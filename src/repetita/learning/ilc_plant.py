@@ -19,11 +19,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-import numpy as np
-
-from repetita.learning.mismatch import mismatched_params
+from repetita.learning.mismatch import mismatched_params, per_joint_values
 from repetita.learning.scara_plant import ENGINES
-from repetita.learning.sensors import SensorParams
+from repetita.learning.sensors import SensorParams, pop_sensor_table
 from repetita.models.arm import Arm
 
 __all__ = ["ILCPlantParams", "ilc_plant_params_from_mapping", "make_ilc_plant", "plant_arm"]
@@ -95,10 +93,7 @@ class ILCPlantParams:
 
     def __post_init__(self):
         for name in (*_PER_JOINT, "coulomb", "armature"):
-            value = tuple(float(v) for v in np.atleast_1d(getattr(self, name)))
-            if not np.all(np.isfinite(value)):
-                raise ValueError(f"{name} must be finite")
-            object.__setattr__(self, name, value)
+            object.__setattr__(self, name, per_joint_values(getattr(self, name), name))
         if min(self.mass_scale + self.inertia_scale + self.damping_scale, default=1.0) <= 0:
             raise ValueError("mass_scale, inertia_scale and damping_scale must be positive")
         if min(self.coulomb) < 0 or min(self.armature) < 0:
@@ -225,9 +220,5 @@ def ilc_plant_params_from_mapping(mapping, where: str = "plant") -> ILCPlantPara
     from repetita.config import dataclass_from_mapping
 
     data = dict(mapping)
-    overrides = {}
-    if "sensor" in data:
-        overrides["sensor"] = dataclass_from_mapping(
-            SensorParams, data.pop("sensor"), f"{where} [sensor]"
-        )
+    overrides = pop_sensor_table(data, where)
     return dataclass_from_mapping(ILCPlantParams, data, where, **overrides)

@@ -12,10 +12,40 @@ springs and dampers, built by ``dataclasses.replace`` on the model's links
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
-__all__ = ["mismatched_params"]
+__all__ = ["mismatched_params", "per_joint_values"]
+
+
+def per_joint_values(value, name: str) -> tuple[float, ...]:
+    """A plant file's per-joint setting as a tuple of finite floats.
+
+    Parameters
+    ----------
+    value : float or sequence of float
+        One number, or one per joint.
+    name : str
+        The setting, for the message.
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    ValueError
+        For an entry that is not a finite number (a string, a boolean, NaN).
+    """
+    items = value if isinstance(value, list | tuple | np.ndarray) else [value]
+    out = []
+    for v in np.asarray(items, dtype=object).ravel():
+        ok = isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+        if not ok or not math.isfinite(v):
+            raise ValueError(f"{name} needs finite numbers, one per joint; got {v!r}")
+        out.append(float(v))
+    return tuple(out)
 
 
 def mismatched_params(nominal, mass_scale, inertia_scale, extra_stiffness, damping_scale):

@@ -42,8 +42,8 @@ import numpy as np
 
 from repetita.cycles import Cycle, pick_place_times
 from repetita.learning.api import Trial
-from repetita.learning.mismatch import mismatched_params
-from repetita.learning.sensors import SensorModel, SensorParams
+from repetita.learning.mismatch import mismatched_params, per_joint_values
+from repetita.learning.sensors import SensorModel, SensorParams, pop_sensor_table
 from repetita.models.arm import Arm, ArmParams, Link
 from repetita.models.mjcf_export import Payload
 
@@ -195,8 +195,8 @@ class ScaraPlantParams:
 
     def __post_init__(self):
         for name in _PER_JOINT:
-            value = tuple(float(v) for v in np.atleast_1d(getattr(self, name)))
-            if not value or not np.all(np.isfinite(value)):
+            value = per_joint_values(getattr(self, name), name)
+            if not value:
                 raise ValueError(f"{name} needs finite values, one per joint")
             object.__setattr__(self, name, value)
         lengths = {len(getattr(self, name)) for name in _PER_JOINT}
@@ -762,11 +762,7 @@ def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams
     from repetita.config import dataclass_from_mapping
 
     data = dict(mapping)
-    overrides = {}
-    if "sensor" in data:
-        overrides["sensor"] = dataclass_from_mapping(
-            SensorParams, data.pop("sensor"), f"{where} [sensor]"
-        )
+    overrides = pop_sensor_table(data, where)
     if "payload" in data:
         overrides["payload"] = dataclass_from_mapping(
             Payload, data.pop("payload"), f"{where} [payload]"

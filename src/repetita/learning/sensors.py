@@ -25,7 +25,7 @@ import numpy as np
 
 from repetita.learning.lowpass import LowPass, butterworth
 
-__all__ = ["SensorModel", "SensorParams"]
+__all__ = ["SensorModel", "SensorParams", "pop_sensor_table"]
 
 
 @dataclass(frozen=True)
@@ -198,3 +198,25 @@ class SensorModel:
         v_all = np.vstack([self._delay_v, v])
         self._delay_q, self._delay_v = q_all[-d:].copy(), v_all[-d:].copy()
         return q_all[: len(qq)], v_all[: len(qq)]
+
+
+def pop_sensor_table(data: dict, where: str) -> dict:
+    """Take a plant file's ``[sensor]`` table out of ``data`` as dataclass overrides.
+
+    Parameters
+    ----------
+    data : dict
+        The plant file's table, changed in place (``sensor`` removed).
+    where : str
+        Location named in error messages.
+
+    Returns
+    -------
+    dict
+        ``{"sensor": SensorParams}`` when the table is there, else empty.
+    """
+    from repetita.config import dataclass_from_mapping
+
+    if "sensor" not in data:
+        return {}
+    return {"sensor": dataclass_from_mapping(SensorParams, data.pop("sensor"), f"{where} [sensor]")}
