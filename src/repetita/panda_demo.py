@@ -40,8 +40,6 @@ from repetita.errors import EXIT_DESIGN_FAILED, EXIT_DIVERGED, EXIT_UNSOUND
 __all__ = [
     "AUDIT_RANDOM",
     "CERTIFICATE_MAX_STEP",
-    "PICK",
-    "PLACE",
     "STIFFNESS_BOUNDS",
     "TASK",
     "panda_cycle",
@@ -50,10 +48,6 @@ __all__ = [
 
 #: The task the demo designs, in ``repetita/data/robots``.
 TASK = "panda-task.toml"
-#: Pick posture: the overlay's home posture, rad (the task's first waypoint).
-PICK = (0.0, -0.3, 0.0, -2.0, 0.0, 1.7, 0.785)
-#: Place posture, rad.
-PLACE = (0.6, 0.0, 0.2, -1.7, -0.3, 1.4, 1.185)
 #: Stiffness uncertainty bounds per joint, Nm/rad: 10 % of the overlay's springs.
 STIFFNESS_BOUNDS = (6.0, 6.0, 6.0, 6.0, 2.0, 2.0, 2.0)
 #: Largest step of the certificate's grid and of its audit, s (coarse: ≤ 2 min demo).
@@ -62,23 +56,23 @@ CERTIFICATE_MAX_STEP = 0.05
 AUDIT_RANDOM = 4
 
 
-def panda_cycle(arm, dt: float = 0.002):
+def panda_cycle(dt: float = 0.002):
     """The task's rest-to-rest cycle, the design's start: 0.3 s dwells, 0.9 s moves.
 
     Parameters
     ----------
-    arm : Arm
-        The Panda of ``panda.toml``.
     dt : float
         Sample spacing, s.
 
     Returns
     -------
     Cycle
+        :meth:`~repetita.design.task.Task.quintic_cycle` of :data:`TASK`.
     """
-    from repetita.cycles import rest_to_rest
+    from repetita.design.task import load_task
+    from repetita.models.robot_data import bundled_robot
 
-    return rest_to_rest(arm, [PICK, PLACE], dwell=0.3, move=0.9, dt=dt)
+    return load_task(bundled_robot(TASK)).quintic_cycle(dt)
 
 
 def run_panda_demo(
@@ -153,7 +147,7 @@ def run_panda_demo(
         return summary
     write_design(design, out / "design")
     cycle = design.cycle
-    quintic = floquet(panda_cycle(task.arm, dt=cycle.t[1] - cycle.t[0]))
+    quintic = floquet(task.quintic_cycle(dt=cycle.t[1] - cycle.t[0]))
     summary["design"]["quintic_spectral_radius"] = quintic.spectral_radius
 
     say("certify: paper and lyapunov certificates against stiffness on all joints, with audit")

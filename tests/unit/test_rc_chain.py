@@ -133,7 +133,7 @@ def test_seed_law_with_the_gain_rule_learns_on_the_panda():
     from repetita.learning.scara_plant import plant_params_from_mapping
     from repetita.panda_demo import panda_cycle
 
-    cycle = panda_cycle(Arm(load_params(bundled_robot("panda.toml"))))
+    cycle = panda_cycle()
     plant = plant_params_from_mapping(load_toml(bundled_robot("panda-plant.toml")))
     gains = SeedRCGains.for_arm(cycle.arm, cycle.q[0])
     res = run_repetitive(

@@ -225,6 +225,29 @@ class Task:
         """The arm model (shared between tasks with equal parameters)."""
         return _arm(self.params)
 
+    def quintic_cycle(self, dt: float = 1e-3):
+        """The quintic rest-to-rest cycle through the waypoints: the design's first start.
+
+        Parameters
+        ----------
+        dt : float
+            Sample spacing, s.
+
+        Returns
+        -------
+        Cycle
+            :func:`repetita.cycles.rest_to_rest` with the task's dwells and moves.
+        """
+        from repetita.cycles import rest_to_rest
+
+        return rest_to_rest(
+            self.arm,
+            self.q,
+            [w.dwell for w in self.waypoints],
+            [w.move for w in self.waypoints],
+            dt=dt,
+        )
+
     @property
     def period(self) -> float:
         """Cycle time, s: all dwells and moves.

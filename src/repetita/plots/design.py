@@ -18,27 +18,7 @@ __all__ = [
     "design_multipliers_plot",
     "design_workspace_plot",
     "joint_plot",
-    "quintic_reference",
 ]
-
-
-def quintic_reference(task):
-    """The quintic rest-to-rest cycle of a task (the first start of the optimisation).
-
-    Parameters
-    ----------
-    task : Task
-
-    Returns
-    -------
-    Cycle
-        :func:`repetita.cycles.rest_to_rest` through the task's waypoints.
-    """
-    from repetita.cycles import rest_to_rest
-
-    return rest_to_rest(
-        task.arm, task.q, [w.dwell for w in task.waypoints], [w.move for w in task.waypoints]
-    )
 
 
 def joint_plot(result, ax=None):
@@ -51,7 +31,7 @@ def joint_plot(result, ax=None):
     result : DesignResult
     ax : array of Axes, shape (2, n), optional
     """
-    ref = quintic_reference(result.task)
+    ref = result.task.quintic_cycle()
     fig = cycle_plot(
         result.cycle,
         axes=ax,
@@ -82,7 +62,7 @@ def design_workspace_plot(result, ax=None):
     poses = [0.5 * (a + b) for a, b in task.rest_intervals()] or [0.0]
     fig = workspace_plot(result.cycle, ax=ax, poses=poses, label="optimised cycle")
     ax = fig.axes[0] if ax is None else ax
-    ref = quintic_reference(task).end_effector()
+    ref = task.quintic_cycle().end_effector()
     ax.plot(ref[:, 0], ref[:, 1], "--", color="0.5", lw=1.0, label="quintic start")
     for w, xy in zip(task.waypoints, task.arm.end_effector(task.q)):
         # A spatial chain's tip (x, y, z) is drawn projected on the world x–y plane.
