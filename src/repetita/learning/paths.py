@@ -271,6 +271,17 @@ def _sinusoidal_speed(duration: float):
     return profile
 
 
+def _circle_angle(duration: float, start_angle: float):
+    """``θ(t) = θ₀ + 2π s(t)`` of one turn with :func:`_sinusoidal_speed`: ``(θ, θ̇, θ̈)``."""
+    prof = _sinusoidal_speed(duration)
+
+    def ang(t):
+        s, sd, sdd = prof(t)
+        return start_angle + 2 * np.pi * s, 2 * np.pi * sd, 2 * np.pi * sdd
+
+    return ang
+
+
 def parabola_path(duration: float = 1.0) -> CartesianPath:
     """Example 2 of seed 002 (eq. 32): p = (0.5 s, 0.5 + 0.5 s⁴), s from 0 to 1.
 
@@ -335,11 +346,7 @@ def circle_path(
     CartesianPath
     """
     c = np.asarray(center, float)
-    prof = _sinusoidal_speed(duration)
-
-    def ang(t):
-        s, sd, sdd = prof(t)
-        return start_angle + 2 * np.pi * s, 2 * np.pi * sd, 2 * np.pi * sdd
+    ang = _circle_angle(duration, start_angle)
 
     def pos(t):
         th = ang(t)[0]
@@ -452,11 +459,7 @@ def circle3d_path(
     e1 = np.cross(N, [0.0, 0.0, 1.0])
     e1 = e1 / np.linalg.norm(e1) if np.linalg.norm(e1) > 1e-9 else np.array([1.0, 0.0, 0.0])
     e2 = np.cross(N, e1)
-    prof = _sinusoidal_speed(duration)
-
-    def ang(t):
-        s, sd, sdd = prof(t)
-        return start_angle + 2 * np.pi * s, 2 * np.pi * sd, 2 * np.pi * sdd
+    ang = _circle_angle(duration, start_angle)
 
     def radial(th):
         return np.multiply.outer(np.cos(th), e1) + np.multiply.outer(np.sin(th), e2)
