@@ -649,9 +649,12 @@ def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5,
     t_fine = _fine_grid(task)
 
     def excesses(theta):
-        umax = np.max(np.abs(par.input_at(theta, t_fine)), axis=0)
-        limit = _limit_excess(task, *par.joint_at(theta, t_fine)[:2])[0] if tighten_limits else 0
-        return umax, limit
+        if not tighten_limits:
+            return np.max(np.abs(par.input_at(theta, t_fine)), axis=0), 0.0
+        # One evaluation of the motion serves the input (its inverse dynamics) and the limits.
+        q, qd, qdd = par.joint_at(theta, t_fine)
+        umax = np.max(np.abs(task.arm.inverse_dynamics(q, qd, qdd)), axis=0)
+        return umax, _limit_excess(task, q, qd)[0]
 
     umax, limit = excesses(theta)
     iterations = 0
