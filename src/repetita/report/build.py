@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from repetita.report.captions import caption_for, figure_order, key_figure
-from repetita.report.compare import comparisons
+from repetita.report.compare import SEED_ARMS, comparisons
 from repetita.report.folder import REPORT_NAME, read_folder
 from repetita.report.page import docs_link, figure_html, manifest_html, page_html, table_html
 from repetita.report.tables import lookup, summary_tables
@@ -42,7 +42,7 @@ def _model_lines(folder, kinds) -> list[tuple[str, str]]:
         # The arm a result names ("arm" in cycle.json and in demo panda's summary.json).
         for name, obj in sorted(folder.data.items()):
             arm = obj.get("arm") if isinstance(obj, dict) else None
-            if isinstance(arm, str) and arm not in ("scara", "deluca3r"):
+            if isinstance(arm, str) and arm not in SEED_ARMS:
                 lines.append(("model", f"{arm} (named in {name})"))
                 break
     if not lines:

@@ -12,7 +12,10 @@ from dataclasses import dataclass
 
 from repetita.report.tables import is_number, lookup, number_text
 
-__all__ = ["Comparison", "comparisons"]
+__all__ = ["SEED_ARMS", "Comparison", "comparisons"]
+
+#: The arms of the seeds (``Arm.params.name``): only their results have published figures.
+SEED_ARMS = ("scara", "deluca3r")
 
 
 @dataclass(frozen=True)
@@ -204,7 +207,7 @@ def comparisons(data: dict, folder_name: str = "") -> list[Comparison]:
     out: list[Comparison] = []
     for obj in data.values():
         # The seeds' figures are for their own arms: another arm's run has nothing to match.
-        if not isinstance(obj, dict) or obj.get("arm", "scara") not in ("scara", "deluca3r"):
+        if not isinstance(obj, dict) or obj.get("arm", "scara") not in SEED_ARMS:
             continue
         if "design" in obj and ("learning" in obj or "robustness" in obj):
             out.append(_rho(lookup(obj, "design.spectral_radius")))
