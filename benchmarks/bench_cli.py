@@ -91,7 +91,7 @@ def _in_process(runs: int, cold_cache: str) -> tuple[float, float, float]:
     """First and median wall time, and median CPU time, of ``run_repetitive`` (model law,
     set-up included); the first call starts from the empty compile cache ``cold_cache``."""
     from repetita.cycles import seed_cycle
-    from repetita.learning.repetitive import run_repetitive
+    from repetita.rc.run import run_repetitive
 
     os.environ["REPETITA_CACHE"] = cold_cache
     times, cpu = [], []

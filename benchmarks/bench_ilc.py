@@ -31,20 +31,16 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from repetita.learning.api import run_learning
-from repetita.learning.cartesian import CartesianGains, SingularityAvoidance, feedback_function
-from repetita.learning.filter_design import design_for_plant, design_lead_lag
-from repetita.learning.filters import LeadLag, WCAMFilter, wcam_eq16, wcam_order1
-from repetita.learning.ilc import DeLucaLearner
-from repetita.learning.paths import (
-    circle_path,
-    parabola_path,
-    singular_path,
-    straight_line,
-    straight_path,
-)
-from repetita.learning.redundant import RedundantArmPlant, linearised_loop, make_learner, run_ilc
+from repetita.ilc.filter_design import design_for_plant, design_lead_lag
+from repetita.ilc.filters import LeadLag, WCAMFilter, wcam_eq16, wcam_order1
+from repetita.ilc.laws import DeLucaLearner
+from repetita.ilc.loop import linearised_loop
+from repetita.ilc.run import make_learner, run_ilc
 from repetita.models import Arm, deluca3r
+from repetita.paths import circle_path, parabola_path, singular_path, straight_line, straight_path
+from repetita.plants.cartesian import CartesianGains, SingularityAvoidance, feedback_function
+from repetita.plants.model_ilc import RedundantArmPlant
+from repetita.trials import run_learning
 
 
 class ScipyPlant:

@@ -30,13 +30,14 @@ from pathlib import Path
 import numpy as np
 
 from repetita.cycles import seed_cycle
-from repetita.learning.ilc_plant import ILCPlantParams, make_ilc_plant
-from repetita.learning.paths import example_path
-from repetita.learning.redundant import METHODS, run_ilc
-from repetita.learning.repetitive import run_repetitive
-from repetita.learning.scara_plant import ScaraPlantParams, make_scara_plant
+from repetita.ilc.run import METHODS, run_ilc
 from repetita.models import deluca3r
 from repetita.models.mjcf_export import Payload
+from repetita.paths import example_path
+from repetita.plants.factory import make_ilc_plant, make_scara_plant
+from repetita.plants.ilc_params import ILCPlantParams
+from repetita.plants.rc_params import ScaraPlantParams
+from repetita.rc.run import run_repetitive
 
 LEARNING_TIME = 300.0
 PAYLOAD = Payload(mass=0.2)
@@ -136,7 +137,7 @@ def ilc():
 def hybrid(cycle) -> None:
     from repetita.floquet import floquet
     from repetita.hybrid import finite_difference_monodromy, hybrid_feedforward, hybrid_floquet
-    from repetita.learning.mujoco_plant import MujocoScaraPlant
+    from repetita.plants.mujoco_rc import MujocoScaraPlant
 
     t0 = time.perf_counter()
     res = hybrid_floquet(cycle, PAYLOAD)

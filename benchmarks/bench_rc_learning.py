@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from repetita.cycles import seed_cycle
-from repetita.learning.repetitive import run_repetitive
+from repetita.rc.run import run_repetitive
 from repetita.recovery import cycles_to_recover
 
 

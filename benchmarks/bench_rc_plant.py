@@ -17,8 +17,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from repetita.cycles import seed_cycle
-from repetita.learning.repetitive import SeedRC
-from repetita.learning.scara_plant import ScaraPlant
+from repetita.plants.model_rc import ScaraPlant
+from repetita.rc.seed_law import SeedRC
 
 LEARNING_TIME = 300.0
 

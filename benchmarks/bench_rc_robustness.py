@@ -15,9 +15,9 @@ import dataclasses
 import numpy as np
 
 from repetita.cycles import seed_cycle
-from repetita.learning.repetitive import run_repetitive
-from repetita.learning.scara_plant import FlexibleLink, ScaraPlantParams
-from repetita.learning.sensors import SensorParams
+from repetita.plants.rc_params import FlexibleLink, ScaraPlantParams
+from repetita.plants.sensors import SensorParams
+from repetita.rc.run import run_repetitive
 from repetita.recovery import cycles_to_recover
 
 

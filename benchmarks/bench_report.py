@@ -49,8 +49,8 @@ def _run_demo(which: str, out: Path) -> float:
 
 def _scara_animations(out: Path) -> float:
     from repetita.formats import read_cycle_csv
-    from repetita.learning.repetitive import run_repetitive
     from repetita.models import scara
+    from repetita.rc.run import run_repetitive
     from repetita.report.animate import animation_html, cycle_animation, repetitive_animation
 
     cycle = read_cycle_csv(out / "design" / "cycle.csv", scara())
@@ -64,14 +64,16 @@ def _scara_animations(out: Path) -> float:
 
 
 def _redundant_animations(out: Path) -> float:
-    from repetita.learning.paths import example_path
-    from repetita.learning.redundant import RedundantArmPlant, run_ilc
+    from repetita.ilc.run import run_ilc
     from repetita.models import deluca3r
+    from repetita.paths import example_path
+    from repetita.plants.model_ilc import RedundantArmPlant
 
     res = run_ilc(RedundantArmPlant(deluca3r(), example_path("straight")), "deluca", trials=10)
     from repetita.report.animate import animation_html
+    from repetita.writers.ilc import ilc_animation
 
-    t = _timed(lambda: animation_html(res.animation()))
+    t = _timed(lambda: animation_html(ilc_animation(res)))
     print(f"  animation, one ILC run: {t:.3f} s (x6 in demo)")
     return 6 * t
 

@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import sys
 
-from repetita.learning.paths import straight_path
-from repetita.learning.redundant import RedundantArmPlant, run_ilc
+from repetita.ilc.run import run_ilc
 from repetita.models import deluca3r
+from repetita.paths import straight_path
+from repetita.plants.model_ilc import RedundantArmPlant
 
 
 def main(argv: list[str]) -> int:

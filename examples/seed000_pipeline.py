@@ -22,7 +22,7 @@ from pathlib import Path
 
 from repetita.design import default_task, design
 from repetita.io import save_figure
-from repetita.learning.repetitive import run_repetitive
+from repetita.rc.run import run_repetitive
 from repetita.robust import certify
 
 

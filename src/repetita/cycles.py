@@ -24,7 +24,7 @@ import numpy as np
 
 from repetita.errors import ConvergenceError, InputError
 from repetita.models.arm import Arm
-from repetita.simulate import rk4_sweep
+from repetita.simulate import rk4_sweep, step_grid
 
 __all__ = [
     "Cycle",
@@ -582,29 +582,6 @@ class PeriodicInput:
     def breakpoints(self) -> np.ndarray:
         """Times where the input has a kink or jump, in [0, period]."""
         return np.append(self.t, self.period)
-
-
-def step_grid(knots, max_step: float) -> np.ndarray:
-    """Split each interval between ``knots`` into equal steps of at most ``max_step``.
-
-    Parameters
-    ----------
-    knots : array_like, shape (J,)
-        Increasing times that must be step edges, s.
-    max_step : float
-        Largest step, s.
-
-    Returns
-    -------
-    ndarray, shape (K+1,)
-        The step edges, which include every knot.
-    """
-    knots = np.asarray(knots, float)
-    parts = [knots[:1]]
-    for a, b in zip(knots[:-1], knots[1:]):
-        k = max(1, int(np.ceil((b - a) / max_step - 1e-9)))
-        parts.append(np.linspace(a, b, k + 1)[1:])
-    return np.concatenate(parts)
 
 
 def _input_grid(inp: PeriodicInput, max_step: float):

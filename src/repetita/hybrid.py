@@ -125,7 +125,7 @@ def hybrid_feedforward(
 
 def _check_switches(cycle, dt, n_samples, switches) -> tuple[int, int]:
     if switches is None:
-        from repetita.learning.scara_plant import pick_place_indices
+        from repetita.cycle_samples import pick_place_indices
 
         return pick_place_indices(cycle, np.arange(n_samples) * dt)
     a, b = switches

@@ -21,7 +21,7 @@ stands still with zero input), torque-driven, 7 joints. The pipeline:
    of ``data/robots/panda-plant.toml`` (the compiled RK4 plant of the same
    chain, the mismatch applied to its parameters), then the learned input
    open-loop from a start 0.1 rad off on every joint
-   (:func:`~repetita.learning.repetitive.default_perturbation`).
+   (:func:`~repetita.rc.run.default_perturbation`).
 
 The compiled plant, not MuJoCo on the URDF, is the simulator: it is the
 chain's own Hamiltonian with other numbers (the mismatch is a
@@ -80,9 +80,9 @@ def run_panda_demo(
 ) -> dict:
     """Design, Floquet, certificates with audit, model-law RC and the open-loop run.
 
-    Writes ``design/`` (the files of :func:`~repetita.design.run.write_design`),
+    Writes ``design/`` (the files of :func:`~repetita.writers.design.write_design`),
     ``robustness/`` (one JSON and figure per method), ``learning/`` (the files
-    of :func:`~repetita.learning.repetitive.write_repetitive`, with the error
+    of :func:`~repetita.writers.rc.write_repetitive`, with the error
     and recovery figures) and ``summary.json`` to ``outdir``.
 
     Parameters
@@ -106,17 +106,18 @@ def run_panda_demo(
     """
     from repetita.config import load_toml
     from repetita.design.optimize import optimize_cycle
-    from repetita.design.run import write_design
     from repetita.design.task import load_task
     from repetita.floquet import floquet
     from repetita.io import save_figure, write_json
-    from repetita.learning.repetitive import run_repetitive, write_repetitive
-    from repetita.learning.scara_plant import plant_params_from_mapping
     from repetita.models.robot_data import bundled_robot
+    from repetita.plants.rc_params import plant_params_from_mapping
     from repetita.plots.recovery import recovery_plot
     from repetita.plots.repetitive import error_plot
+    from repetita.rc.run import run_repetitive
     from repetita.robust import certify
     from repetita.robust.uncertainty import UncertainParameter, Uncertainty
+    from repetita.writers.design import write_design
+    from repetita.writers.rc import write_repetitive
 
     say = stage or (lambda text: None)
     out = Path(outdir)

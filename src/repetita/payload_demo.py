@@ -9,13 +9,13 @@ second (seed 000 §5.3 names the hybrid model as the next step). The pipeline:
    (:func:`~repetita.hybrid.hybrid_floquet`), at the nominal payload and at
    both mass bounds (exact in the mass, unlike the certificate's first-order Δ);
 3. the certificate against joint stiffness and the payload mass, and its
-   audit (:func:`~repetita.robust.payload.payload_uncertain_system`);
+   audit (:func:`~repetita.robust.system.payload_uncertain_system`);
 4. repetitive control, model law with the payload in its model, on the
    MuJoCo plant carrying it, then the learned input open-loop from the
    perturbed start of Fig. 4.
 
 The payload, :data:`DEMO_PAYLOAD`, is 0.5 kg at the gripper, and the model
-law knows it (:attr:`~repetita.learning.repetitive.ModelRCSettings.payload`:
+law knows it (:attr:`~repetita.rc.model_law.ModelRCSettings.payload`:
 the hybrid cycle's lifted map). It is a real part for this arm:
 0.5 kg × (0.45 m)² ≈ 0.10 kg m², 40 % of link 2's 0.26 kg m² about joint 2.
 The model law without the payload in its model cannot learn it (on the seed
@@ -89,12 +89,15 @@ def run_payload_demo(
         ``repetita demo``; ``status`` is 0, 1 (design failed), 3 (certificate refuted) or 4
         (learning diverged).
     """
-    from repetita.design import default_task, run_design
+    from repetita.design import default_task
     from repetita.hybrid import hybrid_floquet
     from repetita.io import save_figure, write_json
-    from repetita.learning.repetitive import ModelRCSettings, run_repetitive, write_repetitive
-    from repetita.learning.scara_plant import ScaraPlantParams
+    from repetita.plants.rc_params import ScaraPlantParams
+    from repetita.rc.model_law import ModelRCSettings
+    from repetita.rc.run import run_repetitive
     from repetita.robust import PayloadUncertainty, certify
+    from repetita.writers.design import run_design
+    from repetita.writers.rc import write_repetitive
 
     out = Path(outdir)
     say = stage or (lambda text: None)

@@ -21,6 +21,7 @@ __all__ = [
     "simulate",
     "simulate_fixed_step",
     "simulate_sampled",
+    "step_grid",
 ]
 
 
@@ -335,8 +336,6 @@ def run_cycle_input(
     x = np.asarray(x0, float)
     T = float(cycle.period)
     if rate is None:
-        from repetita.cycles import step_grid  # cycles imports this module
-
         one = step_grid(np.append(cycle.t, T), max_step)
         h = np.diff(one)
         u = cycle.input_at
@@ -359,3 +358,26 @@ def run_cycle_input(
         if not res.success:
             return
         x = res.x[-1]
+
+
+def step_grid(knots, max_step: float) -> np.ndarray:
+    """Split each interval between ``knots`` into equal steps of at most ``max_step``.
+
+    Parameters
+    ----------
+    knots : array_like, shape (J,)
+        Increasing times that must be step edges, s.
+    max_step : float
+        Largest step, s.
+
+    Returns
+    -------
+    ndarray, shape (K+1,)
+        The step edges, which include every knot.
+    """
+    knots = np.asarray(knots, float)
+    parts = [knots[:1]]
+    for a, b in zip(knots[:-1], knots[1:]):
+        k = max(1, int(np.ceil((b - a) / max_step - 1e-9)))
+        parts.append(np.linspace(a, b, k + 1)[1:])
+    return np.concatenate(parts)

@@ -92,8 +92,8 @@ def _run_demo(out: Path) -> None:
 def reports(tmp_path_factory):
     """A seed-000 demo folder and a small seed-002 one, with their reports."""
     from repetita.io import write_json
-    from repetita.learning.redundant import run_redundant_demo
     from repetita.report import write_reports
+    from repetita.writers.ilc import run_redundant_demo
 
     base = tmp_path_factory.mktemp("reports")
     _run_demo(base / "scara")

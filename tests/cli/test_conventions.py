@@ -126,7 +126,7 @@ def test_learn_rc_folder_has_a_manifest_of_its_files(rc_folder):
 def test_learn_rc_recovery_agrees_with_the_demo_setting(rc_folder):
     """The command (6 open-loop cycles asked) and the demo (10) report one figure."""
     from repetita.cycles import seed_cycle
-    from repetita.learning.repetitive import run_repetitive
+    from repetita.rc.run import run_repetitive
 
     data, _ = rc_folder
     ol = data["open_loop"]

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from repetita.learning.paths import circle_path
+from repetita.paths import circle_path
 
 
 def _run(*args, cwd=None):

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from repetita.learning.paths import circle3d_path
 from repetita.models.robot_data import bundled_robot, example_robot_dir
+from repetita.paths import circle3d_path
 
 needs_panda = pytest.mark.skipif(
     example_robot_dir() is None, reason="example-robot-data is not installed"
@@ -136,7 +136,7 @@ TURNTABLE_Q0 = "0,-1.5707963267948966,1.5707963267948966,1.5707963267948966"
 def test_the_fold_csv_is_the_documented_circle():
     # The CSV of docs/ilc.md's command is circle3d_path's circle sampled at the
     # trial's 25 ms (rounded to 1e-9 m: 9 decimals in the file).
-    from repetita.learning.paths import csv_path
+    from repetita.paths import csv_path
 
     tilt = np.radians(30.0)
     exact = circle3d_path(

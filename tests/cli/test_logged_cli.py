@@ -62,9 +62,10 @@ def test_rc_log_replay_writes_the_learned_input(rc_runs, law, tmp_path):
 
 
 def test_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
-    from repetita.learning.paths import example_path
-    from repetita.learning.redundant import RedundantArmPlant, run_ilc
+    from repetita.ilc.run import run_ilc
     from repetita.models import deluca3r
+    from repetita.paths import example_path
+    from repetita.plants.model_ilc import RedundantArmPlant
 
     logs = tmp_path / "logs"
     sim = run_cli("learn", "ilc", "--example", "straight", "--trials", "4",
@@ -92,10 +93,11 @@ def test_spatial_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
     # The Panda on the tilted circle: the log holds outputs x, y, z and three
     # feedforward columns (tangential, normal, binormal); the replay gives the
     # simulation's errors and the feedforward the library learns.
-    from repetita.learning.cartesian import default_gains
-    from repetita.learning.paths import circle3d_path, rest_configuration
-    from repetita.learning.redundant import RedundantArmPlant, run_ilc
+    from repetita.ilc.run import run_ilc
     from repetita.models import Arm, load_params
+    from repetita.paths import circle3d_path, rest_configuration
+    from repetita.plants.cartesian import default_gains
+    from repetita.plants.model_ilc import RedundantArmPlant
 
     model = str(bundled_robot("panda.toml"))
     base = ("learn", "ilc", "--model", model, "--example", "circle3d")
@@ -140,7 +142,7 @@ def test_empty_log_gives_the_first_feedforward(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["next_cycle"] == 0
     from repetita.cycles import seed_cycle
-    from repetita.learning.scara_plant import ScaraPlant
+    from repetita.plants.model_rc import ScaraPlant
 
     # Trial 0 is the nominal model's input, the one the simulated plant starts from.
     expected = ScaraPlant(seed_cycle()).initial_feedforward()

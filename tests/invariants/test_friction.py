@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from repetita.floquet import PeriodicSystem
-from repetita.learning.friction import friction_system
-from repetita.learning.repetitive import run_repetitive
-from repetita.learning.scara_plant import ScaraPlantParams
+from repetita.plants.rc_params import ScaraPlantParams
+from repetita.rc.friction import friction_system
+from repetita.rc.run import run_repetitive
 
 
 def test_friction_is_a_damping_at_rest_and_nothing_in_motion(seed_cycle):

@@ -14,10 +14,10 @@ from repetita.hybrid import (
     hybrid_floquet,
     payload_arm,
 )
-from repetita.learning.mujoco_plant import MujocoScaraPlant
-from repetita.learning.scara_plant import ScaraPlantParams
 from repetita.models import Arm
 from repetita.models.mjcf_export import Payload, coordinate_matrix, to_mjcf
+from repetita.plants.mujoco_rc import MujocoScaraPlant
+from repetita.plants.rc_params import ScaraPlantParams
 
 LOAD = Payload(mass=0.2, inertia=1e-4, com=(0.02, 0.0))
 

@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from repetita.learning.api import Plant
-from repetita.learning.cartesian import CartesianGains, feedback_function
-from repetita.learning.paths import straight_line, straight_path
-from repetita.learning.redundant import RedundantArmPlant, linearised_loop
+from repetita.ilc.loop import linearised_loop
 from repetita.models import deluca3r
+from repetita.paths import straight_line, straight_path
+from repetita.plants.cartesian import CartesianGains, feedback_function
+from repetita.plants.model_ilc import RedundantArmPlant
+from repetita.plants.protocol import Plant
 
 
 @pytest.fixture(scope="module")
@@ -118,9 +119,9 @@ def test_stronger_avoidance_keeps_the_arm_farther_from_the_singularity(arm):
     # Eq. 33 adds g·∇ln H (eq. 34 with numerator g): over ten learning trials of the
     # §5 path the smallest H(q) must grow with g, and link 1 must swing farther
     # (the "large motion of the first joint" of Fig. 18).
-    from repetita.learning.cartesian import SingularityAvoidance
-    from repetita.learning.paths import singular_path
-    from repetita.learning.redundant import run_ilc
+    from repetita.ilc.run import run_ilc
+    from repetita.paths import singular_path
+    from repetita.plants.cartesian import SingularityAvoidance
 
     h_min, q1_end = [], []
     for g in (0.0, 0.25, 2.5, 10.0):

@@ -27,10 +27,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from repetita.learning.cartesian import SingularityAvoidance, default_gains, manipulability
-from repetita.learning.paths import circle3d_path, circle_path, rest_configuration
-from repetita.learning.redundant import RedundantArmPlant, run_ilc
+from repetita.ilc.run import run_ilc
 from repetita.models import deluca3r
+from repetita.paths import circle3d_path, circle_path, rest_configuration
+from repetita.plants.cartesian import SingularityAvoidance, default_gains, manipulability
+from repetita.plants.model_ilc import RedundantArmPlant
 
 TURNTABLE = Path(__file__).resolve().parent.parent / "data" / "turntable3r.xml"
 

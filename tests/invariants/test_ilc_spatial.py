@@ -11,17 +11,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from repetita.learning.cartesian import (
+from repetita.ilc.run import run_ilc
+from repetita.models import Arm, deluca3r, load_params
+from repetita.models.chain import chain_from_planar
+from repetita.models.robot_data import bundled_robot, example_robot_dir
+from repetita.paths import circle3d_path, circle_path, rest_configuration
+from repetita.plants.cartesian import (
     CartesianGains,
     SingularityAvoidance,
     default_gains,
     manipulability_function,
 )
-from repetita.learning.paths import circle3d_path, circle_path, rest_configuration
-from repetita.learning.redundant import RedundantArmPlant, run_ilc
-from repetita.models import Arm, deluca3r, load_params
-from repetita.models.chain import chain_from_planar
-from repetita.models.robot_data import bundled_robot, example_robot_dir
+from repetita.plants.model_ilc import RedundantArmPlant
 
 needs_panda = pytest.mark.skipif(
     example_robot_dir() is None, reason="example-robot-data is not installed"

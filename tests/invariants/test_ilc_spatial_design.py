@@ -17,19 +17,16 @@ import casadi as cs
 import numpy as np
 import pytest
 
-from repetita.learning.cartesian import CartesianGains, default_gains, feedback_function
-from repetita.learning.filter_design import design_for_plant
-from repetita.learning.paths import circle3d_path, rest_configuration
-from repetita.learning.redundant import (
-    RedundantArmPlant,
-    convergence_analysis,
-    frame_matrix,
-    linearised_loop,
-    run_ilc,
-)
+from repetita.ilc.convergence import convergence_analysis
+from repetita.ilc.filter_design import design_for_plant
+from repetita.ilc.loop import frame_matrix, linearised_loop
+from repetita.ilc.run import run_ilc
 from repetita.models import Arm, deluca3r, load_params
 from repetita.models.chain import chain_from_planar
 from repetita.models.robot_data import bundled_robot, example_robot_dir
+from repetita.paths import circle3d_path, rest_configuration
+from repetita.plants.cartesian import CartesianGains, default_gains, feedback_function
+from repetita.plants.model_ilc import RedundantArmPlant
 
 needs_panda = pytest.mark.skipif(
     example_robot_dir() is None, reason="example-robot-data is not installed"

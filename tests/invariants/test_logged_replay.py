@@ -19,15 +19,16 @@ one sample or a learner state not rebuilt is many orders larger.
 import numpy as np
 import pytest
 
+from repetita.cycle_samples import cycle_reference
 from repetita.cycles import seed_cycle
-from repetita.learning.api import run_learning
-from repetita.learning.logged import LoggedPlant, LogInfo, next_feedforward, write_log
-from repetita.learning.paths import example_path
-from repetita.learning.redundant import RedundantArmPlant
-from repetita.learning.redundant import make_learner as ilc_learner
-from repetita.learning.repetitive import cycle_reference, learner_for, make_learner
-from repetita.learning.scara_plant import ScaraPlant
+from repetita.hardware import LoggedPlant, LogInfo, next_feedforward, write_log
+from repetita.ilc.run import make_learner as ilc_learner
 from repetita.models import deluca3r
+from repetita.paths import example_path
+from repetita.plants.model_ilc import RedundantArmPlant
+from repetita.plants.model_rc import ScaraPlant
+from repetita.rc.run import learner_for, make_learner
+from repetita.trials import run_learning
 
 REL = 1e-12  # see the module docstring
 

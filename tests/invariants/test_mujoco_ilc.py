@@ -6,15 +6,12 @@ import numpy as np
 import pytest
 
 from repetita.errors import InputError
-from repetita.learning.ilc_plant import (
-    ILCPlantParams,
-    ilc_plant_params_from_mapping,
-    make_ilc_plant,
-)
-from repetita.learning.mujoco_ilc import MujocoRedundantPlant
-from repetita.learning.paths import example_path
-from repetita.learning.redundant import make_learner, run_ilc
+from repetita.ilc.run import make_learner, run_ilc
 from repetita.models import deluca3r
+from repetita.paths import example_path
+from repetita.plants.factory import make_ilc_plant
+from repetita.plants.ilc_params import ILCPlantParams, ilc_plant_params_from_mapping
+from repetita.plants.mujoco_ilc import MujocoRedundantPlant
 
 #: ±10 % on the link masses and inertias (the target of the MuJoCo 3R plant).
 MISMATCH = ILCPlantParams(

@@ -9,14 +9,12 @@ import numpy as np
 import pytest
 
 from repetita.errors import InputError
-from repetita.learning.mujoco_plant import INSTALL_HINT, MujocoScaraPlant, require_mujoco
-from repetita.learning.scara_plant import (
-    ScaraPlant,
-    ScaraPlantParams,
-    make_scara_plant,
-    plant_params_from_mapping,
-)
 from repetita.models.mjcf_export import Payload
+from repetita.plants.factory import make_scara_plant
+from repetita.plants.model_rc import ScaraPlant
+from repetita.plants.mujoco_engine import INSTALL_HINT, require_mujoco
+from repetita.plants.mujoco_rc import MujocoScaraPlant
+from repetita.plants.rc_params import ScaraPlantParams, plant_params_from_mapping
 
 
 def _velocities(plant: ScaraPlant, X: np.ndarray) -> np.ndarray:

@@ -4,9 +4,11 @@ import numpy as np
 import pytest
 
 from repetita.hybrid import hybrid_floquet
-from repetita.learning.repetitive import ModelRCSettings, lifted_cycle, run_repetitive
-from repetita.learning.scara_plant import ScaraPlantParams
 from repetita.models.mjcf_export import Payload
+from repetita.plants.rc_params import ScaraPlantParams
+from repetita.rc.lifted import lifted_cycle
+from repetita.rc.model_law import ModelRCSettings
+from repetita.rc.run import run_repetitive
 from repetita.recovery import cycles_to_recover
 
 

@@ -6,13 +6,9 @@ from scipy.integrate import solve_ivp
 
 from repetita.cycles import PeriodicInput
 from repetita.floquet import floquet
-from repetita.learning.repetitive import lifted_cycle
-from repetita.learning.scara_plant import (
-    FlexibleLink,
-    ScaraPlant,
-    ScaraPlantParams,
-    _split_link,
-)
+from repetita.plants.model_rc import ScaraPlant, _split_link
+from repetita.plants.rc_params import FlexibleLink, ScaraPlantParams
+from repetita.rc.lifted import lifted_cycle
 
 
 @pytest.fixture(scope="module")

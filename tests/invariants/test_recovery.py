@@ -190,8 +190,8 @@ def test_plant_without_friction_recovers_as_the_identified_model_predicts(seed_c
     plant's deviation must shrink per cycle as the identified cycle's
     multipliers say, and recover in the same number of cycles.
     """
-    from repetita.learning.repetitive import run_repetitive
-    from repetita.learning.scara_plant import ScaraPlantParams
+    from repetita.plants.rc_params import ScaraPlantParams
+    from repetita.rc.run import run_repetitive
 
     params = dataclasses.replace(ScaraPlantParams(), coulomb=(0.0, 0.0))
     res = run_repetitive(seed_cycle, law="model", cycles=8, open_loop_cycles=8, plant_params=params)

@@ -8,7 +8,7 @@ from repetita.floquet import PeriodicSystem, floquet
 from repetita.hybrid import hybrid_floquet
 from repetita.models.mjcf_export import Payload
 from repetita.robust import SEED_UNCERTAINTY, UncertainSystem, certify
-from repetita.robust.payload import payload_uncertain_system
+from repetita.robust.system import payload_uncertain_system
 from repetita.robust.uncertainty import PayloadUncertainty
 
 

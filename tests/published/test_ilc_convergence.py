@@ -8,17 +8,14 @@ both are checked against the simulated nonlinear arm.
 import numpy as np
 import pytest
 
-from repetita.learning.filters import LeadLag
-from repetita.learning.ilc import DeLucaLearner
-from repetita.learning.paths import parabola_path, straight_path
-from repetita.learning.redundant import (
-    RedundantArmPlant,
-    convergence_analysis,
-    linearised_loop,
-    predicted_limit_error,
-    run_ilc,
-)
+from repetita.ilc.convergence import convergence_analysis, predicted_limit_error
+from repetita.ilc.filters import LeadLag
+from repetita.ilc.laws import DeLucaLearner
+from repetita.ilc.loop import linearised_loop
+from repetita.ilc.run import run_ilc
 from repetita.models import deluca3r
+from repetita.paths import parabola_path, straight_path
+from repetita.plants.model_ilc import RedundantArmPlant
 
 
 @pytest.fixture(scope="module", params=[straight_path, parabola_path], ids=["ex1", "ex2"])

@@ -8,10 +8,11 @@ avoidance, eqs. 33-34), all with the data of eqs. 28-30 and T_c = 0.025 s.
 import numpy as np
 import pytest
 
-from repetita.learning.cartesian import SingularityAvoidance, task_rotation
-from repetita.learning.paths import parabola_path, singular_path, straight_path
-from repetita.learning.redundant import RedundantArmPlant, run_ilc
+from repetita.ilc.run import run_ilc
 from repetita.models import deluca3r, motor_torques
+from repetita.paths import parabola_path, singular_path, straight_path, task_rotation
+from repetita.plants.cartesian import SingularityAvoidance
+from repetita.plants.model_ilc import RedundantArmPlant
 
 
 @pytest.fixture(scope="module")

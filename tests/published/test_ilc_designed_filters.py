@@ -11,15 +11,13 @@ strict expected failure in test_ilc_deluca_examples.py.
 import numpy as np
 import pytest
 
-from repetita.learning.filter_design import design_for_plant
-from repetita.learning.paths import circle_path, parabola_path, straight_path
-from repetita.learning.redundant import (
-    RedundantArmPlant,
-    convergence_analysis,
-    linearised_loop,
-    run_ilc,
-)
+from repetita.ilc.convergence import convergence_analysis
+from repetita.ilc.filter_design import design_for_plant
+from repetita.ilc.loop import linearised_loop
+from repetita.ilc.run import run_ilc
 from repetita.models import deluca3r
+from repetita.paths import circle_path, parabola_path, straight_path
+from repetita.plants.model_ilc import RedundantArmPlant
 
 
 def _runs(path):
@@ -103,7 +101,7 @@ def test_flat_memory_filter_lowers_the_floor_of_eq11():
     Same path (example 2), same design procedure, only β̂ = F changed: W(1)
     (eq. 27) against wcam_flat(2). Measured at trial 10: 0.0149 and 0.0013.
     """
-    from repetita.learning.filters import wcam_order1
+    from repetita.ilc.filters import wcam_order1
 
     plant = RedundantArmPlant(deluca3r(), parabola_path())
     w1 = run_ilc(plant, "deluca", 10, learner=design_for_plant(plant, beta=wcam_order1()).learner())

@@ -2,13 +2,7 @@
 
 import numpy as np
 
-from repetita.learning.filters import (
-    WCAMCondition,
-    solve_wcam,
-    wcam_cam,
-    wcam_eq16,
-    wcam_order1,
-)
+from repetita.ilc.filters import WCAMCondition, solve_wcam, wcam_cam, wcam_eq16, wcam_order1
 
 DT = 0.025
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from repetita.learning.repetitive import run_repetitive
-from repetita.learning.scara_plant import ScaraPlantParams
 from repetita.models.mjcf_export import Payload
+from repetita.plants.rc_params import ScaraPlantParams
+from repetita.rc.run import run_repetitive
 
 PLANT = ScaraPlantParams(engine="mujoco", payload=Payload(mass=0.2))
 

@@ -7,15 +7,12 @@ filtered velocity, 2 ms delay), the same for both.
 import numpy as np
 import pytest
 
-from repetita.learning.api import run_learning
-from repetita.learning.repetitive import (
-    ModelRC,
-    ModelRCSettings,
-    SeedRC,
-    SeedRCGains,
-    run_repetitive,
-)
-from repetita.learning.scara_plant import ScaraPlant, ScaraPlantParams
+from repetita.plants.model_rc import ScaraPlant
+from repetita.plants.rc_params import ScaraPlantParams
+from repetita.rc.model_law import ModelRC, ModelRCSettings
+from repetita.rc.run import run_repetitive
+from repetita.rc.seed_law import SeedRC, SeedRCGains
+from repetita.trials import run_learning
 
 
 @pytest.fixture(scope="module")

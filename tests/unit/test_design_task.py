@@ -205,7 +205,7 @@ def test_resolved_task_round_trips(tmp_path):
     # The resolved settings written next to every result load back to the same task.
     import tomli_w
 
-    from repetita.design.run import _toml_safe
+    from repetita.writers.design import _toml_safe
 
     task = default_task()
     path = tmp_path / "resolved.toml"

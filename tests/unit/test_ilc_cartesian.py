@@ -3,16 +3,16 @@
 import numpy as np
 import pytest
 
-from repetita.learning.cartesian import (
+from repetita.models import deluca3r
+from repetita.paths import task_rotation
+from repetita.plants.cartesian import (
     CartesianGains,
     SingularityAvoidance,
     feedback_function,
     joint_damping_matrix,
     manipulability,
     manipulability_function,
-    task_rotation,
 )
-from repetita.models import deluca3r
 
 
 @pytest.fixture(scope="module")

@@ -7,14 +7,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from repetita.learning.cartesian import (
+from repetita.models import Arm, deluca3r
+from repetita.models.chain import chain_from_planar
+from repetita.plants.cartesian import (
     CartesianGains,
     arm_joint_damping,
     default_gains,
     feedback_function,
 )
-from repetita.models import Arm, deluca3r
-from repetita.models.chain import chain_from_planar
 
 
 def test_joint_damping_follows_the_arm_coordinates():

@@ -6,15 +6,12 @@ import numpy as np
 import pytest
 
 from repetita.errors import InputError
-from repetita.learning.cartesian import default_gains
-from repetita.learning.ilc_plant import (
-    ILCPlantParams,
-    ilc_plant_params_from_mapping,
-    make_ilc_plant,
-)
-from repetita.learning.paths import circle3d_path, example_path
 from repetita.models import Arm, deluca3r, load_params
 from repetita.models.robot_data import bundled_robot, example_robot_dir
+from repetita.paths import circle3d_path, example_path
+from repetita.plants.cartesian import default_gains
+from repetita.plants.factory import make_ilc_plant
+from repetita.plants.ilc_params import ILCPlantParams, ilc_plant_params_from_mapping
 
 needs_panda = pytest.mark.skipif(
     example_robot_dir() is None, reason="example-robot-data is not installed"

@@ -2,7 +2,7 @@
 
 import json
 
-from repetita.learning.redundant import DEMO_CASES, run_redundant_demo
+from repetita.writers.ilc import DEMO_CASES, run_redundant_demo
 
 STEMS = (
     "rms",

@@ -1,6 +1,6 @@
 """Design of α̂ (seed 002, eq. 27) from W(s) (eq. 26): analytic cases and checks.
 
-The designer (``repetita.learning.filter_design``) is checked against cases
+The designer (``repetita.ilc.filter_design``) is checked against cases
 whose best lead-lag is known in closed form, against an independent global
 search (scipy's differential evolution), and against the independent
 ``convergence_analysis`` of ``redundant.py`` for condition (10).
@@ -12,18 +12,15 @@ import numpy as np
 import pytest
 from scipy.optimize import differential_evolution
 
-from repetita.learning.cartesian import CartesianGains
-from repetita.learning.filter_design import (
-    _Factor,
-    _tustin,
-    default_band,
-    design_lead_lag,
-)
-from repetita.learning.filters import LeadLag, wcam_order1
-from repetita.learning.ilc import DeLucaLearner
-from repetita.learning.paths import straight_path
-from repetita.learning.redundant import METHODS, convergence_analysis, linearised_loop
+from repetita.ilc.convergence import convergence_analysis
+from repetita.ilc.filter_design import _Factor, _tustin, default_band, design_lead_lag
+from repetita.ilc.filters import LeadLag, wcam_order1
+from repetita.ilc.laws import DeLucaLearner
+from repetita.ilc.loop import linearised_loop
+from repetita.ilc.run import METHODS
 from repetita.models import deluca3r
+from repetita.paths import straight_path
+from repetita.plants.cartesian import CartesianGains
 
 DT = 0.025
 W1 = wcam_order1()

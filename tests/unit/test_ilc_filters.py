@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from repetita.learning.filters import (
+from repetita.ilc.filters import (
     LeadLag,
     WCAMCondition,
     WCAMFilter,
@@ -143,7 +143,7 @@ def test_lead_lag_backward_difference_coefficients():
 
 
 def test_flat_wcam_response_is_the_analytic_polynomial():
-    from repetita.learning.filters import wcam_flat, wcam_order1
+    from repetita.ilc.filters import wcam_flat, wcam_order1
 
     dt = 0.025
     om = np.linspace(0.0, np.pi / dt, 201)
@@ -157,7 +157,7 @@ def test_flat_wcam_response_is_the_analytic_polynomial():
 
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_flat_wcam_forgets_to_order_2n(n):
-    from repetita.learning.filters import wcam_flat
+    from repetita.ilc.filters import wcam_flat
 
     dt = 0.025
     f = wcam_flat(n)
@@ -172,14 +172,14 @@ def test_flat_wcam_forgets_to_order_2n(n):
 
 
 def test_flat_wcam_rejects_order_zero():
-    from repetita.learning.filters import wcam_flat
+    from repetita.ilc.filters import wcam_flat
 
     with pytest.raises(ValueError, match="order n >= 1"):
         wcam_flat(0)
 
 
 def test_trial_factors_against_a_hand_computed_2x2_loop():
-    from repetita.learning.filters import trial_factors
+    from repetita.ilc.filters import trial_factors
 
     # One frequency, W = [[a, b], [c, d]] with coupling; the 2×2 eigenvalues of
     # F(βI − diag(α)W) come from the trace and determinant, written out here.

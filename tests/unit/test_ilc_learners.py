@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from repetita.learning.api import Learner, Trial
-from repetita.learning.filters import LeadLag, WCAMFilter, wcam_eq16
-from repetita.learning.ilc import DeLucaLearner, NormOptimalLearner, PDLearner, PLearner
+from repetita.ilc.filters import LeadLag, WCAMFilter, wcam_eq16
+from repetita.ilc.laws import DeLucaLearner, NormOptimalLearner, PDLearner, PLearner
+from repetita.plants.protocol import Learner, Trial
 
 DT = 0.025
 

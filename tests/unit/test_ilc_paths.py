@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from repetita.errors import InputError
-from repetita.learning.cartesian import manipulability
-from repetita.learning.paths import (
+from repetita.models import deluca3r
+from repetita.paths import (
     circle_path,
     csv_path,
     parabola_path,
@@ -13,7 +13,7 @@ from repetita.learning.paths import (
     singular_path,
     straight_path,
 )
-from repetita.models import deluca3r
+from repetita.plants.cartesian import manipulability
 
 T = np.linspace(0, 1, 2001)
 

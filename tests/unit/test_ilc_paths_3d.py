@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from repetita.errors import InputError
-from repetita.learning.paths import circle3d_path, csv_path, frenet_frame
+from repetita.paths import circle3d_path, csv_path, frenet_frame
 
 
 def test_frenet_frame_of_a_helix_is_the_analytic_one():

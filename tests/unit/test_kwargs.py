@@ -66,13 +66,14 @@ def _design():
 
 
 def _run_design(tmp_path):
-    from repetita.design import default_task, run_design
+    from repetita.design import default_task
+    from repetita.writers.design import run_design
 
     run_design(default_task(), tmp_path, bogus=1)
 
 
 def _nominal():
-    from repetita.learning.scara_plant import ScaraPlantParams
+    from repetita.plants.rc_params import ScaraPlantParams
 
     ScaraPlantParams.nominal(bogus=1)
 
@@ -104,8 +105,8 @@ def _with_body():
 
 
 def _seed_gains_for_arm():
-    from repetita.learning.repetitive import SeedRCGains
     from repetita.models.presets import scara
+    from repetita.rc.seed_law import SeedRCGains
 
     SeedRCGains.for_arm(scara(), bogus=1)
 
@@ -114,11 +115,11 @@ def _seed_gains_for_arm():
 CALLS = {
     "repetita.config.dataclass_from_mapping": _dataclass_from_mapping,
     "repetita.design.run.design": _design,
-    "repetita.design.run.run_design": _run_design,
-    "repetita.learning.repetitive.SeedRCGains.for_arm": _seed_gains_for_arm,
-    "repetita.learning.scara_plant.ScaraPlantParams.nominal": _nominal,
+    "repetita.writers.design.run_design": _run_design,
+    "repetita.rc.seed_law.SeedRCGains.for_arm": _seed_gains_for_arm,
+    "repetita.plants.rc_params.ScaraPlantParams.nominal": _nominal,
     "repetita.models.arm.Arm.with_params": _with_params,
-    "repetita.models.arm.ArmParams.with_link": _with_link,
+    "repetita.models.params.ArmParams.with_link": _with_link,
     "repetita.models.chain.ChainParams.with_body": _with_body,
     "repetita.models.chain.ChainParams.with_joint": _with_joint,
 }

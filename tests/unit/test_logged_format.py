@@ -1,11 +1,10 @@
-"""The logged-trial format and the checks of :class:`LoggedPlant` (repetita.learning.logged)."""
+"""The logged-trial format and the checks of :class:`LoggedPlant` (repetita.hardware)."""
 
 import numpy as np
 import pytest
 
 from repetita.errors import InputError
-from repetita.learning.api import Trial
-from repetita.learning.logged import (
+from repetita.hardware import (
     FEEDFORWARD_RTOL,
     LoggedPlant,
     LogInfo,
@@ -18,6 +17,7 @@ from repetita.learning.logged import (
     write_log_info,
     write_trial_csv,
 )
+from repetita.plants.protocol import Trial
 
 N, M, K = 25, 2, 3
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from repetita.learning.lowpass import _BLOCK, LowPass, butterworth
+from repetita.signals.lowpass import _BLOCK, LowPass, butterworth
 
 
 @pytest.mark.parametrize("order, cutoff", [(1, 0.3), (2, 0.2), (4, 0.05)])

@@ -6,14 +6,16 @@ import numpy as np
 import pytest
 
 from repetita.cycles import rest_to_rest, seed_cycle
-from repetita.learning.repetitive import SeedRCGains, run_repetitive
-from repetita.learning.scara_plant import ScaraPlantParams, make_scara_plant
-from repetita.learning.sensors import SensorParams
 from repetita.models.arm import Arm
 from repetita.models.chain import chain_from_planar
 from repetita.models.loader import load_params
 from repetita.models.presets import scara, scara_params
 from repetita.models.robot_data import bundled_robot, example_robot_dir
+from repetita.plants.factory import make_scara_plant
+from repetita.plants.rc_params import ScaraPlantParams
+from repetita.plants.sensors import SensorParams
+from repetita.rc.run import run_repetitive
+from repetita.rc.seed_law import SeedRCGains
 
 HOME = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.7, 0.785])
 AWAY = HOME + np.array([0.6, 0.3, 0.2, 0.3, -0.3, -0.3, 0.4])
@@ -130,8 +132,8 @@ def test_model_law_brings_the_mismatched_panda_within_a_millimetre():
 @pytest.mark.skipif(example_robot_dir() is None, reason="example-robot-data is not installed")
 def test_seed_law_with_the_gain_rule_learns_on_the_panda():
     from repetita.config import load_toml
-    from repetita.learning.scara_plant import plant_params_from_mapping
     from repetita.panda_demo import panda_cycle
+    from repetita.plants.rc_params import plant_params_from_mapping
 
     cycle = panda_cycle()
     plant = plant_params_from_mapping(load_toml(bundled_robot("panda-plant.toml")))

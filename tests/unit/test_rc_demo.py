@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 
-from repetita.learning.repetitive import run_repetitive_demo
+from repetita.writers.rc import run_repetitive_demo
 
 
 def test_rc_demo_writes_both_laws(seed_cycle, tmp_path):
@@ -29,8 +29,9 @@ def test_history_splits_the_rms_error_into_angles_and_velocities(tmp_path):
     import json
 
     from repetita.cycles import seed_cycle
-    from repetita.learning.repetitive import run_repetitive, write_repetitive
-    from repetita.learning.scara_plant import ScaraPlantParams
+    from repetita.plants.rc_params import ScaraPlantParams
+    from repetita.rc.run import run_repetitive
+    from repetita.writers.rc import write_repetitive
 
     cycle = seed_cycle()
     res = run_repetitive(cycle, law="model", cycles=3, open_loop_cycles=1)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from repetita.learning.lifted_chunks import chunked_lift
-from repetita.learning.repetitive import _basis_support, _hat_basis, _hat_support, lifted_cycle
+from repetita.rc.lifted import _basis_support, _hat_basis, _hat_support, lifted_cycle
+from repetita.rc.lifted_chunks import chunked_lift
 
 
 def _plain_lift(Phi, Gamma, basis, n):

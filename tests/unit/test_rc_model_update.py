@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from repetita.learning.api import Trial
-from repetita.learning.repetitive import ModelRC, ModelRCSettings, _hat_basis, lifted_cycle
+from repetita.plants.protocol import Trial
+from repetita.rc.lifted import _hat_basis, lifted_cycle
+from repetita.rc.model_law import ModelRC, ModelRCSettings
 
 DT = 0.002
 

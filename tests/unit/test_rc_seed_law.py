@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from repetita.learning.api import Trial
-from repetita.learning.repetitive import SeedRC, SeedRCGains
+from repetita.plants.protocol import Trial
+from repetita.rc.seed_law import SeedRC, SeedRCGains
 
 DT = 0.002
 N = 1600

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from repetita.learning.sensors import SensorModel, SensorParams
+from repetita.plants.sensors import SensorModel, SensorParams
 
 DT = 0.002
 GEAR = (82.5, 22.5)

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy import ndimage, signal
 
-from repetita.learning.lowpass import LowPass, butterworth
-from repetita.learning.savgol import savgol_coefficients, savgol_periodic
-from repetita.learning.windows import correlate_periodic
+from repetita.signals.lowpass import LowPass, butterworth
+from repetita.signals.savgol import savgol_coefficients, savgol_periodic
+from repetita.signals.windows import correlate_periodic
 
 
 @pytest.mark.parametrize("order", [1, 2, 3, 5, 8])

@@ -3,13 +3,8 @@
 import numpy as np
 import pytest
 
-from repetita.learning.repetitive import (
-    ModelRC,
-    ModelRCSettings,
-    _causal_bands,
-    _lower_inverse,
-    lifted_cycle,
-)
+from repetita.rc.lifted import _causal_bands, _lower_inverse, lifted_cycle
+from repetita.rc.model_law import ModelRC, ModelRCSettings
 
 DT = 0.002
 

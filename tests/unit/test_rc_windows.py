@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from repetita.learning.windows import apply_window, parabolic_window
+from repetita.signals.windows import apply_window, parabolic_window
 
 
 def test_rc_window_small_case_by_hand():

@@ -150,7 +150,7 @@ PATH_TEXT = "# a straight move\nt,x,y\n" + "".join(
 @fuzz
 @given(changes=edits)
 def test_path_csv(tmp_path, changes):
-    from repetita.learning.paths import csv_path
+    from repetita.paths import csv_path
 
     path = _write(tmp_path, "path.csv", damage(PATH_TEXT, changes))
     out = read_or_refuse(csv_path, path)
@@ -274,8 +274,8 @@ def plant_text():
 
     import tomli_w
 
-    from repetita.design.run import _toml_safe
-    from repetita.learning.scara_plant import ScaraPlantParams
+    from repetita.plants.rc_params import ScaraPlantParams
+    from repetita.writers.design import _toml_safe
 
     return tomli_w.dumps(_toml_safe(dataclasses.asdict(ScaraPlantParams())))
 
@@ -284,7 +284,7 @@ def plant_text():
 @given(changes=edits)
 def test_plant_toml(tmp_path, plant_text, changes):
     from repetita.config import load_toml
-    from repetita.learning.scara_plant import plant_params_from_mapping
+    from repetita.plants.rc_params import plant_params_from_mapping
 
     path = _write(tmp_path, "plant.toml", damage(plant_text, changes))
     read_or_refuse(lambda p: plant_params_from_mapping(load_toml(p), str(p)), path)
@@ -304,7 +304,7 @@ ILC_PLANT_TEXT = (
 def test_ilc_plant_toml(tmp_path, changes):
     # Read as `learn ilc --plant` does: a result with finite per-joint lists, or one line.
     from repetita.config import load_toml
-    from repetita.learning.ilc_plant import ILCPlantParams, ilc_plant_params_from_mapping
+    from repetita.plants.ilc_params import ILCPlantParams, ilc_plant_params_from_mapping
 
     path = _write(tmp_path, "plant.toml", damage(ILC_PLANT_TEXT, changes))
     out = read_or_refuse(lambda p: ilc_plant_params_from_mapping(load_toml(p), str(p)), path)
@@ -343,8 +343,8 @@ def test_uncertainty_toml(tmp_path, changes):
 
 @pytest.fixture(scope="module")
 def log_texts(tmp_path_factory):
-    from repetita.learning.api import Trial
-    from repetita.learning.logged import LogInfo, trial_path, write_log
+    from repetita.hardware import LogInfo, trial_path, write_log
+    from repetita.plants.protocol import Trial
 
     folder = tmp_path_factory.mktemp("log")
     t = np.arange(16) * 0.01
@@ -359,8 +359,8 @@ def log_texts(tmp_path_factory):
 def log_texts_3d(tmp_path_factory):
     """A spatial ILC log: outputs x, y, z, three feedforward and feedback columns."""
     from repetita.cli.learn_ilc import ilc_outputs
-    from repetita.learning.api import Trial
-    from repetita.learning.logged import LogInfo, trial_path, write_log
+    from repetita.hardware import LogInfo, trial_path, write_log
+    from repetita.plants.protocol import Trial
 
     folder = tmp_path_factory.mktemp("log3d")
     t = np.arange(16) * 0.01
@@ -374,7 +374,7 @@ def log_texts_3d(tmp_path_factory):
 @fuzz
 @given(changes=edits)
 def test_log_plant_toml(tmp_path, log_texts, changes):
-    from repetita.learning.logged import read_log_info
+    from repetita.hardware import read_log_info
 
     _write(tmp_path, "plant.toml", damage(log_texts[0], changes))
     try:
@@ -386,7 +386,7 @@ def test_log_plant_toml(tmp_path, log_texts, changes):
 @fuzz
 @given(changes=edits)
 def test_log_trial_csv(tmp_path, log_texts, changes):
-    from repetita.learning.logged import read_trial_csv
+    from repetita.hardware import read_trial_csv
 
     path = _write(tmp_path, "trial_000.csv", damage(log_texts[1], changes))
     read_or_refuse(lambda p: read_trial_csv(p, 2), path)
@@ -395,7 +395,7 @@ def test_log_trial_csv(tmp_path, log_texts, changes):
 @fuzz
 @given(changes=edits)
 def test_log_plant_toml_3d(tmp_path, log_texts_3d, changes):
-    from repetita.learning.logged import read_log_info
+    from repetita.hardware import read_log_info
 
     _write(tmp_path, "plant.toml", damage(log_texts_3d[0], changes))
     try:
@@ -411,7 +411,7 @@ def test_log_plant_toml_3d(tmp_path, log_texts_3d, changes):
 def test_log_trial_csv_3d(tmp_path, log_texts_3d, changes):
     # The spatial trial through the replay's reader (LoggedPlant.read: columns, the
     # time grid, the task-frame error): a result of the right shape, or one line.
-    from repetita.learning.logged import LoggedPlant
+    from repetita.hardware import LoggedPlant
 
     plant_toml, trial_csv, y_ref = log_texts_3d
     _write(tmp_path, "plant.toml", plant_toml)

@@ -88,9 +88,10 @@ def _check_cells(folder: Path, page: _Page):
 
 @pytest.fixture(scope="module")
 def ilc_run():
-    from repetita.learning.paths import example_path
-    from repetita.learning.redundant import RedundantArmPlant, run_ilc
+    from repetita.ilc.run import run_ilc
     from repetita.models import deluca3r
+    from repetita.paths import example_path
+    from repetita.plants.model_ilc import RedundantArmPlant
 
     return run_ilc(
         RedundantArmPlant(deluca3r(), example_path("straight")), "deluca", trials=3, name="straight"
@@ -101,7 +102,7 @@ def ilc_run():
 def ilc_folder(tmp_path_factory, ilc_run):
     """The folder ``run_redundant_demo`` writes for one example, and its summary."""
     from repetita.io import write_json
-    from repetita.learning.redundant import run_redundant_demo
+    from repetita.writers.ilc import run_redundant_demo
 
     out = tmp_path_factory.mktemp("ilc")
     summary = run_redundant_demo(out, trials=3, cases=("straight", "singular_off"))
@@ -111,14 +112,14 @@ def ilc_folder(tmp_path_factory, ilc_run):
 
 @pytest.fixture(scope="module")
 def rc_run(seed_cycle):
-    from repetita.learning.repetitive import run_repetitive
+    from repetita.rc.run import run_repetitive
 
     return run_repetitive(seed_cycle, law="model", cycles=2, open_loop_cycles=3)
 
 
 @pytest.fixture(scope="module")
 def rc_folder(tmp_path_factory, rc_run, seed_cycle):
-    from repetita.learning.repetitive import write_repetitive
+    from repetita.writers.rc import write_repetitive
 
     out = tmp_path_factory.mktemp("rc")
     write_repetitive(rc_run, out, seed_cycle)
@@ -288,7 +289,9 @@ def test_animation_players_and_files(tmp_path, rc_run, seed_cycle, ilc_run):
 
     gif = save_animation(cycle_animation(seed_cycle, frames=5), tmp_path / "cycle.gif")
     assert Image.open(gif).n_frames == 5
-    mp4 = save_animation(ilc_run.animation(), tmp_path / "ilc.mp4")
+    from repetita.writers.ilc import ilc_animation
+
+    mp4 = save_animation(ilc_animation(ilc_run), tmp_path / "ilc.mp4")
     assert mp4.read_bytes()[4:8] == b"ftyp"  # an MP4 container
     from repetita.errors import InputError
 

@@ -282,7 +282,7 @@ def check_learning_outputs(args) -> None:
     if args.outdir is not None:
         check_output_dir(args.outdir)
     if args.write_logs is not None:
-        from repetita.learning.logged import check_empty_log
+        from repetita.hardware import check_empty_log
 
         check_output_dir(args.write_logs, "--write-logs")
         check_empty_log(args.write_logs)

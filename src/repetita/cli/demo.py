@@ -153,10 +153,11 @@ def _stage(err, text):
 
 
 def _scara(out: Path) -> int:
-    from repetita.design import default_task, run_design
+    from repetita.design import default_task
     from repetita.io import save_figure, write_json
-    from repetita.learning.repetitive import run_repetitive_demo
     from repetita.robust import certify
+    from repetita.writers.design import run_design
+    from repetita.writers.rc import run_repetitive_demo
 
     err = console(stderr=True)
     err.print(f"[bold]repetita demo[/bold]: the seed-000 pipeline -> {out}/")
@@ -224,7 +225,7 @@ def _summary(design, robustness, learning, elapsed) -> dict:
 def _table(summary: dict) -> None:
     from rich.table import Table
 
-    from repetita.learning.repetitive import model_words
+    from repetita.rc.result import model_words
 
     d = summary["design"]
     table = Table(title="seed-000 pipeline: SCARA pick and place")
@@ -283,7 +284,7 @@ def _redundant(out: Path) -> int:
     from rich.table import Table
 
     from repetita.io import write_json
-    from repetita.learning.redundant import run_redundant_demo
+    from repetita.writers.ilc import run_redundant_demo
 
     err = console(stderr=True)
     err.print(f"[bold]repetita demo redundant[/bold]: the seed-002 examples -> {out}/")

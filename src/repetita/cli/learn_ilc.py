@@ -1,7 +1,7 @@
 """``repetita learn ilc``: Cartesian iterative learning control of a redundant arm (seed 002).
 
 With ``--log DIR`` nothing is simulated: the trials logged on the hardware are
-replayed through the law (:mod:`repetita.learning.logged`) and the feedforward
+replayed through the law (:mod:`repetita.hardware`) and the feedforward
 of the next trial is written to ``-o FILE.csv``."""
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def register(laws) -> None:
     p.add_argument("--trials", type=int, default=None, help="number of trials (default 10)")
     p.add_argument(
         "--method",
-        # = repetita.learning.redundant.METHODS, kept literal so that building the
+        # = repetita.ilc.run.METHODS, kept literal so that building the
         # parser does not import CasADi; a unit test checks that the two agree.
         choices=("deluca", "deluca-designed", "p", "pd", "norm-optimal"),
         default="deluca",
@@ -175,10 +175,11 @@ def _plant(args):
     import numpy as np
 
     from repetita.config import load_toml
-    from repetita.learning.cartesian import SingularityAvoidance, default_gains, task_dimension
-    from repetita.learning.ilc_plant import ilc_plant_params_from_mapping, make_ilc_plant
-    from repetita.learning.paths import csv_path, example_path
     from repetita.models.loader import load_arm
+    from repetita.paths import csv_path, example_path
+    from repetita.plants.cartesian import SingularityAvoidance, default_gains, task_dimension
+    from repetita.plants.factory import make_ilc_plant
+    from repetita.plants.ilc_params import ilc_plant_params_from_mapping
 
     if not (np.isfinite(args.avoidance_gain) and args.avoidance_gain >= 0):
         raise InputError(f"--avoidance-gain must be finite and >= 0, got {args.avoidance_gain}")
@@ -216,7 +217,7 @@ def _plant(args):
 
 def _run(args) -> int:
     from repetita.cli._common import learning_status
-    from repetita.learning.redundant import run_ilc
+    from repetita.ilc.run import run_ilc
 
     if args.log is not None:
         if args.animation is not None:
@@ -249,14 +250,17 @@ def _run(args) -> int:
         with open_results_folder(args, args.outdir, [args.path, args.plant, model_file]) as folder:
             result = run_ilc(plant, args.method, args.trials, progress=True)
             _write_outdir(args, result, plant, path)
-            result.write_animation(Path(args.outdir) / "animation.html")
+            from repetita.writers.ilc import write_ilc_animation
+
+            write_ilc_animation(result, Path(args.outdir) / "animation.html")
             folder.status = learning_status(result.success)
     if args.animation is not None:
         from repetita.report.animate import save_animation
+        from repetita.writers.ilc import ilc_animation
 
-        save_animation(result.animation(), args.animation)
+        save_animation(ilc_animation(result), args.animation)
     if args.write_logs is not None:
-        from repetita.learning.logged import LogInfo, write_log
+        from repetita.hardware import LogInfo, write_log
 
         outputs, units = ilc_outputs(plant.task_dim)
         write_log(args.write_logs, LogInfo(True, outputs, units), result.history.trials)
@@ -300,7 +304,7 @@ def _write_outdir(args, result, plant, path) -> None:
         }
         | ({"convergence": {k: v for k, v in conv.items() if k != "analysis"}} if conv else {}),
     )
-    from repetita.learning.logged import write_feedforward_csv
+    from repetita.hardware import write_feedforward_csv
 
     # The feedforward to keep: after a divergence, the last good one.
     write_feedforward_csv(out / "feedforward.csv", plant.t, result.history.feedforward)
@@ -344,14 +348,14 @@ def _run_logged(args) -> int:
     import numpy as np
 
     from repetita.cli._common import check_log_mode, learning_status
-    from repetita.learning.logged import (
+    from repetita.hardware import (
         FEEDFORWARD_RTOL,
         LoggedPlant,
         next_feedforward,
         read_log_info,
         write_feedforward_csv,
     )
-    from repetita.learning.redundant import make_learner
+    from repetita.ilc.run import make_learner
 
     out_path = check_log_mode(
         args,

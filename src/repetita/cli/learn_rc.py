@@ -2,7 +2,7 @@
 then the open-loop check with the feedback off.
 
 With ``--log DIR`` nothing is simulated: the trials logged on the hardware are
-replayed through the law (:mod:`repetita.learning.logged`) and the feedforward
+replayed through the law (:mod:`repetita.hardware`) and the feedforward
 of the next cycle is written to ``-o FILE.csv``."""
 
 from __future__ import annotations
@@ -161,7 +161,7 @@ def _load(args):
     check_learning_outputs(args)
     from repetita.config import load_toml
     from repetita.cycles import samples_per_period
-    from repetita.learning.scara_plant import ScaraPlantParams, plant_params_from_mapping
+    from repetita.plants.rc_params import ScaraPlantParams, plant_params_from_mapping
 
     cycle = _load_cycle(args)
     if args.plant is not None:
@@ -193,7 +193,7 @@ def _load_cycle(args):
 
 def _run(args) -> int:
     from repetita.cli._common import console, learning_status, print_json
-    from repetita.learning.repetitive import write_repetitive
+    from repetita.writers.rc import write_repetitive
 
     if args.log is not None:
         if args.animation is not None:
@@ -220,7 +220,7 @@ def _run(args) -> int:
 
         save_animation(repetitive_animation(result, cycle), args.animation)
     if args.write_logs is not None:
-        from repetita.learning.logged import LogInfo, write_log
+        from repetita.hardware import LogInfo, write_log
 
         info = LogInfo(False, RC_OUTPUTS, RC_UNITS, params.sensor.delay)
         write_log(args.write_logs, info, result.history.trials)
@@ -296,7 +296,7 @@ def _recovery_sentence(result) -> str:
 
 def _model_name(result) -> str:
     """The model the recovery was predicted on, in words."""
-    from repetita.learning.repetitive import model_words
+    from repetita.rc.result import model_words
 
     return model_words(result.prediction_model)
 
@@ -307,7 +307,8 @@ def _inputs(args):
 
 
 def _learn(args, cycle, params):
-    from repetita.learning.repetitive import SeedRCGains, run_repetitive
+    from repetita.rc.run import run_repetitive
+    from repetita.rc.seed_law import SeedRCGains
 
     return run_repetitive(
         cycle,
@@ -339,7 +340,8 @@ def _run_logged(args) -> int:
     if args.dt is not None and not args.dt > 0:
         raise InputError(f"--dt must be positive, got {args.dt:g}")
     args.gain_scale = _gain_scale(args)
-    from repetita.learning.logged import (
+    from repetita.cycle_samples import cycle_reference, nominal_feedforward, pick_place_indices
+    from repetita.hardware import (
         FEEDFORWARD_RTOL,
         LoggedPlant,
         next_feedforward,
@@ -348,14 +350,9 @@ def _run_logged(args) -> int:
         trial_path,
         write_feedforward_csv,
     )
-    from repetita.learning.repetitive import (
-        SeedRCGains,
-        cycle_reference,
-        learner_for,
-        nominal_feedforward,
-        state_rms_errors,
-    )
-    from repetita.learning.scara_plant import ScaraPlantParams, pick_place_indices
+    from repetita.plants.rc_params import ScaraPlantParams
+    from repetita.rc.run import learner_for, state_rms_errors
+    from repetita.rc.seed_law import SeedRCGains
 
     info = read_log_info(args.log)
     where = args.log / "plant.toml"

@@ -141,8 +141,9 @@ def _task(args):
 def run(args) -> int:
     from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
 
-    from repetita.design.run import design, write_design
+    from repetita.design.run import design
     from repetita.progress import stderr_progress
+    from repetita.writers.design import write_design
 
     task = _task(args)
     outdir = args.outdir

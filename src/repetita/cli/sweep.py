@@ -95,7 +95,7 @@ def _check_jobs(spec, jobs) -> None:
         if job.task is not None:
             task_from_mapping(job.task, where=f"{spec.where} (job {job.index})")
         if job.kind == "learn-rc":
-            from repetita.learning.scara_plant import plant_params_from_mapping
+            from repetita.plants.rc_params import plant_params_from_mapping
 
             plant_params_from_mapping(job.plant, f"{spec.where}: plant (job {job.index})")
         if job.uncertainty is not None:

@@ -3,7 +3,7 @@
 from repetita.design.joint_space import JointSpaceMoves
 from repetita.design.optimize import DesignResult, IterationReport, optimize_cycle
 from repetita.design.piecewise_input import PiecewiseLinearInput
-from repetita.design.run import certify_design, design, run_design, write_design
+from repetita.design.run import certify_design, design
 from repetita.design.task import (
     DesignOptions,
     Task,
@@ -28,7 +28,5 @@ __all__ = [
     "inverse_kinematics",
     "load_task",
     "optimize_cycle",
-    "run_design",
     "task_from_mapping",
-    "write_design",
 ]

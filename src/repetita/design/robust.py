@@ -198,7 +198,7 @@ def payload_vertex_matrices(task: Task, cycle, t: np.ndarray) -> np.ndarray:
         and damping.
     """
     from repetita.robust.certificate import vertex_perturbations
-    from repetita.robust.payload import payload_uncertain_system
+    from repetita.robust.system import payload_uncertain_system
 
     unc = task.uncertainty
     if unc is None or unc.payload is None:

@@ -35,7 +35,7 @@ from typing import Literal
 import casadi as cs
 import numpy as np
 
-from repetita.models.arm import Motor
+from repetita.models.params import Motor
 
 __all__ = [
     "Body",

@@ -8,7 +8,7 @@ every identified or perturbed arm. Here the link numbers are symbols: the
 functions of every planar arm with the same number of links and the same
 angle convention share one compiled library, and an arm passes its numbers in.
 The expressions are those of :class:`~repetita.models.arm.Arm` built on
-symbols (:func:`~repetita.models.arm.planar_mechanics`), so they carry out the
+symbols (:func:`~repetita.models.planar.planar_mechanics`), so they carry out the
 same operations on the same values: the results agree with the arm's own
 functions to the last bit (``tests/unit/test_planar_compiled.py``).
 
@@ -25,12 +25,8 @@ from types import SimpleNamespace
 import casadi as cs
 import numpy as np
 
-from repetita.models.arm import (
-    ArmParams,
-    hamiltonian_drift,
-    inverse_dynamics_rhs,
-    planar_mechanics,
-)
+from repetita.models.params import ArmParams
+from repetita.models.planar import hamiltonian_drift, inverse_dynamics_rhs, planar_mechanics
 
 __all__ = ["KINDS", "planar_function", "planar_numbers"]
 

@@ -39,7 +39,7 @@ def ilc_rms_plot(history, ax=None):
     Parameters
     ----------
     history : LearningHistory
-        Trials of :class:`~repetita.learning.redundant.RedundantArmPlant`;
+        Trials of :class:`~repetita.plants.model_ilc.RedundantArmPlant`;
         each needs ``extras["path_error"]`` (N, 2), m.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on; default a new figure.
@@ -205,7 +205,7 @@ def nyquist_plot(analysis, ax=None):
     Parameters
     ----------
     analysis : ConvergenceAnalysis
-        From :func:`repetita.learning.redundant.convergence_analysis`.
+        From :func:`repetita.ilc.convergence.convergence_analysis`.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on; default a new figure.
 
@@ -233,7 +233,7 @@ def filter_design_plot(design, ax=None):
     Parameters
     ----------
     design : FilterDesign
-        From :func:`repetita.learning.filter_design.design_lead_lag`.
+        From :func:`repetita.ilc.filter_design.design_lead_lag`.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on; default a new figure.
 

@@ -1,5 +1,5 @@
 """Plots of repetitive control (seed 000, Figs. 3, 4, 5) and of the input
-against cycle. Each takes a :class:`~repetita.learning.repetitive.RepetitiveResult`
+against cycle. Each takes a :class:`~repetita.rc.result.RepetitiveResult`
 and ``ax=None`` and returns the figure."""
 
 from __future__ import annotations

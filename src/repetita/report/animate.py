@@ -296,7 +296,7 @@ def repetitive_animation(result, cycle, *, cycles=3, per_cycle=6):
     -------
     matplotlib.animation.FuncAnimation
     """
-    from repetita.learning.scara_plant import pick_place_indices
+    from repetita.cycle_samples import pick_place_indices
 
     q, trace, labels = [], [], []
     for k, tr in enumerate(result.open_loop[:cycles]):

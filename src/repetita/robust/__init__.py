@@ -29,12 +29,12 @@ from repetita.robust.certificate import (
 )
 from repetita.robust.montecarlo import MonteCarloResult, monte_carlo
 from repetita.robust.optimize import optimized_certificate
-from repetita.robust.payload import payload_uncertain_system
 from repetita.robust.system import (
     CertificateGrid,
     UncertainSystem,
     certificate_grid,
     load_uncertain_system,
+    payload_uncertain_system,
 )
 from repetita.robust.uncertainty import (
     SEED_UNCERTAINTY,

@@ -235,7 +235,7 @@ def certify(
 def default_friction(arm) -> tuple[float, ...]:
     """Coulomb friction per joint of the plant ``repetita learn rc`` simulates, Nm.
 
-    The compiled SCARA plant's (:class:`~repetita.learning.scara_plant.ScaraPlantParams`)
+    The compiled SCARA plant's (:class:`~repetita.plants.rc_params.ScaraPlantParams`)
     for a two-joint arm, none for any other (no simulated plant states one).
 
     Parameters
@@ -247,7 +247,7 @@ def default_friction(arm) -> tuple[float, ...]:
     tuple of float, length n
     """
     if arm.n == 2:
-        from repetita.learning.scara_plant import ScaraPlantParams
+        from repetita.plants.rc_params import ScaraPlantParams
 
         return tuple(ScaraPlantParams().coulomb)
     return (0.0,) * arm.n

@@ -27,7 +27,7 @@ added to ``ṗ``; their linearisation is exactly the ``Δ_k`` of
 :meth:`~repetita.robust.Uncertainty.delta_function`. The input is held over
 each sample as a 500 Hz controller holds it (``Cycle.zoh_input``), and the
 integrator is the compiled zero-order-hold RK4 of the simulated SCARA
-(:mod:`repetita.learning.scara_plant`), mapped over a batch of samples so that
+(:mod:`repetita.plants.model_rc`), mapped over a batch of samples so that
 thousands of plants cost one compiled call per cycle.
 """
 
@@ -267,7 +267,7 @@ def _perturbed_dynamics(arm, uncertainty, friction, friction_velocity, matched):
 
 def _batch_function(cycle, xdot, nz, N, idx, dt, substeps, batch):
     """One cycle of ``batch`` plants: ``(Z₀ (nz, B), W (m + 2n, N)) → (Z_N, gripper (4, B))``."""
-    from repetita.learning.scara_plant import _rk4_step, compile_function
+    from repetita.plants.model_rc import _rk4_step, compile_function
 
     step = _rk4_step(xdot, nz, dt, substeps)
     arm = cycle.arm
@@ -412,7 +412,7 @@ def monte_carlo(
         ]
     )
 
-    from repetita.learning.scara_plant import pick_place_indices
+    from repetita.cycle_samples import pick_place_indices
 
     t = np.arange(N) * dt
     q_mid, qd_mid, _ = cycle.joint_at(t + 0.5 * dt)

@@ -33,8 +33,6 @@ with the matched feedforward their extra torque vanishes on the cycle and
 
 from __future__ import annotations
 
-import dataclasses
-
 import casadi as cs
 import numpy as np
 
@@ -43,10 +41,9 @@ from repetita.floquet import PeriodicSystem
 from repetita.hybrid import payload_arm
 from repetita.models.arm import Arm
 from repetita.models.mjcf_export import Payload
-from repetita.robust.system import UncertainSystem, _Memo
-from repetita.robust.uncertainty import PayloadUncertainty
+from repetita.robust.memo import _Memo
 
-__all__ = ["payload_system", "payload_uncertain_system", "velocity_jacobian"]
+__all__ = ["payload_system", "velocity_jacobian"]
 
 
 def velocity_jacobian(arm: Arm) -> cs.Function:
@@ -149,7 +146,7 @@ def payload_system(
     The system :func:`payload_uncertain_system` certifies, without its
     uncertain parameters, optionally with the plant's smoothed Coulomb
     friction ``−F tanh(q̇/v_c)`` linearised as in
-    :mod:`repetita.learning.friction`: in velocity coordinates it adds
+    :mod:`repetita.rc.friction`: in velocity coordinates it adds
     ``−M(q)⁻¹ diag(F/v_c · sech²(q̇/v_c))`` to ``∂q̈/∂q̇``, with the mode's ``M``.
 
     Parameters
@@ -196,96 +193,3 @@ def payload_system(
             return A
 
     return _velocity_system(cycle, A_fn, t_pick, t_place)
-
-
-def payload_uncertain_system(
-    cycle: Cycle,
-    payload: Payload,
-    mass_bounds,
-    uncertainty=None,
-    *,
-    step: float = 1e-4,
-    switch_times=None,
-) -> UncertainSystem:
-    """The hybrid cycle's linearisation with the payload mass as an uncertain parameter.
-
-    Parameters
-    ----------
-    cycle : Cycle
-        The desired cycle on the arm without payload; the payload is held in
-        ``[pick, place)`` of :func:`~repetita.cycles.pick_place_times`.
-    payload : Payload
-        Its ``mass`` is the nominal ``m₀``, kg.
-    mass_bounds : (float, float)
-        Payload masses to certify, kg; the box is ``m₀ ± ε b`` with ``b`` of
-        :attr:`~repetita.robust.uncertainty.PayloadUncertainty.bound`.
-    uncertainty : Uncertainty, optional
-        Further stiffness and damping parameters, listed before the payload.
-    step : float
-        Relative central-difference step of ``∂A_v/∂m``.
-    switch_times : (float, float), optional
-        Times of the pick and the place, s; default
-        :func:`~repetita.cycles.pick_place_times` (in the dwells). A switch
-        during motion with the velocity continuous is no jump in velocity
-        coordinates either, only a change of ``A_v``.
-
-    Returns
-    -------
-    UncertainSystem
-        In velocity coordinates ``(q, q̇)``; the last parameter is
-        ``payload_mass`` in kg.
-
-    Raises
-    ------
-    ValueError
-        For bounds that do not contain the mass, a pick not before the place,
-        or ``matrix`` parameters (their entries refer to ``(q, p)``).
-    """
-    bound = PayloadUncertainty(payload, mass_bounds).bound
-    t_pick, t_place = _switch_times(cycle, switch_times)
-    params = () if uncertainty is None else uncertainty.parameters
-    for p in params:
-        if p.kind not in ("stiffness", "damping"):
-            raise ValueError(
-                f"a '{p.kind}' parameter is not carried over; give stiffness or damping"
-            )
-    if uncertainty is not None:
-        uncertainty.check(cycle.arm.nx, cycle.arm.n)
-    bare = cycle.arm
-    h = step * max(payload.mass, bound)
-    modes = {
-        key: Arm(payload_arm(bare.params, dataclasses.replace(payload, mass=payload.mass + dm)))
-        for key, dm in (("loaded", 0.0), ("plus", h), ("minus", -h))
-        if payload.mass + dm >= 0.0
-    }
-    n, nx = bare.n, bare.nx
-
-    def loaded_at(t):
-        return _held_at(cycle, t, t_pick, t_place)
-
-    A_fn = _hybrid_A(cycle, modes["loaded"], t_pick, t_place)
-    hi = modes["plus"]
-    lo = modes.get("minus", modes["loaded"])
-    width = h if "minus" not in modes else 2 * h  # one-sided at m₀ = 0
-    jac_hi, jac_lo = velocity_jacobian(hi), velocity_jacobian(lo)
-
-    def delta_fn(t):
-        t = np.atleast_1d(np.asarray(t, float))
-        out = np.zeros((len(params) + 1, len(t), nx, nx))
-        inside = loaded_at(t)
-        M = _mode_mass(bare, modes["loaded"], cycle.joint_at(t)[0], inside)
-        if np.any(inside):
-            ti = t[inside]
-            out[-1, inside] = (
-                _mode_jacobian(hi, jac_hi, cycle, ti) - _mode_jacobian(lo, jac_lo, cycle, ti)
-            ) / width
-        Minv = np.linalg.inv(M)
-        for k, p in enumerate(params):
-            col = p.joint if p.kind == "stiffness" else n + p.joint
-            out[k, :, n:, col] = -Minv[:, :, p.joint]
-        return out
-
-    system = _velocity_system(cycle, A_fn, t_pick, t_place)
-    labels = (*(p.label() for p in params), "payload_mass")
-    bounds = np.append([p.bound for p in params], bound)
-    return UncertainSystem(system, _Memo(delta_fn), bounds, labels)

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from repetita.cycles import Cycle
 from repetita.errors import InputError
 from repetita.floquet import (
     PeriodicSystem,
@@ -30,32 +31,28 @@ from repetita.floquet import (
     time_grid,
     transition_matrices,
 )
+from repetita.hybrid import payload_arm
+from repetita.models.arm import Arm
+from repetita.models.mjcf_export import Payload
+from repetita.robust.memo import _Memo
+from repetita.robust.payload import (
+    _held_at,
+    _hybrid_A,
+    _mode_jacobian,
+    _mode_mass,
+    _switch_times,
+    _velocity_system,
+    velocity_jacobian,
+)
+from repetita.robust.uncertainty import PayloadUncertainty
 
-__all__ = ["CertificateGrid", "UncertainSystem", "certificate_grid", "load_uncertain_system"]
-
-
-class _Memo:
-    """Remember the last few evaluations of ``fn(t)`` by the bytes of ``t``.
-
-    The audit evaluates many perturbed systems on the same integration grid;
-    the nominal ``A`` and the ``Δ_j`` there are computed once.
-    """
-
-    def __init__(self, fn: Callable[[np.ndarray], np.ndarray], size: int = 6):
-        self.fn = fn
-        self.size = size
-        self.store: dict[bytes, np.ndarray] = {}
-
-    def __call__(self, t):
-        t = np.atleast_1d(np.asarray(t, float))
-        key = t.tobytes()
-        hit = self.store.get(key)
-        if hit is None:
-            hit = self.fn(t)
-            if len(self.store) >= self.size:
-                self.store.pop(next(iter(self.store)))
-            self.store[key] = hit
-        return hit
+__all__ = [
+    "CertificateGrid",
+    "UncertainSystem",
+    "certificate_grid",
+    "load_uncertain_system",
+    "payload_uncertain_system",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,15 +102,13 @@ class UncertainSystem:
         uncertainty : Uncertainty
             Gives ``Δ_j(x(t))``, the bounds ``b_j`` and the labels. With a
             ``payload`` the system is the hybrid cycle's, in velocity
-            coordinates (:func:`~repetita.robust.payload.payload_uncertain_system`).
+            coordinates (:func:`~repetita.robust.system.payload_uncertain_system`).
 
         Returns
         -------
         UncertainSystem
         """
         if getattr(uncertainty, "payload", None) is not None:
-            from repetita.robust.payload import payload_uncertain_system
-
             pu = uncertainty.payload
             rest = type(uncertainty)(uncertainty.parameters) if uncertainty.parameters else None
             return payload_uncertain_system(cycle, pu.payload, pu.mass_bounds, rest)
@@ -325,3 +320,96 @@ def certificate_grid(
     t, constant = time_grid(system, max_step)
     steps = step_matrices(system, t, constant)
     return CertificateGrid(t, usys.delta_fn(t), bounds, usys.period, steps=steps)
+
+
+def payload_uncertain_system(
+    cycle: Cycle,
+    payload: Payload,
+    mass_bounds,
+    uncertainty=None,
+    *,
+    step: float = 1e-4,
+    switch_times=None,
+) -> UncertainSystem:
+    """The hybrid cycle's linearisation with the payload mass as an uncertain parameter.
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle on the arm without payload; the payload is held in
+        ``[pick, place)`` of :func:`~repetita.cycles.pick_place_times`.
+    payload : Payload
+        Its ``mass`` is the nominal ``m₀``, kg.
+    mass_bounds : (float, float)
+        Payload masses to certify, kg; the box is ``m₀ ± ε b`` with ``b`` of
+        :attr:`~repetita.robust.uncertainty.PayloadUncertainty.bound`.
+    uncertainty : Uncertainty, optional
+        Further stiffness and damping parameters, listed before the payload.
+    step : float
+        Relative central-difference step of ``∂A_v/∂m``.
+    switch_times : (float, float), optional
+        Times of the pick and the place, s; default
+        :func:`~repetita.cycles.pick_place_times` (in the dwells). A switch
+        during motion with the velocity continuous is no jump in velocity
+        coordinates either, only a change of ``A_v``.
+
+    Returns
+    -------
+    UncertainSystem
+        In velocity coordinates ``(q, q̇)``; the last parameter is
+        ``payload_mass`` in kg.
+
+    Raises
+    ------
+    ValueError
+        For bounds that do not contain the mass, a pick not before the place,
+        or ``matrix`` parameters (their entries refer to ``(q, p)``).
+    """
+    bound = PayloadUncertainty(payload, mass_bounds).bound
+    t_pick, t_place = _switch_times(cycle, switch_times)
+    params = () if uncertainty is None else uncertainty.parameters
+    for p in params:
+        if p.kind not in ("stiffness", "damping"):
+            raise ValueError(
+                f"a '{p.kind}' parameter is not carried over; give stiffness or damping"
+            )
+    if uncertainty is not None:
+        uncertainty.check(cycle.arm.nx, cycle.arm.n)
+    bare = cycle.arm
+    h = step * max(payload.mass, bound)
+    modes = {
+        key: Arm(payload_arm(bare.params, dataclasses.replace(payload, mass=payload.mass + dm)))
+        for key, dm in (("loaded", 0.0), ("plus", h), ("minus", -h))
+        if payload.mass + dm >= 0.0
+    }
+    n, nx = bare.n, bare.nx
+
+    def loaded_at(t):
+        return _held_at(cycle, t, t_pick, t_place)
+
+    A_fn = _hybrid_A(cycle, modes["loaded"], t_pick, t_place)
+    hi = modes["plus"]
+    lo = modes.get("minus", modes["loaded"])
+    width = h if "minus" not in modes else 2 * h  # one-sided at m₀ = 0
+    jac_hi, jac_lo = velocity_jacobian(hi), velocity_jacobian(lo)
+
+    def delta_fn(t):
+        t = np.atleast_1d(np.asarray(t, float))
+        out = np.zeros((len(params) + 1, len(t), nx, nx))
+        inside = loaded_at(t)
+        M = _mode_mass(bare, modes["loaded"], cycle.joint_at(t)[0], inside)
+        if np.any(inside):
+            ti = t[inside]
+            out[-1, inside] = (
+                _mode_jacobian(hi, jac_hi, cycle, ti) - _mode_jacobian(lo, jac_lo, cycle, ti)
+            ) / width
+        Minv = np.linalg.inv(M)
+        for k, p in enumerate(params):
+            col = p.joint if p.kind == "stiffness" else n + p.joint
+            out[k, :, n:, col] = -Minv[:, :, p.joint]
+        return out
+
+    system = _velocity_system(cycle, A_fn, t_pick, t_place)
+    labels = (*(p.label() for p in params), "payload_mass")
+    bounds = np.append([p.bound for p in params], bound)
+    return UncertainSystem(system, _Memo(delta_fn), bounds, labels)

@@ -6,8 +6,8 @@ kind           library call                                                singl
 design         :func:`repetita.design.run.design`                          ``repetita optimize``
 certify        :func:`repetita.robust.certify` (audit on)                   ``repetita robustness``
 montecarlo     :func:`repetita.robust.montecarlo.monte_carlo`               —
-learn-rc       :func:`repetita.learning.repetitive.run_repetitive`          ``repetita learn rc``
-learn-ilc      :func:`repetita.learning.redundant.run_ilc`                  ``repetita learn ilc``
+learn-rc       :func:`repetita.rc.run.run_repetitive`          ``repetita learn rc``
+learn-ilc      :func:`repetita.ilc.run.run_ilc`                  ``repetita learn ilc``
 =============  ==========================================================  ========================
 
 :func:`run_job` never raises for a job's own failure: an exception becomes a
@@ -108,7 +108,8 @@ def _cycle(job: Job):
 
 
 def _design(job: Job, out: Path) -> dict:
-    from repetita.design.run import design, write_design
+    from repetita.design.run import design
+    from repetita.writers.design import write_design
 
     result = design(_task(job))
     if result.success:
@@ -190,8 +191,10 @@ def _montecarlo(job: Job, out: Path) -> dict:
 
 
 def _learn_rc(job: Job, out: Path) -> dict:
-    from repetita.learning.repetitive import SeedRCGains, run_repetitive, write_repetitive
-    from repetita.learning.scara_plant import plant_params_from_mapping
+    from repetita.plants.rc_params import plant_params_from_mapping
+    from repetita.rc.run import run_repetitive
+    from repetita.rc.seed_law import SeedRCGains
+    from repetita.writers.rc import write_repetitive
 
     cycle, _ = _cycle(job)
     params = plant_params_from_mapping(job.plant, "sweep: plant")
@@ -226,11 +229,12 @@ def _learn_rc(job: Job, out: Path) -> dict:
 def _learn_ilc(job: Job, out: Path) -> dict:
     import numpy as np
 
+    from repetita.ilc.run import run_ilc
     from repetita.io import save_figure, write_json
-    from repetita.learning.cartesian import CartesianGains, SingularityAvoidance
-    from repetita.learning.paths import example_path
-    from repetita.learning.redundant import RedundantArmPlant, run_ilc
     from repetita.models import deluca3r
+    from repetita.paths import example_path
+    from repetita.plants.cartesian import CartesianGains, SingularityAvoidance
+    from repetita.plants.model_ilc import RedundantArmPlant
 
     o = job.options
     path = example_path(o.get("example", "straight"))

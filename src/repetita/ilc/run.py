@@ -1,0 +1,152 @@
+"""The ILC runner: a law by name, and :func:`run_ilc` over any reset plant."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from repetita.ilc.result import ILCResult
+from repetita.models import Arm
+from repetita.plants.model_ilc import RedundantArmPlant
+
+__all__ = ["METHODS", "make_learner", "run_ilc"]
+
+
+#: Learning laws by CLI name.
+METHODS = ("deluca", "deluca-designed", "p", "pd", "norm-optimal")
+
+
+def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None):
+    """The learner ``method`` for ``plant``, with documented defaults.
+
+    ``deluca``: eq. 19 with the data of eq. 30; ``deluca-designed``: eq. 19
+    with α̂_j designed from W(s) (eq. 26) by
+    :func:`~repetita.ilc.filter_design.design_lead_lag` (default band
+    and bounds) and the flat second-order WCAM as β̂ and outer filter
+    (:func:`~repetita.ilc.filters.wcam_flat`); ``p``/``pd``: gains
+    equal to the feedback's K_P (and K_V), one sample of lead;
+    ``norm-optimal``: the lifted linearisation along the trial without
+    feedforward, q = 1, r = 1e-8 N⁻², computed on ``model`` (an arm with
+    the same kinematics; default the plant's ``model_plant`` when it has
+    one, as the plants of :func:`~repetita.plants.factory.make_ilc_plant`
+    do, else the plant's own arm, i.e. an exact model).
+
+    ``deluca-designed`` designs for the worst case over the loop of eq. 26
+    linearised at ``q0`` and along the nominal trial without feedforward
+    (:func:`~repetita.ilc.filter_design.design_for_plant`), all on
+    ``model``. The seed linearises at one point; with eq. 27's filters a
+    design at ``q0`` alone made example 2 and the circle diverge, because
+    the loop changes along the path (docs/ilc.md).
+
+    Parameters
+    ----------
+    method : {"deluca", "deluca-designed", "p", "pd", "norm-optimal"}
+        The learning law (:data:`METHODS`).
+    plant : RedundantArmPlant
+        The plant to learn on; gives the gains and, for norm-optimal and
+        deluca-designed, the path, gains, start, sample time and avoidance
+        of the model.
+    model : Arm, optional
+        Arm on which norm-optimal ILC computes its lifted model and
+        deluca-designed its linearised loops; ignored by the other laws.
+
+    Returns
+    -------
+    Learner
+        A :class:`~repetita.ilc.laws.DeLucaLearner`,
+        :class:`~repetita.ilc.laws.PLearner`,
+        :class:`~repetita.ilc.laws.PDLearner` or
+        :class:`~repetita.ilc.laws.NormOptimalLearner`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method.
+    """
+    from repetita.ilc.laws import DeLucaLearner, NormOptimalLearner, PDLearner, PLearner
+
+    g = plant.gains
+    if method == "deluca":
+        return DeLucaLearner()
+    if method == "p":
+        return PLearner(gain=g.kp)
+    if method == "pd":
+        return PDLearner(kp=g.kp, kd=g.kv)
+    if method in ("norm-optimal", "deluca-designed"):
+        # A plant that is not its own model carries the model's compiled plant.
+        nominal = getattr(plant, "model_plant", plant)
+        if model is not None:
+            nominal = RedundantArmPlant(
+                model,
+                plant.path,
+                plant.gains,
+                plant.q0,
+                dt=plant.dt,
+                substeps=plant.substeps,
+                avoidance=plant.avoidance,
+            )
+        if method == "norm-optimal":
+            return NormOptimalLearner(-nominal.lifted_jacobian(), weight=1.0, effort=1e-8)
+        from repetita.ilc.filter_design import design_for_plant
+
+        return design_for_plant(nominal).learner()
+    raise ValueError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+
+
+def _progress_text(trial) -> str:
+    """The progress bar's text after an ILC trial: its RMS path error in mm."""
+    return f"RMS path error {1e3 * trial.rms_error:.3g} mm"
+
+
+def run_ilc(
+    plant: RedundantArmPlant,
+    method: str = "deluca",
+    trials: int = 10,
+    *,
+    learner=None,
+    progress: bool = False,
+    name: str | None = None,
+) -> ILCResult:
+    """Run ``trials`` trials of Cartesian ILC on ``plant``.
+
+    Parameters
+    ----------
+    plant : RedundantArmPlant
+    method : {"deluca", "deluca-designed", "p", "pd", "norm-optimal"}
+        Learning law (see :func:`make_learner`); ignored when ``learner`` is given.
+    trials : int
+    learner : Learner, optional
+    progress : bool
+        Show a progress bar over the trials on stderr.
+    name : str, optional
+        Label; default the path name.
+
+    Returns
+    -------
+    ILCResult
+    """
+    from repetita.trials import run_learning
+
+    learner = learner if learner is not None else make_learner(method, plant)
+    hist = run_learning(
+        plant,
+        learner,
+        trials,
+        progress=_progress_text if progress else False,
+        description=f"ilc {name or plant.path.name}, trial",
+    )
+    comp = np.array([np.sqrt(np.mean(tr.extras["path_error"] ** 2, axis=0)) for tr in hist.trials])
+    rms = hist.rms_error
+    return ILCResult(
+        name=name or plant.path.name,
+        method=method,
+        plant=plant,
+        history=hist,
+        rms_error=rms,
+        rms_tangential=comp[:, 0],
+        rms_normal=comp[:, 1],
+        rms_binormal=comp[:, 2] if comp.shape[1] == 3 else None,
+        final_over_initial=float(rms[-1] / rms[0]),
+        success=hist.success,
+        message=hist.message,
+        learner=learner,
+    )

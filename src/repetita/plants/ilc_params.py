@@ -1,0 +1,169 @@
+"""Plant settings of Cartesian ILC (seed 002): which engine, and how the plant
+differs from the model.
+
+Without settings :class:`~repetita.plants.model_ilc.RedundantArmPlant` runs
+the model itself. With an :class:`ILCPlantParams` the arm that is simulated
+has its own link masses and inertias (``mass_scale``, ``inertia_scale``, per
+link) and joint springs and dampers (``extra_stiffness``, ``damping_scale``,
+per joint), on a planar arm or a spatial chain (its bodies and joints, by
+:func:`~repetita.plants.mismatch.mismatched_params`, the function that
+repetitive control's plant uses too), and on the MuJoCo engine (planar arms)
+also Coulomb friction and rotor inertia on the motor joints. The learning
+laws that need a model (norm-optimal ILC and the designed filters) keep
+using the nominal model (:func:`~repetita.ilc.run.make_learner`
+with ``model=``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from repetita.plants.mismatch import mismatched_params, per_joint_values
+from repetita.plants.rc_params import ENGINES
+from repetita.plants.sensors import SensorParams, pop_sensor_table
+
+__all__ = ["ILCPlantParams", "ilc_plant_params_from_mapping", "plant_arm"]
+
+
+#: The per-joint mismatch of :class:`ILCPlantParams`, with the value that means "none".
+_PER_JOINT = {
+    "mass_scale": 1.0,
+    "inertia_scale": 1.0,
+    "extra_stiffness": 0.0,
+    "damping_scale": 1.0,
+}
+
+
+@dataclass(frozen=True)
+class ILCPlantParams:
+    """The simulated arm of an ILC experiment against its model.
+
+    Attributes
+    ----------
+    engine : {"compiled", "mujoco"}
+        The compiled RK4 closed loop of
+        :class:`~repetita.plants.model_ilc.RedundantArmPlant` (default; the
+        feedback runs in continuous time) or
+        :class:`~repetita.plants.mujoco_ilc.MujocoRedundantPlant` (the
+        feedback is a digital controller at ``dt / substeps``).
+    mass_scale, inertia_scale : tuple of float
+        Factor on each link's mass and on its moment of inertia about its
+        centre of mass (a chain body's 3×3 inertia tensor), one per joint;
+        default ``()``: 1 on every joint.
+    extra_stiffness : tuple of float
+        Stiffness added to each joint's spring, N m/rad, one per joint (the
+        arm's coordinates q); default ``()``: 0 on every joint.
+    damping_scale : tuple of float
+        Factor on each joint's viscous damping, one per joint; default
+        ``()``: 1 on every joint. (The 3R arm of seed 002 has neither springs
+        nor dampers; the Panda overlay has both.)
+    coulomb : tuple of float
+        Coulomb friction on each motor joint (the relative angles θ of seed
+        002, eq. 20), N m, MuJoCo's ``frictionloss``. MuJoCo engine only.
+    armature : tuple of float
+        Rotor inertia reflected to each motor joint, kg m². MuJoCo engine only.
+    integrator : {"implicitfast", "RK4"} or None
+        MuJoCo's integrator; None is ``implicitfast``. MuJoCo engine only.
+    substeps : int or None
+        Physics (and feedback) steps per learning sample of 25 ms. None: 8 on
+        the compiled engine (its default), 25 on MuJoCo (a 1 kHz controller).
+    sensor : SensorParams or None
+        What the digital feedback reads (:class:`~repetita.plants.sensors.SensorModel`:
+        encoder quantisation, differenced and filtered velocity, delay), at the
+        feedback rate ``dt / substeps``; the delay counts feedback steps. The
+        encoders sit on the motor joints (the relative angles θ), with
+        ``counts_per_rev`` per joint revolution (the 3R model has no gearbox).
+        Default None: the feedback reads the true state. MuJoCo engine only
+        (the compiled feedback runs in continuous time). The recorded trial
+        is the true motion either way.
+    """
+
+    engine: str = "compiled"
+    mass_scale: tuple[float, ...] = ()
+    inertia_scale: tuple[float, ...] = ()
+    coulomb: tuple[float, ...] = (0.0, 0.0, 0.0)
+    armature: tuple[float, ...] = (0.0, 0.0, 0.0)
+    integrator: str | None = None
+    substeps: int | None = None
+    sensor: SensorParams | None = None
+    extra_stiffness: tuple[float, ...] = ()
+    damping_scale: tuple[float, ...] = ()
+
+    def __post_init__(self):
+        for name in (*_PER_JOINT, "coulomb", "armature"):
+            object.__setattr__(self, name, per_joint_values(getattr(self, name), name))
+        if min(self.mass_scale + self.inertia_scale + self.damping_scale, default=1.0) <= 0:
+            raise ValueError("mass_scale, inertia_scale and damping_scale must be positive")
+        if min(self.coulomb) < 0 or min(self.armature) < 0:
+            raise ValueError("coulomb and armature must be non-negative")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {self.engine!r}")
+        if self.integrator not in (None, "RK4", "implicitfast"):
+            raise ValueError(f"integrator must be 'RK4' or 'implicitfast', not {self.integrator!r}")
+        if self.substeps is not None and self.substeps < 1:
+            raise ValueError("substeps must be at least 1")
+        if self.engine == "compiled" and (
+            max(self.coulomb) > 0 or max(self.armature) > 0 or self.integrator is not None
+        ):
+            raise ValueError('coulomb, armature and integrator need engine = "mujoco"')
+        if self.engine == "compiled" and self.sensor is not None:
+            raise ValueError('the sensor model needs engine = "mujoco"')
+
+
+def plant_arm(nominal, params: ILCPlantParams):
+    """The nominal arm with the plant's masses, inertias, springs and dampers.
+
+    Parameters
+    ----------
+    nominal : ArmParams or ChainParams
+        A planar arm (its links) or a spatial chain (its bodies and joints).
+    params : ILCPlantParams
+        Each per-joint list is empty (no change) or has one entry per joint.
+
+    Returns
+    -------
+    ArmParams or ChainParams
+        Named ``<model>-plant``.
+
+    Raises
+    ------
+    ValueError
+        When a list has another length, or a changed value is not valid.
+    """
+    n = nominal.n
+    lists = {}
+    for name, neutral in _PER_JOINT.items():
+        values = getattr(params, name)
+        if values and len(values) != n:
+            raise ValueError(f"{name} needs {n} entries, one per joint, not {len(values)}")
+        lists[name] = values or (neutral,) * n
+    changed = mismatched_params(nominal, **lists)
+    return dataclasses.replace(changed, name=f"{nominal.name}-plant")
+
+
+def ilc_plant_params_from_mapping(mapping, where: str = "plant") -> ILCPlantParams:
+    """:class:`ILCPlantParams` from a TOML mapping; unknown keys are errors.
+
+    Parameters
+    ----------
+    mapping : mapping
+        The plant TOML's top-level table (per-link and per-joint settings as
+        lists); an optional ``[sensor]`` table holds :class:`SensorParams`.
+    where : str
+        Location named in error messages.
+
+    Returns
+    -------
+    ILCPlantParams
+
+    Raises
+    ------
+    InputError
+        On an unknown key or invalid values.
+    """
+    from repetita.config import dataclass_from_mapping
+
+    data = dict(mapping)
+    overrides = pop_sensor_table(data, where)
+    return dataclass_from_mapping(ILCPlantParams, data, where, **overrides)

@@ -1,0 +1,272 @@
+"""The simulated SCARA on MuJoCo: a plant whose physics repetita did not write.
+
+:class:`MujocoScaraPlant` is a drop-in for
+:class:`~repetita.plants.model_rc.ScaraPlant` (same settings, same
+:class:`~repetita.plants.protocol.Plant` protocol with ``resets = False``, same
+:class:`~repetita.plants.protocol.Trial` signals), selected by
+``engine = "mujoco"`` in the plant TOML. The arm is the MJCF of
+:func:`repetita.models.mjcf_export.to_mjcf` built from the nominal model with
+the plant's mismatch:
+
+* link masses and inertias times ``mass_scale`` / ``inertia_scale``;
+* joint springs plus ``extra_stiffness``; the viscous and back-EMF damping μ
+  times ``damping_scale``, on the coordinate the motor drives (joint 2's is
+  the absolute angle, a fixed tendon);
+* motor gains times ``gain_scale``, actuator input clipped at
+  ``voltage_limit`` (MuJoCo's ``ctrlrange``);
+* Coulomb friction ``coulomb`` as MuJoCo's ``frictionloss`` (a soft
+  dry-friction constraint, not the compiled plant's ``tanh`` law), and
+  ``armature``;
+* an optional payload, a body welded at the gripper whose mass is switched
+  on at the pick sample and off at the place sample (the arm is at rest
+  there, so nothing jumps).
+
+The controller is a zero-order hold at ``dt`` (500 Hz by default): each
+sample's voltage is held over ``substeps`` physics steps of ``dt/substeps``
+with MuJoCo's own integrator (``integrator``: ``implicitfast`` by default,
+MuJoCo's recommended one, first order with the damping implicit; or ``RK4``,
+the compiled plant's method, three times slower here). A whole cycle is
+one call of :func:`mujoco.rollout.rollout` (one per payload phase), so no
+Python runs per step. The encoders, the velocity filter and the delay are
+:class:`~repetita.plants.sensors.SensorModel`, as on the compiled plant.
+
+The ``mujoco`` package is an optional extra: ``pip install "repetita[mujoco]"``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from repetita.cycles import Cycle
+from repetita.models.arm import ArmParams
+from repetita.models.mjcf_export import coordinate_matrix, to_mjcf
+from repetita.plants.mujoco_engine import DEFAULT_INTEGRATOR, require_mujoco
+from repetita.plants.protocol import Trial
+from repetita.plants.rc_params import ScaraPlantParams
+from repetita.plants.sampled import _SampledCyclePlant, cycle_trial
+from repetita.plants.sensors import SensorModel
+
+__all__ = ["MujocoScaraPlant", "scara_plant_arm"]
+
+
+def scara_plant_arm(nominal: ArmParams, params: ScaraPlantParams) -> ArmParams:
+    """The nominal arm with the plant's mismatch, as MJCF needs it.
+
+    Masses and inertias are scaled, ``extra_stiffness`` is added to the
+    springs, the motor gain ``kt g / R`` is scaled through ``kt`` and the
+    damping (viscous plus back-EMF) is scaled and carried by the motor, so
+    that it acts on the coordinate the motor drives.
+
+    Parameters
+    ----------
+    nominal : ArmParams
+        A voltage-driven arm (the ``scara`` preset).
+    params : ScaraPlantParams
+
+    Returns
+    -------
+    ArmParams
+    """
+    if nominal.n != 2 or nominal.input_kind != "voltage":
+        raise ValueError("the SCARA plant needs a 2-joint voltage-driven arm")
+    links = []
+    for j, lk in enumerate(nominal.links):
+        mot = lk.motor
+        motor = dataclasses.replace(
+            mot,
+            kt=mot.kt * params.gain_scale[j],
+            damping=(lk.damping + mot.back_emf_damping) * params.damping_scale[j],
+        )
+        links.append(
+            dataclasses.replace(
+                lk,
+                mass=lk.mass * params.mass_scale[j],
+                inertia=lk.inertia * params.inertia_scale[j],
+                stiffness=lk.stiffness + params.extra_stiffness[j],
+                damping=0.0,
+                motor=motor,
+            )
+        )
+    return dataclasses.replace(nominal, links=tuple(links), name=f"{nominal.name}-mujoco")
+
+
+class MujocoScaraPlant(_SampledCyclePlant):
+    """The SCARA plant simulated by MuJoCo (module docstring).
+
+    Parameters
+    ----------
+    cycle : Cycle
+        The desired cycle, for the nominal model (``cycle.arm``).
+    params : ScaraPlantParams
+        Mismatch, friction, payload and sensors; ``engine`` is not read here.
+    x0 : ndarray, shape (4,), optional
+        Initial ``(q1, q2, q̇1, q̇2)`` (rad, rad/s); default the cycle's state
+        at t = 0.
+
+    Attributes
+    ----------
+    resets : bool
+        False: no reset between cycles.
+    reference : ndarray, shape (N, 4)
+        Desired ``(q, q̇)`` at the samples.
+    pick_index, place_index : int
+        Samples of the pick and the place.
+    mjcf : str
+        The MJCF text of the plant's arm.
+    """
+
+    def __init__(self, cycle: Cycle, params: ScaraPlantParams | None = None, x0=None):
+        mujoco = require_mujoco()
+        self._mj = mujoco
+        self.cycle = cycle
+        self.params = p = ScaraPlantParams() if params is None else params
+        if p.flexible is not None:
+            raise ValueError("the flexible link is not available on the MuJoCo plant")
+        self._sample_cycle(cycle, p.dt)
+        arm_params = scara_plant_arm(cycle.arm.params, p)
+        payload = p.payload
+        self.mjcf = to_mjcf(
+            arm_params,
+            timestep=p.dt / p.substeps,
+            integrator=p.integrator or DEFAULT_INTEGRATOR,
+            frictionloss=p.coulomb,
+            armature=p.armature,
+            voltage_limit=p.voltage_limit,
+            payload=payload,
+        )
+        self.model = mujoco.MjModel.from_xml_string(self.mjcf)
+        # One kinematic chain: constraint islands only cost time (15 % measured).
+        self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+        self.data = mujoco.MjData(self.model)
+        self._T = coordinate_matrix(arm_params)
+        self._Ti = np.linalg.inv(self._T)
+        self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self._nstate = mujoco.mj_stateSize(self.model, self._spec)
+        # Offsets of qpos and qvel in a full-physics state vector.
+        self._iq = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_TIME)
+        self._iv = self._iq + self.model.nq
+        self._payload_id = (
+            None
+            if payload is None
+            else mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "payload")
+        )
+        if self._payload_id is not None:
+            self._payload_on = (
+                float(self.model.body_mass[self._payload_id]),
+                self.model.body_inertia[self._payload_id].copy(),
+            )
+        self.sensor = SensorModel(p.sensor, [lk.motor.gear for lk in cycle.arm.params.links], p.dt)
+        self.reset(x0)
+
+    # -- the protocol --------------------------------------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """The current ``(q, q̇)`` in the arm's coordinates, shape (4,)."""
+        return self._x.copy()
+
+    def reset(self, x0=None) -> None:
+        """Place the arm at ``x0 = (q1, q2, q̇1, q̇2)`` (default: the cycle's start).
+
+        The sensors are reset to the same state.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (4,), optional
+            rad and rad/s.
+        """
+        x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
+        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+            raise ValueError("x0 must be four finite numbers (q1, q2, qd1, qd2)")
+        self._x = x0.copy()
+        self._warm = np.zeros(self.model.nv)
+        self.sensor.reset(x0[:2], x0[2:])
+
+    def simulate(self, feedforward: np.ndarray) -> np.ndarray:
+        """``(q, q̇)`` at the N+1 instants of one cycle from the current state, which is kept.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, 2)
+            Motor voltages, V, held over each sample.
+
+        Returns
+        -------
+        ndarray, shape (N+1, 4)
+            rad and rad/s, the current state first.
+        """
+        u = self._check(feedforward)
+        return self._cycle(u)[0]
+
+    def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
+        """Run one cycle from the current state (as :meth:`ScaraPlant.run`).
+
+        ``y`` is the measured ``(q, q̇)`` (N, 4), ``x`` the true ``(q, q̇)``;
+        ``extras`` hold the true ``q``, ``end_effector``, the applied
+        (saturated) ``u`` and ``pick_place_error`` (2,), m.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, 2)
+            Motor voltages, V, held over each sample (saturated at the limit).
+        index : int
+            Cycle number, 0-based.
+
+        Returns
+        -------
+        Trial
+        """
+        u = self._check(feedforward)
+        X, warm = self._cycle(u)
+        self._x, self._warm = X[-1].copy(), warm
+        x = X[:-1]
+        q = x[:, :2]
+        return cycle_trial(self, index, u, x, q, self.cycle.arm.end_effector(q))
+
+    # -- simulation ------------------------------------------------------------------------
+    def _phases(self) -> list[tuple[int, int, bool]]:
+        """``(start, stop, payload held)`` sample ranges of one cycle."""
+        if self._payload_id is None:
+            return [(0, self.N, False)]
+        a, b = self.pick_index, self.place_index
+        if a <= b:
+            cuts = [(0, a, False), (a, b, True), (b, self.N, False)]
+        else:  # the cycle starts while the payload is held
+            cuts = [(0, b, True), (b, a, False), (a, self.N, True)]
+        return [c for c in cuts if c[1] > c[0]]
+
+    def _set_payload(self, held: bool) -> None:
+        mass, inertia = self._payload_on
+        self.model.body_mass[self._payload_id] = mass if held else 0.0
+        self.model.body_inertia[self._payload_id] = inertia if held else 0.0
+
+    def _cycle(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        mj, S = self._mj, self.params.substeps
+        state = np.zeros(self._nstate)
+        d = self.data
+        mj.mj_resetData(self.model, d)
+        d.qpos[:] = self._Ti @ self._x[:2]
+        d.qvel[:] = self._Ti @ self._x[2:]
+        mj.mj_getState(self.model, d, state, self._spec)
+        out = [self._x[None]]
+        warm = self._warm
+        for start, stop, held in self._phases():
+            if self._payload_id is not None:
+                self._set_payload(held)
+            ctrl = np.repeat(u[start:stop], S, axis=0)[None]
+            states, _ = mj.rollout.rollout(
+                self.model, d, state[None], ctrl, initial_warmstart=warm[None]
+            )
+            states = states[0, S - 1 :: S]
+            out.append(
+                np.hstack(
+                    [
+                        states[:, self._iq : self._iq + 2] @ self._T.T,
+                        states[:, self._iv : self._iv + 2] @ self._T.T,
+                    ]
+                )
+            )
+            state = states[-1]
+            warm = d.qacc_warmstart.copy()
+        return np.vstack(out), warm

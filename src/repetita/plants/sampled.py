@@ -1,0 +1,103 @@
+"""What both engines of a run-on plant share: the cycle sampled at the control
+step, and one cycle's :class:`~repetita.plants.protocol.Trial` from its states.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from repetita.cycle_samples import pick_place_indices
+from repetita.cycles import Cycle
+from repetita.plants.protocol import Trial
+
+__all__ = ["cycle_trial"]
+
+
+class _SampledCyclePlant:
+    """What the compiled and the MuJoCo SCARA plants share: one cycle's sample grid.
+
+    Sets ``dt``, ``N``, the sample times and reference ``(q, q̇)`` of
+    :func:`~repetita.cycle_samples.cycle_reference`, the reference
+    gripper path and the pick and place samples; gives :attr:`t`,
+    :meth:`initial_feedforward` and the feedforward's shape check.
+    """
+
+    resets = False
+
+    def _sample_cycle(self, cycle: Cycle, dt: float) -> None:
+        from repetita.cycle_samples import cycle_reference
+
+        self._t, self.reference = cycle_reference(cycle, dt)
+        self.dt, self.N = dt, self._t.size
+        self.reference_end_effector = cycle.arm.end_effector(self.reference[:, : cycle.arm.n])
+        self.pick_index, self.place_index = pick_place_indices(cycle, self._t)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times of one cycle, s, shape (N,)."""
+        return self._t
+
+    def initial_feedforward(self) -> np.ndarray:
+        """The nominal model's input, held over each sample: its value mid-sample, (N, 2).
+
+        Taking the inverse-dynamics input at the middle of each hold interval
+        makes the zero-order hold second-order accurate in ``dt``.
+        """
+        return self.cycle.zoh_input(self._t, self.dt)
+
+    def _check(self, feedforward) -> np.ndarray:
+        u = np.asarray(feedforward, float)
+        m = self.cycle.arm.m
+        if u.shape != (self.N, m):
+            raise ValueError(f"feedforward must have shape ({self.N}, {m}), got {u.shape}")
+        return u
+
+
+def cycle_trial(plant, index: int, u, x, q, ee) -> Trial:
+    """The :class:`~repetita.plants.protocol.Trial` of one simulated cycle of an RC plant.
+
+    One place for what the compiled and the MuJoCo plant report: the sensor's
+    view of ``q``, the saturated input and the gripper's errors at the pick and
+    the place.
+
+    Parameters
+    ----------
+    plant : ScaraPlant or MujocoScaraPlant
+        Gives ``sensor``, ``params.voltage_limit``, ``reference``,
+        ``reference_end_effector``, ``pick_index``, ``place_index`` and ``_t``.
+    index : int
+        Cycle number, 0-based.
+    u : ndarray, shape (N, m)
+        The feedforward as given (before saturation), V or Nm.
+    x : ndarray, shape (N, 2n)
+        The true states at the samples.
+    q : ndarray, shape (N, n)
+        The true joint coordinates, rad.
+    ee : ndarray, shape (N, d)
+        The true gripper positions, m.
+
+    Returns
+    -------
+    Trial
+    """
+    q_meas, qd_meas = plant.sensor.measure(q)
+    # The gripper's distance from the desired one at the two samples that count.
+    at = [plant.pick_index, plant.place_index]
+    err = np.linalg.norm(ee[at] - plant.reference_end_effector[at], axis=1)
+    lim = plant.params.voltage_limit
+    extras = {
+        "q": q,
+        "end_effector": ee,
+        "u": np.clip(u, -lim, lim),
+        "pick_place_error": err,
+    }
+    return Trial(
+        index=int(index),
+        t=plant._t,
+        feedforward=u.copy(),
+        feedback=np.zeros_like(u),
+        y=np.hstack([q_meas, qd_meas]),
+        y_ref=plant.reference,
+        x=x,
+        extras=extras,
+    )

@@ -1,0 +1,194 @@
+"""The one loop over trials for both families: a learner against a plant,
+stopped on divergence, the best feedforward kept (:func:`run_learning`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from repetita.plants.protocol import Learner, Plant, Trial
+
+__all__ = ["LearningHistory", "run_learning"]
+
+
+@dataclass(frozen=True)
+class LearningHistory:
+    """The result of :func:`run_learning`.
+
+    Attributes
+    ----------
+    trials : tuple of Trial
+        Every trial that was run, in order.
+    feedforward : ndarray, shape (N, m)
+        The feedforward to keep: the last one, or the last good one when the
+        learning was stopped for diverging.
+    success : bool
+        False when the learning diverged and was stopped.
+    message : str
+        What happened, in one line.
+    stopped_at : int or None
+        Number (1-based, as the tables and messages count; ``Trial.index + 1``)
+        of the trial at which the learning was stopped for diverging; None
+        when every trial ran.
+    """
+
+    trials: tuple[Trial, ...]
+    feedforward: np.ndarray
+    success: bool
+    message: str
+    stopped_at: int | None = None
+
+    @property
+    def rms_error(self) -> np.ndarray:
+        """RMS tracking error per trial, shape (n_trials,)."""
+        return np.array([tr.rms_error for tr in self.trials])
+
+    @property
+    def feedback_effort(self) -> np.ndarray:
+        """RMS feedback effort per trial, shape (n_trials,)."""
+        return np.array(
+            [float(np.sqrt(np.mean(np.sum(tr.feedback**2, axis=1)))) for tr in self.trials]
+        )
+
+    @property
+    def diverged(self) -> bool:
+        """True when the learning was stopped because the error grew."""
+        return not self.success
+
+    def _repr_html_(self) -> str:
+        """A short table and the RMS error per trial, for notebooks."""
+        from repetita.report.notebook import result_html
+
+        rms = self.rms_error
+        return result_html(
+            "Learning history",
+            [
+                ("trials", len(self.trials)),
+                ("RMS error, first trial", f"{rms[0]:.4g}" if rms.size else "—"),
+                ("RMS error, last trial", f"{rms[-1]:.4g}" if rms.size else "—"),
+                ("success", "yes" if self.success else "no"),
+                ("message", self.message),
+            ],
+            self.plot(),
+        )
+
+    def plot(self, ax=None):
+        """Plot the RMS error per trial on a log scale; returns the figure.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; default a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from repetita.plots.learning import learning_curve_plot
+
+        return learning_curve_plot(self, ax=ax)
+
+
+def run_learning(
+    plant: Plant,
+    learner: Learner,
+    n: int,
+    *,
+    feedforward: np.ndarray | None = None,
+    divergence_factor: float = 10.0,
+    progress: bool | Callable[[Trial], str] = False,
+    description: str = "learning",
+    pass_name: str = "trial",
+) -> LearningHistory:
+    """Run ``n`` trials, updating the feedforward after each one.
+
+    Parameters
+    ----------
+    plant : Plant
+        Runs the trials.
+    learner : Learner
+        Gives the next feedforward from the last trial.
+    n : int
+        Number of trials (cycles for repetitive control).
+    feedforward : ndarray, shape (N, m), optional
+        Feedforward of the first trial; ``plant.initial_feedforward()`` if None.
+    divergence_factor : float
+        The learning is stopped as diverging when a trial's RMS error exceeds
+        this factor times the best RMS error so far, or is not finite. The
+        feedforward of the best trial is then kept. Learning laws with too high
+        gains diverge (seed 000 §3.4 warns of it); this keeps the last good
+        input instead of a blown-up one.
+    progress : bool or callable
+        Show a rich progress bar over the trials (on stderr). A callable
+        ``progress(trial) -> str`` gives the text shown after each trial (with
+        its unit, e.g. ``"pick error 1.2 mm"``); True shows the RMS error.
+    description : str
+        Label of the progress bar, e.g. ``"rc model, cycle"``; the pass
+        number follows it.
+    pass_name : str
+        What one pass is called in the messages: ``"trial"`` for ILC,
+        ``"cycle"`` for repetitive control.
+
+    Returns
+    -------
+    LearningHistory
+    """
+    if n < 1:
+        raise ValueError("n must be at least 1")
+    ff = np.array(plant.initial_feedforward() if feedforward is None else feedforward, float)
+    trials: list[Trial] = []
+    best_rms, best_ff = np.inf, ff
+    success, message, stopped_at = True, f"{n} {pass_name}s run", None
+
+    bar = _progress(progress, description, n)
+    try:
+        for k in range(n):
+            trial = plant.run(ff, index=k)
+            trials.append(trial)
+            rms = trial.rms_error
+            if not np.isfinite(rms) or rms > divergence_factor * best_rms:
+                success = False
+                message = (
+                    f"learning diverged at {pass_name} {k + 1}: RMS error {rms:.3g} is more than "
+                    f"{divergence_factor:g}x the best {best_rms:.3g}; kept the best feedforward"
+                )
+                ff, stopped_at = best_ff, k + 1
+                break
+            if rms <= best_rms:
+                best_rms, best_ff = rms, ff
+            ff = np.array(learner.update(trial), float)
+            if not np.all(np.isfinite(ff)):
+                success = False
+                message = (
+                    f"learning produced a non-finite feedforward at {pass_name} {k + 1}; "
+                    "kept the best"
+                )
+                ff, stopped_at = best_ff, k + 1
+                break
+            if bar is not None:
+                text = progress(trial) if callable(progress) else f"RMS error {rms:.3g}"
+                bar[0].update(bar[1], advance=1, description=f"{description} {k + 1}: {text}")
+    finally:
+        if bar is not None:
+            from repetita.progress import close_bars
+
+            # A run stopped early would otherwise leave a part-filled bar in a log.
+            close_bars(bar[0])
+            bar[0].stop()
+    return LearningHistory(tuple(trials), ff, success, message, stopped_at)
+
+
+def _progress(enabled: bool, description: str, total: int):
+    if not enabled:
+        return None
+    from rich.console import Console
+    from rich.progress import Progress
+
+    # Progress goes to stderr so that ``--json`` output on stdout stays clean.
+    prog = Progress(transient=False, console=Console(stderr=True))
+    prog.start()
+    task = prog.add_task(description, total=total)
+    return prog, task
