@@ -47,15 +47,26 @@ def test_condition10_violated_predicts_divergence(plant):
     assert rms[-1] > 2 * rms.min()
 
 
-def test_eq11_limit_error_against_simulation(plant):
+#: Eq. 11's limit error over the simulated one after 40 trials, measured with eqs. 19,
+#: 27-30 as printed (docs/ilc.md): the regression figures of this reproduction.
+EQ11_RATIO = {"ex1": 0.920, "ex2": 1.767}
+
+
+def test_eq11_limit_error_against_simulation(plant, request):
     # Eq. 11 with the loop linearised at mid-path on the converged (40th) trial, the
     # motion eq. 11 speaks of. The seed uses eq. 26 only as a design support: the arm
-    # moves through configurations with other W(s), so a factor 2 either way is the
-    # agreement to expect (measured: 0.92 and 1.77).
+    # moves through configurations with other W(s), so the prediction and the
+    # simulation need not agree (ex2: 1.77), but the ratio is a deterministic figure
+    # of the law: changing the integration (4 or 16 RK substeps per sample instead of
+    # 8) moves it by less than 1e-5, while leaving eq. 19's memory filter β̂ out moves
+    # it to 0.52 (ex1) and 0.96 (ex2), and halving k_α to 0.77 (ex1). 2 % covers the
+    # third digit of the figure and round-off with a margin of 1000 over the
+    # integration error, and fails on any of those changes of the law.
     sim = run_ilc(plant, trials=40)
     mid = (plant.t.size - 1) // 2
     q_mid = sim.history.trials[-1].extras["q"][mid]
     loop = _loop(plant, q_mid, mid)
     pred = predicted_limit_error(loop, DeLucaLearner(), plant.t, plant.p_ref)
     rms_pred = np.sqrt(np.mean(np.sum(pred**2, axis=1)))
-    assert 0.5 < sim.rms_error[-1] / rms_pred < 2.0
+    ratio = sim.rms_error[-1] / rms_pred
+    assert ratio == pytest.approx(EQ11_RATIO[request.node.callspec.id], rel=0.02)

@@ -46,6 +46,29 @@ def test_fig6_tangential_and_normal_rms_fall_every_trial(example1):
         assert np.all(np.diff(series) < 0)
 
 
+#: Trial 10 / trial 1 of the RMS error with eqs. 19, 27-30 as printed (docs/ilc.md,
+#: "Readings examined"): 0.070 straight line, 0.138 parabola; four digits measured.
+EQ30_TEN_TRIALS = {"straight": 0.0702, "parabola": 0.1382}
+
+
+def _ten_trial_bound(result, name):
+    # The ratio is deterministic and its integration converged: 4 or 16 RK substeps
+    # per sample instead of 8 move it by less than 1e-5. The readings of the seed
+    # examined in docs/ilc.md differ by 3 % and more (0.070 with W(1) as outer filter,
+    # 0.072 with eq. 17's, 0.074 with eq. 17 for both), so a band of 1.5 % around
+    # the measured figure tells the readings apart and keeps a margin of 1000 over
+    # the integration error; halving eq. 30's k_α gives 0.279 / 0.373.
+    assert result.final_over_initial == pytest.approx(EQ30_TEN_TRIALS[name], rel=0.015)
+
+
+def test_fig6_eq30_as_printed_reaches_0070_in_ten_trials(example1):
+    _ten_trial_bound(example1, "straight")
+
+
+def test_fig14_eq30_as_printed_reaches_0138_in_ten_trials(example2):
+    _ten_trial_bound(example2, "parabola")
+
+
 @pytest.mark.xfail(
     strict=True,
     reason="Fig. 6 shows two orders of magnitude in ~10 trials; with eqs. 19, 27-30 as "

@@ -44,6 +44,56 @@ def test_rc_seed_law_reaches_seed_hardware_accuracy_within_40_cycles(seed_result
     assert seed_result.place_error[0] > 0.1
 
 
+#: The seed law's figures on the default plant (docs/repetitive.md, "Results"), m:
+#: pick and place error at cycle 10, and of the learned input run open-loop, settled.
+SEED_LAW_CYCLE10 = (0.0391, 0.0393)
+SEED_LAW_SETTLED = (0.0079, 0.0059)
+
+
+def test_rc_seed_law_figures(seed_result):
+    """The seed law's own figures on the default plant, as a regression bound.
+
+    The run is deterministic (the default sensor adds no noise) and its
+    integration converged: 2 or 4 RK4 substeps per sample give the same figures
+    to four digits. At cycle 10 the error is still set by the law's P and D
+    gains and its schedule α(k), smoothly: 5 % is the third digit of the figure
+    with margin; a schedule one cycle late gives +14 %. The settled figures are
+    those of the input learned by cycle 40 and move more with the law's details
+    (the per-cycle error fluctuates by several mm while α > 0): 10 %, against
+    −21 % for the late schedule.
+    """
+    np.testing.assert_allclose(
+        [seed_result.pick_error[9], seed_result.place_error[9]], SEED_LAW_CYCLE10, rtol=0.05
+    )
+    np.testing.assert_allclose(seed_result.steady_error, SEED_LAW_SETTLED, rtol=0.10)
+    # Cycle 40, seed 000 §4.2's "after about 40 cycles": 0.79 / 1.19 mm measured.
+    assert max(seed_result.pick_error[-1], seed_result.place_error[-1]) <= 1.5e-3
+
+
+def test_rc_model_law_follows_the_whole_cycle(model_result, seed_cycle):
+    """The model law's 12th cycle against the cycle itself, at every sample.
+
+    Pick and place are in dwells, where a motion late by a sample is not seen;
+    over the whole cycle it is. The cycle is sampled here at ``t_k = k dt``,
+    independently of the plant. One sample of lateness (the sensor's delay not
+    undone) costs the RMS gripper distance of the cycle from itself shifted by
+    one sample (1.27 mm); the learned motion must stay below 40 % of that
+    (measured 0.13 mm; with the delay not compensated 1.44 mm). The 2000-count
+    encoder reads 3 mrad steps, but the least-squares update averages them over
+    the 1600 samples.
+    """
+    arm = seed_cycle.arm
+    trial = model_result.history.trials[-1]
+    t = np.arange(len(trial.t)) * (trial.t[1] - trial.t[0])
+    q, _, _ = seed_cycle.joint_at(t)
+    q_late, _, _ = seed_cycle.joint_at(t + (trial.t[1] - trial.t[0]))
+
+    def rms(a, b):
+        return np.sqrt(np.mean(np.sum((arm.end_effector(a) - arm.end_effector(b)) ** 2, axis=1)))
+
+    assert rms(trial.extras["q"], q) < 0.4 * rms(q_late, q)
+
+
 def test_rc_model_law_1mm_within_10_cycles(model_result):
     """Issue target: ≤ 1 mm at pick and place within 10 cycles, same plant and noise.
 

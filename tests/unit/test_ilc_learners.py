@@ -20,7 +20,21 @@ def _trial(ff, fb, y=None, y_ref=None, extras=None):
 
 @pytest.mark.parametrize("learner", [DeLucaLearner(), PLearner(), PDLearner()])
 def test_learners_follow_the_protocol(learner):
+    # The Learner protocol: update(trial) gives the next feedforward, (N, m) in the
+    # unit of the trial's; a converged trial (no error, no feedback, a constant
+    # feedforward) is a fixed point of every law, and a trial with an error is not.
     assert isinstance(learner, Learner)
+    N = 41
+    v = np.tile([4.0, -1.5], (N, 1))
+    zero = np.zeros_like(v)
+    converged = _trial(v, zero, extras={"task_error": zero, "task_error_rate": zero})
+    np.testing.assert_allclose(learner.update(converged), v, atol=1e-12)
+    rng = np.random.default_rng(5)
+    e = rng.normal(size=(N, 2))
+    off = _trial(v, 200.0 * e, extras={"task_error": e, "task_error_rate": e})
+    out = learner.update(off)
+    assert out.shape == v.shape and np.all(np.isfinite(out))
+    assert np.abs(out - v).max() > 1e-3
 
 
 def test_deluca_keeps_a_converged_feedforward():
@@ -31,18 +45,47 @@ def test_deluca_keeps_a_converged_feedforward():
     assert np.allclose(out, v, atol=1e-12)
 
 
+def _tustin_lead_lag(w, k, tau_z, tau_p, lead, dt):
+    """Eq. 27's α̂ = e^{sΔ} k (1 + s τ_z)/(1 + s τ_p) discretised by Tustin, at ω (rad/s)."""
+    z = np.exp(1j * w * dt)
+    s = (2.0 / dt) * (z - 1) / (z + 1)
+    return z ** round(lead / dt) * k * (1 + s * tau_z) / (1 + s * tau_p)
+
+
 def test_deluca_update_is_the_eq19_composition():
-    # With v_{k-1} = 0, eq. 19 is v_k = W(n) α̂ u'. On a long sinusoid the interior
-    # equals the product of the frequency responses (all linear, time invariant).
+    # Eq. 19, v_k = W(1)[α̂ u' + β̂ v_{k-1}], with the seed's numbers typed in from
+    # eqs. 27 and 30, not read from the module: k_α = 0.5, τ_z = 0.1 s, τ_p = 0.0083 s,
+    # Δ = T_c = 0.025 s, and β̂ = W(1) = 1/2 + cos(ω T_c)/2. On long sinusoids (u' at
+    # one frequency, v_{k-1} at another) the interior equals the product of the
+    # frequency responses: the update is linear and time invariant.
+    N, w1, w2 = 800, 15.0, 40.0
+    t = DT * np.arange(N)
+    up = np.column_stack([np.cos(w1 * t), 2 * np.cos(w1 * t)])
+    v_prev = np.column_stack([np.sin(w2 * t), -np.sin(w2 * t)])
+    out = DeLucaLearner().update(_trial(v_prev, up))
+    W1 = lambda w: 0.5 + 0.5 * np.cos(w * DT)  # noqa: E731
+    r = W1(w1) * _tustin_lead_lag(w1, 0.5, 0.1, 0.0083, 0.025, DT)
+    memory = W1(w2) ** 2
+    expect = np.abs(r) * np.cos(w1 * t + np.angle(r)) + memory * np.sin(w2 * t)
+    sl = slice(100, -10)  # lead-lag start transient and the padded end cut off
+    # The start transient decays with the Tustin pole (1 - c_p)/(1 + c_p) = -0.20, c_p =
+    # 2 τ_p / T_c: 0.2^100 is far below round-off, which is the 1e-10 allowed.
+    np.testing.assert_allclose(out[sl, 0], expect[sl], atol=1e-10)
+    expect2 = 2 * np.abs(r) * np.cos(w1 * t + np.angle(r)) - memory * np.sin(w2 * t)
+    np.testing.assert_allclose(out[sl, 1], expect2[sl], atol=1e-10)
+
+
+def test_deluca_update_with_the_eq17_outer_filter():
+    # The outer filter as an option: W of eqs. 16-17 outside, β̂ = W(1) inside.
     N, w = 800, 15.0
     t = DT * np.arange(N)
     up = np.column_stack([np.cos(w * t), 2 * np.cos(w * t)])
     out = DeLucaLearner(smoothing=wcam_eq16()).update(_trial(np.zeros_like(up), up))
     r = wcam_eq16().response(w, DT) * LeadLag().response(w, DT)
     expect = np.abs(r) * np.cos(w * t + np.angle(r))
-    sl = slice(100, -10)  # lead-lag start transient and the padded end cut off
-    assert np.allclose(out[sl, 0], expect[sl], atol=1e-10)
-    assert np.allclose(out[sl, 1], 2 * expect[sl], atol=1e-10)
+    sl = slice(100, -10)
+    np.testing.assert_allclose(out[sl, 0], expect[sl], atol=1e-10)
+    np.testing.assert_allclose(out[sl, 1], 2 * expect[sl], atol=1e-10)
 
 
 def test_deluca_default_filters_are_eq27_w1_for_both():
