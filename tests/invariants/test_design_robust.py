@@ -60,10 +60,17 @@ def stiffness_design(task):
 
 
 def test_robust_design_is_certified_sound_and_within_the_target(task, stiffness_design):
-    # One round of the robust design on the seed task (target rho <= 0.70). The
-    # returned cycle is re-certified from scratch with the audit switched on: the
-    # audit's Floquet multipliers of vertex and random systems must not refute it.
+    # One round of the robust design on the seed task (target rho <= 0.70). Its
+    # certified eps_x is checked without any certificate: at every vertex of the box
+    # scaled by eps_x, the perturbed linearisation A(t) + Σ δ_j Δ_j(t) must have all
+    # its Floquet multipliers inside the unit circle (repetita.floquet, a separate
+    # computation from the Lyapunov matrices of the certificate). And the audit,
+    # run here, must not refute it ("sound" True, not merely "not audited").
+    import itertools
+
     from repetita.design.optimize import _max_abs_input
+    from repetita.floquet import PeriodicSystem, floquet
+    from repetita.robust import UncertainSystem
 
     result = stiffness_design
     assert result.success, result.message
@@ -71,9 +78,18 @@ def test_robust_design_is_certified_sound_and_within_the_target(task, stiffness_
     assert result.spectral_radius <= task.target_spectral_radius
     start_eps = result.starts[0]["eps_x"]
     assert result.eps_x >= start_eps  # the design keeps the better certified cycle
+    usys = UncertainSystem.from_cycle(result.cycle, task.uncertainty)
+    for signs in itertools.product((1.0, -1.0), repeat=usys.m):
+        delta = result.eps_x * np.multiply(signs, usys.bounds)
+
+        def A_fn(t, delta=delta):
+            return usys.system.A(t) + np.einsum("j,jkab->kab", delta, usys.delta_fn(t))
+
+        perturbed = PeriodicSystem(usys.period, A_fn, usys.n, usys.system.rest)
+        assert floquet(perturbed).spectral_radius < 1.0, signs
     check = certify(result.cycle, task.uncertainty, "optimized", run_audit=True)
-    assert check.eps_x == pytest.approx(result.eps_x, rel=1e-9)  # same routine, same cycle
-    assert check.sound is not False, check.message
+    assert check.sound is True, check.message
+    assert check.audit.eps_unstable is None or check.audit.eps_unstable > result.eps_x
     par = parametrization_for(task, "joint")
     assert np.max(_max_abs_input(par, result.theta, task)) <= 5.0 * (1 + 1e-9)
     assert result.rest_error <= 1e-9
