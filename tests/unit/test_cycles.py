@@ -7,7 +7,7 @@ import pytest
 
 from repetita.cycles import PeriodicInput, find_periodic_orbit, joint_trajectory, rest_to_rest
 from repetita.errors import ConvergenceError, InputError
-from repetita.floquet import floquet
+from repetita.floquet import PeriodicSystem, floquet
 from repetita.formats import read_cycle_csv, write_cycle_csv
 
 
@@ -52,12 +52,27 @@ def test_joint_trajectory_from_positions_only(scara_arm):
 
 
 def test_rest_to_rest_three_waypoints(scara_arm):
-    cyc = rest_to_rest(
-        scara_arm, [(0, 0), (0.5, -0.5), (-0.3, 0.2)], dwell=[0.1, 0.2, 0.3], move=0.5
-    )
+    points = np.array([(0, 0), (0.5, -0.5), (-0.3, 0.2)])
+    dwell, move = [0.1, 0.2, 0.3], 0.5
+    cyc = rest_to_rest(scara_arm, points, dwell=dwell, move=move)
     assert cyc.period == pytest.approx(2.1)
-    assert len(cyc.rest) == 3
-    assert floquet(cyc).success
+    np.testing.assert_allclose(cyc.rest, [(0.0, 0.1), (0.6, 0.8), (1.3, 1.6)], atol=1e-12)
+    # At each dwell's middle the arm stands at its waypoint; half-way through each
+    # move it is half-way, at the minimum-jerk peak speed s'(1/2) = 15/8 per move time.
+    q, qd, _ = cyc.joint_at([0.05, 0.7, 1.45])
+    np.testing.assert_allclose(q, points, atol=1e-12)
+    np.testing.assert_allclose(qd, 0.0, atol=1e-12)
+    q, qd, _ = cyc.joint_at([0.35, 1.05, 1.85])
+    ends = np.roll(points, -1, axis=0)
+    np.testing.assert_allclose(q, 0.5 * (points + ends), atol=1e-12)
+    np.testing.assert_allclose(qd, 1.875 * (ends - points) / move, atol=1e-9)
+    # Liouville: det Φ(T) = exp ∫ tr A dt, a check of the monodromy that does not
+    # use it (tr A from the Jacobian on a fine trapezoid grid, O(h²) ≈ 1e-7).
+    result = floquet(cyc)
+    t = np.linspace(0, cyc.period, 20001)
+    trace = np.trace(PeriodicSystem.from_cycle(cyc).A(t), axis1=1, axis2=2)
+    expected = np.exp(np.sum(0.5 * (trace[1:] + trace[:-1]) * np.diff(t)))
+    assert np.linalg.det(result.monodromy) == pytest.approx(expected, rel=1e-5)
 
 
 def test_periodic_input_linear_and_zoh():

@@ -62,15 +62,33 @@ def test_scara_mass_matrix_is_the_design_formula(scara_arm):
     np.testing.assert_allclose(scara_arm.mass_matrix(q), expected, rtol=1e-14)
 
 
-def test_scara_motor_gains_and_damping(scara_arm):
-    """G = kt g / R; Table 1 μ used as given; kt² g² / R reproduces Table 1 to 1 %."""
-    kt, R = 25.9e-3, 0.611
-    np.testing.assert_allclose(np.diag(scara_arm.G), [kt * 82.5 / R, kt * 22.5 / R], rtol=1e-14)
-    np.testing.assert_allclose(np.diag(scara_arm.D), [7.48, 0.56], rtol=1e-14)
-    computed = [kt**2 * g**2 / R for g in (82.5, 22.5)]
-    # kt (25.9, ±0.2 %) enters squared and R (0.611, ±0.08 %) once: ±0.5 %; μ2 = 0.56 is
-    # rounded to two digits (±0.9 %). 1 % covers both and would catch a wrong gear ratio.
-    np.testing.assert_allclose(computed, [7.48, 0.56], rtol=1e-2)
+@pytest.mark.parametrize("joint", [0, 1])
+def test_scara_motor_turns_at_its_back_emf_speed(scara_arm, joint):
+    """A DC motor driven at U with no load turns where its back-EMF meets U.
+
+    Motor side, ω_m = U / k_e with k_e = k_t = 25.9 mV s/rad (RE30 data sheet,
+    seed 000 Table 1); at the joint ω = U / (k_t g). There the arm's generalised
+    force on that joint, G u − D q̇ (the spring relaxed, M(q) independent of the
+    joint's own angle for this velocity), must vanish: the model's gain G and its
+    damping D, both from the model, against the motor's own speed constant.
+    Tolerance 1 %: Table 1's μ is kt² g² / R rounded (μ₂ = 0.56 for 0.556).
+    """
+    gear = (82.5, 22.5)[joint]
+    U = 12.0
+    omega = U / (25.9e-3 * gear)
+    q = np.array([lk.rest_angle for lk in scara_arm.params.links])
+    qd = np.zeros(2)
+    qd[joint] = omega
+    u = np.zeros(2)
+    u[joint] = U
+    x = scara_arm.state(q, qd)
+    pdot = scara_arm.dynamics(x, u)[2 + joint]
+    drive = np.diag(scara_arm.G)[joint] * U
+    assert abs(pdot) <= 0.01 * drive
+    # And at half that speed the motor still accelerates the joint by half its drive.
+    qd[joint] = 0.5 * omega
+    pdot_half = scara_arm.dynamics(scara_arm.state(q, qd), u)[2 + joint]
+    assert pdot_half == pytest.approx(0.5 * drive, rel=0.02)
 
 
 def test_scara_spring_holds_dwell_with_constant_voltage(scara_arm):
