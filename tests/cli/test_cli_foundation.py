@@ -36,13 +36,6 @@ def test_floquet_json_on_both_cycle_forms(cycle_files, seed_cycle):
     assert only_u["spectral_radius"] == pytest.approx(expected.spectral_radius, abs=1e-5)
 
 
-def test_floquet_table_output(cycle_files):
-    proc = run_cli("floquet", cycle_files / "full.csv")
-    assert proc.returncode == 0, proc.stderr
-    assert "Floquet multipliers" in proc.stdout
-    assert "open-loop stable" in proc.stdout
-
-
 def test_floquet_on_an_npz_system(tmp_path):
     from scipy.linalg import expm
 

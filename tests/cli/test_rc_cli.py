@@ -1,6 +1,7 @@
 """``repetita learn rc`` as a real command."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -42,12 +43,23 @@ def test_rc_cli_json_keys(json_run):
     assert ol["recovery_radius"]["cycles"] == 2 and ol["recovery_radius"]["radius_m"] > 0
 
 
-def test_rc_cli_table_names_the_model_of_the_prediction():
-    proc = _run("--law", "model", "--cycles", "2", "--open-loop-cycles", "2")
+def test_rc_cli_table_names_the_model_of_the_prediction(tmp_path):
+    out = tmp_path / "out"
+    proc = _run("--law", "model", "--cycles", "2", "--open-loop-cycles", "2", "--outdir", str(out))
     assert proc.returncode == 0, proc.stderr
     text = " ".join(proc.stdout.split())  # the table may wrap lines
-    # The model law predicts on its identified model, Coulomb friction included.
+    ol = json.loads((out / "history.json").read_text())["open_loop"]
+    # The model law predicts on its identified model, Coulomb friction included, and
+    # the sentence gives the JSON's measured and predicted recoveries.
+    assert ol["prediction_model"] == "identified with friction"
     assert "the identified model with its Coulomb friction predicts" in text
+    words = "the identified model with its Coulomb friction predicts"
+    m = re.search(rf"in (\d+) cycles \({words} (\d+)\)", text)
+    assert m, text
+    assert (int(m.group(1)), int(m.group(2))) == (
+        ol["cycles_to_recover"],
+        ol["predicted_cycles_to_recover"],
+    )
     assert "comes back within 1 mm in 2 cycles" in text
 
 
@@ -56,12 +68,17 @@ def test_rc_cli_writes_outputs(json_run):
     for name in ("learned_input.csv", "history.json", "history.csv", "settings.json", "errors.png"):
         assert (out / name).exists(), name
     rows = (out / "history.csv").read_text().splitlines()
-    n_open = len(json.loads((out / "history.json").read_text())["open_loop"]["pick_error_m"])
+    data = json.loads((out / "history.json").read_text())
+    ol = data["open_loop"]
+    n_open = len(ol["pick_error_m"])
     assert rows[0] == "cycle,phase,pick_error_m,place_error_m" and len(rows) == 1 + 3 + n_open
-    # Plain numbers any CSV reader takes, not numpy reprs.
-    for row in rows[1:]:
-        _, _, pick, place = row.split(",")
-        float(pick), float(place)
+    # Plain numbers, in metres, equal to the JSON's (both written from the same floats).
+    pick = data["pick_error_m"] + ol["pick_error_m"]
+    place = data["place_error_m"] + ol["place_error_m"]
+    for k, row in enumerate(rows[1:]):
+        cycle, phase, p, q = row.split(",")
+        assert (int(cycle), phase) == (k + 1, "learning" if k < 3 else "open_loop")
+        assert (float(p), float(q)) == (pick[k], place[k])
     lines = (out / "learned_input.csv").read_text().splitlines()
     assert lines[0].startswith("# period") and lines[1] == "t,u1,u2" and len(lines) == 2 + 1600
 

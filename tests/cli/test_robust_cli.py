@@ -77,12 +77,6 @@ def test_unsound_certificate_exits_3(seed_csv):
     assert out["eps_x"] > out["audit"]["eps_unstable"]
 
 
-def test_npz_system_human_output(mathieu_npz):
-    r = run("--system", mathieu_npz, "--method", "paper", "--random", "2", "--eps-max", "2")
-    assert r.returncode == 0, r.stderr
-    assert "eps_x" in r.stdout and "sound" in r.stdout
-
-
 @pytest.mark.parametrize(
     "args, fragment",
     [

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tests.shown import check_report_page
 
 from repetita.report import build_report, write_report, write_reports
 from repetita.report.captions import caption_for
@@ -67,23 +68,10 @@ def _parse(html_text: str) -> _Page:
     return page
 
 
-def _value(folder: Path, source: str):
-    name, key = source.split(":", 1)
-    value = json.loads((folder / name).read_text())
-    for part in key.split("."):
-        value = value[int(part)] if isinstance(value, list) else value[part]
-    return value
-
-
-def _check_cells(folder: Path, page: _Page):
-    assert page.cells, "no numeric cell"
-    for source, scale, text in page.cells:
-        shown = text.split()[0]
-        m = re.fullmatch(r"-?\d+(?:\.(\d+))?(?:e([+-]?\d+))?", shown)
-        assert m, text
-        # Half a unit in the last digit shown: the display rounds the JSON value.
-        tol = 0.5 * 10.0 ** (int(m.group(2) or 0) - len(m.group(1) or ""))
-        assert abs(float(shown) - _value(folder, source) * scale) <= tol * 1.0001, (source, text)
+def _check_cells(folder: Path):
+    # The scale of each cell from its label and the JSON key's SI unit (tests/shown.py),
+    # not the page's own data-scale: a page that declares a wrong scale fails.
+    check_report_page(folder, (folder / "report.html").read_text())
 
 
 @pytest.fixture(scope="module")
@@ -128,8 +116,7 @@ def rc_folder(tmp_path_factory, rc_run, seed_cycle):
 def test_ilc_report_tables_equal_the_json(ilc_folder):
     write_reports(ilc_folder)
     for folder in (ilc_folder / "straight", ilc_folder):
-        page = _parse((folder / "report.html").read_text())
-        _check_cells(folder, page)
+        _check_cells(folder)
 
 
 def test_every_figure_is_embedded_with_its_registered_caption(ilc_folder, rc_folder):
@@ -193,7 +180,7 @@ def test_scara_overview_explains_recovery_and_eps(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps(summary))
     write_report(tmp_path)
     page = _parse((tmp_path / "report.html").read_text())
-    _check_cells(tmp_path, page)
+    _check_cells(tmp_path)
     body = " ".join(page.text)
     assert "0.038" in body and "≈ 2" in body
     assert "ρ ≤ 0.24" in body  # why 2 cycles are out of reach
