@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
+import re
 
 import numpy as np
 import pytest
 
 from tests.cli.helpers import assert_bad_input, run_cli, run_json
+from tests.shown import assert_shown, rich_table
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +37,26 @@ def test_floquet_json_on_both_cycle_forms(cycle_files, seed_cycle):
     only_u = run_json("floquet", cycle_files / "input.csv", "--json")
     # Orbit from shooting a 1 ms piecewise-linear input: within 1e-5 (see test_cycles).
     assert only_u["spectral_radius"] == pytest.approx(expected.spectral_radius, abs=1e-5)
+
+
+def test_floquet_table_output(cycle_files, seed_cycle):
+    # Every printed number against the JSON of the same command (tests/shown.py).
+    shown = run_cli("floquet", cycle_files / "full.csv")
+    assert shown.returncode == 0, shown.stderr
+    data = json.loads(run_cli("floquet", cycle_files / "full.csv", "--json").stdout)
+    header, rows = rich_table(shown.stdout)
+    assert header == ["#", "Re μ", "Im μ", "|μ|", "exponent [1/s]"]
+    assert len(rows) == len(data["multipliers"]) == 4
+    for (i, re_, im, mod, expo), (mu_re, mu_im) in zip(rows, data["multipliers"]):
+        assert_shown(re_, mu_re, 1.0, f"Re μ{i}")
+        assert_shown(im, mu_im, 1.0, f"Im μ{i}")
+        modulus = math.hypot(mu_re, mu_im)
+        assert_shown(mod, modulus, 1.0, f"|μ{i}|")
+        # The characteristic exponent log|μ| / T, from the JSON's multiplier, 1/s.
+        assert_shown(expo, math.log(modulus) / seed_cycle.period, 1.0, f"exponent {i}")
+    m = re.search(r"spectral radius ([\d.]+) < 1", shown.stdout)
+    assert m and data["stable"] is True
+    assert_shown(m.group(1), data["spectral_radius"], 1.0, "spectral radius")
 
 
 def test_floquet_on_an_npz_system(tmp_path):

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+
+from tests.shown import assert_shown, expected_scale, rich_table
 
 
 def run(*args, cwd=None):
@@ -75,6 +78,26 @@ def test_unsound_certificate_exits_3(seed_csv):
     out = json.loads(r.stdout)
     assert out["sound"] is False
     assert out["eps_x"] > out["audit"]["eps_unstable"]
+
+
+def test_npz_system_human_output(mathieu_npz):
+    # Every printed number against the JSON of the same command (tests/shown.py).
+    args = ("--system", mathieu_npz, "--method", "paper", "--random", "2", "--eps-max", "2")
+    shown = run(*args)
+    assert shown.returncode == 0, shown.stderr
+    data = json.loads(run(*args, "--json").stdout)
+    header, rows = rich_table(shown.stdout)
+    assert header == ["quantity", "value"]
+    table = {q: v for q, v in rows}
+    assert_shown(table["eps_x (fraction of the bounds)"], data["eps_x"], 1.0, "eps_x")
+    assert_shown(table["smallest at t (s)"], data["t_min"], expected_scale("t (s)", "t_s"), "t")
+    certified = table["certified |delta[1]|"]
+    assert_shown(certified, data["parameters"][0]["certified"], 1.0, "certified |delta|")
+    assert re.search(r"\(bound ([\d.]+)\)", certified).group(1) == "1"
+    assert_shown(table["spectral radius (nominal)"], data["spectral_radius"], 1.0, "rho")
+    assert_shown(table["audit: eps_unstable"], data["audit"]["eps_unstable"], 1.0, "audit eps")
+    assert int(table["audit: systems checked"]) == data["audit"]["systems_checked"]
+    assert table["sound"] == {True: "yes", False: "NO", None: "not audited"}[data["sound"]]
 
 
 @pytest.mark.parametrize(

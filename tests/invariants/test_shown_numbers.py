@@ -8,10 +8,8 @@ millimetre header fail, whatever the page or the table claims about itself.
 from __future__ import annotations
 
 import json
-import math
 import re
 
-import numpy as np
 import pytest
 from tests.cli.helpers import run_cli
 from tests.shown import assert_shown, check_report_page, expected_scale, rich_table
@@ -72,54 +70,6 @@ def test_learn_rc_sentences_equal_the_json(rc_run):
     assert m, text
     assert_shown(m.group(1), ol["recover_tol_m"], 1e3, "recovery tolerance (mm)")
     assert int(m.group(2)) == ol["cycles_to_recover"]
-
-
-def test_floquet_table_equals_the_json(tmp_path, seed_cycle):
-    from repetita.formats import write_cycle_csv
-
-    write_cycle_csv(tmp_path / "c.csv", seed_cycle)
-    shown = run_cli("floquet", tmp_path / "c.csv")
-    assert shown.returncode == 0, shown.stderr
-    data = json.loads(run_cli("floquet", tmp_path / "c.csv", "--json").stdout)
-    header, rows = rich_table(shown.stdout)
-    assert header == ["#", "Re μ", "Im μ", "|μ|", "exponent [1/s]"]
-    assert len(rows) == len(data["multipliers"]) == 4
-    for (i, re_, im, mod, expo), (mu_re, mu_im) in zip(rows, data["multipliers"]):
-        assert_shown(re_, mu_re, 1.0, f"Re μ{i}")
-        assert_shown(im, mu_im, 1.0, f"Im μ{i}")
-        modulus = math.hypot(mu_re, mu_im)
-        assert_shown(mod, modulus, 1.0, f"|μ{i}|")
-        # The characteristic exponent log|μ| / T, from the JSON's multiplier, 1/s.
-        assert_shown(expo, math.log(modulus) / seed_cycle.period, 1.0, f"exponent {i}")
-    m = re.search(r"spectral radius ([\d.]+) < 1", shown.stdout)
-    assert m and data["stable"] is True
-    assert_shown(m.group(1), data["spectral_radius"], 1.0, "spectral radius")
-
-
-def test_robustness_table_equals_the_json(tmp_path):
-    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
-    A = np.zeros((400, 2, 2))
-    A[:, 0, 1] = 1.0
-    A[:, 1, 0] = -(1.0 + 0.4 * np.cos(t))
-    A[:, 1, 1] = -0.2
-    path = tmp_path / "mathieu.npz"
-    np.savez(path, t=t, A=A, period=2 * np.pi, Delta=np.array([[[0, 0], [-1.0, 0]]]), bounds=[1.0])
-    args = ("robustness", "--system", path, "--method", "paper", "--random", "2", "--eps-max", "2")
-    shown = run_cli(*args)
-    assert shown.returncode == 0, shown.stderr
-    data = json.loads(run_cli(*args, "--json").stdout)
-    header, rows = rich_table(shown.stdout)
-    assert header == ["quantity", "value"]
-    table = {q: v for q, v in rows}
-    assert_shown(table["eps_x (fraction of the bounds)"], data["eps_x"], 1.0, "eps_x")
-    assert_shown(table["smallest at t (s)"], data["t_min"], expected_scale("t (s)", "t_s"), "t")
-    certified = table["certified |delta[1]|"]
-    assert_shown(certified, data["parameters"][0]["certified"], 1.0, "certified |delta|")
-    assert re.search(r"\(bound ([\d.]+)\)", certified).group(1) == "1"
-    assert_shown(table["spectral radius (nominal)"], data["spectral_radius"], 1.0, "rho")
-    assert_shown(table["audit: eps_unstable"], data["audit"]["eps_unstable"], 1.0, "audit eps")
-    assert int(table["audit: systems checked"]) == data["audit"]["systems_checked"]
-    assert table["sound"] == {True: "yes", False: "NO", None: "not audited"}[data["sound"]]
 
 
 @pytest.fixture(scope="module")
