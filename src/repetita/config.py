@@ -69,6 +69,9 @@ def require_finite(value: Any, where: str) -> float:
     -------
     float
     """
+    if isinstance(value, bool):
+        # float(True) is 1.0: a TOML `true` where a number belongs is a mistake, not 1.
+        raise InputError(f"{where}: expected a number, got {value!r}")
     try:
         out = float(value)
     except (TypeError, ValueError):

@@ -96,8 +96,62 @@ def read_or_refuse(read, path):
         assert "\n" not in msg, msg
         assert msg.strip(), "empty message"
         assert "np.float64" not in msg, msg
-        assert path.name in msg or "model" in msg, msg
+        assert path.name in msg, msg
         return None
+
+
+#: Keys that files count from 1 and the objects from 0 (docs/robustness.md).
+ONE_BASED = ("joint", "row", "col")
+
+
+def assert_file_values(obj, mapping, where="file"):
+    """Every value of the (parsed) file that ``obj`` has an attribute for is that value.
+
+    Numbers must be finite and equal (a scalar of the file may fill a tuple);
+    tables recurse into the attribute, arrays of tables into its items.
+    """
+    for key, value in mapping.items():
+        if not hasattr(obj, key):
+            continue
+        attr, at = getattr(obj, key), f"{where}.{key}"
+        if isinstance(value, dict):
+            assert_file_values(attr, value, at)
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            assert len(attr) == len(value), at
+            for item, table in zip(attr, value):
+                assert_file_values(item, table, at)
+        elif isinstance(value, str):
+            assert attr == value, (at, attr, value)
+        elif isinstance(value, bool):
+            assert attr is value, (at, attr, value)
+        else:
+            got = np.asarray(attr, float)
+            want = np.asarray(value, float) - (1 if key in ONE_BASED else 0)
+            assert np.all(np.isfinite(got)), (at, attr)
+            assert got.shape == want.shape or want.ndim == 0, (at, attr, value)
+            np.testing.assert_array_equal(got, np.broadcast_to(want, got.shape), err_msg=at)
+
+
+def parsed_toml(path):
+    """The file as tomllib reads it, or None when it is not valid TOML."""
+    import tomllib
+
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+        return None
+
+
+def csv_columns(text: str) -> dict[str, np.ndarray]:
+    """The columns of a CSV by header name, read with the csv module (comments skipped)."""
+    import csv
+    import io
+
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    rows = list(csv.reader(io.StringIO("\n".join(lines))))
+    header, body = rows[0], rows[1:]
+    assert all(len(r) == len(header) for r in body), "ragged rows accepted"
+    return {name: np.array([float(r[j]) for r in body]) for j, name in enumerate(header)}
 
 
 def _write(tmp_path, name, text):
@@ -184,7 +238,13 @@ def test_system_npz_bytes(tmp_path, flips, cut):
         data = data[: cut % (len(data) + 1)]
     path = tmp_path / "sys.npz"
     path.write_bytes(bytes(data))
-    read_or_refuse(_load_system, path)
+    out = read_or_refuse(_load_system, path)
+    if out is not None:
+        # The archive's checksums passed: what was read is what was written.
+        system, arrays = out
+        assert system.period == 1.5 and system.n == 2
+        np.testing.assert_array_equal(arrays["t"], t)
+        np.testing.assert_array_equal(system.A(np.array([0.1, 1.4])), A[:2])
 
 
 _shapes = st.lists(st.integers(0, 3), min_size=0, max_size=4).map(tuple)
@@ -209,7 +269,16 @@ def test_system_npz_arrays(tmp_path, t_shape, a_shape, period, dtype, extra):
         arrays["bounds"] = np.ones(2)
     path = tmp_path / "sys.npz"
     np.savez(path, **arrays)
-    read_or_refuse(_load_system, path)
+    out = read_or_refuse(_load_system, path)
+    if out is not None:
+        system, _ = out
+        t, A = arrays["t"].astype(float), arrays["A"].astype(float)
+        assert t.ndim == 1 and A.shape == (len(t), system.n, system.n)
+        assert system.period == float(np.ravel(period)[0]) and np.isfinite(system.period)
+        # At its own sample times the interpolated A(t) is the file's A.
+        got = system.A(t)
+        assert np.all(np.isfinite(got))
+        np.testing.assert_array_equal(got, A)
 
 
 def test_an_npy_file_is_refused_in_one_line(tmp_path):
@@ -240,7 +309,11 @@ def test_model_toml(tmp_path, model_text, changes):
     from repetita.models.loader import load_arm
 
     path = _write(tmp_path, "arm.toml", damage(model_text, changes))
-    read_or_refuse(load_arm, path)
+    arm = read_or_refuse(load_arm, path)
+    if arm is not None:
+        assert_file_values(arm.params, parsed_toml(path))
+        M = np.reshape(arm.mass_matrix(np.zeros(arm.n)), (arm.n, arm.n))
+        assert np.all(np.isfinite(M)) and np.all(np.linalg.eigvalsh(M) > 0)
 
 
 @pytest.fixture(scope="module")
@@ -265,7 +338,10 @@ def test_task_toml(tmp_path, task_text, changes):
         check_task(task := load_task(p), str(p))
         return task
 
-    read_or_refuse(read, path)
+    task = read_or_refuse(read, path)
+    if task is not None:
+        assert_file_values(task, parsed_toml(path))
+        assert all(len(w.q) == task.params.n for w in task.waypoints)
 
 
 @pytest.fixture(scope="module")
@@ -287,7 +363,9 @@ def test_plant_toml(tmp_path, plant_text, changes):
     from repetita.learning.scara_plant import plant_params_from_mapping
 
     path = _write(tmp_path, "plant.toml", damage(plant_text, changes))
-    read_or_refuse(lambda p: plant_params_from_mapping(load_toml(p), str(p)), path)
+    out = read_or_refuse(lambda p: plant_params_from_mapping(load_toml(p), str(p)), path)
+    if out is not None:
+        assert_file_values(out, parsed_toml(path))
 
 
 #: The ILC plant file of a spatial chain (docs/ilc.md): seven entries per list.
@@ -335,7 +413,10 @@ def test_uncertainty_toml(tmp_path, changes):
         unc.check(4, 2, str(p))
         return unc
 
-    read_or_refuse(read, path)
+    unc = read_or_refuse(read, path)
+    if unc is not None:
+        assert_file_values(unc, parsed_toml(path))
+        assert all(par.bound > 0 for par in unc.parameters)
 
 
 # --- logged trials ---------------------------------------------------------------
@@ -389,7 +470,15 @@ def test_log_trial_csv(tmp_path, log_texts, changes):
     from repetita.learning.logged import read_trial_csv
 
     path = _write(tmp_path, "trial_000.csv", damage(log_texts[1], changes))
-    read_or_refuse(lambda p: read_trial_csv(p, 2), path)
+    out = read_or_refuse(lambda p: read_trial_csv(p, 2), path)
+    if out is not None:
+        t, ff, y, fb = out
+        cols = csv_columns(path.read_text(encoding="utf-8"))
+        assert ff.shape == (len(t), 2) and y.shape == (len(t), 2) and fb is None
+        np.testing.assert_array_equal(t, cols["t"])
+        np.testing.assert_array_equal(ff, np.column_stack([cols["ff1"], cols["ff2"]]))
+        np.testing.assert_array_equal(y, np.column_stack([cols["y1"], cols["y2"]]))
+        assert np.all(np.isfinite(t)) and np.all(np.isfinite(ff)) and np.all(np.isfinite(y))
 
 
 @fuzz

@@ -546,9 +546,14 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
     t, xy = arr[:, 0], arr[:, 1:]
     if abs(t[0]) > 1e-12:
         raise InputError(f"{path}: t must start at 0, got {t[0]:g}")
-    if np.any(np.diff(t) <= 0):
-        k = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
-        raise InputError(f"{path}: line {lines[k]}: t must increase strictly")
+    # A step below 1e-9 of the duration is a typo, not a sample: the spline's second
+    # derivative would scale with its inverse square and overflow (t = 1e-308).
+    short = np.diff(t) <= 1e-9 * t[-1]
+    if np.any(short):
+        k = int(np.flatnonzero(short)[0]) + 1
+        raise InputError(
+            f"{path}: line {lines[k]}: t must increase strictly, by more than 1e-9 of the duration"
+        )
     from scipy.interpolate import CubicSpline  # imported here: slow, and only CSV paths need it
 
     spline = CubicSpline(t, xy, axis=0)

@@ -106,6 +106,12 @@ _PER_JOINT = (
     "armature",
 )
 
+
+def _finite_positive(value) -> bool:
+    """``0 < value < inf`` (False for nan)."""
+    return bool(np.isfinite(value) and value > 0)
+
+
 #: Simulators of the plant (:attr:`ScaraPlantParams.engine`).
 ENGINES = ("compiled", "mujoco")
 
@@ -204,10 +210,12 @@ class ScaraPlantParams:
             raise ValueError(f"{', '.join(_PER_JOINT)} need one value per joint, the same number")
         if min(self.damping_scale) <= 0 or min(self.gain_scale) <= 0:
             raise ValueError("damping_scale and gain_scale must be positive")
-        if min(self.coulomb) < 0 or self.coulomb_velocity <= 0:
+        # Written as "not > 0" and with isfinite, so that nan and inf are refused too.
+        if min(self.coulomb) < 0 or not _finite_positive(self.coulomb_velocity):
             raise ValueError("coulomb must be non-negative and coulomb_velocity positive")
-        if self.voltage_limit <= 0 or self.dt <= 0 or self.substeps < 1:
-            raise ValueError("voltage_limit and dt must be positive, substeps at least 1")
+        positive = _finite_positive(self.voltage_limit) and _finite_positive(self.dt)
+        if not positive or not (self.substeps >= 1 and float(self.substeps).is_integer()):
+            raise ValueError("voltage_limit and dt must be positive, substeps a whole number >= 1")
         if min(self.mass_scale) <= 0 or min(self.inertia_scale) <= 0 or min(self.armature) < 0:
             raise ValueError("mass_scale and inertia_scale must be positive, armature >= 0")
         if self.engine not in ENGINES:

@@ -63,16 +63,19 @@ class SensorParams:
     seed: int = 0
 
     def __post_init__(self):
-        if self.counts_per_rev < 0:
+        # Written so that nan and inf are refused too.
+        if not (np.isfinite(self.counts_per_rev) and self.counts_per_rev >= 0):
             raise ValueError("counts_per_rev must be non-negative")
-        if self.velocity_cutoff <= 0:
+        if not (np.isfinite(self.velocity_cutoff) and self.velocity_cutoff > 0):
             raise ValueError("velocity_cutoff must be positive")
-        if self.velocity_order < 1:
-            raise ValueError("velocity_order must be at least 1")
-        if self.delay < 0 or int(self.delay) != self.delay:
+        if not (self.velocity_order >= 1 and float(self.velocity_order).is_integer()):
+            raise ValueError("velocity_order must be a whole number, at least 1")
+        if not (self.delay >= 0 and float(self.delay).is_integer()):
             raise ValueError("delay must be a non-negative whole number of samples")
-        if self.position_noise < 0:
+        if not (np.isfinite(self.position_noise) and self.position_noise >= 0):
             raise ValueError("position_noise must be non-negative")
+        if not (self.seed >= 0 and float(self.seed).is_integer()):
+            raise ValueError("seed must be a non-negative whole number")
 
 
 class SensorModel:

@@ -67,8 +67,9 @@ class Motor:
     damping: float | None = None
 
     def __post_init__(self):
-        if self.kt <= 0 or self.gear <= 0 or self.resistance <= 0:
-            raise ValueError("motor kt, gear and resistance must be positive")
+        # "not 0 < x < inf" refuses nan and inf as well.
+        if not all(0 < v < np.inf for v in (self.kt, self.gear, self.resistance)):
+            raise ValueError("motor kt, gear and resistance must be positive and finite")
         if self.damping is not None and not (
             isinstance(self.damping, int | float)
             and not isinstance(self.damping, bool)
