@@ -73,10 +73,13 @@ def test_compiled_derivatives_match_the_interpreted_ones(moves):
 def test_tasks_of_one_structure_share_the_compiled_code(monkeypatch, tmp_path, moves):
     # The cache key is the C source: a task with other waypoints, dwell and move
     # times has the same source (its numbers are parameters), so no new library.
+    # The step exponentials' squarings are part of the source: this task needs as
+    # many as the seed task (its steps' norms round to the same multiple of 4).
     monkeypatch.setenv("REPETITA_CACHE", str(tmp_path))
     task = moves.task
     w = task.waypoints
-    other = replace(task, waypoints=(replace(w[0], q=(0.5, 0.0), dwell=0.3, move=1.2), w[1]))
+    other = replace(task, waypoints=(replace(w[0], q=(0.3, 0.1), dwell=0.3, move=1.2), w[1]))
+    assert JointSpaceMoves(other).squarings == moves.squarings
     libraries = []
     for t in (task, other):
         par = JointSpaceMoves(t)

@@ -25,9 +25,9 @@ import casadi as cs
 import numpy as np
 
 from repetita.cycles import Cycle, joint_trajectory
-from repetita.design.spectral import magnus4_step
+from repetita.design.spectral import magnus4_step, squarings_for
 from repetita.design.task import Task
-from repetita.floquet import expm_batch
+from repetita.floquet import expm_batch, magnus4_exponent
 
 __all__ = ["JointSpaceMoves"]
 
@@ -49,13 +49,24 @@ class JointSpaceMoves:
     coefficients : int
         Shape coefficients ``K`` per joint and move; ``θ`` has ``moves × n × K`` entries,
         ordered move by move, joint by joint.
-    steps_per_move : int
-        Magnus steps per move for the monodromy inside the optimisation.
+    steps_per_move : int, optional
+        Magnus steps per move for the monodromy inside the optimisation;
+        default the task's ``[design] steps_per_move``.
     input_points : int
         ``P``: the input bound is imposed at ``s = 1/P, …, (P−1)/P`` of every move
         (17.5 ms apart on the seed task). The optimal input rides the bound with
         sharp turns, which can poke through between grid points; the optimiser
         checks a much finer grid afterwards and tightens the bound of the NLP.
+    norm_margin : float
+        The step exponentials are exact to round-off for Magnus exponents up to
+        this many times the largest ``‖Ω‖₁`` of the start (the quintic cycle,
+        :meth:`start_exponent_norm`); the number of squarings follows from it.
+
+    Attributes
+    ----------
+    squarings : int
+        Squarings of each step exponential: :func:`~repetita.design.spectral.squarings_for`
+        of ``norm_margin`` times the start's norm, rounded up to a multiple of 4.
     """
 
     name = "joint"
@@ -64,13 +75,14 @@ class JointSpaceMoves:
         self,
         task: Task,
         coefficients: int = 6,
-        steps_per_move: int = 30,
+        steps_per_move: int | None = None,
         input_points: int = 80,
+        norm_margin: float = 4.0,
     ):
         self.task = task
         self.arm = arm = task.arm
         self.K = int(coefficients)
-        self.steps = int(steps_per_move)
+        self.steps = int(task.design.steps_per_move if steps_per_move is None else steps_per_move)
         self.input_points = int(input_points)
         self.moves = [(t0, d, a, b) for kind, t0, d, a, b in task.segments() if kind == "move"]
         n, K = arm.n, self.K
@@ -94,9 +106,22 @@ class JointSpaceMoves:
         ds = 1.0 / self.steps
         g1, g2 = s + (0.5 - np.sqrt(3) / 6) * ds, s + (0.5 + np.sqrt(3) / 6) * ds
         h = tau * ds  # step length, s; magnus4_step takes h A so that h stays symbolic
-        self._step = cs.Function(
-            "step", args, [magnus4_step(A_of(*args[:4], g1) * h, A_of(*args[:4], g2) * h, 1.0)]
+        self._A_of = A_of
+        # The optimiser changes the moves' shapes, and with them the speeds in
+        # A; the damping and stiffness terms M⁻¹D, M⁻¹K that set the fastest
+        # modes change only with the postures. A margin of 4 (two more
+        # squarings) covers what the shapes add; beyond it the exponential
+        # degrades smoothly (backward error (ν/θ)^8 of round-off), and the
+        # result's ρ is in any case recomputed by repetita.floquet.
+        # Rounded up to a multiple of 4: the number of squarings is part of the
+        # NLP's C source, the key of its compiled copy, and tasks of one arm with
+        # other waypoints and times (a norm within a factor of 16) share it.
+        need = squarings_for(norm_margin * self.start_exponent_norm())
+        self.squarings = 4 * -(-need // 4)
+        step = magnus4_step(
+            A_of(*args[:4], g1) * h, A_of(*args[:4], g2) * h, 1.0, squarings=self.squarings
         )
+        self._step = cs.Function("step", args, [step])
         self._steps_map = self._step.map(self.steps)
         self._input_map = self._input.map(self.input_points - 1)
         # ∂u/∂c at one point, transposed (c = a move's coefficients as in θ), for
@@ -133,6 +158,32 @@ class JointSpaceMoves:
             self._limit_jac_map = cs.Function("dlim_dc_T", args_c, [cs.jacobian(lim, c).T]).map(
                 self.input_points - 1
             )
+
+    def start_exponent_norm(self) -> float:
+        """Largest ``‖Ω‖₁`` of the Magnus steps of the start (``θ = 0``, the quintic cycle).
+
+        Returns
+        -------
+        float
+            Dimensionless: step length times the rates of ``A``.
+        """
+        s = (np.arange(self.steps) / self.steps)[:, None]
+        ds = 1.0 / self.steps
+        worst = 0.0
+        for _t0, tau, a, b in self.moves:
+            qa, qb = self.task.q[a], self.task.q[b]
+            A = [
+                np.array(self._A_of(np.zeros((self.arm.n, self.K)), qa, qb, tau, g))
+                .reshape(self.arm.nx, self.steps, self.arm.nx)
+                .transpose(1, 0, 2)
+                for g in (
+                    cs.DM((s + (0.5 - np.sqrt(3) / 6) * ds).T),
+                    cs.DM((s + (0.5 + np.sqrt(3) / 6) * ds).T),
+                )
+            ]
+            omega = magnus4_exponent(A[0], A[1], tau * ds)
+            worst = max(worst, float(np.max(np.abs(omega).sum(axis=1))))
+        return worst
 
     # -- parameters ---------------------------------------------------------------------
     def blocks(self, theta):

@@ -28,6 +28,7 @@ A task TOML file looks like (the built-in default is seed 000, §3.2–3.3)::
 
     [design]                         # optional, see DesignOptions
     parametrization = "joint"
+    steps_per_move = 30              # Magnus steps per move inside the optimisation
 
 Unknown keys are errors.
 """
@@ -65,6 +66,10 @@ __all__ = [
 PARAMETRIZATIONS = ("joint", "pwl")
 OBJECTIVES = ("spectral_radius", "robust")
 ELBOWS = ("positive", "negative")
+#: Largest ``[design] steps_per_move``: the NLP's graph and each IPOPT
+#: iteration grow linearly with it, and 1000 steps resolve a move to far below
+#: the Magnus error of the analysis' own grid.
+MAX_STEPS_PER_MOVE = 1000
 
 
 @dataclass(frozen=True)
@@ -111,6 +116,14 @@ class DesignOptions:
         Seed of the random starts.
     max_iter : int
         Iteration limit of each IPOPT run.
+    steps_per_move : int
+        Magnus steps per move of the monodromy inside the optimisation
+        (``"joint"``; at most :data:`MAX_STEPS_PER_MOVE`). The default 30 gives
+        the seed task's ρ to 1e-6 of the fine-grid analysis; the optimised
+        cycle's ρ is always recomputed on the analysis' own grid
+        (:func:`repetita.floquet.floquet`), so fewer steps trade the optimum's
+        accuracy for speed, and more steps the reverse. Each step costs one
+        ``∂f/∂x`` pair and one matrix exponential per IPOPT iteration.
     stop_spectral_radius : float, optional
         Good enough: the ``spectral_radius`` objective stops at the first IPOPT
         iterate that meets the constraints with the stand-in ``exp(J)`` (an upper
@@ -126,6 +139,7 @@ class DesignOptions:
     starts: int = 1
     seed: int = 0
     max_iter: int = 300
+    steps_per_move: int = 30
     stop_spectral_radius: float | None = None
 
     def __post_init__(self):
@@ -138,10 +152,14 @@ class DesignOptions:
             raise ValueError(
                 f"objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}"
             )
-        for name in ("coefficients", "pieces", "starts", "max_iter"):
+        for name in ("coefficients", "pieces", "starts", "max_iter", "steps_per_move"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if self.steps_per_move > MAX_STEPS_PER_MOVE:
+            raise ValueError(
+                f"steps_per_move must be at most {MAX_STEPS_PER_MOVE}, got {self.steps_per_move}"
+            )
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ValueError(f"seed must be an integer, got {self.seed!r}")
         stop = self.stop_spectral_radius
@@ -301,6 +319,7 @@ class Task:
                 "starts": self.design.starts,
                 "seed": self.design.seed,
                 "max_iter": self.design.max_iter,
+                "steps_per_move": self.design.steps_per_move,
             },
         }
         if self.design.stop_spectral_radius is not None:
@@ -422,6 +441,7 @@ def _design_options(data, where: str) -> DesignOptions:
         "starts",
         "seed",
         "max_iter",
+        "steps_per_move",
         "stop_spectral_radius",
     }
     check_keys(data, names, f"{where}: design")
