@@ -23,6 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "MAX_REFINED_STEPS",
+    "RHO_ATOL",
+    "RHO_RTOL",
     "FloquetResult",
     "PeriodicSystem",
     "expm_batch",
@@ -173,10 +176,20 @@ def _merge_intervals(intervals):
 
 
 def _default_max_step(period: float) -> float:
-    # 500 steps per period: the Magnus-4 error (O(h⁴) globally) is then about
-    # 1e-8 in the multipliers of the seed cycle (benchmarks/bench_floquet.py),
-    # far below what any use of them needs.
+    # The first grid of the error-controlled default (floquet): 500 steps per
+    # period, about 1e-8 in the multipliers of the seed cycle
+    # (benchmarks/bench_floquet.py); stiffer or faster arms refine from here.
     return period / 500.0
+
+
+#: Relative accuracy on ρ that :func:`floquet` refines its grid to by default.
+RHO_RTOL = 1e-7
+#: Absolute floor of that accuracy: multipliers below about 1e-5 are at the
+#: round-off of a product of step matrices with entries of order one.
+RHO_ATOL = 1e-12
+#: Moving steps beyond which the refinement stops and says so (about 0.2 s of
+#: a 14-state analysis, 130 MB of transition matrices at 7 joints).
+MAX_REFINED_STEPS = 64_000
 
 
 #: Norm below which the batched Taylor exponential needs no scaling.
@@ -326,7 +339,8 @@ def transition_matrices(system: PeriodicSystem, max_step: float | None = None):
     ----------
     system : PeriodicSystem
     max_step : float, optional
-        Largest step on moving intervals, s (default: period / 500).
+        Largest step on moving intervals, s (default: period / 500, the
+        first grid of :func:`floquet`'s refinement).
 
     Returns
     -------
@@ -368,6 +382,9 @@ class FloquetResult:
         ``spectral_radius < 1``: disturbances die out with no feedback.
     success : bool
     message : str
+    error_estimate : float, optional
+        Estimate of the error of ``spectral_radius`` (:func:`floquet`'s
+        default grid); None on a grid of a given step.
     """
 
     period: float
@@ -380,6 +397,7 @@ class FloquetResult:
     stable: bool
     success: bool
     message: str
+    error_estimate: float | None = None
 
     def to_dict(self) -> dict:
         """The JSON summary: multipliers as ``[re, im]`` pairs, largest modulus first."""
@@ -421,20 +439,67 @@ class FloquetResult:
         return multipliers_plot(self, ax=ax)
 
 
-def floquet(obj, max_step: float | None = None) -> FloquetResult:
+def _analyse(system: PeriodicSystem, max_step: float | None):
+    t, Phi = transition_matrices(system, max_step)
+    mu = np.linalg.eigvals(Phi[-1])
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    return t, Phi, mu
+
+
+def floquet(
+    obj, max_step: float | None = None, *, rtol: float = RHO_RTOL, atol: float = RHO_ATOL
+) -> FloquetResult:
     """Floquet multipliers of a cycle or a periodic linear system.
+
+    Without ``max_step`` the grid is refined until an error estimate of ρ
+    meets ``rtol ρ + atol``: Richardson's between the Magnus-4 products at
+    step ``h`` and ``h/2``, whose global error is ``O(h⁴)``, so that
+    ``|ρ_{h/2} − ρ| ≈ |ρ_h − ρ_{h/2}| / 15``. It starts at period/500 and
+    halves the step, keeping the finer result, up to
+    :data:`MAX_REFINED_STEPS` moving steps. Rest intervals are exact at any
+    step.
 
     Parameters
     ----------
     obj : Cycle or PeriodicSystem
     max_step : float, optional
-        Largest step on moving intervals, s (default: period / 500).
+        Largest step on moving intervals, s: one fixed grid, no estimate.
+    rtol, atol : float
+        The accuracy the default grid is refined to: relative on ρ, and an
+        absolute floor.
+
+    Returns
+    -------
+    FloquetResult
+        Its ``error_estimate`` is the estimate of ``|ρ − ρ_exact|`` (None on a
+        fixed grid).
     """
     system = obj if isinstance(obj, PeriodicSystem) else PeriodicSystem.from_cycle(obj)
-    t, Phi = transition_matrices(system, max_step)
+    estimate = None
+    note = ""
+    if max_step is not None:
+        t, Phi, mu = _analyse(system, max_step)
+    else:
+        h = _default_max_step(system.period)
+        t, Phi, mu = _analyse(system, h)
+        while True:
+            h /= 2.0
+            moving = int(np.sum(~time_grid(system, h)[1]))
+            if moving > MAX_REFINED_STEPS:
+                note = (
+                    f"; the grid stopped at {len(t) - 1} steps with ρ accurate to about "
+                    f"{estimate if estimate is not None else float('nan'):.2g}"
+                )
+                break
+            t2, Phi2, mu2 = _analyse(system, h)
+            rho1, rho2 = float(np.abs(mu[0])), float(np.abs(mu2[0]))
+            t, Phi, mu = t2, Phi2, mu2
+            if not (np.isfinite(rho1) and np.isfinite(rho2)):
+                break
+            estimate = abs(rho1 - rho2) / 15.0
+            if estimate <= rtol * rho2 + atol:
+                break
     mono = Phi[-1]
-    mu = np.linalg.eigvals(mono)
-    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
     rho = float(np.abs(mu[0]))
     with np.errstate(divide="ignore"):
         exps = np.log(mu.astype(complex)) / system.period
@@ -446,4 +511,6 @@ def floquet(obj, max_step: float | None = None) -> FloquetResult:
         msg = f"open-loop stable: spectral radius {rho:.4g} < 1"
     else:
         msg = f"not open-loop stable: spectral radius {rho:.4g} >= 1"
-    return FloquetResult(system.period, t, Phi, mono, mu, rho, exps, stable, finite, msg)
+    return FloquetResult(
+        system.period, t, Phi, mono, mu, rho, exps, stable, finite, msg + note, estimate
+    )

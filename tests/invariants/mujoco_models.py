@@ -40,7 +40,12 @@ def mujoco_model(path, fmt, params, locked=(), passive=False):
         )
         model = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
     model.opt.gravity[:] = params.gravity
-    model.dof_armature[:] = 0.0
+    # The drive inertias of the chain: the file's armature (or the overlay's) on the
+    # joint coordinate, and a motor's rotor reflected through its gear.
+    model.dof_armature[:] = [
+        j.armature + (j.motor.reflected_inertia if j.motor is not None else 0.0)
+        for j in params.joints
+    ]
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
     if passive:
         if params.coordinates is not None and not np.array_equal(

@@ -13,11 +13,13 @@ spectral radii must agree.
 
 Accuracy of the reference: the midpoint torque makes the forcing second-order
 in the step (the RK4 error is far smaller); halving the step from 0.5 ms to
-0.25 and 0.125 ms changed MuJoCo's ρ by 5e-9 relative. The central difference
-at h = 1e-5 adds O(h²) ≈ 1e-10. repetita at its default grid (period/500, 4 ms
-Magnus-4 steps) was measured 5.9e-7 from it: the test asks for 6 significant
-digits (relative 1e-6). At 2 ms steps the two agreed to 7e-9, so there the
-test asks for 1e-7: the gap is repetita's step, not a different model.
+0.25 ms changed MuJoCo's ρ by 5e-9 relative, and the central difference at
+h = 1e-5 or 1e-6 by 1e-8. It sits 4.5e-8 below repetita's converged ρ (at
+0.125 ms Magnus steps, which halving changes by 1e-11). repetita's default grid
+refines until its Richardson estimate of ρ's error is at most 1e-7 of ρ
+(:func:`repetita.floquet.floquet`): on the Panda it stops at 2 ms steps, 3.9e-8
+from converged, and 6e-9 from MuJoCo. The test asks for 1e-7, the default
+accuracy, which a fixed grid of period/500 (5.9e-7 here) misses.
 """
 
 from __future__ import annotations
@@ -50,22 +52,29 @@ def panda_cycle():
     return rest_to_rest(arm, [HOME, AWAY], dwell=0.2, move=0.8)
 
 
-def mujoco_monodromy(cycle, dt=5e-4, h=1e-5):
-    """Monodromy of MuJoCo's flow in (qpos, qvel), by central differences."""
+def mujoco_monodromy(cycle, dt=5e-4, h=1e-5, model=None, gain=None):
+    """Monodromy of MuJoCo's flow in (qpos, qvel), by central differences.
+
+    ``model`` defaults to the Panda's; ``gain`` (n, m) turns the cycle's input
+    into joint torques (motors), default the identity (torque input).
+    """
     params = cycle.arm.params
-    model = mujoco_model(
-        params.source,
-        "urdf",
-        params,
-        locked=("panda_finger_joint1", "panda_finger_joint2"),
-        passive=True,
-    )
+    if model is None:
+        model = mujoco_model(
+            params.source,
+            "urdf",
+            params,
+            locked=("panda_finger_joint1", "panda_finger_joint2"),
+            passive=True,
+        )
     model.opt.timestep = dt
     model.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
     data = mujoco.MjData(model)
     steps = round(cycle.period / dt)
     t_mid = (np.arange(steps) + 0.5) * dt
     torque = cycle.input_at(t_mid)  # torque input: u is the joint torque
+    if gain is not None:
+        torque = torque @ np.asarray(gain).T
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     size = mujoco.mj_stateSize(model, spec)
     n = model.nv
@@ -94,13 +103,34 @@ def mujoco_monodromy(cycle, dt=5e-4, h=1e-5):
 
 def test_panda_multipliers_against_mujoco_flow():
     cycle = panda_cycle()
-    rho = floquet(cycle).spectral_radius
+    result = floquet(cycle)
+    rho = result.spectral_radius
     mono = mujoco_monodromy(cycle)
     rho_mj = float(np.max(np.abs(np.linalg.eigvals(mono))))
     assert 0 < rho < 1
-    assert rho == pytest.approx(rho_mj, rel=1e-6)
-    fine = floquet(cycle, max_step=2e-3).spectral_radius
-    assert fine == pytest.approx(rho_mj, rel=1e-7)
+    assert rho == pytest.approx(rho_mj, rel=1e-7)
+    assert result.error_estimate <= 1e-7 * rho
+    # The first grid alone (period/500) is the figure of issue 19: 5.9e-7 off.
+    coarse = floquet(cycle, max_step=cycle.period / 500).spectral_radius
+    assert coarse != pytest.approx(rho_mj, rel=1e-7)
+
+
+def test_ur10_with_motors_and_light_wrists_against_mujoco_flow():
+    """A second arm: motors with back-EMF, reflected rotors, wrists of 0.02-0.5 Nms/rad."""
+    arm = Arm(load_params(bundled_robot("ur10.toml")))
+    rest = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
+    away = rest + np.array([0.5, 0.2, -0.3, 0.3, 0.4, -0.5])
+    cycle = rest_to_rest(arm, [rest, away], dwell=0.2, move=0.6)
+    rho = floquet(cycle).spectral_radius
+    params = arm.params
+    model = mujoco_model(params.source, "urdf", params, passive=True)
+    # The motor's voltage acts through its gain: MuJoCo takes the joint torque G u.
+    rho_mj = float(
+        np.max(np.abs(np.linalg.eigvals(mujoco_monodromy(cycle, model=model, gain=arm.G))))
+    )
+    assert 0 < rho < 1
+    # The same reference as the Panda's, the same default accuracy.
+    assert rho == pytest.approx(rho_mj, rel=1e-7)
 
 
 def test_panda_recovery_prediction_matches_the_nonlinear_flow():

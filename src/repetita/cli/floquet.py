@@ -32,7 +32,8 @@ def register(sub) -> None:
         "--max-step",
         type=float,
         default=None,
-        help="largest integration step, s (default: period / 500)",
+        help="largest integration step, s: one fixed grid (default: refined from "
+        "period / 500 until ρ is accurate to 1e-7 relative, by a Richardson estimate)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
@@ -94,6 +95,8 @@ def run(args) -> int:
         save_figure(result.plot(), args.plot)
     if args.json:
         summary = result.to_dict()
+        if result.error_estimate is not None:
+            summary["rho_error_estimate"] = float(result.error_estimate)
         if radius is not None:
             summary["recovery"] = radius.to_dict()
         print_json(summary)
@@ -110,6 +113,11 @@ def run(args) -> int:
     out = console()
     out.print(table)
     out.print(result.message)
+    if result.error_estimate is not None:
+        out.print(
+            f"grid of {len(result.t) - 1} steps; ρ accurate to about {result.error_estimate:.2g}"
+            " (Richardson estimate)"
+        )
     if radius is not None:
         out.print(
             f"{radius.message} at the pick and place, with no feedback, whatever its direction "
