@@ -112,6 +112,7 @@ def simulate(
     rtol: float = 1e-9,
     atol: float = 1e-11,
     breakpoints=None,
+    method: str = "DOP853",
 ) -> SimulationResult:
     """Integrate ``ẋ = f(x) + B u(t)`` with an adaptive Runge–Kutta method (DOP853).
 
@@ -128,6 +129,9 @@ def simulate(
         Relative and absolute tolerances of ``scipy.integrate.solve_ivp``.
     breakpoints : array_like, optional
         Times where ``u`` has kinks or jumps; the integration restarts there.
+    method : {"DOP853", "Radau"}
+        ``"Radau"`` (implicit, with the exact ``∂f/∂x``) for a stiff arm, whose
+        fast modes would hold the explicit method's step down.
 
     Returns
     -------
@@ -154,10 +158,17 @@ def simulate(
     def rhs(t, y):
         return fun(y, u(np.array([t]))[0]).full().ravel()
 
+    if method == "DOP853":
+        options = {"method": "DOP853"}
+    elif method == "Radau":
+        options = {"method": "Radau", "jac": lambda t, y: arm.jacobian(y)}
+    else:
+        raise ValueError(f"method must be 'DOP853' or 'Radau', not {method!r}")
+
     for k, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
         last = k == len(cuts) - 2
         te = t_eval[(t_eval >= a) & ((t_eval <= b) if last else (t_eval < b))]
-        sol = solve_ivp(rhs, (a, b), y, method="DOP853", rtol=rtol, atol=atol, dense_output=True)
+        sol = solve_ivp(rhs, (a, b), y, rtol=rtol, atol=atol, dense_output=True, **options)
         if not sol.success:
             raise ConvergenceError(f"simulation failed at t = {a:g} s: {sol.message}")
         if te.size:

@@ -73,3 +73,22 @@ def test_planar_arm_without_limits():
         inverse_kinematics(arm, [1.6, 0.0])
     with pytest.raises(InputError, match="need 2 finite coordinates"):
         inverse_kinematics(arm, [0.5, 0.5, 0.0])
+
+
+def test_a_planar_chain_in_space_reaches_points_on_its_plane():
+    """Two joints, three coordinates: the equalities are dependent, the closest point is not."""
+    from repetita.models.chain import Body, ChainJoint, ChainParams
+
+    joints = (
+        ChainJoint("a", axis=(0, 1, 0), lower=-2.0, upper=2.0),
+        ChainJoint("b", axis=(0, 1, 0), translation=(0.4, 0, 0), lower=-2.0, upper=2.0),
+    )
+    bodies = (Body(1.0, (0.2, 0, 0), np.eye(3) * 0.01), Body(1.0, (0.2, 0, 0), np.eye(3) * 0.01))
+    arm = Arm(ChainParams(joints, bodies, tip_translation=(0.4, 0, 0)))
+    q = np.array([0.3, 0.7])
+    point = arm.end_effector(q)
+    # Reached to round-off (Gauss-Newton polish), the same posture as the one it came from.
+    np.testing.assert_allclose(inverse_kinematics(arm, point, np.zeros(2)), q, atol=1e-9)
+    off_plane = point + np.array([0.0, 0.01, 0.0])
+    with pytest.raises(InputError, match="closest 10.0 mm away"):
+        inverse_kinematics(arm, off_plane, np.zeros(2))

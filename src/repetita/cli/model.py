@@ -25,6 +25,32 @@ def register(sub) -> None:
     p.add_argument("model", help="preset name, model or overlay .toml, .urdf, or MJCF .xml")
     p.add_argument("--no-check", action="store_true", help="skip the conformance check")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--suggest-springs",
+        default=None,
+        metavar="OUT.toml",
+        help="write an overlay with joint springs that hold the rest posture against "
+        "gravity with every mode decaying (docs/models.md; chains only; default: none)",
+    )
+    p.add_argument(
+        "--rest",
+        default=None,
+        metavar="Q1,...,QN",
+        help="with --suggest-springs: the rest posture, rad or m (default: all zero)",
+    )
+    p.add_argument(
+        "--spring-margin",
+        type=float,
+        default=2.0,
+        help="with --suggest-springs: factor over the Gershgorin bound of gravity, > 1 (default 2)",
+    )
+    p.add_argument(
+        "--min-frequency",
+        type=float,
+        default=1.0,
+        metavar="HZ",
+        help="with --suggest-springs: the softest spring's natural frequency, Hz (default 1)",
+    )
     p.set_defaults(func=run)
 
 
@@ -50,6 +76,8 @@ def _summary(params) -> dict:
                     "velocity_limit": (
                         j.velocity_limit if j.velocity_limit != float("inf") else None
                     ),
+                    "armature": j.armature
+                    + (j.motor.reflected_inertia if j.motor is not None else 0.0),
                     "mass_kg": b.mass,
                     "com_m": list(b.com),
                 }
@@ -66,6 +94,8 @@ def _summary(params) -> dict:
             "coordinates": "relative" if params.coordinates is None else "mapped",
             "total_mass_kg": sum(b.mass for b in params.bodies),
             "joints": joints,
+            "locked": [{"name": name, "value": value} for name, value in params.locked],
+            "ignored": list(params.ignored),
         }
     joints = [
         {
@@ -94,22 +124,99 @@ def _summary(params) -> dict:
     }
 
 
-def run(args) -> int:
+def _checked(params):
+    """:func:`~repetita.models.check.check_arm` with one progress line per check on stderr."""
     from repetita.models import Arm
+    from repetita.models.check import CHECKS, check_arm
+    from repetita.progress import stderr_progress
+
+    with stderr_progress(transient=True) as progress:
+        task = progress.add_task("building the model", total=len(CHECKS) + 1)
+        arm = Arm(params)
+
+        def advance(name):
+            progress.update(task, advance=1, description=f"checking {name.replace('_', ' ')}")
+
+        return check_arm(arm, progress=advance)
+
+
+def _check_spring_options(args) -> None:
+    """Refuse spring options without ``--suggest-springs``, and bad values, before any work."""
+    from repetita.errors import InputError
+
+    given = [
+        name
+        for name, value, default in (
+            ("--rest", args.rest, None),
+            ("--spring-margin", args.spring_margin, 2.0),
+            ("--min-frequency", args.min_frequency, 1.0),
+        )
+        if value != default
+    ]
+    if args.suggest_springs is None:
+        if given:
+            raise InputError(f"{given[0]} applies to --suggest-springs; give both or neither")
+        return
+    from repetita.outputs import check_output_file
+
+    check_output_file(args.suggest_springs, "--suggest-springs", suffixes=(".toml",))
+    if not (args.spring_margin > 1.0 and args.spring_margin < float("inf")):
+        raise InputError(f"--spring-margin must be a number above 1, got {args.spring_margin:g}")
+    if not (args.min_frequency > 0.0 and args.min_frequency < float("inf")):
+        raise InputError(f"--min-frequency must be a positive number, got {args.min_frequency:g}")
+
+
+def _write_springs(args, params, out) -> None:
+    """Suggest springs (:func:`repetita.models.springs.suggest_springs`) and write the overlay."""
+    import numpy as np
+
+    from repetita.errors import InputError
+    from repetita.models.chain import ChainParams
+    from repetita.models.springs import SpringOptions, suggest_springs, write_spring_overlay
+
+    if not isinstance(params, ChainParams):
+        raise InputError("--suggest-springs needs a chain (a URDF, MJCF or overlay model)")
+    if args.rest is None:
+        posture = np.zeros(params.n)
+    else:
+        try:
+            posture = np.array([float(v) for v in args.rest.split(",")])
+        except ValueError:
+            raise InputError(f"--rest must be {params.n} numbers separated by commas") from None
+        if posture.shape != (params.n,) or not np.all(np.isfinite(posture)):
+            raise InputError(f"--rest needs {params.n} finite numbers, one per joint")
+    options = SpringOptions(args.spring_margin, 2.0 * np.pi * args.min_frequency)
+    suggestion = suggest_springs(params, posture, options)
+    if not suggestion.success:
+        raise InputError(f"no springs written: {suggestion.message}")
+    write_spring_overlay(args.suggest_springs, args.model, suggestion)
+    out.print(f"wrote the springs to {args.suggest_springs}: {suggestion.message}")
+    for name in suggestion.added_damping:
+        out.print(f"joint {name} had no damping: given 2·ζ·√(k M) with ζ = 0.1")
+
+
+def run(args) -> int:
     from repetita.models.loader import load_params
 
+    _check_spring_options(args)
     params = load_params(args.model)
+    if args.suggest_springs is not None:
+        _write_springs(args, params, console(stderr=args.json))
     summary = _summary(params)
     report = None
     if not args.no_check:
-        from repetita.models.check import check_arm
-
-        report = check_arm(Arm(params))
+        report = _checked(params)
         summary["check"] = {
             "success": report.success,
             "message": report.message,
             "items": [
-                {"name": i.name, "value": i.value, "tolerance": i.tolerance, "passed": i.passed}
+                {
+                    "name": i.name,
+                    "value": i.value,
+                    "bound": i.bound,
+                    "relation": "at_least" if i.at_least else "at_most",
+                    "holds": i.passed,
+                }
                 for i in report.items
             ],
         }
@@ -127,11 +234,13 @@ def run(args) -> int:
         f"'{summary['tip']}'"
     )
     table = Table(title="joints, base outwards (the order of cycle CSV columns)")
-    for col in ("#", "joint", "kind", "actuated", "mass kg", "stiffness", "damping"):
+    chain = summary["kind"] == "chain"
+    cols = ["#", "joint", "kind", "actuated", "mass kg", "stiffness", "damping"]
+    for col in cols + (["armature"] if chain else []):
         table.add_column(col)
     for i, j in enumerate(summary["joints"], start=1):
         act = ("motor" if j["motor"] else "yes") if j["actuated"] else "no"
-        table.add_row(
+        row = [
             str(i),
             j["name"],
             j["kind"],
@@ -139,8 +248,14 @@ def run(args) -> int:
             f"{j['mass_kg']:.4g}",
             f"{j['stiffness']:g}",
             f"{j['damping']:g}",
-        )
+        ]
+        table.add_row(*row, *([f"{j['armature']:g}"] if chain else []))
     out.print(table)
+    if summary.get("locked"):
+        locked = ", ".join(f"{lk['name']} = {lk['value']:g}" for lk in summary["locked"])
+        out.print(f"locked out of the model: {locked}")
+    for line in summary.get("ignored", []):
+        out.print(f"ignored: {line}")
     limited = [
         j for j in summary["joints"] if j.get("lower") is not None or j.get("velocity_limit")
     ]
@@ -162,14 +277,14 @@ def run(args) -> int:
         out.print(lim)
     if report is not None:
         check = Table(title=f"conformance check: {report.message}")
-        for col in ("check", "value", "tolerance", ""):
-            check.add_column(col)
+        for col in ("check", "value", "bound", "holds"):
+            check.add_column(col, justify="left" if col == "check" else "right")
         for item in report.items:
             check.add_row(
                 item.name,
                 f"{item.value:.3g}",
-                f"{item.tolerance:.3g}",
-                "ok" if item.passed else "FAIL",
+                f"{item.relation} {item.bound:.3g}",
+                "yes" if item.passed else "NO",
             )
         out.print(check)
     return status

@@ -59,12 +59,17 @@ class Motor:
         Terminal resistance R, Ω.
     damping : float, optional
         Back-EMF damping on the joint, Nms/rad. If None it is ``kt² gear² / R``.
+    rotor_inertia : float
+        Inertia of the rotor about its own axis, kg m² (0: not modelled). The
+        joint feels it through the gear as ``rotor_inertia · gear²``
+        (:attr:`reflected_inertia`); chains only.
     """
 
     kt: float
     gear: float
     resistance: float
     damping: float | None = None
+    rotor_inertia: float = 0.0
 
     def __post_init__(self):
         if self.kt <= 0 or self.gear <= 0 or self.resistance <= 0:
@@ -75,6 +80,19 @@ class Motor:
             and 0 <= self.damping < np.inf
         ):
             raise ValueError(f"motor damping must be a non-negative number, got {self.damping!r}")
+        if not (
+            isinstance(self.rotor_inertia, int | float)
+            and not isinstance(self.rotor_inertia, bool)
+            and 0 <= self.rotor_inertia < np.inf
+        ):
+            raise ValueError(
+                f"motor rotor_inertia must be a non-negative number, got {self.rotor_inertia!r}"
+            )
+
+    @property
+    def reflected_inertia(self) -> float:
+        """Rotor inertia seen at the joint, ``rotor_inertia · gear²``, kg m²."""
+        return float(self.rotor_inertia) * self.gear**2
 
     @property
     def voltage_gain(self) -> float:
@@ -159,6 +177,13 @@ class ArmParams:
         motors = [lk.motor is None for lk in self.links]
         if any(motors) and not all(motors):
             raise ValueError("either every joint has a motor or none has (torque input)")
+        if any(lk.motor is not None and lk.motor.rotor_inertia for lk in self.links):
+            # The planar formulas carry no rotor term; with absolute angles a
+            # reflected inertia is exactly an addition to the link's inertia.
+            raise ValueError(
+                "motor rotor_inertia is modelled on chains (URDF/MJCF overlays); for a "
+                "planar arm add rotor_inertia · gear² to the link inertia"
+            )
 
     @property
     def n(self) -> int:
@@ -715,7 +740,10 @@ class Arm:
         -------
         ndarray, shape (n, n) or (N, n, n)
         """
-        return self._call(self.cs_mass, q)
+        q = np.asarray(q, float)
+        # _call drops a one-column output's last axis, which for a one-joint arm
+        # is the matrix's own.
+        return np.asarray(self._call(self.cs_mass, q)).reshape((*q.shape[:-1], self.n, self.n))
 
     def momentum(self, q, qd) -> np.ndarray:
         """Momenta ``p = M(q) q̇``, kg m²/s.

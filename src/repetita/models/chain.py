@@ -129,6 +129,10 @@ class ChainJoint:
         Joint limits of ``θ_i`` (rad or m); ±inf when there are none.
     velocity_limit : float
         Largest ``|θ̇_i|`` (rad/s or m/s, the URDF's ``velocity``); inf when there is none.
+    armature : float
+        Inertia added on the joint coordinate ``θ_i`` (kg m², kg for prismatic):
+        MJCF's ``armature``, the reflected inertia of a drive. A motor's
+        ``rotor_inertia`` adds ``rotor_inertia · gear²`` on ``q_i`` on top.
     """
 
     name: str
@@ -144,8 +148,11 @@ class ChainJoint:
     lower: float = -np.inf
     upper: float = np.inf
     velocity_limit: float = np.inf
+    armature: float = 0.0
 
     def __post_init__(self):
+        if not (np.isfinite(self.armature) and self.armature >= 0):
+            raise ValueError(f"joint {self.name!r}: armature must be a non-negative number")
         if self.kind not in ("revolute", "prismatic"):
             raise ValueError(f"joint {self.name!r}: kind must be revolute or prismatic")
         axis = np.array(_vec3(self.axis, f"joint {self.name!r} axis"))
@@ -205,6 +212,11 @@ class ChainParams:
         Label used in outputs.
     source : str
         The file it was read from, for display ("" when built in code).
+    locked : tuple of (str, float)
+        Joints of the file locked out of the model and their values (display
+        only: their bodies are already merged).
+    ignored : tuple of str
+        What of the file the model leaves out, one line each (display only).
     """
 
     joints: tuple[ChainJoint, ...]
@@ -216,6 +228,8 @@ class ChainParams:
     coordinates: tuple[tuple[float, ...], ...] | None = None
     name: str = "chain"
     source: str = ""
+    locked: tuple[tuple[str, float], ...] = ()
+    ignored: tuple[str, ...] = ()
 
     def __post_init__(self):
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -377,7 +391,7 @@ class ChainParams:
         str
             Hex digest.
         """
-        data = dataclasses.asdict(dataclasses.replace(self, source=""))
+        data = dataclasses.asdict(dataclasses.replace(self, source="", locked=(), ignored=()))
         text = json.dumps(data, sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()
 
@@ -641,7 +655,15 @@ def chain_terms(params: ChainParams, q: cs.SX, v: cs.SX | None = None) -> ChainT
             val = _dot(vj, lin) + _dot(wj, ang)
             Mth[i, j] = val
             Mth[j, i] = val
+    # Drive inertias: the armature on the joint coordinates θ, a motor's
+    # reflected rotor inertia on the coordinate it turns, q.
+    arm_theta = np.array([jt.armature for jt in params.joints])
+    arm_q = np.array([jt.motor.reflected_inertia if jt.motor else 0.0 for jt in params.joints])
+    if np.any(arm_theta):
+        Mth = Mth + cs.DM(np.diag(arm_theta))
     M = Mth if identity else cs.mtimes([cs.DM(S.T), Mth, cs.DM(S)])
+    if np.any(arm_q):
+        M = M + cs.DM(np.diag(arm_q))
 
     g = params.gravity
     V = 0
@@ -653,7 +675,13 @@ def chain_terms(params: ChainParams, q: cs.SX, v: cs.SX | None = None) -> ChainT
 
     T = 0
     if v is not None:
-        T = _kinetic_energy(params, theta, v if identity else cs.mtimes(cs.DM(S), v))
+        thd = v if identity else cs.mtimes(cs.DM(S), v)
+        T = _kinetic_energy(params, theta, thd)
+        # Constant in q: they change no derivative ∂T/∂q, only T itself.
+        for i in np.nonzero(arm_theta)[0]:
+            T = T + 0.5 * arm_theta[i] * thd[i] ** 2
+        for i in np.nonzero(arm_q)[0]:
+            T = T + 0.5 * arm_q[i] * v[i] ** 2
 
     tipR = _const_times(rots[-1], [list(r) for r in params.tip_rotation])
     tp = _mat_vec(rots[-1], params.tip_translation)

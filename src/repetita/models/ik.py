@@ -94,7 +94,10 @@ def inverse_kinematics(arm, point, q_ref=None, *, where: str = "point") -> np.nd
     start = q_ref
     if S is not None and np.array_equal(S, np.eye(n)):
         start = np.clip(q_ref, lower, upper)  # start inside the limits
-    qs = solve(start)
+    # Fewer joints than coordinates (a planar arm in space): the equality
+    # constraints are dependent and IPOPT refuses them; only the closest-point
+    # problem below is well posed, and a point on the arm's plane is reached.
+    qs = solve(start) if n >= point.size else None
     if qs is not None:
         return qs
     # Closest reachable point within the limits: for the message, and as a
@@ -105,9 +108,21 @@ def inverse_kinematics(arm, point, q_ref=None, *, where: str = "point") -> np.nd
     solver_near = cs.nlpsol("near", "ipopt", near, _OPTS)
     kw = {"lbg": lower, "ubg": upper} if S is not None else {}
     qn = np.array(solver_near(x0=start, **kw)["x"]).ravel()
+    if n < point.size:
+        # Gauss-Newton steps take the least-squares solution from IPOPT's
+        # tolerance (a residual near 1e-6 m) to round-off.
+        for _ in range(5):
+            r = arm.end_effector(qn) - point
+            qn = qn - np.linalg.lstsq(arm.task_jacobian(qn), r, rcond=None)[0]
     gap = float(np.linalg.norm(arm.end_effector(qn) - point))
     if gap <= 1e-9:
-        qs = solve(qn)
+        if n < point.size:
+            inside = S is None or bool(
+                np.all(S @ qn >= lower - 1e-9) and np.all(S @ qn <= upper + 1e-9)
+            )
+            if inside:
+                return qn
+        qs = solve(qn) if n >= point.size else None
         if qs is not None:
             return qs
     raise InputError(

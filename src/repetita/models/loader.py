@@ -33,6 +33,7 @@ from repetita.errors import InputError
 from repetita.models.arm import Arm, ArmParams, Link, Motor
 from repetita.models.chain import ChainParams
 from repetita.models.presets import PRESETS
+from repetita.models.robot_data import EXAMPLE_PREFIX, example_robot
 from repetita.models.robot_files import chain_from_file, chain_from_overlay, is_overlay
 
 __all__ = ["load_arm", "load_params", "params_from_mapping", "params_to_mapping"]
@@ -128,7 +129,8 @@ def load_params(spec: str | os.PathLike) -> ArmParams | ChainParams:
     Parameters
     ----------
     spec : str or path-like
-        A preset name (``scara``, ``deluca3r``); a planar model TOML (see the
+        A preset name (``scara``, ``deluca3r``); ``example-robot-data:NAME``
+        (:data:`~repetita.models.robot_data.EXAMPLE_ROBOTS`); a planar model TOML (see the
         module docstring); an overlay TOML naming a robot file (``urdf =`` or
         ``mjcf =``, see :mod:`repetita.models.robot_files`); a ``.urdf``; an
         MJCF ``.xml``.
@@ -146,6 +148,8 @@ def load_params(spec: str | os.PathLike) -> ArmParams | ChainParams:
     spec_s = str(spec)
     if spec_s in PRESETS:
         return PRESETS[spec_s]()
+    if spec_s.startswith(EXAMPLE_PREFIX):
+        return chain_from_file(example_robot(spec_s[len(EXAMPLE_PREFIX) :]), where=spec_s)
     suffix = Path(spec_s).suffix.lower()
     if suffix == ".toml":
         data = load_toml(spec_s)

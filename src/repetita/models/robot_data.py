@@ -14,14 +14,50 @@ from pathlib import Path
 
 from repetita.errors import InputError, needs_extra
 
-__all__ = ["EXAMPLE_ROBOTS", "bundled_robot", "example_robot", "example_robot_dir"]
+__all__ = [
+    "EXAMPLE_PREFIX",
+    "EXAMPLE_ROBOTS",
+    "bundled_robot",
+    "example_robot",
+    "example_robot_dir",
+]
 
-#: Arms of ``example-robot-data`` that repetita uses, by short name.
+#: Every serial arm that ``example-robot-data`` 4.x ships, by short name (the
+#: file's stem without ``_robot``): the URDFs of its ``robots`` folder whose
+#: movable joints form one unbranched chain from a fixed base, and the Panda,
+#: whose two fingers branch off the hand (an overlay locks them or names the
+#: tip, see ``lock_off_path``). ``tests/unit/test_robot_data.py`` scans the
+#: installed package and fails when this table misses one of them.
 EXAMPLE_ROBOTS = {
-    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "borinot_flying_arm_2": "borinot_description/urdf/borinot_flying_arm_2.urdf",
+    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+    "double_pendulum_continuous": (
+        "double_pendulum_description/urdf/double_pendulum_continuous.urdf"
+    ),
+    "double_pendulum_simple": "double_pendulum_description/urdf/double_pendulum_simple.urdf",
+    "finger_edu": "finger_edu_description/robots/finger_edu.urdf",
+    "hextilt_flying_arm_5": "hextilt_description/urdf/hextilt_flying_arm_5.urdf",
+    "kinova": "kinova_description/robots/kinova.urdf",
     "panda": "panda_description/urdf/panda.urdf",
+    "panda_collision": "panda_description/urdf/panda_collision.urdf",
+    "so100": "so_arm_description/urdf/so100.urdf",
     "so101": "so_arm_description/urdf/so101.urdf",
+    "talos_left_arm": "talos_data/robots/talos_left_arm.urdf",
+    "twodofs": "asr_twodof_description/urdf/TwoDofs.urdf",
+    "ur10": "ur_description/urdf/ur10_robot.urdf",
+    "ur10_joint_limited": "ur_description/urdf/ur10_joint_limited_robot.urdf",
+    "ur3": "ur_description/urdf/ur3_robot.urdf",
+    "ur3_gripper": "ur_description/urdf/ur3_gripper.urdf",
+    "ur3_joint_limited": "ur_description/urdf/ur3_joint_limited_robot.urdf",
+    "ur5": "ur_description/urdf/ur5_robot.urdf",
+    "ur5_gripper": "ur_description/urdf/ur5_gripper.urdf",
+    "ur5_joint_limited": "ur_description/urdf/ur5_joint_limited_robot.urdf",
+    "xarm7": "xarm_description/urdf/xarm7.urdf",
+    "z1": "z1_description/urdf/z1.urdf",
 }
+
+#: How a model spec or an overlay names an arm of the package: ``example-robot-data:ur10``.
+EXAMPLE_PREFIX = "example-robot-data:"
 
 _SUFFIX = Path("cmeel.prefix") / "share" / "example-robot-data" / "robots"
 
@@ -44,7 +80,7 @@ def example_robot_dir() -> Path | None:
 
 
 def example_robot(name: str) -> Path:
-    """The URDF of an ``example-robot-data`` arm: ``ur5``, ``panda`` or ``so101``.
+    """The URDF of an ``example-robot-data`` arm, by its short name (:data:`EXAMPLE_ROBOTS`).
 
     Parameters
     ----------

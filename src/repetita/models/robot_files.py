@@ -11,8 +11,10 @@ then not a serial chain.
 An overlay TOML names the file and adds what the format lacks::
 
     urdf = "arm.urdf"            # or mjcf = "arm.xml"; relative to this file, or
-                                 # "example-robot-data:panda" (ur5, panda, so101)
+                                 # "example-robot-data:NAME" (robot_data.EXAMPLE_ROBOTS)
     tip = "tool0"                # end-effector frame (link, MJCF body or site)
+    lock_off_path = 0.0          # optional: lock every movable joint off the path to
+                                 # the tip at this value (clamped into its limits)
     tip_offset = [0.0, 0.0, 0.1] # optional, in the tip frame, m
     gravity = [0.0, 0.0, -9.81]  # optional; default from the file, else −z
     name = "ur5"                 # optional label
@@ -24,6 +26,7 @@ An overlay TOML names the file and adds what the format lacks::
     motor = { kt = 0.0603, gear = 82.5, resistance = 0.611 }   # optional
     actuated = true              # false: a passive joint without input
     lock = 0.0                   # lock the joint at this value: it leaves the model
+    armature = 0.01              # kg m² on the joint coordinate (default: the MJCF's)
 
 A joint's ``damping`` defaults to the file's (URDF ``<dynamics damping>``).
 Joint order is the file's order of movable joints; coordinates are the
@@ -32,7 +35,10 @@ file's relative joint coordinates unless ``coordinates`` says otherwise.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
+import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -43,6 +49,7 @@ from repetita.config import check_keys, dataclass_from_mapping, load_toml, requi
 from repetita.errors import InputError, needs_extra
 from repetita.models.arm import Motor
 from repetita.models.chain import Body, ChainJoint, ChainParams, absolute_map
+from repetita.models.robot_xml import check_inertia, read_notes
 
 __all__ = [
     "ROBOT_SUFFIXES",
@@ -55,7 +62,7 @@ __all__ = [
 #: File suffixes read as robot descriptions.
 ROBOT_SUFFIXES = {".urdf": "urdf", ".xml": "mjcf", ".mjcf": "mjcf"}
 _MESH_SUFFIXES = {".stl", ".obj", ".dae", ".ply", ".glb", ".gltf", ".msh", ".step", ".stp"}
-_JOINT_KEYS = {"stiffness", "rest", "damping", "motor", "actuated", "lock"}
+_JOINT_KEYS = {"stiffness", "rest", "damping", "motor", "actuated", "lock", "armature"}
 _OVERLAY_KEYS = {
     "urdf",
     "mjcf",
@@ -65,6 +72,7 @@ _OVERLAY_KEYS = {
     "name",
     "coordinates",
     "joints",
+    "lock_off_path",
 }
 
 
@@ -98,6 +106,11 @@ def parse_robot_file(path: str | os.PathLike, fmt: str | None = None):
     """
     pin = _pin()
     path = Path(path)
+    return _parse(pin, path, _file_format(path, fmt))[0]
+
+
+def _file_format(path: Path, fmt: str | None) -> str:
+    """The format of a robot file, after the checks that it is one."""
     if not path.is_file():
         raise InputError(f"{path}: no such file")
     suffix = path.suffix.lower()
@@ -110,13 +123,51 @@ def parse_robot_file(path: str | os.PathLike, fmt: str | None = None):
     head = path.read_bytes()[:4096].lstrip()
     if not head.startswith(b"<"):
         raise InputError(f"{path}: not a URDF or MJCF file (not XML)")
+    return fmt
+
+
+def _parse(pin, path: Path, fmt: str, where: str | None = None):
+    """``(pinocchio.Model, FileNotes)`` of a robot file whose format is known."""
+    notes = read_notes(path, fmt, where)
+    build = pin.buildModelFromUrdf if fmt == "urdf" else pin.buildModelFromMJCF
     try:
-        if fmt == "urdf":
-            return pin.buildModelFromUrdf(str(path))
-        return pin.buildModelFromMJCF(str(path))
+        with _captured_stderr() as said:
+            model = build(str(path))
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError/std::exception
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise InputError(f"{path}: not a valid {fmt.upper()} model ({first})") from None
+        # urdfdom's own "Error:" line names the cause; Pinocchio's says only
+        # that the file is not valid.
+        lines = [ln.strip() for ln in said if ln.strip().startswith("Error:")]
+        text = str(exc).strip()
+        first = (
+            lines[0][len("Error:") :].strip()
+            if lines
+            else (text.splitlines()[0] if text else type(exc).__name__)
+        )
+        raise InputError(f"{where or path}: not a valid {fmt.upper()} model ({first})") from None
+    return model, notes
+
+
+@contextlib.contextmanager
+def _captured_stderr():
+    """Collect what C++ code writes to file descriptor 2 (urdfdom's console) as lines.
+
+    The parsers print their errors there, past Python's ``sys.stderr``; a
+    command must say one line, its own. Yields a list, filled on exit.
+    """
+    lines: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with tempfile.TemporaryFile() as tmp:
+            os.dup2(tmp.fileno(), 2)
+            try:
+                yield lines
+            finally:
+                os.dup2(saved, 2)
+                tmp.seek(0)
+                lines.extend(tmp.read().decode(errors="replace").splitlines())
+    finally:
+        os.close(saved)
 
 
 def _file_gravity(path: Path, fmt: str):
@@ -208,16 +259,28 @@ def _check_inertia(params: ChainParams, where: str) -> None:
     for k in range(4):
         qk = np.zeros(params.n) if k == 0 else rng.uniform(-1.0, 1.0, params.n)
         M = np.array(fM(qk))
-        scale = max(np.max(np.abs(np.diag(M))), 1e-300)
-        # Pivots of the LDLᵀ factorisation: a joint whose pivot is at round-off
-        # level moves no mass or inertia of its own.
+        # Pivots of the LDLᵀ factorisation, each against its own diagonal entry: a
+        # joint whose pivot is at round-off level moves no mass or inertia that
+        # the joints before it do not already move. (Against the largest
+        # diagonal, one absurd mass elsewhere would blame an innocent joint.)
         for j in range(params.n):
             piv = M[j, j] - M[j, :j] @ np.linalg.solve(M[:j, :j], M[:j, j]) if j else M[0, 0]
-            if not piv > 1e-12 * scale:
+            if not piv > 1e-12 * abs(M[j, j]):
                 raise InputError(
                     f"{where}: joint '{params.joints[j].name}' moves no mass or inertia"
                     " (a link without <inertial>, or with zero mass)"
                 )
+        diag = np.diag(M)
+        big, small = int(np.argmax(diag)), int(np.argmin(diag))
+        # Beyond 1e12 the solves with M lose all but four digits: one of the
+        # masses or inertias is out of scale (a typo of the exponent).
+        if diag[big] > 1e12 * diag[small]:
+            raise InputError(
+                f"{where}: joint '{params.joints[big].name}' moves {diag[big]:.3g} kg m², "
+                f"{diag[big] / diag[small]:.2g} times what joint "
+                f"'{params.joints[small].name}' moves: a mass or inertia near joint "
+                f"'{params.joints[big].name}' is out of scale"
+            )
 
 
 def chain_from_file(
@@ -231,6 +294,7 @@ def chain_from_file(
     name: str | None = None,
     fmt: str | None = None,
     where: str | None = None,
+    lock_off_path: float | None = None,
 ) -> ChainParams:
     """A :class:`ChainParams` from a URDF or MJCF file, reduced to the chain to the tip.
 
@@ -254,23 +318,28 @@ def chain_from_file(
         Format; by default from the suffix.
     where : str, optional
         Location named in error messages; default the path.
+    lock_off_path : float, optional
+        Lock every movable joint off the path from the base to the tip at this
+        value (rad or m, clamped into the joint's limits), besides those
+        ``joints`` lock one by one; None makes such a joint an error.
 
     Returns
     -------
     ChainParams
+        Its ``locked`` lists every joint locked out and its value, its
+        ``ignored`` what of the file the model leaves out.
 
     Raises
     ------
     InputError
         For every bad input: see :func:`parse_robot_file`, a tree that is not a
         serial chain to the tip, an unknown tip or joint name, a joint that
-        moves no mass.
+        moves no mass, a mimic joint that stays in the model.
     """
     pin = _pin()
     path = Path(path)
     where = where or str(path)
-    fmt = fmt or ROBOT_SUFFIXES.get(path.suffix.lower())
-    model = parse_robot_file(path, fmt)
+    model, notes = _parse(pin, path, _file_format(path, fmt), where)
     joints = dict(joints or {})
     names = list(model.names)
     for jname in joints:
@@ -284,18 +353,39 @@ def chain_from_file(
     tip_id = _tip_frame(model, tip, where)
     tip_name = model.frames[tip_id].name
     on_path = set(_path_to(model, model.frames[tip_id].parentJoint))
-    for i in range(1, model.njoints):
-        if i not in on_path and i not in lock:
-            raise InputError(
-                f"{where}: not a serial chain to tip '{tip_name}': joint '{names[i]}' is off"
-                f" the path; lock it in an overlay ([joints.{names[i]}] lock = 0.0)"
-            )
+    off_path = [i for i in range(1, model.njoints) if i not in on_path and i not in lock]
+    if off_path and lock_off_path is None:
+        listed = ", ".join(f"'{names[i]}'" for i in off_path[:6])
+        more = f" and {len(off_path) - 6} more" if len(off_path) > 6 else ""
+        raise InputError(
+            f"{where}: not a serial chain to tip '{tip_name}': {len(off_path)} movable joint(s) "
+            f"off the path ({listed}{more}); lock them all with lock_off_path = 0.0 in an "
+            f"overlay, or one by one ([joints.{names[off_path[0]]}] lock = 0.0)"
+        )
+    for i in off_path:
+        jm = model.joints[i]
+        value = float(lock_off_path)
+        if jm.nq == 1 and jm.hasConfigurationLimit[0]:
+            lo = float(model.lowerPositionLimit[jm.idx_q])
+            hi = float(model.upperPositionLimit[jm.idx_q])
+            if np.isfinite(lo) and np.isfinite(hi) and lo <= hi:
+                # The stated posture, moved into the joint's range (a finger's 0..0.04 m).
+                value = float(np.clip(value, lo, hi))
+        lock[i] = value
+    locked = tuple((names[i], float(v)) for i, v in sorted(lock.items()))
     if lock:
         model = pin.buildReducedModel(model, sorted(lock), _joint_q(pin, model, lock))
         tip_id = model.getFrameId(tip_name)
     path_ids = _path_to(model, model.frames[tip_id].parentJoint)
     if not path_ids:
         raise InputError(f"{where}: tip '{tip_name}' does not move: no movable joint before it")
+    kept = {model.names[i] for i in path_ids}
+    for follower, leader in notes.mimic:
+        if follower in kept:
+            raise InputError(
+                f"{where}: joint '{follower}' mimics '{leader}' (URDF <mimic>), a coupling the "
+                f"model does not have; lock it ([joints.{follower}] lock = 0.0)"
+            )
 
     chain_joints, bodies = [], []
     for i in path_ids:
@@ -317,8 +407,10 @@ def chain_from_file(
             vmax = np.inf
         pl = model.jointPlacements[i]
         extra = _joint_overlay(joints.get(jname, {}), f"{where}: joints.{jname}")
-        # The file's own viscous damping (URDF <dynamics damping>) unless the overlay sets it.
+        # The file's own viscous damping (URDF <dynamics damping>) and armature
+        # (MJCF) unless the overlay sets them.
         extra.setdefault("damping", max(0.0, float(model.damping[jm.idx_v])))
+        extra.setdefault("armature", max(0.0, float(model.armature[jm.idx_v])))
         chain_joints.append(
             ChainJoint(
                 name=jname,
@@ -334,13 +426,10 @@ def chain_from_file(
         )
         inertia = model.inertias[i]
         mass = float(inertia.mass)
-        bodies.append(
-            Body(
-                mass=mass,
-                com=tuple(np.array(inertia.lever)),
-                inertia=0.5 * (np.array(inertia.inertia) + np.array(inertia.inertia).T),
-            )
-        )
+        rot = 0.5 * (np.array(inertia.inertia) + np.array(inertia.inertia).T)
+        # The merged body of a joint (its link and the fixed ones behind it).
+        check_inertia(mass, rot, f"{where}: the body moved by joint '{jname}'")
+        bodies.append(Body(mass=mass, com=tuple(np.array(inertia.lever)), inertia=rot))
     # Joints of the reduced model are exactly the path (the others were locked),
     # so the order above is the file's order of movable joints.
     frame = model.frames[tip_id]
@@ -365,6 +454,8 @@ def chain_from_file(
             coordinates=coordinates,
             name=name or path.stem,
             source=str(path),
+            locked=locked,
+            ignored=notes.ignored,
         )
     except ValueError as exc:
         raise InputError(f"{where}: {exc}") from None
@@ -376,7 +467,7 @@ def _joint_overlay(tab: Mapping[str, Any], where: str) -> dict[str, Any]:
     """ChainJoint fields from one ``[joints.NAME]`` table of the overlay."""
     check_keys(tab, _JOINT_KEYS, where)
     out: dict[str, Any] = {}
-    for key in ("stiffness", "rest", "damping"):
+    for key in ("stiffness", "rest", "damping", "armature"):
         if key in tab:
             out[key] = require_finite(tab[key], f"{where}.{key}")
             if key != "rest" and out[key] < 0:
@@ -394,11 +485,10 @@ def _joint_overlay(tab: Mapping[str, Any], where: str) -> dict[str, Any]:
 
 def _robot_path(overlay: Path, name: str) -> Path:
     """The robot file an overlay names: relative to the overlay, or ``example-robot-data:NAME``."""
-    prefix = "example-robot-data:"
-    if name.startswith(prefix):
-        from repetita.models.robot_data import example_robot
+    from repetita.models.robot_data import EXAMPLE_PREFIX, example_robot
 
-        return example_robot(name[len(prefix) :])
+    if name.startswith(EXAMPLE_PREFIX):
+        return example_robot(name[len(EXAMPLE_PREFIX) :])
     return overlay.parent / name
 
 
@@ -467,6 +557,9 @@ def chain_from_overlay(
     tip = data.get("tip")
     if tip is not None and not isinstance(tip, str):
         raise InputError(f"{where}.tip: must be a frame name")
+    lock_off = data.get("lock_off_path")
+    if lock_off is not None:
+        lock_off = require_finite(lock_off, f"{where}.lock_off_path")
     return chain_from_file(
         robot,
         tip=tip,
@@ -477,4 +570,5 @@ def chain_from_overlay(
         name=data.get("name") or path.stem,
         fmt=fmt,
         where=where,
+        lock_off_path=lock_off,
     )
