@@ -155,3 +155,35 @@ def test_a_tree_needs_one_key_and_names_what_it_locked(tmp_path):
     assert "locked out of the model: finger0 = 0.5, finger1 = 0.5, finger2 = 0.5" in " ".join(
         text.split()
     )
+
+
+def test_suggest_springs_writes_an_overlay_that_stands_still(tmp_path):
+    import numpy as np
+
+    from repetita.models import load_arm
+
+    base = _two(tmp_path)
+    out = tmp_path / "sprung.toml"
+    proc = run_cli("model", base, "--no-check", "--suggest-springs", out, "--rest", "0.4,-0.8")
+    assert proc.returncode == 0, proc.stderr
+    arm = load_arm(out)
+    x = np.array([0.4, -0.8, 0.0, 0.0])
+    # The rest angles are written to 9 digits: equilibrium to about stiffness · 1e-9.
+    assert np.max(np.abs(arm.f(x))) < 1e-6
+    assert np.max(np.linalg.eigvals(arm.jacobian(x)).real) < 0
+    assert "every mode of the rest posture decays" in out.read_text()
+
+
+@pytest.mark.parametrize(
+    ("extra", "fragment"),
+    [
+        (["--rest", "0.1"], "--rest applies to --suggest-springs"),
+        (["--suggest-springs", "s.toml", "--rest", "0.1"], "--rest needs 2 finite numbers"),
+        (["--suggest-springs", "s.toml", "--rest", "a,b"], "--rest must be 2 numbers"),
+        (["--suggest-springs", "s.toml", "--spring-margin", "0.5"], "above 1"),
+        (["--suggest-springs", "s.csv"], "s.csv"),
+    ],
+)
+def test_bad_spring_options(tmp_path, extra, fragment):
+    assert_bad_input(run_cli("model", _two(tmp_path), *extra, cwd=tmp_path), fragment)
+    assert not (tmp_path / "s.toml").exists()

@@ -122,6 +122,9 @@ def test_task_file_errors(tmp_path, change, message):
         ("move = 1.2", "move = 0.0", "must be > 0"),
         ('parametrization = "pwl"', 'parametrization = "spline"', "parametrization must be"),
         ("pieces = 12", "pieces = 0", "positive integer"),
+        ("pieces = 12", "pieces = 12\nsteps_per_move = 0", "steps_per_move must be a positive"),
+        ("pieces = 12", "pieces = 12\nsteps_per_move = 2.5", "steps_per_move must be a positive"),
+        ("pieces = 12", "pieces = 12\nsteps_per_move = 1001", "at most 1000"),
     ],
 )
 def test_waypoint_and_design_errors(tmp_path, old, new, message):
@@ -240,3 +243,18 @@ def test_task_payload_mass_bounds(tmp_path):
     )
     with pytest.raises(InputError, match="needs stiffness parameters next to the"):
         load_task(_write(tmp_path, robust))
+
+
+def test_steps_per_move_comes_from_the_task_file(tmp_path):
+    """The [design] key sets the Magnus steps of the optimisation; the resolved task keeps it."""
+    text = CARTESIAN.replace('parametrization = "pwl"', 'parametrization = "joint"')
+    task = load_task(
+        _write(tmp_path, text.replace("pieces = 12", "pieces = 12\nsteps_per_move = 12"))
+    )
+    par = JointSpaceMoves(task, coefficients=2)
+    assert task.design.steps_per_move == 12 and par.steps == 12
+    # Two moves of 12 steps each and one exact exponential per dwell.
+    dwells = sum(kind == "dwell" for kind, *_ in task.segments())
+    assert len(par.transition_steps(np.zeros(par.n_params))) == 2 * 12 + dwells
+    assert task.to_mapping()["design"]["steps_per_move"] == 12
+    assert load_task(_write(tmp_path, text)).design.steps_per_move == 30  # the default
