@@ -467,7 +467,10 @@ class Arm:
         -------
         ndarray, shape (n, n) or (N, n, n)
         """
-        return self._call(self.cs_mass, q)
+        q = np.asarray(q, float)
+        # _call drops a one-column output's last axis, which for a one-joint arm
+        # is the matrix's own.
+        return np.asarray(self._call(self.cs_mass, q)).reshape((*q.shape[:-1], self.n, self.n))
 
     def momentum(self, q, qd) -> np.ndarray:
         """Momenta ``p = M(q) q̇``, kg m²/s.
