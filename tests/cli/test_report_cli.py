@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
-import re
 
 from tests.cli.helpers import assert_bad_input, run_cli
 
 
 def _without_timestamp(text: str) -> str:
-    return re.sub(r"at \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC", "at TIME", text)
+    from repetita.report.build import without_build_time
+
+    return without_build_time(text)
 
 
 def test_learn_ilc_writes_report_and_animation_and_report_rebuilds_it(tmp_path):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import base64
 import hashlib
+import html
 import json
 import re
 import xml.etree.ElementTree as ET
@@ -163,11 +164,16 @@ def test_differences_from_the_seed_are_explained_with_links(ilc_folder):
     page = _parse(text)
     body = " ".join(page.text)
     assert "two orders of magnitude in ten trials" in body
-    assert "error floor of eq. 11" in body
-    docs = [h for h in page.links if h.endswith(".md")]
-    assert docs and all((folder / h).resolve().is_file() for h in docs), docs
+    # The reason is computed from this run's trials: the factors per trial it states.
+    rms = json.loads((folder / "result.json").read_text())["rms_error_m"]
+    steps = [b / a for a, b in zip(rms, rms[1:])]
+    assert f"by a factor {min(steps):.2f}–{max(steps):.2f} per trial" in body
+    # The docs sections cited are carried in the page, not linked into the package.
+    assert '<details class="docs"><summary>docs/ilc.md, “Results”</summary>' in text
+    assert [h for h in page.links if ".md" in h] == []
     singular = " ".join(_parse((ilc_folder / "singular_off" / "report.html").read_text()).text)
-    assert "collapse is not reproduced" in singular
+    hmin = json.loads((ilc_folder / "singular_off" / "result.json").read_text())
+    assert f"H = {hmin['min_manipulability']:.3f}" in singular
 
 
 def test_scara_overview_explains_recovery_and_eps(tmp_path):
@@ -196,11 +202,80 @@ def test_scara_overview_explains_recovery_and_eps(tmp_path):
     _check_cells(tmp_path, page)
     body = " ".join(page.text)
     assert "0.038" in body and "≈ 2" in body
-    assert "ρ ≤ 0.24" in body  # why 2 cycles are out of reach
-    assert "0.078" in body  # Algorithm 1 on the seed's own cycle
-    assert "above ε_x, so this margin is sound" in body
+    assert "1 cycle later than the 5 the linearisation predicts" in body
+    assert f"{0.2352 / 0.038:.3g} times the seed's 0.038" in body
+    assert "the true margin lies between 0.2352 and 0.4201" in body
     # The answers at the top come from the same numbers.
     assert "ρ = 0.5249 < 1" in body
+
+
+def _sentences(folder: Path) -> str:
+    """The page's prose: "At a glance" and the reasons of the comparisons."""
+    text = build_report(folder)
+    glance = re.search(r"<h2>At a glance</h2>(.*?)</ul>", text, re.S).group(1)
+    why = " ".join(re.findall(r"<p><b>Why:</b> (.*?)</p>", text, re.S))
+    return html.unescape(re.sub(r"<[^>]+>", " ", glance + " " + why))
+
+
+def test_sentences_change_with_the_results(tmp_path):
+    """Every figure and every comparison in the prose follows the JSON it is built from.
+
+    Two summaries that differ in every figure, and on every side of each comparison
+    (ρ below and above the seed's 0.70, a sound and an unsound certificate, recovery
+    sooner and later than predicted, errors below and above the seed's level), give
+    sentences that state each run's own figures and verdicts and none of the other's.
+    """
+
+    def summary(rho, eps, eps_u, rec, pred, pick, place):
+        return {
+            "design": {
+                "arm": "scara",
+                "spectral_radius": rho,
+                "period": 3.2,
+                "input_bound": [5.0, 5.0],
+                "max_abs_input": [4.9, 4.8],
+            },
+            "robustness": {
+                "paper": {
+                    "eps_x": eps,
+                    "method": "paper",
+                    "audit": {"eps_unstable": eps_u},
+                    "sound": eps < eps_u,
+                }
+            },
+            "learning": {
+                "seed": {
+                    "pick_error_m_cycle40": pick,
+                    "place_error_m_cycle40": place,
+                    "open_loop_cycles_to_recover": rec,
+                    "open_loop_predicted_cycles_to_recover": pred,
+                }
+            },
+        }
+
+    runs = {
+        "a": summary(0.5249, 0.2352, 0.4201, 6, 7, 8.08e-3, 8.81e-3),
+        "b": summary(0.8123, 0.0911, 0.0733, 9, 4, 31.4e-3, 12.6e-3),
+    }
+    text = {}
+    for name, s in runs.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "summary.json").write_text(json.dumps(s))
+        text[name] = _sentences(tmp_path / name)
+    a, b = text["a"], text["b"]
+    assert "ρ = 0.5249 < 1" in a and "ρ = 0.8123 < 1" in b
+    assert "shrinks to about 52 %" in a and "shrinks to about 81 %" in b
+    assert "lower than the seed's 0.70" in a and "higher than the seed's 0.70" in b
+    assert "the margin is sound" in a and "UNSOUND" in b and "UNSOUND" not in a
+    assert "between 0.2352 and 0.4201" in a and "0.4201" not in b
+    assert "1 cycle sooner than the 7" in a and "5 cycles later than the 4" in b
+    assert "at or below the published level at both points" in a
+    assert (
+        "above the published level at the pick" in b
+        and "the place" not in b.split("above the published level at the pick")[1][:12]
+    )
+    for figure in ("0.5249", "0.2352", "8.08 mm", "8.81 mm"):
+        assert figure in a and figure not in b
 
 
 def test_unsound_certificate_is_called_unsound(tmp_path):
@@ -215,8 +290,8 @@ def test_the_model_line_names_the_arm_of_the_results(tmp_path):
     design = {"arm": "panda", "spectral_radius": 0.1784, "parametrization": "joint"}
     (tmp_path / "cycle.json").write_text(json.dumps(design))
     body = " ".join(_parse(build_report(tmp_path)).text)
-    assert "panda (named in cycle.json)" in body and "SCARA of seed 000" not in body
-    assert "No published number applies" in body
+    assert "Franka Panda" in body and "SCARA of seed 000" not in body
+    assert "Differences from the published numbers" not in body and "0.70" not in body
     (tmp_path / "cycle.json").write_text(json.dumps(design | {"arm": "scara"}))
     assert "SCARA of seed 000" in " ".join(_parse(build_report(tmp_path)).text)
 
@@ -366,3 +441,17 @@ def test_spatial_arm_is_drawn_in_3d():
         re.search(r'class="anim-data">(.*?)</script>', animation_html(anim), re.S).group(1)
     )
     assert len(frames) == 4 and len(set(frames)) == 4  # the arm moves in every frame
+
+
+def test_every_cited_docs_section_exists():
+    """A reason's docs section is carried in the page: each one cited must be found."""
+    import inspect
+
+    from repetita.report import compare
+    from repetita.report.docs import docs_section
+
+    cited = set(re.findall(r'\("(\w+\.md)", "([^"]+?)"\)', inspect.getsource(compare)))
+    cited |= set(re.findall(r"\(\"(\w+\.md)\", '([^']+?)'\)", inspect.getsource(compare)))
+    assert len(cited) >= 6, cited
+    missing = [c for c in cited if docs_section(*c) is None]
+    assert missing == []

@@ -105,7 +105,8 @@ def run(args) -> int:
             raise InputError(
                 needs_extra("demo panda", "Pinocchio and example-robot-data", "urdf,robots")
             )
-    with open_results_folder(args, out, title=_TITLES[args.which]) as folder:
+    # The index's title is built from the folder, so that `repetita report` gives the same.
+    with open_results_folder(args, out) as folder:
         # Looked up at run time, so that each pipeline can be replaced in tests.
         runs = {"scara": _scara, "redundant": _redundant, "payload": _payload, "panda": _panda}
         if args.which == "panda":
@@ -114,14 +115,6 @@ def run(args) -> int:
             folder.status = runs[args.which](out)
     console(stderr=True).print(f"open {out / 'report.html'}")
     return folder.status
-
-
-_TITLES = {
-    "scara": "seed-000 pipeline: SCARA pick and place",
-    "redundant": "seed-002 examples: Cartesian ILC on the 3R arm",
-    "payload": "seed task with a payload: hybrid cycle, certificate and RC on MuJoCo",
-    "panda": "Franka Panda: stable cycle, certificates and RC on a mismatched simulated Panda",
-}
 
 
 @contextmanager

@@ -141,9 +141,8 @@ def run(args) -> int:
     from repetita.cli._common import open_results_folder
 
     try:
-        with open_results_folder(
-            args, args.outdir, [args.sweep], title=f"sweep: {len(jobs)} {spec.kind} jobs"
-        ) as folder:
+        # The report's title is built from summary.json, as `repetita report` builds it.
+        with open_results_folder(args, args.outdir, [args.sweep]) as folder:
             folder.status = _run(args, spec, jobs, client, err)
         return folder.status
     finally:

@@ -11,18 +11,43 @@ it atomically. Nothing is recomputed.
 from __future__ import annotations
 
 import html
+import json
+import os
 import re
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from repetita.report.captions import caption_for, figure_order, key_figure
-from repetita.report.compare import SEED_ARMS, comparisons
+from repetita.report.compare import audit_sentence, comparisons
+from repetita.report.docs import section_html
 from repetita.report.folder import REPORT_NAME, read_folder
-from repetita.report.page import docs_link, figure_html, manifest_html, page_html, table_html
-from repetita.report.tables import lookup, summary_tables
+from repetita.report.page import figure_html, manifest_html, page_html, table_html
+from repetita.report.runs import arm_label, arm_of, certificates, learning_runs, seed_task_ran
+from repetita.report.tables import is_number, lookup, param_unit, summary_tables
 
-__all__ = ["build_report", "write_report", "write_reports"]
+__all__ = ["build_report", "without_build_time", "write_report", "write_reports"]
 
+#: The one part of a page that a rebuild changes: when it was written.
+_BUILT = re.compile(r'<span class="built">[^<]*</span>')
+
+
+def without_build_time(page: str) -> str:
+    """A page's HTML with its build time blanked: two builds of one folder compare equal.
+
+    Parameters
+    ----------
+    page : str
+        The HTML of a report page.
+
+    Returns
+    -------
+    str
+    """
+    return _BUILT.sub('<span class="built"></span>', page)
+
+
+#: The arm of results that name none: those of the seed-000 and seed-002 commands.
 _SEED_ARM = "SCARA of seed 000 (preset scara, Table 1 data)"
 _REDUNDANT_ARM = "planar 3R arm of seed 002 (preset deluca3r, data 28)"
 
@@ -31,48 +56,163 @@ def _anchor(stem: str) -> str:
     return "fig-" + re.sub(r"[^A-Za-z0-9_-]", "-", stem)
 
 
-def _model_lines(folder, kinds) -> list[tuple[str, str]]:
+@dataclass(frozen=True)
+class _Run:
+    """The run a folder is a stage of: its root folder, manifest and summary.
+
+    ``root`` is None when the folder is a run of its own (it has a manifest,
+    or none of its two parents has one).
+    """
+
+    root: Path | None
+    manifest: dict | None
+    summary: dict | None
+
+
+def _run_of(folder) -> _Run:
+    if folder.manifest is not None:
+        summary = folder.data.get("summary.json")
+        return _Run(None, folder.manifest, summary if isinstance(summary, dict) else None)
+    here = folder.path.resolve()
+    for parent in list(here.parents)[:2]:
+        if (parent / "manifest.json").is_file():
+            try:
+                manifest = json.loads((parent / "manifest.json").read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+                manifest = None
+            try:
+                summary = json.loads((parent / "summary.json").read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+                summary = None
+            return _Run(
+                parent,
+                manifest if isinstance(manifest, dict) else None,
+                summary if isinstance(summary, dict) else None,
+            )
+    return _Run(None, None, None)
+
+
+def _arm_name(folder, run: _Run) -> str | None:
+    for obj in folder.data.values():
+        if arm_of(obj) is not None:
+            return arm_of(obj)
+    return arm_of(run.summary) if run.summary is not None else None
+
+
+def _arm_words(folder, run: _Run, kinds) -> str:
+    name = _arm_name(folder, run)
+    if name is not None:
+        return arm_label(name)
+    if kinds & {"ilc", "redundant_overview"}:
+        return _REDUNDANT_ARM
+    if kinds:
+        return _SEED_ARM
+    return ""
+
+
+def _model_lines(folder, kinds, run: _Run) -> list[tuple[str, str]]:
     lines = []
     for toml in sorted(folder.path.glob("*.task.toml")):
         text = toml.read_text(encoding="utf-8", errors="replace")
         m = re.search(r'^\[model\][^\[]*?^name\s*=\s*"([^"]*)"', text, re.M | re.S)
         if m:
-            lines.append(("model", f"{m.group(1)} (from {toml.name})"))
+            lines.append(("arm", f"{arm_label(m.group(1))} (from {toml.name})"))
     if not lines:
-        # The arm a result names ("arm" in cycle.json and in demo panda's summary.json).
-        for name, obj in sorted(folder.data.items()):
-            arm = obj.get("arm") if isinstance(obj, dict) else None
-            if isinstance(arm, str) and arm not in SEED_ARMS:
-                lines.append(("model", f"{arm} (named in {name})"))
-                break
-    if not lines:
-        if kinds & {"scara_overview", "design", "certificate", "repetitive"}:
-            lines.append(("model", _SEED_ARM))
-        if kinds & {"ilc", "redundant_overview"}:
-            lines.append(("model", _REDUNDANT_ARM))
+        arm = _arm_words(folder, run, kinds)
+        if arm:
+            lines.append(("arm", arm))
     settings = folder.data.get("settings.json")
     if isinstance(settings, dict) and isinstance(settings.get("plant"), dict):
         p = settings["plant"]
-        lines.append(
-            (
-                "simulated plant",
-                "extra stiffness {} Nm/rad, damping × {}, gain × {}, Coulomb {} Nm, {} s sample "
-                "time (settings.json)".format(
-                    p.get("extra_stiffness"),
-                    p.get("damping_scale"),
-                    p.get("gain_scale"),
-                    p.get("coulomb"),
-                    p.get("dt"),
-                ),
-            )
-        )
+
+        def vec(key, unit=""):
+            v = p.get(key)
+            if isinstance(v, list):
+                v = ", ".join(f"{x:g}" for x in v if is_number(x))
+            return f"{v}{' ' + unit if unit else ''}"
+
+        pieces = [
+            f"extra stiffness {vec('extra_stiffness', 'Nm/rad')}",
+            f"damping × {vec('damping_scale')}",
+            f"gain × {vec('gain_scale')}",
+            f"Coulomb {vec('coulomb', 'Nm')}",
+            f"{vec('dt', 's')} sample time",
+        ]
+        payload = p.get("payload")
+        if isinstance(payload, dict) and is_number(payload.get("mass")):
+            pieces.append(f"payload {payload['mass']:g} kg")
+        lines.append(("simulated plant", ", ".join(pieces) + " (settings.json)"))
     names = ", ".join(sorted(folder.data)) or "none"
-    lines.append(("results read", f"{names}; {len(folder.figures)} figures"))
+    lines.append(("results read", names))
     return lines
 
 
-def _answers(data: dict) -> list[str]:
-    """Plain sentences answering the reader's questions, from the summary JSON."""
+def _rho_sentence(rho, what="the cycle") -> str:
+    return (
+        f"Is {what} stable? {'Yes' if rho < 1 else 'No'}: its largest Floquet multiplier is "
+        f"ρ = {rho:.4g} {'<' if rho < 1 else '≥'} 1, so with no feedback a deviation "
+        + (f"shrinks to about {100 * rho:.0f} % in every period." if rho < 1 else "grows.")
+    )
+
+
+def _certificate_sentence(c) -> str:
+    params = ", ".join(
+        f"{p.get('name')} ±{p.get('certified'):.3g}"
+        + (f" {u}" if (u := param_unit(p.get("name"), "")) else "")
+        + (f" (of ±{p.get('bound'):g}{' ' + u if u else ''})" if is_number(p.get("bound")) else "")
+        for p in c.parameters
+        if is_number(p.get("certified"))
+    )
+    return (
+        f"How robust? The {c.method} certificate guarantees stability for ε_x = {c.eps_x:.4g} of "
+        "the uncertainty box"
+        + (f" ({params})" if params else "")
+        + ". "
+        + audit_sentence(c.eps_x, c.eps_unstable, c.audited)
+    )
+
+
+def _learning_sentence(obj, run) -> str | None:
+    if not run.errors:
+        return None
+    cyc = max(run.errors)
+    pick, place = (lookup(obj, k) for k in run.errors[cyc])
+    if not (is_number(pick) and is_number(place)):
+        return None
+    text = (
+        f"How well did learning work ({run.law} law)? After {cyc} cycles the gripper is "
+        f"{1e3 * pick:.2f} mm off at the pick and {1e3 * place:.2f} mm at the place"
+    )
+    if run.first_within and is_number(lookup(obj, run.first_within)):
+        text += f"; it was first within 1 mm in cycle {lookup(obj, run.first_within)}"
+    if run.recover:
+        rec = lookup(obj, run.recover)
+        text += "; run open-loop after a knock it is back within 1 mm after " + (
+            f"{rec} cycles" if rec is not None else "more cycles than were run"
+        )
+        pred = lookup(obj, run.predicted) if run.predicted else None
+        if is_number(pred):
+            text += f" ({pred} predicted)"
+    return text + "."
+
+
+def _audited_in(context, c):
+    """The same certificate as ``c``, audited, in the run's summary (a design's ε_x)."""
+    if c.audited or context is None or not is_number(c.eps_x):
+        return c
+    for other in certificates(context):
+        if other.audited and is_number(other.eps_x):
+            if abs(other.eps_x - c.eps_x) <= 1e-9 * abs(c.eps_x):
+                return other
+    return c
+
+
+def _answers(data: dict, context: dict | None = None) -> list[str]:
+    """Plain sentences answering the reader's questions, from the folder's JSON.
+
+    ``context`` is the summary of the run a stage belongs to: a design's
+    certified ε_x is the run's certificate, whose audit the summary holds.
+    """
     out = []
     for obj in data.values():
         if not isinstance(obj, dict):
@@ -80,66 +220,42 @@ def _answers(data: dict) -> list[str]:
         rho = lookup(obj, "design.spectral_radius")
         if rho is None and "parametrization" in obj:
             rho = obj.get("spectral_radius")
-        if isinstance(rho, int | float):
+        if is_number(rho):
+            out.append(_rho_sentence(rho))
+        hybrid = obj.get("hybrid") if isinstance(obj.get("hybrid"), dict) else None
+        mass = lookup(obj, "payload.mass_kg")
+        if hybrid and is_number(hybrid.get("spectral_radius")):
+            at = hybrid.get("spectral_radius_at_mass_kg") or {}
+            others = ", ".join(f"{v:.4g} at {m} kg" for m, v in at.items() if is_number(v))
             out.append(
-                f"Is the cycle stable? {'Yes' if rho < 1 else 'No'}: its largest Floquet "
-                f"multiplier is ρ = {rho:.4g} {'<' if rho < 1 else '≥'} 1, so with no feedback a "
-                f"deviation shrinks to about {100 * rho:.0f} % in every period."
-            )
-        robust = obj.get("robustness") if isinstance(obj.get("robustness"), dict) else None
-        certs = (
-            robust.values() if robust and "eps_x" not in robust else ([robust] if robust else [])
-        )
-        if "eps_x" in obj and "method" in obj:
-            certs = [obj]
-        for r in certs:
-            if not isinstance(r, dict) or not isinstance(r.get("eps_x"), int | float):
-                continue
-            params = ", ".join(
-                f"{p.get('name')} ±{p.get('certified'):.3g} (of ±{p.get('bound'):g})"
-                for p in r.get("parameters") or []
-                if isinstance(p.get("certified"), int | float)
-            )
-            sound = {
-                True: "sound (the audit's first unstable system lies beyond it)",
-                False: "UNSOUND (the audit found an unstable system inside it)",
-            }.get(r.get("sound"), "not audited")
-            out.append(
-                f"How robust? The {r.get('method')} certificate guarantees stability for "
-                f"ε_x = {r['eps_x']:.4g} of the uncertainty box ({params}); {sound}."
-            )
-        for law, r in (obj.get("learning") or {}).items():
-            if not isinstance(r, dict):
-                continue
-            p40, q40 = r.get("pick_error_m_cycle40"), r.get("place_error_m_cycle40")
-            rec = r.get("open_loop_cycles_to_recover")
-            if isinstance(p40, int | float) and isinstance(q40, int | float):
-                out.append(
-                    f"How well did learning work ({law} law)? After 40 cycles the gripper is "
-                    f"{1e3 * p40:.2f} mm off at the pick and {1e3 * q40:.2f} mm at the place; "
-                    "run open-loop after a knock it is back within 1 mm after "
-                    + (f"{rec} cycles." if rec is not None else "more cycles than were run.")
+                _rho_sentence(
+                    hybrid["spectral_radius"],
+                    f"the cycle with the {mass:g} kg payload" if is_number(mass) else "the cycle",
                 )
-        if "pick_error_m" in obj and "law" in obj:
-            pe, pl = obj.get("pick_error_m") or [], obj.get("place_error_m") or []
-            if pe and pl:
-                out.append(
-                    f"How well did learning work ({obj['law']} law)? In the last of "
-                    f"{len(pe)} cycles the gripper is {1e3 * pe[-1]:.2f} mm off at the pick and "
-                    f"{1e3 * pl[-1]:.2f} mm at the place."
-                )
+                + (f" Across the payload's range: {others}." if others else "")
+            )
+        for c in certificates(obj):
+            if is_number(c.eps_x):
+                out.append(_certificate_sentence(_audited_in(context, c)))
+        lo, hi = (lookup(obj, f"certified_payload_mass_kg.{k}") for k in (0, 1))
+        if is_number(lo) and is_number(hi):
+            out.append(f"The certificate holds for a payload mass from {lo:.3g} to {hi:.3g} kg.")
+        for run in learning_runs(obj):
+            text = _learning_sentence(obj, run)
+            if text:
+                out.append(text)
         runs = (
             obj.items()
             if obj and all(isinstance(v, dict) and "rms_error_m" in v for v in obj.values())
             else (
-                [(f"{obj.get('path', 'this run')}, {obj.get('method', '?')}", obj)]
+                [(f"{obj.get('path', 'this run')}, {obj.get('method', 'deluca')}", obj)]
                 if "final_over_initial" in obj
                 else []
             )
         )
         for name, r in runs:
             ratio, rms = r.get("final_over_initial"), r.get("rms_error_m") or []
-            if isinstance(ratio, int | float) and rms:
+            if is_number(ratio) and rms:
                 out.append(
                     f"How well did learning work ({name})? The RMS path error went from "
                     f"{1e3 * rms[0]:.3g} mm in trial 1 to {1e3 * rms[-1]:.3g} mm in trial "
@@ -178,39 +294,53 @@ def _comparisons_html(comps, folder, figure_stems) -> str:
     for c in comps:
         figs = [s for s in figure_stems if any(fnmatch(s, p) for p in c.figures)]
         fig_links = ", ".join(f'<a href="#{_anchor(s)}">{e(s)}</a>' for s in figs)
-        docs = "; ".join(docs_link(page, section, folder) for page, section in c.docs)
+        docs = "".join(section_html(page, section) for page, section in c.docs)
         out.append(
             f'<div class="diff"><h3>{e(c.subject)}</h3>'
             f"<p><b>This run:</b> {e(c.ours)}. <b>Published:</b> {e(c.seed)}.</p>"
             f"<p><b>Why:</b> {e(c.why)}</p>"
             + (f"<p>Figures: {fig_links}.</p>" if fig_links else "")
-            + f"<p>Details: {docs}.</p></div>"
+            + f"<p>Details, measured in the project's docs:</p>{docs}</div>"
         )
     return "\n".join(out)
 
 
 _KIND_WORDS = {
-    "scara_overview": "seed-000 pipeline summary",
+    "scara_overview": "pipeline summary",
     "redundant_overview": "seed-002 examples summary",
     "design": "designed cycle",
+    "hybrid": "hybrid Floquet analysis with the payload",
     "certificate": "robustness certificate",
     "repetitive": "repetitive control",
     "ilc": "iterative learning control",
+    "sweep": "sweep",
 }
+_STAGE_ORDER = {"design": 0, "hybrid": 1, "robustness": 2, "learning": 3}
 
 
-def _stages_html(folder) -> str:
-    """Links to the sub-folders' reports (two levels: ``learning/rc-seed``)."""
+def _what(inner, kinds) -> str:
+    if not kinds and "floquet.json" in inner.data:
+        kinds = {"hybrid"}
+    if kinds:
+        return ", ".join(_KIND_WORDS.get(k, k) for k in sorted(kinds))
+    if inner.subfolders:
+        return "its runs: " + ", ".join(p.name for p in inner.subfolders)
+    return "results"
+
+
+def _stages_html(folder) -> tuple[str, int]:
+    """Links to the sub-folders' reports (two levels: ``learning/rc-seed``), and figures shown."""
     e = html.escape
     items = []
     # The pipeline's order: design, then robustness, then learning; then the order in
     # which a summary JSON lists its runs (the seed-002 demo); others by name.
-    order = {"design": 0, "robustness": 1, "learning": 2}
+    order = dict(_STAGE_ORDER)
     for obj in folder.data.values():
         if isinstance(obj, dict):
             for k, name in enumerate(obj):
-                order.setdefault(name, 3 + k)
+                order.setdefault(name, 10 + k)
     todo = sorted(folder.subfolders, key=lambda p: (order.get(p.name, 10**6), p.name))
+    shown = 0
     while todo:
         sub = todo.pop(0)
         inner = read_folder(sub)
@@ -218,16 +348,39 @@ def _stages_html(folder) -> str:
         report = sub / REPORT_NAME
         link = f'<a href="{e(rel)}/{REPORT_NAME}">{e(rel)}/</a>' if report.is_file() else e(rel)
         kinds = summary_tables(inner.data)[1]
-        what = ", ".join(_KIND_WORDS.get(k, k) for k in sorted(kinds)) or "results"
+        n = len(inner.figures)
+        count = f"; {n} figure{'s' if n != 1 else ''}" if n else ""
         key = key_figure(f.stem for f in inner.figures)
         fig = next((f for f in inner.figures if f.stem == key), None)
-        shown = "" if fig is None else figure_html(fig, caption_for(fig.stem), _anchor(rel))
-        items.append(f"<li>{link}: {e(what)}; {len(inner.figures)} figures{shown}</li>")
+        figure = "" if fig is None else figure_html(fig, caption_for(fig.stem), _anchor(rel))
+        shown += fig is not None
+        items.append(f"<li>{link}: {e(_what(inner, kinds))}{count}{figure}</li>")
         if len(sub.relative_to(folder.path).parts) < 2:
-            todo[:0] = inner.subfolders
+            todo[:0] = sorted(inner.subfolders, key=lambda p: (order.get(p.name, 10**6), p.name))
     if not items:
-        return ""
-    return '<h2>Stages</h2><ul class="stages">' + "".join(items) + "</ul>"
+        return "", 0
+    return '<h2>Stages</h2><ul class="stages">' + "".join(items) + "</ul>", shown
+
+
+def _title(folder, kinds, run: _Run) -> str:
+    """The page's title, from what the folder holds (so that a rebuild gives the same)."""
+    sweep = folder.data.get("summary.json")
+    if isinstance(sweep, dict) and {"kind", "jobs", "counts"} <= sweep.keys():
+        return f"sweep: {sweep['jobs']} {sweep['kind']} jobs"
+    arm = _arm_words(folder, run, kinds)
+    if run.root is not None:
+        stage = folder.path.resolve().relative_to(run.root).as_posix()
+        what = _what(folder, kinds)
+        return f"{stage}: {what}" + (f" — {arm}" if arm else "")
+    stages = [p.name for p in sorted(folder.subfolders, key=lambda p: _STAGE_ORDER.get(p.name, 9))]
+    mass = lookup(run.summary or {}, "payload.mass_kg")
+    if is_number(mass):
+        arm += f", with a {mass:g} kg payload"
+    if arm and stages:
+        return f"{arm}: " + ", ".join(stages)
+    if arm:
+        return f"{arm}: {_what(folder, kinds)}"
+    return f"repetita results: {folder.path.resolve().name}"
 
 
 def build_report(path, *, title: str | None = None) -> str:
@@ -253,24 +406,64 @@ def _page(folder, title: str | None) -> str:
     from repetita import __version__
 
     e = html.escape
-    tables, kinds = summary_tables(folder.data)
+    run = _run_of(folder)
+
+    def seed(obj) -> bool:
+        # A file that names its arm says itself; one that does not is judged by its run.
+        own = seed_task_ran(obj)
+        if arm_of(obj) is not None or run.root is None or run.summary is None:
+            return own
+        return own and seed_task_ran(run.summary)
+
+    tables, kinds = summary_tables(folder.data, seed)
     figures = sorted(folder.figures, key=lambda f: (figure_order(f.stem), f.stem))
-    title = title or f"repetita results: {folder.path.resolve().name}"
-    body = [f"<h1>{e(title)}</h1>"]
+    title = title or _title(folder, kinds, run)
+    body = []
+    if run.root is not None:
+        here = folder.path.resolve()
+        up = [(run.root, "the run's index")]
+        if here.parent != run.root:
+            up.append((here.parent, f"{here.parent.name}/"))
+        links = " · ".join(
+            f'<a href="{e(Path(os.path.relpath(p / REPORT_NAME, here)).as_posix())}">{e(label)}</a>'
+            for p, label in up
+        )
+        body.append(f'<nav class="up">Up: {links}</nav>')
+    body.append(f"<h1>{e(title)}</h1>")
     body.append(
         "<p>One page per results folder: what was run, the results, every figure with how "
         "to read it, and where the numbers differ from the papers and why.</p>"
     )
-    answers = _answers(folder.data)
+    answers = _answers(folder.data, run.summary if run.root else None)
+    comps = comparisons(folder.data, folder.path.name, seed)
     if answers:
         body.append(
             "<h2>At a glance</h2><ul>"
             + "".join(f"<li>{e(a)}</li>" for a in answers)
-            + '<li><a href="#differences">How does it compare with the papers?</a></li>'
-            "</ul>"
+            + (
+                '<li><a href="#differences">How does it compare with the papers?</a></li>'
+                if comps
+                else ""
+            )
+            + "</ul>"
         )
     body.append("<h2>What was run</h2>")
-    body.append(manifest_html(folder.manifest, _model_lines(folder, kinds)))
+    stage = "" if run.root is None else folder.path.resolve().relative_to(run.root).as_posix()
+    stages, stage_figures = _stages_html(folder)
+    lines = _model_lines(folder, kinds, run)
+    n = len(figures) + stage_figures
+    lines.append(
+        (
+            "figures on this page",
+            f"{n}"
+            + (
+                f" ({len(figures)} of this folder, {stage_figures} from its stages)"
+                if stage_figures and figures
+                else (" (from its stages)" if stage_figures else "")
+            ),
+        )
+    )
+    body.append(manifest_html(run.manifest, lines, stage))
     if folder.unreadable:
         body.append(
             f'<p class="note">Unreadable JSON files, left out: '
@@ -289,17 +482,14 @@ def _page(folder, title: str | None) -> str:
     if figures:
         body.append("<h2>Figures</h2>")
         body += [figure_html(f, caption_for(f.stem), _anchor(f.stem)) for f in figures]
-    body.append('<h2 id="differences">Differences from the published numbers</h2>')
-    body.append(
-        _comparisons_html(
-            comparisons(folder.data, folder.path.name), folder.path, [f.stem for f in figures]
-        )
-    )
-    body.append(_stages_html(folder))
+    if comps:
+        body.append('<h2 id="differences">Differences from the published numbers</h2>')
+        body.append(_comparisons_html(comps, folder.path, [f.stem for f in figures]))
+    body.append(stages)
     body.append(
         f'<hr><p class="mono">Written by repetita {e(__version__)} at '
-        f"{e(time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime()))} from the files in this "
-        "folder; <code>repetita report DIR</code> writes it again.</p>"
+        f'<span class="built">{e(time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()))}</span> '
+        "from the files in this folder; <code>repetita report DIR</code> writes it again.</p>"
     )
     return page_html(title, "\n".join(body))
 

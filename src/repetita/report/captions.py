@@ -65,6 +65,13 @@ CAPTIONS: tuple[Caption, ...] = (
         "radius of the largest one, ρ. A deviation from the cycle shrinks by about ρ per period.",
     ),
     Caption(
+        "multipliers",
+        "Floquet multipliers of the hybrid cycle with the payload",
+        "Each cross is an eigenvalue of the monodromy of the cycle with the payload picked "
+        "and placed (the jumps at pick and place included). The cycle is open-loop stable when "
+        "every cross lies inside the unit circle.",
+    ),
+    Caption(
         "paper",
         "Robustness: the seed's certificate (Algorithm 1)",
         "The largest model error ε the certificate tolerates at each time of the cycle, with "
@@ -188,7 +195,7 @@ CAPTIONS: tuple[Caption, ...] = (
 
 #: The figure that best sums up a stage, in order of preference: an index page
 #: shows it next to the link to the stage.
-KEY_FIGURES = ("*.multipliers", "optimized", "paper", "lyapunov", "errors", "rms")
+KEY_FIGURES = ("*.multipliers", "multipliers", "optimized", "paper", "lyapunov", "errors", "rms")
 
 
 def key_figure(stems) -> str | None:

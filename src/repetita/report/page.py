@@ -9,15 +9,12 @@ from __future__ import annotations
 
 import base64
 import html
-import os
 import re
 import shlex
-from pathlib import Path
 from string import Template
 
 __all__ = [
     "PAGE",
-    "docs_link",
     "figure_html",
     "manifest_html",
     "page_html",
@@ -26,9 +23,12 @@ __all__ = [
 
 _STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 0 auto;
-       max-width: 1100px; padding: 1em 2em; color: #222; line-height: 1.45; }
+       max-width: 1100px; padding: 1em 2em; color: #222; line-height: 1.45;
+       overflow-wrap: anywhere; }
+@media (max-width: 600px) { body { padding: 0.5em 0.6em; } }
 h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; }
 table { border-collapse: collapse; margin: 0.6em 0 1.2em; }
+.scroll { max-width: 100%; overflow-x: auto; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; vertical-align: top; }
 th { background: #f2f2f2; text-align: left; } td.num { text-align: right; }
 caption { text-align: left; font-weight: bold; padding: 0.3em 0; }
@@ -39,8 +39,12 @@ code, .mono { font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-siz
 .note { background: #fff8e0; border-left: 4px solid #e0b000; padding: 0.4em 0.8em; }
 .diff { border-left: 4px solid #4a7ab0; padding: 0.2em 0.9em; margin: 0.8em 0; }
 .stages li { margin: 0.3em 0; } details { margin: 0.5em 0; }
-.anim img { border: 1px solid #ddd; } .anim-controls { font-size: 0.9em; }
-.anim-slider { width: 240px; vertical-align: middle; }
+.anim img { border: 1px solid #ddd; max-width: 100%; height: auto; }
+.anim-controls { font-size: 0.9em; }
+.anim-slider { width: 240px; max-width: 60%; vertical-align: middle; }
+.mono { overflow-wrap: anywhere; } details.docs { border-left: 3px solid #ccc;
+  padding: 0 0.8em; } details.docs summary { cursor: pointer; }
+nav.up { font-size: 0.92em; margin-bottom: 0.4em; }
 """
 
 #: The page template; ``$title``, ``$style`` and ``$body`` (already HTML).
@@ -110,8 +114,8 @@ def table_html(table) -> str:
                 cells.append(f"<td>{e(cell.text)}</td>")
         rows.append("<tr>" + "".join(cells) + "</tr>")
     return (
-        f'<table class="summary"><caption>{e(table.title)}</caption>'
-        f"<thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+        f'<div class="scroll"><table class="summary"><caption>{e(table.title)}</caption>'
+        f"<thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table></div>"
     )
 
 
@@ -147,60 +151,13 @@ def figure_html(fig, caption, anchor: str) -> str:
     )
 
 
-def docs_root() -> Path | None:
-    """The project's ``docs/`` folder: the checkout's, else the installed copy.
-
-    A checkout (an editable install, a clone) has ``docs/`` beside ``src/``;
-    an installed package carries the same pages in ``PREFIX/share/repetita/docs``.
-
-    Returns
-    -------
-    Path or None
-        None when neither is there (the links are then plain text).
-    """
-    import sys
-
-    here = Path(__file__).resolve()
-    candidates = [parent / "docs" for parent in here.parents[:5]]
-    candidates.append(Path(sys.prefix) / "share" / "repetita" / "docs")
-    for cand in candidates:
-        if (cand / "architecture.md").is_file():
-            return cand
-    return None
-
-
-def docs_link(page: str, section: str, folder) -> str:
-    """A link to a docs page, relative to the report's folder (text only without docs).
-
-    Parameters
-    ----------
-    page : str
-        File name under ``docs/``.
-    section : str
-        Section title, named in the link text.
-    folder : path-like
-        Where the report is written.
-
-    Returns
-    -------
-    str
-    """
-    e = html.escape
-    label = f"docs/{page}, “{section}”"
-    root = docs_root()
-    if root is None:
-        return f"<span>{e(label)}</span>"
-    rel = os.path.relpath(root / page, Path(folder).resolve())
-    return f'<a href="{e(Path(rel).as_posix())}">{e(label)}</a>'
-
-
 def _size(n) -> str:
     if not isinstance(n, int):
         return "?"
     return f"{n / 1e6:.2f} MB" if n >= 1e6 else f"{n / 1e3:.1f} kB"
 
 
-def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]]) -> str:
+def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]], stage: str = "") -> str:
     """The "what was run" header: command line, version, times, inputs with hashes.
 
     Parameters
@@ -210,6 +167,9 @@ def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]]) -> str
     fallback : list of (str, str)
         What the folder's own files say, shown when there is no manifest
         (and after the manifest's fields when there is one).
+    stage : str
+        The folder's path inside the run, when the manifest is the run's
+        (a stage's folder has none of its own): only its files are listed.
 
     Returns
     -------
@@ -221,6 +181,8 @@ def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]]) -> str
         cmd = manifest.get("command")
         if isinstance(cmd, list):
             rows.append(("command", f"<code>{e(shlex.join(map(str, cmd)))}</code>"))
+        if stage:
+            rows.append(("this folder", f"the stage {e(stage)}/ of that run"))
         for key, label in (
             ("version", "repetita version"),
             ("cwd", "working folder"),
@@ -243,9 +205,9 @@ def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]]) -> str
             )
         )
     rows += [(e(k), e(v)) for k, v in fallback]
-    out = ['<table class="run"><tbody>']
+    out = ['<div class="scroll"><table class="run"><tbody>']
     out += [f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows]
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     inputs = (manifest or {}).get("inputs") or []
     if inputs:
         out.append(
@@ -262,10 +224,12 @@ def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]]) -> str
         out.append("<p>Inputs: none (built-in defaults).</p>")
     # The report pages are listed in the manifest once written; a page does
     # not list itself, so that rebuilding it gives the same page.
+    prefix = f"{stage}/" if stage else ""
     files = [
-        f
+        dict(f, path=str(f.get("path", ""))[len(prefix) :])
         for f in (manifest or {}).get("files") or []
         if str(f.get("path", "")).rsplit("/", 1)[-1] != "report.html"
+        and str(f.get("path", "")).startswith(prefix)
     ]
     if files:
         out.append(f"<details><summary>{len(files)} files written</summary><table><tbody>")

@@ -141,87 +141,124 @@ def _t(s) -> Cell:
     return Cell(str(s))
 
 
-def _scara_overview(r: _Reader) -> list[Table]:
-    rows = [
-        (_t("design"), _t("spectral radius ρ"), r.num("design.spectral_radius"), _t("0.70")),
-        (
-            _t("design"),
-            _t("max |u1| (V)"),
-            r.num("design.max_abs_input.0", ".3f"),
-            _t("≤ 5"),
-        ),
-        (
-            _t("design"),
-            _t("max |u2| (V)"),
-            r.num("design.max_abs_input.1", ".3f"),
-            _t("≤ 5"),
-        ),
-    ]
-    for method in (r.data.get("robustness") or {}).keys():
-        base = f"robustness.{method}"
-        rows.append(
-            (
-                _t("certify"),
-                _t(f"ε_x, {method} certificate"),
-                r.num(f"{base}.eps_x"),
-                _t("0.038" if method == "paper" else "—"),
-            )
+def _seed(applies: bool, text: str) -> Cell:
+    return _t(text if applies else "—")
+
+
+def _pipeline(r: _Reader) -> list[Table]:
+    """A demo's summary: one row per figure it holds, the seed's only where it applies."""
+    from repetita.report.runs import (
+        arm_label,
+        certificates,
+        input_unit,
+        learning_runs,
+        seed_task_ran,
+    )
+
+    d = r.data
+    seed = seed_task_ran(d)
+    rows = []
+
+    def row(stage, quantity, cell, published=""):
+        if cell.source is None and cell.text == "—":
+            return  # the file has no such figure: no row
+        rows.append((_t(stage), _t(quantity), cell, _seed(seed and bool(published), published)))
+
+    unit = input_unit(d)
+    row("design", "spectral radius ρ", r.num("design.spectral_radius"), "0.70")
+    key = "design.max_abs_input_nm" if "max_abs_input_nm" in (d.get("design") or {}) else None
+    key = key or "design.max_abs_input"
+    for j in range(len(lookup(d, key) or [])):
+        row("design", f"max |u{j + 1}| ({unit})", r.num(f"{key}.{j}", ".3f"), "≤ 5")
+    row("design", "IPOPT iterations", r.num("design.iterations", "d"))
+    row("payload", "mass (kg)", r.num("payload.mass_kg", ".3g"))
+    for k, name in enumerate(("lowest", "highest")):
+        row("payload", f"{name} mass of the box (kg)", r.num(f"payload.mass_bounds_kg.{k}", ".3g"))
+    row("hybrid", "spectral radius ρ with the payload", r.num("hybrid.spectral_radius"))
+    for m in (d.get("hybrid") or {}).get("spectral_radius_at_mass_kg") or {}:
+        row("hybrid", f"ρ with {m} kg", r.num(f"hybrid.spectral_radius_at_mass_kg.{m}"))
+    for c in certificates(d):
+        row(
+            "certify",
+            f"ε_x, {c.method} certificate",
+            r.num(c.key("eps_x")),
+            "0.038" if c.method == "paper" else "",
         )
-        rows.append(
-            (
-                _t("audit"),
-                _t(f"first unstable ε ({method})"),
-                r.num(f"{base}.audit.eps_unstable"),
-                _t("—"),
-            )
-        )
-    for law in (r.data.get("learning") or {}).keys():
-        base = f"learning.{law}"
-        for k in (10, 40):
-            rows.append(
-                (
-                    _t("learn"),
-                    _t(f"{law} law: pick error, cycle {k} (mm)"),
-                    r.num(f"{base}.pick_error_m_cycle{k}", ".2f", 1e3),
-                    _t("10" if (law == "seed" and k == 40) else "—"),
+        if c.audited:
+            row("audit", f"first unstable ε ({c.method})", r.num(c.unstable_key))
+            if c.eps_unstable is None:
+                rows.append(
+                    (
+                        _t("audit"),
+                        _t(f"first unstable ε ({c.method})"),
+                        _t("none found"),
+                        _seed(False, ""),
+                    )
                 )
+    for k, name in enumerate(("lowest", "highest")):
+        row(
+            "certify",
+            f"{name} certified payload mass (kg)",
+            r.num(f"certified_payload_mass_kg.{k}", ".3g"),
+        )
+    for run in learning_runs(d):
+        law = f"{run.law} law"
+        for cyc, (pick, place) in sorted(run.errors.items()):
+            published = run.law == "seed" and cyc == 40
+            row(
+                "learn",
+                f"{law}: pick error, cycle {cyc} (mm)",
+                r.num(pick, ".2f", 1e3),
+                "10" if published else "",
             )
-            rows.append(
-                (
-                    _t("learn"),
-                    _t(f"{law} law: place error, cycle {k} (mm)"),
-                    r.num(f"{base}.place_error_m_cycle{k}", ".2f", 1e3),
-                    _t("25" if (law == "seed" and k == 40) else "—"),
+            row(
+                "learn",
+                f"{law}: place error, cycle {cyc} (mm)",
+                r.num(place, ".2f", 1e3),
+                "25" if published else "",
+            )
+        if run.first_within:
+            row("learn", f"{law}: first cycle within 1 mm", r.num(run.first_within, "d"))
+        if run.recover:
+            row(
+                "open loop",
+                f"{law}: cycles back to 1 mm after the knock",
+                r.num(run.recover, "d"),
+                "≈ 2",
+            )
+            if lookup(d, run.recover) is None:
+                rows.append(
+                    (
+                        _t("open loop"),
+                        _t(f"{law}: cycles back to 1 mm after the knock"),
+                        _t("not within the run"),
+                        _seed(False, ""),
+                    )
                 )
+        if run.predicted:
+            row(
+                "open loop",
+                f"{law}: same, predicted from the linearisation",
+                r.num(run.predicted, "d"),
             )
-        rows.append(
-            (
-                _t("open loop"),
-                _t(f"{law} law: cycles back to 1 mm after the knock"),
-                r.num(f"{base}.open_loop_cycles_to_recover", "d"),
-                _t("≈ 2"),
+        if run.radius:
+            n = lookup(d, run.radius_cycles) if run.radius_cycles else None
+            within = f"{n} cycles" if is_number(n) else "the cycles of the criterion"
+            row(
+                "open loop",
+                f"{law}: largest knock back to 1 mm in {within} (mm)",
+                r.num(run.radius, ".2f", 1e3),
             )
-        )
-        rows.append(
-            (
-                _t("open loop"),
-                _t(f"{law} law: same, predicted from the linearisation"),
-                r.num(f"{base}.open_loop_predicted_cycles_to_recover", "d"),
-                _t("—"),
+        if run.steady_pick:
+            row("open loop", f"{law}: settled pick error (mm)", r.num(run.steady_pick, ".2f", 1e3))
+            row(
+                "open loop", f"{law}: settled place error (mm)", r.num(run.steady_place, ".2f", 1e3)
             )
-        )
-        rows.append(
-            (
-                _t("open loop"),
-                _t(f"{law} law: largest knock back to 1 mm in 2 cycles (mm)"),
-                r.num(f"{base}.recovery_radius_m", ".2f", 1e3),
-                _t("—"),
-            )
-        )
-    rows.append((_t("run"), _t("elapsed (s)"), r.num("elapsed_s", ".1f"), _t("—")))
-    return [
-        Table("Summary: seed-000 pipeline", ("stage", "quantity", "this run", "seed 000"), rows)
-    ]
+    row("run", "elapsed (s)", r.num("elapsed_s", ".1f"))
+    columns = ("stage", "quantity", "this run") + (("seed 000",) if seed else ())
+    if not seed:
+        rows = [t[:3] for t in rows]
+    return [Table(f"Summary: {arm_label(d)}", columns, tuple(rows))]
 
 
 def _redundant_overview(r: _Reader) -> list[Table]:
@@ -259,11 +296,22 @@ def _design(r: _Reader) -> list[Table]:
     rows = [
         (_t("spectral radius ρ"), r.num("spectral_radius"), _t("0.70 (§4.1)")),
         (_t("period (s)"), r.num("period", ".3f"), _t("3.2")),
-        (_t("parametrisation"), r.text("parametrization"), _t("piecewise-linear input")),
-        (_t("objective"), r.text("objective"), _t("spectral radius")),
+        (
+            _t("parametrisation"),
+            _t(_WORDS.get(d.get("parametrization"), str(d.get("parametrization")))),
+            _t("piecewise-linear input"),
+        ),
+        (
+            _t("objective"),
+            _t(_WORDS.get(d.get("objective"), str(d.get("objective")))),
+            _t("smallest spectral radius"),
+        ),
     ]
+    from repetita.report.runs import input_unit
+
+    unit = input_unit(d)
     for j in range(len(d.get("max_abs_input") or [])):
-        rows.append((_t(f"max |u{j + 1}| (V)"), r.num(f"max_abs_input.{j}", ".3f"), _t("≤ 5")))
+        rows.append((_t(f"max |u{j + 1}| ({unit})"), r.num(f"max_abs_input.{j}", ".3f"), _t("≤ 5")))
     if isinstance(d.get("robustness"), dict):
         rows.append((_t("certified ε_x"), r.num("robustness.eps_x"), _t("0.038")))
     rows += [
@@ -287,7 +335,10 @@ def _certificate(r: _Reader) -> list[Table]:
     for k, p in enumerate(r.data.get("parameters") or []):
         rows.append(
             (
-                _t(f"{p.get('name', k)}: certified ± (of {p.get('bound')})"),
+                _t(
+                    f"{p.get('name', k)}: certified ± "
+                    + f"({param_unit(p.get('name'))}of ±{p.get('bound')})"
+                ),
                 r.num(f"parameters.{k}.certified"),
                 _t("—"),
             )
@@ -387,6 +438,23 @@ def _ilc(r: _Reader) -> list[Table]:
     return tables
 
 
+#: Words for the values of a design's ``parametrization`` and ``objective``.
+_WORDS = {
+    "joint": "joint-space moves",
+    "pwl": "piecewise-linear input (the seed's)",
+    "spectral_radius": "smallest spectral radius",
+    "robust": "largest certified ε_x with ρ at or below its target",
+}
+#: Units of the uncertain parameters, by the start of their names.
+PARAM_UNITS = (("stiffness", "Nm/rad"), ("damping", "Nm·s/rad"), ("payload_mass", "kg"))
+
+
+def param_unit(name, sep: str = ", ") -> str:
+    """The unit of an uncertain parameter by its name, followed by ``sep`` (``""`` if none)."""
+    unit = next((u for start, u in PARAM_UNITS if str(name).startswith(start)), "")
+    return unit + sep if unit else ""
+
+
 def _kind(name: str, data) -> str | None:
     if not isinstance(data, dict):
         return None
@@ -406,7 +474,7 @@ def _kind(name: str, data) -> str | None:
 
 
 _BUILDERS = {
-    "scara_overview": _scara_overview,
+    "scara_overview": _pipeline,
     "redundant_overview": _redundant_overview,
     "design": _design,
     "certificate": _certificate,
@@ -415,13 +483,16 @@ _BUILDERS = {
 }
 
 
-def summary_tables(data: dict) -> tuple[list[Table], set[str]]:
+def summary_tables(data: dict, seed=None) -> tuple[list[Table], set[str]]:
     """The summary tables of a folder's JSON files and the kinds of result found.
 
     Parameters
     ----------
     data : dict of str to object
         Parsed JSON files by file name (:attr:`ResultsFolder.data`).
+    seed : callable, optional
+        ``seed(obj)``: whether the seed's figures apply to a file; where they do
+        not, a table's seed column is left out. Default: they apply.
 
     Returns
     -------
@@ -436,5 +507,14 @@ def summary_tables(data: dict) -> tuple[list[Table], set[str]]:
         if kind is None:
             continue
         kinds.add(kind)
-        tables += _BUILDERS[kind](_Reader(name, obj))
+        built = _BUILDERS[kind](_Reader(name, obj))
+        if seed is not None and not seed(obj):
+            built = [_without_seed(t) for t in built]
+        tables += built
     return tables, kinds
+
+
+def _without_seed(table: Table) -> Table:
+    if not table.columns or not table.columns[-1].startswith("seed"):
+        return table
+    return Table(table.title, table.columns[:-1], tuple(row[:-1] for row in table.rows))
