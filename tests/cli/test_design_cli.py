@@ -140,3 +140,19 @@ def test_missing_task_file(tmp_path):
     proc = _run(tmp_path / "absent.toml", cwd=tmp_path)
     assert proc.returncode == 2
     assert "file not found" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("bound", [0.2, 0.35])
+def test_an_input_bound_the_moves_cannot_meet_is_one_line_exit_2(tmp_path, bound):
+    """Holding the waypoints needs 0.183 V, so the task passes the first check; the moves
+    need about 5 V, which no tightening of the NLP's bound can reach (it used to go
+    negative and CasADi refused the ill-posed problem with a traceback)."""
+    good = tmp_path / "cycle.csv"
+    good.write_text("keep me\n", encoding="utf-8")
+    task = _task(tmp_path, GOOD.replace("input_bound = 5.0", f"input_bound = {bound}"))
+    proc = _run(task, "-o", good, "--no-plots", cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr and "CasADi" not in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if "error:" in line]
+    assert len(errors) == 1 and f"input_bound {bound:g}: the moves cannot be made" in errors[0]
+    assert good.read_text(encoding="utf-8") == "keep me\n"

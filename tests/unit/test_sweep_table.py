@@ -71,3 +71,15 @@ def test_sweep_plots_writes_the_maps(tmp_path):
     paths = sweep_plots("design", rows, tmp_path)
     assert sorted(p.name for p in paths) == ["eps_x_map.png", "rho_map.png"]
     assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_an_unreachable_input_bound_is_a_one_line_reason_in_its_row():
+    """The design job of a bound the moves cannot meet: its row's reason is the CLI's line."""
+    from repetita.sweep.jobs import run_job
+    from repetita.sweep.spec import sweep_from_mapping
+
+    (job,) = sweep_from_mapping({"kind": "design", "vary": {"input_bound": [0.2]}}).jobs()
+    row, _ = run_job(job)
+    assert row["status"] == "error"
+    assert row["error"].startswith("InputError: input_bound 0.2: the moves cannot be made")
+    assert "\n" not in row["error"] and "casadi" not in row["error"].lower()

@@ -663,6 +663,17 @@ def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5,
         if np.all(excess <= _BOUND_RTOL * bound) and limit <= _BOUND_RTOL:
             break
         nlp_bound = np.where(excess > 0, nlp_bound - 1.2 * excess, nlp_bound)
+        if np.any(nlp_bound <= 0):
+            # Not a poke-through between grid points: the optimum itself needs far more
+            # than the bound, which no tightening can fix (and a bound ≤ 0 is ill-posed).
+            from repetita.errors import InputError
+
+            j = int(np.argmax(excess))
+            raise InputError(
+                f"input_bound {bound[j]:g}: the moves cannot be made within it, the best "
+                f"cycle found needs |u{j + 1}| = {umax[j]:.3g} (raise the bound or lengthen "
+                "the moves)"
+            )
         if limit > _BOUND_RTOL:
             par.limit_scale -= 1.2 * limit
         stage = f"input bound {k + 1}"
