@@ -56,7 +56,7 @@ def test_design_rows_equal_repetita_optimize(client, tmp_path, capsys):
     assert result.counts["ok"] == 2 and result.success
     assert {r["worker"] for r in rows.values()}  # ran on the cluster's workers
     for row in rows.values():
-        assert row["waypoints.pick.q[1]"] in (0.4, 0.45)
+        assert row["waypoints.pick.q_rad[1]"] in (0.4, 0.45)
         # The job's resolved task, rerun by the single command.
         task = tmp_path / "out" / row["folder"] / "cycle.task.toml"
         status, single = _cli_json(capsys, "optimize", task, "-o", tmp_path / "single.csv")

@@ -101,3 +101,11 @@ def test_huge_grid_is_counted_without_expanding():
     spec = _spec(vary={"design.seed": {"from": 1, "to": 10**12, "step": 1}})
     assert spec.n_jobs == 10**12
     assert spec.grid["design.seed"][-1] == 10**12
+
+
+def test_the_specification_key_follows_its_content():
+    a = _spec(vary={"input_bound": [4.0, 5.0]})
+    assert a.key == _spec(vary={"input_bound": [4.0, 5.0]}).key
+    assert a.key != _spec(vary={"input_bound": [4.0, 5.5]}).key
+    assert a.key != _spec(vary={"input_bound": [4.0, 5.0]}, options={"plots": False}).key
+    assert len(a.key) == 16

@@ -53,7 +53,7 @@ def test_table_round_trip_and_mixed_columns(tmp_path):
     assert again.rows[0]["note"] == "3"  # a column of mixed types is text
     assert again.keys({"ok"}) == {"b"}
     csv = (tmp_path / "results.csv").read_text().splitlines()
-    assert len(csv) == 3 and csv[0].startswith('"key","index","kind","status","error"')
+    assert len(csv) == 3 and csv[0].startswith('"key","spec","index","kind","status","error"')
     assert "np.float64" not in "".join(csv)
     # The files follow the umask, not the 0600 of a temporary file.
     mask = os.umask(0)
@@ -83,3 +83,52 @@ def test_an_unreachable_input_bound_is_a_one_line_reason_in_its_row():
     assert row["status"] == "error"
     assert row["error"].startswith("InputError: input_bound 0.2: the moves cannot be made")
     assert "\n" not in row["error"] and "casadi" not in row["error"].lower()
+
+
+def test_column_names_carry_their_units():
+    from repetita.sweep.table import column_name
+
+    assert column_name("input_bound") == "input_bound_V"
+    assert column_name("input_bound", "Nm") == "input_bound_Nm"
+    assert column_name("max_abs_input[2]") == "max_abs_input_V[2]"
+    assert column_name("waypoints.pick.q[1]") == "waypoints.pick.q_rad[1]"
+    assert column_name("waypoints.place.dwell") == "waypoints.place.dwell_s"
+    assert column_name("period") == "period_s"
+    assert column_name("friction_nm[1]") == "friction_Nm[1]"  # Nm, not nanometres
+    assert column_name("plant.extra_stiffness[2]") == "plant.extra_stiffness_Nm_rad[2]"
+    # Already with a unit, or a plain number: unchanged.
+    assert column_name("pick_error_m") == "pick_error_m"
+    assert column_name("spectral_radius") == "spectral_radius"
+
+
+def test_a_changed_specification_keeps_only_its_rows(tmp_path):
+    """Rows of jobs the new specification does not have move to results-earlier.*; rows of
+    jobs it shares stay (a job is its content) and are marked as the new one's."""
+    import pyarrow.parquet as pq
+
+    old = ResultsTable(tmp_path, "spec-old", {"a", "b", "c"})
+    for i, k in enumerate("abc"):
+        old.add({"key": k, "spec": "spec-old", "index": i, "status": "ok"})
+    old.flush()
+    new = ResultsTable(tmp_path, "spec-new", {"b", "c", "d"})
+    assert new.moved == 1
+    assert sorted(new.keys()) == ["b", "c"]
+    current = pq.read_table(tmp_path / "results.parquet").to_pylist()
+    assert sorted(r["key"] for r in current) == ["b", "c"]
+    assert {r["spec"] for r in current} == {"spec-new"}
+    earlier = pq.read_table(tmp_path / "results-earlier.parquet").to_pylist()
+    assert [(r["key"], r["spec"]) for r in earlier] == [("a", "spec-old")]
+    assert len((tmp_path / "results-earlier.csv").read_text().splitlines()) == 2
+    # A third specification adds its stale rows to the earlier ones, losing none.
+    third = ResultsTable(tmp_path, "spec-3", {"d"})
+    assert third.moved == 2 and third.keys() == set()
+    earlier = pq.read_table(tmp_path / "results-earlier.parquet").to_pylist()
+    assert sorted(r["key"] for r in earlier) == ["a", "b", "c"]
+
+
+def test_the_table_is_written_between_one_and_ten_seconds_apart():
+    from repetita.sweep.run import FLUSH_MAX_SECONDS, FLUSH_SECONDS, flush_interval
+
+    assert flush_interval(0.001) == FLUSH_SECONDS == 1.0  # a small table: once a second
+    assert flush_interval(0.2) == 4.0  # 5 % of the time writing
+    assert flush_interval(5.0) == FLUSH_MAX_SECONDS == 10.0  # never more than 10 s apart

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from repetita.sweep.jobs import run_job
 from repetita.sweep.spec import Job, SweepSpec
-from repetita.sweep.table import ResultsTable, input_columns
+from repetita.sweep.table import ResultsTable, column_name, input_columns
 
 __all__ = ["BEST_BY", "SweepResult", "connect", "default_workers", "run_sweep", "sweep_summary"]
 
@@ -36,6 +36,27 @@ BEST_BY = {
 }
 #: Least seconds between two writes of the table while results arrive.
 FLUSH_SECONDS = 1.0
+#: Most seconds a finished row waits for the table to be written.
+FLUSH_MAX_SECONDS = 10.0
+#: Seconds between two looks for finished jobs when none has finished.
+POLL_SECONDS = 0.1
+
+
+def flush_interval(write_seconds: float) -> float:
+    """Seconds to wait before the next write of the table, from what the last one cost.
+
+    At most 5 % of the time goes to writing (20 × the write's cost), but never less
+    than :data:`FLUSH_SECONDS` apart nor more than :data:`FLUSH_MAX_SECONDS`.
+
+    Parameters
+    ----------
+    write_seconds : float
+
+    Returns
+    -------
+    float
+    """
+    return min(FLUSH_MAX_SECONDS, max(FLUSH_SECONDS, 20.0 * write_seconds))
 
 
 def default_workers() -> int:
@@ -125,8 +146,15 @@ def sweep_summary(kind: str, rows: list[dict], skipped: int, best: int = 3) -> d
     for name, lower in BEST_BY.get(kind, ()):
         good = [r for r in rows if r.get("status") == "ok" and r.get(name) is not None]
         good.sort(key=lambda r: r[name], reverse=not lower)
-        out["best"][name] = [{k: v for k, v in r.items() if k != "inputs"} for r in good[:best]]
+        out["best"][name] = [
+            {k: _json_cell(v) for k, v in r.items() if k != "inputs"} for r in good[:best]
+        ]
     return out
+
+
+def _json_cell(value):
+    """A table cell as JSON: a timestamp as ISO 8601 text."""
+    return value.isoformat(timespec="seconds") if isinstance(value, datetime) else value
 
 
 def connect(workers: int | None = None, scheduler: str | None = None):
@@ -167,7 +195,9 @@ def connect(workers: int | None = None, scheduler: str | None = None):
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        # Any free port: the default 8787 collides with every other Dask on the machine.
+        dashboard_address=":0",
+        scheduler_port=0,
         # Workers log the closing of their connections at shutdown as errors.
         silence_logs=logging.CRITICAL,
     )
@@ -222,7 +252,8 @@ def run_sweep(
     out.mkdir(parents=True, exist_ok=True)
     jobs = spec.jobs() if jobs is None else jobs
     unique = list({j.key: j for j in jobs}.values())
-    table = ResultsTable(out)
+    spec_key = spec.key
+    table = ResultsTable(out, spec_key, {j.key for j in unique})
     keep = {"ok", "failed"} if rerun_errors else None
     done_keys = table.keys(keep)
     todo = [j for j in unique if j.key not in done_keys]
@@ -248,28 +279,33 @@ def run_sweep(
             else:
                 futures = client.map(run_job, todo, key=keys, pure=False)
             by_key = {f.key: j for f, j in zip(futures, todo)}
+            unit = _input_unit(todo[0])
             last, wait = time.perf_counter(), FLUSH_SECONDS
-            for fut in as_completed(futures):
-                job = by_key[fut.key]
-                try:
-                    row, files = fut.result()
-                except Exception as exc:  # the task itself was lost (e.g. KilledWorker)
-                    row = {"status": "error", "error": f"{type(exc).__name__}: {exc}"}
-                    files = {}
-                folder = Path("jobs") / job.key
-                if files:
-                    _write_files(out / folder, files)
-                row = _row(job, row, str(folder) if files else "")
-                table.add(row)
-                ran += 1
-                if progress is not None:
-                    progress(ran, len(todo), row)
-                if time.perf_counter() - last >= wait:
+            pending = as_completed(futures)
+            while not pending.is_empty():
+                batch = pending.next_batch(block=False)
+                if not batch:
+                    time.sleep(POLL_SECONDS)
+                for fut in batch:
+                    job = by_key[fut.key]
+                    try:
+                        row, files = fut.result()
+                    except Exception as exc:  # the task itself was lost (e.g. KilledWorker)
+                        row = {"status": "error", "error": f"{type(exc).__name__}: {exc}"}
+                        files = {}
+                    folder = Path("jobs") / job.key
+                    if files:
+                        _write_files(out / folder, files)
+                    table.add(_row(job, row, str(folder) if files else "", spec_key, unit))
+                    ran += 1
+                    if progress is not None:
+                        progress(ran, len(todo), table.rows[-1])
+                # Written while jobs finish, also when none finishes for a while.
+                if table.dirty and time.perf_counter() - last >= wait:
                     t0 = time.perf_counter()
                     table.flush()
                     last = time.perf_counter()
-                    # A large table is rewritten less often: at most 5 % of the time.
-                    wait = max(FLUSH_SECONDS, 20 * (last - t0))
+                    wait = flush_interval(last - t0)
         finally:
             # On an interrupt too: every finished row is on disk before we stop.
             table.flush()
@@ -282,6 +318,8 @@ def run_sweep(
     keys = {j.key for j in unique}
     rows = [r for r in table.rows if r["key"] in keys]
     summary = sweep_summary(spec.kind, rows, skipped)
+    summary["spec"] = spec_key
+    summary["earlier_rows_moved"] = table.moved
     summary["elapsed_s"] = time.perf_counter() - started
     from repetita.io import write_json
 
@@ -292,16 +330,33 @@ def run_sweep(
     message = f"{counts['ok']} of {len(unique)} jobs ok" + (f", {bad} not" if bad else "")
     if skipped:
         message += f" ({skipped} finished before, skipped)"
+    if table.moved:
+        message += (
+            f"; {table.moved} rows of an earlier sweep specification moved to "
+            "results-earlier.parquet and results-earlier.csv"
+        )
     return SweepResult(
         success, message, counts, len(unique), ran, summary, out, time.perf_counter() - started
     )
 
 
-def _row(job: Job, row: dict, folder: str) -> dict:
+def _input_unit(job: Job) -> str:
+    """The unit of the arm's input: V for the seed's SCARA (voltage-driven), else Nm."""
+    model = (job.task or {}).get("model") if job.task is not None else job.base.get("model")
+    return "V" if model in (None, "scara") else "Nm"
+
+
+def _row(job: Job, row: dict, folder: str, spec: str = "", unit: str = "V") -> dict:
+    """A table row: the job's keys and status, its inputs, its figures, when and where.
+
+    Figure names get their unit (:func:`~repetita.sweep.table.column_name`); a figure
+    that repeats a varied input (a design's ``input_bound``) is left out.
+    """
     import json
 
     front = {
         "key": job.key,
+        "spec": spec,
         "index": job.index,
         "kind": job.kind,
         "status": row.pop("status"),
@@ -311,7 +366,9 @@ def _row(job: Job, row: dict, folder: str) -> dict:
         "elapsed_s": row.pop("elapsed_s", None),
         "worker": row.pop("worker", ""),
         "folder": folder,
-        "finished": datetime.now(UTC).isoformat(timespec="seconds"),
+        "finished": datetime.now(UTC),
         "inputs": json.dumps(job.inputs, sort_keys=True),
     }
-    return front | input_columns(job.inputs) | row | back
+    varied = {k.rsplit(".", 1)[-1] for k in job.inputs}
+    figures = {column_name(k, unit): v for k, v in row.items() if k.split("[", 1)[0] not in varied}
+    return front | input_columns(job.inputs, unit) | figures | back

@@ -194,6 +194,28 @@ class SweepSpec:
     where: str = "sweep"
 
     @property
+    def key(self) -> str:
+        """Content hash of the specification (16 hex digits): what every row of it carries.
+
+        Two sweep files that expand to the same jobs from the same base have the
+        same key, whatever their layout or file name; changing any value changes it.
+        """
+        content = {
+            "kind": self.kind,
+            "base": {k: v for k, v in self.base.items() if k != "name"},
+            "task": self.task,
+            "plant": self.plant,
+            "uncertainty": self.uncertainty,
+            "options": self.options,
+            "cycle": self.cycle,
+            "grid": {k: list(v) for k, v in self.grid.items()},
+            "cases": self.cases,
+            "random": self.random,
+        }
+        text = json.dumps(content, sort_keys=True, separators=(",", ":"), default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
     def n_jobs(self) -> int:
         """Number of jobs, without expanding them."""
         n = math.prod(len(v) for v in self.grid.values()) if self.grid else 1

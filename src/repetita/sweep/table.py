@@ -1,36 +1,110 @@
 """The results table of a sweep: one row per job, Parquet with a CSV beside it.
 
-The table is rewritten whole, atomically, after each batch of finished jobs
+The table is rewritten whole, atomically, while jobs finish
 (:func:`repetita.io.atomic_write`): at every moment ``results.parquet`` and
 ``results.csv`` hold complete rows of the jobs finished by the last write,
 readable by pyarrow, pandas or a spreadsheet, even if the sweep is interrupted.
+
+Every row carries the key of its job (``key``) and of its sweep specification
+(``spec``). The table holds the rows of one specification: the rows a changed
+specification no longer has are moved to ``results-earlier.parquet`` and
+``results-earlier.csv`` when it runs, so that ``results.*`` never mixes two
+sweeps. Column names carry their unit (``_s``, ``_rad``, ``_V``, ...; none is
+a plain number).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 from pathlib import Path
 
-__all__ = ["LEADING_COLUMNS", "ResultsTable", "input_columns"]
+__all__ = [
+    "EARLIER_STEM",
+    "LEADING_COLUMNS",
+    "ResultsTable",
+    "column_name",
+    "input_columns",
+]
 
 #: Columns first in every table.
-LEADING_COLUMNS = ("key", "index", "kind", "status", "error")
+LEADING_COLUMNS = ("key", "spec", "index", "kind", "status", "error")
 #: Columns last in every table.
 TRAILING_COLUMNS = ("elapsed_s", "worker", "folder", "finished", "inputs")
+#: Stem of the files of the rows of earlier specifications.
+EARLIER_STEM = "results-earlier"
+
+#: Units of keys by their last part (the field of a dotted key, or a figure's name), in
+#: the notation of the JSON keys: ``Nm_rad`` is Nm/rad, ``rad_s`` rad/s.
+UNITS = {
+    "q": "rad",
+    "xy": "m",
+    "dwell": "s",
+    "move": "s",
+    "period": "s",
+    "t_min": "s",
+    "max_step": "s",
+    "dt": "s",
+    "extra_stiffness": "Nm_rad",
+    "stiffness": "Nm_rad",
+    "coulomb": "Nm",
+    "coulomb_velocity": "rad_s",
+    "friction": "Nm",
+    "friction_velocity": "rad_s",
+    "knock_q": "rad",
+    "knock_qd": "rad_s",
+    "q0": "rad",
+    "payload_mass": "kg",
+}
+#: Keys in the unit of the arm's input (V for a voltage-driven arm, else Nm).
+INPUT_KEYS = ("input_bound", "max_abs_input")
+#: Unit suffixes a key may already end in.
+_HAS_UNIT = re.compile(r"_(m|s|rad|rad_s|kg|V|Nm|Nm_rad|Hz)$")
 
 
-def input_columns(inputs: dict) -> dict:
+def column_name(key: str, input_unit: str = "V") -> str:
+    """A table column's name: the key with its unit appended, if it has one and lacks it.
+
+    ``friction_nm`` (Nm in a JSON key) becomes ``friction_Nm``, so that it does not
+    read as nanometres.
+
+    Parameters
+    ----------
+    key : str
+        A varied key (``waypoints.pick.q``) or a figure's name (``period``), with an
+        optional ``[i]`` element index.
+    input_unit : str
+        Unit of the arm's input: ``"V"`` or ``"Nm"``.
+
+    Returns
+    -------
+    str
+    """
+    m = re.fullmatch(r"(.*?)(\[\d+\])?", key)
+    base, index = m.group(1), m.group(2) or ""
+    base = re.sub(r"_nm$", "_Nm", base)
+    if _HAS_UNIT.search(base):
+        return base + index
+    last = base.rsplit(".", 1)[-1].removeprefix("options.")
+    unit = input_unit if last in INPUT_KEYS else UNITS.get(last)
+    return f"{base}_{unit}{index}" if unit else base + index
+
+
+def input_columns(inputs: dict, input_unit: str = "V") -> dict:
     """The varied inputs as plain cells: a list of numbers becomes ``key[1]``, ``key[2]``, ...
 
     Parameters
     ----------
     inputs : dict
         Key to value of one job.
+    input_unit : str
+        Unit of the arm's input (:func:`column_name`).
 
     Returns
     -------
     dict
+        Column name (with its unit) to value.
     """
     out = {}
     for k, v in inputs.items():
@@ -38,12 +112,55 @@ def input_columns(inputs: dict) -> dict:
             isinstance(x, int | float) and not isinstance(x, bool) for x in v
         ):
             for i, x in enumerate(v, start=1):
-                out[f"{k}[{i}]"] = x
+                out[column_name(f"{k}[{i}]", input_unit)] = x
         elif isinstance(v, list | dict):
-            out[k] = json.dumps(v)
+            out[column_name(k, input_unit)] = json.dumps(v)
         else:
-            out[k] = v
+            out[column_name(k, input_unit)] = v
     return out
+
+
+def _read(path: Path) -> list[dict]:
+    import pyarrow.parquet as pq
+
+    try:
+        return pq.read_table(path).to_pylist()
+    except Exception as exc:
+        from repetita.errors import InputError
+
+        raise InputError(f"{path}: cannot read the earlier results ({exc})") from None
+
+
+def _columns(rows) -> list[str]:
+    seen = dict.fromkeys(LEADING_COLUMNS)
+    for r in rows:
+        seen.update(dict.fromkeys(k for k in r if k not in TRAILING_COLUMNS))
+    seen.update(dict.fromkeys(TRAILING_COLUMNS))
+    return list(seen)
+
+
+def _arrow(rows, columns):
+    import pyarrow as pa
+
+    arrays = {}
+    for c in columns:
+        values = [r.get(c) for r in rows]
+        try:
+            arrays[c] = pa.array(values)
+        except (pa.ArrowInvalid, pa.ArrowTypeError):
+            arrays[c] = pa.array([None if v is None else str(v) for v in values])
+    return pa.table(arrays)
+
+
+def _write(stem: Path, rows: list[dict]) -> None:
+    import pyarrow.csv as pcsv
+    import pyarrow.parquet as pq
+
+    from repetita.io import atomic_write
+
+    table = _arrow(rows, _columns(rows))
+    atomic_write(stem.with_suffix(".parquet"), lambda p: pq.write_table(table, p))
+    atomic_write(stem.with_suffix(".csv"), lambda p: pcsv.write_csv(table, p))
 
 
 class ResultsTable:
@@ -53,25 +170,36 @@ class ResultsTable:
     ----------
     outdir : path-like
         The sweep's results folder.
+    spec : str, optional
+        Key of the sweep specification being run (:attr:`SweepSpec.key`).
+    keys : collection of str, optional
+        Keys of its jobs. With ``spec``, the rows of other jobs are moved to
+        ``results-earlier.*`` (:attr:`moved` counts them) and the rows of its own
+        jobs found from an earlier specification are kept, as theirs.
     """
 
-    def __init__(self, outdir: str | os.PathLike):
-        import pyarrow.parquet as pq
+    def __init__(self, outdir: str | os.PathLike, spec: str | None = None, keys=None):
+        # Loaded now, so that the first write is timed as a write, not as an import.
+        import pyarrow.csv
+        import pyarrow.parquet  # noqa: F401
 
         self.outdir = Path(outdir)
         self.parquet = self.outdir / "results.parquet"
         self.csv = self.outdir / "results.csv"
-        self.rows: list[dict] = []
-        if self.parquet.exists():
-            try:
-                self.rows = pq.read_table(self.parquet).to_pylist()
-            except Exception as exc:
-                from repetita.errors import InputError
-
-                raise InputError(
-                    f"{self.parquet}: cannot read the earlier results ({exc})"
-                ) from None
+        self.rows: list[dict] = _read(self.parquet) if self.parquet.exists() else []
         self._dirty = False
+        self.moved = 0
+        if spec is not None and keys is not None:
+            keys = set(keys)
+            stale = [r for r in self.rows if r.get("key") not in keys]
+            self.rows = [dict(r, spec=spec) for r in self.rows if r.get("key") in keys]
+            if stale:
+                earlier = self.outdir / f"{EARLIER_STEM}.parquet"
+                old = _read(earlier) if earlier.exists() else []
+                _write(self.outdir / EARLIER_STEM, old + stale)
+                self.moved = len(stale)
+                self._dirty = True
+                self.flush()
 
     def keys(self, statuses=None) -> set[str]:
         """Keys of the rows, optionally only those with a status in ``statuses``.
@@ -98,38 +226,23 @@ class ResultsTable:
         self.rows = [r for r in self.rows if r.get("key") != row["key"]] + [row]
         self._dirty = True
 
+    @property
+    def dirty(self) -> bool:
+        """Whether rows were added since the last :meth:`flush`."""
+        return self._dirty
+
     def columns(self) -> list[str]:
         """Column names in table order."""
-        seen = dict.fromkeys(LEADING_COLUMNS)
-        for r in self.rows:
-            seen.update(dict.fromkeys(k for k in r if k not in TRAILING_COLUMNS))
-        seen.update(dict.fromkeys(TRAILING_COLUMNS))
-        return list(seen)
+        return _columns(self.rows)
 
     def to_arrow(self):
         """The rows as a :class:`pyarrow.Table` (a column of mixed types becomes text)."""
-        import pyarrow as pa
-
-        arrays = {}
-        for c in self.columns():
-            values = [r.get(c) for r in self.rows]
-            try:
-                arrays[c] = pa.array(values)
-            except (pa.ArrowInvalid, pa.ArrowTypeError):
-                arrays[c] = pa.array([None if v is None else str(v) for v in values])
-        return pa.table(arrays)
+        return _arrow(self.rows, self.columns())
 
     def flush(self) -> None:
         """Write ``results.parquet`` and ``results.csv`` atomically if rows changed."""
         if not self._dirty:
             return
-        import pyarrow.csv as pcsv
-        import pyarrow.parquet as pq
-
-        from repetita.io import atomic_write
-
         self.rows.sort(key=lambda r: (r.get("index") is None, r.get("index") or 0, r["key"]))
-        table = self.to_arrow()
-        atomic_write(self.parquet, lambda p: pq.write_table(table, p))
-        atomic_write(self.csv, lambda p: pcsv.write_csv(table, p))
+        _write(self.outdir / "results", self.rows)
         self._dirty = False
