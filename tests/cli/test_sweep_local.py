@@ -134,7 +134,7 @@ def test_montecarlo_row_equals_the_library_call_and_a_failing_job_is_a_row(clien
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["counts"] == {"ok": 1, "failed": 0, "error": 1}
     assert summary["best"]["fraction_recovered"][0]["key"] == ok["key"]
-    assert (tmp_path / "out" / ok["folder"] / "recovery.png").stat().st_size > 0
+    assert (tmp_path / "out" / ok["folder"] / "montecarlo_recovery.png").stat().st_size > 0
 
 
 def test_learn_ilc_rows_equal_repetita_learn_ilc(client, tmp_path, capsys):

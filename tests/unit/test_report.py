@@ -352,17 +352,20 @@ def test_animation_players_and_files(tmp_path, rc_run, seed_cycle, ilc_run):
         save_animation,
     )
 
-    html_text = animation_html(repetitive_animation(rc_run, seed_cycle, cycles=2, per_cycle=3))
+    # Frames fixed in time: 1 per second of motion over two 3.2 s cycles is 4 + 4 frames
+    # (t = 0, 1, 2, 3 s of each), played at 1000 ms a frame, in real time.
+    html_text = animation_html(repetitive_animation(rc_run, seed_cycle, cycles=2, fps=1))
     frames = json.loads(re.search(r'class="anim-data">(.*?)</script>', html_text, re.S).group(1))
-    assert len(frames) == 6
+    assert len(frames) == 2 * 4
+    assert "}, 1000);" in html_text
     images = [Image.open(BytesIO(base64.b64decode(f))) for f in frames]
     assert all(im.size == images[0].size for im in images)
     # The arm moves: consecutive frames differ.
     arrays = [np.asarray(im.convert("RGB"), float) for im in images]
     assert all(np.abs(a - b).sum() > 0 for a, b in zip(arrays, arrays[1:]))
 
-    gif = save_animation(cycle_animation(seed_cycle, frames=5), tmp_path / "cycle.gif")
-    assert Image.open(gif).n_frames == 5
+    gif = save_animation(cycle_animation(seed_cycle, fps=2), tmp_path / "cycle.gif")
+    assert Image.open(gif).n_frames == round(seed_cycle.period * 2)  # 6 for 3.2 s
     mp4 = save_animation(ilc_run.animation(), tmp_path / "ilc.mp4")
     assert mp4.read_bytes()[4:8] == b"ftyp"  # an MP4 container
     from repetita.errors import InputError

@@ -132,3 +132,13 @@ def test_the_table_is_written_between_one_and_ten_seconds_apart():
     assert flush_interval(0.001) == FLUSH_SECONDS == 1.0  # a small table: once a second
     assert flush_interval(0.2) == 4.0  # 5 % of the time writing
     assert flush_interval(5.0) == FLUSH_MAX_SECONDS == 10.0  # never more than 10 s apart
+
+
+def test_map_labels_resolve_the_spread_of_their_colours():
+    """A map over 0.5248–0.5252 labels each cell apart, not "0.525" everywhere."""
+    from repetita.sweep.plots import cell_format
+
+    values = np.array([0.52481, 0.52497, 0.52512, 0.52519])
+    labels = [format(v, cell_format(values)) for v in values]
+    assert len(set(labels)) == len(values), labels
+    assert cell_format([0.41, 0.63, 0.88]) == ".3f"  # a wide spread: three significant digits

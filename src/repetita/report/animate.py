@@ -38,6 +38,11 @@ __all__ = [
 
 #: File types ``--animation`` writes.
 ANIMATION_SUFFIXES = (".gif", ".mp4")
+#: Frames per second of motion, played in real time: a 3.2 s cycle has 32 frames. Fixed
+#: in time, so that a slow move looks slow; 10 rather than 25 keeps the three players of
+#: ``repetita demo`` under a second to draw and a page with three open-loop cycles
+#: (96 frames) under 1 MB.
+FRAMES_PER_SECOND = 10
 _ids = itertools.count(1)
 
 
@@ -234,14 +239,14 @@ def arm_animation(
     return _arm_animation_class()(fig, lambda k: (*draw(k), *ghosts), len(pts), interval_ms)
 
 
-def cycle_animation(cycle, *, frames=20, marks=None, title=None):
+def cycle_animation(cycle, *, fps=FRAMES_PER_SECOND, marks=None, title=None):
     """The arm performing one period of a cycle, with its path and the pick and place.
 
     Parameters
     ----------
     cycle : Cycle
-    frames : int
-        Frames over the period.
+    fps : float
+        Frames per second of motion (:data:`FRAMES_PER_SECOND`), played in real time.
     marks : sequence of (str, ndarray), optional
         Named points; default the end effector in the middle of each rest
         interval, named pick and place for two of them.
@@ -252,7 +257,8 @@ def cycle_animation(cycle, *, frames=20, marks=None, title=None):
     -------
     matplotlib.animation.FuncAnimation
     """
-    t = np.linspace(0.0, cycle.period, frames, endpoint=False)
+    frames = max(2, round(cycle.period * fps))
+    t = np.arange(frames) / fps
     q, _, _ = cycle.joint_at(t)
     path = cycle.end_effector()
     if marks is None:
@@ -274,10 +280,11 @@ def cycle_animation(cycle, *, frames=20, marks=None, title=None):
         marks=marks,
         title=title or f"{name}: one period of the cycle ({cycle.period:.2f} s)",
         frame_labels=[f"t = {x:.2f} s" for x in t],
+        interval_ms=1000.0 / fps,
     )
 
 
-def repetitive_animation(result, cycle, *, cycles=3, per_cycle=6):
+def repetitive_animation(result, cycle, *, cycles=3, fps=FRAMES_PER_SECOND):
     """The arm running the learned input open-loop from the knocked start.
 
     Parameters
@@ -289,8 +296,8 @@ def repetitive_animation(result, cycle, *, cycles=3, per_cycle=6):
         the pick and the place).
     cycles : int
         Open-loop cycles shown.
-    per_cycle : int
-        Frames per cycle.
+    fps : float
+        Frames per second of motion (:data:`FRAMES_PER_SECOND`), played in real time.
 
     Returns
     -------
@@ -301,10 +308,14 @@ def repetitive_animation(result, cycle, *, cycles=3, per_cycle=6):
     q, trace, labels = [], [], []
     for k, tr in enumerate(result.open_loop[:cycles]):
         ee = tr.extras["end_effector"]
-        for i in np.linspace(0, len(tr.t) - 1, per_cycle, dtype=int):
+        t = np.asarray(tr.t) - tr.t[0]
+        # Samples nearest to every 1/fps s of the cycle: frames equally spaced in time.
+        times = np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)
+        for i in np.unique(np.searchsorted(t, times).clip(0, len(t) - 1)):
             q.append(tr.extras["q"][i])
             trace.append(ee[: i + 1][:: max(1, len(ee) // 200)])
-            labels.append(f"open-loop cycle {k + 1}, t = {tr.t[i]:.2f} s")
+            # Two short lines: the label stays inside the figure beside the axes.
+            labels.append(f"open-loop cycle {k + 1}\nt = {t[i]:.2f} s")
     # Traces of different lengths: pad each with its last point.
     width = max(len(x) for x in trace)
     trace = np.array([np.vstack([x, np.repeat(x[-1:], width - len(x), axis=0)]) for x in trace])
@@ -316,8 +327,10 @@ def repetitive_animation(result, cycle, *, cycles=3, per_cycle=6):
         desired=np.vstack([ref, ref[:1]]),
         marks=[("pick", ref[ipick]), ("place", ref[iplace])],
         trace=trace,
-        title=f"SCARA, {result.law} law: the learned input open-loop after the knock",
+        title=f"{getattr(cycle.arm.params, 'name', 'arm')}, {result.law} law:\n"
+        "the learned input open-loop after the knock",
         frame_labels=labels,
+        interval_ms=1000.0 / fps,
     )
 
 
@@ -445,7 +458,7 @@ def animation_html(anim, *, dpi=80, alt="animation") -> str:
         frames = _frames(anim)
     finally:
         plt.close(anim.figure)
-    interval = int(anim.interval_ms)
+    interval = round(anim.interval_ms)
     return _PLAYER.format(
         n=next(_ids),
         alt=html.escape(alt),
@@ -483,7 +496,7 @@ def save_animation(anim, path, *, dpi=80) -> Path:
     # (figure-level animated artists, such as the frame label, would be left out).
     for artist in anim.draw_frame(0):
         artist.set_animated(False)
-    fps = max(1, round(1000 / int(anim.interval_ms)))
+    fps = max(1, round(1000 / anim.interval_ms))
     if path.suffix.lower() == ".gif":
         writer = PillowWriter(fps=fps)
     else:

@@ -24,6 +24,7 @@ from repetita.report.docs import section_html
 from repetita.report.folder import REPORT_NAME, read_folder
 from repetita.report.page import figure_html, manifest_html, page_html, table_html
 from repetita.report.runs import arm_label, arm_of, certificates, learning_runs, seed_task_ran
+from repetita.report.sweep_page import is_sweep, sweep_body
 from repetita.report.tables import is_number, lookup, param_unit, summary_tables
 
 __all__ = ["build_report", "without_build_time", "write_report", "write_reports"]
@@ -328,6 +329,17 @@ def _what(inner, kinds) -> str:
     return "results"
 
 
+_SEED_FIGURE = re.compile(r" \(seed 00\d, (Figs?\.|§)[^)]*\)")
+
+
+def _caption(stem: str, seeded: bool):
+    """A figure's caption; its title names the seed's figure only where the seed applies."""
+    from dataclasses import replace
+
+    cap = caption_for(stem)
+    return cap if seeded else replace(cap, title=_SEED_FIGURE.sub("", cap.title))
+
+
 def _stages_html(folder) -> tuple[str, int]:
     """Links to the sub-folders' reports (two levels: ``learning/rc-seed``), and figures shown."""
     e = html.escape
@@ -434,7 +446,10 @@ def _page(folder, title: str | None) -> str:
         "<p>One page per results folder: what was run, the results, every figure with how "
         "to read it, and where the numbers differ from the papers and why.</p>"
     )
-    answers = _answers(folder.data, run.summary if run.root else None)
+    sweep = is_sweep(folder.data)
+    if sweep:
+        tables, kinds = [], {"sweep"}
+    answers = [] if sweep else _answers(folder.data, run.summary if run.root else None)
     comps = comparisons(folder.data, folder.path.name, seed)
     if answers:
         body.append(
@@ -469,6 +484,8 @@ def _page(folder, title: str | None) -> str:
             f'<p class="note">Unreadable JSON files, left out: '
             f"{e(', '.join(folder.unreadable))}.</p>"
         )
+    if sweep:
+        body += sweep_body(folder, folder.data["summary.json"])
     if tables:
         body.append("<h2>Summary</h2>")
         body += [table_html(t) for t in tables]
@@ -481,7 +498,8 @@ def _page(folder, title: str | None) -> str:
         body += [p.read_text(encoding="utf-8") for p in folder.animations]
     if figures:
         body.append("<h2>Figures</h2>")
-        body += [figure_html(f, caption_for(f.stem), _anchor(f.stem)) for f in figures]
+        seeded = all(seed(o) for o in folder.data.values() if isinstance(o, dict))
+        body += [figure_html(f, _caption(f.stem, seeded), _anchor(f.stem)) for f in figures]
     if comps:
         body.append('<h2 id="differences">Differences from the published numbers</h2>')
         body.append(_comparisons_html(comps, folder.path, [f.stem for f in figures]))

@@ -109,6 +109,13 @@ CAPTIONS: tuple[Caption, ...] = (
         "vertical line the predicted cycle at which both points are back within it.",
     ),
     Caption(
+        "montecarlo_recovery",
+        "Monte Carlo: open-loop recovery of the sampled plants",
+        "For the plants drawn from the uncertainty box scaled by ε, how many cycles each "
+        "took to come back within the tolerance of the pick and the place, and how far off "
+        "each ended. Plants that never came back are counted apart.",
+    ),
+    Caption(
         "tracking",
         "Repetitive control: desired and learned joint motion (seed 000, Fig. 3)",
         "Joint angles and velocities of the last learning cycle (blue) against the desired "

@@ -17,6 +17,8 @@ __all__ = ["FigureFile", "ResultsFolder", "read_folder"]
 REPORT_NAME = "report.html"
 #: The animation player a command may leave for its report (:mod:`repetita.report.animate`).
 ANIMATION_NAME = "animation.html"
+#: A sweep's table and the folder of its jobs' files (:mod:`repetita.sweep`).
+SWEEP_TABLE, SWEEP_JOBS = "results.csv", "jobs"
 
 
 @dataclass(frozen=True)
@@ -52,7 +54,8 @@ class ResultsFolder:
     animations : list of Path
         ``animation.html`` and ``*.animation.html`` players, sorted.
     subfolders : list of Path
-        Sub-folders that hold results (JSON files or figures), sorted.
+        Sub-folders that hold results (JSON files or figures), sorted; a sweep's
+        ``jobs/`` is not one.
     unreadable : list of str
         JSON files that could not be parsed (named in the report).
     """
@@ -123,6 +126,9 @@ def read_folder(path) -> ResultsFolder:
     ]
     anims = sorted(p for p in folder.glob("*" + ANIMATION_NAME) if p.is_file())
     subfolders = [p for p in sorted(folder.iterdir()) if p.is_dir() and not p.name.startswith(".")]
+    if (folder / SWEEP_TABLE).is_file():
+        # A sweep's jobs are rows of its table, linked from its page, not stages of it.
+        subfolders = [p for p in subfolders if p.name != SWEEP_JOBS]
     subfolders = [p for p in subfolders if _has_results(p)]
     return ResultsFolder(
         folder,

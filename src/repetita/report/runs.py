@@ -64,7 +64,7 @@ def arm_label(obj, default: str = "SCARA of seed 000 (preset scara, Table 1 data
 
 
 def arm_of(obj) -> str | None:
-    """The arm a result names (``arm``, or its design's ``arm``), None if it names none.
+    """The arm a result names (``arm``, its design's, or ``model``), None if it names none.
 
     Parameters
     ----------
@@ -77,7 +77,8 @@ def arm_of(obj) -> str | None:
     """
     if not isinstance(obj, dict):
         return None
-    for path in ("arm", "design.arm"):
+    # ``model`` is the arm's name in ``learn ilc``'s result.json (a task's is a table).
+    for path in ("arm", "design.arm", "model"):
         value = lookup(obj, path)
         if isinstance(value, str):
             return value

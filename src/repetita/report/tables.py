@@ -312,6 +312,11 @@ def _design(r: _Reader) -> list[Table]:
     unit = input_unit(d)
     for j in range(len(d.get("max_abs_input") or [])):
         rows.append((_t(f"max |u{j + 1}| ({unit})"), r.num(f"max_abs_input.{j}", ".3f"), _t("≤ 5")))
+    mu = [complex(*z) for z in d.get("multipliers") or [] if isinstance(z, list) and len(z) == 2]
+    if mu:
+        from repetita.plots.floquet import multiplier_labels
+
+        rows.append((_t("Floquet multipliers μ"), _t(", ".join(multiplier_labels(mu))), _t("—")))
     if isinstance(d.get("robustness"), dict):
         rows.append((_t("certified ε_x"), r.num("robustness.eps_x"), _t("0.038")))
     rows += [

@@ -177,7 +177,8 @@ def _montecarlo(job: Job, out: Path) -> dict:
         settle_cycles=result.settle_cycles,
     )
     if plots:
-        save_figure(result.plot(), out / "recovery.png")
+        # Not recovery.png: that is repetitive control's figure, with its own caption.
+        save_figure(result.plot(), out / "montecarlo_recovery.png")
     rec = result.recover_cycles[result.recovered]
     return _figures(
         d,

@@ -10,7 +10,7 @@ import json
 
 import numpy as np
 
-__all__ = ["figure_map", "montecarlo_plot", "sweep_plots"]
+__all__ = ["cell_format", "figure_map", "montecarlo_plot", "sweep_plots"]
 
 
 def _inputs(row) -> dict:
@@ -34,6 +34,34 @@ def _waypoint_keys(rows) -> dict[str, list[str]]:
                 if k not in out[parts[1]]:
                     out[parts[1]].append(k)
     return out
+
+
+def cell_format(values) -> str:
+    """The fixed-point format whose last digit resolves the spread of ``values``.
+
+    The labels of a map then differ where its colours do: a map spanning
+    0.5248–0.5252 is labelled to four decimals, not "0.525" in every cell.
+
+    Parameters
+    ----------
+    values : array_like
+        The finite values shown (NaN ignored).
+
+    Returns
+    -------
+    str
+        A format spec such as ``".4f"``.
+    """
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return ".3g"
+    spread = float(v.max() - v.min())
+    scale = float(np.max(np.abs(v))) or 1.0
+    # Two significant digits of the spread, at least three of the values themselves.
+    step = spread / 10 if spread > 0 else scale / 100
+    decimals = max(0, int(np.ceil(-np.log10(step))), int(np.ceil(-np.log10(scale))) + 2)
+    return f".{min(decimals, 10)}f"
 
 
 def figure_map(rows, figure: str = "spectral_radius", lower_is_better: bool = True, ax=None):
@@ -96,10 +124,11 @@ def figure_map(rows, figure: str = "spectral_radius", lower_is_better: bool = Tr
         ax.set_xticklabels([" ".join(_label(json.loads(v)) for v in t) for t in xb], rotation=30)
         ax.set_ylabel(f"{a}: {', '.join(k.split('.', 2)[2] for k in wp[a])}")
         ax.set_xlabel(f"{b}: {', '.join(k.split('.', 2)[2] for k in wp[b])}")
+        fmt = cell_format(grid)
         for i in range(len(ya)):
             for j in range(len(xb)):
                 if np.isfinite(grid[i, j]):
-                    ax.text(j, i, f"{grid[i, j]:.3g}", ha="center", va="center", color="w")
+                    ax.text(j, i, format(grid[i, j], fmt), ha="center", va="center", color="w")
     elif names:
         a = names[0]
         ya = ordered({value_of(r, a) for r in good})
@@ -142,9 +171,14 @@ def montecarlo_plot(rows, ax=None):
     x = np.arange(len(good))
     ax.bar(x - 0.2, [r["fraction_recovered"] for r in good], 0.4, label="back at pick and place")
     ax.bar(x + 0.2, [r.get("fraction_settled") or 0.0 for r in good], 0.4, label="settled")
+    # Each bar is labelled by what its job varies: ε, and any other varied key.
+    varied = sorted({k for r in good for k in _inputs(r)} - {"eps", "options.eps"})
     labels = []
     for r in good:
-        text = f"ε={r.get('eps', float('nan')):.3g}"
+        inp = _inputs(r)
+        text = f"ε={r.get('eps', inp.get('eps', float('nan'))):.3g}"
+        for k in varied:
+            text += f"\n{k.removeprefix('options.')}={_label(inp.get(k))}"
         if r.get("eps_x") is not None:
             text += f"\nε_x={r['eps_x']:.3g}"
         labels.append(text)
@@ -152,8 +186,12 @@ def montecarlo_plot(rows, ax=None):
     ax.set_xticklabels(labels, fontsize=7)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("fraction of sampled plants")
-    ax.legend()
-    ax.set_title("Monte Carlo recovery per job (histograms per job in jobs/<key>/recovery.png)")
+    # Above the axes, so that it covers no bar.
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False)
+    ax.set_title(
+        "Monte Carlo recovery per job (histograms: jobs/KEY/montecarlo_recovery.png)",
+        pad=24,
+    )
     return fig
 
 

@@ -296,10 +296,11 @@ def run_sweep(
                     folder = Path("jobs") / job.key
                     if files:
                         _write_files(out / folder, files)
-                    table.add(_row(job, row, str(folder) if files else "", spec_key, unit))
+                    row = _row(job, row, str(folder) if files else "", spec_key, unit)
+                    table.add(row)
                     ran += 1
                     if progress is not None:
-                        progress(ran, len(todo), table.rows[-1])
+                        progress(ran, len(todo), row)
                 # Written while jobs finish, also when none finishes for a while.
                 if table.dirty and time.perf_counter() - last >= wait:
                     t0 = time.perf_counter()

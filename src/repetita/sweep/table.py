@@ -186,13 +186,15 @@ class ResultsTable:
         self.outdir = Path(outdir)
         self.parquet = self.outdir / "results.parquet"
         self.csv = self.outdir / "results.csv"
-        self.rows: list[dict] = _read(self.parquet) if self.parquet.exists() else []
+        rows = _read(self.parquet) if self.parquet.exists() else []
+        # By key: adding a row costs the same with 10,000 rows as with 10.
+        self._by_key: dict[str, dict] = {r["key"]: r for r in rows}
         self._dirty = False
         self.moved = 0
         if spec is not None and keys is not None:
             keys = set(keys)
-            stale = [r for r in self.rows if r.get("key") not in keys]
-            self.rows = [dict(r, spec=spec) for r in self.rows if r.get("key") in keys]
+            stale = [r for r in rows if r.get("key") not in keys]
+            self._by_key = {r["key"]: dict(r, spec=spec) for r in rows if r.get("key") in keys}
             if stale:
                 earlier = self.outdir / f"{EARLIER_STEM}.parquet"
                 old = _read(earlier) if earlier.exists() else []
@@ -213,7 +215,9 @@ class ResultsTable:
         -------
         set of str
         """
-        return {r["key"] for r in self.rows if statuses is None or r.get("status") in statuses}
+        return {
+            k for k, r in self._by_key.items() if statuses is None or r.get("status") in statuses
+        }
 
     def add(self, row: dict) -> None:
         """Add (or replace, by key) one row; written by the next :meth:`flush`.
@@ -223,8 +227,14 @@ class ResultsTable:
         row : dict
             With at least ``key``.
         """
-        self.rows = [r for r in self.rows if r.get("key") != row["key"]] + [row]
+        self._by_key.pop(row["key"], None)
+        self._by_key[row["key"]] = row
         self._dirty = True
+
+    @property
+    def rows(self) -> list[dict]:
+        """The rows, in the order they were loaded or added (in sweep order after a flush)."""
+        return list(self._by_key.values())
 
     @property
     def dirty(self) -> bool:
@@ -243,6 +253,10 @@ class ResultsTable:
         """Write ``results.parquet`` and ``results.csv`` atomically if rows changed."""
         if not self._dirty:
             return
-        self.rows.sort(key=lambda r: (r.get("index") is None, r.get("index") or 0, r["key"]))
-        _write(self.outdir / "results", self.rows)
+        rows = sorted(
+            self._by_key.values(),
+            key=lambda r: (r.get("index") is None, r.get("index") or 0, r["key"]),
+        )
+        self._by_key = {r["key"]: r for r in rows}
+        _write(self.outdir / "results", rows)
         self._dirty = False
