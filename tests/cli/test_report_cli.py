@@ -59,7 +59,10 @@ def test_optimize_writes_the_animation(tmp_path):
     out = tmp_path / "design"
     proc = run_cli("optimize", "--outdir", out, "--animation", tmp_path / "c.gif")
     assert proc.returncode == 0, proc.stderr
-    assert Image.open(tmp_path / "c.gif").n_frames == 20  # cycle_animation's default frames
+    from repetita.report.animate import FRAMES_PER_SECOND
+
+    # Fixed in time: FRAMES_PER_SECOND over the seed task's 3.2 s period (32 frames).
+    assert Image.open(tmp_path / "c.gif").n_frames == round(3.2 * FRAMES_PER_SECOND)
     player = (out / "cycle.animation.html").read_text()
     assert 'class="anim"' in player and "http" not in player
     # The folder's page embeds the player and is listed in the manifest.
