@@ -78,31 +78,54 @@ def browser():
         shutil.rmtree(profile, ignore_errors=True)
 
 
-def _run_demo(out: Path) -> None:
+def _run(*argv) -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "repetita", "demo", "--outdir", str(out)],
+        [sys.executable, "-m", "repetita", *map(str, argv)],
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=900,
     )
     assert proc.returncode == 0, proc.stderr
 
 
 @pytest.fixture(scope="module")
 def reports(tmp_path_factory):
-    """A seed-000 demo folder and a small seed-002 one, with their reports."""
+    """Every demo's folder (the Panda's with 2 learning cycles, a small seed-002 one),
+    a URDF arm's ILC run and a synthetic sweep of 10,000 jobs, with their reports."""
     from repetita.io import write_json
     from repetita.learning.redundant import run_redundant_demo
+    from repetita.models.robot_data import example_robot_dir
     from repetita.report import write_reports
+    from tests.browser.synthetic_sweep import synthetic_sweep
 
     base = tmp_path_factory.mktemp("reports")
-    _run_demo(base / "scara")
+    _run("demo", "--outdir", base / "scara")
     red = base / "redundant"
     summary = run_redundant_demo(red, trials=4, cases=("straight", "singular_off"))
     write_json(red / "summary.json", summary)
     write_reports(red)
+    _run("demo", "payload", "--outdir", base / "payload")
+    _run("demo", "panda", "--cycles", "2", "--outdir", base / "panda")
+    ur5 = example_robot_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"
+    _run(
+        "learn",
+        "ilc",
+        "--example",
+        "circle3d",
+        "--model",
+        ur5,
+        "--trials",
+        "2",
+        "--outdir",
+        base / "urdf",
+    )
+    synthetic_sweep(base / "sweep", 10_000)
+    write_reports(base / "sweep")
     return base
 
+
+#: Every folder of :func:`reports`: all its pages are checked.
+FOLDERS = ("scara", "redundant", "payload", "panda", "urdf", "sweep")
 
 PAGES = {
     "scara-index": "scara/report.html",
@@ -233,3 +256,141 @@ def test_network_check_sees_a_request(browser, tmp_path):
     assert _foreign(urls) == ["http://127.0.0.1:9/x.png"]
     images = browser.execute_script("return Array.from(document.images).map(i => i.naturalWidth);")
     assert images == [0]
+
+
+#: Words that are a JSON key, not a name for a reader (snake_case of two or more parts).
+_KEY_NAME = re.compile(r"\b[a-z][a-z0-9]*(?:_[a-z0-9]+)+\b")
+#: The text a reader reads as labels: headings, captions, heads and first cells, answers.
+_LABELS_JS = """
+return Array.from(document.querySelectorAll(
+  'h1, h2, h3, caption, th, table.summary td:first-child, body > ul > li, nav'))
+  .filter(el => !el.closest('details'))
+  .map(el => {
+    // Column names of a results table and file names are shown as code, as they are.
+    var c = el.cloneNode(true);
+    c.querySelectorAll('code, .mono').forEach(x => x.remove());
+    return c.innerText;
+  });
+"""
+_EMPTY_ROWS_JS = """
+return Array.from(document.querySelectorAll('table.summary tbody tr'))
+  .filter(tr => Array.from(tr.cells).slice(1).every(td => /^(—|-|)$/.test(td.innerText.trim())))
+  .map(tr => tr.innerText);
+"""
+
+
+def _pages(folder: Path) -> list[Path]:
+    return sorted(folder.rglob("report.html"))
+
+
+@pytest.mark.parametrize("name", FOLDERS)
+def test_every_page_reads_right_at_any_width(browser, reports, name):
+    """Each page of each folder: no "None", no empty row, no key name as a label, no seed
+    column where the seed does not apply, and no sideways scroll on a 400 px screen."""
+    pages = _pages(reports / name)
+    assert pages, name
+    # The arms' own names (a URDF's "ur5_robot") are names, not keys.
+    arms = {
+        json.loads(f.read_text()).get("model")
+        for f in (reports / name).rglob("result.json")
+        if isinstance(json.loads(f.read_text()).get("model"), str)
+    }
+    for page in pages:
+        where = page.relative_to(reports)
+        # The seeds' arms on their tasks; the payload demo designs the seed task first.
+        seeded = where.parts[0] in ("scara", "redundant") or where.parts[:2] == (
+            "payload",
+            "design",
+        )
+        browser.set_window_size(400, 900)
+        browser.get(page.as_uri())
+        text = browser.execute_script("return document.body.innerText")
+        assert not re.search(r"\bNone\b", text), where
+        assert browser.execute_script(_EMPTY_ROWS_JS) == [], where
+        labels = " ".join(browser.execute_script(_LABELS_JS))
+        keys = sorted(set(_KEY_NAME.findall(labels)) - arms)
+        assert keys == [], (where, keys)
+        heads = browser.execute_script(
+            "return Array.from(document.querySelectorAll('th')).map(th => th.innerText);"
+        )
+        if not seeded:
+            assert not [h for h in heads if h.startswith("seed 00")], where
+            assert "Differences from the published numbers" not in text, where
+        width = browser.execute_script(
+            "return [document.documentElement.scrollWidth, document.documentElement.clientWidth];"
+        )
+        assert width[0] <= width[1], (where, width)
+    browser.set_window_size(1200, 1600)
+
+
+def test_every_link_resolves_after_the_folders_are_copied(reports, tmp_path):
+    """The pages refer only to files inside their folder: a copy elsewhere keeps them whole."""
+    from html.parser import HTMLParser
+
+    class Links(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.hrefs = []
+
+        def handle_starttag(self, tag, attrs):
+            href = dict(attrs).get("href") if tag == "a" else None
+            if href is not None:
+                self.hrefs.append(href)
+
+    copy = tmp_path / "elsewhere"
+    shutil.copytree(reports, copy, ignore=shutil.ignore_patterns("jobs"))
+    checked = 0
+    for page in _pages(copy):
+        parser = Links()
+        parser.feed(page.read_text(encoding="utf-8"))
+        for href in parser.hrefs:
+            if href.startswith("#"):
+                continue
+            assert "://" not in href and not href.startswith("/"), (page, href)
+            if page.parent.name == "sweep" and href.startswith("jobs/"):
+                continue  # the synthetic sweep's job folders hold no files
+            target = (page.parent / href).resolve()
+            assert target.exists(), (page.relative_to(copy), href)
+            assert copy.resolve() in target.parents or target == copy.resolve()
+            checked += 1
+    assert checked > 20
+
+
+@pytest.mark.parametrize("name", ["scara", "redundant", "payload", "panda", "urdf"])
+def test_repetita_report_rebuilds_the_pages_as_the_run_wrote_them(reports, name):
+    from repetita.report.build import without_build_time
+
+    pages = _pages(reports / name)
+    before = {p: without_build_time(p.read_text(encoding="utf-8")) for p in pages}
+    _run("report", reports / name)
+    assert _pages(reports / name) == pages
+    for p in pages:
+        assert without_build_time(p.read_text(encoding="utf-8")) == before[p], p
+
+
+def test_a_sweep_of_10000_jobs_is_a_small_page_that_opens_fast(browser, reports):
+    page = reports / "sweep" / "report.html"
+    size = page.stat().st_size
+    assert size <= 5e6, size
+    browser.get(page.as_uri())
+    load_ms = browser.execute_script(
+        "var t = performance.getEntriesByType('navigation')[0]; return t.loadEventEnd;"
+    )
+    assert 0 < load_ms <= 3000, load_ms
+    rows = browser.execute_script("return document.querySelectorAll('#sweep-rows tbody tr').length")
+    assert rows == 10_000
+    # Sorting by ρ puts the lowest first.
+    col = browser.execute_script(
+        "return Array.from(document.querySelectorAll('#sweep-rows th'))"
+        ".findIndex(th => th.innerText === 'spectral_radius');"
+    )
+    browser.execute_script(
+        "document.querySelectorAll('#sweep-rows th')[arguments[0]].click();", col
+    )
+    shown = browser.execute_script(
+        "return Array.from(document.querySelectorAll('#sweep-rows tbody tr')).slice(0, 50)"
+        ".map(tr => parseFloat(tr.cells[arguments[0]].innerText));",
+        col,
+    )
+    assert shown == sorted(shown)
+    print(f"10,000-job sweep page: {size / 1e6:.2f} MB, loaded in {load_ms:.0f} ms")

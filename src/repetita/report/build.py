@@ -158,7 +158,7 @@ def _rho_sentence(rho, what="the cycle") -> str:
 
 def _certificate_sentence(c) -> str:
     params = ", ".join(
-        f"{p.get('name')} ±{p.get('certified'):.3g}"
+        f"{str(p.get('name')).replace('_', ' ')} ±{p.get('certified'):.3g}"
         + (f" {u}" if (u := param_unit(p.get("name"), "")) else "")
         + (f" (of ±{p.get('bound'):g}{' ' + u if u else ''})" if is_number(p.get("bound")) else "")
         for p in c.parameters
@@ -258,7 +258,8 @@ def _answers(data: dict, context: dict | None = None) -> list[str]:
             ratio, rms = r.get("final_over_initial"), r.get("rms_error_m") or []
             if is_number(ratio) and rms:
                 out.append(
-                    f"How well did learning work ({name})? The RMS path error went from "
+                    f"How well did learning work ({name.replace('_', ' ')})? The RMS path "
+                    "error went from "
                     f"{1e3 * rms[0]:.3g} mm in trial 1 to {1e3 * rms[-1]:.3g} mm in trial "
                     f"{len(rms)}, a factor {ratio:.3g}."
                 )
@@ -358,7 +359,12 @@ def _stages_html(folder) -> tuple[str, int]:
         inner = read_folder(sub)
         rel = sub.relative_to(folder.path).as_posix()
         report = sub / REPORT_NAME
-        link = f'<a href="{e(rel)}/{REPORT_NAME}">{e(rel)}/</a>' if report.is_file() else e(rel)
+        # A folder's name, shown as the path it is.
+        link = (
+            f'<a href="{e(rel)}/{REPORT_NAME}"><code>{e(rel)}/</code></a>'
+            if report.is_file()
+            else f"<code>{e(rel)}</code>"
+        )
         kinds = summary_tables(inner.data)[1]
         n = len(inner.figures)
         count = f"; {n} figure{'s' if n != 1 else ''}" if n else ""
@@ -381,7 +387,8 @@ def _title(folder, kinds, run: _Run) -> str:
         return f"sweep: {sweep['jobs']} {sweep['kind']} jobs"
     arm = _arm_words(folder, run, kinds)
     if run.root is not None:
-        stage = folder.path.resolve().relative_to(run.root).as_posix()
+        # Folder names in words: "straight_norm_optimal" is "straight norm optimal".
+        stage = folder.path.resolve().relative_to(run.root).as_posix().replace("_", " ")
         what = _what(folder, kinds)
         return f"{stage}: {what}" + (f" — {arm}" if arm else "")
     stages = [p.name for p in sorted(folder.subfolders, key=lambda p: _STAGE_ORDER.get(p.name, 9))]
@@ -389,7 +396,7 @@ def _title(folder, kinds, run: _Run) -> str:
     if is_number(mass):
         arm += f", with a {mass:g} kg payload"
     if arm and stages:
-        return f"{arm}: " + ", ".join(stages)
+        return f"{arm}: " + ", ".join(name.replace("_", " ") for name in stages)
     if arm:
         return f"{arm}: {_what(folder, kinds)}"
     return f"repetita results: {folder.path.resolve().name}"

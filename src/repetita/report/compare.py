@@ -299,7 +299,7 @@ def _ilc(name, ratio, method, rms) -> Comparison:
     else:
         parts.append(f"{method} is not the seed's law; it is run for comparison.")
     return Comparison(
-        f"ILC error reduction ({name}, {method or 'deluca'})",
+        f"ILC error reduction ({name.replace('_', ' ')}, {method or 'deluca'})",
         ("rms",),
         f"last / first RMS {_fmt(ratio, '.3g')} after {trials} trials",
         "≈ 0.01, two orders of magnitude in ten trials (seed 002 Figs. 6, 14)",
@@ -318,9 +318,9 @@ def _singular(name, hmin, others) -> Comparison:
         )
     ]
     for other, h in others:
-        parts.append(f"In {other} it is {h:.3f}.")
+        parts.append(f"In {other.replace('_', ' ')} it is {h:.3f}.")
     return Comparison(
-        f"manipulability on the singular example ({name})",
+        f"manipulability on the singular example ({name.replace('_', ' ')})",
         ("arm_last",),
         f"min H(q) {_fmt(hmin, '.3f')}",
         "without the avoidance term the arm collapses to a singular posture (seed 002 Fig. 17)",

@@ -95,7 +95,7 @@ def _input_columns(rows) -> list[str]:
 
 def _table(rows, columns, *, ident: str = "", link: bool = True) -> str:
     e = html.escape
-    head = "".join(f"<th>{e(c)}</th>" for c in columns)
+    head = "".join(f"<th><code>{e(c)}</code></th>" for c in columns)
     out = []
     for r in rows:
         cells = []
@@ -162,8 +162,8 @@ def sweep_body(folder, summary: dict) -> list[str]:
             continue
         good.sort(key=lambda r: _number(r[name]), reverse=not lower)
         out.append(
-            f"<h3>Best {e(name)} ({'lowest' if lower else 'highest'}, {len(good)} jobs have it)"
-            "</h3>"
+            f"<h3>Best <code>{e(name)}</code> ({'lowest' if lower else 'highest'}; "
+            f"{len(good)} jobs have it)</h3>"
         )
         out.append(_table(good[:BEST_SHOWN], ["index", name, *inputs]))
     bad = [r for r in rows if r.get("status") not in ("ok", None)]

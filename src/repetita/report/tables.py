@@ -267,7 +267,7 @@ def _redundant_overview(r: _Reader) -> list[Table]:
         n = len(res.get("rms_error_m") or [])
         rows.append(
             (
-                _t(name),
+                _t(name.replace("_", " ")),
                 r.num(f"{name}.rms_error_m.0", ".3g", 1e3),
                 r.num(f"{name}.rms_error_m.{n - 1}", ".3g", 1e3),
                 r.num(f"{name}.final_over_initial", ".3g"),
@@ -341,7 +341,7 @@ def _certificate(r: _Reader) -> list[Table]:
         rows.append(
             (
                 _t(
-                    f"{p.get('name', k)}: certified ± "
+                    f"{str(p.get('name', k)).replace('_', ' ')}: certified ± "
                     + f"({param_unit(p.get('name'))}of ±{p.get('bound')})"
                 ),
                 r.num(f"parameters.{k}.certified"),
