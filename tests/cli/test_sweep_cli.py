@@ -155,3 +155,32 @@ def test_unreachable_scheduler_is_one_line(tmp_path):
     )
     assert_bad_input(proc, "cannot connect")
     assert not (tmp_path / "out").exists()
+
+
+def test_a_changed_sweep_file_into_the_same_folder_keeps_only_its_rows(tmp_path):
+    """One value changed: its new jobs run, the table holds the current sweep's rows only,
+    the old sweep's row is kept apart, and the command says so."""
+    import json
+
+    out = tmp_path / "out"
+    sweep = tmp_path / "s.toml"
+    _write(sweep, 'kind = "noop"\n[vary]\nvalue = [1, 2, 3]\n')
+    first = run_cli("sweep", sweep, "--outdir", out, "--workers", "1", "--no-plots")
+    assert first.returncode == 0, first.stderr
+    _write(sweep, 'kind = "noop"\n[vary]\nvalue = [2, 3, 4]\n')
+    again = run_cli("sweep", sweep, "--outdir", out, "--workers", "1", "--no-plots")
+    assert again.returncode == 0, again.stderr
+    assert "1 rows of an earlier sweep specification moved to results-earlier" in (
+        again.stdout + again.stderr
+    )
+    rows = _rows(out)
+    assert sorted(r["value"] for r in rows) == [2, 3, 4]
+    assert len({r["index"] for r in rows}) == 3 and len({r["spec"] for r in rows}) == 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["jobs"] == 3 and summary["skipped"] == 2 and summary["spec"] == rows[0]["spec"]
+    earlier = pyarrow.parquet.read_table(out / "results-earlier.parquet").to_pylist()
+    assert [r["value"] for r in earlier] == [1] and earlier[0]["spec"] != rows[0]["spec"]
+    assert len((out / "results.csv").read_text().splitlines()) == 4
+    # Timestamps are timestamps.
+    schema = pyarrow.parquet.read_schema(out / "results.parquet")
+    assert str(schema.field("finished").type).startswith("timestamp")

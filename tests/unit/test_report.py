@@ -458,3 +458,21 @@ def test_every_cited_docs_section_exists():
     assert len(cited) >= 6, cited
     missing = [c for c in cited if docs_section(*c) is None]
     assert missing == []
+
+
+def test_certificate_plots_share_one_scale(seed_cycle):
+    """Two certificates of one cycle, one of them on a log axis: both end on the same one."""
+    from repetita.plots.robust import share_eps_scale
+    from repetita.robust import SEED_UNCERTAINTY, certify
+
+    certs = [
+        certify(seed_cycle, SEED_UNCERTAINTY, m, run_audit=False) for m in ("paper", "optimized")
+    ]
+    figs = [c.plot() for c in certs]
+    share_eps_scale(figs)
+    axes = [f.axes[0] for f in figs]
+    assert axes[0].get_ylim() == axes[1].get_ylim()
+    assert axes[0].get_yscale() == axes[1].get_yscale()
+    # Each one's ε_x lies within the shared range.
+    lo, hi = axes[0].get_ylim()
+    assert all(lo <= c.eps_x <= hi for c in certs)

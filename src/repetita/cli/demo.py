@@ -164,13 +164,19 @@ def _scara(out: Path) -> int:
         return 1
     cycle = design.cycle
 
+    from repetita.plots.robust import share_eps_scale
+
     robustness = {}
     for method in ("paper", "optimized"):
         _stage(err, f"certify: {method} certificate against joint stiffness errors, with audit")
         res = certify(cycle, task.uncertainty, method)
         robustness[method] = res
         write_json(out / "robustness" / f"{method}.json", res.to_dict())
-        save_figure(res.plot(), out / "robustness" / f"{method}.png")
+    # One ε axis for both, so that the page compares them by eye.
+    figures = {m: r.plot() for m, r in robustness.items()}
+    share_eps_scale(list(figures.values()))
+    for method, fig in figures.items():
+        save_figure(fig, out / "robustness" / f"{method}.png")
 
     _stage(err, "learn: repetitive control on the simulated arm (seed law and model law)")
     learning = run_repetitive_demo(cycle, out / "learning", progress=True)

@@ -6,7 +6,7 @@ import numpy as np
 
 from repetita.plots._common import figure_axes, outside_legend
 
-__all__ = ["eps_bar_plot"]
+__all__ = ["eps_bar_plot", "share_eps_scale"]
 
 
 def eps_bar_plot(result, ax=None, color="C0"):
@@ -74,3 +74,25 @@ def eps_bar_plot(result, ax=None, color="C0"):
     ax.set_title(title, fontsize=10)
     outside_legend(ax)
     return fig
+
+
+def share_eps_scale(figures) -> None:
+    """Give certificate plots (:func:`eps_bar_plot`) one ε axis, so that they compare by eye.
+
+    The axis is logarithmic if any of them is, and spans all of their ranges.
+
+    Parameters
+    ----------
+    figures : sequence of matplotlib.figure.Figure
+        Each with the certificate's axes first.
+    """
+    axes = [fig.axes[0] for fig in figures]
+    if any(ax.get_yscale() == "log" for ax in axes):
+        for ax in axes:
+            if ax.get_yscale() != "log":
+                ax.set_yscale("log")
+                ax.relim()
+                ax.autoscale_view(scalex=False)
+    lows, highs = zip(*(ax.get_ylim() for ax in axes))
+    for ax in axes:
+        ax.set_ylim(min(lows), max(highs))

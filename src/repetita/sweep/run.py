@@ -253,7 +253,7 @@ def run_sweep(
     jobs = spec.jobs() if jobs is None else jobs
     unique = list({j.key: j for j in jobs}.values())
     spec_key = spec.key
-    table = ResultsTable(out, spec_key, {j.key for j in unique})
+    table = ResultsTable(out, spec_key, {j.key: j.index for j in unique})
     keep = {"ok", "failed"} if rerun_errors else None
     done_keys = table.keys(keep)
     todo = [j for j in unique if j.key not in done_keys]

@@ -172,10 +172,11 @@ class ResultsTable:
         The sweep's results folder.
     spec : str, optional
         Key of the sweep specification being run (:attr:`SweepSpec.key`).
-    keys : collection of str, optional
-        Keys of its jobs. With ``spec``, the rows of other jobs are moved to
-        ``results-earlier.*`` (:attr:`moved` counts them) and the rows of its own
-        jobs found from an earlier specification are kept, as theirs.
+    keys : collection of str, or dict of str to int, optional
+        Keys of its jobs (with their index in its expansion). With ``spec``, the rows
+        of other jobs are moved to ``results-earlier.*`` (:attr:`moved` counts them)
+        and the rows of its own jobs found from an earlier specification are kept,
+        as its own (its key, and the index of the dict).
     """
 
     def __init__(self, outdir: str | os.PathLike, spec: str | None = None, keys=None):
@@ -192,9 +193,15 @@ class ResultsTable:
         self._dirty = False
         self.moved = 0
         if spec is not None and keys is not None:
+            # A kept row takes its place in the current expansion (its index).
+            index = keys if isinstance(keys, dict) else {}
             keys = set(keys)
             stale = [r for r in rows if r.get("key") not in keys]
-            self._by_key = {r["key"]: dict(r, spec=spec) for r in rows if r.get("key") in keys}
+            self._by_key = {
+                r["key"]: dict(r, spec=spec, index=index.get(r["key"], r.get("index")))
+                for r in rows
+                if r.get("key") in keys
+            }
             if stale:
                 earlier = self.outdir / f"{EARLIER_STEM}.parquet"
                 old = _read(earlier) if earlier.exists() else []
