@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
-import re
 
 from tests.cli.helpers import assert_bad_input, run_cli
 
 
 def _without_timestamp(text: str) -> str:
-    return re.sub(r"at \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC", "at TIME", text)
+    from repetita.report.build import without_build_time
+
+    return without_build_time(text)
 
 
 def test_learn_ilc_writes_report_and_animation_and_report_rebuilds_it(tmp_path):
@@ -58,7 +59,10 @@ def test_optimize_writes_the_animation(tmp_path):
     out = tmp_path / "design"
     proc = run_cli("optimize", "--outdir", out, "--animation", tmp_path / "c.gif")
     assert proc.returncode == 0, proc.stderr
-    assert Image.open(tmp_path / "c.gif").n_frames == 20  # cycle_animation's default frames
+    from repetita.report.animate import FRAMES_PER_SECOND
+
+    # Fixed in time: FRAMES_PER_SECOND over the seed task's 3.2 s period (32 frames).
+    assert Image.open(tmp_path / "c.gif").n_frames == round(3.2 * FRAMES_PER_SECOND)
     player = (out / "cycle.animation.html").read_text()
     assert 'class="anim"' in player and "http" not in player
     # The folder's page embeds the player and is listed in the manifest.

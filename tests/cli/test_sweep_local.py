@@ -56,7 +56,7 @@ def test_design_rows_equal_repetita_optimize(client, tmp_path, capsys):
     assert result.counts["ok"] == 2 and result.success
     assert {r["worker"] for r in rows.values()}  # ran on the cluster's workers
     for row in rows.values():
-        assert row["waypoints.pick.q[1]"] in (0.4, 0.45)
+        assert row["waypoints.pick.q_rad[1]"] in (0.4, 0.45)
         # The job's resolved task, rerun by the single command.
         task = tmp_path / "out" / row["folder"] / "cycle.task.toml"
         status, single = _cli_json(capsys, "optimize", task, "-o", tmp_path / "single.csv")
@@ -134,7 +134,7 @@ def test_montecarlo_row_equals_the_library_call_and_a_failing_job_is_a_row(clien
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["counts"] == {"ok": 1, "failed": 0, "error": 1}
     assert summary["best"]["fraction_recovered"][0]["key"] == ok["key"]
-    assert (tmp_path / "out" / ok["folder"] / "recovery.png").stat().st_size > 0
+    assert (tmp_path / "out" / ok["folder"] / "montecarlo_recovery.png").stat().st_size > 0
 
 
 def test_learn_ilc_rows_equal_repetita_learn_ilc(client, tmp_path, capsys):
