@@ -107,7 +107,7 @@ def test_panda_plant_file_changes_the_simulated_arm(tmp_path):
 @pytest.mark.parametrize(
     ("line", "message"),
     [
-        ("mass_scale = [1.1, 0.9, 1.1]", "plant.toml: mass_scale needs 7 entries"),
+        ("mass_scale = [1.1, 0.9, 1.1]", "plant.toml: mass_scale needs 7 values"),
         ('extra_stiffness = ["a", 0, 0, 0, 0, 0, 0]', "extra_stiffness needs finite numbers"),
         ("damping_scale = [true, 1, 1, 1, 1, 1, 1]", "got True"),
     ],

@@ -126,7 +126,10 @@ def test_plant_toml_selects_the_engine(seed_cycle):
     with pytest.raises(InputError, match="payload"):
         plant_params_from_mapping({"payload": {"mass": 0.2}})  # compiled engine
     with pytest.raises(InputError, match="mass_scale"):
-        plant_params_from_mapping({"engine": "mujoco", "mass_scale": [1.0]})
+        plant_params_from_mapping({"engine": "mujoco", "mass_scale": [1.0, 1.0, 1.0]})
+    # one value stands for every joint
+    one = plant_params_from_mapping({"engine": "mujoco", "mass_scale": 1.05}).for_joints(2)
+    assert one.mass_scale == (1.05, 1.05)
 
 
 def test_missing_mujoco_says_how_to_install(monkeypatch):

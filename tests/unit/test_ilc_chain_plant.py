@@ -64,10 +64,11 @@ def test_chain_plant_is_the_model_with_the_replaced_joints_and_bodies(panda):
 
 @needs_panda
 def test_chain_plant_list_lengths_and_engine(panda):
-    with pytest.raises(ValueError, match="mass_scale needs 7 entries"):
+    with pytest.raises(ValueError, match="mass_scale needs 7 values"):
         make_ilc_plant(panda, circle3d_path(), params=ILCPlantParams(mass_scale=(1.1, 0.9)))
-    with pytest.raises(ValueError, match="spatial chain runs"):
-        make_ilc_plant(panda, circle3d_path(), params=ILCPlantParams(engine="mujoco"))
+    # one value holds for every joint
+    plant = make_ilc_plant(panda, circle3d_path(), params=ILCPlantParams(mass_scale=1.1))
+    assert plant.arm.params.bodies[3].mass == pytest.approx(1.1 * panda.params.bodies[3].mass)
 
 
 def test_planar_arm_takes_springs_and_dampers_too():

@@ -6,6 +6,7 @@ of the next trial is written to ``-o FILE.csv``."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from repetita.errors import InputError
@@ -91,9 +92,9 @@ def register(laws) -> None:
     p.add_argument(
         "--plant",
         metavar="PLANT.toml",
-        help="plant settings: engine (compiled, or mujoco for planar arms), per-joint "
-        "mass_scale, inertia_scale, extra_stiffness and damping_scale (planar arms and "
-        "spatial chains), coulomb and armature (mujoco) (default: the model itself)",
+        help="plant settings: engine (compiled or mujoco, any arm), per-joint (or one for "
+        "all) mass_scale, inertia_scale, extra_stiffness and damping_scale, coulomb, "
+        "armature and [sensor] (mujoco) (default: the model itself)",
     )
     p.add_argument(
         "--outdir",
@@ -212,6 +213,8 @@ def _plant(args):
     except ValueError as exc:
         where = f"{args.plant}: " if params is not None else ""
         raise InputError(f"{where}{exc}") from None
+    for note in getattr(plant, "notes", ()):
+        print(f"note: {note}", file=sys.stderr)
     return plant, path
 
 

@@ -7,6 +7,7 @@ of the next cycle is written to ``-o FILE.csv``."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from repetita.errors import InputError
@@ -164,11 +165,27 @@ def _load(args):
     from repetita.plants.rc_params import ScaraPlantParams, plant_params_from_mapping
 
     cycle = _load_cycle(args)
+    n = cycle.arm.n
     if args.plant is not None:
         params = plant_params_from_mapping(load_toml(args.plant), str(args.plant))
-    else:
+    elif n == 2 and cycle.arm.params.input_kind == "voltage":
         params = ScaraPlantParams()
+    else:
+        raise InputError(
+            f"a {n}-joint {cycle.arm.params.input_kind}-driven arm needs --plant PLANT.toml: "
+            "the default plant is the SCARA's (docs/repetitive.md)"
+        )
+    try:
+        params = params.for_joints(n)
+    except ValueError as exc:
+        raise InputError(f"{args.plant}: {exc}") from None
     samples_per_period(cycle.period, params.dt, InputError)
+    if params.engine == "mujoco":
+        from repetita.plants.mjcf_chain import actuator_note
+
+        note = actuator_note(cycle.arm.params)
+        if note:
+            print(f"note: {note}", file=sys.stderr)
     return cycle, params
 
 
@@ -182,8 +199,6 @@ def _load_cycle(args):
         cycle = seed_cycle()
     else:
         cycle, _, _ = load_cycle_or_system(args, allow_system=False)
-    if cycle.arm.n != 2 or cycle.arm.params.input_kind != "voltage":
-        raise InputError("repetitive control runs on the SCARA: a 2-joint voltage-driven model")
     if args.cycle is not None:
         from repetita.cli._common import require_stable
 

@@ -26,8 +26,7 @@ def make_ilc_plant(
     q0 : array_like, shape (n,), optional
         Start configuration at rest.
     params : ILCPlantParams, optional
-        Default: no mismatch, compiled engine (the model itself). On a
-        spatial chain (URDF/MJCF) the compiled engine only.
+        Default: no mismatch, compiled engine (the model itself).
     dt : float
         Learning sample time, s.
     avoidance : SingularityAvoidance, optional
@@ -49,9 +48,6 @@ def make_ilc_plant(
         return plant
     params = ILCPlantParams() if params is None else params
     if params.engine == "mujoco":
-        if not planar:
-            # The MuJoCo plant exports a planar arm (mjcf_export.to_mjcf).
-            raise ValueError('engine = "mujoco" runs planar arms; a spatial chain runs "compiled"')
         from repetita.plants.mujoco_ilc import MujocoRedundantPlant
 
         return MujocoRedundantPlant(

@@ -19,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from repetita.plants.mismatch import mismatched_params, per_joint_values
+from repetita.plants.mismatch import for_joints, mismatched_params, per_joint_values
 from repetita.plants.rc_params import ENGINES
 from repetita.plants.sensors import SensorParams, pop_sensor_table
 
@@ -60,14 +60,19 @@ class ILCPlantParams:
         nor dampers; the Panda overlay has both.)
     coulomb : tuple of float
         Coulomb friction on each motor joint (the relative angles θ of seed
-        002, eq. 20), N m, MuJoCo's ``frictionloss``. MuJoCo engine only.
+        002, eq. 20; a chain's model coordinates), N m, MuJoCo's
+        ``frictionloss``; default ``()``: none. MuJoCo engine only.
     armature : tuple of float
-        Rotor inertia reflected to each motor joint, kg m². MuJoCo engine only.
+        Rotor inertia reflected to each motor joint (a chain's coordinates),
+        kg m², added to any armature of the arm's MJCF; default ``()``: none.
+        MuJoCo engine only.
     integrator : {"implicitfast", "RK4"} or None
         MuJoCo's integrator; None is ``implicitfast``. MuJoCo engine only.
     substeps : int or None
         Physics (and feedback) steps per learning sample of 25 ms. None: 8 on
-        the compiled engine (its default), 25 on MuJoCo (a 1 kHz controller).
+        the compiled engine (its default); on MuJoCo 25 (a 1 kHz controller),
+        or more where the closed loop's fastest mode needs it
+        (:func:`repetita.plants.steps.loop_substeps`).
     sensor : SensorParams or None
         What the digital feedback reads (:class:`~repetita.plants.sensors.SensorModel`:
         encoder quantisation, differenced and filtered velocity, delay), at the
@@ -82,8 +87,8 @@ class ILCPlantParams:
     engine: str = "compiled"
     mass_scale: tuple[float, ...] = ()
     inertia_scale: tuple[float, ...] = ()
-    coulomb: tuple[float, ...] = (0.0, 0.0, 0.0)
-    armature: tuple[float, ...] = (0.0, 0.0, 0.0)
+    coulomb: tuple[float, ...] = ()
+    armature: tuple[float, ...] = ()
     integrator: str | None = None
     substeps: int | None = None
     sensor: SensorParams | None = None
@@ -95,7 +100,7 @@ class ILCPlantParams:
             object.__setattr__(self, name, per_joint_values(getattr(self, name), name))
         if min(self.mass_scale + self.inertia_scale + self.damping_scale, default=1.0) <= 0:
             raise ValueError("mass_scale, inertia_scale and damping_scale must be positive")
-        if min(self.coulomb) < 0 or min(self.armature) < 0:
+        if min(self.coulomb, default=0.0) < 0 or min(self.armature, default=0.0) < 0:
             raise ValueError("coulomb and armature must be non-negative")
         if self.engine not in ENGINES:
             raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {self.engine!r}")
@@ -104,7 +109,9 @@ class ILCPlantParams:
         if self.substeps is not None and self.substeps < 1:
             raise ValueError("substeps must be at least 1")
         if self.engine == "compiled" and (
-            max(self.coulomb) > 0 or max(self.armature) > 0 or self.integrator is not None
+            max(self.coulomb, default=0.0) > 0
+            or max(self.armature, default=0.0) > 0
+            or self.integrator is not None
         ):
             raise ValueError('coulomb, armature and integrator need engine = "mujoco"')
         if self.engine == "compiled" and self.sensor is not None:
@@ -135,9 +142,7 @@ def plant_arm(nominal, params: ILCPlantParams):
     lists = {}
     for name, neutral in _PER_JOINT.items():
         values = getattr(params, name)
-        if values and len(values) != n:
-            raise ValueError(f"{name} needs {n} entries, one per joint, not {len(values)}")
-        lists[name] = values or (neutral,) * n
+        lists[name] = for_joints(values, n, name) if values else (neutral,) * n
     changed = mismatched_params(nominal, **lists)
     return dataclasses.replace(changed, name=f"{nominal.name}-plant")
 

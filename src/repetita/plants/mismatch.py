@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-__all__ = ["mismatched_params", "per_joint_values"]
+__all__ = ["for_joints", "mismatched_params", "per_joint_values"]
 
 
 def per_joint_values(value, name: str) -> tuple[float, ...]:
@@ -109,3 +109,34 @@ def mismatched_params(nominal, mass_scale, inertia_scale, extra_stiffness, dampi
         inertia = np.asarray(body.inertia) * js
         bodies.append(dataclasses.replace(body, mass=body.mass * ms, inertia=inertia))
     return dataclasses.replace(nominal, joints=tuple(joints), bodies=tuple(bodies))
+
+
+def for_joints(values, n: int, name: str) -> tuple[float, ...]:
+    """A per-joint setting for ``n`` joints: one value for all of them, or one each.
+
+    Parameters
+    ----------
+    values : tuple of float
+        From :func:`per_joint_values`: one entry (the same on every joint) or ``n``.
+    n : int
+        Joints of the arm.
+    name : str
+        The setting, for the message.
+
+    Returns
+    -------
+    tuple of float, length n
+
+    Raises
+    ------
+    ValueError
+        For another length.
+    """
+    values = tuple(values)
+    if len(values) == 1:
+        return values * n
+    if len(values) != n:
+        raise ValueError(
+            f"{name} needs {n} values, one per joint (or one for all), not {len(values)}"
+        )
+    return values

@@ -47,6 +47,7 @@ from repetita.plants.protocol import Trial
 from repetita.plants.rc_params import _PER_JOINT, ScaraPlantParams
 from repetita.plants.sampled import _SampledCyclePlant, cycle_trial
 from repetita.plants.sensors import SensorModel
+from repetita.plants.steps import mode_substeps
 
 __all__ = ["ScaraPlant", "compile_function"]
 
@@ -309,9 +310,16 @@ class ScaraPlant(_SampledCyclePlant):
 
     def __init__(self, cycle: Cycle, params: ScaraPlantParams | None = None, x0=None):
         self.cycle = cycle
-        self.params = ScaraPlantParams() if params is None else params
-        p = self.params
+        params = ScaraPlantParams() if params is None else params
+        self.params = p = params.for_joints(cycle.arm.n)
         self._sample_cycle(cycle, p.dt)
+        if p.substeps is None:
+            arm = _build_model(cycle.arm.params, p).arm
+            ref = self.reference[0]
+            n = cycle.arm.n
+            if arm.n != n:  # the flexible link: its hinge starts undeflected
+                ref = np.concatenate([ref[:n], ref[n - 1 : n], ref[n:], ref[-1:]])
+            p = self.params = dataclasses.replace(p, substeps=mode_substeps(arm, ref, p.dt))
         self.model, self._roll_vm, self._roll, self.compiled = _plant_cycle(
             cycle.arm.params, p, self.N
         )

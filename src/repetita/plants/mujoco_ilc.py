@@ -41,9 +41,12 @@ import numpy as np
 from repetita.models import Arm
 from repetita.models.mjcf_export import coordinate_matrix, to_mjcf
 from repetita.plants.ilc_params import ILCPlantParams, plant_arm
+from repetita.plants.mismatch import for_joints
+from repetita.plants.mjcf_chain import actuator_note, chain_mjcf
 from repetita.plants.model_ilc import RedundantArmPlant
 from repetita.plants.mujoco_engine import DEFAULT_INTEGRATOR, require_mujoco
 from repetita.plants.sensors import SensorModel
+from repetita.plants.steps import loop_substeps
 
 __all__ = ["DEFAULT_SUBSTEPS", "MujocoRedundantPlant"]
 
@@ -91,47 +94,59 @@ class MujocoRedundantPlant(RedundantArmPlant):
         mujoco = require_mujoco()
         self._mj = mujoco
         self.params = p = ILCPlantParams(engine="mujoco") if params is None else params
-        substeps = p.substeps or DEFAULT_SUBSTEPS
-        super().__init__(model, path, gains, q0, dt=dt, substeps=substeps, avoidance=avoidance)
         n = model.n
-        for name in ("coulomb", "armature"):
-            if len(getattr(p, name)) != n:
-                raise ValueError(f"{name} needs {n} entries, one per joint")
-        # The nominal model's own simulation (its default substeps), for the model-based laws.
-        self.model_plant = RedundantArmPlant(
-            model, path, self.gains, self.q0, dt=dt, avoidance=avoidance
-        )
+        coulomb = np.asarray(for_joints(p.coulomb or (0.0,), n, "coulomb"), float)
+        armature = np.asarray(for_joints(p.armature or (0.0,), n, "armature"), float)
         arm_params = plant_arm(model.params, p)
-        self.mjcf = to_mjcf(
-            arm_params, timestep=self.dt / substeps, integrator=p.integrator or DEFAULT_INTEGRATOR
+        # The nominal model's own simulation (its default substeps), for the model-based laws.
+        self.model_plant = RedundantArmPlant(model, path, gains, q0, dt=dt, avoidance=avoidance)
+        substeps = p.substeps or max(
+            DEFAULT_SUBSTEPS, loop_substeps(Arm(arm_params), self.model_plant, dt)
         )
+        super().__init__(model, path, gains, q0, dt=dt, substeps=substeps, avoidance=avoidance)
+        h = self.dt / substeps
+        integrator = p.integrator or DEFAULT_INTEGRATOR
+        if hasattr(arm_params, "links"):
+            self.mjcf = to_mjcf(arm_params, timestep=h, integrator=integrator)
+            self._T = coordinate_matrix(arm_params)
+            self.notes = ()
+        else:
+            # Friction and armature on the model coordinates, as springs and dampers.
+            self.mjcf = chain_mjcf(
+                arm_params,
+                timestep=h,
+                integrator=integrator,
+                frictionloss=coulomb,
+                armature=armature,
+            )
+            self._T = np.linalg.inv(arm_params.coordinate_map)
+            self.notes = tuple(filter(None, [actuator_note(model.params)]))
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
-        # Friction and rotor inertia sit on the motor joints (the hinges), not
-        # on the absolute angles the MJCF's tendons carry.
-        self.model.dof_frictionloss[:] = p.coulomb
-        self.model.dof_armature[:] = p.armature
+        if hasattr(arm_params, "links"):
+            # Friction and rotor inertia sit on the motor joints (the hinges), not
+            # on the absolute angles the MJCF's tendons carry.
+            self.model.dof_frictionloss[:] = coulomb
+            self.model.dof_armature[:] = armature
         self.data = mujoco.MjData(self.model)
-        self._T = coordinate_matrix(arm_params)
         self._Ti = np.linalg.inv(self._T)
         # Desired path at the start of every physics step.
-        h = self.dt / substeps
         n_steps = (self.t.size - 1) * substeps
         ts = np.arange(n_steps) * h
         pd, vd, _, phi = path.sample(ts)
-        self._step_ref = np.column_stack([pd, vd, phi])
+        self._step_ref = np.column_stack([pd, vd, phi.reshape(n_steps, -1)])
         self._step_lambda = (np.arange(n_steps) % substeps) / substeps
         # The encoders at the feedback rate; counts per joint revolution.
         self.sensor = None if p.sensor is None else SensorModel(p.sensor, np.ones(n), h)
 
     @cached_property
     def _law_qqd(self) -> cs.Function:
-        """``(q, q̇, ref(5), v) -> u``: eq. 18 from joint velocities."""
-        arm, n = self.arm, self.arm.n
+        """``(q, q̇, ref, v) -> u``: eq. 18 from joint velocities (ref: p_d, v_d, frame)."""
+        arm, n, d = self.arm, self.arm.n, self.task_dim
         q, qd = cs.SX.sym("q", n), cs.SX.sym("qd", n)
-        ref, v = cs.SX.sym("ref", 5), cs.SX.sym("v", 2)
+        ref, v = cs.SX.sym("ref", self._width), cs.SX.sym("v", d)
         x = cs.vertcat(q, arm.cs_momentum(q, qd))
-        u = self._law(x, ref[0:2], ref[2:4], ref[4], v)[0]
+        u = self._law(x, ref[0:d], ref[d : 2 * d], ref[2 * d :], v)[0]
         return cs.Function("law_qqd", [cs.vertcat(q, qd, ref, v)], [u])
 
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
@@ -163,7 +178,7 @@ class MujocoRedundantPlant(RedundantArmPlant):
         qs = np.empty((N, n))
         qds = np.empty((N, n))
         qs[0], qds[0] = self.q0, 0.0
-        buf = np.empty(2 * n + 7)
+        buf = np.empty(2 * n + self._width + self.task_dim)
         sensor = self.sensor
         if sensor is not None:
             sensor.reset(d.qpos)  # at rest at q0 since long before the trial

@@ -40,13 +40,16 @@ import dataclasses
 import numpy as np
 
 from repetita.cycles import Cycle
-from repetita.models.arm import ArmParams
+from repetita.models.arm import Arm, ArmParams
 from repetita.models.mjcf_export import coordinate_matrix, to_mjcf
+from repetita.plants.mjcf_chain import actuator_note, chain_mjcf
+from repetita.plants.model_rc import _mismatched_chain
 from repetita.plants.mujoco_engine import DEFAULT_INTEGRATOR, require_mujoco
 from repetita.plants.protocol import Trial
 from repetita.plants.rc_params import ScaraPlantParams
 from repetita.plants.sampled import _SampledCyclePlant, cycle_trial
 from repetita.plants.sensors import SensorModel
+from repetita.plants.steps import mode_substeps
 
 __all__ = ["MujocoScaraPlant", "scara_plant_arm"]
 
@@ -121,26 +124,53 @@ class MujocoScaraPlant(_SampledCyclePlant):
         mujoco = require_mujoco()
         self._mj = mujoco
         self.cycle = cycle
-        self.params = p = ScaraPlantParams() if params is None else params
+        params = ScaraPlantParams() if params is None else params
+        self.params = p = params.for_joints(cycle.arm.n)
         if p.flexible is not None:
             raise ValueError("the flexible link is not available on the MuJoCo plant")
         self._sample_cycle(cycle, p.dt)
-        arm_params = scara_plant_arm(cycle.arm.params, p)
+        self.n = cycle.arm.n
+        nominal = cycle.arm.params
         payload = p.payload
-        self.mjcf = to_mjcf(
-            arm_params,
-            timestep=p.dt / p.substeps,
-            integrator=p.integrator or DEFAULT_INTEGRATOR,
-            frictionloss=p.coulomb,
-            armature=p.armature,
-            voltage_limit=p.voltage_limit,
-            payload=payload,
-        )
+        integrator = p.integrator or DEFAULT_INTEGRATOR
+        if hasattr(nominal, "joints"):
+            if payload is not None:
+                raise ValueError("a payload on the MuJoCo plant needs a planar arm")
+            chain, gains = _mismatched_chain(nominal, p)
+            self.substeps = p.substeps or mode_substeps(Arm(chain), self.reference[0], p.dt)
+            act = [i for i, jt in enumerate(nominal.joints) if jt.actuated]
+            self.mjcf = chain_mjcf(
+                chain,
+                timestep=p.dt / self.substeps,
+                integrator=integrator,
+                gains=[gains[i] for i in act],
+                input_limit=p.voltage_limit,
+                frictionloss=p.coulomb,
+                armature=p.armature,
+            )
+            # MuJoCo's θ = S q: the state maps as q = S⁻¹ θ.
+            self._T = np.linalg.inv(nominal.coordinate_map)
+            gear = [jt.motor.gear if jt.motor else 1.0 for jt in nominal.joints]
+            self.notes = tuple(filter(None, [actuator_note(nominal)]))
+        else:
+            arm_params = scara_plant_arm(nominal, p)
+            self.substeps = p.substeps or mode_substeps(Arm(arm_params), self.reference[0], p.dt)
+            self.mjcf = to_mjcf(
+                arm_params,
+                timestep=p.dt / self.substeps,
+                integrator=integrator,
+                frictionloss=p.coulomb,
+                armature=p.armature,
+                voltage_limit=p.voltage_limit,
+                payload=payload,
+            )
+            self._T = coordinate_matrix(arm_params)
+            gear = [lk.motor.gear for lk in nominal.links]
+            self.notes = ()
         self.model = mujoco.MjModel.from_xml_string(self.mjcf)
         # One kinematic chain: constraint islands only cost time (15 % measured).
         self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
         self.data = mujoco.MjData(self.model)
-        self._T = coordinate_matrix(arm_params)
         self._Ti = np.linalg.inv(self._T)
         self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self._nstate = mujoco.mj_stateSize(self.model, self._spec)
@@ -157,7 +187,7 @@ class MujocoScaraPlant(_SampledCyclePlant):
                 float(self.model.body_mass[self._payload_id]),
                 self.model.body_inertia[self._payload_id].copy(),
             )
-        self.sensor = SensorModel(p.sensor, [lk.motor.gear for lk in cycle.arm.params.links], p.dt)
+        self.sensor = SensorModel(p.sensor, gear, p.dt)
         self.reset(x0)
 
     # -- the protocol --------------------------------------------------------------------
@@ -177,11 +207,12 @@ class MujocoScaraPlant(_SampledCyclePlant):
             rad and rad/s.
         """
         x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
-        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
-            raise ValueError("x0 must be four finite numbers (q1, q2, qd1, qd2)")
+        n = self.n
+        if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"x0 must be {2 * n} finite numbers (q, qd) of the {n} joints")
         self._x = x0.copy()
         self._warm = np.zeros(self.model.nv)
-        self.sensor.reset(x0[:2], x0[2:])
+        self.sensor.reset(x0[:n], x0[n:])
 
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
         """``(q, q̇)`` at the N+1 instants of one cycle from the current state, which is kept.
@@ -221,7 +252,7 @@ class MujocoScaraPlant(_SampledCyclePlant):
         X, warm = self._cycle(u)
         self._x, self._warm = X[-1].copy(), warm
         x = X[:-1]
-        q = x[:, :2]
+        q = x[:, : self.n]
         return cycle_trial(self, index, u, x, q, self.cycle.arm.end_effector(q))
 
     # -- simulation ------------------------------------------------------------------------
@@ -242,12 +273,13 @@ class MujocoScaraPlant(_SampledCyclePlant):
         self.model.body_inertia[self._payload_id] = inertia if held else 0.0
 
     def _cycle(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        mj, S = self._mj, self.params.substeps
+        mj, S = self._mj, self.substeps
         state = np.zeros(self._nstate)
         d = self.data
         mj.mj_resetData(self.model, d)
-        d.qpos[:] = self._Ti @ self._x[:2]
-        d.qvel[:] = self._Ti @ self._x[2:]
+        n = self.n
+        d.qpos[:] = self._Ti @ self._x[:n]
+        d.qvel[:] = self._Ti @ self._x[n:]
         mj.mj_getState(self.model, d, state, self._spec)
         out = [self._x[None]]
         warm = self._warm
@@ -262,8 +294,8 @@ class MujocoScaraPlant(_SampledCyclePlant):
             out.append(
                 np.hstack(
                     [
-                        states[:, self._iq : self._iq + 2] @ self._T.T,
-                        states[:, self._iv : self._iv + 2] @ self._T.T,
+                        states[:, self._iq : self._iq + n] @ self._T.T,
+                        states[:, self._iv : self._iv + n] @ self._T.T,
                     ]
                 )
             )

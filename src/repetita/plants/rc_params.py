@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from repetita.models.mjcf_export import Payload
-from repetita.plants.mismatch import per_joint_values
+from repetita.plants.mismatch import for_joints, per_joint_values
 from repetita.plants.sensors import SensorParams, pop_sensor_table
 
 __all__ = ["ENGINES", "FlexibleLink", "ScaraPlantParams", "plant_params_from_mapping"]
@@ -102,8 +102,10 @@ class ScaraPlantParams:
     dt : float
         Sample time, s (default 0.002: the 500 Hz real-time target of seed
         000 §2.4).
-    substeps : int
-        RK4 sub-steps per sample (default 2).
+    substeps : int, optional
+        Physics steps per sample (RK4 on the compiled engine, MuJoCo's
+        integrator on MuJoCo). Default None: from the plant arm's fastest mode
+        (:func:`repetita.plants.steps.mode_substeps`), at least 2.
     sensor : SensorParams
         Encoder, velocity filter and delay.
     engine : {"compiled", "mujoco"}
@@ -138,7 +140,7 @@ class ScaraPlantParams:
     flexible: FlexibleLink | None = None
     voltage_limit: float = 24.0
     dt: float = 0.002
-    substeps: int = 2
+    substeps: int | None = None
     sensor: SensorParams = field(default_factory=SensorParams)
     engine: str = "compiled"
     mass_scale: tuple[float, float] = (1.0, 1.0)
@@ -153,14 +155,22 @@ class ScaraPlantParams:
             if not value:
                 raise ValueError(f"{name} needs finite values, one per joint")
             object.__setattr__(self, name, value)
-        lengths = {len(getattr(self, name)) for name in _PER_JOINT}
-        if len(lengths) != 1:
-            raise ValueError(f"{', '.join(_PER_JOINT)} need one value per joint, the same number")
+        # One value stands for every joint (:meth:`for_joints`); the others agree.
+        lengths = {len(getattr(self, name)) for name in _PER_JOINT} - {1}
+        if len(lengths) > 1:
+            raise ValueError(
+                f"{', '.join(_PER_JOINT)} need one value per joint (or one for all), "
+                "the same number"
+            )
         if min(self.damping_scale) <= 0 or min(self.gain_scale) <= 0:
             raise ValueError("damping_scale and gain_scale must be positive")
         if min(self.coulomb) < 0 or self.coulomb_velocity <= 0:
             raise ValueError("coulomb must be non-negative and coulomb_velocity positive")
-        if self.voltage_limit <= 0 or self.dt <= 0 or self.substeps < 1:
+        if (
+            self.voltage_limit <= 0
+            or self.dt <= 0
+            or (self.substeps is not None and self.substeps < 1)
+        ):
             raise ValueError("voltage_limit and dt must be positive, substeps at least 1")
         if min(self.mass_scale) <= 0 or min(self.inertia_scale) <= 0 or min(self.armature) < 0:
             raise ValueError("mass_scale and inertia_scale must be positive, armature >= 0")
@@ -173,6 +183,25 @@ class ScaraPlantParams:
                 raise ValueError('payload, armature and integrator need engine = "mujoco"')
         elif self.flexible is not None:
             raise ValueError('the flexible link needs engine = "compiled"')
+
+    def for_joints(self, n: int) -> ScaraPlantParams:
+        """These settings for an arm of ``n`` joints: a one-value list holds for every joint.
+
+        Parameters
+        ----------
+        n : int
+
+        Returns
+        -------
+        ScaraPlantParams
+
+        Raises
+        ------
+        ValueError
+            When a per-joint or per-link list has neither 1 nor ``n`` values.
+        """
+        changes = {name: for_joints(getattr(self, name), n, name) for name in _PER_JOINT}
+        return dataclasses.replace(self, **changes)
 
     @classmethod
     def nominal(cls, **changes) -> ScaraPlantParams:
@@ -202,7 +231,9 @@ def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams
     """:class:`ScaraPlantParams` from a TOML mapping; unknown keys are errors.
 
     Top-level keys are the fields of :class:`ScaraPlantParams` (per-joint and
-    per-link settings as lists of two numbers); the tables ``[sensor]``,
+    per-link settings as lists of one number per joint, or one number for
+    all; ``torque_limit`` is another name of ``voltage_limit`` for a
+    torque-driven arm); the tables ``[sensor]``,
     ``[payload]`` and ``[flexible]`` hold :class:`SensorParams`,
     :class:`Payload` and :class:`FlexibleLink` (an empty ``[flexible]``
     table switches the flexible link on with its defaults).
@@ -224,8 +255,14 @@ def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams
         On an unknown key or invalid values.
     """
     from repetita.config import dataclass_from_mapping
+    from repetita.errors import InputError
 
     data = dict(mapping)
+    if "torque_limit" in data:
+        # The same saturation, named for a torque-driven arm.
+        if "voltage_limit" in data:
+            raise InputError(f"{where}: give voltage_limit or torque_limit, not both")
+        data["voltage_limit"] = data.pop("torque_limit")
     overrides = pop_sensor_table(data, where)
     if "payload" in data:
         overrides["payload"] = dataclass_from_mapping(
