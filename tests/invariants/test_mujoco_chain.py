@@ -220,3 +220,29 @@ def test_mjcf_actuators_are_named_as_not_used(tmp_path):
     bare.write_text("<mujoco><worldbody/></mujoco>")
     assert actuator_note(SimpleNamespace(source=str(bare))) is None
     assert actuator_note(SimpleNamespace(source="arm.urdf")) is None
+
+
+def test_mjcf_armature_is_kept(tmp_path):
+    """A joint's armature in the user's MJCF reaches the plant's mass matrix (the model
+    of the file without it, on this branch, sees it as mismatch)."""
+    from repetita.models.robot_files import chain_from_file
+
+    xml = tmp_path / "arm.xml"
+    xml.write_text(
+        """<mujoco><worldbody>
+        <body name="l1"><joint name="a" axis="0 0 1" armature="0.1"/>
+          <inertial pos="0.2 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>
+          <body name="l2" pos="0.4 0 0"><joint name="b" axis="0 0 1" armature="0.02"/>
+            <inertial pos="0.15 0 0" mass="0.5" diaginertia="0.004 0.004 0.004"/>
+            <site name="tip" pos="0.3 0 0"/>
+          </body>
+        </body></worldbody></mujoco>"""
+    )
+    params = chain_from_file(xml, tip="tip", gravity=(0.0, 0.0, 0.0))
+    arm = Arm(params)
+    q = np.array([0.2, -0.7])
+    _, mj = _terms(arm, chain_mjcf(params, timestep=1e-3), q, q * 0, np.zeros(arm.m))
+    M_model = np.asarray(arm.mass_matrix(q), float)
+    carried = np.array([getattr(j, "armature", 0.0) for j in params.joints])
+    # What the model already carries is not added twice; the rest comes from the file.
+    assert np.allclose(mj[0] - M_model, np.diag([0.1, 0.02] - carried), rtol=0, atol=1e-12)

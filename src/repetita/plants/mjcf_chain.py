@@ -29,7 +29,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["actuator_note", "chain_mjcf", "joint_quaternion", "mujoco_inertia"]
+__all__ = ["actuator_note", "chain_mjcf", "file_armature", "joint_quaternion", "mujoco_inertia"]
 
 
 def _num(x: float) -> str:
@@ -115,6 +115,40 @@ def mujoco_inertia(inertia) -> tuple[np.ndarray, bool]:
     return (V * new) @ V.T, True
 
 
+def file_armature(params) -> np.ndarray:
+    """The joint armature of the chain's MJCF, per joint of the chain, kg m² (0 for a URDF).
+
+    MuJoCo adds a joint's ``armature`` (the reflected rotor inertia) to the
+    diagonal of its mass matrix; on a UR10e MJCF it is 0.1 kg m² on the wrist,
+    500 times the link's own inertia there. A model that carries it already
+    (joints with an ``armature`` attribute) gets nothing added here.
+
+    Parameters
+    ----------
+    params : ChainParams
+        Its ``source`` is the file it was read from, its joint names those of the file.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    out = np.zeros(params.n)
+    source = getattr(params, "source", "") or ""
+    if not source.lower().endswith(".xml") or any(hasattr(j, "armature") for j in params.joints):
+        return out
+    import mujoco
+
+    try:
+        model = mujoco.MjModel.from_xml_path(source)
+    except ValueError:
+        return out
+    for i, jt in enumerate(params.joints):
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, jt.name)
+        if jid >= 0:
+            out[i] = float(model.dof_armature[model.jnt_dofadr[jid]])
+    return out
+
+
 def chain_mjcf(
     params,
     *,
@@ -144,8 +178,8 @@ def chain_mjcf(
         ``|u| ≤ input_limit`` (V or Nm); inf for none.
     frictionloss, armature : sequence of float, shape (n,), optional
         Dry friction (Nm) and rotor inertia (kg m²) on each model coordinate.
-        Armature that a joint of the model already carries (an ``armature``
-        attribute, read from an MJCF by the model) is added.
+        The armature of the arm itself (a joint's ``armature`` attribute, or
+        else the MJCF's, :func:`file_armature`) is added on its joint.
 
     Returns
     -------
@@ -157,7 +191,9 @@ def chain_mjcf(
     Sinv = np.linalg.inv(S)
     fric = np.zeros(n) if frictionloss is None else np.asarray(frictionloss, float)
     arma = np.zeros(n) if armature is None else np.asarray(armature, float)
-    arma = arma + np.array([float(getattr(j, "armature", 0.0) or 0.0) for j in params.joints])
+    # The file's armature is the arm's: on the joint, whatever the coordinates.
+    on_joints = np.array([float(getattr(j, "armature", 0.0) or 0.0) for j in params.joints])
+    on_joints = on_joints + file_armature(params)
     damping = np.diag(params.damping_matrix)
     act = [i for i, j in enumerate(params.joints) if j.actuated]
     if gains is None:
@@ -186,13 +222,13 @@ def chain_mjcf(
             "type": "hinge" if jt.kind == "revolute" else "slide",
             "axis": _fmt(jt.axis),
             "limited": "false",
+            "armature": _num(on_joints[i] + (arma[i] if identity else 0.0)),
         }
         if identity:
             attrs.update(
                 stiffness=_num(jt.stiffness),
                 springref=_num(jt.rest),
                 damping=_num(damping[i]),
-                armature=_num(arma[i]),
                 frictionloss=_num(fric[i]),
             )
         ET.SubElement(b, "joint", attrs)
