@@ -99,7 +99,7 @@ def _progress_text(trial) -> str:
 
 def run_ilc(
     plant: RedundantArmPlant,
-    method: str = "deluca",
+    method="deluca",
     trials: int = 10,
     *,
     learner=None,
@@ -111,8 +111,10 @@ def run_ilc(
     Parameters
     ----------
     plant : RedundantArmPlant
-    method : {"deluca", "deluca-designed", "p", "pd", "norm-optimal"}
-        Learning law (see :func:`make_learner`); ignored when ``learner`` is given.
+    method : {"deluca", "deluca-designed", "p", "pd", "norm-optimal"} or Learner
+        Learning law by name (see :func:`make_learner`; ignored when ``learner``
+        is given), or the law itself (any
+        :class:`~repetita.plants.protocol.Learner`): ``run_ilc(plant, learner, trials)``.
     trials : int
     learner : Learner, optional
     progress : bool
@@ -126,6 +128,9 @@ def run_ilc(
     """
     from repetita.trials import run_learning
 
+    if not isinstance(method, str):
+        # run_ilc(plant, learner, trials): any law with update(trial) -> feedforward.
+        learner, method = method, type(method).__name__
     learner = learner if learner is not None else make_learner(method, plant)
     hist = run_learning(
         plant,

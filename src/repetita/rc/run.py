@@ -143,11 +143,12 @@ def learner_for(
 
 
 def run_repetitive(
-    cycle: Cycle,
+    cycle,
+    learner=None,
+    cycles: int = 40,
     *,
     law: str = "model",
     plant_params=None,
-    cycles: int = 40,
     open_loop_cycles: int = 6,
     perturbation=None,
     recover_tol: float = 1e-3,
@@ -155,7 +156,7 @@ def run_repetitive(
     settings: ModelRCSettings | None = None,
     progress: bool = False,
 ) -> RepetitiveResult:
-    """Learn the open-loop input of ``cycle`` on the simulated SCARA, then run it open-loop.
+    """Learn the open-loop input of ``cycle`` on a simulated plant, then run it open-loop.
 
     1. Learning: ``cycles`` cycles of repetitive control with ``law`` through
        :func:`~repetita.trials.run_learning` (stops on divergence and
@@ -172,14 +173,22 @@ def run_repetitive(
 
     Parameters
     ----------
-    cycle : Cycle
-        Desired cycle on the nominal model.
+    cycle : Cycle or Plant
+        Desired cycle on the nominal model; or a run-on plant built by the
+        caller (``resets = False``, with its ``cycle``, e.g. from
+        :func:`~repetita.plants.factory.make_scara_plant`):
+        ``run_repetitive(plant, learner, cycles)``.
+    learner : Learner, optional
+        The law itself (``update(trial) -> feedforward``); default the law named
+        by ``law``, built for the plant.
+    cycles : int
+        Learning cycles.
     law : {"seed", "model"}
+        The law by name, when no ``learner`` is given.
     plant_params : ScaraPlantParams, optional
         Default: the documented default mismatch and sensors. Its ``engine``
         picks the simulator (:func:`~repetita.plants.factory.make_scara_plant`).
-    cycles : int
-        Learning cycles.
+        Not with a plant.
     open_loop_cycles : int
         Least number of cycles of the perturbed open-loop run.
     perturbation : sequence of 2n floats, optional
@@ -200,13 +209,24 @@ def run_repetitive(
 
     if open_loop_cycles < 1:
         raise ValueError("open_loop_cycles must be at least 1")
-    plant = make_scara_plant(cycle, plant_params)
+    if hasattr(cycle, "run") and hasattr(cycle, "resets"):
+        # run_repetitive(plant, learner, cycles): any run-on plant built by the caller.
+        if plant_params is not None:
+            raise ValueError("give a plant or plant_params, not both")
+        plant, cycle = cycle, cycle.cycle
+    else:
+        plant = make_scara_plant(cycle, plant_params)
     carried = plant.params.payload
     if law == "model" and settings is None and carried is not None:
         # The model law is told the payload the plant file declares, as its
         # nominal one (the task's [payload] mass is the same statement).
         settings = ModelRCSettings(delay=int(plant.params.sensor.delay), payload=carried)
-    learner = make_learner(law, plant, cycle, gains=gains, settings=settings)
+    if learner is None:
+        learner = make_learner(law, plant, cycle, gains=gains, settings=settings)
+    else:
+        law = {"SeedRC": "seed", "ModelRC": "model"}.get(
+            type(learner).__name__, type(learner).__name__
+        )
     history = run_learning(
         plant,
         learner,
