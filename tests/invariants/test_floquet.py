@@ -104,14 +104,21 @@ def test_sampled_system_against_direct_perturbation():
     t = np.linspace(0, system.period, 40, endpoint=False)
     sampled = PeriodicSystem.from_samples(t, system.A(t), system.period)
     result = floquet(sampled)
-    # The reference integrates the same piecewise-linear A(t) (kinks at the
-    # samples, so restart at each one for full accuracy).
-    Phi = np.eye(2)
+    # The reference integrates the piecewise-linear A(t) that the .npz form means,
+    # written here with np.interp entry by entry (wrapping from the last sample to
+    # the first), not with the library's interpolation; kinks at the samples, so
+    # restart at each one for full accuracy.
     knots = np.append(t, system.period)
+    values = np.concatenate([system.A(t), system.A(t[:1])]).reshape(len(knots), 4)
+
+    def A_lin(tt):
+        return np.array([np.interp(tt, knots, values[:, i]) for i in range(4)]).reshape(2, 2)
+
+    Phi = np.eye(2)
     for a, b in zip(knots[:-1], knots[1:]):
         cols = [
             solve_ivp(
-                lambda tt, x: sampled.A(np.array([tt]))[0] @ x,
+                lambda tt, x: A_lin(tt) @ x,
                 (a, b),
                 Phi[:, j],
                 method="DOP853",

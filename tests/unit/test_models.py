@@ -62,8 +62,21 @@ def test_scara_mass_matrix_is_the_design_formula(scara_arm):
     np.testing.assert_allclose(scara_arm.mass_matrix(q), expected, rtol=1e-14)
 
 
+def _without_table_damping(arm):
+    """The same arm with each motor's damping left to its data, D = kt² g² / R."""
+    import dataclasses
+
+    from repetita.models.arm import Arm
+
+    params = arm.params
+    for j, link in enumerate(params.links):
+        params = params.with_link(j, motor=dataclasses.replace(link.motor, damping=None))
+    return Arm(params)
+
+
+@pytest.mark.parametrize("table", [True, False], ids=["table-1-damping", "motor-data-damping"])
 @pytest.mark.parametrize("joint", [0, 1])
-def test_scara_motor_turns_at_its_back_emf_speed(scara_arm, joint):
+def test_scara_motor_turns_at_its_back_emf_speed(scara_arm, joint, table):
     """A DC motor driven at U with no load turns where its back-EMF meets U.
 
     Motor side, ω_m = U / k_e with k_e = k_t = 25.9 mV s/rad (RE30 data sheet,
@@ -71,24 +84,27 @@ def test_scara_motor_turns_at_its_back_emf_speed(scara_arm, joint):
     force on that joint, G u − D q̇ (the spring relaxed, M(q) independent of the
     joint's own angle for this velocity), must vanish: the model's gain G and its
     damping D, both from the model, against the motor's own speed constant.
-    Tolerance 1 %: Table 1's μ is kt² g² / R rounded (μ₂ = 0.56 for 0.556).
+    With Table 1's μ the tolerance is 1 % (μ is kt² g² / R rounded: μ₂ = 0.56 for
+    0.556); with the damping left to the motor data the balance is exact, so
+    only round-off of a few products remains.
     """
+    arm = scara_arm if table else _without_table_damping(scara_arm)
+    tol = 0.01 if table else 1e-12
     gear = (82.5, 22.5)[joint]
     U = 12.0
     omega = U / (25.9e-3 * gear)
-    q = np.array([lk.rest_angle for lk in scara_arm.params.links])
+    q = np.array([lk.rest_angle for lk in arm.params.links])
     qd = np.zeros(2)
     qd[joint] = omega
     u = np.zeros(2)
     u[joint] = U
-    x = scara_arm.state(q, qd)
-    pdot = scara_arm.dynamics(x, u)[2 + joint]
-    drive = np.diag(scara_arm.G)[joint] * U
-    assert abs(pdot) <= 0.01 * drive
+    pdot = arm.dynamics(arm.state(q, qd), u)[2 + joint]
+    drive = np.diag(arm.G)[joint] * U
+    assert abs(pdot) <= tol * drive
     # And at half that speed the motor still accelerates the joint by half its drive.
     qd[joint] = 0.5 * omega
-    pdot_half = scara_arm.dynamics(scara_arm.state(q, qd), u)[2 + joint]
-    assert pdot_half == pytest.approx(0.5 * drive, rel=0.02)
+    pdot_half = arm.dynamics(arm.state(q, qd), u)[2 + joint]
+    assert pdot_half == pytest.approx(0.5 * drive, rel=2 * tol)
 
 
 def test_scara_spring_holds_dwell_with_constant_voltage(scara_arm):
