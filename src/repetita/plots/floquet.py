@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from repetita.plots._common import figure_axes
+from repetita.report.runs import multiplier_labels
 
-__all__ = ["multiplier_labels", "multipliers_plot"]
+__all__ = ["multipliers_plot"]
 
 
 def multipliers_plot(result, ax=None, label="multipliers", color="C0"):
@@ -46,7 +47,7 @@ def multipliers_plot(result, ax=None, label="multipliers", color="C0"):
     ax.text(
         0.98,
         0.98,
-        "\n".join(multiplier_labels(mu)),
+        "\n".join(multiplier_labels(list(mu))),
         transform=ax.transAxes,
         ha="right",
         va="top",
@@ -55,26 +56,3 @@ def multipliers_plot(result, ax=None, label="multipliers", color="C0"):
         bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "0.8"},
     )
     return fig
-
-
-def multiplier_labels(mu, limit: int = 8) -> list[str]:
-    """The multipliers as text, largest modulus first: ``"0.5249"``, ``"-0.0233+0.01j"``.
-
-    Parameters
-    ----------
-    mu : array_like of complex
-    limit : int
-        At most this many lines; the rest are counted in a last line.
-
-    Returns
-    -------
-    list of str
-    """
-    mu = sorted(np.asarray(mu, complex), key=lambda z: -abs(z))
-    lines = [
-        f"{z.real:.4g}" if abs(z.imag) < 1e-12 else f"{z.real:.4g}{z.imag:+.3g}j"
-        for z in mu[:limit]
-    ]
-    if len(mu) > limit:
-        lines.append(f"(+{len(mu) - limit} more, |μ| ≤ {abs(mu[limit]):.2g})")
-    return lines

@@ -25,6 +25,7 @@ __all__ = [
     "has_key",
     "input_unit",
     "learning_runs",
+    "multiplier_labels",
     "seed_task_ran",
 ]
 
@@ -159,6 +160,9 @@ class Certificate:
         Key path of the certificate in its file (``""`` for a file of its own).
     found_by : str
         How the audit found its unstable system, when it says.
+    audited_in_audit : bool
+        Whether the audit's figures are under ``audit`` (else at the certificate's top
+        level, as the Panda demo's summary has them).
     """
 
     method: str
@@ -170,15 +174,26 @@ class Certificate:
     path: str
     found_by: str = ""
 
+    audited_in_audit: bool = True
+
     def key(self, name: str) -> str:
-        """The key path of a field of this certificate in its file."""
+        """The key path of a field of this certificate in its file.
+
+        Parameters
+        ----------
+        name : str
+            The field's key in the certificate (``"eps_x"``).
+
+        Returns
+        -------
+        str
+        """
         return f"{self.path}.{name}" if self.path else name
 
     @property
     def unstable_key(self) -> str:
+        """The key path of the audit's smallest unstable ε in the file."""
         return self.key("audit.eps_unstable") if self.audited_in_audit else self.key("eps_unstable")
-
-    audited_in_audit: bool = True
 
 
 def _certificate(method: str, r: dict, path: str) -> Certificate:
@@ -259,7 +274,19 @@ class LearningRun:
 
 
 def has_key(obj, path: str) -> bool:
-    """Whether a dotted key path exists in parsed JSON (its value may be null)."""
+    """Whether a dotted key path exists in parsed JSON (its value may be null).
+
+    Parameters
+    ----------
+    obj : dict or list
+        Parsed JSON.
+    path : str
+        Dotted key path (integers index lists).
+
+    Returns
+    -------
+    bool
+    """
     *head, last = path.split(".")
     parent = lookup(obj, ".".join(head)) if head else obj
     if isinstance(parent, dict):
@@ -346,3 +373,29 @@ def learning_runs(obj) -> list[LearningRun]:
         for law, r in learning.items()
         if isinstance(r, dict)
     ]
+
+
+def multiplier_labels(mu, limit: int = 8) -> list[str]:
+    """Floquet multipliers as text, largest modulus first: ``"0.5249"``, ``"-0.0233+0.01j"``.
+
+    The plot of the multipliers and the design's table list them with this, so that
+    multipliers that overlap at the origin of the plot can still be read.
+
+    Parameters
+    ----------
+    mu : sequence of complex
+    limit : int
+        At most this many; the rest are counted in a last line.
+
+    Returns
+    -------
+    list of str
+    """
+    mu = sorted((complex(z) for z in mu), key=lambda z: -abs(z))
+    lines = [
+        f"{z.real:.4g}" if abs(z.imag) < 1e-12 else f"{z.real:.4g}{z.imag:+.3g}j"
+        for z in mu[:limit]
+    ]
+    if len(mu) > limit:
+        lines.append(f"(+{len(mu) - limit} more, |μ| ≤ {abs(mu[limit]):.2g})")
+    return lines
