@@ -286,7 +286,7 @@ def _animation_caption(kinds) -> str:
     )
 
 
-def _comparisons_html(comps, folder, figure_stems) -> str:
+def _comparisons_html(comps, figure_stems) -> str:
     e = html.escape
     if not comps:
         return "<p>No published number applies to the results in this folder.</p>"
@@ -509,7 +509,7 @@ def _page(folder, title: str | None) -> str:
         body += [figure_html(f, _caption(f.stem, seeded), _anchor(f.stem)) for f in figures]
     if comps:
         body.append('<h2 id="differences">Differences from the published numbers</h2>')
-        body.append(_comparisons_html(comps, folder.path, [f.stem for f in figures]))
+        body.append(_comparisons_html(comps, [f.stem for f in figures]))
     body.append(stages)
     body.append(
         f'<hr><p class="mono">Written by repetita {e(__version__)} at '

@@ -24,7 +24,7 @@ __all__ = [
 _STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 0 auto;
        max-width: 1100px; padding: 1em 2em; color: #222; line-height: 1.45;
-       overflow-wrap: anywhere; }
+       overflow-wrap: break-word; }
 @media (max-width: 600px) { body { padding: 0.5em 0.6em; } }
 h1 { font-size: 1.6em; margin-bottom: 0.2em; } h2 { border-bottom: 1px solid #ccc; }
 table { border-collapse: collapse; margin: 0.6em 0 1.2em; }
@@ -42,7 +42,7 @@ code, .mono { font-family: ui-monospace, "DejaVu Sans Mono", monospace; font-siz
 .anim img { border: 1px solid #ddd; max-width: 100%; height: auto; }
 .anim-controls { font-size: 0.9em; }
 .anim-slider { width: 240px; max-width: 60%; vertical-align: middle; }
-.mono { overflow-wrap: anywhere; } details.docs { border-left: 3px solid #ccc;
+.mono, td code { overflow-wrap: anywhere; } details.docs { border-left: 3px solid #ccc;
   padding: 0 0.8em; } details.docs summary { cursor: pointer; }
 nav.up { font-size: 0.92em; margin-bottom: 0.4em; }
 """
