@@ -377,20 +377,30 @@ def test_a_sweep_of_10000_jobs_is_a_small_page_that_opens_fast(browser, reports)
         "var t = performance.getEntriesByType('navigation')[0]; return t.loadEventEnd;"
     )
     assert 0 < load_ms <= 3000, load_ms
-    rows = browser.execute_script("return document.querySelectorAll('#sweep-rows tbody tr').length")
-    assert rows == 10_000
-    # Sorting by ρ puts the lowest first.
+    table = "document.getElementById('sweep-rows')"
+    assert browser.execute_script(f"return {table}.dataset.rows") == "10000"
+    rows = browser.execute_script(f"return {table}.tBodies[0].rows.length")
+    assert rows == 100  # a page of the rows at a time
+    data = json.loads(
+        browser.execute_script("return document.getElementById('sweep-data').textContent")
+    )
+    assert len(data) == 10_000
+    # Sorting by ρ sorts all 10,000 rows: the lowest of them comes first.
     col = browser.execute_script(
-        "return Array.from(document.querySelectorAll('#sweep-rows th'))"
+        f"return Array.from({table}.tHead.rows[0].cells)"
         ".findIndex(th => th.innerText === 'spectral_radius');"
     )
-    browser.execute_script(
-        "document.querySelectorAll('#sweep-rows th')[arguments[0]].click();", col
-    )
+    browser.execute_script(f"{table}.tHead.rows[0].cells[arguments[0]].click();", col)
     shown = browser.execute_script(
-        "return Array.from(document.querySelectorAll('#sweep-rows tbody tr')).slice(0, 50)"
+        f"return Array.from({table}.tBodies[0].rows)"
         ".map(tr => parseFloat(tr.cells[arguments[0]].innerText));",
         col,
     )
-    assert shown == sorted(shown)
+    every = sorted(float(r[col]) for r in data if r[col] not in ("", None))
+    assert shown == sorted(shown) and shown[0] == every[0]
+    # A row links to its job's folder.
+    href = browser.execute_script(
+        f"return {table}.tBodies[0].rows[0].cells[0].querySelector('a').getAttribute('href')"
+    )
+    assert href.startswith("jobs/") and href.endswith("/")
     print(f"10,000-job sweep page: {size / 1e6:.2f} MB, loaded in {load_ms:.0f} ms")

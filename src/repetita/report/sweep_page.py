@@ -1,10 +1,12 @@
 """The index page of a sweep's folder: counts, best rows, failures and every row, sortable.
 
 A sweep may hold 10,000 jobs. Its page reads ``results.csv`` (no dependency
-beyond the standard library) and shows every row in one table that sorts by
-a click on a column's heading, with a link to the job's folder; the figures it
-embeds are the sweep's own (the maps over the grid), never one per job, so its
-size grows by a row's text per job (about 0.2 kB), not by a figure's.
+beyond the standard library) and holds every row as data, drawn
+:data:`PAGE_ROWS` at a time into one table that sorts all rows by a click on a
+column's heading, with a link to each job's folder: a table of 10,000 rows in
+the page itself took Chromium seconds to lay out. The figures it embeds are
+the sweep's own (the maps over the grid), never one per job, so its size grows
+by a row's text per job (about 0.1 kB), not by a figure's.
 """
 
 from __future__ import annotations
@@ -21,30 +23,48 @@ FAILURES_SHOWN = 50
 #: Best rows listed per figure.
 BEST_SHOWN = 5
 
-_SORT_SCRIPT = """<script>(function () {
+#: Rows the table shows at once; the others are a click on "next" away.
+PAGE_ROWS = 100
+
+_ROWS_SCRIPT = """<script>(function () {
   var table = document.getElementById("sweep-rows");
-  var body = table.tBodies[0];
-  Array.prototype.forEach.call(table.tHead.rows[0].cells, function (th, col) {
-    var up = true;
+  var data = JSON.parse(document.getElementById("sweep-data").textContent);
+  var body = table.tBodies[0], size = %(page)d, start = 0, col = -1, up = true;
+  var info = document.getElementById("sweep-page");
+  function cell(r, c) { var x = parseFloat(r[c]); return isNaN(x) ? r[c] : x; }
+  function render() {
+    var html = [];
+    data.slice(start, start + size).forEach(function (r) {
+      html.push("<tr>" + r.map(function (v, c) {
+        var t = String(v).replace(/&/g, "&amp;").replace(/</g, "&lt;");
+        return c === 0 && r[r.length - 1]
+          ? '<td><a href="' + r[r.length - 1] + '/">job ' + t + "</a></td>" : "<td>" + t + "</td>";
+      }).slice(0, r.length - 1).join("") + "</tr>");
+    });
+    body.innerHTML = html.join("");
+    info.textContent = "rows " + (start + 1) + "–" + Math.min(start + size, data.length)
+      + " of " + data.length;
+    table.dataset.start = start;
+  }
+  Array.prototype.forEach.call(table.tHead.rows[0].cells, function (th, c) {
     th.addEventListener("click", function () {
-      var rows = Array.prototype.slice.call(body.rows);
-      var key = function (r) {
-        var t = r.cells[col].textContent, x = parseFloat(t);
-        return isNaN(x) ? t : x;
-      };
-      rows.sort(function (a, b) {
-        var x = key(a), y = key(b);
-        var c = (typeof x === typeof y) ? (x < y ? -1 : x > y ? 1 : 0)
+      up = (col === c) ? !up : true; col = c;
+      data.sort(function (a, b) {
+        var x = cell(a, c), y = cell(b, c);
+        var d = (typeof x === typeof y) ? (x < y ? -1 : x > y ? 1 : 0)
                                         : (typeof x === "number" ? -1 : 1);
-        return up ? c : -c;
+        return up ? d : -d;
       });
-      up = !up;
-      var frag = document.createDocumentFragment();
-      rows.forEach(function (r) { frag.appendChild(r); });
-      body.appendChild(frag);
-      table.dataset.sorted = col;
+      start = 0; render(); table.dataset.sorted = c;
     });
   });
+  document.getElementById("sweep-prev").addEventListener("click", function () {
+    start = Math.max(0, start - size); render();
+  });
+  document.getElementById("sweep-next").addEventListener("click", function () {
+    if (start + size < data.length) { start += size; render(); }
+  });
+  render();
 })();</script>"""
 
 
@@ -180,11 +200,22 @@ def sweep_body(folder, summary: dict) -> list[str]:
     columns = [c for c in dict.fromkeys(columns) if c in rows[0]]
     out.append(f"<h2>Every row ({len(rows)})</h2>")
     out.append(
-        "<p>Click a column's heading to sort by it (again to reverse). The link of a row opens "
-        "its job's folder; results.csv and results.parquet hold every column.</p>"
+        f"<p>{PAGE_ROWS} rows at a time; click a column's heading to sort all of them by it "
+        "(again to reverse). A row's link opens its job's folder; results.csv and "
+        "results.parquet hold every column.</p>"
     )
-    out.append(_table(rows, columns, ident="sweep-rows"))
-    out.append(_SORT_SCRIPT)
+    # The rows as data, drawn a page at a time: 10,000 rows of table open in a blink.
+    data = [[_cell(r.get(c) or "") for c in columns] + [r.get("folder") or ""] for r in rows]
+    text = json.dumps(data, separators=(",", ":"), ensure_ascii=False).replace("</", "<\\/")
+    head = "".join(f"<th><code>{e(c)}</code></th>" for c in columns)
+    out.append(
+        '<p><button type="button" id="sweep-prev">previous</button> '
+        '<button type="button" id="sweep-next">next</button> <span id="sweep-page"></span></p>'
+        f'<div class="scroll"><table class="summary" id="sweep-rows" data-rows="{len(rows)}">'
+        f"<thead><tr>{head}</tr></thead><tbody></tbody></table></div>"
+        f'<script type="application/json" id="sweep-data">{text}</script>'
+    )
+    out.append(_ROWS_SCRIPT % {"page": PAGE_ROWS})
     return out
 
 
