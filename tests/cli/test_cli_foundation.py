@@ -25,7 +25,9 @@ def test_floquet_json_on_both_cycle_forms(cycle_files, seed_cycle):
 
     expected = floquet(seed_cycle)
     full = run_json("floquet", cycle_files / "full.csv", "--model", "scara", "--json")
-    assert set(full) == {"multipliers", "spectral_radius", "stable"}
+    # rho_error_estimate: the Richardson estimate of the default grid (repetita.floquet).
+    assert set(full) == {"multipliers", "spectral_radius", "stable", "rho_error_estimate"}
+    assert 0 < full["rho_error_estimate"] <= 1e-7 * full["spectral_radius"]
     # The same computation in another process: identical up to round-off.
     assert full["spectral_radius"] == pytest.approx(expected.spectral_radius, rel=1e-12)
     assert full["stable"] is True
