@@ -271,10 +271,25 @@ def _print_table(result) -> None:
     for name, b in zip(result.labels, result.bounds):
         table.add_row(f"  certified |{name}|", f"{b * result.eps_x:.4g} (bound {b:g})")
     table.add_row("spectral radius (nominal)", f"{result.spectral_radius:.5g}")
+    info = result.certificate.info
+    if "eps_refined" in info:
+        table.add_row(
+            "  sampled / on the grid halved",
+            f"{info['eps_sampled']:.5g} / {info['eps_refined']:.5g}",
+        )
     if result.audit is not None:
-        eu = result.audit.eps_unstable
+        a = result.audit
+        eu = a.eps_unstable
         table.add_row("audit: eps_unstable", "none found" if eu is None else f"{eu:.5g}")
-        table.add_row("audit: systems checked", str(result.audit.systems_checked))
+        if eu is not None:
+            table.add_row("  found by", a.found_by)
+            if a.eps_unstable_sampled is not None and a.eps_unstable_sampled != eu:
+                table.add_row("  sampling alone", f"{a.eps_unstable_sampled:.5g}")
+        table.add_row("audit: systems checked", str(a.systems_checked))
+        br = result.bracket()
+        upper = "(none found)" if br["upper"] is None else f"{br['upper']:.7g}"
+        share = "" if br["ratio"] is None else f"  ({100 * br['ratio']:.1f} %)"
+        table.add_row("bracket", f"{br['lower']:.7g} <= true margin <= {upper}{share}")
         table.add_row("sound", "yes" if result.sound else "NO")
     out.print(table)
     out.print(result.message)

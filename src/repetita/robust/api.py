@@ -16,8 +16,9 @@ from repetita.floquet import floquet
 from repetita.robust.audit import AuditResult, audit
 from repetita.robust.certificate import Certificate, lyapunov_certificate, paper_certificate
 from repetita.robust.montecarlo import MonteCarloResult, monte_carlo
-from repetita.robust.optimize import optimized_certificate
+from repetita.robust.optimize import optimized_certificate, q_at
 from repetita.robust.system import UncertainSystem, certificate_grid
+from repetita.robust.verify import refined_step, verified_certificate
 
 __all__ = [
     "METHODS",
@@ -77,24 +78,44 @@ class RobustnessResult:
         """The certificate method."""
         return self.certificate.method
 
+    def bracket(self) -> dict:
+        """``ε_x ≤ true margin ≤ ε_unstable``: what the certificate and the audit prove.
+
+        Returns
+        -------
+        dict
+            ``lower`` (ε_x), ``upper`` (the audit's ``eps_unstable``, None when
+            it found no unstable system or did not run), ``ratio`` (lower /
+            upper, None without an upper end) and ``found_by``.
+        """
+        eu = None if self.audit is None else self.audit.eps_unstable
+        ratio = None if eu is None or not eu > 0 else float(self.eps_x / eu)
+        how = "" if self.audit is None else self.audit.found_by
+        return {"lower": float(self.eps_x), "upper": eu, "ratio": ratio, "found_by": how}
+
     def to_dict(self) -> dict:
-        """The JSON form: ``eps_x``, ``method``, ``audit``, ``sound``, ``spectral_radius``, …"""
-        a = None
-        if self.audit is not None:
-            a = {
-                "eps_unstable": self.audit.eps_unstable,
-                "systems_checked": self.audit.systems_checked,
-                "eps_max": self.audit.eps_max,
-                "worst_delta": self.audit.worst_delta,
-            }
+        """The JSON form: ``eps_x``, ``method``, ``bracket``, ``audit``, ``sound``, …"""
+        a = None if self.audit is None else self.audit.to_dict()
         info = {
             k: v
             for k, v in self.certificate.info.items()
-            if k in ("rank", "tol", "eps_y", "segments", "iterations", "eps_start")
+            if k
+            in (
+                "rank",
+                "tol",
+                "eps_y",
+                "segments",
+                "iterations",
+                "eps_start",
+                "eps_sampled",
+                "eps_refined",
+                "sampling_margin",
+            )
         }
         return {
             "eps_x": self.eps_x,
             "method": self.method,
+            "bracket": self.bracket(),
             "audit": a,
             "sound": self.sound,
             "spectral_radius": self.spectral_radius,
@@ -155,6 +176,7 @@ def certify(
     seed: int = 0,
     max_step: float | None = None,
     progress=None,
+    verify: bool = True,
 ) -> RobustnessResult:
     """Certify robust stability of a cycle or a periodic system, and audit it.
 
@@ -181,6 +203,10 @@ def certify(
     progress : callable, optional
         ``progress(done, n_random)`` while the audit tests its random systems
         (see :func:`~repetita.robust.audit.audit`).
+    verify : bool
+        Re-check the certificate on the grid with its steps halved and take
+        off the change (:func:`~repetita.robust.verify.verified_certificate`),
+        the margin for the time sampling of C4; default on.
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
@@ -190,12 +216,10 @@ def certify(
         if uncertainty is None:
             raise ValueError("a cycle needs an uncertainty")
         usys = UncertainSystem.from_cycle(target, uncertainty)
-    if method == "paper":
-        cert = paper_certificate(certificate_grid(usys, max_step, want="Phi"), tol=tol)
-    elif method == "lyapunov":
-        cert = lyapunov_certificate(certificate_grid(usys, max_step))
-    else:
-        cert = optimized_certificate(certificate_grid(usys, max_step), segments=segments)
+    cert = _certificate(usys, method, max_step, tol, segments)
+    if verify:
+        fine = _certificate(usys, method, refined_step(usys, max_step), tol, segments, cert)
+        cert = verified_certificate(cert, fine)
     result_audit = None
     sound = None
     if run_audit:
@@ -230,6 +254,20 @@ def certify(
     return RobustnessResult(
         cert, result_audit, float(rho), sound, usys.labels, np.asarray(usys.bounds), success, msg
     )
+
+
+def _certificate(usys, method, max_step, tol, segments, coarse=None) -> Certificate:
+    """One method on the grid of ``max_step``; with ``coarse``, that certificate's ``Q(t)``."""
+    if method == "paper":
+        return paper_certificate(certificate_grid(usys, max_step, want="Phi"), tol=tol)
+    grid = certificate_grid(usys, max_step)
+    if method == "lyapunov":
+        return lyapunov_certificate(grid)
+    if coarse is None:
+        return optimized_certificate(grid, segments=segments)
+    if "Q_nodes" not in coarse.info:  # no certificate found: nothing to re-check
+        return coarse
+    return lyapunov_certificate(grid, q_at(coarse.info["Q_nodes"], grid.t, usys.period))
 
 
 def default_friction(arm) -> tuple[float, ...]:

@@ -14,9 +14,15 @@ cannot be fooled by the certificate's assumptions:
   tested at the smallest unstable ε found so far (or ``eps_max``) and, if
   unstable there, located by the same ladder and bisection.
 
-``eps_unstable`` is the smallest ε at which an unstable system was found
-(``None`` if none up to ``eps_max``). A certified ``ε_x ≥ eps_unstable`` is a
-bug in the certificate: it is reported as unsound.
+Then, by default, the search of :mod:`~repetita.robust.search` maximises ρ
+over the box by local optimisation from the sampling's worst points and
+lowers ε where it finds ρ > 1.
+
+``eps_unstable`` is the smallest ε at which an unstable system was found, by
+either (``None`` if none up to ``eps_max``); ``eps_unstable_sampled`` is the
+sampling's alone. A certified ``ε_x ≥ eps_unstable`` is a bug in the
+certificate: it is reported as unsound. Every certificate is then bracketed,
+``ε_x ≤ true margin ≤ eps_unstable``.
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from repetita.floquet import floquet
+from repetita.robust.search import SearchResult, search_unstable, vertex_starts
+from repetita.robust.sensitivity import BoxMonodromy
 from repetita.robust.system import UncertainSystem
 
 __all__ = ["AuditResult", "audit"]
@@ -39,7 +47,8 @@ class AuditResult:
     Attributes
     ----------
     eps_unstable : float or None
-        Smallest ε with an unstable system found, or None up to ``eps_max``.
+        Smallest ε with an unstable system found (sampling or search), or None
+        up to ``eps_max``.
     systems_checked : int
         Number of monodromy matrices computed.
     eps_max : float
@@ -55,6 +64,13 @@ class AuditResult:
     success : bool
         The nominal system is stable (otherwise there is nothing to audit).
     message : str
+    eps_unstable_sampled : float or None
+        The sampling's own smallest unstable ε.
+    search : SearchResult or None
+        The local search (None when switched off or the nominal is unstable).
+    found_by : str
+        How the system at ``eps_unstable`` was found: ``"vertex ladder"``,
+        ``"random point"`` or the search's start and rounds.
     """
 
     eps_unstable: float | None
@@ -66,27 +82,33 @@ class AuditResult:
     spectral_radius: float
     success: bool
     message: str
+    eps_unstable_sampled: float | None = None
+    search: SearchResult | None = None
+    found_by: str = ""
 
     def to_dict(self) -> dict:
         """The JSON summary."""
         return {
             "eps_unstable": self.eps_unstable,
+            "eps_unstable_sampled": self.eps_unstable_sampled,
+            "found_by": self.found_by,
             "systems_checked": self.systems_checked,
             "eps_max": self.eps_max,
             "worst_delta": self.worst_delta,
+            "search": None if self.search is None else self.search.to_dict(),
         }
 
 
 class _Counter:
+    """ρ of constant-δ systems, counted: the monodromy of ``floquet`` on the same grid."""
+
     def __init__(self, usys: UncertainSystem, max_step):
-        self.usys = usys
-        self.max_step = max_step
+        self.bm = BoxMonodromy(usys, max_step)
         self.count = 0
 
     def rho(self, delta) -> float:
         self.count += 1
-        res = floquet(self.usys.perturbed(delta), max_step=self.max_step)
-        return res.spectral_radius if res.success else np.inf
+        return self.bm.rho(delta)
 
 
 def _refine(c: _Counter, direction, lo, hi, rtol) -> float:
@@ -123,6 +145,8 @@ def audit(
     ratio: float = 1.25,
     max_step: float | None = None,
     progress: Callable[[int, int], None] | None = None,
+    search: bool = True,
+    n_starts: int = 4,
 ) -> AuditResult:
     """Search the ε-scaled box for unstable constant-δ systems.
 
@@ -152,6 +176,12 @@ def audit(
     progress : callable, optional
         ``progress(done, n_random)`` as the random points are tested (about a
         thousand calls in all, however many points).
+    search : bool
+        Then maximise ρ over the box by local optimisation
+        (:func:`~repetita.robust.search.search_unstable`).
+    n_starts : int
+        Starts of the search: the sampling's worst point, then the vertices
+        that went unstable first (or those with the largest ρ at ``eps_max``).
 
     Returns
     -------
@@ -182,6 +212,7 @@ def audit(
         lo = eps
     best = float(np.min(vertex_eps))
     worst = signs[int(np.argmin(vertex_eps))] * b * best if np.isfinite(best) else None
+    found_by = "vertex ladder"
     rng = np.random.default_rng(seed)
     every = max(1, n_random // 1000)
     for k, d in enumerate(rng.uniform(-1.0, 1.0, size=(n_random, m))):
@@ -199,14 +230,46 @@ def audit(
             lo_d = eps
         eps_d = _refine(c, d * b, lo_d, eps_d, rtol)
         if eps_d < best:
-            best, worst = eps_d, d * b * eps_d
+            best, worst, found_by = eps_d, d * b * eps_d, "random point"
     if progress is not None:
         progress(n_random, n_random)
+    sampled = float(best) if np.isfinite(best) else None
+    result = None
+    if search:
+        top = best if np.isfinite(best) else float(ladder[-1])
+        starts = []
+        if worst is not None:
+            starts.append((worst / (b * best), f"the sampling's worst point ({found_by})"))
+        if np.isfinite(best):
+            starts += vertex_starts(signs, vertex_eps, n_starts)
+        else:  # nothing unstable: the vertices with the largest ρ at eps_max
+            rho_v = np.array([c.rho(top * s * b) for s in signs])
+            starts += vertex_starts(signs, -rho_v, n_starts)
+        count = c.bm.evaluations
+        result = search_unstable(
+            usys, starts, sampled, top, rtol=0.1 * rtol, n_starts=n_starts, monodromy=c.bm
+        )
+        c.count += c.bm.evaluations - count
+        if result.delta is not None and (sampled is None or result.eps_unstable < sampled):
+            # The reported system, re-checked by the Floquet analysis itself.
+            if floquet(usys.perturbed(result.delta), max_step=max_step).spectral_radius >= 1.0:
+                best, worst, found_by = result.eps_unstable, result.delta, result.found_by
     found = bool(np.isfinite(best))
     if found:
-        msg = f"unstable system found at eps = {best:.4g} ({c.count} systems checked)"
+        msg = f"unstable system found at eps = {best:.6g} by {found_by} ({c.count} systems checked)"
     else:
         msg = f"no unstable system up to eps = {eps_max:.4g} ({c.count} systems checked)"
     return AuditResult(
-        best if found else None, c.count, float(eps_max), worst, vertex_eps, signs, rho0, True, msg
+        best if found else None,
+        c.count,
+        float(eps_max),
+        worst,
+        vertex_eps,
+        signs,
+        rho0,
+        True,
+        msg,
+        sampled,
+        result,
+        found_by if found else "",
     )

@@ -35,7 +35,7 @@ from repetita.robust.certificate import (
 from repetita.robust.lmi import SlotProblem
 from repetita.robust.system import CertificateGrid
 
-__all__ = ["hat_basis", "optimized_certificate", "symmetric_basis"]
+__all__ = ["hat_basis", "optimized_certificate", "q_at", "symmetric_basis"]
 
 
 def symmetric_basis(n: int) -> np.ndarray:
@@ -88,6 +88,27 @@ def hat_basis(t: np.ndarray, period: float, segments: int) -> np.ndarray:
     H[i0, np.arange(len(s))] += 1.0 - w
     H[(i0 + 1) % segments, np.arange(len(s))] += w
     return H
+
+
+def q_at(nodes: np.ndarray, t: np.ndarray, period: float) -> np.ndarray:
+    """``Q(t)`` of the optimised certificate at any times, from its node matrices.
+
+    Parameters
+    ----------
+    nodes : ndarray, shape (S, n, n)
+        ``Q_i`` at ``i T / S`` (``info["Q_nodes"]``).
+    t : ndarray, shape (K,)
+        Times, s.
+    period : float
+        s.
+
+    Returns
+    -------
+    ndarray, shape (K, n, n)
+        The periodic piecewise-linear interpolation (the hat functions of :func:`hat_basis`).
+    """
+    H = hat_basis(t, period, len(nodes))
+    return np.tensordot(H.T, np.asarray(nodes, float), axes=1)
 
 
 class _Family:
@@ -232,8 +253,8 @@ def optimized_certificate(
     Returns
     -------
     Certificate
-        ``info`` holds ``iterations``, ``segments``, ``eps_start`` (``Q = I``) and
-        ``sdp_failures``.
+        ``info`` holds ``iterations``, ``segments``, ``eps_start`` (``Q = I``),
+        ``sdp_failures``, ``theta`` and ``Q_nodes`` (the node matrices, for :func:`q_at`).
     """
     fam = _Family(grid, segments)
     theta = fam.identity_theta()
@@ -289,4 +310,5 @@ def optimized_certificate(
         work = [w for w in dict.fromkeys(work + add) if curves[_row(w, V), w[0]] < 3 * best]
     eps_bar, _, _, M = ev_cur  # the evaluation of θ, kept with it
     info["theta"] = theta
+    info["Q_nodes"] = np.tensordot(theta.reshape(fam.segments, fam.nb), fam.E, axes=1)
     return _finish("optimized", grid.t, eps_bar, M, info)
