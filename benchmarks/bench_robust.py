@@ -18,6 +18,10 @@ Baselines in the same run:
 
 Times are the best of ``--repeat`` runs (default 3), after one warm-up run,
 because the machine is shared. Run: ``python benchmarks/bench_robust.py``.
+
+``--table-only`` prints only the bracket table of issue 21 (certificate with the
+margin for the time sampling of C4, sampling audit, searching audit, exact
+margins where known); ``--panda CSV`` adds the Panda demo cycle to it.
 """
 
 from __future__ import annotations
@@ -113,7 +117,18 @@ def cycles(arm):
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument(
+        "--panda",
+        default=None,
+        metavar="CSV",
+        help="also the Panda demo cycle (from repetita optimize panda-task.toml -o CSV); slow",
+    )
+    ap.add_argument("--table-only", action="store_true", help="only the bracket table")
     args = ap.parse_args()
+    if args.table_only:
+        extra = _panda_cases(args.panda) if args.panda else []
+        issue_table(seed_cycle(scara()), extra, args.repeat)
+        return
     arm = scara()
     all_cycles = cycles(arm)
     seed = all_cycles["seed 3.2 s (dwell 0.2, move 1.4)"]
@@ -173,6 +188,63 @@ def main() -> None:
             f"tol {tol:7.0e}: rank {c.info['rank']}, eps_x = {c.eps_x:9.4g} = "
             f"{c.eps_x / a.eps_unstable:7.2f} x eps_unstable ({a.eps_unstable:.4g})"
         )
+
+
+def issue_table(seed, extra_cycles, repeat):
+    """The bracket per case: sampling audit, searching audit, verified certificate, times.
+
+    The baseline of the search is the sampling audit of the same run (the
+    search starts where it ends, so the ratio of their ε is ≤ 1 by construction;
+    the time ratio is what the search costs on top).
+    """
+    from repetita.robust.api import certify
+    from repetita.robust.uncertainty import UncertainParameter, Uncertainty
+
+    cases = [("SCARA seed, seed box", seed, SEED_UNCERTAINTY, None, None)]
+    for b, exact in ((0.8, 2.0), (1.6, 1.0)):
+        unc = Uncertainty((UncertainParameter("stiffness", b, joint=0),))
+        cases.append((f"SCARA seed, stiffness 1={b}", seed, unc, None, exact))
+    cases += extra_cycles
+    print("\n== the bracket: eps_x <= true margin <= eps_unstable ==")
+    print(
+        f"{'case':34s} {'eps_x':>10s} {'sampled':>10s} {'search':>12s} {'exact':>6s} "
+        f"{'ratio':>7s} {'t_cert':>7s} {'t_samp':>7s} {'t_srch':>7s}"
+    )
+    for name, cyc, unc, max_step, exact in cases:
+        usys = UncertainSystem.from_cycle(cyc, unc)
+        t_cert, res = best_time(
+            lambda usys=usys, max_step=max_step: certify(usys, run_audit=False, max_step=max_step),
+            repeat,
+        )
+        t0 = time.perf_counter()
+        a0 = audit(usys, max_step=max_step, search=False)
+        t_samp = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        a1 = audit(usys, max_step=max_step)
+        t_srch = time.perf_counter() - t0
+        eu = a1.eps_unstable
+        ratio = res.eps_x / eu if eu else float("nan")
+        ex = "-" if exact is None else f"{exact:g}"
+        print(
+            f"{name:34s} {res.eps_x:10.7g} {a0.eps_unstable or float('nan'):10.7g} "
+            f"{eu or float('nan'):12.10g} {ex:>6s} {ratio:7.1%} {t_cert:7.2f} {t_samp:7.2f} "
+            f"{t_srch:7.2f}"
+        )
+
+
+def _panda_cases(path):
+    from repetita.formats import read_cycle_csv
+    from repetita.models.loader import load_arm
+    from repetita.models.robot_data import bundled_robot
+    from repetita.panda_demo import CERTIFICATE_MAX_STEP, STIFFNESS_BOUNDS
+    from repetita.robust.uncertainty import UncertainParameter, Uncertainty
+
+    arm = load_arm(str(bundled_robot("panda.toml")))
+    cyc = read_cycle_csv(path, arm)
+    unc = Uncertainty(
+        tuple(UncertainParameter("stiffness", b, joint=j) for j, b in enumerate(STIFFNESS_BOUNDS))
+    )
+    return [("Panda demo, stiffness 1-7", cyc, unc, CERTIFICATE_MAX_STEP, None)]
 
 
 if __name__ == "__main__":

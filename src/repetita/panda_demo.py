@@ -189,6 +189,7 @@ def run_panda_demo(
                 "eps_x": r.certificate.eps_x,
                 "sound": r.sound,
                 "eps_unstable": None if r.audit is None else r.audit.eps_unstable,
+                "bracket": r.bracket(),
                 "elapsed_s": dt,
                 "max_step_s": CERTIFICATE_MAX_STEP,
                 "message": r.message,

@@ -94,8 +94,10 @@ def test_certificate_Q_reproduces_the_optimised_certificate(task):
     Q = certificate_Q(opt, grid.t, cycle.period)
     assert Q is not None
     again = lyapunov_certificate(grid, Q)
-    # Same grid, same M(t) up to rounding in the Stein solve.
-    assert again.eps_x == pytest.approx(opt.eps_x, rel=1e-6)
+    # Same grid, same M(t) up to rounding in the Stein solve: the sampled bound
+    # (certify reports it less the margin for the time sampling of C4).
+    assert again.eps_x == pytest.approx(opt.info["eps_sampled"], rel=1e-6)
+    assert opt.eps_x <= opt.info["eps_sampled"]
 
 
 @pytest.fixture(scope="module")

@@ -35,7 +35,14 @@ from repetita.robust.certificate import (
 from repetita.robust.lmi import SlotProblem
 from repetita.robust.system import CertificateGrid
 
-__all__ = ["hat_basis", "optimized_certificate", "q_at", "symmetric_basis"]
+__all__ = [
+    "STRUCTURES",
+    "hat_basis",
+    "optimized_certificate",
+    "q_at",
+    "structured_basis",
+    "symmetric_basis",
+]
 
 
 def symmetric_basis(n: int) -> np.ndarray:
@@ -59,6 +66,43 @@ def symmetric_basis(n: int) -> np.ndarray:
                 E[a, a] = 1.0
             else:
                 E[a, b] = E[b, a] = 1.0 / np.sqrt(2.0)
+            out.append(E)
+    return np.array(out)
+
+
+#: Families of ``Q_i`` the optimised certificate can search (see :func:`structured_basis`).
+STRUCTURES = ("full", "pairs", "diagonal")
+
+
+def structured_basis(n: int, structure: str = "full") -> np.ndarray:
+    """An orthonormal basis of the symmetric matrices a node ``Q_i`` may take.
+
+    Parameters
+    ----------
+    n : int
+        Matrix size.
+    structure : {"full", "pairs", "diagonal"}
+        ``"full"``: every symmetric matrix (:func:`symmetric_basis`,
+        n(n+1)/2 elements); ``"diagonal"``: diagonal matrices (n); ``"pairs"``:
+        the diagonal and the entries coupling state ``i`` with ``i + n/2``
+        (3n/2 elements; for an arm's ``(q, p)`` state, each joint's position
+        with its own momentum).
+
+    Returns
+    -------
+    ndarray, shape (B, n, n)
+    """
+    if structure == "full":
+        return symmetric_basis(n)
+    if structure not in STRUCTURES:
+        raise ValueError(f"unknown structure {structure!r} (known: {', '.join(STRUCTURES)})")
+    out = list(np.eye(n)[:, :, None] * np.eye(n)[:, None, :])
+    if structure == "pairs":
+        if n % 2:
+            raise ValueError(f"'pairs' needs an even state dimension, got {n}")
+        for i in range(n // 2):
+            E = np.zeros((n, n))
+            E[i, i + n // 2] = E[i + n // 2, i] = 1.0 / np.sqrt(2.0)
             out.append(E)
     return np.array(out)
 
@@ -114,9 +158,9 @@ def q_at(nodes: np.ndarray, t: np.ndarray, period: float) -> np.ndarray:
 class _Family:
     """Precomputed ``M`` of every basis element of ``Q(t)``."""
 
-    def __init__(self, grid: CertificateGrid, segments: int):
+    def __init__(self, grid: CertificateGrid, segments: int, structure: str = "full"):
         n = grid.steps.shape[1]
-        E = symmetric_basis(n)
+        E = structured_basis(n, structure)
         self.H = hat_basis(grid.t, grid.period, segments)  # (S, K+1)
         nb = len(E)
         K1 = len(grid.t)
@@ -183,12 +227,24 @@ def _tight_triples(plus, minus, n_take):
     return [(k, ci % V, 1.0 if ci < V else -1.0) for _, ci, k in cand]
 
 
-def _cover_triples(fam, V):
-    """Samples at every node of ``Q(t)``, for every vertex and sign."""
+def _cover_triples(fam, plus, minus, per_node):
+    """Samples at every node of ``Q(t)``, for the ``per_node`` tightest vertices and signs there.
+
+    Every vertex at every node would be ``2^m`` slots per node (768 on a
+    7-joint arm with 6 segments), and the SDP's cost grows faster than its
+    number of cones; the vertices that bind elsewhere join the working set as
+    the closed-form check finds them.
+    """
     K = fam.H.shape[1] - 1
+    V = plus.shape[0]
+    curves = np.vstack([plus, minus])
     # sorted(set()) rather than np.unique, which imports numpy.ma (~10 ms) on first use.
     ks = sorted(set(np.round(np.arange(fam.segments) * K / fam.segments).astype(int).tolist()))
-    return [(int(k), v, sg) for k in ks for v in range(V) for sg in (1.0, -1.0)]
+    out = []
+    for k in ks:
+        for ci in np.argsort(curves[:, k], kind="stable")[:per_node]:
+            out.append((int(k), int(ci) % V, 1.0 if ci < V else -1.0))
+    return out
 
 
 def _row(triple, V):
@@ -225,6 +281,8 @@ def optimized_certificate(
     backend: str = "clarabel",
     trace: list | None = None,
     relative: bool = True,
+    structure: str = "full",
+    per_node: int = 4,
 ) -> Certificate:
     """Maximise the certified ε over piecewise-linear ``Q(t)`` (see the module docstring).
 
@@ -249,6 +307,11 @@ def optimized_certificate(
         Measure each SDP's margins relative to the current ``Q`` (the metric of
         the generalised eigenvalue problem); False measures them in absolute
         terms.
+    structure : {"full", "pairs", "diagonal"}
+        The family of each node ``Q_i`` (:func:`structured_basis`).
+    per_node : int
+        (Vertex, sign) pairs, the tightest there, that start the working set
+        at each node of ``Q(t)`` (all ``2^m`` of them on a 2-parameter box).
 
     Returns
     -------
@@ -256,7 +319,7 @@ def optimized_certificate(
         ``info`` holds ``iterations``, ``segments``, ``eps_start`` (``Q = I``),
         ``sdp_failures``, ``theta`` and ``Q_nodes`` (the node matrices, for :func:`q_at`).
     """
-    fam = _Family(grid, segments)
+    fam = _Family(grid, segments, structure)
     theta = fam.identity_theta()
     ev_cur = fam.evaluate(theta)
     eps_bar, plus, minus, M = ev_cur
@@ -269,7 +332,8 @@ def optimized_certificate(
     problem = SlotProblem(
         fam.n, fam.P, fam.segment_maps, fam.trace_row, float(fam.trace_row @ theta), backend
     )
-    work = list(dict.fromkeys(_cover_triples(fam, V) + _tight_triples(plus, minus, n_slots)))
+    cover = _cover_triples(fam, plus, minus, per_node)
+    work = list(dict.fromkeys(cover + _tight_triples(plus, minus, n_slots)))
     radius = 0.5 * float(np.linalg.norm(theta))
     for it in range(1, max_iter + 1):
         Qs, Ss = fam.slot_data(work)
