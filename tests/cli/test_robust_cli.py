@@ -161,3 +161,16 @@ def test_payload_uncertainty_toml(seed_csv, tmp_path):
     toml.write_text("[payload]\nmass = 0.5\nmass_bounds = [0.0, 0.4]\n")
     r = run(seed_csv, "--uncertainty", toml)
     assert r.returncode == 2 and "mass_bounds" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_boundary_case_is_sound_with_the_bracket(seed_csv):
+    # Joint 1's spring is 1.6 Nm/rad: with bound 0.8 the exact margin is eps = 2.
+    proc = run(seed_csv, "--stiffness", "1=0.8", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    br = out["bracket"]
+    assert br["lower"] == out["eps_x"] < 2.0 <= br["upper"] == out["audit"]["eps_unstable"]
+    assert out["audit"]["eps_unstable"] <= out["audit"]["eps_unstable_sampled"]
+    assert out["details"]["eps_refined"] < out["details"]["eps_sampled"]
+    human = run(seed_csv, "--stiffness", "1=0.8")
+    assert human.returncode == 0 and "<= true margin <=" in human.stdout

@@ -56,6 +56,9 @@ def register(sub) -> None:
         metavar="M",
         help="with --recovery: distance counted as recovered, m (default 0.001)",
     )
+    from repetita.cli._basin import add_basin_arguments
+
+    add_basin_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -80,9 +83,15 @@ def run(args) -> int:
             raise InputError(f"--recovery must be 0 or more cycles, got {args.recovery}")
         if not args.recover_tol > 0:
             raise InputError(f"--recover-tol must be a positive distance, got {args.recover_tol:g}")
+    from repetita.cli._basin import check_basin_arguments, run_basin
+
+    check_basin_arguments(args)
     cycle, system, _ = load_cycle_or_system(args)
     check_max_step(args.max_step, system.period)
     result = floquet(system, max_step=args.max_step)
+    if args.basin and not result.stable:
+        raise InputError(f"--basin needs an open-loop stable cycle: {result.message}")
+    basin = run_basin(args, cycle) if args.basin else None
     radius = None
     if args.recovery is not None:
         from repetita.recovery import recovery_radius
@@ -96,6 +105,8 @@ def run(args) -> int:
         summary = result.to_dict()
         if radius is not None:
             summary["recovery"] = radius.to_dict()
+        if basin is not None:
+            summary["basin"] = basin.to_dict()
         print_json(summary)
         return 0
     from rich.table import Table
@@ -115,4 +126,6 @@ def run(args) -> int:
             f"{radius.message} at the pick and place, with no feedback, whatever its direction "
             f"({radius.joint_radius:.3g} rad in the joints)"
         )
+    if basin is not None:
+        out.print(basin.message)
     return 0
