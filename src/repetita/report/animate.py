@@ -111,7 +111,8 @@ def _axes(arm_points):
     # Fixed margins: a layout engine would re-measure every tick label on every frame.
     fig = plt.figure(figsize=(5.6, 4.0), dpi=64)
     ax = fig.add_subplot(projection="3d" if spatial else None)
-    fig.subplots_adjust(left=0.13, right=0.70, bottom=0.12, top=0.92)
+    # Room above the axes for a two-line title.
+    fig.subplots_adjust(left=0.13, right=0.70, bottom=0.12, top=0.86)
     return fig, ax, spatial
 
 
@@ -310,7 +311,8 @@ def repetitive_animation(result, cycle, *, cycles=3, fps=FRAMES_PER_SECOND):
         ee = tr.extras["end_effector"]
         t = np.asarray(tr.t) - tr.t[0]
         # Samples nearest to every 1/fps s of the cycle: frames equally spaced in time.
-        times = np.arange(0.0, t[-1] + 0.5 / fps, 1.0 / fps)
+        # The end of a cycle is the start of the next: not drawn twice.
+        times = np.arange(0.0, t[-1], 1.0 / fps)
         for i in np.unique(np.searchsorted(t, times).clip(0, len(t) - 1)):
             q.append(tr.extras["q"][i])
             trace.append(ee[: i + 1][:: max(1, len(ee) // 200)])
