@@ -211,15 +211,17 @@ def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]], stage:
     inputs = (manifest or {}).get("inputs") or []
     if inputs:
         out.append(
-            "<table><caption>inputs</caption><thead><tr><th>file</th><th>size</th>"
+            '<div class="scroll"><table><caption>inputs</caption><thead><tr><th>file</th>'
+            "<th>size</th>"
             "<th>sha256</th></tr></thead><tbody>"
         )
         for item in inputs:
             out.append(
-                f"<tr><td>{e(str(item.get('path')))}</td><td>{_size(item.get('bytes'))}</td>"
+                f'<tr><td class="mono">{e(str(item.get("path")))}</td>'
+                f"<td>{_size(item.get('bytes'))}</td>"
                 f'<td class="mono">{e(str(item.get("sha256")))}</td></tr>'
             )
-        out.append("</tbody></table>")
+        out.append("</tbody></table></div>")
     elif manifest:
         out.append("<p>Inputs: none (built-in defaults).</p>")
     # The report pages are listed in the manifest once written; a page does
@@ -232,11 +234,15 @@ def manifest_html(manifest: dict | None, fallback: list[tuple[str, str]], stage:
         and str(f.get("path", "")).startswith(prefix)
     ]
     if files:
-        out.append(f"<details><summary>{len(files)} files written</summary><table><tbody>")
+        out.append(
+            f'<details><summary>{len(files)} files written</summary><div class="scroll">'
+            "<table><tbody>"
+        )
         for item in files:
             out.append(
-                f"<tr><td>{e(str(item.get('path')))}</td><td>{_size(item.get('bytes'))}</td>"
+                f'<tr><td class="mono">{e(str(item.get("path")))}</td>'
+                f"<td>{_size(item.get('bytes'))}</td>"
                 f'<td class="mono">{e(str(item.get("sha256")))}</td></tr>'
             )
-        out.append("</tbody></table></details>")
+        out.append("</tbody></table></div></details>")
     return "\n".join(out)
