@@ -21,7 +21,8 @@ failed):
 4. ``repetita floquet``: ρ at the default grid, against the finite-difference
    monodromy of MuJoCo's one-period flow (the plain baseline, in-process; its
    time against the analysis' is the ratio column);
-5. ``repetita robustness`` with the first joint's stiffness uncertain by 10 %:
+5. ``repetita robustness`` with the first joint's stiffness uncertain by 10 %
+   (``--random 4`` audit systems besides the vertices, ``--random`` here):
    the certified ``eps_x`` and whether the audit finds it sound.
 
 Prints the table (Markdown, as docs/models.md quotes it) and one JSON line.
@@ -170,7 +171,7 @@ def mujoco_rho(cycle_csv: Path, arm_toml: Path) -> tuple[float, float]:
     return float(np.max(np.abs(np.linalg.eigvals(mono)))), time.perf_counter() - t0
 
 
-def arm_row(name: str, folder: Path, with_mujoco: bool = True) -> dict:
+def arm_row(name: str, folder: Path, with_mujoco: bool = True, random: int = 4) -> dict:
     """The figures of one arm (the steps of the module docstring)."""
     row: dict = {"arm": name}
     try:
@@ -216,6 +217,8 @@ def arm_row(name: str, folder: Path, with_mujoco: bool = True) -> dict:
             arm_toml,
             "--stiffness",
             f"1={0.1 * stiff:.6g}",
+            "--random",
+            random,
             "--json",
             cwd=folder,
         )
@@ -255,11 +258,17 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--arms", default=",".join(ARMS), help="comma-separated short names")
     ap.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo reference")
+    ap.add_argument(
+        "--random", type=int, default=4, help="random systems of the robustness audit (default 4)"
+    )
+    ap.add_argument("--keep", default=None, help="keep the overlays and designs in this folder")
     args = ap.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(args.keep or tmp)
+        folder.mkdir(parents=True, exist_ok=True)
         for name in args.arms.split(","):
-            rows.append(arm_row(name, Path(tmp), not args.no_mujoco))
+            rows.append(arm_row(name, folder, not args.no_mujoco, args.random))
             print(json.dumps(rows[-1]), file=sys.stderr, flush=True)
     print(table(rows))
     print(subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())

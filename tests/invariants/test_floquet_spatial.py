@@ -72,7 +72,11 @@ def mujoco_monodromy(cycle, dt=5e-4, h=1e-5, model=None, gain=None):
     data = mujoco.MjData(model)
     steps = round(cycle.period / dt)
     t_mid = (np.arange(steps) + 0.5) * dt
-    torque = cycle.input_at(t_mid)  # torque input: u is the joint torque
+    # The input of the motion that the analysis linearises along: inverse dynamics
+    # of the cycle's C² joint interpolant at each step's midpoint. (The cycle's
+    # own input samples, linearly interpolated, differ from it by dt²/8 · ü, which
+    # moved the reference's ρ by 2e-7 on a designed UR10 cycle of 1 ms samples.)
+    torque = cycle.arm.inverse_dynamics(*cycle.joint_at(t_mid))  # u: torque or voltage
     if gain is not None:
         torque = torque @ np.asarray(gain).T
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
