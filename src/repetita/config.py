@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import os
 import tomllib
+import types
+import typing
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -12,7 +14,7 @@ from typing import Any
 from repetita.errors import InputError
 from repetita.io import read_input_text
 
-__all__ = ["check_keys", "dataclass_from_mapping", "load_toml", "require_finite"]
+__all__ = ["check_keys", "check_types", "dataclass_from_mapping", "load_toml", "require_finite"]
 
 
 def load_toml(path: str | os.PathLike) -> dict[str, Any]:
@@ -55,20 +57,26 @@ def check_keys(mapping: Mapping[str, Any], allowed, where: str) -> None:
             raise InputError(f"{where}: unknown key '{key}' (known: {known})")
 
 
-def require_finite(value: Any, where: str) -> float:
+def require_finite(value: Any, where: str, *, text: bool = False) -> float:
     """Return ``value`` as a finite float, or raise :class:`InputError`.
 
     Parameters
     ----------
     value : object
-        Anything ``float()`` accepts; NaN and ±inf are rejected.
+        A number (int, float, numpy scalar); strings, booleans, NaN and ±inf
+        are rejected.
     where : str
         Location named in the message (file and key).
+    text : bool
+        Accept a number written as text too (a command-line option's value).
 
     Returns
     -------
     float
     """
+    # TOML numbers only: a string "0" or a boolean is a typo, not a number.
+    if isinstance(value, bool | bytes) or (isinstance(value, str) and not text):
+        raise InputError(f"{where}: expected a number, got {value!r}")
     try:
         out = float(value)
     except (TypeError, ValueError):
@@ -76,6 +84,78 @@ def require_finite(value: Any, where: str) -> float:
     if out != out or out in (float("inf"), float("-inf")):
         raise InputError(f"{where}: expected a finite number, got {value!r}")
     return out
+
+
+def check_types(cls, mapping: Mapping[str, Any], where: str) -> None:
+    """Refuse a TOML value whose type is not its field's: nothing is coerced in silence.
+
+    ``substeps = true`` is not 1, ``gravity = ["0", "0", "-9.81"]`` is not a
+    vector and ``name = 42`` is not a name; Python's constructors would take
+    each of them (``int(True)``, ``float("0")``, an f-string of 42).
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass; its annotations give the expected types.
+    mapping : mapping
+        The table read from TOML.
+    where : str
+        Location named in the message (file and table).
+
+    Raises
+    ------
+    InputError
+        Naming the key, the expected kind of value and the value given.
+    """
+    try:
+        hints = typing.get_type_hints(cls)
+    except (NameError, TypeError):  # an annotation that cannot be resolved: no check
+        return
+    for key, value in mapping.items():
+        expected = _expected(hints.get(key), value)
+        if expected is not None:
+            raise InputError(f"{where}: {key}: expected {expected}, got {value!r}")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _expected(hint, value) -> str | None:
+    """What ``hint`` asks for, when ``value`` is not of it; None when it is (or unknown)."""
+    if hint is None or hint is Any:
+        return None
+    origin = typing.get_origin(hint)
+    if origin is typing.Union or origin is types.UnionType:
+        options = [h for h in typing.get_args(hint) if h is not type(None)]
+        found = [_expected(h, value) for h in options]
+        return None if any(f is None for f in found) else " or ".join(dict.fromkeys(found))
+    if origin is typing.Literal:
+        kinds = {type(a) for a in typing.get_args(hint)}
+        return (
+            None
+            if type(value) in kinds
+            else "one of " + ", ".join(repr(a) for a in typing.get_args(hint))
+        )
+    if origin is tuple or hint is tuple:
+        if not isinstance(value, list | tuple):
+            return "an array"
+        items = [a for a in typing.get_args(hint) if a is not Ellipsis]
+        if items and all(a is float or a is int for a in items):
+            return None if all(_is_number(v) for v in value) else "an array of numbers"
+        return None
+    simple = {
+        float: ("a number", _is_number),
+        int: ("a whole number", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+        bool: ("true or false", lambda v: isinstance(v, bool)),
+        str: ("a string", lambda v: isinstance(v, str)),
+    }
+    if hint in simple:
+        text, ok = simple[hint]
+        return None if ok(value) else text
+    if dataclasses.is_dataclass(hint):
+        return None if isinstance(value, Mapping) else "a table"
+    return None
 
 
 def dataclass_from_mapping(cls, mapping: Mapping[str, Any], where: str, **overrides):
@@ -106,8 +186,12 @@ def dataclass_from_mapping(cls, mapping: Mapping[str, Any], where: str, **overri
     InputError
         On an unknown key, or when ``cls`` rejects the values.
     """
+    if not isinstance(mapping, Mapping):
+        # A number or string where a table belongs (`payload = 0.5`, `flexible = "yes"`).
+        raise InputError(f"{where}: expected a table, got {mapping!r}")
     names = {f.name for f in dataclasses.fields(cls)}
     check_keys(mapping, names, where)
+    check_types(cls, mapping, where)
     kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in mapping.items()}
     kwargs.update(overrides)
     try:

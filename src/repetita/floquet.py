@@ -27,6 +27,7 @@ __all__ = [
     "PeriodicSystem",
     "expm_batch",
     "floquet",
+    "format_near_one",
     "interpolate_periodic",
     "magnus4_exponent",
     "step_matrices",
@@ -421,6 +422,27 @@ class FloquetResult:
         return multipliers_plot(self, ax=ax)
 
 
+def format_near_one(rho: float) -> str:
+    """``rho`` in 4 significant digits, or as ``1 - 3e-08`` where those would read 1.
+
+    A 1 µs period has ρ within 1e-6 of 1: "spectral radius 1 < 1" would
+    be the message.
+
+    Parameters
+    ----------
+    rho : float
+        A spectral radius.
+
+    Returns
+    -------
+    str
+    """
+    text = f"{rho:.4g}"
+    if text == "1" and rho != 1.0:
+        return f"1 {'-' if rho < 1 else '+'} {abs(1.0 - rho):.2g}"
+    return text
+
+
 def floquet(obj, max_step: float | None = None) -> FloquetResult:
     """Floquet multipliers of a cycle or a periodic linear system.
 
@@ -431,19 +453,27 @@ def floquet(obj, max_step: float | None = None) -> FloquetResult:
         Largest step on moving intervals, s (default: period / 500).
     """
     system = obj if isinstance(obj, PeriodicSystem) else PeriodicSystem.from_cycle(obj)
-    t, Phi = transition_matrices(system, max_step)
+    # An overflow is reported by the result (finite, message), not as warning text.
+    with np.errstate(over="ignore", invalid="ignore"):
+        t, Phi = transition_matrices(system, max_step)
     mono = Phi[-1]
-    mu = np.linalg.eigvals(mono)
-    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
-    rho = float(np.abs(mu[0]))
-    with np.errstate(divide="ignore"):
-        exps = np.log(mu.astype(complex)) / system.period
     finite = bool(np.all(np.isfinite(mono)))
+    if finite:
+        mu = np.linalg.eigvals(mono)
+        mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+        rho = float(np.abs(mu[0]))
+    else:
+        # Overflowed (an unstable A over a long period): no eigenvalues to take,
+        # LAPACK refuses inf; the growth is beyond any float.
+        mu = np.full(mono.shape[0], np.inf, complex)
+        rho = float("inf")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        exps = np.log(mu.astype(complex)) / system.period
     stable = finite and rho < 1.0
     if not finite:
         msg = "the transition matrix overflowed"
     elif stable:
-        msg = f"open-loop stable: spectral radius {rho:.4g} < 1"
+        msg = f"open-loop stable: spectral radius {format_near_one(rho)} < 1"
     else:
-        msg = f"not open-loop stable: spectral radius {rho:.4g} >= 1"
+        msg = f"not open-loop stable: spectral radius {format_near_one(rho)} >= 1"
     return FloquetResult(system.period, t, Phi, mono, mu, rho, exps, stable, finite, msg)

@@ -12,7 +12,8 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,7 @@ from repetita.errors import InputError
 
 __all__ = [
     "VALUE_BOUND",
+    "WRITTEN",
     "atomic_write",
     "atomic_write_text",
     "csv_cell",
@@ -29,6 +31,7 @@ __all__ = [
     "csv_number",
     "read_input_text",
     "save_figure",
+    "staged",
     "to_jsonable",
     "write_json",
 ]
@@ -167,8 +170,71 @@ def _umask() -> int:
     return mask
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
-    """Write ``path`` atomically.
+#: The files :func:`atomic_write` created or replaced in this process, in order
+#: (bookkeeping files left out); the command line names them after a Ctrl-C.
+WRITTEN: list[Path] = []
+#: The open :func:`staged` blocks, innermost last: final path -> its written temporary file.
+_STAGES: list[dict[Path, Path]] = []
+
+
+@contextmanager
+def staged() -> Iterator[None]:
+    """Hold back the renames of every result file written in the block until it ends.
+
+    A results folder is several files. Written one by one, a Ctrl-C between
+    two of them would leave the folder half old, half new. Inside this block
+    :func:`atomic_write` writes each file's temporary copy only; when the block
+    ends normally they are all renamed into place, with SIGINT blocked for
+    those few renames, so the folder gets all of them or none. On an exception
+    (an interrupt included) the temporary copies are removed and every earlier
+    file stays as it was. Bookkeeping files (the manifest) are written at once.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        When a SIGINT was seen before the renames: none is made.
+    """
+    from repetita import interrupt
+
+    stage: dict[Path, Path] = {}
+    _STAGES.append(stage)
+    try:
+        yield
+        interrupt.raise_if_seen()
+    except BaseException:
+        for tmp in stage.values():
+            tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        _STAGES.remove(stage)
+    with _sigint_blocked():
+        for path, tmp in stage.items():
+            os.replace(tmp, path)
+            WRITTEN.append(path)
+
+
+@contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT held pending (delivered when the block ends), where the system allows."""
+    import signal
+    import threading
+
+    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not (
+        threading.main_thread()
+    ):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def atomic_write(
+    path: str | os.PathLike, write: Callable[[Path], None], *, bookkeeping: bool = False
+) -> Path:
+    """Write ``path`` atomically; never after a Ctrl-C.
 
     Parameters
     ----------
@@ -176,30 +242,63 @@ def atomic_write(path: str | os.PathLike, write: Callable[[Path], None]) -> Path
         Final location of the file. Its folder is created if needed.
     write : callable
         ``write(tmp_path)`` writes the whole content to ``tmp_path``.
+    bookkeeping : bool
+        For a results folder's manifest: written also after a SIGINT (to
+        record the run as interrupted) and not listed in :data:`WRITTEN`.
 
     Returns
     -------
     Path
         The final path.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        When a SIGINT was seen (:func:`repetita.interrupt.seen`) and the file
+        is a result: the target is left as it was.
+    OSError
+        When the file cannot be written; its ``filename`` is ``path``, not
+        the hidden temporary file.
     """
+    from repetita import interrupt
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     os.close(fd)
     tmp_path = Path(tmp)
     try:
-        write(tmp_path)
-        # mkstemp makes the file private (0600); a result file gets the mode
-        # any other tool would give it, 0666 less the umask.
-        os.chmod(tmp_path, 0o666 & ~_umask())
+        try:
+            write(tmp_path)
+            # mkstemp makes the file private (0600); a result file gets the mode
+            # any other tool would give it, 0666 less the umask.
+            os.chmod(tmp_path, 0o666 & ~_umask())
+        except OSError as exc:
+            # The temporary name means nothing to the user (disk full, quota).
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
+        if not bookkeeping:
+            # A SIGINT swallowed by C code must not let the run write as if done.
+            interrupt.raise_if_seen()
+            if _STAGES:
+                earlier = _STAGES[-1].pop(path, None)
+                if earlier is not None:
+                    earlier.unlink(missing_ok=True)  # written twice: the later one wins
+                _STAGES[-1][path] = tmp_path
+                tmp_path = None  # renamed when the staged() block ends
+                return path
         os.replace(tmp_path, path)
+        if not bookkeeping:
+            WRITTEN.append(path)
     finally:
-        if tmp_path.exists():
+        if tmp_path is not None and tmp_path.exists():
             tmp_path.unlink()
     return path
 
 
-def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+def atomic_write_text(path: str | os.PathLike, text: str, *, bookkeeping: bool = False) -> Path:
     """Write ``text`` to ``path`` atomically (UTF-8).
 
     Parameters
@@ -208,13 +307,17 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
         Final location; its folder is created if needed.
     text : str
         The whole content.
+    bookkeeping : bool
+        As for :func:`atomic_write`.
 
     Returns
     -------
     Path
         The final path.
     """
-    return atomic_write(path, lambda p: p.write_text(text, encoding="utf-8"))
+    return atomic_write(
+        path, lambda p: p.write_text(text, encoding="utf-8"), bookkeeping=bookkeeping
+    )
 
 
 def csv_cell(value) -> str:

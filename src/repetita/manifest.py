@@ -223,7 +223,10 @@ class ResultsFolder:
             "inputs": self._input_entries,
             "files": files,
         }
-        atomic_write_text(self.path / MANIFEST_NAME, json.dumps(manifest, indent=2) + "\n")
+        # Bookkeeping: rewritten after a Ctrl-C too, to record the run as interrupted.
+        atomic_write_text(
+            self.path / MANIFEST_NAME, json.dumps(manifest, indent=2) + "\n", bookkeeping=True
+        )
 
 
 @contextmanager
@@ -270,6 +273,9 @@ def results_folder(
     try:
         yield folder
     except KeyboardInterrupt:
+        from repetita import interrupt
+
+        interrupt.taken()  # the manifest's last write is not interrupted itself
         folder.finish(_EXIT_INTERRUPTED, complete=False)
         raise
     except InputError:

@@ -37,12 +37,12 @@ PLOT_SUFFIXES = (
 )
 
 
-def _check_place(path: Path, option: str) -> None:
+def _check_place(path: Path, option: str, creates: bool) -> None:
     """The nearest existing folder above ``path`` is a folder we may write into.
 
-    Missing folders in between are created by the writers
-    (:func:`repetita.io.atomic_write`), so only the first existing ancestor
-    is checked.
+    With ``creates`` (a results folder) the missing folders in between are
+    created by the writers (:func:`repetita.io.atomic_write`); without it
+    (one file) the file's own folder must exist.
     """
     parent = path.parent
     while not parent.exists():
@@ -51,8 +51,34 @@ def _check_place(path: Path, option: str) -> None:
         parent = parent.parent
     if not parent.is_dir():
         raise InputError(f"{option} {path}: {parent} is a file, not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"{option} {path}: no permission to write in {parent}")
+    if not creates and parent != path.parent:
+        # One file goes into an existing folder; a typo in its name is not a new folder.
+        raise InputError(f"{option} {path}: folder {path.parent} does not exist")
+    _probe(parent, f"{option} {path}")
+
+
+def _probe(folder: Path, label: str) -> None:
+    """Create and remove a file in ``folder``: the one test that holds for every cause.
+
+    ``os.access`` says yes to root on a read-only mount, to a full quota, to
+    ``/proc``; the write that follows the computation then fails. A hidden
+    temporary file, as the atomic writers use, is the true check.
+    """
+    import tempfile
+
+    try:
+        fd, name = tempfile.mkstemp(dir=folder, prefix=".repetita-probe-")
+    except OSError as exc:
+        raise InputError(f"{label}: cannot write in {folder} ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(name)
+
+
+def _not_empty(path, option: str) -> Path:
+    # Path("") is the current folder: an empty option would write there.
+    if not str(path).strip():
+        raise InputError(f"{option}: empty path")
+    return Path(path)
 
 
 def check_output_file(
@@ -77,10 +103,10 @@ def check_output_file(
     Raises
     ------
     InputError
-        When ``path`` is a folder, a folder above it is a file, the place is
-        not writable, or the suffix is not one of ``suffixes``.
+        When ``path`` is empty or a folder, its folder does not exist or cannot
+        be written, or the suffix is not one of ``suffixes``.
     """
-    path = Path(path)
+    path = _not_empty(path, option)
     if path.is_dir():
         raise InputError(f"{option} {path}: is a folder; {option} names a file")
     if suffixes is not None:
@@ -92,7 +118,7 @@ def check_output_file(
                 else f"{option} {path}: unsupported suffix '{path.suffix}' "
                 f"(use one of {', '.join(allowed)})"
             )
-    _check_place(path, option)
+    _check_place(path, option, creates=False)
     return path
 
 
@@ -145,12 +171,11 @@ def check_output_dir(path: str | os.PathLike, option: str = "--outdir") -> Path:
     InputError
         When ``path`` or a folder above it is a file, or the place is not writable.
     """
-    path = Path(path)
+    path = _not_empty(path, option)
     if path.exists():
         if not path.is_dir():
             raise InputError(f"{option} {path}: is a file; {option} names a folder")
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise InputError(f"{option} {path}: no permission to write in this folder")
+        _probe(path, f"{option} {path}")
         return path
-    _check_place(path, option)
+    _check_place(path, option, creates=True)
     return path

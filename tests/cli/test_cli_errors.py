@@ -233,7 +233,7 @@ def test_an_interrupt_inside_a_callback_is_still_an_interrupt(monkeypatch, capsy
     # CasADi turns a KeyboardInterrupt raised in its Python callbacks into
     # another exception (NotImplementedError, RuntimeError). After a SIGINT
     # the command line reports the interrupt, not a traceback.
-    from repetita import cli
+    from repetita import cli, interrupt
 
     def func(args):
         try:
@@ -242,10 +242,12 @@ def test_an_interrupt_inside_a_callback_is_still_an_interrupt(monkeypatch, capsy
         except KeyboardInterrupt:
             raise NotImplementedError("Wrong number or type of arguments") from None
 
-    monkeypatch.setattr(cli, "_SIGINT_SEEN", [])
+    monkeypatch.setattr(interrupt, "_SEEN", [])
+    monkeypatch.setattr(interrupt, "_STATE", {"command": False, "taken": False})
     previous = signal.getsignal(signal.SIGINT)
     try:
-        cli._watch_sigint()
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        interrupt.watch()
 
         class Args:
             command = "simulate"
@@ -261,9 +263,9 @@ def test_an_interrupt_inside_a_callback_is_still_an_interrupt(monkeypatch, capsy
 
 def test_other_errors_still_raise(monkeypatch):
     # Without an interrupt a bug stays a bug (a traceback for the developer).
-    from repetita import cli
+    from repetita import cli, interrupt
 
-    monkeypatch.setattr(cli, "_SIGINT_SEEN", [])
+    monkeypatch.setattr(interrupt, "_SEEN", [])
 
     class Args:
         command = "simulate"

@@ -38,7 +38,13 @@ def test_the_checks_import_no_numerics():
 def test_output_file(tmp_path):
     (tmp_path / "FILE").write_text("x")
     (tmp_path / "DIR.csv").mkdir()
-    assert check_output_file(tmp_path / "new" / "deeper" / "a.csv") == tmp_path / "new/deeper/a.csv"
+    # One file goes into an existing folder: a missing one is a typo, not created.
+    with pytest.raises(InputError, match="folder .*new/deeper does not exist"):
+        check_output_file(tmp_path / "new" / "deeper" / "a.csv")
+    with pytest.raises(InputError, match="-o: empty path"):
+        check_output_file("")
+    with pytest.raises(InputError, match="--outdir: empty path"):
+        check_output_dir("")
     assert check_output_file(tmp_path / "FILE")  # an existing file is replaced atomically
     with pytest.raises(InputError, match="FILE is a file, not a folder"):
         check_output_file(tmp_path / "FILE" / "a.csv")
@@ -49,6 +55,22 @@ def test_output_file(tmp_path):
     with pytest.raises(InputError, match=r"must end in \.csv"):
         check_output_file(tmp_path / "a.txt", suffixes=(".csv",))
     assert check_output_file(tmp_path / "A.CSV", suffixes=(".csv",))
+
+
+def test_an_unwritable_place_is_found_by_a_real_write(tmp_path, monkeypatch):
+    # Root passes os.access everywhere; a read-only mount or a full quota fails
+    # only at the write. The check makes one, as the atomic writers will.
+    import tempfile
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Read-only file system")
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    with pytest.raises(InputError, match=r"cannot write in .*\(Read-only file system\)"):
+        check_output_file(tmp_path / "a.csv")
+    with pytest.raises(InputError, match="cannot write in"):
+        check_output_dir(tmp_path)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_plot_file(tmp_path):

@@ -26,7 +26,7 @@ from repetita.errors import (  # noqa: E402
     InputError,
 )
 
-__all__ = ["main"]
+__all__ = ["interrupted_message", "main"]
 
 #: Sub-command modules, in the order ``repetita --help`` lists them.
 COMMANDS = (
@@ -85,9 +85,39 @@ def main(argv: list[str] | None = None) -> int:
         (one-line message on stderr), 4 for a simulation that blew up, 130
         when interrupted (SIGINT is then left blocked: the process is exiting).
     """
-    _watch_sigint()
+    try:
+        status = _main(argv)
+    finally:
+        if argv is not None:
+            # Called from Python, which goes on: its own SIGINT handling is back.
+            from repetita import interrupt
+
+            interrupt.unwatch()
+    if status == 130 and argv is None:
+        # The program itself, interrupted: the user waits for nothing more.
+        # Exit hooks of the libraries (Dask closing its cluster gracefully,
+        # multiprocessing joining its children) would take seconds; results
+        # and manifests are already written, and the workers end with the
+        # connection to this process.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    return status
+
+
+def _main(argv: list[str] | None) -> int:
+    from repetita import interrupt
+
+    interrupt.watch()
     try:
         parser = build_parser()
+        given = list(sys.argv[1:] if argv is None else argv)
+        for i, arg in enumerate(given):
+            # An empty path is the current folder to pathlib: `--outdir ''` would
+            # write the results beside the user's own files.
+            if not arg.strip() or (arg.startswith("--") and arg.endswith("=")):
+                option = arg.rstrip("=") if arg.strip() else (given[i - 1] if i else "")
+                parser.error(f"{option}: empty value" if option else "empty argument")
         args = parser.parse_args(argv)
         # The command line as given, for the manifest of a results folder.
         args.argv = list(sys.argv[1:] if argv is None else argv)
@@ -97,15 +127,22 @@ def main(argv: list[str] | None = None) -> int:
         return _run(args)
     except KeyboardInterrupt:
         return _interrupted()
+    except BaseException:
+        # As in _run: an error raised by a Ctrl-C inside C or Rust code.
+        if interrupt.seen():
+            return _interrupted()
+        raise
 
 
 def _run(args) -> int:
     """Run the parsed sub-command; every error a user can cause becomes one line."""
+    from repetita import interrupt
+
     try:
         status = int(args.func(args) or 0)
         # A SIGINT whose KeyboardInterrupt was swallowed inside C code (CasADi
         # checks for signals itself) still ends the command as interrupted.
-        return _interrupted() if _SIGINT_SEEN else status
+        return _interrupted() if interrupt.seen() else status
     except InputError as exc:
         sys.stderr.write(f"repetita {args.command}: error: {exc}\n")
         return EXIT_BAD_INPUT
@@ -118,42 +155,27 @@ def _run(args) -> int:
         # A write that fails after the up-front checks (disk full, a folder
         # removed meanwhile): still one line, and the atomic writers have
         # replaced nothing.
-        if _SIGINT_SEEN:
+        if interrupt.seen():
             return _interrupted()
         where = f"{exc.filename}: " if exc.filename else ""
         sys.stderr.write(f"repetita {args.command}: error: {where}{exc.strerror or exc}\n")
         return EXIT_BAD_INPUT
-    except Exception:
+    except BaseException:
         # A SIGINT that lands inside a CasADi callback surfaces as another
-        # exception (NotImplementedError, RuntimeError); after a Ctrl-C it is
-        # the interrupt, not a bug.
-        if _SIGINT_SEEN:
+        # exception (NotImplementedError, RuntimeError), and one inside an
+        # import of a Rust extension as pyo3's PanicException (a
+        # BaseException); after a Ctrl-C it is the interrupt, not a bug.
+        if interrupt.seen():
             return _interrupted()
         raise
 
 
-#: SIGINTs received by :func:`main`'s handler (a list, so no ``global`` is needed).
-_SIGINT_SEEN: list[int] = []
-
-
-def _note_sigint(signum, frame):
-    _SIGINT_SEEN.append(signum)
-    raise KeyboardInterrupt
-
-
-def _watch_sigint() -> None:
-    """Record every SIGINT, then raise KeyboardInterrupt as Python's own handler does."""
-    import signal
-
-    try:
-        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-            signal.signal(signal.SIGINT, _note_sigint)
-    except ValueError:
-        pass  # not the main thread (main() called from a worker): keep Python's handler
-
-
 def _interrupted() -> int:
     import signal
+
+    from repetita import interrupt
+
+    interrupt.taken()
 
     # From here on the command is only exiting, with status 130. A
     # KeyboardInterrupt that passed through C code (an import, a CasADi call)
@@ -162,5 +184,28 @@ def _interrupted() -> int:
     # stays pending, and CPython exits with 130 as intended.
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    sys.stderr.write("repetita: interrupted; no result was overwritten\n")
+    sys.stderr.write(f"repetita: {interrupted_message()}\n")
     return 130
+
+
+def interrupted_message() -> str:
+    """What an interrupted command tells the user: what it wrote before the Ctrl-C.
+
+    After a SIGINT the atomic writers replace nothing (:mod:`repetita.interrupt`),
+    so the files written are those finished before it, as :data:`repetita.io.WRITTEN`
+    lists them; a results folder's manifest marks the run incomplete.
+
+    Returns
+    -------
+    str
+        One line.
+    """
+    io = sys.modules.get("repetita.io")  # not imported: nothing was written
+    written = list(dict.fromkeys(io.WRITTEN)) if io is not None else []
+    if not written:
+        return "interrupted; no result was overwritten"
+    if len(written) <= 3:
+        return "interrupted after writing " + ", ".join(str(p) for p in written)
+    folders = sorted({str(p.parent) for p in written})
+    where = folders[0] if len(folders) == 1 else f"{len(folders)} folders"
+    return f"interrupted after writing {len(written)} files in {where}"

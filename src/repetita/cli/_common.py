@@ -10,12 +10,10 @@ from pathlib import Path
 from repetita.errors import EXIT_DIVERGED, InputError
 
 __all__ = [
-    "MAX_GRID_STEPS",
     "add_cycle_arguments",
     "check_learning_outputs",
     "check_log_mode",
     "check_max_step",
-    "check_size",
     "console",
     "learning_status",
     "load_cycle_or_system",
@@ -23,12 +21,6 @@ __all__ = [
     "print_json",
     "require_stable",
 ]
-
-
-#: Largest number of time steps per period that ``--max-step`` may ask for.
-#: The analyses keep a matrix per step (the robustness certificate several per
-#: segment): 40 times the default T/500 stays within a few hundred MB.
-MAX_GRID_STEPS = 20_000
 
 
 def check_max_step(max_step: float | None, period: float | None = None) -> None:
@@ -46,7 +38,7 @@ def check_max_step(max_step: float | None, period: float | None = None) -> None:
     ------
     InputError
         For a step that is not a positive number, or more than
-        :data:`MAX_GRID_STEPS` steps per period.
+        the ``grid_steps`` limit of :data:`repetita.limits.LIMITS` per period.
     """
     if max_step is None:
         return
@@ -54,13 +46,41 @@ def check_max_step(max_step: float | None, period: float | None = None) -> None:
         raise InputError(f"--max-step must be positive, got {max_step:g}")
     if period is None:
         return
-    check_size(
-        f"--max-step {max_step:g}",
+    from repetita import limits
+
+    limits.check_count(
+        "grid_steps",
         period / max_step,
-        MAX_GRID_STEPS,
-        f"a matrix per step over the {period:g} s period",
-        what="steps",
+        f"--max-step {max_step:g} over the {period:g} s period",
+        "steps",
     )
+
+
+def refuse_ignored(args, rules) -> None:
+    """Refuse an option the user typed that the run would ignore.
+
+    An accepted option that changes nothing (``--tol`` with the optimized
+    certificate) lets the user believe it was used.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``args.argv``, the command line as typed (set by
+        :func:`repetita.cli.main`); only options typed there count, not defaults.
+    rules : iterable of (str, bool, str)
+        ``(option, applies, when)``: ``option`` is refused when it was typed and
+        ``applies`` is false; ``when`` completes "applies ...".
+
+    Raises
+    ------
+    InputError
+        For the first typed option that does not apply.
+    """
+    typed = [a.split("=", 1)[0] for a in getattr(args, "argv", []) if a.startswith("--")]
+    for option, applies, when in rules:
+        # argparse takes unambiguous prefixes (--seg for --segments).
+        if not applies and any(len(t) > 2 and option.startswith(t) for t in typed):
+            raise InputError(f"{option} applies {when}")
 
 
 def console(stderr: bool = False):
@@ -237,33 +257,6 @@ def require_stable(system, where: str, needs: str, max_step: float | None = None
     return rho
 
 
-def check_size(option: str, value: float, limit: float, cost: str, what: str = "") -> None:
-    """Refuse a size option whose run would exhaust memory or time.
-
-    Parameters
-    ----------
-    option : str
-        The option, as the user typed it (e.g. ``"--segments"``).
-    value : float
-        Its value, or the size it implies (e.g. samples for ``--cycles``).
-    limit : float
-        The largest accepted size.
-    cost : str
-        What ``limit`` costs, measured, for the message (e.g.
-        ``"96 segments took 34 s and 1 GB"``).
-    what : str
-        The unit of ``value`` when it is not the option's own (e.g. ``"samples"``).
-
-    Raises
-    ------
-    InputError
-        When ``value > limit``.
-    """
-    if value > limit:
-        unit = f" {what}" if what else ""
-        raise InputError(f"{option}: {value:g}{unit} is over the limit of {limit:g} ({cost})")
-
-
 def check_learning_outputs(args) -> None:
     """Check ``--outdir`` and ``--write-logs`` of a simulated learning run before any work.
 
@@ -348,14 +341,15 @@ def _interrupt_aware(folder_context):
     run is recorded as interrupted (130, ``"complete": false``), never as a
     finished one, and :func:`repetita.cli.main` exits 130.
     """
-    from repetita import cli
+    from repetita import interrupt
+    from repetita.io import staged
 
     with folder_context as folder:
         try:
-            yield folder
+            # The folder's files replace the earlier ones all together, or not at all.
+            with staged():
+                yield folder
         except Exception as exc:
-            if cli._SIGINT_SEEN:
+            if interrupt.seen():
                 raise KeyboardInterrupt from exc
             raise
-        if cli._SIGINT_SEEN:
-            raise KeyboardInterrupt

@@ -76,8 +76,9 @@ def run(args) -> int:
             raise InputError(
                 "--recovery needs a cycle (it uses the arm's kinematics), not --system"
             )
-        if args.recovery < 0:
-            raise InputError(f"--recovery must be 0 or more cycles, got {args.recovery}")
+        from repetita import limits
+
+        limits.check("recovery", args.recovery, "", "--recovery")
         if not args.recover_tol > 0:
             raise InputError(f"--recover-tol must be a positive distance, got {args.recover_tol:g}")
     cycle, system, _ = load_cycle_or_system(args)

@@ -10,11 +10,7 @@ from pathlib import Path
 
 from repetita.errors import InputError
 
-__all__ = ["MAX_TRIALS", "ilc_outputs", "register"]
-
-#: Largest ``--trials``: every trial is kept in the history and plotted (the
-#: seed's examples run 10 to 50).
-MAX_TRIALS = 10_000
+__all__ = ["ilc_outputs", "register"]
 
 
 def register(laws) -> None:
@@ -174,12 +170,14 @@ def _plant(args):
     """The simulated arm of the options (with --log: the model of the arm) and the path."""
     import numpy as np
 
+    from repetita.cli._common import refuse_ignored
     from repetita.config import load_toml
     from repetita.learning.cartesian import SingularityAvoidance, default_gains, task_dimension
     from repetita.learning.ilc_plant import ilc_plant_params_from_mapping, make_ilc_plant
     from repetita.learning.paths import csv_path, example_path
     from repetita.models.loader import load_arm
 
+    refuse_ignored(args, [("--avoidance-gain", args.avoidance == "on", "with --avoidance on only")])
     if not (np.isfinite(args.avoidance_gain) and args.avoidance_gain >= 0):
         raise InputError(f"--avoidance-gain must be finite and >= 0, got {args.avoidance_gain}")
     arm = load_arm(getattr(args, "model", None) or "deluca3r")
@@ -187,6 +185,10 @@ def _plant(args):
     params = None
     if getattr(args, "plant", None) is not None:
         params = ilc_plant_params_from_mapping(load_toml(args.plant), str(args.plant))
+        if params.substeps is not None:
+            from repetita import limits
+
+            limits.check("substeps", params.substeps, str(args.plant), "substeps")
     path = example_path(args.example) if args.example else csv_path(args.path)
     d = task_dimension(arm)
     if path.dim != d:
@@ -231,11 +233,9 @@ def _run(args) -> int:
             raise InputError(f"{flag} applies to --log only (results go to --outdir)")
     if args.trials is None:
         args.trials = 10
-    if args.trials < 1:
-        raise InputError(f"--trials must be at least 1, got {args.trials}")
-    from repetita.cli._common import check_size
+    from repetita import limits
 
-    check_size("--trials", args.trials, MAX_TRIALS, "each trial is kept in memory")
+    limits.check("trials", args.trials, "", "--trials")
     from repetita.cli._common import check_learning_outputs
 
     check_learning_outputs(args)

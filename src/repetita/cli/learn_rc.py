@@ -11,11 +11,7 @@ from pathlib import Path
 
 from repetita.errors import InputError
 
-__all__ = ["MAX_CYCLES", "register"]
-
-#: Largest ``--cycles``: every learning cycle is kept in the history, about
-#: 130 kB and 2.3 ms each on the seed cycle (measured, 40 and 400 cycles).
-MAX_CYCLES = 10_000
+__all__ = ["register"]
 
 
 def register(laws) -> None:
@@ -147,14 +143,10 @@ def _load(args):
         args.cycles = 40
     if args.open_loop_cycles is None:
         args.open_loop_cycles = 6
-    if args.cycles < 1:
-        raise InputError(f"--cycles must be at least 1, got {args.cycles}")
-    from repetita.cli._common import check_size
+    from repetita import limits
 
-    check_size("--cycles", args.cycles, MAX_CYCLES, "each kept in memory, about 130 kB")
-    check_size("--open-loop-cycles", args.open_loop_cycles, MAX_CYCLES, "as --cycles")
-    if args.open_loop_cycles < 1:
-        raise InputError(f"--open-loop-cycles must be at least 1, got {args.open_loop_cycles}")
+    limits.check("cycles", args.cycles, "", "--cycles")
+    limits.check("open_loop_cycles", args.open_loop_cycles, "", "--open-loop-cycles")
     args.gain_scale = _gain_scale(args)
     from repetita.cli._common import check_learning_outputs
 
@@ -169,6 +161,18 @@ def _load(args):
     else:
         params = ScaraPlantParams()
     samples_per_period(cycle.period, params.dt, InputError)
+    from repetita import limits
+
+    where = str(args.plant) if args.plant is not None else "the default plant"
+    limits.check("substeps", params.substeps, where, "substeps")
+    # Every sample of every cycle is kept, and each takes `substeps` steps.
+    limits.check_count(
+        "samples",
+        (args.cycles + args.open_loop_cycles) * cycle.period / params.dt * params.substeps,
+        f"{where}: {args.cycles} cycles of {cycle.period:g} s at dt {params.dt:g} s "
+        f"with {params.substeps} substeps",
+        "steps",
+    )
     return cycle, params
 
 

@@ -113,8 +113,10 @@ def _task(args):
     if args.output is not None:
         check_output_file(args.output, suffixes=(".csv",))
     task = load_task(args.task)
-    if args.starts is not None and args.starts < 1:
-        raise InputError(f"--starts must be at least 1, got {args.starts}")
+    if args.starts is not None:
+        from repetita import limits
+
+        limits.check("starts", args.starts, "", "--starts")
     if args.seed is not None and args.seed < 0:
         raise InputError(f"--seed must be 0 or more, got {args.seed}")
     changes = {

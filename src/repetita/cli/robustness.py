@@ -9,25 +9,13 @@ from __future__ import annotations
 from repetita.cli._common import (
     add_cycle_arguments,
     check_max_step,
-    check_size,
     console,
     load_cycle_or_system,
     print_json,
     require_stable,
 )
 
-__all__ = ["MAX_MONTECARLO", "MAX_RANDOM", "MAX_SEGMENTS", "register"]
-
-#: Largest ``--segments``: the SDP of the optimised certificate grows with the
-#: square of the segments (measured on the seed cycle, 2 cores: 24 segments
-#: 1.9 s and 0.2 GB, 96 segments 34 s and 1 GB).
-MAX_SEGMENTS = 100
-#: Largest ``--random``: each random system costs one Floquet analysis, about
-#: 1 ms on the seed cycle, so the limit stays within a few minutes.
-MAX_RANDOM = 100_000
-#: Largest ``--montecarlo``: each sampled plant is simulated for 10 cycles,
-#: about 14 ms here (1000 plants took 13.9 s), so the limit is ~25 min.
-MAX_MONTECARLO = 100_000
+__all__ = ["register"]
 
 
 def register(sub) -> None:
@@ -174,13 +162,22 @@ def _check_args(args):
     check_max_step(args.max_step)  # the sign now; the grid once the period is known
     if args.seed < 0:
         raise InputError(f"--seed must be 0 or more, got {args.seed}")
-    if args.segments < 1:
-        raise InputError(f"--segments must be at least 1, got {args.segments}")
-    if args.random < 0:
-        raise InputError(f"--random must be non-negative, got {args.random}")
-    check_size("--segments", args.segments, MAX_SEGMENTS, "96 took 34 s and 1 GB, growing ~ n²")
-    check_size("--random", args.random, MAX_RANDOM, "about 1 ms each: 100000 take ~2 min")
-    check_size("--montecarlo", args.montecarlo, MAX_MONTECARLO, "about 14 ms each: ~25 min")
+    from repetita import limits
+    from repetita.cli._common import refuse_ignored
+
+    refuse_ignored(
+        args,
+        [
+            ("--tol", args.method == "paper", "to --method paper only"),
+            ("--segments", args.method == "optimized", "to --method optimized only"),
+            ("--eps-max", not args.no_audit, "to the audit, which --no-audit skips"),
+            ("--random", not args.no_audit, "to the audit, which --no-audit skips"),
+        ],
+    )
+
+    limits.check("segments", args.segments, "", "--segments")
+    limits.check("random", args.random, "", "--random")
+    limits.check("montecarlo", args.montecarlo, "", "--montecarlo")
 
 
 def run(args) -> int:

@@ -4,15 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from repetita.cli._common import add_cycle_arguments, check_size, console
+from repetita.cli._common import add_cycle_arguments, console
 
-__all__ = ["MAX_SAMPLES", "register"]
-
-#: Largest number of simulated samples (``--cycles`` times the samples of one
-#: period). The run is streamed one period at a time, so memory stays flat;
-#: the limit bounds the file (about 110 bytes per sample for the SCARA: 1 GB)
-#: and the time (600 periods of the seed cycle, 1.9 million samples, took 27 s).
-MAX_SAMPLES = 10_000_000
+__all__ = ["register"]
 
 
 def register(sub) -> None:
@@ -95,12 +89,13 @@ def run(args) -> int:
             raise InputError(
                 f"--rate {args.rate:g} Hz gives no sample in {args.cycles * cycle.period:g} s"
             )
-    check_size(
-        f"--cycles {args.cycles}" + ("" if args.rate is None else f" at --rate {args.rate:g}"),
+    from repetita import limits
+
+    limits.check_count(
+        "samples",
         args.cycles * per_cycle,
-        MAX_SAMPLES,
-        "about 110 bytes of CSV each",
-        what="samples",
+        f"--cycles {args.cycles}" + ("" if args.rate is None else f" at --rate {args.rate:g}"),
+        "samples",
     )
     n, m = arm.n, arm.m
     header = ["t", *[f"q{j}" for j in range(1, n + 1)], *[f"qd{j}" for j in range(1, n + 1)]]

@@ -72,6 +72,21 @@ def _check_extra() -> None:
         raise InputError(needs_extra("the sweep command", ", ".join(missing), "sweep"))
 
 
+def _check_scheduler(address: str) -> None:
+    """``tcp://HOST:PORT`` with a port that can exist, before Dask's 30 s connect timeout."""
+    from urllib.parse import urlsplit
+
+    if "://" not in address:
+        raise InputError(f"--scheduler {address!r}: expected tcp://HOST:PORT")
+    try:
+        parts = urlsplit(address)
+        port = parts.port
+    except ValueError:  # a port that is not a number, or beyond 65535
+        raise InputError(f"--scheduler {address}: the port must be a number 1 to 65535") from None
+    if not parts.hostname or port is None or port < 1:
+        raise InputError(f"--scheduler {address}: expected tcp://HOST:PORT")
+
+
 def _check_outdir(out: Path) -> None:
     from repetita.outputs import check_output_dir
 
@@ -82,11 +97,14 @@ def _check_outdir(out: Path) -> None:
 
 def _check_jobs(spec, jobs) -> None:
     """Build every job's documents on this machine, so that a typo fails before any work."""
+    from repetita import limits
     from repetita.design.task import task_from_mapping
     from repetita.robust.uncertainty import uncertainty_from_mapping
 
     seen = set()
     for job in jobs:
+        # Sizes in [options] (cycles, trials, segments, n_samples ...), from the one table.
+        limits.check_options(job.options, f"{spec.where} (job {job.index})")
         # Jobs differ only in their inputs; one per distinct document is enough.
         sig = repr((job.task, job.plant, job.uncertainty))
         if sig in seen:
@@ -108,23 +126,27 @@ def run(args) -> int:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
     if args.scheduler is not None and args.workers is not None:
         raise InputError("--workers applies to the local cluster, not to --scheduler")
-    if args.scheduler is not None and "://" not in args.scheduler:
-        raise InputError(f"--scheduler {args.scheduler!r}: expected tcp://HOST:PORT")
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
     _check_outdir(args.outdir)
     from repetita.sweep.spec import load_sweep
 
     spec = load_sweep(args.sweep)
     n = spec.n_jobs
+    from repetita.cli._common import console, print_json
+
+    err = console(stderr=True)
     if n > spec.max_jobs and not args.yes:
         raise InputError(
             f"{args.sweep}: {n:,} jobs, more than max_jobs = {spec.max_jobs:,}; "
             "pass --yes to run them"
         )
+    from repetita import limits
+
+    # Counted without building them: each job is expanded in memory.
+    limits.check_count("jobs", n, f"{args.sweep}: the grid", "jobs")
     jobs = spec.jobs()
     _check_jobs(spec, jobs)
-    from repetita.cli._common import console, print_json
-
-    err = console(stderr=True)
     if args.dry_run:
         distinct = len({j.key for j in jobs})
         if args.json:

@@ -30,6 +30,7 @@ from typing import Any
 import casadi as cs
 import numpy as np
 
+from repetita import interrupt
 from repetita.cycles import Cycle
 from repetita.design.joint_space import JointSpaceMoves
 from repetita.design.piecewise_input import PiecewiseLinearInput
@@ -324,6 +325,9 @@ class _Solver:
         return self._warm_solver
 
     def _iteration(self, k: int, f: float, g: np.ndarray) -> bool:
+        if interrupt.pending():
+            # Ctrl-C: IPOPT stops at this iteration; solve() then raises it.
+            return True
         self._report(k, f)
         if self._stop is not None and self._stop(f, g):
             self._stopped = True
@@ -355,7 +359,11 @@ class _Solver:
         if warm and self.last is not None:
             solver = self.warm_solver
             args.update(lam_x0=self.last["lam_x"], lam_g0=self.last["lam_g"])
-        sol = solver(**args)
+        # A SIGINT inside IPOPT is recorded and stops it at its next iteration
+        # (the callback above), then raised here: CasADi would otherwise catch
+        # the KeyboardInterrupt in the callback and let IPOPT go on.
+        with interrupt.deferred():
+            sol = solver(**args)
         self.last = sol
         stats = solver.stats()
         return (

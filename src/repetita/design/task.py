@@ -138,10 +138,14 @@ class DesignOptions:
             raise ValueError(
                 f"objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}"
             )
+        from repetita import limits
+
         for name in ("coefficients", "pieces", "starts", "max_iter"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            # The table of limits: a size past it cannot finish (InputError is a ValueError).
+            limits.check(name, value, "")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ValueError(f"seed must be an integer, got {self.seed!r}")
         stop = self.stop_spectral_radius

@@ -47,6 +47,36 @@ def _compiler() -> str | None:
     return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
 
 
+#: Longest compile, s; beyond it the function stays interpreted.
+COMPILE_TIMEOUT_S = 120
+
+
+def _compile(command: list[str]) -> None:
+    """Run the compiler in its own process group, and end the whole group on any exit.
+
+    ``cc`` is a driver: the work is done by its child ``cc1``. Ending only the
+    driver (what ``subprocess.run`` does on a timeout or a Ctrl-C) leaves
+    ``cc1`` running, with gigabytes of memory for a large arm's source; its
+    own group is ended as a whole.
+    """
+    import signal
+    import subprocess
+
+    proc = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
+    try:
+        proc.communicate(timeout=COMPILE_TIMEOUT_S)
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)  # none left after a normal exit
+        except ProcessLookupError:
+            pass
+        proc.wait()
+    if proc.returncode:
+        raise subprocess.CalledProcessError(proc.returncode, command)
+
+
 def compiled_function(
     fn: cs.Function, optimisation: str = "-O1", max_source_bytes: int | None = None
 ) -> cs.Function | None:
@@ -97,12 +127,7 @@ def compiled_function(
                 src = Path(tmp) / f"{name}.c"
                 src.write_bytes(code)
                 part = Path(tmp) / "lib.so"
-                subprocess.run(
-                    [cc, "-shared", "-fPIC", optimisation, str(src), "-o", str(part), "-lm"],
-                    check=True,
-                    capture_output=True,
-                    timeout=120,
-                )
+                _compile([cc, "-shared", "-fPIC", optimisation, str(src), "-o", str(part), "-lm"])
                 # Staged in the cache folder, then renamed: parallel processes
                 # may compile the same function at once.
                 staged = folder / f".{lib.name}.{os.getpid()}"

@@ -28,7 +28,13 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from repetita.config import check_keys, dataclass_from_mapping, load_toml, require_finite
+from repetita.config import (
+    check_keys,
+    check_types,
+    dataclass_from_mapping,
+    load_toml,
+    require_finite,
+)
 from repetita.errors import InputError
 from repetita.models.arm import Arm, ArmParams, Link, Motor
 from repetita.models.chain import ChainParams
@@ -82,6 +88,7 @@ def params_from_mapping(data: Mapping[str, Any], where: str = "model") -> ArmPar
             motor = dataclass_from_mapping(Motor, motor, f"{lw}.motor")
         links.append(dataclass_from_mapping(Link, lk, lw, motor=motor))
     kwargs = {k: data[k] for k in ("name", "angles") if k in data}
+    check_types(ArmParams, kwargs, where)  # name = 42 is not a name
     if "gravity" in data:
         kwargs["gravity"] = require_finite(data["gravity"], f"{where}.gravity")
     try:

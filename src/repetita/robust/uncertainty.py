@@ -302,9 +302,9 @@ SEED_UNCERTAINTY = Uncertainty(
 )
 
 
-def _bound(value, where: str) -> float:
-    """A bound from a file or an option: positive, finite and within ±VALUE_BOUND."""
-    bound = require_finite(value, where)
+def _bound(value, where: str, text: bool = False) -> float:
+    """A bound from a file or (``text``) an option: positive, finite and within ±VALUE_BOUND."""
+    bound = require_finite(value, where, text=text)
     if not 0 < bound <= VALUE_BOUND:
         raise InputError(
             f"{where}: the bound must be positive, at most {VALUE_BOUND:g}, got {bound:g}"
@@ -456,7 +456,7 @@ def parse_joint_bound(text: str, kind: Kind = "stiffness") -> UncertainParameter
     joint = int(m.group(1))
     if joint < 1:
         raise InputError(f"--{kind} {text!r}: joints are numbered from 1")
-    bound = _bound(m.group(2), f"--{kind} {text}")
+    bound = _bound(m.group(2), f"--{kind} {text}", text=True)
     return UncertainParameter(kind, bound, joint=joint - 1)
 
 

@@ -12,9 +12,11 @@ runs again on another worker; an interrupt writes the finished rows and stops.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
@@ -155,30 +157,94 @@ def connect(workers: int | None = None, scheduler: str | None = None):
 
     if scheduler is not None:
         try:
-            # The connect timeout is Dask's (distributed.comm.timeouts.connect, 30 s).
-            return Client(scheduler), None
+            # A scheduler that answers does so in milliseconds; Dask's own
+            # default (distributed.comm.timeouts.connect) is 30 s of silence.
+            return Client(scheduler, timeout=CONNECT_TIMEOUT_S), None
         except (OSError, TimeoutError, ValueError) as exc:
             from repetita.errors import InputError
 
             text = " ".join(str(exc).split())
             raise InputError(f"--scheduler {scheduler}: cannot connect ({text})") from None
     n = default_workers() if workers is None else workers
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        # Workers log the closing of their connections at shutdown as errors.
-        silence_logs=logging.CRITICAL,
-    )
+    # A Ctrl-C at a terminal reaches the whole process group. The workers are
+    # started with SIGINT ignored (kept across exec), so only this process
+    # sees it and stops the sweep; each worker would otherwise print its own
+    # KeyboardInterrupt traceback.
+    # multiprocessing's resource tracker (a process of its own, started with
+    # this interpreter's -W options) cleans up the workers' semaphores after
+    # an interrupted sweep, and would print a UserWarning about each as it does.
+    if _TRACKER_QUIET not in sys.warnoptions:
+        sys.warnoptions.append(_TRACKER_QUIET)
+    with _sigint_ignored():
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            # Workers log the closing of their connections at shutdown as errors.
+            silence_logs=logging.CRITICAL,
+        )
     return Client(cluster), cluster
+
+
+#: Seconds to wait for a ``--scheduler`` to answer.
+CONNECT_TIMEOUT_S = 5
+
+#: The warning filter handed to multiprocessing's resource tracker (see connect).
+_TRACKER_QUIET = "ignore::UserWarning:multiprocessing.resource_tracker"
+
+
+@contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored in the block (and so in the processes it starts), then restored.
+
+    A SIGINT that arrives in the block is lost to this process, so the caller
+    checks :func:`repetita.interrupt.seen` afterwards only for earlier ones;
+    the block is the cluster's start, under a second.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _close(client, cluster, interrupted: bool) -> None:
+    """Close the client and the local cluster; at once after a Ctrl-C.
+
+    A graceful close waits for the workers to finish their running task and
+    say goodbye (seconds); after an interrupt the user waits for nothing, and
+    the worker processes are ended with the cluster.
+    """
+    if not interrupted:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+        return
+    try:
+        # The cluster's close ends its workers; the client goes with the process.
+        (cluster or client).close(timeout=0.1)
+    except Exception:  # a timeout, or a connection already gone
+        pass
+    if cluster is not None:
+        from distributed.deploy.spec import SpecCluster
+
+        # Else distributed's exit hook closes it once more, gracefully (seconds).
+        SpecCluster._instances.discard(cluster)
 
 
 def _write_files(folder: Path, files: dict[str, bytes]) -> None:
     from repetita.io import atomic_write
 
     for name, data in files.items():
-        atomic_write(folder / name, lambda p, d=data: p.write_bytes(d))
+        # Part of the sweep's journal, as its table (see ResultsTable.flush).
+        atomic_write(folder / name, lambda p, d=data: p.write_bytes(d), bookkeeping=True)
 
 
 def run_sweep(
@@ -234,6 +300,7 @@ def run_sweep(
         if own:
             client, cluster = connect(workers, scheduler)
         futures = []
+        interrupted = False
         try:
             from dask.distributed import as_completed
 
@@ -270,15 +337,19 @@ def run_sweep(
                     last = time.perf_counter()
                     # A large table is rewritten less often: at most 5 % of the time.
                     wait = max(FLUSH_SECONDS, 20 * (last - t0))
+        except KeyboardInterrupt:
+            from repetita import interrupt
+
+            interrupt.taken()  # the finished rows are written undisturbed
+            interrupted = True
+            raise
         finally:
             # On an interrupt too: every finished row is on disk before we stop.
             table.flush()
-            if futures:
-                client.cancel(futures)
             if own:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+                _close(client, cluster, interrupted)
+            elif futures:
+                client.cancel(futures)
     keys = {j.key for j in unique}
     rows = [r for r in table.rows if r["key"] in keys]
     summary = sweep_summary(spec.kind, rows, skipped)

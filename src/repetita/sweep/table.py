@@ -130,6 +130,8 @@ class ResultsTable:
 
         self.rows.sort(key=lambda r: (r.get("index") is None, r.get("index") or 0, r["key"]))
         table = self.to_arrow()
-        atomic_write(self.parquet, lambda p: pq.write_table(table, p))
-        atomic_write(self.csv, lambda p: pcsv.write_csv(table, p))
+        # The sweep's journal of finished rows: written on a Ctrl-C too, so that
+        # a resumed sweep skips them (it only adds rows, it replaces none).
+        atomic_write(self.parquet, lambda p: pq.write_table(table, p), bookkeeping=True)
+        atomic_write(self.csv, lambda p: pcsv.write_csv(table, p), bookkeeping=True)
         self._dirty = False
