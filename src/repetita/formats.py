@@ -47,6 +47,8 @@ from repetita.models.arm import Arm
 
 __all__ = ["load_system_npz", "read_cycle_csv", "read_cycle_table", "write_cycle_csv"]
 
+#: Largest RK4 step of the orbit of an input-only cycle, s (find_periodic_orbit's default).
+ORBIT_STEP = 1e-3
 _PERIOD_RE = re.compile(r"^#\s*period\s*=\s*([^\s#]+)")
 
 
@@ -76,9 +78,16 @@ def _read_table(path) -> tuple[list[str], np.ndarray, float | None, np.ndarray]:
     path = Path(path)
     rows, comments = csv_lines(read_input_text(path), str(path))
     period = None
+    first = None
     for lineno, comment in comments:
         m = _PERIOD_RE.match(comment)
         if m:
+            if first is not None:
+                # Which one would count is a guess; the user should say.
+                raise InputError(
+                    f"{path}: line {lineno}: a second '# period' line (the first is line {first})"
+                )
+            first = lineno
             try:
                 period = float(m.group(1))
             except ValueError:
@@ -172,12 +181,23 @@ def read_cycle_csv(path: str | os.PathLike, arm: Arm, period: float | None = Non
             f"({float(t[k]):g} s after {float(t[k - 1]):g} s)"
         )
     if qi is None:
+        from repetita import limits
+
+        # The orbit is sampled on RK4 steps of at most 1 ms (find_periodic_orbit's
+        # max_step): the period sets the memory, before any of it is taken.
+        step = min(ORBIT_STEP, period)
+        limits.check_count(
+            "samples",
+            max(period / step, len(t)),
+            f"{where}: an input-only cycle of period {period:g} s at {step:g} s steps",
+            "samples",
+        )
         try:
             inp = PeriodicInput(t, data[:, ui], period)
         except InputError as exc:
             raise InputError(f"{where}: {str(exc).removeprefix('input: ')}") from None
         try:
-            return find_periodic_orbit(arm, inp)
+            return find_periodic_orbit(arm, inp, max_step=ORBIT_STEP)
         except ConvergenceError as exc:
             raise InputError(f"{where}: {exc}") from None
     qdi = _columns(header, "qd", n, where, required=False)

@@ -51,7 +51,8 @@ def read_input_text(path: str | os.PathLike) -> str:
     Returns
     -------
     str
-        Its content, UTF-8 decoded, with universal newlines.
+        Its content, UTF-8 decoded (a leading byte-order mark dropped), with
+        universal newlines.
 
     Raises
     ------
@@ -60,7 +61,9 @@ def read_input_text(path: str | os.PathLike) -> str:
     """
     path = Path(path)
     try:
-        return path.read_text(encoding="utf-8")
+        # utf-8-sig: a byte-order mark (spreadsheets write one) is not part of the
+        # first column's name.
+        return path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
     except IsADirectoryError:

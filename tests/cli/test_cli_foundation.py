@@ -81,7 +81,8 @@ def test_floquet_recovery_bad_input(tmp_path, cycle_files):
         run_cli("floquet", "--system", tmp_path / "sys.npz", "--recovery", "2"), "needs a cycle"
     )
     assert_bad_input(
-        run_cli("floquet", cycle_files / "full.csv", "--recovery", "-1"), "0 or more cycles"
+        run_cli("floquet", cycle_files / "full.csv", "--recovery", "-1"),
+        "below the smallest accepted 0",
     )
     assert_bad_input(
         run_cli("floquet", cycle_files / "full.csv", "--recovery", "2", "--recover-tol", "0"),

@@ -157,3 +157,54 @@ def test_an_overflowing_system_is_reported_without_warning_text(tmp_path):
     assert proc.stderr == "", proc.stderr
     out = json.loads(proc.stdout)
     assert out["stable"] is False and out["spectral_radius"] is None
+
+
+@pytest.mark.parametrize(
+    ("move", "fragment"),
+    [
+        ("1e-6", "move 1e-06 s is shorter than the cycle's sample step 0.001 s"),
+        ("1e6", "1e+09 samples is over the limit"),
+    ],
+)
+def test_a_move_the_cycles_time_grid_cannot_hold_is_refused(tmp_path, move, fragment):
+    # Before: 48 s of IPOPT on a 1 µs move, and a LinAlgError traceback for 1e6 s.
+    import re
+    from importlib.resources import files
+
+    seed = files("repetita").joinpath("data/seed_task.toml").read_text(encoding="utf-8")
+    text = re.sub(r"^move = \S+", f"move = {move}", seed, count=1, flags=re.M)
+    task = _write(tmp_path / "task.toml", text)
+    assert_bad_input(run_cli("optimize", task, "-o", tmp_path / "c.csv"), fragment)
+
+
+def test_a_csv_with_a_byte_order_mark_reads_as_without(tmp_path, seed_cycle):
+    # Spreadsheets write a BOM; it was read as part of the column name 't'.
+    import json
+
+    from repetita.formats import write_cycle_csv
+
+    plain = write_cycle_csv(tmp_path / "c.csv", seed_cycle)
+    bom = tmp_path / "bom.csv"
+    bom.write_bytes(b"\xef\xbb\xbf" + plain.read_bytes())
+    first, second = (json.loads(run_cli("floquet", p, "--json").stdout) for p in (plain, bom))
+    assert first == second
+
+
+def test_a_second_period_line_is_refused_not_ignored(tmp_path, seed_cycle):
+    from repetita.formats import write_cycle_csv
+
+    plain = write_cycle_csv(tmp_path / "c.csv", seed_cycle)
+    lines = plain.read_text().splitlines(keepends=True)
+    twice = _write(tmp_path / "twice.csv", lines[0] + "# period = 3.3\n" + "".join(lines[1:]))
+    assert lines[0].startswith("# period")
+    assert_bad_input(
+        run_cli("floquet", twice), "line 2: a second '# period' line (the first is line 1)"
+    )
+
+
+@pytest.mark.parametrize("command", ["floquet", "simulate", "robustness"])
+def test_an_input_only_cycle_too_long_to_sample_is_refused_up_front(tmp_path, command):
+    # A 1e6 s period reached 7.9 GB and a MemoryError in floquet and simulate.
+    cycle = _write(tmp_path / "inp.csv", "# period = 1e6\nt,u1,u2\n0,0,0\n1,0.1,0\n")
+    proc = run_cli(command, cycle, cwd=tmp_path)
+    assert_bad_input(proc, "an input-only cycle of period 1e+06 s at 0.001 s steps: 1e+09 samples")

@@ -155,3 +155,15 @@ def test_unreachable_scheduler_is_one_line(tmp_path):
     )
     assert_bad_input(proc, "cannot connect")
     assert not (tmp_path / "out").exists()
+
+
+def test_a_sweep_of_another_kind_does_not_resume_into_the_folder(tmp_path):
+    # Before, the rows of a design sweep were mixed into a certify sweep's table, exit 0.
+    first = _write(tmp_path / "a.toml", 'kind = "noop"\n[vary]\nvalue = [1, 2]\n')
+    out = tmp_path / "out"
+    assert run_cli("sweep", first, "--outdir", out, "--workers", "1").returncode == 0
+    before = (out / "results.parquet").read_bytes()
+    other = _write(tmp_path / "b.toml", 'kind = "design"\n[vary]\n"design.seed" = [0, 1]\n')
+    proc = run_cli("sweep", other, "--outdir", out, "--dry-run")
+    assert_bad_input(proc, "holds the results of a noop sweep; a design sweep would mix")
+    assert (out / "results.parquet").read_bytes() == before

@@ -7,6 +7,7 @@ import dataclasses
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tests.fuzzing import examples
 
 from repetita.config import dataclass_from_mapping, require_finite
 from repetita.errors import InputError
@@ -51,7 +52,7 @@ def _fits(kind, value):
     return False  # tuples are checked per element below
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=examples(80), deadline=None)
 @given(data=st.data(), value=LOOKALIKES)
 def test_a_plant_file_refuses_a_value_of_another_type(data, value):
     # Property, per plant reader and field: a value of the wrong TOML type is an

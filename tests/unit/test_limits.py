@@ -7,6 +7,7 @@ import math
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tests.fuzzing import examples
 
 from repetita import limits
 from repetita.errors import InputError
@@ -14,7 +15,7 @@ from repetita.errors import InputError
 NAMES = sorted(limits.LIMITS)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(name=st.sampled_from(NAMES), value=st.one_of(st.integers(), st.floats()))
 def test_a_size_is_accepted_exactly_within_its_range(name, value):
     # Property: accepted <=> a finite number within [smallest, largest]
@@ -49,7 +50,7 @@ def test_each_limit_is_its_own_edge(name):
             limits.check(name, bad, "")
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(value=st.floats(allow_nan=True, allow_infinity=True))
 def test_an_implied_size_is_refused_past_its_limit_or_when_not_finite(value):
     lim = limits.LIMITS["samples"]

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from tests.fuzzing import examples
 
 from repetita.errors import InputError
 
@@ -58,7 +59,9 @@ _edit = st.one_of(
 edits = st.lists(_edit, min_size=1, max_size=3)
 #: Few examples (CI time), no deadline (the first example compiles CasADi functions).
 fuzz = settings(
-    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=examples(40),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 
 

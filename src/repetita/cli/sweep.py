@@ -87,6 +87,20 @@ def _check_scheduler(address: str) -> None:
         raise InputError(f"--scheduler {address}: expected tcp://HOST:PORT")
 
 
+def _check_same_kind(out: Path, kind: str) -> None:
+    """A sweep resumes only into a folder of its own kind: rows of two kinds do not mix."""
+    if not (out / "results.parquet").is_file():
+        return
+    from repetita.sweep.table import ResultsTable
+
+    other = sorted({str(r.get("kind")) for r in ResultsTable(out).rows} - {kind})
+    if other:
+        raise InputError(
+            f"--outdir {out}: holds the results of a {', '.join(other)} sweep; "
+            f"a {kind} sweep would mix its rows with them (choose another folder)"
+        )
+
+
 def _check_outdir(out: Path) -> None:
     from repetita.outputs import check_output_dir
 
@@ -147,6 +161,7 @@ def run(args) -> int:
     limits.check_count("jobs", n, f"{args.sweep}: the grid", "jobs")
     jobs = spec.jobs()
     _check_jobs(spec, jobs)
+    _check_same_kind(args.outdir, spec.kind)
     if args.dry_run:
         distinct = len({j.key for j in jobs})
         if args.json:

@@ -484,10 +484,15 @@ def _limit_excess(task: Task, q: np.ndarray, qd: np.ndarray) -> tuple[float, str
     )
 
 
-def check_task(task: Task, where: str = "task") -> None:
+#: Sample step of a designed cycle, s (the ``dt`` of :func:`optimize_cycle`).
+CYCLE_DT = 1e-3
+
+
+def check_task(task: Task, where: str = "task", dt: float = CYCLE_DT) -> None:
     """Raise :class:`InputError` if a waypoint cannot be held within the input bound.
 
-    A waypoint outside the joint limits of a chain's file is refused too.
+    A waypoint outside the joint limits of a chain's file is refused too, and
+    so are moves and dwells that the cycle's time grid cannot hold.
 
     Parameters
     ----------
@@ -496,8 +501,23 @@ def check_task(task: Task, where: str = "task") -> None:
         with ``task.input_bound``.
     where : str
         The task file named in the message.
+    dt : float
+        Sample step of the designed cycle, s.
     """
+    from repetita import limits as size_limits
     from repetita.errors import InputError
+
+    for w in task.waypoints:
+        # A move shorter than one sample is not a move of the sampled cycle
+        # (IPOPT spent its whole iteration budget on one before failing).
+        if w.move < dt:
+            raise InputError(
+                f"{where}: waypoint {w.name!r}: move {w.move:g} s is shorter than the "
+                f"cycle's sample step {dt:g} s"
+            )
+    size_limits.check_count(
+        "samples", task.period / dt, f"{where}: period {task.period:g} s at {dt:g} s", "samples"
+    )
 
     arm = task.arm
     limits = _joint_limits(arm)
@@ -531,7 +551,7 @@ def optimize_cycle(
     starts: int | None = None,
     seed: int | None = None,
     progress: Progress | None = None,
-    dt: float = 1e-3,
+    dt: float = CYCLE_DT,
 ) -> DesignResult:
     """Minimise the spectral radius of a task's cycle (seed 000, §3.3).
 
@@ -559,7 +579,7 @@ def optimize_cycle(
     # Built only for random starts: numpy.random is imported on first use (~6 ms).
     rng = np.random.default_rng(opts.seed if seed is None else seed) if n_starts > 1 else None
     report = progress or (lambda r: None)
-    check_task(task)
+    check_task(task, dt=dt)
     par = parametrization_for(task, name)
     solver = _Solver(
         par, lambda theta, Phi: spectral_surrogate(Phi), max_iter=opts.max_iter, compiled=True
