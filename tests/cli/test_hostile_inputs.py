@@ -208,3 +208,11 @@ def test_an_input_only_cycle_too_long_to_sample_is_refused_up_front(tmp_path, co
     cycle = _write(tmp_path / "inp.csv", "# period = 1e6\nt,u1,u2\n0,0,0\n1,0.1,0\n")
     proc = run_cli(command, cycle, cwd=tmp_path)
     assert_bad_input(proc, "an input-only cycle of period 1e+06 s at 0.001 s steps: 1e+09 samples")
+
+
+def test_an_example_path_on_another_arm_names_its_start_posture():
+    # Before: "q0 needs 2 angles", naming nothing the user typed.
+    proc = run_cli("learn", "ilc", "--example", "straight", "--model", "scara")
+    assert_bad_input(
+        proc, "starts from the 3-joint posture of seed 002; for this 2-joint arm give --q0"
+    )

@@ -197,6 +197,12 @@ def _plant(args):
             f"path '{path.name}' has {path.dim} coordinates but the arm's tip has {d}: "
             f"give a {kind} path"
         )
+    if q0 is None and path.q0 is not None and len(path.q0) != arm.n:
+        # The example's own start posture is the seed's arm's, not this one's.
+        raise InputError(
+            f"--example {args.example} starts from the {len(path.q0)}-joint posture of seed 002; "
+            f"for this {arm.n}-joint arm give --q0 Q1,...,Q{arm.n}"
+        )
     if q0 is not None:
         gap = np.linalg.norm(arm.end_effector(q0) - path.position(np.array([0.0]))[0])
         if gap > 1e-3:
