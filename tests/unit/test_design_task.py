@@ -124,7 +124,7 @@ def test_task_file_errors(tmp_path, change, message):
         ("pieces = 12", "pieces = 0", "positive integer"),
         ("pieces = 12", "pieces = 12\nsteps_per_move = 0", "steps_per_move must be a positive"),
         ("pieces = 12", "pieces = 12\nsteps_per_move = 2.5", "steps_per_move must be a positive"),
-        ("pieces = 12", "pieces = 12\nsteps_per_move = 1001", "at most 1000"),
+        ("pieces = 12", "pieces = 12\nsteps_per_move = 1001", "over the limit of 1000"),
     ],
 )
 def test_waypoint_and_design_errors(tmp_path, old, new, message):

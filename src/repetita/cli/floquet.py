@@ -80,8 +80,9 @@ def run(args) -> int:
             raise InputError(
                 "--recovery needs a cycle (it uses the arm's kinematics), not --system"
             )
-        if args.recovery < 0:
-            raise InputError(f"--recovery must be 0 or more cycles, got {args.recovery}")
+        from repetita import limits
+
+        limits.check("recovery", args.recovery, "", "--recovery")
         if not args.recover_tol > 0:
             raise InputError(f"--recover-tol must be a positive distance, got {args.recover_tol:g}")
     from repetita.cli._basin import check_basin_arguments, run_basin

@@ -11,11 +11,7 @@ from pathlib import Path
 
 from repetita.errors import InputError
 
-__all__ = ["MAX_TRIALS", "ilc_outputs", "register"]
-
-#: Largest ``--trials``: every trial is kept in the history and plotted (the
-#: seed's examples run 10 to 50).
-MAX_TRIALS = 10_000
+__all__ = ["ilc_outputs", "register"]
 
 
 def register(laws) -> None:
@@ -175,6 +171,7 @@ def _plant(args):
     """The simulated arm of the options (with --log: the model of the arm) and the path."""
     import numpy as np
 
+    from repetita.cli._common import refuse_ignored
     from repetita.config import load_toml
     from repetita.models.loader import load_arm
     from repetita.paths import csv_path, example_path
@@ -182,6 +179,7 @@ def _plant(args):
     from repetita.plants.factory import make_ilc_plant
     from repetita.plants.ilc_params import ilc_plant_params_from_mapping
 
+    refuse_ignored(args, [("--avoidance-gain", args.avoidance == "on", "with --avoidance on only")])
     if not (np.isfinite(args.avoidance_gain) and args.avoidance_gain >= 0):
         raise InputError(f"--avoidance-gain must be finite and >= 0, got {args.avoidance_gain}")
     arm = load_arm(getattr(args, "model", None) or "deluca3r")
@@ -189,6 +187,10 @@ def _plant(args):
     params = None
     if getattr(args, "plant", None) is not None:
         params = ilc_plant_params_from_mapping(load_toml(args.plant), str(args.plant))
+        if params.substeps is not None:
+            from repetita import limits
+
+            limits.check("substeps", params.substeps, str(args.plant), "substeps")
     path = example_path(args.example) if args.example else csv_path(args.path)
     d = task_dimension(arm)
     if path.dim != d:
@@ -196,6 +198,12 @@ def _plant(args):
         raise InputError(
             f"path '{path.name}' has {path.dim} coordinates but the arm's tip has {d}: "
             f"give a {kind} path"
+        )
+    if q0 is None and path.q0 is not None and len(path.q0) != arm.n:
+        # The example's own start posture is the seed's arm's, not this one's.
+        raise InputError(
+            f"--example {args.example} starts from the {len(path.q0)}-joint posture of seed 002; "
+            f"for this {arm.n}-joint arm give --q0 Q1,...,Q{arm.n}"
         )
     if q0 is not None:
         gap = np.linalg.norm(arm.end_effector(q0) - path.position(np.array([0.0]))[0])
@@ -235,11 +243,9 @@ def _run(args) -> int:
             raise InputError(f"{flag} applies to --log only (results go to --outdir)")
     if args.trials is None:
         args.trials = 10
-    if args.trials < 1:
-        raise InputError(f"--trials must be at least 1, got {args.trials}")
-    from repetita.cli._common import check_size
+    from repetita import limits
 
-    check_size("--trials", args.trials, MAX_TRIALS, "each trial is kept in memory")
+    limits.check("trials", args.trials, "", "--trials")
     from repetita.cli._common import check_learning_outputs
 
     check_learning_outputs(args)

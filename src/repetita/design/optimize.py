@@ -30,6 +30,7 @@ from typing import Any
 import casadi as cs
 import numpy as np
 
+from repetita import interrupt
 from repetita.cycles import Cycle
 from repetita.design.joint_space import JointSpaceMoves
 from repetita.design.piecewise_input import PiecewiseLinearInput
@@ -324,6 +325,9 @@ class _Solver:
         return self._warm_solver
 
     def _iteration(self, k: int, f: float, g: np.ndarray) -> bool:
+        if interrupt.pending():
+            # Ctrl-C: IPOPT stops at this iteration; solve() then raises it.
+            return True
         self._report(k, f)
         if self._stop is not None and self._stop(f, g):
             self._stopped = True
@@ -355,7 +359,11 @@ class _Solver:
         if warm and self.last is not None:
             solver = self.warm_solver
             args.update(lam_x0=self.last["lam_x"], lam_g0=self.last["lam_g"])
-        sol = solver(**args)
+        # A SIGINT inside IPOPT is recorded and stops it at its next iteration
+        # (the callback above), then raised here: CasADi would otherwise catch
+        # the KeyboardInterrupt in the callback and let IPOPT go on.
+        with interrupt.deferred():
+            sol = solver(**args)
         self.last = sol
         stats = solver.stats()
         return (
@@ -476,10 +484,15 @@ def _limit_excess(task: Task, q: np.ndarray, qd: np.ndarray) -> tuple[float, str
     )
 
 
-def check_task(task: Task, where: str = "task") -> None:
+#: Sample step of a designed cycle, s (the ``dt`` of :func:`optimize_cycle`).
+CYCLE_DT = 1e-3
+
+
+def check_task(task: Task, where: str = "task", dt: float = CYCLE_DT) -> None:
     """Raise :class:`InputError` if a waypoint cannot be held within the input bound.
 
-    A waypoint outside the joint limits of a chain's file is refused too.
+    A waypoint outside the joint limits of a chain's file is refused too, and
+    so are moves and dwells that the cycle's time grid cannot hold.
 
     Parameters
     ----------
@@ -488,8 +501,23 @@ def check_task(task: Task, where: str = "task") -> None:
         with ``task.input_bound``.
     where : str
         The task file named in the message.
+    dt : float
+        Sample step of the designed cycle, s.
     """
+    from repetita import limits as size_limits
     from repetita.errors import InputError
+
+    for w in task.waypoints:
+        # A move shorter than one sample is not a move of the sampled cycle
+        # (IPOPT spent its whole iteration budget on one before failing).
+        if w.move < dt:
+            raise InputError(
+                f"{where}: waypoint {w.name!r}: move {w.move:g} s is shorter than the "
+                f"cycle's sample step {dt:g} s"
+            )
+    size_limits.check_count(
+        "samples", task.period / dt, f"{where}: period {task.period:g} s at {dt:g} s", "samples"
+    )
 
     arm = task.arm
     limits = _joint_limits(arm)
@@ -523,7 +551,7 @@ def optimize_cycle(
     starts: int | None = None,
     seed: int | None = None,
     progress: Progress | None = None,
-    dt: float = 1e-3,
+    dt: float = CYCLE_DT,
 ) -> DesignResult:
     """Minimise the spectral radius of a task's cycle (seed 000, §3.3).
 
@@ -551,7 +579,7 @@ def optimize_cycle(
     # Built only for random starts: numpy.random is imported on first use (~6 ms).
     rng = np.random.default_rng(opts.seed if seed is None else seed) if n_starts > 1 else None
     report = progress or (lambda r: None)
-    check_task(task)
+    check_task(task, dt=dt)
     par = parametrization_for(task, name)
     solver = _Solver(
         par, lambda theta, Phi: spectral_surrogate(Phi), max_iter=opts.max_iter, compiled=True

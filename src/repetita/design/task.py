@@ -49,6 +49,7 @@ import numpy as np
 
 from repetita.config import check_keys, load_toml, require_finite
 from repetita.errors import InputError
+from repetita.limits import LIMITS
 from repetita.models.arm import Arm, ArmParams
 from repetita.models.loader import load_params, params_to_mapping
 
@@ -66,10 +67,10 @@ __all__ = [
 PARAMETRIZATIONS = ("joint", "pwl")
 OBJECTIVES = ("spectral_radius", "robust")
 ELBOWS = ("positive", "negative")
-#: Largest ``[design] steps_per_move``: the NLP's graph and each IPOPT
-#: iteration grow linearly with it, and 1000 steps resolve a move to far below
-#: the Magnus error of the analysis' own grid.
-MAX_STEPS_PER_MOVE = 1000
+#: Largest ``[design] steps_per_move``, from the one table of limits: the NLP's
+#: graph and each IPOPT iteration grow linearly with it, and 1000 steps resolve a
+#: move to far below the Magnus error of the analysis' own grid.
+MAX_STEPS_PER_MOVE = int(LIMITS["steps_per_move"].largest)
 
 
 @dataclass(frozen=True)
@@ -152,14 +153,14 @@ class DesignOptions:
             raise ValueError(
                 f"objective must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}"
             )
+        from repetita import limits
+
         for name in ("coefficients", "pieces", "starts", "max_iter", "steps_per_move"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        if self.steps_per_move > MAX_STEPS_PER_MOVE:
-            raise ValueError(
-                f"steps_per_move must be at most {MAX_STEPS_PER_MOVE}, got {self.steps_per_move}"
-            )
+            # The table of limits: a size past it cannot finish (InputError is a ValueError).
+            limits.check(name, value, "")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ValueError(f"seed must be an integer, got {self.seed!r}")
         stop = self.stop_spectral_radius

@@ -159,8 +159,10 @@ def _write(stem: Path, rows: list[dict]) -> None:
     from repetita.io import atomic_write
 
     table = _arrow(rows, _columns(rows))
-    atomic_write(stem.with_suffix(".parquet"), lambda p: pq.write_table(table, p))
-    atomic_write(stem.with_suffix(".csv"), lambda p: pcsv.write_csv(table, p))
+    # The sweep's journal of finished rows: written on a Ctrl-C too, so that
+    # a resumed sweep skips them (it only adds rows, it replaces none).
+    atomic_write(stem.with_suffix(".parquet"), lambda p: pq.write_table(table, p), bookkeeping=True)
+    atomic_write(stem.with_suffix(".csv"), lambda p: pcsv.write_csv(table, p), bookkeeping=True)
 
 
 class ResultsTable:
