@@ -101,7 +101,7 @@ def _cell(value: str) -> str:
 
 
 def _input_columns(rows) -> list[str]:
-    from repetita.sweep.table import input_columns
+    from repetita.sweep_columns import input_columns
 
     seen: dict = {}
     for r in rows[:50]:  # every job varies the same keys; the first rows name them
@@ -148,7 +148,7 @@ def sweep_body(folder, summary: dict) -> list[str]:
     list of str
         HTML pieces, in page order.
     """
-    from repetita.sweep.run import BEST_BY
+    from repetita.sweep_columns import BEST_BY
 
     e = html.escape
     rows = _rows(folder.path)

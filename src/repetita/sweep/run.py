@@ -23,19 +23,11 @@ from pathlib import Path
 
 from repetita.sweep.jobs import run_job
 from repetita.sweep.spec import Job, SweepSpec
-from repetita.sweep.table import ResultsTable, column_name, input_columns
+from repetita.sweep.table import ResultsTable
+from repetita.sweep_columns import BEST_BY, column_name, input_columns
 
 __all__ = ["BEST_BY", "SweepResult", "connect", "default_workers", "run_sweep", "sweep_summary"]
 
-#: For each kind, the figures whose best rows the summary lists, and whether lower is better.
-BEST_BY = {
-    "design": (("spectral_radius", True), ("eps_x", False)),
-    "certify": (("eps_x", False), ("spectral_radius", True)),
-    "montecarlo": (("fraction_recovered", False), ("fraction_settled", False)),
-    "learn-rc": (("pick_error_m", True), ("place_error_m", True)),
-    "learn-ilc": (("rms_error_m", True),),
-    "noop": (),
-}
 #: Least seconds between two writes of the table while results arrive.
 FLUSH_SECONDS = 1.0
 #: Most seconds a finished row waits for the table to be written.
