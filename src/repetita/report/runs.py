@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from repetita.plots.floquet import multiplier_labels
+from repetita.labels import multiplier_labels
 from repetita.report.tables import is_number, lookup
 
 __all__ = [

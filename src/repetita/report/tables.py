@@ -314,7 +314,7 @@ def _design(r: _Reader) -> list[Table]:
         rows.append((_t(f"max |u{j + 1}| ({unit})"), r.num(f"max_abs_input.{j}", ".3f"), _t("≤ 5")))
     mu = [complex(*z) for z in d.get("multipliers") or [] if isinstance(z, list) and len(z) == 2]
     if mu:
-        from repetita.plots.floquet import multiplier_labels
+        from repetita.labels import multiplier_labels
 
         rows.append((_t("Floquet multipliers μ"), _t(", ".join(multiplier_labels(mu))), _t("—")))
     if isinstance(d.get("robustness"), dict):
