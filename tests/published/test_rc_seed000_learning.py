@@ -56,8 +56,8 @@ def test_rc_seed_law_figures(seed_result):
     The run is deterministic (the default sensor adds no noise) and its
     integration converged: 2 or 4 RK4 substeps per sample give the same figures
     to four digits. At cycle 10 the error is still set by the law's P and D
-    gains and its schedule α(k), smoothly: 5 % is the third digit of the figure
-    with margin; a schedule one cycle late gives +14 %. The settled figures are
+    gains and its schedule α(k), smoothly: 5 % is twenty times the rounding of
+    the figure and a third of what a schedule one cycle late does (+14 %). The settled figures are
     those of the input learned by cycle 40 and move more with the law's details
     (the per-cycle error fluctuates by several mm while α > 0): 10 %, against
     −21 % for the late schedule.
