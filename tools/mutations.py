@@ -76,7 +76,8 @@ T_RC = (
 
 # -- the numeric core, except learning ----------------------------------------------------------
 FLOQUET = "src/repetita/floquet.py"
-ARM = "src/repetita/models/arm.py"
+PLANAR = "src/repetita/models/planar.py"
+PARAMS = "src/repetita/models/params.py"
 CERT = "src/repetita/robust/certificate.py"
 AUDIT = "src/repetita/robust/audit.py"
 UNC = "src/repetita/robust/uncertainty.py"
@@ -129,47 +130,47 @@ CORE = [
     ),
     _m(
         "mass-matrix-without-link-inertia",
-        ARM,
+        PLANAR,
         "M += lk.mass * (Jc.T @ Jc) + lk.inertia * (Jphi.T @ Jphi)",
         "M += lk.mass * (Jc.T @ Jc)",
         *T_MODELS,
     ),
     _m(
         "spring-energy-without-half",
-        ARM,
+        PLANAR,
         "V += 0.5 * lk.stiffness * (q[i] - lk.rest_angle) ** 2",
         "V += lk.stiffness * (q[i] - lk.rest_angle) ** 2",
         *T_MODELS,
     ),
     _m(
         "centre-of-mass-at-link-end",
-        ARM,
+        PLANAR,
         "coms.append(joints[-1] + lk.com * e)",
         "coms.append(joints[-1] + lk.length * e)",
         *T_MODELS,
     ),
     _m(
         "damping-sign-in-drift",
-        ARM,
+        PLANAR,
         "cs.vertcat(qdot, -dHdq - damp(qdot))",
         "cs.vertcat(qdot, -dHdq + damp(qdot))",
         *T_MODELS,
     ),
     _m(
         "damping-sign-in-inverse-dynamics",
-        ARM,
+        PLANAR,
         "return pdot + dHdq_at + damp(qd)",
         "return pdot + dHdq_at - damp(qd)",
         *T_MODELS,
     ),
     _m(
         "back-emf-kt-not-squared",
-        ARM,
+        PARAMS,
         "return self.kt**2 * self.gear**2 / self.resistance",
         "return self.kt * self.gear**2 / self.resistance",
         *T_MODELS,
     ),
-    _m("relative-angles-not-summed", ARM, "acc = acc + q[i]", "acc = q[i]", *T_MODELS),
+    _m("relative-angles-not-summed", PLANAR, "acc = acc + q[i]", "acc = q[i]", *T_MODELS),
     _m(
         "c4-at-half-the-vertices",
         CERT,
@@ -239,91 +240,91 @@ CORE = [
 # (file, name, old, new, tests)
 LEARNING_TABLE = [
     (
-        "src/repetita/learning/ilc.py",
+        "src/repetita/ilc/laws.py",
         "eq19-memory-filter-left-out",
         "v = learned + self.beta.apply(trial.feedforward)",
         "v = learned + trial.feedforward",
         T_ILC,
     ),
     (
-        "src/repetita/learning/filters.py",
+        "src/repetita/ilc/filters.py",
         "eq30-gain-halved",
         "    gain: float = 0.5\n",
         "    gain: float = 0.25\n",
         T_ILC,
     ),
     (
-        "src/repetita/learning/filters.py",
+        "src/repetita/ilc/filters.py",
         "wcam-response-without-the-2",
         "return (a[0] + 2.0 * cos @ a[1:]) / (2 * self.order + 1)",
         "return (a[0] + cos @ a[1:]) / (2 * self.order + 1)",
         (*T_ILC, "tests/unit/test_ilc_filter_design.py"),
     ),
     (
-        "src/repetita/learning/filters.py",
+        "src/repetita/ilc/filters.py",
         "tustin-zero-sign",
         "b = self.gain * np.array([cz + 1.0, 1.0 - cz]) / d",
         "b = self.gain * np.array([cz + 1.0, cz - 1.0]) / d",
         T_ILC,
     ),
     (
-        "src/repetita/learning/filters.py",
+        "src/repetita/ilc/filters.py",
         "lead-lag-recursion-sign",
         "y[i] = b0 * x[i] + b1 * x_prev - a1 * y_prev",
         "y[i] = b0 * x[i] + b1 * x_prev + a1 * y_prev",
         T_ILC,
     ),
     (
-        "src/repetita/learning/filters.py",
+        "src/repetita/ilc/filters.py",
         "lead-one-sample-more",
         "return round(self.lead / dt)",
         "return round(self.lead / dt) + 1",
         T_ILC,
     ),
     (
-        "src/repetita/learning/ilc.py",
+        "src/repetita/ilc/laws.py",
         "advance-delays-instead",
         "return np.concatenate([x[k:], np.repeat(x[-1:], k, axis=0)], axis=0)",
         "return np.concatenate([np.repeat(x[:1], k, axis=0), x[:-k]], axis=0)",
         ("tests/unit/test_ilc_learners.py", "tests/published/test_ilc_convergence.py"),
     ),
     (
-        "src/repetita/learning/repetitive.py",
+        "src/repetita/cycle_samples.py",
         "rc-reference-one-sample-late",
         "q, qd, _ = cycle.joint_at(t)\n    return t, np.hstack([q, qd])",
         "q, qd, _ = cycle.joint_at(t + dt)\n    return t, np.hstack([q, qd])",
         T_RC,
     ),
     (
-        "src/repetita/learning/repetitive.py",
+        "src/repetita/rc/seed_law.py",
         "seed-gain-schedule-one-cycle-late",
         "a = self.alpha(trial.index + 1, len(e))",
         "a = self.alpha(trial.index, len(e))",
         T_RC,
     ),
     (
-        "src/repetita/learning/repetitive.py",
+        "src/repetita/rc/run.py",
         "model-law-without-delay-compensation",
         "law, cycle, plant.dt, delay=plant.params.sensor.delay, gains=gains, settings=settings",
         "law, cycle, plant.dt, delay=0, gains=gains, settings=settings",
         T_RC,
     ),
     (
-        "src/repetita/learning/repetitive.py",
+        "src/repetita/rc/seed_law.py",
         "seed-d-term-sign",
         "du += apply_window(e - self._last_error, self.window)",
         "du += apply_window(self._last_error - e, self.window)",
         T_RC,
     ),
     (
-        "src/repetita/learning/windows.py",
+        "src/repetita/signals/windows.py",
         "window-runs-backwards",
         "start = (first + i) % n",
         "start = (first - i) % n",
         (*T_RC, "tests/unit/test_rc_windows.py"),
     ),
     (
-        "src/repetita/learning/repetitive.py",
+        "src/repetita/rc/identify.py",
         "identification-delay-sign",
         "q = np.roll(np.asarray(q_meas, float), -delay, axis=0)",
         "q = np.roll(np.asarray(q_meas, float), delay, axis=0)",
@@ -361,8 +362,9 @@ ELSEWHERE = [
     _m(
         "sweep-key-without-the-base-file",
         "src/repetita/sweep/spec.py",
-        '"base": {k: v for k, v in self.base.items() if k != "name"},',
-        '"base": {k: v for k, v in self.base.items() if k not in ("name", "text")},',
+        '"base": {k: v for k, v in self.base.items() if k != "name"},\n            "task": task,',
+        '"base": {k: v for k, v in self.base.items() if k not in ("name", "text")},\n'
+        '            "task": task,',
         "tests/invariants/test_sweep_keys.py",
         core=False,
     ),
