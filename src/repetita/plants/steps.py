@@ -46,7 +46,9 @@ def fastest_mode(arm, q, qd) -> float:
     float
     """
     x = np.asarray(arm.state(np.asarray(q, float), np.asarray(qd, float)), float).ravel()
-    A = np.asarray(arm.jacobian(x), float).reshape(arm.nx, arm.nx)
+    # One evaluation in CasADi's virtual machine: Arm.jacobian would compile a chain's
+    # ∂f/∂x to C for this plant's numbers first, seconds for one matrix.
+    A = np.asarray(arm.cs_A(x), float).reshape(arm.nx, arm.nx)
     return float(np.max(np.abs(np.linalg.eigvals(A))))
 
 
