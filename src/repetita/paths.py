@@ -365,9 +365,18 @@ def circle_path(
 
 
 def _nearest(ok: np.ndarray) -> np.ndarray:
-    """Index of the nearest True sample of ``ok`` for every sample (``ok`` has one)."""
+    """Index of the nearest True sample of ``ok`` for every sample (``ok`` has one).
+
+    The lower index on a tie. By a sorted search, O(N log N) time and O(N)
+    memory: a table of all distances would be N × N (issue 23: 736 MB for the
+    6 800 stage times of a 10 s path).
+    """
     good = np.flatnonzero(ok)
-    return good[np.abs(np.arange(ok.size)[:, None] - good[None, :]).argmin(axis=1)]
+    i = np.arange(ok.size)
+    right = np.searchsorted(good, i).clip(max=good.size - 1)
+    left = (right - 1).clip(min=0)
+    take_left = np.abs(i - good[left]) <= np.abs(good[right] - i)
+    return good[np.where(take_left, left, right)]
 
 
 def frenet_frame(velocity, acceleration, rtol: float = 1e-6) -> np.ndarray:
@@ -571,9 +580,7 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
         ang = np.arctan2(v[:, 1], v[:, 0])
         if not ok.any():
             return np.zeros_like(tt)
-        good = np.flatnonzero(ok)
-        nearest = good[np.abs(np.arange(len(tt))[:, None] - good[None, :]).argmin(axis=1)]
-        return ang[nearest]
+        return ang[_nearest(ok)]
 
     return CartesianPath(path.stem, float(t[-1]), spline, dspl, ddspl, tangent)
 

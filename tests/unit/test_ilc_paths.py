@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from repetita.errors import InputError
 from repetita.models import deluca3r
@@ -120,3 +122,45 @@ def test_rest_configuration_is_most_manipulable_nearby():
         assert manipulability(arm, qs) <= H0 + 1e-12
     with pytest.raises(InputError, match="reach"):
         rest_configuration(arm, np.array([3.0, 0.0]))
+
+
+@given(st.lists(st.booleans(), min_size=1, max_size=60).filter(any))
+def test_nearest_good_sample_matches_the_table_of_all_distances(mask):
+    # The sorted search against the N × N table it replaced (lower index on a tie,
+    # as argmin gives): both are exact integer computations, so they must agree.
+    from repetita.paths import _nearest
+
+    ok = np.array(mask)
+    good = np.flatnonzero(ok)
+    table = good[np.abs(np.arange(ok.size)[:, None] - good[None, :]).argmin(axis=1)]
+    assert np.array_equal(_nearest(ok), table)
+
+
+def test_csv_path_frame_memory_is_linear(tmp_path):
+    # A 1 h path x = s³ that starts at rest: below 1 % of the peak speed (the
+    # first 6 min) the tangent of each of its 4 001 samples is borrowed from the
+    # nearest moving one. The table of all distances it replaced took
+    # 4 001 × 3 600 × 8 B = 115 MB here; the sorted search takes a few arrays of N.
+    import tracemalloc
+
+    t = np.linspace(0, 3600, 361)
+    x = (t / 3600) ** 3  # a cubic: the not-a-knot spline is exact, and moves along +x
+    f = tmp_path / "long.csv"
+    np.savetxt(
+        f,
+        np.column_stack([t, 0.5 + 0.1 * x, 0.2 + 0 * t]),
+        delimiter=",",
+        header="t,x,y",
+        comments="",
+    )
+    path = csv_path(f)
+    tt = np.linspace(0, 3600, 4001)
+    tracemalloc.start()
+    try:
+        phi = path.sample(tt)[3]
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert np.allclose(phi, 0.0)  # the path moves along +x: the tangent angle is 0
+    # 30 arrays of N doubles (1 MB) bound the spline's and the search's work.
+    assert peak < 30 * tt.size * 8
