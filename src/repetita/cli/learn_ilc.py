@@ -200,6 +200,7 @@ def _plant(args):
         gap = np.linalg.norm(arm.end_effector(q0) - path.position(np.array([0.0]))[0])
         if gap > 1e-3:
             raise InputError(f"--q0 puts the end effector {gap:.3g} m from the path's first point")
+    _check_memory(args, arm, path, params)
     try:
         plant = make_ilc_plant(
             arm,
@@ -213,6 +214,28 @@ def _plant(args):
         where = f"{args.plant}: " if params is not None else ""
         raise InputError(f"{where}{exc}") from None
     return plant, path
+
+
+def _check_memory(args, arm, path, params) -> None:
+    """Refuse, before the plant is built, a run whose arrays cannot fit (issue 23)."""
+    from repetita.ilc.memory import check_ilc_memory, estimate_ilc_memory
+
+    # The factory's sample time and the compiled engine's default substeps.
+    samples = round(path.duration / 0.025) + 1
+    substeps = (params.substeps if params is not None else None) or 8
+    est = estimate_ilc_memory(
+        arm.n,
+        arm.task_dim,
+        samples,
+        substeps,
+        args.trials or 1,
+        args.method,
+        plants=1 if params is None else 2,
+    )
+    try:
+        check_ilc_memory(est)
+    except ValueError as exc:
+        raise InputError(f"path '{path.name}': {exc}") from None
 
 
 def _run(args) -> int:

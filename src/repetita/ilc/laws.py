@@ -16,6 +16,7 @@ import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
 from repetita.ilc.filters import LeadLag, WCAMFilter, wcam_order1
+from repetita.ilc.lifted import LiftedTrialMap, RiccatiNormOptimal
 from repetita.plants.protocol import Trial
 
 __all__ = [
@@ -271,32 +272,43 @@ class NormOptimalLearner:
 
     Parameters
     ----------
-    G : ndarray, shape (N·m, N·m)
+    G : LiftedTrialMap or ndarray, shape (N·m, N·m)
         Lifted map from feedforward to output, time-major (sample k,
-        component j at index ``m k + j``).
+        component j at index ``m k + j``): in state-space form
+        (:func:`~repetita.ilc.lifted.lifted_trial_map`, O(N) memory, solved by
+        a Riccati sweep, :class:`~repetita.ilc.lifted.RiccatiNormOptimal`), or
+        as a dense matrix (solved by a Cholesky factor of ``q GᵀG + r I``;
+        (N·m)² numbers, for small cases).
     weight : float
         q, the error weight (m⁻²).
     effort : float
         r, the weight on the change of feedforward (N⁻²).
     """
 
-    def __init__(self, G: np.ndarray, weight: float = 1.0, effort: float = 1e-6):
+    def __init__(self, G, weight: float = 1.0, effort: float = 1e-6):
+        if weight <= 0 or effort <= 0:
+            raise ValueError("norm-optimal weights must be positive")
+        self.weight = float(weight)
+        self.effort = float(effort)
+        if isinstance(G, LiftedTrialMap):
+            self.G = G
+            self._size = G.size
+            self._solve = RiccatiNormOptimal(G, self.weight, self.effort).solve
+            return
         G = np.asarray(G, float)
         if G.ndim != 2 or G.shape[0] != G.shape[1]:
             raise ValueError("G must be a square lifted matrix")
-        if weight <= 0 or effort <= 0:
-            raise ValueError("norm-optimal weights must be positive")
         self.G = G
-        self.weight = float(weight)
-        self.effort = float(effort)
-        H = weight * G.T @ G + effort * np.eye(G.shape[1])
-        self._chol = cho_factor(H)
+        self._size = G.shape[0]
+        chol = cho_factor(weight * G.T @ G + effort * np.eye(G.shape[1]))
+        self._solve = lambda e: cho_solve(chol, self.weight * G.T @ e.ravel())
 
     def update(self, trial: Trial) -> np.ndarray:
         """Next feedforward (N, m).
 
         ``v_{k+1} = v_k + (q GᵀG + r I)⁻¹ q Gᵀ e_k`` on the time-major
-        vectors of the trial, with the Cholesky factor computed once.
+        vectors of the trial, with the Riccati gains (or the Cholesky factor)
+        computed once.
 
         Parameters
         ----------
@@ -316,7 +328,6 @@ class NormOptimalLearner:
         """
         e = task_error(trial)
         v = np.asarray(trial.feedforward, float)
-        if e.size != self.G.shape[0]:
-            raise ValueError(f"G is for {self.G.shape[0]} error samples, the trial has {e.size}")
-        dv = cho_solve(self._chol, self.weight * self.G.T @ e.ravel())
-        return v + dv.reshape(v.shape)
+        if e.size != self._size:
+            raise ValueError(f"G is for {self._size} error samples, the trial has {e.size}")
+        return v + np.reshape(self._solve(e), v.shape)

@@ -85,7 +85,9 @@ def make_learner(method: str, plant: RedundantArmPlant, model: Arm | None = None
                 avoidance=plant.avoidance,
             )
         if method == "norm-optimal":
-            return NormOptimalLearner(-nominal.lifted_jacobian(), weight=1.0, effort=1e-8)
+            from repetita.ilc.lifted import lifted_trial_map
+
+            return NormOptimalLearner(lifted_trial_map(nominal), weight=1.0, effort=1e-8)
         from repetita.ilc.filter_design import design_for_plant
 
         return design_for_plant(nominal).learner()

@@ -273,15 +273,51 @@ class RedundantArmPlant:
         return motor_torques(u) if P.angles == "absolute" else u
 
     # -- linearisation for norm-optimal ILC -----------------------------------------------
+    def trial_sensitivities(self, feedforward: np.ndarray | None = None):
+        """Per-interval sensitivities of the trial map along the trial driven by ``feedforward``.
+
+        The trial's linearisation as a time-varying system: ``δx_0 = 0``,
+        ``δx_{k+1} = A_k δx_k + B0_k δv_k + B1_k δv_{k+1}`` and
+        ``δ(R e)_k = C_k δx_k``. Exact: CasADi's automatic differentiation of
+        the compiled RK4 step and of the law's error. O(N) memory, unlike
+        :meth:`lifted_jacobian`; used by norm-optimal ILC
+        (:func:`repetita.ilc.lifted.lifted_trial_map`).
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, d), optional
+            Task-frame feedforward v of the trial to linearise along, N;
+            default :meth:`initial_feedforward` (zero).
+
+        Returns
+        -------
+        A : ndarray, shape (N−1, nx, nx)
+        B0, B1 : ndarray, shape (N−1, nx, d)
+            State per unit of v at the interval's start and end.
+        C : ndarray, shape (N, d, nx)
+            ``∂(R e)(t_k)/∂x_k``.
+        """
+        N, nx, d = self.t.size, self.arm.nx, self.task_dim
+        v = self.initial_feedforward() if feedforward is None else np.asarray(feedforward, float)
+        X = self.simulate(v)
+        A, B0, B1 = self._step_sensitivities(X[:-1].T, self._ref, v[:-1].T, v[1:].T)
+        A = np.asarray(A.full()).reshape(nx, N - 1, nx).transpose(1, 0, 2)
+        B0 = np.asarray(B0.full()).reshape(nx, N - 1, d).transpose(1, 0, 2)
+        B1 = np.asarray(B1.full()).reshape(nx, N - 1, d).transpose(1, 0, 2)
+        Cx = self._error_sensitivity(X.T, self.p_ref.T, self.v_ref.T, self._frame_ref, v.T).full()
+        Cx = np.asarray(Cx).reshape(d, N, nx).transpose(1, 0, 2)
+        return A, B0, B1, Cx
+
     def lifted_jacobian(self, feedforward: np.ndarray | None = None) -> np.ndarray:
         """``∂ vec(R e) / ∂ vec(v)`` of the trial map along the trial driven by ``feedforward``.
 
         The lifted linearisation of the closed loop (default: the trial without
-        feedforward). Rows are the task-frame error samples, columns the
-        feedforward samples, both time-major (sample k, component j at
-        ``dk + j``, d = 2 planar, 3 spatial); shape (dN, dN). Exact: the per-interval sensitivities
-        of the compiled RK4 step come from CasADi's automatic differentiation
-        and are chained along the trajectory. Used by norm-optimal ILC.
+        feedforward) as a dense matrix: (dN)² numbers, for small cases and
+        tests; norm-optimal ILC works on :meth:`trial_sensitivities` instead.
+        Rows are the task-frame error samples, columns the feedforward
+        samples, both time-major (sample k, component j at ``dk + j``, d = 2
+        planar, 3 spatial); shape (dN, dN). The per-interval sensitivities
+        are chained along the trajectory.
 
         Parameters
         ----------
@@ -296,14 +332,7 @@ class RedundantArmPlant:
             d rows are zero: the state at ``t_0`` does not depend on v.
         """
         N, nx, d = self.t.size, self.arm.nx, self.task_dim
-        v = self.initial_feedforward() if feedforward is None else np.asarray(feedforward, float)
-        X = self.simulate(v)
-        A, B0, B1 = self._step_sensitivities(X[:-1].T, self._ref, v[:-1].T, v[1:].T)
-        A = np.asarray(A.full()).reshape(nx, N - 1, nx).transpose(1, 0, 2)
-        B0 = np.asarray(B0.full()).reshape(nx, N - 1, d).transpose(1, 0, 2)
-        B1 = np.asarray(B1.full()).reshape(nx, N - 1, d).transpose(1, 0, 2)
-        Cx = self._error_sensitivity(X.T, self.p_ref.T, self.v_ref.T, self._frame_ref, v.T).full()
-        Cx = np.asarray(Cx).reshape(d, N, nx).transpose(1, 0, 2)
+        A, B0, B1, Cx = self.trial_sensitivities(feedforward)
         G = np.zeros((d * N, d * N))
         S = np.zeros((nx, d * N))  # ∂x_k/∂vec(v); x_0 does not depend on v
         for k in range(1, N):

@@ -198,3 +198,19 @@ class MujocoRedundantPlant(RedundantArmPlant):
         ndarray, shape (2N, 2N)
         """
         return self.model_plant.lifted_jacobian(feedforward)
+
+    def trial_sensitivities(self, feedforward: np.ndarray | None = None):
+        """The *model's* per-interval sensitivities (:attr:`model_plant`).
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, d), optional
+            Feedforward of the trial to linearise along; default zero.
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(A, B0, B1, C)`` of
+            :meth:`~repetita.plants.model_ilc.RedundantArmPlant.trial_sensitivities`.
+        """
+        return self.model_plant.trial_sensitivities(feedforward)
