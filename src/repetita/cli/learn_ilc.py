@@ -84,6 +84,28 @@ def register(laws) -> None:
         help="numerator of K_S = G / H(q) in eq. 34, N m (default 0.025 as in the seed)",
     )
     p.add_argument(
+        "--gains",
+        choices=("published", "arm"),
+        default=None,
+        help="feedback gains: published (eq. 29; on a spatial chain 200 N/m, 40 N s/m and "
+        "3 N m s/rad per joint) or arm (from the arm's task inertia, joint inertias and "
+        "springs at the start posture) (default: the plant file's gains, else published)",
+    )
+    p.add_argument(
+        "--bandwidth",
+        type=float,
+        default=None,
+        metavar="RAD_S",
+        help="with --gains arm: the loop's bandwidth, rad/s (default 10)",
+    )
+    p.add_argument(
+        "--damping-ratio",
+        type=float,
+        default=None,
+        metavar="Z",
+        help="with --gains arm: the damping ratio of the task and joint modes (default 1)",
+    )
+    p.add_argument(
         "--no-rotation",
         action="store_true",
         help="learn in x/y instead of tangential/normal components",
@@ -177,7 +199,7 @@ def _plant(args):
     from repetita.config import load_toml
     from repetita.models.loader import load_arm
     from repetita.paths import csv_path, example_path
-    from repetita.plants.cartesian import SingularityAvoidance, default_gains, task_dimension
+    from repetita.plants.cartesian import SingularityAvoidance, task_dimension
     from repetita.plants.factory import make_ilc_plant
     from repetita.plants.ilc_params import ilc_plant_params_from_mapping
 
@@ -202,10 +224,11 @@ def _plant(args):
             raise InputError(f"--q0 puts the end effector {gap:.3g} m from the path's first point")
     _check_memory(args, arm, path, params)
     try:
+        gains, q0 = _gains(args, arm, path, params, q0)
         plant = make_ilc_plant(
             arm,
             path,
-            default_gains(arm, rotate=not args.no_rotation),
+            gains,
             q0,
             params,
             avoidance=SingularityAvoidance(args.avoidance_gain) if args.avoidance == "on" else None,
@@ -214,6 +237,40 @@ def _plant(args):
         where = f"{args.plant}: " if params is not None else ""
         raise InputError(f"{where}{exc}") from None
     return plant, path
+
+
+def _gains(args, arm, path, params, q0):
+    """The feedback gains of ``--gains`` (else the plant file's), and the start posture."""
+    import numpy as np
+
+    from repetita.paths import rest_configuration
+    from repetita.plants.cartesian import select_gains
+
+    rule = args.gains or (params.gains if params is not None else None) or "published"
+    if rule != "arm":
+        for flag, value in (
+            ("--bandwidth", args.bandwidth),
+            ("--damping-ratio", args.damping_ratio),
+        ):
+            if value is not None:
+                raise InputError(f"{flag} applies to --gains arm only")
+    from_file = params is not None and params.gains == "arm" and args.gains in (None, "arm")
+    bandwidth = (
+        args.bandwidth if args.bandwidth is not None else (params.bandwidth if from_file else None)
+    )
+    ratio = (
+        args.damping_ratio
+        if args.damping_ratio is not None
+        else (params.damping_ratio if from_file else None)
+    )
+    if rule == "arm" and q0 is None:
+        # The posture the plant would start from (RedundantArmPlant's default).
+        q0 = path.q0 if path.q0 is not None else rest_configuration(arm, path.position([0.0])[0])
+        q0 = np.asarray(q0, float)
+    gains = select_gains(
+        arm, q0, rule, bandwidth=bandwidth, damping_ratio=ratio, rotate=not args.no_rotation
+    )
+    return gains, q0
 
 
 def _check_memory(args, arm, path, params) -> None:

@@ -33,15 +33,19 @@ from repetita.models import Arm
 from repetita.paths import task_rotation
 
 __all__ = [
+    "GAIN_RULES",
     "CartesianGains",
     "SingularityAvoidance",
+    "arm_gains",
     "arm_joint_damping",
     "default_gains",
     "feedback_function",
     "frame_size",
+    "joint_coordinates",
     "joint_damping_matrix",
     "manipulability",
     "manipulability_function",
+    "select_gains",
     "task_dimension",
 ]
 
@@ -127,12 +131,29 @@ def arm_joint_damping(arm: Arm, damping) -> np.ndarray:
     -------
     ndarray, shape (n, n)
     """
+    return joint_damping_matrix(damping, joint_coordinates(arm))
+
+
+def joint_coordinates(arm: Arm) -> np.ndarray:
+    """``S`` of the joint angles ``θ = S q`` on which the law's damping acts, shape (n, n).
+
+    A spatial chain's ``coordinate_map``; ``I`` for a planar arm in relative
+    angles; ``T⁻¹`` (absolute to relative angles, eq. 24) for one in absolute angles.
+
+    Parameters
+    ----------
+    arm : Arm
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+    """
     P = arm.params
     if hasattr(P, "coordinate_map"):
-        return joint_damping_matrix(damping, P.coordinate_map)
+        return np.asarray(P.coordinate_map, float)
     if P.angles == "relative":
-        return joint_damping_matrix(damping, np.eye(P.n))
-    return joint_damping_matrix(damping)
+        return np.eye(P.n)
+    return np.linalg.inv(np.tril(np.ones((P.n, P.n))))
 
 
 @dataclass(frozen=True)
@@ -208,6 +229,142 @@ def default_gains(arm: Arm, rotate: bool = True) -> CartesianGains:
         return CartesianGains(rotate=rotate)
     return CartesianGains(
         kp=(200.0,) * d, kv=(40.0,) * d, damping=(SPATIAL_DAMPING,) * arm.n, rotate=rotate
+    )
+
+
+#: Closed-loop bandwidth of :func:`arm_gains`, rad/s: a tenth of the Nyquist frequency
+#: π/T_c of the 25 ms learning sample (12.6 rad/s), rounded down, so that the
+#: loop's fastest task mode is sampled some 30 times per period. Eq. 29's
+#: K_V/K_P = 0.2 s is 2ζ/ω at ζ = 1 and ω = 10 rad/s as well.
+ARM_BANDWIDTH = 10.0
+
+#: Damping ratio of :func:`arm_gains`' task and joint modes (critical).
+ARM_DAMPING_RATIO = 1.0
+
+
+def arm_gains(
+    arm: Arm,
+    q0,
+    *,
+    bandwidth: float = ARM_BANDWIDTH,
+    damping_ratio: float = ARM_DAMPING_RATIO,
+    rotate: bool = True,
+) -> CartesianGains:
+    """Feedback gains of eq. 18 taken from the arm at its start posture.
+
+    The task-space inertia ``Λ = (J M⁻¹ Jᵀ)⁻¹`` at ``q0`` (d × d, kg) sets the
+    task gains: with its smallest eigenvalue λ, ``K_P = ω² λ`` and
+    ``K_V = 2 ζ ω λ`` in every task direction, so that no task mode of the
+    loop is faster than ω (the heavier directions are slower; the learning
+    removes what they lag). Each joint's damping ``D_i = 2 ζ ω_i / (M⁻¹)_ii``
+    gives the joint, moving alone against its effective inertia, the decay
+    rate ``2 ζ ω_i`` with ``ω_i = max(ω, √(k_i (M⁻¹)_ii))``: the bandwidth,
+    or the frequency of the joint's own spring ``k_i`` (the arm's
+    ``∂²V/∂q²`` at ``q0``, gravity included, when it is positive) if that is
+    faster, so that a stiff spring on a light joint is damped too. A light
+    wrist gets a light damping, which keeps the loop's fastest mode near ω
+    instead of ``D/M`` (3 Nms/rad on a 0.01 kg m² wrist is a pole at
+    −300 rad/s).
+
+    Parameters
+    ----------
+    arm : Arm
+        Gives ``M(q0)``, the task Jacobian ``J(q0)`` (d × n) and ``∂²V/∂q²``.
+    q0 : array_like, shape (n,)
+        Start posture, the arm's coordinates, rad.
+    bandwidth : float
+        ω, rad/s (default :data:`ARM_BANDWIDTH`).
+    damping_ratio : float
+        ζ (default :data:`ARM_DAMPING_RATIO`).
+    rotate : bool
+        Learn in the path's frame (tangential, normal(, binormal)) or world axes.
+
+    Returns
+    -------
+    CartesianGains
+
+    Raises
+    ------
+    ValueError
+        For a bandwidth or damping ratio that is not positive and finite, or a
+        posture where the task Jacobian loses rank.
+    """
+    for name, value in (("bandwidth", bandwidth), ("damping ratio", damping_ratio)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"the {name} must be positive and finite, got {value}")
+    q = np.asarray(q0, float)
+    n = arm.n
+    Minv = np.linalg.inv(arm.mass_matrix(q))
+    J = arm.task_jacobian(q)
+    inverse_inertia = np.linalg.eigvalsh(J @ Minv @ J.T)
+    if inverse_inertia.max() > 0 and inverse_inertia.min() < 1e-9 * inverse_inertia.max():
+        raise ValueError("the start posture is singular: the task inertia is unbounded")
+    lam = 1.0 / inverse_inertia.max()  # the smallest eigenvalue of Λ
+    w, z = float(bandwidth), float(damping_ratio)
+    # K_D acts on the joint angles θ = S q: inertia and stiffness in θ.
+    S = joint_coordinates(arm)
+    Si = np.linalg.inv(S)
+    # At rest ∂ṗ/∂q = −∂²V/∂q² (springs and gravity).
+    K = Si.T @ -arm.jacobian(np.concatenate([q, np.zeros(n)]))[n:, :n] @ Si
+    m_eff = 1.0 / np.diag(S @ Minv @ S.T)  # each joint's inertia with the others free
+    w_joint = np.maximum(w, np.sqrt(np.clip(np.diag(K), 0.0, None) / m_eff))
+    damping = 2 * z * w_joint * m_eff
+    d = task_dimension(arm)
+    return CartesianGains(
+        kp=(w * w * lam,) * d, kv=(2 * z * w * lam,) * d, damping=tuple(damping), rotate=rotate
+    )
+
+
+#: The rules of :func:`select_gains`: eq. 29 and its spatial extension, or from the arm.
+GAIN_RULES = ("published", "arm")
+
+
+def select_gains(
+    arm: Arm,
+    q0,
+    rule: str = "published",
+    *,
+    bandwidth: float | None = None,
+    damping_ratio: float | None = None,
+    rotate: bool = True,
+) -> CartesianGains:
+    """The feedback gains of ``rule``: :func:`default_gains` or :func:`arm_gains`.
+
+    Parameters
+    ----------
+    arm : Arm
+    q0 : array_like, shape (n,)
+        Start posture (used by ``"arm"``), rad.
+    rule : {"published", "arm"}
+        ``"published"``: eq. 29 (and 200 N/m, 40 N s/m, 3 N m s/rad on a chain);
+        ``"arm"``: from the arm's inertia and springs at ``q0``.
+    bandwidth, damping_ratio : float, optional
+        ω (rad/s) and ζ of ``"arm"``; default :data:`ARM_BANDWIDTH`,
+        :data:`ARM_DAMPING_RATIO`. Given with ``"published"``: an error.
+    rotate : bool
+        Learn in the path's frame or world axes.
+
+    Returns
+    -------
+    CartesianGains
+
+    Raises
+    ------
+    ValueError
+        For an unknown rule, or ω or ζ given with ``"published"``.
+    """
+    if rule not in GAIN_RULES:
+        raise ValueError(f"gains must be one of {', '.join(GAIN_RULES)}, not {rule!r}")
+    if rule == "published":
+        if bandwidth is not None or damping_ratio is not None:
+            raise ValueError('bandwidth and damping_ratio apply to gains = "arm" only')
+        return default_gains(arm, rotate=rotate)
+    return arm_gains(
+        arm,
+        q0,
+        bandwidth=ARM_BANDWIDTH if bandwidth is None else bandwidth,
+        damping_ratio=ARM_DAMPING_RATIO if damping_ratio is None else damping_ratio,
+        rotate=rotate,
     )
 
 

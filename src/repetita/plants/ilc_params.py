@@ -17,6 +17,7 @@ with ``model=``).
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 from repetita.plants.mismatch import mismatched_params, per_joint_values
@@ -77,6 +78,12 @@ class ILCPlantParams:
         Default None: the feedback reads the true state. MuJoCo engine only
         (the compiled feedback runs in continuous time). The recorded trial
         is the true motion either way.
+    gains : {"published", "arm"} or None
+        The feedback gains (:func:`~repetita.plants.cartesian.select_gains`):
+        eq. 29 (None, the default) or from the arm's inertia and springs at
+        the start posture (:func:`~repetita.plants.cartesian.arm_gains`).
+    bandwidth, damping_ratio : float or None
+        ω, rad/s, and ζ of ``gains = "arm"``; None: 10 rad/s and 1.
     """
 
     engine: str = "compiled"
@@ -89,6 +96,9 @@ class ILCPlantParams:
     sensor: SensorParams | None = None
     extra_stiffness: tuple[float, ...] = ()
     damping_scale: tuple[float, ...] = ()
+    gains: str | None = None
+    bandwidth: float | None = None
+    damping_ratio: float | None = None
 
     def __post_init__(self):
         for name in (*_PER_JOINT, "coulomb", "armature"):
@@ -109,6 +119,18 @@ class ILCPlantParams:
             raise ValueError('coulomb, armature and integrator need engine = "mujoco"')
         if self.engine == "compiled" and self.sensor is not None:
             raise ValueError('the sensor model needs engine = "mujoco"')
+        if self.gains not in (None, "published", "arm"):
+            raise ValueError(f'gains must be "published" or "arm", not {self.gains!r}')
+        for name in ("bandwidth", "damping_ratio"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if self.gains != "arm":
+                raise ValueError(f'{name} applies to gains = "arm" only')
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+                raise ValueError(f"{name} must be a positive number, not {value!r}")
+            if not math.isfinite(value):
+                raise ValueError(f"{name} must be finite, not {value!r}")
 
 
 def plant_arm(nominal, params: ILCPlantParams):
