@@ -43,19 +43,15 @@ def test_loop_poles_scale_with_the_bandwidth_on_an_arm_without_springs():
         assert p.real.max() < 1e-9  # stable (one pole at 0: the null space has no spring)
         ref = p if ref is None else ref
         assert np.abs(p - ref).max() < 1e-9
-    # The task directions are critically damped at ω at the lightest inertia: no
-    # pole is faster than the joint and task damping rates together (2ζω each,
-    # through the coupled inertias: measured 5.1 ω).
-    assert np.abs(ref).max() < 6
 
 
-def test_task_gains_put_the_lightest_direction_at_the_bandwidth():
-    # K_P = ω² λ_min(Λ), Λ = (J M⁻¹ Jᵀ)⁻¹: a point mass in that direction alone
+def test_task_gains_put_the_heaviest_direction_at_the_bandwidth():
+    # K_P = ω² λ_max(Λ), Λ = (J M⁻¹ Jᵀ)⁻¹: a point mass in that direction alone
     # would oscillate at ω, and K_V = 2ζωλ is critical damping of it.
     arm, q0 = deluca3r(), straight_path().q0
     g = arm_gains(arm, q0, bandwidth=8.0, damping_ratio=0.7)
     J, M = arm.task_jacobian(q0), arm.mass_matrix(q0)
-    lam = np.linalg.eigvalsh(np.linalg.inv(J @ np.linalg.solve(M, J.T))).min()
+    lam = np.linalg.eigvalsh(np.linalg.inv(J @ np.linalg.solve(M, J.T))).max()
     assert g.kp == pytest.approx((64 * lam,) * 2, rel=1e-12)
     assert g.kv == pytest.approx((2 * 0.7 * 8 * lam,) * 2, rel=1e-12)
 
@@ -94,3 +90,46 @@ def test_cli_takes_the_gains_from_the_arm_or_refuses_a_stray_option():
     )
     assert r.returncode in (0, 4), r.stderr  # 4: two trials do not reach the target
     assert "Traceback" not in r.stderr
+
+
+class _TwoJoints:
+    """A 2-joint arm in numbers only: M = diag(1, 1e-4) kg m², J = I, no springs,
+    the arm's own damping 0.1 N m s/rad on the light joint."""
+
+    n, task_dim = 2, 2
+    D = np.diag([0.0, 0.1])
+
+    class params:
+        coordinate_map = np.eye(2)
+
+    def mass_matrix(self, q):
+        return np.diag([1.0, 1e-4])
+
+    def task_jacobian(self, q):
+        return np.eye(2)
+
+    def jacobian(self, x):
+        return np.zeros((4, 4))
+
+
+def test_joint_damping_adds_what_the_arm_lacks():
+    # Target decay 2ζω = 20 1/s on each joint's inertia: 20 and 2e-3 N m s/rad. The
+    # light joint's own 0.1 N m s/rad is already 1000 1/s, so the law adds only the
+    # token 1e-3 of its target; the heavy joint gets its full 20.
+    g = arm_gains(_TwoJoints(), np.zeros(2))
+    assert g.damping == pytest.approx((20.0, 2e-6), rel=1e-12)
+    # Task: Λ = M here, λ_max = 1 kg: K_P = ω² = 100 N/m, K_V = 2ζω = 20 N s/m.
+    assert g.kp == pytest.approx((100.0, 100.0)) and g.kv == pytest.approx((20.0, 20.0))
+
+
+def test_a_diverged_linearisation_is_one_line_not_a_traceback():
+    from repetita.errors import DivergenceError
+    from repetita.ilc.lifted import lifted_trial_map
+
+    class _Blown:
+        def trial_sensitivities(self, feedforward=None):
+            A = np.full((2, 2, 2), np.nan)
+            return A, np.zeros((2, 2, 1)), np.zeros((2, 2, 1)), np.zeros((3, 1, 2))
+
+    with pytest.raises(DivergenceError, match="diverged"):
+        lifted_trial_map(_Blown())

@@ -135,8 +135,20 @@ def lifted_trial_map(plant, feedforward=None) -> LiftedTrialMap:
     LiftedTrialMap
         ``−plant.lifted_jacobian(feedforward)`` in state-space form (that dense
         matrix is for small cases and tests only).
+
+    Raises
+    ------
+    DivergenceError
+        When the trial it linearises along does not stay finite.
     """
     A, B0, B1, Cx = plant.trial_sensitivities(feedforward)
+    if not all(np.all(np.isfinite(a)) for a in (A, B0, B1, Cx)):
+        from repetita.errors import DivergenceError
+
+        raise DivergenceError(
+            "norm-optimal ILC: the model's trial to linearise along diverged (non-finite "
+            "state): the loop is faster than the plant's integration step"
+        )
     return LiftedTrialMap(A, B0, B1, -Cx)
 
 

@@ -253,12 +253,18 @@ def arm_gains(
     """Feedback gains of eq. 18 taken from the arm at its start posture.
 
     The task-space inertia ``Λ = (J M⁻¹ Jᵀ)⁻¹`` at ``q0`` (d × d, kg) sets the
-    task gains: with its smallest eigenvalue λ, ``K_P = ω² λ`` and
-    ``K_V = 2 ζ ω λ`` in every task direction, so that no task mode of the
-    loop is faster than ω (the heavier directions are slower; the learning
-    removes what they lag). Each joint's damping ``D_i = 2 ζ ω_i / (M⁻¹)_ii``
-    gives the joint, moving alone against its effective inertia, the decay
-    rate ``2 ζ ω_i`` with ``ω_i = max(ω, √(k_i (M⁻¹)_ii))``: the bandwidth,
+    task gains: with its largest eigenvalue λ, ``K_P = ω² λ`` and
+    ``K_V = 2 ζ ω λ`` in every task direction, so that the heaviest direction
+    is critically damped at ω and the lighter ones are faster, by
+    ``√(λ/λ_i)``. (With the smallest eigenvalue instead, the UR10 of
+    ``benchmarks/bench_ilc_arms.py``, λ_i = 0.50, 0.92 and 10.2 kg, got
+    50 N/m: 2.2 rad/s in its heavy direction against joint dampings set for
+    10 rad/s, 100 mm of error in trial 1, and norm-optimal ILC stalled at
+    0.4 of it; with the largest, 1/100 in 6 trials.) Each joint's damping
+    ``D_i = 2 ζ ω_i / (S M⁻¹ Sᵀ)_ii``, less the arm's own damping on that
+    joint (at least 1e-3 of it), gives the joint, moving alone against
+    its effective inertia, the decay rate ``2 ζ ω_i`` with
+    ``ω_i = max(ω, √(k_i (S M⁻¹ Sᵀ)_ii))``: the bandwidth,
     or the frequency of the joint's own spring ``k_i`` (the arm's
     ``∂²V/∂q²`` at ``q0``, gravity included, when it is positive) if that is
     faster, so that a stiff spring on a light joint is damped too. A light
@@ -299,7 +305,7 @@ def arm_gains(
     inverse_inertia = np.linalg.eigvalsh(J @ Minv @ J.T)
     if inverse_inertia.max() > 0 and inverse_inertia.min() < 1e-9 * inverse_inertia.max():
         raise ValueError("the start posture is singular: the task inertia is unbounded")
-    lam = 1.0 / inverse_inertia.max()  # the smallest eigenvalue of Λ
+    lam = 1.0 / inverse_inertia.min()  # the largest eigenvalue of Λ
     w, z = float(bandwidth), float(damping_ratio)
     # K_D acts on the joint angles θ = S q: inertia and stiffness in θ.
     S = joint_coordinates(arm)
@@ -308,7 +314,13 @@ def arm_gains(
     K = Si.T @ -arm.jacobian(np.concatenate([q, np.zeros(n)]))[n:, :n] @ Si
     m_eff = 1.0 / np.diag(S @ Minv @ S.T)  # each joint's inertia with the others free
     w_joint = np.maximum(w, np.sqrt(np.clip(np.diag(K), 0.0, None) / m_eff))
-    damping = 2 * z * w_joint * m_eff
+    # The law adds what the arm's own damping (on θ) lacks; a joint already damped
+    # faster keeps a token 1e-3 of the target (K_D > 0 for eq. 24), so that a light
+    # wrist with a realistic damper is not made faster still (the xArm7's last
+    # joint, 1.4e-4 kg m² with 0.1 N m s/rad, is a pole at −714 rad/s by itself).
+    target = 2 * z * w_joint * m_eff
+    own = np.diag(Si.T @ np.asarray(arm.D, float) @ Si)
+    damping = np.maximum(target - own, 1e-3 * target)
     d = task_dimension(arm)
     return CartesianGains(
         kp=(w * w * lam,) * d, kv=(2 * z * w * lam,) * d, damping=tuple(damping), rotate=rotate
