@@ -50,7 +50,13 @@ def test_model_based_laws_use_the_models_lifted_matrix(arm):
     plant = make_ilc_plant(arm, example_path("straight"), params=MISMATCH)
     assert isinstance(plant, MujocoRedundantPlant)
     learner = make_learner("norm-optimal", plant)
-    np.testing.assert_array_equal(learner.G, -plant.model_plant.lifted_jacobian())
+    # The law keeps the model's lifted map in state-space form: it applies the
+    # model's dense matrix, to the round-off of the same sums in another order.
+    dense = -plant.model_plant.lifted_jacobian()
+    v = np.random.default_rng(3).normal(size=dense.shape[0])
+    np.testing.assert_allclose(
+        learner.G.apply(v).ravel(), dense @ v, rtol=0, atol=1e-12 * np.abs(dense).sum(axis=1).max()
+    )
     # The model's matrix is not the plant's: the plant's masses differ by 10 %.
     assert plant.model_plant.arm is arm
 
