@@ -132,3 +132,10 @@ def test_every_serial_arm_of_the_installed_package_is_named():
     assert found <= listed, sorted(found - listed)
     for rel in listed:
         assert (folder / rel).is_file(), rel
+
+
+def test_a_bare_mjcf_file_keeps_its_own_gravity(tmp_path):
+    """Without an overlay the format comes from the suffix, and <option gravity> is read."""
+    pytest.importorskip("mujoco")
+    path = _write(tmp_path, "flat.xml", ARM_XML.replace('gravity="0 0 -9.81"', 'gravity="0 0 0"'))
+    assert chain_from_file(path).gravity == (0.0, 0.0, 0.0)

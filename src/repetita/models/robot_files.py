@@ -339,7 +339,8 @@ def chain_from_file(
     pin = _pin()
     path = Path(path)
     where = where or str(path)
-    model, notes = _parse(pin, path, _file_format(path, fmt), where)
+    fmt = _file_format(path, fmt)
+    model, notes = _parse(pin, path, fmt, where)
     joints = dict(joints or {})
     names = list(model.names)
     for jname in joints:
