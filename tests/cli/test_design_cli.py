@@ -116,7 +116,7 @@ move = 1.4
         (GOOD.replace('"scara"', '"nosuch"'), (), "unknown model 'nosuch'"),
         (GOOD.replace("input_bound = 5.0", "input_bound = 0.01"), (), "holding it needs"),
         (GOOD, ("--objective", "robust"), "needs an [uncertainty]"),
-        (GOOD, ("--starts", "0"), "--starts must be at least 1"),
+        (GOOD, ("--starts", "0"), "--starts: 0 is below the smallest accepted 1"),
         (GOOD, ("-o", "cycle.txt"), "must end in .csv"),
         (GOOD + "[design]\nobjective = 'fast'\n", (), "objective must be one of"),
     ],

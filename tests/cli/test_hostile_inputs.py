@@ -86,7 +86,6 @@ def test_a_sweep_past_the_table_of_limits_is_refused_before_its_jobs(tmp_path, o
         (["robustness", "--tol", "1e-6"], "--tol applies to --method paper only"),
         (["robustness", "--no-audit", "--eps-max", "3"], "--eps-max applies to the audit"),
         (["robustness", "--method", "paper", "--segments", "3"], "--segments applies to"),
-        (["robustness", "--method", "paper", "--seg", "3"], "--segments applies to"),
         (
             ["learn", "ilc", "--example", "straight", "--avoidance-gain", "2"],
             "--avoidance-gain applies with --avoidance on only",

@@ -108,8 +108,11 @@ def test_panda_plant_file_changes_the_simulated_arm(tmp_path):
     ("line", "message"),
     [
         ("mass_scale = [1.1, 0.9, 1.1]", "plant.toml: mass_scale needs 7 entries"),
-        ('extra_stiffness = ["a", 0, 0, 0, 0, 0, 0]', "extra_stiffness needs finite numbers"),
-        ("damping_scale = [true, 1, 1, 1, 1, 1, 1]", "got True"),
+        (
+            'extra_stiffness = ["a", 0, 0, 0, 0, 0, 0]',
+            "extra_stiffness: expected an array of numbers",
+        ),
+        ("damping_scale = [true, 1, 1, 1, 1, 1, 1]", "damping_scale: expected an array of numbers"),
     ],
 )
 def test_panda_plant_file_with_a_bad_list_is_one_line_and_exit_2(tmp_path, line, message):
@@ -162,7 +165,9 @@ def test_turntable_arm_fold_from_the_command_line(tmp_path, avoidance):
     r = _run(
         "--model", str(DATA / "turntable3r.xml"), "--path", str(DATA / "turntable3r_fold.csv"),
         "--q0", TURNTABLE_Q0, "--trials", "20",
-        "--avoidance", avoidance, "--avoidance-gain", "20", "--outdir", str(tmp_path / "out"),
+        "--avoidance", avoidance, "--outdir", str(tmp_path / "out"),
+        # The gain applies with avoidance on only (it is refused otherwise).
+        *(["--avoidance-gain", "20"] if avoidance == "on" else []),
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     res = json.loads((tmp_path / "out" / "result.json").read_text())

@@ -78,8 +78,9 @@ def refuse_ignored(args, rules) -> None:
     """
     typed = [a.split("=", 1)[0] for a in getattr(args, "argv", []) if a.startswith("--")]
     for option, applies, when in rules:
-        # argparse takes unambiguous prefixes (--seg for --segments).
-        if not applies and any(len(t) > 2 and option.startswith(t) for t in typed):
+        # The option as typed in full (an abbreviation such as --seg is not matched:
+        # a prefix can be another option's whole name, --avoidance of --avoidance-gain).
+        if not applies and option in typed:
             raise InputError(f"{option} applies {when}")
 
 
