@@ -88,6 +88,12 @@ LIMITS: dict[str, Limit] = {
         Limit("starts", 1_000, 1, "design starts, one IPOPT run each, about 2 s"),
         Limit("max_iter", 100_000, 1, "IPOPT iterations of one run"),
         Limit("jobs", 1_000_000, 1, "sweep jobs, each expanded in memory, about 2 kB"),
+        Limit(
+            "basin_workers",
+            64,
+            1,
+            "local processes of a basin search, one per direction at most; each rebuilds the arm",
+        ),
     )
 }
 

@@ -113,6 +113,7 @@ def run_panda_demo(
     from repetita.plants.rc_params import plant_params_from_mapping
     from repetita.plots.recovery import recovery_plot
     from repetita.plots.repetitive import error_plot
+    from repetita.plots.robust import share_eps_scale
     from repetita.rc.run import run_repetitive
     from repetita.robust import certify
     from repetita.robust.uncertainty import UncertainParameter, Uncertainty
@@ -161,7 +162,11 @@ def run_panda_demo(
         res = certify(cycle, unc, method, max_step=CERTIFICATE_MAX_STEP, n_random=AUDIT_RANDOM)
         robustness[method] = (res, time.perf_counter() - t0)
         write_json(out / "robustness" / f"{method}.json", res.to_dict())
-        save_figure(res.plot(), out / "robustness" / f"{method}.png")
+    # One ε axis for both, so that the page compares them by eye.
+    figures = {m: res.plot() for m, (res, _) in robustness.items()}
+    share_eps_scale(list(figures.values()))
+    for method, fig in figures.items():
+        save_figure(fig, out / "robustness" / f"{method}.png")
 
     say("learn: repetitive control, model law, on the mismatched simulated Panda")
     plant_file = bundled_robot("panda-plant.toml")

@@ -170,9 +170,9 @@ def test_a_changed_sweep_file_into_the_same_folder_keeps_only_its_rows(tmp_path)
     _write(sweep, 'kind = "noop"\n[vary]\nvalue = [2, 3, 4]\n')
     again = run_cli("sweep", sweep, "--outdir", out, "--workers", "1", "--no-plots")
     assert again.returncode == 0, again.stderr
-    assert "1 rows of an earlier sweep specification moved to results-earlier" in (
-        again.stdout + again.stderr
-    )
+    # Rich wraps the line at the terminal's width: compare the words.
+    said = " ".join((again.stdout + again.stderr).split())
+    assert "1 rows of an earlier sweep specification moved to results-earlier" in said
     rows = _rows(out)
     assert sorted(r["value"] for r in rows) == [2, 3, 4]
     assert len({r["index"] for r in rows}) == 3 and len({r["spec"] for r in rows}) == 1

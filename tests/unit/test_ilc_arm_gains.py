@@ -72,7 +72,7 @@ def test_plant_file_keys():
         ({"gains": "fast"}, "gains must be"),
         ({"bandwidth": 5.0}, 'applies to gains = "arm"'),
         ({"gains": "arm", "damping_ratio": -1.0}, "positive number"),
-        ({"gains": "arm", "bandwidth": True}, "positive number"),
+        ({"gains": "arm", "bandwidth": True}, "expected a number, got True"),
     ):
         with pytest.raises(InputError, match=needle):
             ilc_plant_params_from_mapping(bad, "p.toml")

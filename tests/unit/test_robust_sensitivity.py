@@ -60,7 +60,10 @@ def test_scara_gradient_matches_finite_differences(scara_usys):
     bm = BoxMonodromy(scara_usys)
     delta = np.array([-0.02, -0.05])  # inside the seed box, ρ ≈ 0.82
     r, g = bm.rho_grad(delta)
-    assert r == pytest.approx(floquet(scara_usys.perturbed(delta)).spectral_radius, rel=1e-12)
+    # The same grid as the box's monodromy (the default first grid, period / 500): the
+    # two then agree to round-off, while floquet's own default would refine it further.
+    same_grid = floquet(scara_usys.perturbed(delta), max_step=scara_usys.period / 500)
+    assert r == pytest.approx(same_grid.spectral_radius, rel=1e-12)
     # Negative joint-2 stiffness is the dangerous direction (seed 000 §5.2): ρ falls as δ₂ grows.
     assert g[1] < 0
     # h = 1e-6 Nm/rad against ρ'' of order 10: truncation ~1e-11, round-off ~1e-10.

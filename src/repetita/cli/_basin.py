@@ -8,9 +8,11 @@ from __future__ import annotations
 
 __all__ = ["MAX_WORKERS", "add_basin_arguments", "check_basin_arguments", "run_basin"]
 
-#: Largest ``--workers``: one process per ray at the most; more than the
-#: machine's cores only adds start-up cost (each process rebuilds the arm).
-MAX_WORKERS = 64
+from repetita.limits import LIMITS
+
+#: Largest ``--workers``, from the one table of limits: one process per ray at the
+#: most; more than the machine's cores only adds start-up cost (each rebuilds the arm).
+MAX_WORKERS = int(LIMITS["basin_workers"].largest)
 
 
 def add_basin_arguments(p) -> None:
@@ -59,7 +61,7 @@ def check_basin_arguments(args) -> None:
     """
     import math
 
-    from repetita.cli._common import check_size
+    from repetita import limits
     from repetita.errors import InputError
     from repetita.outputs import check_plot_file
 
@@ -81,7 +83,7 @@ def check_basin_arguments(args) -> None:
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be at least 1, got {args.workers}")
     if args.workers is not None:
-        check_size("--workers", args.workers, MAX_WORKERS, "one process per direction")
+        limits.check("basin_workers", args.workers, "", "--workers")
     off = args.basin_max_offset
     if off is not None and not (0 < off <= 2 * math.pi):
         raise InputError(f"--basin-max-offset must be in (0, 2 pi] rad, got {off:g}")

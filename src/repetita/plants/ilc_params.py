@@ -20,7 +20,12 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from repetita.plants.mismatch import for_joints, mismatched_params, per_joint_values
+from repetita.plants.mismatch import (
+    for_joints,
+    mismatched_params,
+    one_value_lists,
+    per_joint_values,
+)
 from repetita.plants.rc_params import ENGINES
 from repetita.plants.sensors import SensorParams, pop_sensor_table
 
@@ -191,6 +196,6 @@ def ilc_plant_params_from_mapping(mapping, where: str = "plant") -> ILCPlantPara
     """
     from repetita.config import dataclass_from_mapping
 
-    data = dict(mapping)
+    data = one_value_lists(dict(mapping), _PER_JOINT)
     overrides = pop_sensor_table(data, where)
     return dataclass_from_mapping(ILCPlantParams, data, where, **overrides)

@@ -140,3 +140,30 @@ def for_joints(values, n: int, name: str) -> tuple[float, ...]:
             f"{name} needs {n} values, one per joint (or one for all), not {len(values)}"
         )
     return values
+
+
+def one_value_lists(data: dict, keys) -> dict:
+    """A plant file's per-joint keys given as one bare number, as a list of that one value.
+
+    ``mass_scale = 1.05`` means the same as ``mass_scale = [1.05]``: one value for
+    every joint (the parameters' ``for_joints``). Wrapping it here lets the strict
+    type check of the file (:func:`repetita.config.check_types`) see the list it
+    expects, while a string or a boolean is still refused there.
+
+    Parameters
+    ----------
+    data : dict
+        The plant table, changed in place.
+    keys : iterable of str
+        The per-joint keys.
+
+    Returns
+    -------
+    dict
+        ``data``.
+    """
+    for key in keys:
+        value = data.get(key)
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            data[key] = [value]
+    return data

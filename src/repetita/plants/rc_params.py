@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from repetita.models.mjcf_export import Payload
-from repetita.plants.mismatch import for_joints, per_joint_values
+from repetita.plants.mismatch import for_joints, one_value_lists, per_joint_values
 from repetita.plants.sensors import SensorParams, pop_sensor_table
 
 __all__ = ["ENGINES", "FlexibleLink", "ScaraPlantParams", "plant_params_from_mapping"]
@@ -273,6 +273,7 @@ def plant_params_from_mapping(mapping, where: str = "plant") -> ScaraPlantParams
         if "voltage_limit" in data:
             raise InputError(f"{where}: give voltage_limit or torque_limit, not both")
         data["voltage_limit"] = data.pop("torque_limit")
+    one_value_lists(data, _PER_JOINT)
     overrides = pop_sensor_table(data, where)
     if "payload" in data:
         overrides["payload"] = dataclass_from_mapping(

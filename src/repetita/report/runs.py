@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from repetita.labels import multiplier_labels
-from repetita.report.tables import is_number, lookup
+from repetita.report.values import is_number, lookup
 
 __all__ = [
     "ARM_LABELS",

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from repetita.report.values import is_number, lookup, number_text
+
 __all__ = ["Cell", "Table", "is_number", "lookup", "number_text", "summary_tables"]
 
 
@@ -46,74 +48,6 @@ class Table:
     title: str
     columns: tuple
     rows: tuple
-
-
-def is_number(value) -> bool:
-    """Whether a JSON value is a number (``True``/``False`` are not).
-
-    Parameters
-    ----------
-    value : object
-
-    Returns
-    -------
-    bool
-    """
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def number_text(value: float, fmt: str = ".4g", scale: float = 1.0, unit: str = "") -> str:
-    """A number as displayed: scaled, formatted, with its unit.
-
-    Parameters
-    ----------
-    value : float
-        The JSON value.
-    fmt : str
-        Format spec; ``"d"`` rounds to an integer count first.
-    scale : float
-        Display value = value × scale (1000 for m shown in mm).
-    unit : str
-        Appended after a space, if not empty.
-
-    Returns
-    -------
-    str
-    """
-    shown = value * scale
-    if fmt == "d":  # integer counts stay integers (scale 1)
-        shown = round(shown)
-    return format(shown, fmt) + (f" {unit}" if unit else "")
-
-
-def lookup(obj, path: str):
-    """The value at a dotted key path (``"a.b.0"``; integers index lists).
-
-    Parameters
-    ----------
-    obj : dict or list
-        Parsed JSON.
-    path : str
-        Dotted key path.
-
-    Returns
-    -------
-    object
-        The value, or None when a key is missing.
-    """
-    for part in path.split("."):
-        if isinstance(obj, list):
-            try:
-                obj = obj[int(part)]
-            except (ValueError, IndexError):
-                return None
-        elif isinstance(obj, dict):
-            if part not in obj:
-                return None
-            obj = obj[part]
-        else:
-            return None
-    return obj
 
 
 class _Reader:
