@@ -196,3 +196,26 @@ def test_a_sweep_of_another_kind_does_not_resume_into_the_folder(tmp_path):
     proc = run_cli("sweep", other, "--outdir", out, "--dry-run")
     assert_bad_input(proc, "holds the results of a noop sweep; a design sweep would mix")
     assert (out / "results.parquet").read_bytes() == before
+
+
+def test_a_local_sweep_does_not_collide_with_another_dask_on_the_dashboard_port(tmp_path):
+    # Another Dask on the machine holds the default dashboard port 8787: the local
+    # cluster takes a free port instead, and says nothing about it.
+    import socket
+
+    holder = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        holder.bind(("127.0.0.1", 8787))
+    except OSError:
+        pass  # already held by another process: the collision this test is about
+    else:
+        holder.listen(1)
+    try:
+        sweep = _write(tmp_path / "s.toml", 'kind = "noop"\n[vary]\nvalue = [1, 2]\n')
+        proc = run_cli("sweep", sweep, "--outdir", tmp_path / "out", "--workers", "1")
+    finally:
+        holder.close()
+    assert proc.returncode == 0, proc.stderr
+    assert "8787" not in proc.stdout + proc.stderr
+    assert "already in use" not in proc.stdout + proc.stderr
