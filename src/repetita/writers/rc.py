@@ -64,8 +64,11 @@ def write_repetitive(
     files = [write_cycle_csv(out / "learned_input.csv", learned, input_only=True)]
     summary = result.to_dict()
     summary.update(state_rms_errors(result.history.trials, cycle.arm.n))
-    # The arm by name, so that a folder of its own is reported as this arm's.
+    # The arm by name, so that a folder of its own is reported as this arm's; and the
+    # payload the plant carried, which makes the task another than the seed's.
     summary.setdefault("arm", cycle.arm.params.name)
+    if getattr(params, "payload", None) is not None:
+        summary.setdefault("payload", {"mass_kg": float(params.payload.mass)})
     files.append(write_json(out / "history.json", summary))
     buf = _io.StringIO()
     buf.write("cycle,phase,pick_error_m,place_error_m\n")
