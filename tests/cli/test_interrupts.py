@@ -86,9 +86,9 @@ def _planted(folder, names):
 
 @pytest.mark.parametrize("after_s", [0.2, 1.5])
 def test_optimize_into_a_file_stops_ipopt_and_writes_nothing(tmp_path, after_s):
-    # The run: -o onto an existing cycle, SIGINT while IPOPT works
-    # (four starts keep it busy for seconds). Before, IPOPT went on for
-    # seconds and the cycle was replaced.
+    # The run: -o onto an existing cycle, SIGINT while IPOPT works (sixteen
+    # starts keep it busy for about 7 s on an idle machine; four ended before the
+    # signal). Before, IPOPT went on for seconds and the cycle was replaced.
     out = tmp_path / "cycle.csv"
     out.write_text("the earlier cycle\n")
     before = out.read_bytes()
@@ -100,7 +100,7 @@ def test_optimize_into_a_file_stops_ipopt_and_writes_nothing(tmp_path, after_s):
             time.sleep(2.0)  # start-up and the CasADi build, before IPOPT's first start
         return True
 
-    proc, err, took = _interrupt(["optimize", "--starts", "4", "-o", out], ready, after_s)
+    proc, err, took = _interrupt(["optimize", "--starts", "16", "-o", out], ready, after_s)
     _assert_clean(proc, err, took, before, out.read_bytes())
 
 
@@ -109,7 +109,7 @@ def test_optimize_into_a_folder_replaces_none_of_its_files(tmp_path, after_s):
     out = tmp_path / "out"
     before = _planted(out, ["cycle.csv", "cycle.json", "cycle.task.toml"])
     proc, err, took = _interrupt(
-        ["optimize", "--starts", "4", "--outdir", out, "--no-plots"],
+        ["optimize", "--starts", "16", "--outdir", out, "--no-plots"],
         lambda: (out / "manifest.json").exists(),
         after_s,
     )

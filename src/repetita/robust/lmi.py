@@ -166,7 +166,8 @@ class SlotProblem:
         cons.append(cp.norm(theta - center) <= radius)
         prob = cp.Problem(cp.Maximize(tau), cons)
         try:
-            prob.solve(solver=SOLVER)
+            with _sigint_after():
+                prob.solve(solver=SOLVER)
         except cp.error.SolverError:
             return None, None
         if prob.status not in _OK:
@@ -202,14 +203,27 @@ class SlotProblem:
         # The step only has to point uphill: its result is re-checked in closed
         # form, so a 1e-7 gap is plenty and saves about a third of the iterations.
         settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-7
-        solver = clarabel.DefaultSolver(
-            _Csc.from_dense(np.zeros((P + 1, P + 1))), q, _Csc.from_dense(A), b, cones, settings
-        )
-        sol = solver.solve()
+        with _sigint_after():
+            solver = clarabel.DefaultSolver(
+                _Csc.from_dense(np.zeros((P + 1, P + 1))), q, _Csc.from_dense(A), b, cones, settings
+            )
+            sol = solver.solve()
         if str(sol.status) not in ("Solved", "AlmostSolved"):
             return None, None
         x = np.asarray(sol.x)
         return x[:P], float(x[P])
+
+
+def _sigint_after():
+    """Hold a SIGINT until a Clarabel solve returns, then raise it.
+
+    Clarabel's Rust code calls back into Python for LAPACK; a KeyboardInterrupt
+    raised inside that call panics in Rust and prints its backtrace. One solve
+    takes milliseconds to seconds, so the interrupt still comes promptly.
+    """
+    from repetita import interrupt
+
+    return interrupt.deferred()
 
 
 def direct_sdp_certificate(A, Delta_v, nodes, eps_hi, rtol=1e-3, per_segment=4):
@@ -271,7 +285,8 @@ def direct_sdp_certificate(A, Delta_v, nodes, eps_hi, rtol=1e-3, per_segment=4):
     def feasible(e):
         eps.value = e
         try:
-            prob.solve(solver=SOLVER)
+            with _sigint_after():
+                prob.solve(solver=SOLVER)
         except cp.error.SolverError:
             return False
         return prob.status in _OK
