@@ -93,9 +93,9 @@ def reports(tmp_path_factory):
     """Every demo's folder (the Panda's with 2 learning cycles, a small seed-002 one),
     a URDF arm's ILC run and a synthetic sweep of 10,000 jobs, with their reports."""
     from repetita.io import write_json
-    from repetita.writers.ilc import run_redundant_demo
     from repetita.models.robot_data import example_robot_dir
     from repetita.report import write_reports
+    from repetita.writers.ilc import run_redundant_demo
     from tests.browser.synthetic_sweep import synthetic_sweep
 
     base = tmp_path_factory.mktemp("reports")
