@@ -112,6 +112,9 @@ class Cycle:
         How the cycle was defined.
     input_hold : {"linear", "zoh"}
         How ``u`` is interpolated between samples.
+    input_bound : tuple of float, optional
+        ``|u_j| ≤ input_bound[j]`` (V or Nm) when the cycle was designed with that bound
+        (:mod:`repetita.design`); learning on it keeps within it. None when not known.
     """
 
     arm: Arm
@@ -124,6 +127,7 @@ class Cycle:
     rest: tuple[tuple[float, float], ...] = ()
     kind: Literal["trajectory", "input"] = "trajectory"
     input_hold: Literal["linear", "zoh"] = "linear"
+    input_bound: tuple[float, ...] | None = None
     _coef: np.ndarray = field(init=False, repr=False)
     _input: PeriodicInput = field(init=False, repr=False)
 
@@ -255,7 +259,19 @@ class Cycle:
         q, qd, qdd = self.joint_at(t)
         u = self.input_at(t) if self.kind == "input" else self.arm.inverse_dynamics(q, qd, qdd)
         rest = self.rest
-        return Cycle(self.arm, self.period, t, q, qd, qdd, u, rest, self.kind, self.input_hold)
+        return Cycle(
+            self.arm,
+            self.period,
+            t,
+            q,
+            qd,
+            qdd,
+            u,
+            rest,
+            self.kind,
+            self.input_hold,
+            self.input_bound,
+        )
 
 
 # -- joint trajectories ------------------------------------------------------------------------

@@ -31,8 +31,13 @@ class LearningHistory:
         What happened, in one line.
     stopped_at : int or None
         Number (1-based, as the tables and messages count; ``Trial.index + 1``)
-        of the trial at which the learning was stopped for diverging; None
-        when every trial ran.
+        of the trial at which the learning was stopped for diverging or for
+        crossing a joint limit; None when every trial ran.
+    crossing : Crossing or None
+        The first joint-limit crossing (:mod:`repetita.plants.joint_limits`):
+        the trial that stopped a run with hard limits (that trial is not kept:
+        nothing of it past the crossing is valid), or the first one seen with
+        soft limits; None when every trial kept within the limits.
     """
 
     trials: tuple[Trial, ...]
@@ -40,6 +45,7 @@ class LearningHistory:
     success: bool
     message: str
     stopped_at: int | None = None
+    crossing: object = None
 
     @property
     def rms_error(self) -> np.ndarray:
@@ -102,6 +108,7 @@ def run_learning(
     progress: bool | Callable[[Trial], str] = False,
     description: str = "learning",
     pass_name: str = "trial",
+    joint_limits: str = "hard",
 ) -> LearningHistory:
     """Run ``n`` trials, updating the feedforward after each one.
 
@@ -131,13 +138,24 @@ def run_learning(
     pass_name : str
         What one pass is called in the messages: ``"trial"`` for ILC,
         ``"cycle"`` for repetitive control.
+    joint_limits : {"hard", "soft"}
+        Every trial is checked against the position and speed limits of the
+        plant's model file (:func:`~repetita.plants.joint_limits.trial_crossing`).
+        ``"hard"`` (default) stops at the first crossing, as a real arm does, and
+        keeps the best feedforward so far; ``"soft"`` notes the first crossing
+        and goes on, for studies.
 
     Returns
     -------
     LearningHistory
     """
+    from repetita.plants.joint_limits import plant_limits, trial_crossing
+
     if n < 1:
         raise ValueError("n must be at least 1")
+    if joint_limits not in ("hard", "soft"):
+        raise ValueError(f"joint_limits must be 'hard' or 'soft', got {joint_limits!r}")
+    limits, crossing = plant_limits(plant), None
     ff = np.array(plant.initial_feedforward() if feedforward is None else feedforward, float)
     trials: list[Trial] = []
     best_rms, best_ff = np.inf, ff
@@ -147,6 +165,15 @@ def run_learning(
     try:
         for k in range(n):
             trial = plant.run(ff, index=k)
+            hit = trial_crossing(limits, trial)
+            if hit is not None and crossing is None:
+                crossing = hit
+                if joint_limits == "hard":
+                    success, stopped_at = False, k + 1
+                    message = hit.words(pass_name, k + 1) + "; stopped there, kept the best input"
+                    ff = best_ff
+                    break
+                message += "; joint limits soft: " + hit.words(pass_name, k + 1)
             trials.append(trial)
             rms = trial.rms_error
             if not np.isfinite(rms) or rms > divergence_factor * best_rms:
@@ -178,7 +205,7 @@ def run_learning(
             # A run stopped early would otherwise leave a part-filled bar in a log.
             close_bars(bar[0])
             bar[0].stop()
-    return LearningHistory(tuple(trials), ff, success, message, stopped_at)
+    return LearningHistory(tuple(trials), ff, success, message, stopped_at, crossing)
 
 
 def _progress(enabled: bool, description: str, total: int):

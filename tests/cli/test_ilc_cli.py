@@ -22,7 +22,8 @@ def _run(*args, cwd=None):
 
 def test_json_output_has_the_documented_keys():
     r = _run("--example", "straight", "--trials", "3", "--json")
-    assert r.returncode == 0, r.stderr
+    # Three trials of the seed's law do not reach 1/10 of trial 1: exit 4, said why.
+    assert r.returncode == 4, r.stderr
     out = json.loads(r.stdout)  # exactly one JSON object on stdout
     assert set(out) == {
         "success",
@@ -32,7 +33,13 @@ def test_json_output_has_the_documented_keys():
         "rms_tangential_m",
         "rms_normal_m",
         "final_over_initial",
+        "window",
+        "input",
+        "joint_limit_crossing",
     }
+    assert out["success"] is False and "above the target 0.1" in out["message"]
+    assert out["window"]["max_ratio"] > out["window"]["target_ratio"] == 0.1
+    assert out["input"]["unit"] == "Nm" and len(out["input"]["max_abs_input"]) == 3
     assert len(out["rms_error_m"]) == 3
     assert out["final_over_initial"] == pytest.approx(
         out["rms_error_m"][-1] / out["rms_error_m"][0]
@@ -51,7 +58,8 @@ def _circle_csv(tmp_path):
 def test_csv_path_json_is_the_only_stdout(tmp_path):
     # Without --q0 the start comes from IPOPT, which must not print on stdout.
     r = _run("--path", str(_circle_csv(tmp_path)), "--trials", "1", "--json")
-    assert r.returncode == 0, r.stderr
+    # One trial learns nothing: not a success (exit 4), and the JSON is all of stdout.
+    assert r.returncode == 4, r.stderr
     assert len(json.loads(r.stdout)["rms_error_m"]) == 1
 
 
@@ -59,14 +67,15 @@ def test_csv_path_with_outdir(tmp_path):
     f = _circle_csv(tmp_path)
     out = tmp_path / "out"
     r = _run("--path", str(f), "--trials", "2", "--method", "pd", "--outdir", str(out))
-    assert r.returncode == 0, r.stderr
+    # Two trials are not converged (exit 4); the folder is written all the same.
+    assert r.returncode == 4, r.stderr
     res = json.loads((out / "result.json").read_text())
     assert len(res["rms_error_m"]) == 2 and res["method"] == "pd"
     for stem in ("rms", "paths", "arm_first", "arm_last", "learned_normal", "torques"):
         assert (out / f"{stem}.png").stat().st_size > 0
     assert "RMS error (mm)" in r.stdout  # the rich table, in mm
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["complete"] is True and manifest["status"] == 0
+    assert manifest["complete"] is True and manifest["status"] == 4
     # The path CSV is the input, hashed; every written file is listed.
     assert [i["path"] for i in manifest["inputs"]] == [str(f)]
     assert {e["path"] for e in manifest["files"]} == {
@@ -102,7 +111,8 @@ def test_bad_csv_column(tmp_path):
 
 def test_good_result_is_not_overwritten_on_bad_input(tmp_path):
     out = tmp_path / "out"
-    assert _run("--example", "straight", "--trials", "2", "--outdir", str(out)).returncode == 0
+    # Two trials: a complete folder, not converged (exit 4).
+    assert _run("--example", "straight", "--trials", "2", "--outdir", str(out)).returncode == 4
     before = (out / "result.json").read_text()
     r = _run("--example", "straight", "--q0", "0,0,0", "--outdir", str(out))
     assert r.returncode == 2

@@ -28,8 +28,12 @@ def json_run(tmp_path_factory):
 
 def test_rc_cli_json_keys(json_run):
     proc, _ = json_run
-    assert proc.returncode == 0, proc.stderr
+    # Three seed-law cycles are far from 1 mm: judged over the window, not a success.
+    assert proc.returncode == 4, proc.stderr
     data = json.loads(proc.stdout)
+    assert data["success"] is False and "not converged" in data["message"]
+    assert data["window"]["max_m"] > data["window"]["target_m"] == 1e-3
+    assert data["input"]["unit"] == "V" and len(data["input"]["max_abs_input"]) == 2
     assert len(data["pick_error_m"]) == 3 and len(data["place_error_m"]) == 3
     ol = data["open_loop"]
     # At least the two cycles asked for; the run goes on past the predicted recovery.
@@ -44,8 +48,10 @@ def test_rc_cli_json_keys(json_run):
 
 def test_rc_cli_table_names_the_model_of_the_prediction():
     proc = _run("--law", "model", "--cycles", "2", "--open-loop-cycles", "2")
-    assert proc.returncode == 0, proc.stderr
     text = " ".join(proc.stdout.split())  # the table may wrap lines
+    # Two cycles do not make a converged run; the figures are printed all the same.
+    assert proc.returncode == 4, proc.stderr
+    assert "not converged" in text
     # The model law predicts on its identified model, Coulomb friction included.
     assert "the identified model with its Coulomb friction predicts" in text
     assert "comes back within 1 mm in 2 cycles" in text
@@ -98,7 +104,8 @@ def test_rc_cli_reads_a_cycle_csv(tmp_path):
 
     path = write_cycle_csv(tmp_path / "cycle.csv", seed_cycle(dt=0.004))
     proc = _run(str(path), "--law", "seed", "--cycles", "2", "--open-loop-cycles", "1", "--json")
-    assert proc.returncode == 0, proc.stderr
+    # Two seed-law cycles are not converged (exit 4); the file was read and run.
+    assert proc.returncode == 4, proc.stderr
     data = json.loads(proc.stdout)
     # The first cycle starts on the cycle at the pick: the pick error is small,
     # the place error shows the plant's mismatch (tens of cm, as with the built-in cycle).

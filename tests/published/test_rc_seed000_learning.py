@@ -17,7 +17,8 @@ from repetita.trials import run_learning
 
 @pytest.fixture(scope="module")
 def seed_result(seed_cycle):
-    return run_repetitive(seed_cycle, law="seed", cycles=40, open_loop_cycles=6)
+    # Judged against the seed's own hardware level (Fig. 5: 2.5 cm at place), not 1 mm.
+    return run_repetitive(seed_cycle, law="seed", cycles=40, open_loop_cycles=6, tol=0.025)
 
 
 @pytest.fixture(scope="module")
@@ -30,9 +31,12 @@ def test_rc_seed_law_reaches_seed_hardware_accuracy_within_40_cycles(seed_result
 
     Checked on the 40th learning cycle and on the input learned in 40 cycles,
     run open-loop until settled (what the seed reports after learning). While
-    α > 0 the per-cycle error still fluctuates by several mm.
+    α > 0 the per-cycle error still fluctuates by several mm: over cycles 31–40
+    the window's max is 10.4 mm at pick and 12.6 mm at place (docs/repetitive.md),
+    within the 2.5 cm the run is judged on, with no burst and no growth.
     """
-    assert seed_result.success
+    assert seed_result.success and seed_result.verdict.converged
+    assert seed_result.verdict.max <= 0.025
     assert seed_result.pick_error[-1] <= 0.01
     assert seed_result.place_error[-1] <= 0.025
     assert seed_result.steady_error[0] <= 0.01

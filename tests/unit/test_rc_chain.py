@@ -144,5 +144,8 @@ def test_seed_law_with_the_gain_rule_learns_on_the_panda():
     # Measured: place error 36.6 mm in cycle 1, 9.7 mm in cycle 10 (6.3 mm at
     # 25, where α has faded); gains too high for a joint would diverge and
     # too low ones would leave the first error, so halving it is the check.
-    assert res.success
+    # All ten cycles ran without diverging; 9.7 mm is not the 1 mm target, so the
+    # run is not a success.
+    assert res.history.success and res.stopped_at is None
+    assert not res.success and "not converged" in res.message
     assert res.place_error[-1] < 0.5 * res.place_error[0]

@@ -109,6 +109,27 @@ def register(laws) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument(
+        "--target-reduction",
+        type=float,
+        default=None,
+        metavar="R",
+        help="target: RMS error at most R times trial 1's over the last --window trials, "
+        "else success is false and the exit status 4 (default 0.1)",
+    )
+    p.add_argument(
+        "--window",
+        type=int,
+        default=None,
+        help="trials over which convergence is judged: max, median, trend, bursts "
+        "(default 10, at most the second half of the run)",
+    )
+    p.add_argument(
+        "--soft-joint-limits",
+        action="store_true",
+        help="note a crossing of the model file's joint limits and go on, for studies "
+        "(default: a crossing stops the run, exit 4)",
+    )
+    p.add_argument(
         "--log",
         metavar="DIR",
         help="replay the hardware trials logged in DIR (plant.toml with outputs x,y for a "
@@ -237,18 +258,19 @@ def _run(args) -> int:
     from repetita.cli._common import check_size
 
     check_size("--trials", args.trials, MAX_TRIALS, "each trial is kept in memory")
+    judged = _judgement(args)
     from repetita.cli._common import check_learning_outputs
 
     check_learning_outputs(args)
     plant, path = _plant(args)
     if not args.outdir:
-        result = run_ilc(plant, args.method, args.trials, progress=True)
+        result = run_ilc(plant, args.method, args.trials, progress=True, **judged)
     else:
         from repetita.cli._common import open_results_folder
 
         model_file = args.model if args.model and Path(args.model).is_file() else None
         with open_results_folder(args, args.outdir, [args.path, args.plant, model_file]) as folder:
-            result = run_ilc(plant, args.method, args.trials, progress=True)
+            result = run_ilc(plant, args.method, args.trials, progress=True, **judged)
             _write_outdir(args, result, plant, path)
             from repetita.writers.ilc import write_ilc_animation
 
@@ -334,6 +356,13 @@ def _table(result, conv) -> None:
     con = Console()
     con.print(table)
     con.print(f"final / initial RMS error: {result.final_over_initial:.3g}. {result.message}")
+    v = result.verdict
+    if v is not None:
+        con.print(
+            f"trials {v.first}–{v.first + v.window - 1}: RMS error over trial 1's median "
+            f"{v.median:.3g}, max {v.max:.3g}, trend {v.trend:+.2g} per trial; "
+            + (f"converged within {v.target:g}" if v.converged else f"not converged ({v.reason})")
+        )
     if conv:
         con.print(f"eq. 10 at q0: {conv['analysis'].message}")
         con.print(
@@ -341,6 +370,21 @@ def _table(result, conv) -> None:
             f"{1e3 * conv['predicted_limit_rms']:.3g} mm; "
             f"last trial {1e3 * conv['last_trial_rms']:.3g} mm"
         )
+
+
+def _judgement(args) -> dict:
+    """``run_ilc``'s target, window and joint-limit mode from the options, checked."""
+    from repetita.ilc.run import DEFAULT_REDUCTION
+    from repetita.settled import DEFAULT_WINDOW
+
+    r = DEFAULT_REDUCTION if args.target_reduction is None else args.target_reduction
+    if not 0 < r < float("inf"):
+        raise InputError(f"--target-reduction must be a positive ratio, got {r:g}")
+    w = DEFAULT_WINDOW if args.window is None else args.window
+    if w < 1:
+        raise InputError(f"--window must be at least 1, got {w}")
+    soft = "soft" if args.soft_joint_limits else "hard"
+    return {"reduction": r, "window": w, "joint_limits": soft}
 
 
 def _run_logged(args) -> int:
@@ -364,6 +408,9 @@ def _run_logged(args) -> int:
             "--outdir": args.outdir,
             "--write-logs": args.write_logs,
             "--plant": args.plant,
+            "--target-reduction": args.target_reduction,
+            "--window": args.window,
+            "--soft-joint-limits": args.soft_joint_limits or None,
         },
     )
     if args.method == "pd":

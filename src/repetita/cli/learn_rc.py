@@ -80,6 +80,36 @@ def register(laws) -> None:
         metavar="FILE.csv",
         help="with --log: the CSV of the next feedforward (t,ff1,ff2); required there, no default",
     )
+    p.add_argument(
+        "--tol",
+        type=float,
+        default=None,
+        metavar="MM",
+        help="target: pick and place errors within MM millimetres over the last --window "
+        "cycles, else success is false and the exit status 4 (default 1)",
+    )
+    p.add_argument(
+        "--window",
+        type=int,
+        default=None,
+        help="cycles over which convergence is judged: max, median, trend, bursts "
+        "(default 10, at most the second half of the run)",
+    )
+    p.add_argument(
+        "--input-bound",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="U",
+        help="|u_j| <= U the learning keeps to, V, one value or one per joint (default: the "
+        "cycle's design bound, else the plant's voltage_limit)",
+    )
+    p.add_argument(
+        "--soft-joint-limits",
+        action="store_true",
+        help="note a crossing of the model file's joint limits and go on, for studies "
+        "(default: a crossing stops the run, exit 4)",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument(
         "--animation",
@@ -138,6 +168,24 @@ def _gain_scale(args) -> float:
     return args.gain_scale
 
 
+def _check_judgement(args) -> None:
+    """Check --tol, --window and --input-bound; set their defaults."""
+    if args.tol is None:
+        args.tol = 1.0
+    if not (args.tol > 0 and args.tol < float("inf")):
+        raise InputError(f"--tol must be a positive number of mm, got {args.tol:g}")
+    if args.window is None:
+        args.window = 10
+    if args.window < 1:
+        raise InputError(f"--window must be at least 1, got {args.window}")
+    if args.input_bound is not None:
+        bad = [v for v in args.input_bound if not (v > 0 and v < float("inf"))]
+        if bad or len(args.input_bound) not in (1, 2):
+            raise InputError(
+                f"--input-bound needs 1 or 2 positive finite values (V), got {args.input_bound}"
+            )
+
+
 def _load(args):
     # Check the cheap options before importing the numerics.
     for name in ("dt", "ff_rtol"):
@@ -155,6 +203,7 @@ def _load(args):
     check_size("--open-loop-cycles", args.open_loop_cycles, MAX_CYCLES, "as --cycles")
     if args.open_loop_cycles < 1:
         raise InputError(f"--open-loop-cycles must be at least 1, got {args.open_loop_cycles}")
+    _check_judgement(args)
     args.gain_scale = _gain_scale(args)
     from repetita.cli._common import check_learning_outputs
 
@@ -258,7 +307,10 @@ def _run(args) -> int:
     )
     out = console()
     out.print(table)
+    out.print(_window_sentence(result))
+    out.print(_input_sentence(result))
     out.print(_recovery_sentence(result))
+    out.print(_targets_sentence(result))
     if result.predicted_without_friction is not None:
         wo = result.predicted_without_friction.cycles_to_recover
         out.print(
@@ -277,15 +329,64 @@ def _run(args) -> int:
     return learning_status(result.success)
 
 
+def _window_sentence(result) -> str:
+    """The learning's last cycles judged: median, max, trend and the verdict, in words."""
+    v = result.verdict
+    head = (
+        f"cycles {v.first}–{v.first + v.window - 1}: pick/place error median "
+        f"{1e3 * v.median:.3g} mm, max {1e3 * v.max:.3g} mm, trend "
+        f"{1e3 * v.trend:+.2g} mm per cycle"
+    )
+    if v.converged:
+        return head + f"; converged within {1e3 * v.target:g} mm"
+    return head + f"; not converged ({v.reason})"
+
+
+def _input_sentence(result) -> str:
+    """The learned input's largest value per actuator against the bound, and where it is active."""
+    unit = result.input_unit
+    peak = " / ".join(f"{v:.3g}" for v in result.max_abs_input)
+    text = f"learned input: max |u| {peak} {unit}"
+    if result.input_bound is None:
+        return text + " (no bound)"
+    text += " within the bound " + " / ".join(f"{v:g}" for v in result.input_bound) + f" {unit}"
+    act = result.active_bound()
+    if not act:
+        return text + ", never on it"
+    parts = []
+    for j in sorted({a.actuator for a in act}):
+        runs = [a for a in act if a.actuator == j]
+        samples = sum(a.last - a.first + 1 for a in runs)
+        span = f"{runs[0].first}–{max(a.last for a in runs)}"
+        total = 1e3 * sum(a.duration for a in runs)
+        parts.append(f"u{j + 1} at {samples} samples in {span} ({total:.0f} ms in all)")
+    return text + "; on it: " + ", ".join(parts)
+
+
+def _targets_sentence(result) -> str:
+    """The learned orbit's distance from the targets, and the return to the targets."""
+    tol = f"{1e3 * result.recover_tol:g} mm"
+    pick, place = 1e3 * result.steady_error
+    text = f"the learned orbit passes {pick:.2f} / {place:.2f} mm from the pick / place targets"
+    if not result.targets_reachable:
+        return text + f"; back within {tol} of the targets: n/a (the orbit itself is farther)"
+    k = result.cycles_to_targets
+    return text + (
+        f"; back within {tol} of the targets in {k} cycles"
+        if k is not None
+        else f"; not back within {tol} of the targets in the cycles run"
+    )
+
+
 def _recovery_sentence(result) -> str:
     """The measured and predicted open-loop recovery from the perturbed start, in words."""
     tol = f"{1e3 * result.recover_tol:g} mm"
     dq = ", ".join(f"{v:g}" for v in result.perturbation[:2])
     rec, pred = result.cycles_to_recover, result.predicted.cycles_to_recover
     measured = (
-        f"not back within {tol} in the {len(result.open_loop)} cycles run"
+        f"not back within {tol} of the learned orbit in the {len(result.open_loop)} cycles run"
         if rec is None
-        else f"back within {tol} of the learned motion in {rec} cycles"
+        else f"back within {tol} of the learned orbit in {rec} cycles"
     )
     predicted = "more" if pred is None else str(pred)
     return (
@@ -318,6 +419,10 @@ def _learn(args, cycle, params):
         open_loop_cycles=args.open_loop_cycles,
         gains=SeedRCGains(scale=args.gain_scale),
         progress=not args.json,
+        input_bound=args.input_bound,
+        tol=1e-3 * args.tol,
+        window=args.window,
+        joint_limits="soft" if args.soft_joint_limits else "hard",
     )
 
 
@@ -335,6 +440,10 @@ def _run_logged(args) -> int:
             "--write-logs": args.write_logs,
             "--cycles": args.cycles,
             "--open-loop-cycles": args.open_loop_cycles,
+            "--tol": args.tol,
+            "--window": args.window,
+            "--input-bound": args.input_bound,
+            "--soft-joint-limits": args.soft_joint_limits or None,
         },
     )
     if args.dt is not None and not args.dt > 0:

@@ -22,6 +22,7 @@ repeated from the solution (at most three times).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -588,7 +589,8 @@ def optimize_cycle(
         report(IterationReport("polish", 0, float("nan")))
         theta = par.polish(theta)
     report(IterationReport("evaluate", 0, float("nan")))
-    cycle = par.cycle(theta, dt=dt)
+    # The cycle carries the bound it was designed within: learning on it keeps to it.
+    cycle = dataclasses.replace(par.cycle(theta, dt=dt), input_bound=tuple(map(float, bound)))
     result = floquet(cycle)
     rest_error = _rest_error(task, cycle)
     within = bool(np.all(umax <= bound * (1 + _BOUND_RTOL)))

@@ -70,6 +70,7 @@ start from).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import replace
 
@@ -451,6 +452,8 @@ def robust_design(
     records = tuple(records)
     elapsed = time.perf_counter() - t0
     cert, fl, cycle, theta, umax = (best[k] for k in ("cert", "floquet", "cycle", "theta", "umax"))
+    # The cycle carries the bound it was designed within: learning on it keeps to it.
+    cycle = dataclasses.replace(cycle, input_bound=tuple(map(float, task.input_bound)))
     if best["status"] != "start":
         message = (
             f"robust design: eps_x {cert.eps_x:.4g} (rho-optimal cycle: {cert0.eps_x:.4g}) "

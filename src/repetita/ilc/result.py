@@ -52,6 +52,9 @@ class ILCResult:
         The learning law that was run.
     rms_binormal : ndarray, shape (n_trials,), or None
         RMS binormal error of a spatial path, m; None for a planar one.
+    verdict : WindowVerdict or None
+        The RMS error over trial 1's judged over the last trials
+        (:func:`repetita.settled.judge_window`); ``success`` needs it converged.
     """
 
     name: str
@@ -66,6 +69,13 @@ class ILCResult:
     message: str
     learner: object = None
     rms_binormal: np.ndarray | None = None
+    verdict: object = None
+
+    @property
+    def max_abs_input(self) -> np.ndarray:
+        """Largest joint torque ``|τ_j|`` per joint over the last trial, shape (n,), Nm."""
+        ex = self.history.trials[-1].extras
+        return np.max(np.abs(ex.get("torques", ex.get("u"))), axis=0)
 
     def convergence(self) -> dict | None:
         """Eqs. 10–11 for a :class:`~repetita.ilc.laws.DeLucaLearner` run, else None.
@@ -147,7 +157,13 @@ class ILCResult:
         }
         if self.rms_binormal is not None:
             out["rms_binormal_m"] = self.rms_binormal
-        return out | {"final_over_initial": self.final_over_initial}
+        extra = {"final_over_initial": self.final_over_initial}
+        if self.verdict is not None:
+            extra["window"] = self.verdict.to_dict("ratio")
+        extra["input"] = {"unit": "Nm", "max_abs_input": self.max_abs_input, "bound": None}
+        crossing = self.history.crossing
+        extra["joint_limit_crossing"] = None if crossing is None else vars(crossing)
+        return out | extra
 
     def _repr_html_(self) -> str:
         """A short table and the RMS error per trial, for notebooks."""

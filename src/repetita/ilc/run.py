@@ -7,8 +7,12 @@ import numpy as np
 from repetita.ilc.result import ILCResult
 from repetita.models import Arm
 from repetita.plants.model_ilc import RedundantArmPlant
+from repetita.settled import DEFAULT_WINDOW, judge_window
 
-__all__ = ["METHODS", "make_learner", "run_ilc"]
+__all__ = ["DEFAULT_REDUCTION", "METHODS", "make_learner", "run_ilc"]
+
+#: Default target of a run: the window's RMS error at most this times trial 1's.
+DEFAULT_REDUCTION = 0.1
 
 
 #: Learning laws by CLI name.
@@ -105,6 +109,9 @@ def run_ilc(
     learner=None,
     progress: bool = False,
     name: str | None = None,
+    reduction: float = DEFAULT_REDUCTION,
+    window: int = DEFAULT_WINDOW,
+    joint_limits: str = "hard",
 ) -> ILCResult:
     """Run ``trials`` trials of Cartesian ILC on ``plant``.
 
@@ -119,6 +126,17 @@ def run_ilc(
         Show a progress bar over the trials on stderr.
     name : str, optional
         Label; default the path name.
+    reduction : float
+        The learning's target: the RMS error over trial 1's must keep at or below this
+        over the last ``window`` trials (:data:`DEFAULT_REDUCTION`, one order of
+        magnitude; seed 002's Fig. 6 shows two, ``0.01``).
+    window : int
+        Trials over which convergence is judged (:func:`repetita.settled.judge_window`):
+        the window's max within ``reduction``, no burst, no growth, else ``success``
+        is False.
+    joint_limits : {"hard", "soft"}
+        A crossing of the model file's joint limits stops the run or is only noted
+        (:func:`~repetita.trials.run_learning`).
 
     Returns
     -------
@@ -133,9 +151,24 @@ def run_ilc(
         trials,
         progress=_progress_text if progress else False,
         description=f"ilc {name or plant.path.name}, trial",
+        joint_limits=joint_limits,
     )
+    if not hist.trials:
+        from repetita.plants.joint_limits import JointLimitCrossed
+
+        raise JointLimitCrossed(hist.message)
     comp = np.array([np.sqrt(np.mean(tr.extras["path_error"] ** 2, axis=0)) for tr in hist.trials])
     rms = hist.rms_error
+    verdict = judge_window(
+        rms / rms[0] if rms[0] > 0 else rms,
+        window=window,
+        target=reduction,
+        what="RMS error over trial 1's",
+        pass_name="trial",
+    )
+    message = hist.message
+    if hist.success and not verdict.converged:
+        message += "; not converged: " + verdict.reason
     return ILCResult(
         name=name or plant.path.name,
         method=method,
@@ -146,7 +179,8 @@ def run_ilc(
         rms_normal=comp[:, 1],
         rms_binormal=comp[:, 2] if comp.shape[1] == 3 else None,
         final_over_initial=float(rms[-1] / rms[0]),
-        success=hist.success,
-        message=hist.message,
+        success=hist.success and verdict.converged,
+        message=message,
         learner=learner,
+        verdict=verdict,
     )

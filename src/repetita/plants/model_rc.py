@@ -321,6 +321,10 @@ class ScaraPlant(_SampledCyclePlant):
         self._n_ee = cycle.arm.task_dim
         self._buffer = self._roll.buffer()
         self.sensor = SensorModel(p.sensor, self.model.gear, p.dt)
+        from repetita.plants.joint_limits import JointLimits
+
+        # The true velocities are worked out only for an arm whose file limits them.
+        self._limited = JointLimits.of(cycle.arm) is not None
         self.reset(x0)
 
     @property
@@ -425,4 +429,5 @@ class ScaraPlant(_SampledCyclePlant):
         self._x = X[-1].copy()
         self._time += self.N * self.dt
         x = X[:-1]
-        return cycle_trial(self, index, u, x, x[:, : self.n], ee)
+        qd = self.model.arm.split(x)[1][:, : self.n] if self._limited else None
+        return cycle_trial(self, index, u, x, x[:, : self.n], ee, qd)

@@ -53,7 +53,7 @@ class _SampledCyclePlant:
         return u
 
 
-def cycle_trial(plant, index: int, u, x, q, ee) -> Trial:
+def cycle_trial(plant, index: int, u, x, q, ee, qd=None) -> Trial:
     """The :class:`~repetita.plants.protocol.Trial` of one simulated cycle of an RC plant.
 
     One place for what the compiled and the MuJoCo plant report: the sensor's
@@ -75,6 +75,9 @@ def cycle_trial(plant, index: int, u, x, q, ee) -> Trial:
         The true joint coordinates, rad.
     ee : ndarray, shape (N, d)
         The true gripper positions, m.
+    qd : ndarray, shape (N, n), optional
+        The true joint velocities, rad/s, for the joint-limit check
+        (:mod:`repetita.plants.joint_limits`).
 
     Returns
     -------
@@ -91,6 +94,8 @@ def cycle_trial(plant, index: int, u, x, q, ee) -> Trial:
         "u": np.clip(u, -lim, lim),
         "pick_place_error": err,
     }
+    if qd is not None:
+        extras["qd"] = qd
     return Trial(
         index=int(index),
         t=plant._t,

@@ -115,6 +115,17 @@ def error_plot(result, ax=None):
 
     ax.axvspan(0.5, n_learn + 0.5, color="0.92", zorder=0)
     ax.axvline(n_learn + 0.5, color="k", lw=0.8, label="learning off, knock")
+    v = getattr(result, "verdict", None)
+    if v is not None:
+        # The window convergence is judged over, and the target its max must keep within.
+        ax.axvspan(v.first - 0.5, v.first + v.window - 0.5, color="tab:green", alpha=0.12)
+        ax.hlines(v.target, v.first - 0.5, v.first + v.window - 0.5, colors="tab:green")
+        ax.plot(
+            [],
+            [],
+            color="tab:green",
+            label="window: " + ("converged" if v.converged else "not converged"),
+        )
     ax.set_xlabel("cycle")
     ax.set_ylabel("gripper error (m)")
     ax.grid(True, which="both", alpha=0.3)
@@ -131,6 +142,9 @@ def error_plot(result, ax=None):
 
 def input_plot(result, ax=None):
     """The input of every learning cycle, one colour per cycle (two panels, one per motor).
+
+    The bound the learning kept to is drawn dashed, and the samples where the learned input
+    sits on it are shaded.
 
     Parameters
     ----------
@@ -151,8 +165,18 @@ def input_plot(result, ax=None):
         for k, tr in enumerate(trials):
             a.plot(tr.t, tr.feedforward[:, j], color=cmap(k / max(1, len(trials) - 1)), lw=0.7)
         a.plot(result.t, result.feedforward[:, j], "k-", lw=1.4, label="learned")
+        bound = getattr(result, "input_bound", None)
+        unit = getattr(result, "input_unit", "V")
+        if bound is not None:
+            # The bound the learning kept to, and the samples where the learned input sits on it.
+            for sign in (1, -1):
+                a.axhline(sign * bound[j], color="r", ls="--", lw=0.9)
+            a.plot([], [], "r--", lw=0.9, label=f"bound ±{bound[j]:g} {unit}")
+            for act in result.active_bound():
+                if act.actuator == j:
+                    a.axvspan(result.t[act.first], result.t[act.last], color="r", alpha=0.15)
         a.set_xlabel("t (s)")
-        a.set_ylabel(f"u{j + 1} (V)")
+        a.set_ylabel(f"u{j + 1} ({unit})")
         a.grid(alpha=0.3)
     axes[0].legend(fontsize=8, loc="lower left")
     fig.suptitle(f"SCARA, {result.law} law: input of every learning cycle", fontsize=10)

@@ -26,6 +26,7 @@ from repetita.models.mjcf_export import Payload
 from repetita.plants.protocol import Trial
 from repetita.rc.identify import MismatchEstimate, identify_mismatch
 from repetita.rc.lifted import LiftedCycle, _basis_support, _lower_inverse, lifted_cycle
+from repetita.signals.bounded import bounded_step, input_bound_vector, project
 
 __all__ = ["ModelRC", "ModelRCSettings"]
 
@@ -154,6 +155,13 @@ class ModelRC:
     Only positions are used: the encoder velocity is a filtered difference of
     the same positions, so it adds lag and no information.
 
+    With an input bound ``ū`` the step is the bounded least-squares one: the same cost
+    minimised subject to ``|u_{c+1}| ≤ ū`` at every sample
+    (:func:`~repetita.signals.bounded.bounded_step`), solved only when the unbounded step
+    would leave the bound. The step actually taken is then known exactly, so the estimate
+    of the next start state (which uses the last ``δw``) stays right; clipping the input
+    afterwards would break it.
+
     Parameters
     ----------
     cycle : Cycle
@@ -163,11 +171,19 @@ class ModelRC:
     settings : ModelRCSettings
     lifted : LiftedCycle, optional
         Reuse a lifted map built before.
+    input_bound : float or sequence of float, optional
+        ``ū`` per actuator, V or Nm; None learns without one.
     """
 
     def __init__(
-        self, cycle: Cycle, dt: float, settings: ModelRCSettings | None = None, lifted=None
+        self,
+        cycle: Cycle,
+        dt: float,
+        settings: ModelRCSettings | None = None,
+        lifted=None,
+        input_bound=None,
     ):
+        self.input_bound = None if input_bound is None else np.asarray(input_bound, float)
         self.settings = ModelRCSettings() if settings is None else settings
         s = self.settings
         self.cycle = cycle
@@ -232,7 +248,8 @@ class ModelRC:
         # λ bounds the condition number by 1 + n_w / regularisation (λ_max ≤
         # trace H), so the explicit inverse loses at most that factor of
         # round-off; numpy alone keeps scipy.linalg out of the command's imports.
-        self._inv_chol = _lower_inverse(np.linalg.cholesky(H + lam * np.eye(H.shape[0])))
+        self._normal = H + lam * np.eye(H.shape[0])
+        self._inv_chol = _lower_inverse(np.linalg.cholesky(self._normal))
         # Gsᵀ δq = c_G Gᵀ δq + c_P Pᵀ (Oᵀ δq), through the chunks.
         self._n_G = n_G
         self._SGamma = P * n_P  # zero without a periodic block
@@ -275,7 +292,9 @@ class ModelRC:
         self.estimate = est
         arm = est.arm(self.cycle.arm)
         c = self.cycle
-        corrected = Cycle(arm, c.period, c.t, c.q, c.qd, c.qdd, c.u, c.rest, c.kind, c.input_hold)
+        corrected = Cycle(
+            arm, c.period, c.t, c.q, c.qd, c.qdd, c.u, c.rest, c.kind, c.input_hold, c.input_bound
+        )
         from repetita.rc.friction import friction_system
 
         self.model_system = friction_system(corrected, est.coulomb, s.friction_velocity)
@@ -342,12 +361,35 @@ class ModelRC:
             step_next = self.lifted.monodromy @ step_now + self.lifted.Gamma_N @ last_dw
         rhs = self._GsO @ step_next + self._stacked_transpose(dq)
         dw = -s.gain * (self._inv_chol.T @ (self._inv_chol @ rhs))
+        u = np.asarray(trial.feedforward, float)
+        m = u.shape[1]
+        bound = input_bound_vector(self.input_bound, m)
+        nxt = u + self._input_change(dw, m)
+        if bound is not None and np.any(np.abs(nxt) > bound):
+            # The same cost, ½ zᵀ (H + λI) z + rhsᵀ z, with u + β B z inside the bound.
+            z = bounded_step(self._normal, rhs, s.gain * self._basis_matrix(m), u, bound)
+            dw = s.gain * z
+            # Round-off of the solver (its tolerance, relative 1e-8) may leave a sample a
+            # hair outside; the projection moves it by no more than that.
+            nxt = project(u + self._input_change(dw, m), bound)
         self._last = (dq, dw)
-        m = trial.feedforward.shape[1]
-        # basis @ δw over the few hats of each sample (the dense basis is 2 MB).
+        return nxt
+
+    def _input_change(self, dw: np.ndarray, m: int) -> np.ndarray:
+        """``basis @ δw`` as an input change (N, m), over the few hats of each sample."""
+        # The dense basis is 2 MB; the hats are a few per sample.
         rows, knots, weights = self._hats
         W = dw.reshape(-1, m)
-        du = np.column_stack(
+        return np.column_stack(
             [np.bincount(rows, weights * W[knots, i], minlength=self.N) for i in range(m)]
         )
-        return trial.feedforward + du
+
+    def _basis_matrix(self, m: int):
+        """The basis as a sparse (N m, n_w) map from ``δw`` to the input's samples, row-major."""
+        import scipy.sparse as sp
+
+        rows, knots, weights = self._hats
+        r = (rows[:, None] * m + np.arange(m)).ravel()
+        c = (knots[:, None] * m + np.arange(m)).ravel()
+        v = np.repeat(weights, m)
+        return sp.csr_matrix((v, (r, c)), shape=(self.N * m, self._normal.shape[0]))

@@ -10,6 +10,8 @@ from repetita.recovery import (
     RecoveryPrediction,
     RecoveryRadius,
 )
+from repetita.settled import WindowVerdict
+from repetita.signals.bounded import active_intervals
 from repetita.trials import LearningHistory
 
 __all__ = ["RepetitiveResult", "model_words"]
@@ -94,7 +96,21 @@ class RepetitiveResult:
         prediction is the hybrid cycle's, in velocity coordinates
         (:func:`repetita.robust.payload.payload_system`), else the nominal model.
     success : bool
+        True only when learning ran to the end, converged over the window
+        (``verdict``) and the open loop kept within the joint limits.
     message : str
+    verdict : WindowVerdict or None
+        The pick/place error (the larger of the two, m) judged over the last cycles
+        (:func:`repetita.settled.judge_window`).
+    input_bound : ndarray, shape (m,), or None
+        ``ū`` the learning kept to, V or Nm.
+    input_unit : str
+        ``"V"`` or ``"Nm"``.
+    cycles_to_targets : int or None
+        Open-loop cycles before the gripper is back within ``recover_tol`` of the pick
+        and place targets themselves (not of the learned orbit) and stays there; None
+        when it is not within the run, or when the learned orbit is itself farther
+        from the targets than ``recover_tol`` (:attr:`targets_reachable` False: n/a).
     """
 
     law: str
@@ -119,6 +135,47 @@ class RepetitiveResult:
     success: bool
     message: str
     predicted_without_friction: RecoveryPrediction | None = None
+    verdict: WindowVerdict | None = None
+    input_bound: np.ndarray | None = None
+    input_unit: str = "V"
+    cycles_to_targets: int | None = None
+
+    @property
+    def targets_reachable(self) -> bool:
+        """The learned orbit is within ``recover_tol`` of both targets (else "back within
+        ``recover_tol`` of the targets" does not apply)."""
+        return bool(np.max(self.steady_error) <= self.recover_tol)
+
+    @property
+    def max_abs_input(self) -> np.ndarray:
+        """Largest ``|u_j|`` of the learned input per actuator, shape (m,), V or Nm."""
+        return np.max(np.abs(self.feedforward), axis=0)
+
+    @property
+    def max_abs_input_learning(self) -> np.ndarray:
+        """Largest ``|u_j|`` over every learning cycle per actuator, shape (m,), V or Nm."""
+        return np.max([np.max(np.abs(tr.feedforward), axis=0) for tr in self.history.trials], 0)
+
+    def active_bound(self):
+        """Where the learned input sits on its bound: a list of
+        :class:`~repetita.signals.bounded.ActiveInterval` (samples and seconds)."""
+        return active_intervals(self.feedforward, self.input_bound, float(self.t[1] - self.t[0]))
+
+    def input_dict(self) -> dict:
+        """The input figures of the JSON: ``max_abs_input`` per actuator, its unit, the bound
+        and where the bound is active."""
+        act = self.active_bound()
+        return {
+            "unit": self.input_unit,
+            "max_abs_input": self.max_abs_input,
+            "max_abs_input_learning": self.max_abs_input_learning,
+            "bound": self.input_bound,
+            "active": [a.to_dict() for a in act],
+            "active_s": [
+                sum(a.duration for a in act if a.actuator == j)
+                for j in range(self.feedforward.shape[1])
+            ],
+        }
 
     @property
     def stopped_at(self) -> int | None:
@@ -155,6 +212,10 @@ class RepetitiveResult:
             "prediction_model": self.prediction_model,
             "steady_pick_error_m": float(self.steady_error[0]),
             "steady_place_error_m": float(self.steady_error[1]),
+            "window_max_error_m": None if self.verdict is None else self.verdict.max,
+            "window_median_error_m": None if self.verdict is None else self.verdict.median,
+            "max_abs_input": [float(v) for v in self.max_abs_input],
+            "input_unit": self.input_unit,
             "success": bool(self.success),
             "message": self.message,
         }
@@ -168,6 +229,11 @@ class RepetitiveResult:
             "stopped_at": self.stopped_at,
             "pick_error_m": self.pick_error,
             "place_error_m": self.place_error,
+            "window": None if self.verdict is None else self.verdict.to_dict("m"),
+            "input": self.input_dict(),
+            "joint_limit_crossing": (
+                None if self.history.crossing is None else vars(self.history.crossing)
+            ),
             "open_loop": {
                 "pick_error_m": self.open_loop_pick_error,
                 "place_error_m": self.open_loop_place_error,
@@ -175,6 +241,10 @@ class RepetitiveResult:
                 "recover_tol_m": self.recover_tol,
                 "steady_pick_error_m": self.steady_error[0],
                 "steady_place_error_m": self.steady_error[1],
+                # The recovery above is to the learned orbit; the orbit's own distance
+                # from the targets is the steady error; back to the targets is apart.
+                "recovery_reference": "learned orbit",
+                "cycles_to_targets": (self.cycles_to_targets if self.targets_reachable else "n/a"),
                 "perturbation": self.perturbation,
                 "predicted_cycles_to_recover": self.predicted.cycles_to_recover,
                 "prediction_model": self.prediction_model,

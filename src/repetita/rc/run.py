@@ -8,6 +8,7 @@ import numpy as np
 
 from repetita.cycles import Cycle
 from repetita.floquet import floquet
+from repetita.plants.joint_limits import JointLimitCrossed, plant_limits, trial_crossing
 from repetita.rc.model_law import ModelRC, ModelRCSettings
 from repetita.rc.result import RepetitiveResult
 from repetita.rc.seed_law import SeedRC, SeedRCGains
@@ -16,6 +17,8 @@ from repetita.recovery import (
     predict_recovery,
     recovery_radius,
 )
+from repetita.settled import DEFAULT_WINDOW, judge_window
+from repetita.signals.bounded import input_bound_vector, project
 
 __all__ = [
     "DEFAULT_PERTURBATION",
@@ -73,7 +76,15 @@ OPEN_LOOP_MARGIN = 2
 OPEN_LOOP_MAX_CYCLES = 30
 
 
-def make_learner(law: str, plant, cycle: Cycle, *, gains: SeedRCGains | None = None, settings=None):
+def make_learner(
+    law: str,
+    plant,
+    cycle: Cycle,
+    *,
+    gains: SeedRCGains | None = None,
+    settings=None,
+    input_bound=None,
+):
     """The learner for ``law`` (``"seed"`` or ``"model"``) on ``plant``.
 
     Parameters
@@ -88,13 +99,21 @@ def make_learner(law: str, plant, cycle: Cycle, *, gains: SeedRCGains | None = N
         For ``"seed"``.
     settings : ModelRCSettings, optional
         For ``"model"``; default with the plant's sensor delay.
+    input_bound : float or sequence of float, optional
+        ``|u_j| ≤ ū_j`` the law keeps to, V or Nm (None: none).
 
     Returns
     -------
     SeedRC or ModelRC
     """
     return learner_for(
-        law, cycle, plant.dt, delay=plant.params.sensor.delay, gains=gains, settings=settings
+        law,
+        cycle,
+        plant.dt,
+        delay=plant.params.sensor.delay,
+        gains=gains,
+        settings=settings,
+        input_bound=input_bound,
     )
 
 
@@ -106,6 +125,7 @@ def learner_for(
     delay: int = 0,
     gains: SeedRCGains | None = None,
     settings: ModelRCSettings | None = None,
+    input_bound=None,
 ):
     """The learner for ``law`` from the sample time and sensor delay alone.
 
@@ -128,17 +148,19 @@ def learner_for(
         For ``"seed"``.
     settings : ModelRCSettings, optional
         For ``"model"``; default with ``delay``.
+    input_bound : float or sequence of float, optional
+        ``|u_j| ≤ ū_j`` the law keeps to, V or Nm (None: none).
 
     Returns
     -------
     SeedRC or ModelRC
     """
     if law == "seed":
-        return SeedRC(dt, gains)
+        return SeedRC(dt, gains, input_bound=input_bound)
     if law == "model":
         if settings is None:
             settings = ModelRCSettings(delay=int(delay))
-        return ModelRC(cycle, dt, settings)
+        return ModelRC(cycle, dt, settings, input_bound=input_bound)
     raise ValueError(f"unknown law {law!r} (known: seed, model)")
 
 
@@ -154,6 +176,10 @@ def run_repetitive(
     gains: SeedRCGains | None = None,
     settings: ModelRCSettings | None = None,
     progress: bool = False,
+    input_bound=None,
+    tol: float = 1e-3,
+    window: int = DEFAULT_WINDOW,
+    joint_limits: str = "hard",
 ) -> RepetitiveResult:
     """Learn the open-loop input of ``cycle`` on the simulated SCARA, then run it open-loop.
 
@@ -194,6 +220,20 @@ def run_repetitive(
         (``ModelRCSettings(delay=sensor delay, payload=plant payload)``).
     progress : bool
         Show a progress bar on stderr.
+    input_bound : float or sequence of float, optional
+        ``|u_j| ≤ ū_j`` (V or Nm) that learning keeps to; default the bound the cycle
+        was designed within (``cycle.input_bound``), else the plant's actuator limit
+        (``voltage_limit``). The first input is projected onto it, and each law
+        updates within it (:mod:`repetita.signals.bounded`).
+    tol : float
+        The learning's target, m: the pick and place errors must keep within it over
+        the last ``window`` cycles (default 1 mm).
+    window : int
+        Cycles over which convergence is judged (:func:`repetita.settled.judge_window`):
+        the window's max within ``tol``, no burst, no growth, else ``success`` is False.
+    joint_limits : {"hard", "soft"}
+        A crossing of the model file's joint limits stops the run (``"hard"``) or is
+        only noted (``"soft"``); see :func:`~repetita.trials.run_learning`.
     """
     from repetita.plants.factory import make_scara_plant
     from repetita.trials import run_learning
@@ -206,22 +246,49 @@ def run_repetitive(
         # The model law is told the payload the plant file declares, as its
         # nominal one (the task's [payload] mass is the same statement).
         settings = ModelRCSettings(delay=int(plant.params.sensor.delay), payload=carried)
-    learner = make_learner(law, plant, cycle, gains=gains, settings=settings)
+    m = cycle.arm.m
+    if input_bound is None:
+        input_bound = cycle.input_bound
+    if input_bound is None:
+        input_bound = plant.params.voltage_limit
+    bound = input_bound_vector(input_bound, m)
+    learner = make_learner(law, plant, cycle, gains=gains, settings=settings, input_bound=bound)
     history = run_learning(
         plant,
         learner,
         cycles,
+        # The first input within the bound too: the nominal one, projected.
+        feedforward=project(plant.initial_feedforward(), bound),
         progress=_progress_text if progress else False,
         description=f"rc {law}, cycle",
         pass_name="cycle",
+        joint_limits=joint_limits,
     )
+    if not history.trials:
+        raise JointLimitCrossed(history.message)
     errors = np.array([tr.extras["pick_place_error"] for tr in history.trials])
+    verdict = judge_window(
+        errors.max(axis=1),
+        window=window,
+        target=tol,
+        what="pick/place error",
+        scale=1e3,
+        unit="mm",
+    )
     ff = history.feedforward
     # Open loop, unperturbed: continue from where learning left the arm; the
     # first cycles settle any transient left by the last update. A fixed
     # number, so that the reference the recovery is measured against does not
     # depend on how long the perturbed run is.
     settle = [plant.run(ff, i) for i in range(OPEN_LOOP_SETTLE_CYCLES)]
+    limits = plant_limits(plant)
+    for tr in settle:
+        hit = trial_crossing(limits, tr)
+        if hit is not None and joint_limits == "hard":
+            # The learned input itself crosses a limit, run on: no result is valid.
+            raise JointLimitCrossed(
+                "the learned input, open loop, " + hit.words("cycle", tr.index + 1)
+            )
     steady = settle[-1]
     n = cycle.arm.n
     pert = np.asarray(default_perturbation(n) if perturbation is None else perturbation, float)
@@ -281,11 +348,18 @@ def run_repetitive(
         cap, max(open_loop_cycles, (cap if pred_k is None else pred_k) + 1 + OPEN_LOOP_MARGIN)
     )
     plant.reset(plant.reference[0] + pert)
-    runs, deviation = [], []
+    runs, deviation, open_crossing = [], [], None
     while len(runs) < n_open or (
         cycles_to_recover(deviation, recover_tol) is None and len(runs) < cap
     ):
         tr = plant.run(ff, len(runs))
+        hit = trial_crossing(limits, tr)
+        if hit is not None and joint_limits == "hard":
+            # Nothing of this cycle past the crossing is valid: the run ends before it.
+            open_crossing = hit.words("open-loop cycle", len(runs) + 1)
+            if not runs:
+                raise JointLimitCrossed("from the perturbed start, " + open_crossing)
+            break
         runs.append(tr)
         deviation.append(np.linalg.norm(tr.extras["end_effector"][idx] - steady_ee, axis=1))
     runs, deviation = tuple(runs), np.array(deviation)
@@ -295,6 +369,12 @@ def run_repetitive(
     if without is not None:
         without = dataclasses.replace(without, deviation=without.deviation[: len(runs)])
     message = history.message
+    success = history.success and verdict.converged
+    if history.success and not verdict.converged:
+        message += "; not converged: " + verdict.reason
+    if open_crossing is not None:
+        success = False
+        message += "; open loop stopped: " + open_crossing
     if recovered is None:
         message += f"; open loop not back within {1e3 * recover_tol:g} mm in {len(runs)} cycles"
     else:
@@ -327,9 +407,17 @@ def run_repetitive(
                 else "identified with friction" + ("" if frictionless is None else " and payload")
             )
         ),
-        success=history.success,
+        success=success,
         message=message,
         predicted_without_friction=without,
+        verdict=verdict,
+        input_bound=bound,
+        input_unit="V" if cycle.arm.params.input_kind == "voltage" else "Nm",
+        cycles_to_targets=(
+            cycles_to_recover(np.column_stack([ol[:, 0], ol[:, 1]]), recover_tol)
+            if float(np.max(steady.extras["pick_place_error"])) <= recover_tol
+            else None
+        ),
     )
 
 

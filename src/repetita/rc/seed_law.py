@@ -10,6 +10,7 @@ import numpy as np
 
 from repetita.models.arm import Arm
 from repetita.plants.protocol import Trial
+from repetita.signals.bounded import input_bound_vector, project
 from repetita.signals.windows import apply_window, parabolic_window
 
 __all__ = ["SeedRC", "SeedRCGains"]
@@ -132,16 +133,24 @@ class SeedRC:
     earlier one and the D term is zero. The state is ``(q, q̇)`` with
     velocities: Table 2 gives P13 and P24 in Vs/rad.
 
+    With an input bound ``ū`` the update is projected onto ``|u_j| ≤ ū_j`` (the projected
+    form of eq. 13: the nearest input the actuator can give). The seed has no bound in its
+    law; its amplifier saturates instead, and an unprojected update then keeps adding to
+    an input the plant never receives.
+
     Parameters
     ----------
     dt : float
         Sample time, s.
     gains : SeedRCGains
+    input_bound : float or sequence of float, optional
+        ``ū`` per actuator, V or Nm; None learns without one.
     """
 
-    def __init__(self, dt: float, gains: SeedRCGains | None = None):
+    def __init__(self, dt: float, gains: SeedRCGains | None = None, input_bound=None):
         self.dt = float(dt)
         self.gains = SeedRCGains() if gains is None else gains
+        self.input_bound = None if input_bound is None else np.asarray(input_bound, float)
         self.window = parabolic_window(self.gains.window)
         self._last_error: np.ndarray | None = None
 
@@ -187,4 +196,5 @@ class SeedRC:
             du += apply_window(e - self._last_error, self.window) @ (g.scale * g.D).T
         self._last_error = e
         a = self.alpha(trial.index + 1, len(e))
-        return trial.feedforward + a[:, None] * du
+        bound = input_bound_vector(self.input_bound, du.shape[1])
+        return project(trial.feedforward + a[:, None] * du, bound)

@@ -223,7 +223,16 @@ def _learn_rc(job: Job, out: Path) -> dict:
         predicted_cycles_to_recover=ol["predicted_cycles_to_recover"],
         recovery_radius_m=result.radius.radius,
         spectral_radius=result.radius.spectral_radius,
+        **_input_figures(result),
     )
+
+
+def _input_figures(result) -> dict:
+    """``max_abs_input[j]`` per actuator, its unit and the bound the learning kept to."""
+    row = {f"max_abs_input[{j}]": float(v) for j, v in enumerate(result.max_abs_input, 1)}
+    bound = result.input_bound
+    row |= {f"input_bound[{j}]": float(v) for j, v in enumerate([] if bound is None else bound, 1)}
+    return row | {"input_unit": result.input_unit}
 
 
 def _learn_ilc(job: Job, out: Path) -> dict:
