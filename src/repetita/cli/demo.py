@@ -206,6 +206,17 @@ def _summary(design, robustness, learning, elapsed) -> dict:
             "place_error_m_cycle10": at(res.place_error, 10),
             "pick_error_m_cycle40": at(res.pick_error, 40),
             "place_error_m_cycle40": at(res.place_error, 40),
+            # Judged over cycles 31–40, not on cycle 40 alone: (pick max, place max), m.
+            "window_max_m_cycles31_40": (
+                [float(res.pick_error[30:40].max()), float(res.place_error[30:40].max())]
+                if len(res.pick_error) >= 40
+                else None
+            ),
+            "window": None if res.verdict is None else res.verdict.to_dict("m"),
+            "first_cycle_within_1mm_for_good": _settled_from(res),
+            "max_abs_input": [float(v) for v in res.max_abs_input_learning],
+            "input_bound": None if res.input_bound is None else list(res.input_bound),
+            "success": res.success,
             "open_loop_steady_error_m": res.steady_error,
             "open_loop_cycles_to_recover": res.cycles_to_recover,
             "open_loop_predicted_cycles_to_recover": res.predicted.cycles_to_recover,
@@ -220,6 +231,16 @@ def _summary(design, robustness, learning, elapsed) -> dict:
         "learning": rc,
         "elapsed_s": elapsed,
     }
+
+
+def _settled_from(res) -> int | None:
+    """The 1-based cycle from which pick and place stay within 1 mm to the end, or None."""
+    import numpy as np
+
+    from repetita.recovery import cycles_to_recover
+
+    k = cycles_to_recover(np.maximum(res.pick_error, res.place_error), 1e-3)
+    return None if k is None else k + 1
 
 
 def _table(summary: dict) -> None:
@@ -260,6 +281,20 @@ def _table(summary: dict) -> None:
             f"{law} law: pick/place, cycle 40",
             f"{r['pick_error_m_cycle40'] * mm:.2f} / {r['place_error_m_cycle40'] * mm:.2f} mm",
             "10 / 25 mm" if law == "seed" else "",
+        )
+        w = r["window_max_m_cycles31_40"]
+        if w is not None:
+            table.add_row(
+                "",
+                f"{law} law: pick/place max over cycles 31–40",
+                f"{w[0] * mm:.2f} / {w[1] * mm:.2f} mm",
+                "10 / 25 mm" if law == "seed" else "",
+            )
+        table.add_row(
+            "",
+            f"{law} law: max |u| over all cycles [V]",
+            ", ".join(f"{v:.3f}" for v in r["max_abs_input"]),
+            "≤ 5",
         )
         rec = r["open_loop_cycles_to_recover"]
         pred = r["open_loop_predicted_cycles_to_recover"]

@@ -131,13 +131,26 @@ def _recovery(law, cycles, predicted, radius) -> Comparison:
     )
 
 
-def _rc_errors(law, pick40, place40) -> Comparison:
+def _rc_errors(law, pick40, place40, window=None) -> Comparison:
+    """The errors after 40 cycles; ``window`` = (pick max, place max) over cycles 31–40, m."""
+    ours = f"pick {_fmt(pick40, '.2f', 1e3, 'mm')}, place {_fmt(place40, '.2f', 1e3, 'mm')}"
+    if window is None:
+        verdict = "The seed law's level is judged on the last cycles (repetitive.md)."
+    else:
+        ours += (
+            f" (cycles 31–40: max {_fmt(window[0], '.2f', 1e3, 'mm')} / "
+            f"{_fmt(window[1], '.2f', 1e3, 'mm')})"
+        )
+        reached = window[0] <= 0.01 and window[1] <= 0.025
+        verdict = "Over cycles 31–40 (their max, not one cycle) the " + (
+            "seed law reaches the published level." if reached else "run stays above it."
+        )
     return Comparison(
         f"gripper error after 40 learning cycles ({law} law)",
         ("errors",),
-        f"pick {_fmt(pick40, '.2f', 1e3, 'mm')}, place {_fmt(place40, '.2f', 1e3, 'mm')}",
+        ours,
         "about 10 mm (pick) and 25 mm (place) with the seed law (seed 000 Fig. 5)",
-        "The seed law reaches the published level. The model law (not in the seed) identifies "
+        verdict + " The model law (not in the seed) identifies "
         "the plant's mismatch after one cycle and updates with a norm-optimal step on the lifted "
         "cycle, which is why it is orders of magnitude lower.",
         (("repetitive.md", "The laws"),),
@@ -214,8 +227,11 @@ def comparisons(data: dict, folder_name: str = "") -> list[Comparison]:
             for m, r in (obj.get("robustness") or {}).items():
                 out.append(_eps(m, r.get("eps_x"), lookup(r, "audit.eps_unstable")))
             for law, r in (obj.get("learning") or {}).items():
+                w = r.get("window_max_m_cycles31_40")
                 out.append(
-                    _rc_errors(law, r.get("pick_error_m_cycle40"), r.get("place_error_m_cycle40"))
+                    _rc_errors(
+                        law, r.get("pick_error_m_cycle40"), r.get("place_error_m_cycle40"), w
+                    )
                 )
                 out.append(
                     _recovery(
@@ -236,7 +252,8 @@ def comparisons(data: dict, folder_name: str = "") -> list[Comparison]:
             ol = obj.get("open_loop") or {}
             pick, place = obj.get("pick_error_m") or [], obj.get("place_error_m") or []
             if len(pick) >= 40:
-                out.append(_rc_errors(obj["law"], pick[39], place[39]))
+                w = (max(pick[30:40]), max(place[30:40]))
+                out.append(_rc_errors(obj["law"], pick[39], place[39], w))
             out.append(
                 _recovery(
                     obj["law"],

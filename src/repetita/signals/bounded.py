@@ -8,7 +8,7 @@ asked for. Here the bound is part of the update instead:
 * :func:`project` is the Euclidean projection onto the box, the projected update of a
   gradient-type law such as seed 000's eq. 13;
 * :func:`bounded_step` solves the quadratic step of a norm-optimal law with the bound as a
-  constraint on every sample of the next input (a QP; Clarabel through cvxpy);
+  constraint on every sample of the next input (a QP, solved by Clarabel);
 * :func:`active_intervals` says at which samples, and for how long, an input sits on it.
 """
 
@@ -77,7 +77,7 @@ def bounded_step(
     The norm-optimal update of a lifted map ``G`` with effort weight ``λ`` is this QP with
     ``H = GᵀG + λI`` and ``g = Gᵀ e``; unconstrained its minimiser is ``−H⁻¹ g``. With the
     bound it is a convex QP with ``2 N m`` linear inequalities, solved by Clarabel (an
-    interior-point solver, through cvxpy, both dependencies of the certificates): exact to
+    interior-point solver, a dependency of the certificates, called directly): exact to
     its tolerance, no step size to tune, and its cost grows with the number of active
     samples rather than with a fixed iteration count of a projected-gradient or ADMM loop.
     ``scipy.optimize.lsq_linear`` does not fit: its bounds are on ``δw`` itself, while the
@@ -107,27 +107,30 @@ def bounded_step(
         When the solver reports no solution (``u`` infeasible far beyond any step, or a
         numerical failure).
     """
-    import cvxpy as cp
+    import clarabel
     import scipy.sparse as sp
 
     H = np.asarray(hessian, float)
     H = 0.5 * (H + H.T)
     g = np.asarray(gradient, float)
-    B = sp.csr_matrix(basis)
+    B = sp.csc_matrix(basis)
     u0 = np.asarray(u, float).reshape(-1)
     ub = np.tile(np.asarray(bound, float), len(u0) // len(bound))
-    # Through the Cholesky factor, ½ δwᵀ H δw = ½ ‖Lᵀ δw‖²: a sum of squares that cvxpy
-    # passes to the conic solver as a second-order cone, without checking H for PSD.
-    L = np.linalg.cholesky(H)
-    dw = cp.Variable(len(g))
-    nxt = u0 + B @ dw
-    problem = cp.Problem(
-        cp.Minimize(0.5 * cp.sum_squares(L.T @ dw) + g @ dw), [nxt <= ub, nxt >= -ub]
+    # Clarabel's own form: min ½ zᵀPz + qᵀz with A z + s = b, s ≥ 0 (P upper triangular);
+    # here A = [B; −B], b = [ū − u; ū + u]. Called directly rather than through cvxpy,
+    # whose set-up of the 2 N m rows took longer than the solve.
+    A = sp.vstack([B, -B]).tocsc()
+    b = np.concatenate([ub - u0, ub + u0])
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solver = clarabel.DefaultSolver(
+        sp.triu(sp.csc_matrix(H)).tocsc(), g, A, b, [clarabel.NonnegativeConeT(len(b))], settings
     )
-    problem.solve(solver=cp.CLARABEL)
-    if dw.value is None or problem.status not in ("optimal", "optimal_inaccurate"):
-        raise RuntimeError(f"the bounded learning step found no solution ({problem.status})")
-    return np.asarray(dw.value, float)
+    sol = solver.solve()
+    status = str(sol.status)
+    if "Solved" not in status:
+        raise RuntimeError(f"the bounded learning step found no solution ({status})")
+    return np.asarray(sol.x, float)
 
 
 @dataclass(frozen=True)
