@@ -141,7 +141,7 @@ def test_learn_rc_recovery_agrees_with_the_demo_setting(rc_folder):
 
 def test_learn_rc_says_cycles_not_trials():
     proc = run_cli("learn", "rc", "--law", "seed", "--cycles", "2", "--open-loop-cycles", "1")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 4, proc.stderr  # two cycles are not a converged run
     text = " ".join(proc.stdout.split())
     assert "2 cycles run" in text and "trial" not in text
 

@@ -39,7 +39,7 @@ def test_panda_tracks_a_xyz_csv(tmp_path):
     r = _run(
         "--model", str(bundled_robot("panda.toml")), "--path", str(f), "--trials", "2", "--json"
     )
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 4, r.stderr  # two trials do not reach 1/10 of trial 1
     out = json.loads(r.stdout)
     assert len(out["rms_binormal_m"]) == 2
     # Trial 1 without feedforward is centimetres off; the seed's law improves on it.
@@ -69,7 +69,8 @@ def test_panda_learns_with_designed_filters_from_the_command_line():
         "--model", str(bundled_robot("panda.toml")), "--example", "circle3d",
         "--method", "deluca-designed", "--trials", "3",
     )  # fmt: skip
-    assert r.returncode == 0, r.stderr
+    # Trials 2–3 at 0.373 and 0.109 of trial 1: above the default 0.1, exit 4.
+    assert r.returncode == 4, r.stderr
     text = " ".join(r.stdout.split())  # rich wraps the lines at the terminal width
     assert "(binormal)" in text and "condition (10) holds" in text
     r = _run(
@@ -94,7 +95,8 @@ def test_panda_plant_file_changes_the_simulated_arm(tmp_path):
     out = tmp_path / "out"
     r = _run(*base, "--plant", str(plant), "--method", "deluca-designed", "--trials", "3",
              "--outdir", str(out))  # fmt: skip
-    assert r.returncode == 0, r.stderr
+    # Trials 2–3 at 0.358 and 0.089 of trial 1: above the default 0.1, exit 4.
+    assert r.returncode == 4, r.stderr
     res = json.loads((out / "result.json").read_text())
     rms = res["rms_error_m"]
     assert abs(rms[0] - nominal) > 1e-5 and rms[2] < 0.2 * rms[0]

@@ -34,7 +34,8 @@ def rc_runs(tmp_path_factory):
             "learn", "rc", "--law", law, "--cycles", "3", "--open-loop-cycles", "1",
             "--write-logs", logs, "--outdir", out, "--no-plots", "--json",
         )  # fmt: skip
-        assert sim.returncode == 0, sim.stderr
+        # Three cycles are not a converged run (exit 4); the logs and the folder are written.
+        assert sim.returncode == 4, sim.stderr
         runs[law] = (logs, out)
     return runs
 
@@ -70,7 +71,8 @@ def test_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
     logs = tmp_path / "logs"
     sim = run_cli("learn", "ilc", "--example", "straight", "--trials", "4",
                   "--write-logs", logs, "--json")  # fmt: skip
-    assert sim.returncode == 0, sim.stderr
+    # Four trials of the seed's law do not reach 1/10 of trial 1 (exit 4); the logs are written.
+    assert sim.returncode == 4, sim.stderr
     nxt = tmp_path / "next.csv"
     proc = run_cli("learn", "ilc", "--example", "straight", "--log", logs, "-o", nxt, "--json")
     assert proc.returncode == 0, proc.stderr
@@ -103,7 +105,8 @@ def test_spatial_ilc_log_replay_writes_the_learned_feedforward(tmp_path):
     base = ("learn", "ilc", "--model", model, "--example", "circle3d")
     logs = tmp_path / "logs"
     sim = run_cli(*base, "--trials", "3", "--write-logs", logs, "--json")
-    assert sim.returncode == 0, sim.stderr
+    # Three trials of the seed's law are not converged (exit 4); the logs are written.
+    assert sim.returncode == 4, sim.stderr
     assert 'outputs = ["x", "y", "z"]' in (logs / "plant.toml").read_text()
     nxt = tmp_path / "next.csv"
     proc = run_cli(*base, "--log", logs, "-o", nxt, "--json")

@@ -27,7 +27,7 @@ def test_learn_ilc_writes_report_and_animation_and_report_rebuilds_it(tmp_path):
         "--animation",
         gif,
     )
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 4, proc.stderr  # two trials: not converged, folder written
     report = out / "report.html"
     first = report.read_text()
     assert 'class="anim"' in first and gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")

@@ -102,12 +102,16 @@ def test_learn_rc_rows_equal_repetita_learn_rc(client, tmp_path, capsys):
         "vary": {"law": ["seed", "model"]},
     }
     result, rows = _sweep(client, data, tmp_path / "out")
-    assert result.counts["ok"] == 2
+    # Three cycles are not a converged run (judged over the window): "failed" rows, as the
+    # command exits 4, with the same figures.
+    assert result.counts["failed"] == 2
     for row in rows.values():
         status, single = _cli_json(
             capsys, "learn", "rc", "--law", row["law"], "--cycles", 3, "--open-loop-cycles", 2
         )
-        assert status == 0
+        assert status == 4 and row["status"] == "failed"
+        assert row["input_unit"] == "V" and row["input_bound[1]"] == single["input"]["bound"][0]
+        assert row["max_abs_input[2]"] == single["input"]["max_abs_input"][1]
         assert row["pick_error_m"] == single["pick_error_m"][-1]
         assert row["place_error_m"] == single["place_error_m"][-1]
         assert row["cycles_to_recover"] == single["open_loop"]["cycles_to_recover"]
@@ -144,11 +148,12 @@ def test_learn_ilc_rows_equal_repetita_learn_ilc(client, tmp_path, capsys):
         "vary": {"example": ["straight", "parabola"]},
     }
     result, rows = _sweep(client, data, tmp_path / "out")
-    assert result.counts["ok"] == 2
+    # Three trials of the seed's law do not reach 1/10 of trial 1: "failed" rows, exit 4.
+    assert result.counts["failed"] == 2
     for row in rows.values():
         status, single = _cli_json(
             capsys, "learn", "ilc", "--example", row["example"], "--trials", 3
         )
-        assert status == 0
+        assert status == 4 and row["status"] == "failed"
         assert row["rms_error_m"] == single["rms_error_m"][-1]
         assert row["final_over_initial"] == single["final_over_initial"]

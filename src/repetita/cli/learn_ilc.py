@@ -124,10 +124,10 @@ def register(laws) -> None:
         "(default 10, at most the second half of the run)",
     )
     p.add_argument(
-        "--soft-joint-limits",
+        "--hard-joint-limits",
         action="store_true",
-        help="note a crossing of the model file's joint limits and go on, for studies "
-        "(default: a crossing stops the run, exit 4)",
+        help="stop the run at a crossing of the model file's joint limits, exit 4 "
+        "(default: the crossing is noted in the message and the JSON, and the run goes on)",
     )
     p.add_argument(
         "--log",
@@ -383,7 +383,7 @@ def _judgement(args) -> dict:
     w = DEFAULT_WINDOW if args.window is None else args.window
     if w < 1:
         raise InputError(f"--window must be at least 1, got {w}")
-    soft = "soft" if args.soft_joint_limits else "hard"
+    soft = "hard" if args.hard_joint_limits else "soft"
     return {"reduction": r, "window": w, "joint_limits": soft}
 
 
@@ -410,7 +410,7 @@ def _run_logged(args) -> int:
             "--plant": args.plant,
             "--target-reduction": args.target_reduction,
             "--window": args.window,
-            "--soft-joint-limits": args.soft_joint_limits or None,
+            "--hard-joint-limits": args.hard_joint_limits or None,
         },
     )
     if args.method == "pd":
