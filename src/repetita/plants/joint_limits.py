@@ -146,13 +146,31 @@ def plant_limits(plant) -> JointLimits | None:
 
     The nominal arm's file states them (``plant.cycle.arm`` of a run-on plant, ``plant.arm``
     of a reset plant); a logged plant has neither and is not checked.
+
+    Parameters
+    ----------
+    plant : Plant
+
+    Returns
+    -------
+    JointLimits or None
     """
     arm = getattr(getattr(plant, "cycle", None), "arm", None) or getattr(plant, "arm", None)
     return None if arm is None else JointLimits.of(arm)
 
 
 def trial_crossing(limits: JointLimits | None, trial) -> Crossing | None:
-    """:func:`first_crossing` on a trial's true joint motion (``extras["q"]``, ``["qd"]``)."""
+    """:func:`first_crossing` on a trial's true joint motion (``extras["q"]``, ``["qd"]``).
+
+    Parameters
+    ----------
+    limits : JointLimits or None
+    trial : Trial
+
+    Returns
+    -------
+    Crossing or None
+    """
     if limits is None or "q" not in trial.extras:
         return None
     q = trial.extras["q"]
