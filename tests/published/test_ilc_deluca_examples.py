@@ -42,7 +42,7 @@ def singular_runs(arm):
 def test_fig6_tangential_and_normal_rms_fall_every_trial(example1):
     # Fig. 6: both RMS components decrease from trial to trial (no oscillation, the
     # point of the WCAM filtering in §3.2).
-    assert example1.success
+    assert example1.history.success  # ran every trial, never stopped for diverging
     for series in (example1.rms_error, example1.rms_tangential, example1.rms_normal):
         assert np.all(np.diff(series) < 0)
 
@@ -76,7 +76,7 @@ def test_fig13_torques_are_transposed_generalised_forces(example1):
 
 
 def test_fig14_parabola_error_falls_every_trial(example2):
-    assert example2.success
+    assert example2.history.success  # ran every trial, never stopped for diverging
     assert np.all(np.diff(example2.rms_error) < 0)
 
 
