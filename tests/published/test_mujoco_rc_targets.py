@@ -33,9 +33,12 @@ def test_model_law_reaches_1_mm_within_15_cycles(seed_cycle):
     "plant", [PLANT, ScaraPlantParams(engine="mujoco")], ids=["payload", "bare"]
 )
 def test_seed_law_meets_the_seeds_figures_within_40_cycles(seed_cycle, plant):
-    """Seed 000 §4.1: 1 cm at the pick, 2.5 cm at the place (measured 1.9 and
+    """Seed 000 §4.1: 1 cm at the pick, 2.5 cm at the place, judged over cycles 31–40 at the seed's
+    2.5 cm (measured at cycle 40: 1.9 and
     1.0 mm with the payload, 1.9 and 1.6 mm without)."""
-    res = run_repetitive(seed_cycle, law="seed", plant_params=plant, cycles=40, open_loop_cycles=1)
+    res = run_repetitive(
+        seed_cycle, law="seed", plant_params=plant, cycles=40, open_loop_cycles=1, tol=0.025
+    )
     assert res.success, res.message
     assert res.pick_error[-1] <= 0.01
     assert res.place_error[-1] <= 0.025
