@@ -322,7 +322,11 @@ def test_diverging_ilc_exits_4_and_writes_the_feedforward(tmp_path):
 
 
 def test_converging_learning_reports_success(tmp_path):
-    proc = run_cli("learn", "ilc", "--example", "straight", "--trials", "3", "--json")
+    # Success is judged over the last trials against the 0.1 target reduction: three
+    # trials of the straight example only reach 0.52 of trial 1 (exit 4). Twenty trials
+    # converge: over trials 11-20 the RMS error stays below 0.06 of trial 1's.
+    proc = run_cli("learn", "ilc", "--example", "straight", "--trials", "20", "--json")
     assert proc.returncode == 0, proc.stderr
     res = json.loads(proc.stdout)
     assert res["success"] is True and res["stopped_at"] is None
+    assert res["window"]["converged"] is True and res["window"]["max_ratio"] <= 0.1

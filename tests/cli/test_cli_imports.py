@@ -41,8 +41,8 @@ def _loaded_after(code: str, *args) -> dict:
     return {"loaded": json.loads(last), "stdout": "\n".join(out)}
 
 
-def _run_main(*argvs, quiet: bool = False) -> str:
-    """Code that runs ``repetita.cli.main`` on each argv and checks it exits 0."""
+def _run_main(*argvs, quiet: bool = False, status: int = 0) -> str:
+    """Code that runs ``repetita.cli.main`` on each argv and checks it exits ``status``."""
     return (
         "import contextlib, io\n"
         "from repetita.cli import main\n"
@@ -52,7 +52,7 @@ def _run_main(*argvs, quiet: bool = False) -> str:
         "            status = main(argv)\n"
         "        except SystemExit as exc:\n"
         "            status = exc.code\n"
-        "    assert status == 0, (argv, status)\n"
+        f"    assert status == {status}, (argv, status)\n"
     )
 
 
@@ -109,8 +109,11 @@ def test_floquet_json_imports_no_plotting_and_no_unused_scipy(cycle_csv):
 
 def test_learn_rc_json_imports_no_signal_processing_or_plotting():
     argv = ["learn", "rc", "--law", "model", "--cycles", "2", "--no-plots", "--json"]
-    res = _loaded_after(_run_main(argv))
-    assert json.loads(res["stdout"])["law"] == "model"
+    # Two cycles are judged not converged (exit 4, `success: false`); the whole run,
+    # open loop and recovery included, still goes through, which is what is probed here.
+    res = _loaded_after(_run_main(argv, status=4))
+    data = json.loads(res["stdout"])
+    assert data["law"] == "model" and data["success"] is False
     for name in ("matplotlib", "scipy.signal", "scipy.stats", "scipy.ndimage"):
         assert name not in res["loaded"], name
 

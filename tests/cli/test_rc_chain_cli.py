@@ -50,8 +50,11 @@ def test_panda_learns_on_mujoco_through_the_command(panda_cycle, tmp_path):
         "1",
         "--json",
     )
-    assert proc.returncode == 0, proc.stderr
+    # Three cycles are judged over the window against the 1 mm target: not converged
+    # (exit 4, `success: false`), the figures reported all the same.
+    assert proc.returncode == 4, proc.stderr
     out = json.loads(proc.stdout)
+    assert out["success"] is False and "not converged" in out["message"]
     place = out["place_error_m"]
     assert len(out["pick_error_m"]) == len(place) == 3
     # The model law on the Panda's plant file (mismatch, Coulomb friction, 2^18-count

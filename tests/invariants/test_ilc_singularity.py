@@ -136,8 +136,12 @@ def test_without_avoidance_the_turntable_arm_folds(turntable_runs):
     assert np.linalg.norm(arm.end_effector(q_ok) - p) < 1e-9
     assert manipulability(arm, q_ok) > h0 / 2
     # Not a divergence: the law learns the path while the arm folds (RMS 180 mm to
-    # 15 mm in 20 trials, measured), and the speeds stay those of the path.
-    assert res.success and res.rms_error[-1] < 0.2 * res.rms_error[0]
+    # 15 mm in 20 trials, measured), and the speeds stay those of the path. It is not
+    # judged a success: over trials 11-20 the error reaches 0.19 of trial 1's, above the
+    # 0.1 target reduction (the fold slows the learning); neither growing nor bursting.
+    assert res.stopped_at is None and not res.success
+    assert not res.verdict.growing and not res.verdict.bursting
+    assert res.rms_error[-1] < 0.2 * res.rms_error[0]
 
 
 def test_with_avoidance_the_turntable_arm_stays_off_the_fold(turntable_runs):

@@ -234,7 +234,9 @@ def _recovery(law, cycles, predicted, radius, *, rho=None, knock_m=None, decay=N
     )
 
 
-def _rc_errors(law, pick, place, cycle=40) -> Comparison:
+def _rc_errors(law, pick, place, cycle=40, window=None) -> Comparison:
+    """The errors after ``cycle`` cycles; ``window``: (pick max, place max) over 31–40, m."""
+    ours = f"pick {_fmt(pick, '.2f', 1e3, 'mm')}, place {_fmt(place, '.2f', 1e3, 'mm')}"
     if is_number(pick) and is_number(place):
         p, q = 1e3 * pick, 1e3 * place
         level = (
@@ -258,10 +260,19 @@ def _rc_errors(law, pick, place, cycle=40) -> Comparison:
             )
     else:
         why = "This run recorded no error at this cycle."
+    if window is not None and all(is_number(v) for v in window):
+        ours += (
+            f" (cycles 31–40: max {_fmt(window[0], '.2f', 1e3, 'mm')} / "
+            f"{_fmt(window[1], '.2f', 1e3, 'mm')})"
+        )
+        reached = 1e3 * window[0] <= SEED_PICK_MM and 1e3 * window[1] <= SEED_PLACE_MM
+        why += " Over cycles 31–40 (their max, not one cycle) the run " + (
+            "reaches the published level." if reached else "stays above it."
+        )
     return Comparison(
         f"gripper error after {cycle} learning cycles ({law} law)",
         ("errors",),
-        f"pick {_fmt(pick, '.2f', 1e3, 'mm')}, place {_fmt(place, '.2f', 1e3, 'mm')}",
+        ours,
         "about 10 mm (pick) and 25 mm (place) with the seed law (seed 000 Fig. 5)",
         why,
         (("repetitive.md", "The laws"),),
@@ -381,7 +392,8 @@ def comparisons(data: dict, folder_name: str = "", seed=None) -> list:
             for run in learning_runs(obj):
                 if 40 in run.errors:
                     pick, place = run.errors[40]
-                    out.append(_rc_errors(run.law, lookup(obj, pick), lookup(obj, place)))
+                    w = lookup(obj, f"{run.path}.window_max_m_cycles31_40") if run.path else None
+                    out.append(_rc_errors(run.law, lookup(obj, pick), lookup(obj, place), window=w))
                 out.append(
                     _recovery(
                         run.law,
@@ -403,7 +415,8 @@ def comparisons(data: dict, folder_name: str = "", seed=None) -> list:
             ol = obj.get("open_loop") or {}
             pick, place = obj.get("pick_error_m") or [], obj.get("place_error_m") or []
             if len(pick) >= 40:
-                out.append(_rc_errors(obj["law"], pick[39], place[39]))
+                w = (max(pick[30:40]), max(place[30:40]))
+                out.append(_rc_errors(obj["law"], pick[39], place[39], w))
             out.append(
                 _recovery(
                     obj["law"],
