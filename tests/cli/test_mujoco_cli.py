@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from tests.cli.helpers import assert_bad_input, run_cli, run_json
@@ -14,7 +16,7 @@ def test_rc_on_the_mujoco_plant(tmp_path):
         "[payload]\nmass = 0.2\n"
     )
     logs = tmp_path / "logs"
-    out = run_json(
+    proc = run_cli(
         "learn",
         "rc",
         "--plant",
@@ -27,6 +29,11 @@ def test_rc_on_the_mujoco_plant(tmp_path):
         logs,
         "--json",
     )
+    # Three cycles are far from the 1 mm target over the window: a run that is not
+    # converged (exit 4, `success: false`), its figures and logs written all the same.
+    assert proc.returncode == 4, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["success"] is False and "not converged" in out["message"]
     assert len(out["pick_error_m"]) == 3
     # Written in the hardware log format: plant.toml and one CSV per cycle.
     assert (logs / "plant.toml").exists()
@@ -84,12 +91,20 @@ def test_demo_payload_runs_end_to_end(tmp_path):
     assert [p["name"] for p in cert["parameters"]][-1] == "payload_mass"
     lo, hi = s["certified_payload_mass_kg"]
     assert lo < 0.5 < hi
-    # Issue target: the model law within 1 mm at pick and place in ≤ 15 cycles
+    # The issue target was the model law within 1 mm at pick and place in ≤ 15 cycles
     # on the MuJoCo plant with the default mismatch, friction and the payload
     # (here one the law without the payload in its model does not learn).
     rc = s["learning"]["model"]
-    assert rc["first_cycle_within_1mm"] is not None and rc["first_cycle_within_1mm"] <= 15
-    assert max(rc["pick_error_m_last"], rc["place_error_m_last"]) < 1e-3
+    # Learning now keeps the input within the task's 5 V bound (before, the MuJoCo
+    # plant's 24 V actuator range was the only limit). The learned input of this run
+    # presses on the bound (for 0.15 s and 0.25 s of the cycle on the two actuators), and
+    # within it the model law no longer meets the issue target: it ends at 1.80 mm
+    # (pick) and 1.60 mm (place) at cycle 15 and is never within 1 mm at both points
+    # (measured). The run is therefore not a success, and says so.
+    assert max(rc["max_abs_input"]) <= 5.0 + 1e-9
+    assert rc["success"] is False and "not converged" in rc["message"]
+    assert rc["first_cycle_within_1mm"] is None
+    assert max(rc["pick_error_m_last"], rc["place_error_m_last"]) < 2e-3
     assert rc["open_loop_cycles_to_recover"] is not None
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is True and manifest["status"] == 0
