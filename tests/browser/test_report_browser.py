@@ -78,14 +78,14 @@ def browser():
         shutil.rmtree(profile, ignore_errors=True)
 
 
-def _run(*argv) -> None:
+def _run(*argv, status: int = 0) -> None:
     proc = subprocess.run(
         [sys.executable, "-m", "repetita", *map(str, argv)],
         capture_output=True,
         text=True,
         timeout=900,
     )
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == status, proc.stderr
 
 
 @pytest.fixture(scope="module")
@@ -118,6 +118,7 @@ def reports(tmp_path_factory):
         "2",
         "--outdir",
         base / "urdf",
+        status=4,  # two trials are judged not converged; the folder is complete
     )
     synthetic_sweep(base / "sweep", 10_000)
     write_reports(base / "sweep")

@@ -110,8 +110,8 @@ def test_learn_rc_rows_equal_repetita_learn_rc(client, tmp_path, capsys):
             capsys, "learn", "rc", "--law", row["law"], "--cycles", 3, "--open-loop-cycles", 2
         )
         assert status == 4 and row["status"] == "failed"
-        assert row["input_unit"] == "V" and row["input_bound[1]"] == single["input"]["bound"][0]
-        assert row["max_abs_input[2]"] == single["input"]["max_abs_input"][1]
+        assert row["input_unit"] == "V" and row["input_bound_V[1]"] == single["input"]["bound"][0]
+        assert row["max_abs_input_V[2]"] == single["input"]["max_abs_input"][1]
         assert row["pick_error_m"] == single["pick_error_m"][-1]
         assert row["place_error_m"] == single["place_error_m"][-1]
         assert row["cycles_to_recover"] == single["open_loop"]["cycles_to_recover"]

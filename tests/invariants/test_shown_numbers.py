@@ -21,7 +21,9 @@ def rc_run(tmp_path_factory):
     proc = run_cli(
         "learn", "rc", "--law", "model", "--cycles", "3", "--open-loop-cycles", "2", "--outdir", out
     )
-    assert proc.returncode == 0, proc.stderr
+    # Three cycles are judged not converged over the window (exit 4); the table, the
+    # sentences and the folder are written all the same, and they are what is checked.
+    assert proc.returncode == 4, proc.stderr
     return proc.stdout, out
 
 

@@ -97,11 +97,15 @@ class RepetitiveResult:
         (:func:`repetita.robust.payload.payload_system`), else the nominal model.
     success : bool
         True only when learning ran to the end, converged over the window
-        (``verdict``) and the open loop kept within the joint limits.
+        (``verdict``) and the learned input, run open loop, kept within the joint
+        limits.
     message : str
     verdict : WindowVerdict or None
         The pick/place error (the larger of the two, m) judged over the last cycles
         (:func:`repetita.settled.judge_window`).
+    open_loop_crossing : Crossing or None
+        The first joint-limit crossing of the perturbed open-loop run (the recovery
+        probe). Reported, not fatal: the perturbation is the toolkit's, not the task's.
     input_bound : ndarray, shape (m,), or None
         ``ū`` the learning kept to, V or Nm.
     input_unit : str
@@ -136,6 +140,7 @@ class RepetitiveResult:
     message: str
     predicted_without_friction: RecoveryPrediction | None = None
     verdict: WindowVerdict | None = None
+    open_loop_crossing: object | None = None
     input_bound: np.ndarray | None = None
     input_unit: str = "V"
     cycles_to_targets: int | None = None
@@ -244,6 +249,9 @@ class RepetitiveResult:
                 # The recovery above is to the learned orbit; the orbit's own distance
                 # from the targets is the steady error; back to the targets is apart.
                 "recovery_reference": "learned orbit",
+                "joint_limit_crossing": (
+                    None if self.open_loop_crossing is None else vars(self.open_loop_crossing)
+                ),
                 "cycles_to_targets": (self.cycles_to_targets if self.targets_reachable else "n/a"),
                 "perturbation": self.perturbation,
                 "predicted_cycles_to_recover": self.predicted.cycles_to_recover,

@@ -374,12 +374,12 @@ def run_repetitive(
     ):
         tr = plant.run(ff, len(runs))
         hit = trial_crossing(limits, tr)
-        if hit is not None and joint_limits == "hard":
-            # Nothing of this cycle past the crossing is valid: the run ends before it.
-            open_crossing = hit.words("open-loop cycle", len(runs) + 1)
-            if not runs:
-                raise JointLimitCrossed("from the perturbed start, " + open_crossing)
-            break
+        if hit is not None and open_crossing is None:
+            # The perturbation is the toolkit's probe of the recovery, not the task: a
+            # designed cycle that uses a speed limit crosses it from almost any offset
+            # start. The first crossing is reported with the recovery, and the probe
+            # runs on so that the recovery figure stays measured.
+            open_crossing = (hit, hit.words("open-loop cycle", len(runs) + 1))
         runs.append(tr)
         deviation.append(np.linalg.norm(tr.extras["end_effector"][idx] - steady_ee, axis=1))
     runs, deviation = tuple(runs), np.array(deviation)
@@ -393,8 +393,7 @@ def run_repetitive(
     if history.success and not verdict.converged:
         message += "; not converged: " + verdict.reason
     if open_crossing is not None:
-        success = False
-        message += "; open loop stopped: " + open_crossing
+        message += "; from the perturbed start, " + open_crossing[1]
     if recovered is None:
         message += f"; open loop not back within {1e3 * recover_tol:g} mm in {len(runs)} cycles"
     else:
@@ -431,6 +430,7 @@ def run_repetitive(
         message=message,
         predicted_without_friction=without,
         verdict=verdict,
+        open_loop_crossing=None if open_crossing is None else open_crossing[0],
         input_bound=bound,
         input_unit="V" if cycle.arm.params.input_kind == "voltage" else "Nm",
         cycles_to_targets=(
