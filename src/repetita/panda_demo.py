@@ -7,11 +7,10 @@ stands still with zero input), torque-driven, 7 joints. The pipeline:
 1. the design: the pick and place of ``data/robots/panda-task.toml`` (home
    posture and a second posture, 0.3 s dwells, 0.9 s moves, period 2.4 s)
    optimised by IPOPT for the smallest spectral radius, as the SCARA demo
-   does, within the Panda's torque limits and its joint position and speed
-   limits (all from the URDF). The task has two shape coefficients per joint
-   and move and stops at ρ ≤ 0.2: the minimum within the limits is near 0.16
-   and IPOPT crawls towards it for minutes (about 260 iterations), while
-   the good-enough stop takes about 60 (25 s);
+   does, within the Panda's torque limits and 0.9 of its joint position and
+   speed limits (all from the URDF; ``limit_fraction``, the room that learning
+   and the perturbed recovery need). The task has two shape coefficients per
+   joint and move and stops at ρ ≤ 0.2 (35 IPOPT iterations to ρ 0.1824);
 2. the certificate against an extra stiffness on all seven joints and its
    audit, by the ``paper`` and ``lyapunov`` methods on a coarse grid
    (``max_step`` :data:`CERTIFICATE_MAX_STEP` s, :data:`AUDIT_RANDOM` random

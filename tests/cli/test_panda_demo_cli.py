@@ -12,7 +12,8 @@ from tests.cli.helpers import assert_bad_input, run_cli
 def test_demo_panda_learns_and_certifies(tmp_path):
     out = tmp_path / "panda"
     # Eight learning cycles keep the test short; the demo's default is 15. (The model law
-    # reaches 1 mm at cycle 7 on this plant: 1.59 / 0.78 mm at cycle 6.)
+    # reaches 1 mm at cycle 5 on this plant, and ends at 0.26 / 0.24 mm at cycle 8,
+    # measured.)
     proc = run_cli("demo", "panda", "--outdir", out, "--cycles", "8")
     assert proc.returncode == 0, proc.stderr
     s = json.loads((out / "summary.json").read_text())
@@ -21,7 +22,10 @@ def test_demo_panda_learns_and_certifies(tmp_path):
     # improves on its quintic start (ρ 0.2567, docs/repetitive.md).
     assert d["success"] and s["spectral_radius"] == d["spectral_radius"]
     assert s["spectral_radius"] <= 0.2 * (1 + 1e-3) < d["quintic_spectral_radius"]
-    _assert_within_the_urdf_limits(out / "design" / "cycle.csv")
+    # panda-task.toml designs within 0.9 of the URDF's limits, the room that learning's
+    # transients and the perturbed recovery need: without it (limit_fraction 1) the
+    # second learning cycle crossed joint 1's speed limit, 2.177 against 2.175 rad/s.
+    _assert_within_the_urdf_limits(out / "design" / "cycle.csv", fraction=0.9)
     for method in ("paper", "lyapunov"):
         r = s["robustness"][method]
         # A certificate was found, and its audit found no unstable system below it.
@@ -32,6 +36,11 @@ def test_demo_panda_learns_and_certifies(tmp_path):
     assert rc["first_cycle_within_1mm"] is not None and rc["first_cycle_within_1mm"] <= 8
     assert max(rc["pick_error_m_last"], rc["place_error_m_last"]) < 1e-3
     assert rc["open_loop_cycles_to_recover"] is not None
+    history = json.loads((out / "learning" / "history.json").read_text())
+    # Every simulated cycle was checked against the URDF's limits, and none crossed them.
+    assert history["joint_limit_crossing"] is None
+    assert history["open_loop"]["joint_limit_crossing"] is None
+    assert history["window"]["converged"] is True
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is True and manifest["status"] == 0
     listed = {f["path"] for f in manifest["files"]}
@@ -44,8 +53,9 @@ def test_demo_panda_learns_and_certifies(tmp_path):
     assert (out / "report.html").is_file()
 
 
-def _assert_within_the_urdf_limits(cycle_csv):
-    """Joint angles and speeds of the written cycle against the Panda URDF's <limit>s."""
+def _assert_within_the_urdf_limits(cycle_csv, fraction: float = 1.0):
+    """Joint angles and speeds of the written cycle against ``fraction`` of the Panda
+    URDF's <limit>s (speeds scaled, ranges narrowed about their middle)."""
     import xml.etree.ElementTree as ET
 
     import numpy as np
@@ -61,9 +71,11 @@ def _assert_within_the_urdf_limits(cycle_csv):
     for k in range(7):
         el = limits[f"panda_joint{k + 1}"]
         q, qd = data[f"q{k + 1}"], data[f"qd{k + 1}"]
+        lo, hi = float(el.get("lower")), float(el.get("upper"))
+        cut = 0.5 * (1 - fraction) * (hi - lo)
         # The CSV's 17 significant digits: the limit to rounding.
-        assert float(el.get("lower")) - 1e-9 <= q.min() and q.max() <= float(el.get("upper")) + 1e-9
-        assert np.abs(qd).max() <= float(el.get("velocity")) * (1 + 1e-9)
+        assert lo + cut - 1e-9 <= q.min() and q.max() <= hi - cut + 1e-9
+        assert np.abs(qd).max() <= fraction * float(el.get("velocity")) * (1 + 1e-9)
 
 
 def test_demo_panda_without_example_robot_data_says_how_to_install(tmp_path, monkeypatch, capsys):

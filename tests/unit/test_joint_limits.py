@@ -110,3 +110,47 @@ def test_bad_cartesian_waypoints_of_a_chain_are_bad_input(tmp_path, pick, messag
     task = _panda_task(tmp_path, pick, "xyz = [0.45, 0.25, 0.35]")
     proc = run_cli("optimize", task, "--outdir", tmp_path / "out", "--no-plots")
     assert_bad_input(proc, message)
+
+
+@needs_panda
+def test_limit_fraction_narrows_the_file_limits_the_design_keeps_to(tmp_path):
+    """``[design] limit_fraction``: speeds scaled, ranges narrowed about their middle."""
+    pytest.importorskip("pinocchio")
+    from repetita.design.task import load_task
+
+    task_file = _panda_task(tmp_path, f"q = {HOME}", "q = [0.6, 0.0, 0.2, -1.7, -0.3, 1.4, 1.185]")
+    full = load_task(task_file)
+    task_file.write_text(task_file.read_text() + "[design]\nlimit_fraction = 0.8\n")
+    narrow = load_task(task_file)
+    _, lo, hi, v = full.design_limits()
+    _, lo8, hi8, v8 = narrow.design_limits()
+    # Exact arithmetic on the file's numbers: 0.8 of each speed, and each range keeps its
+    # middle with 0.8 of its width (rounding of the subtraction only, 1e-12 rad).
+    assert np.array_equal(v8, 0.8 * v)
+    np.testing.assert_allclose(hi8 - lo8, 0.8 * (hi - lo), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(hi8 + lo8, hi + lo, rtol=0, atol=1e-12)
+    assert narrow.to_mapping()["design"]["limit_fraction"] == 0.8
+    assert "limit_fraction" not in full.to_mapping()["design"]
+
+
+@needs_panda
+@pytest.mark.parametrize("value", ["0", "1.5", "-0.1", "true", "'0.9'"])
+def test_a_limit_fraction_outside_0_1_is_bad_input(tmp_path, value):
+    task = _panda_task(tmp_path, f"q = {HOME}", "q = [0.6, 0.0, 0.2, -1.7, -0.3, 1.4, 1.185]")
+    task.write_text(task.read_text() + f"[design]\nlimit_fraction = {value}\n")
+    proc = run_cli("optimize", task, "--outdir", tmp_path / "out", "--no-plots")
+    assert_bad_input(proc, "limit_fraction must be a number in (0, 1]")
+
+
+@needs_panda
+def test_a_waypoint_outside_the_narrowed_limits_is_bad_input_and_says_why(tmp_path):
+    # Joint 4 of the Panda lives in [-3.0718, -0.0698] rad; 0.5 of that range about its
+    # middle (-1.5708) is [-2.3213, -0.8203]: the home posture's -2.0 is inside, the
+    # place's -0.5 is not.
+    task = _panda_task(tmp_path, f"q = {HOME}", "q = [0.6, 0.0, 0.2, -0.5, -0.3, 1.4, 1.185]")
+    task.write_text(task.read_text() + "[design]\nlimit_fraction = 0.5\n")
+    out = tmp_path / "out"
+    proc = run_cli("optimize", task, "--outdir", out, "--no-plots")
+    assert_bad_input(proc, "panda_joint4 = -0.5 is outside its limits")
+    assert "(limit_fraction 0.5 of the file's)" in proc.stderr
+    assert not out.exists()

@@ -131,11 +131,13 @@ class JointSpaceMoves:
         jac_T = cs.Function("du_dc_T", [c, qa, qb, tau, s], [cs.jacobian(u, c).T])
         self._input_jac_map = jac_T.map(self.input_points - 1)
         self._maps: dict[int, cs.Function] = {}
-        # Joint limits of a chain read from its file (the presets have none): the
-        # finite ones become constraints on the same grid as the input bound.
+        # Joint limits of a chain read from its file (the presets have none), narrowed
+        # by the task's limit_fraction: the finite ones become constraints on the same
+        # grid as the input bound.
+        limits = task.design_limits()
         S, lo, hi, vmax = (
-            arm.params.limits()
-            if hasattr(arm.params, "limits")
+            limits
+            if limits is not None
             else (np.eye(n), np.full(n, -np.inf), np.full(n, np.inf), np.full(n, np.inf))
         )
         pos = np.isfinite(lo) | np.isfinite(hi)

@@ -437,9 +437,10 @@ def _max_abs_input(par, theta, task: Task) -> np.ndarray:
     return np.max(np.abs(par.input_at(theta, _fine_grid(task))), axis=0)
 
 
-def _joint_limits(arm):
-    """``(S, lower, upper, velocity)`` of a chain with limits, or None (the presets)."""
-    return arm.params.limits() if hasattr(arm.params, "limits") else None
+def _fraction_words(task: Task) -> str:
+    """`` (limit_fraction f of the file's)`` when the design narrows the limits, else ''."""
+    f = task.design.limit_fraction
+    return "" if f == 1.0 else f" (limit_fraction {f:g} of the file's)"
 
 
 def _limit_excess(task: Task, q: np.ndarray, qd: np.ndarray) -> tuple[float, str | None]:
@@ -453,7 +454,7 @@ def _limit_excess(task: Task, q: np.ndarray, qd: np.ndarray) -> tuple[float, str
     message : str or None
         The worst joint and value, when the excess is beyond rounding (1e-9).
     """
-    limits = _joint_limits(task.arm)
+    limits = task.design_limits()
     if limits is None:
         return 0.0, None
     S, lower, upper, vmax = limits
@@ -476,12 +477,14 @@ def _limit_excess(task: Task, q: np.ndarray, qd: np.ndarray) -> tuple[float, str
     if kind == 2:
         return (
             excess,
-            f"{name} moves at {speed[:, j].max():.4g}, above its velocity limit {vmax[j]:.4g}",
+            f"{name} moves at {speed[:, j].max():.4g}, above its velocity limit {vmax[j]:.4g}"
+            + _fraction_words(task),
         )
     value = theta[:, j].min() if kind == 0 else theta[:, j].max()
     return (
         excess,
-        f"{name} reaches {value:.4g}, outside its limits [{lower[j]:.4g}, {upper[j]:.4g}]",
+        f"{name} reaches {value:.4g}, outside its limits [{lower[j]:.4g}, {upper[j]:.4g}]"
+        + _fraction_words(task),
     )
 
 
@@ -521,7 +524,7 @@ def check_task(task: Task, where: str = "task", dt: float = CYCLE_DT) -> None:
     )
 
     arm = task.arm
-    limits = _joint_limits(arm)
+    limits = task.design_limits()
     if limits is not None:
         S, lower, upper, _ = limits
         theta = np.atleast_2d(task.q) @ S.T
@@ -532,6 +535,7 @@ def check_task(task: Task, where: str = "task", dt: float = CYCLE_DT) -> None:
                 raise InputError(
                     f"{where}: waypoint {w.name!r}: {arm.params.joint_names[j]} = "
                     f"{theta[k, j]:.4g} is outside its limits [{lower[j]:.4g}, {upper[j]:.4g}]"
+                    + _fraction_words(task)
                 )
     hold = arm.inverse_dynamics(task.q, np.zeros_like(task.q), np.zeros_like(task.q))
     bound = np.asarray(task.input_bound)
@@ -626,7 +630,7 @@ def optimize_cycle(
     success = status in SOLVED and within and result.stable and outside is None
     if success:
         message = f"{result.message}; |u| within the bound"
-        limits = _joint_limits(task.arm)
+        limits = task.design_limits()
         if limits is not None and not np.all(np.isinf(np.concatenate(limits[1:]))):
             message += " and the joints within their limits"
     elif outside is not None:
@@ -675,7 +679,7 @@ def _enforce_bound(par, solver, task, theta, f, status, report, rounds: int = 5,
     """
     bound = np.asarray(task.input_bound, float)
     nlp_bound = bound.copy()
-    tighten_limits = hasattr(par, "limit_scale") and _joint_limits(task.arm) is not None
+    tighten_limits = hasattr(par, "limit_scale") and task.design_limits() is not None
     t_fine = _fine_grid(task)
 
     def excesses(theta):

@@ -131,6 +131,13 @@ class DesignOptions:
         bound of the discretised ρ) at or below this value, and counts as solved.
         For stiff, damped arms whose ρ keeps falling below 0.01 while the stand-in
         crawls; ``None`` runs IPOPT to convergence.
+    limit_fraction : float
+        Fraction of each joint's limits of the model file that the designed motion may
+        use (``"joint"``): the speed limit times this, and the position range narrowed
+        about its middle to this fraction. 1 uses the whole limits; below 1 leaves room
+        for what runs on the cycle later (a learning transient, a recovery from a
+        perturbed start), which :mod:`repetita.plants.joint_limits` checks against the
+        file's full limits.
     """
 
     parametrization: Literal["joint", "pwl"] = "joint"
@@ -142,6 +149,7 @@ class DesignOptions:
     max_iter: int = 300
     steps_per_move: int = 30
     stop_spectral_radius: float | None = None
+    limit_fraction: float = 1.0
 
     def __post_init__(self):
         if self.parametrization not in PARAMETRIZATIONS:
@@ -168,6 +176,9 @@ class DesignOptions:
             isinstance(stop, bool) or not isinstance(stop, (int, float)) or not 0.0 < stop < 1.0
         ):
             raise ValueError(f"stop_spectral_radius must be a number in (0, 1), got {stop!r}")
+        frac = self.limit_fraction
+        if isinstance(frac, bool) or not isinstance(frac, (int, float)) or not 0.0 < frac <= 1.0:
+            raise ValueError(f"limit_fraction must be a number in (0, 1], got {frac!r}")
 
 
 def decimal_sum(values) -> float:
@@ -297,6 +308,29 @@ class Task:
             t0 = decimal_sum([t0, w.move])
         return out
 
+    def design_limits(self):
+        """The joint limits the designed motion keeps to, or None when the model has none.
+
+        The model file's limits (:meth:`ChainParams.limits`) narrowed by
+        ``design.limit_fraction``: speeds to that fraction of their limit, a two-sided
+        position range about its middle to that fraction of its width (a one-sided
+        limit stays).
+
+        Returns
+        -------
+        tuple or None
+            ``(S, lower, upper, speed)``: ``S`` shape (r, n), the others shape (r,),
+            rad, rad/s (m, m/s on a prismatic joint), ±inf where there is none.
+        """
+        params = self.params
+        if not hasattr(params, "limits"):
+            return None
+        S, lower, upper, speed = params.limits()
+        frac = float(self.design.limit_fraction)
+        with np.errstate(invalid="ignore"):
+            cut = np.where(np.isfinite(upper - lower), 0.5 * (1.0 - frac) * (upper - lower), 0.0)
+        return S, lower + cut, upper - cut, speed * frac
+
     def rest_intervals(self) -> tuple[tuple[float, float], ...]:
         """The dwell intervals ``(t0, t1)``, s."""
         return tuple((t0, t0 + d) for kind, t0, d, _, _ in self.segments() if kind == "dwell")
@@ -325,6 +359,8 @@ class Task:
         }
         if self.design.stop_spectral_radius is not None:
             out["design"]["stop_spectral_radius"] = self.design.stop_spectral_radius
+        if self.design.limit_fraction != 1.0:
+            out["design"]["limit_fraction"] = self.design.limit_fraction
         if self.target_spectral_radius is not None:
             out["target_spectral_radius"] = self.target_spectral_radius
         if self.uncertainty is not None:
@@ -444,6 +480,7 @@ def _design_options(data, where: str) -> DesignOptions:
         "max_iter",
         "steps_per_move",
         "stop_spectral_radius",
+        "limit_fraction",
     }
     check_keys(data, names, f"{where}: design")
     try:

@@ -88,9 +88,14 @@ class Crossing:
     def words(self, pass_name: str, number: int) -> str:
         """The crossing in one line, e.g. "joint 'j2' position 2.91 rad beyond its limit ..."."""
         unit = "rad" if self.kind == "position" else "rad/s"
+        # Four digits, or as many more as it takes for the value not to read as the limit
+        # (a crossing by 1e-5 rad is still a crossing).
+        digits = next(
+            (d for d in range(4, 13) if f"{self.value:.{d}g}" != f"{self.limit:.{d}g}"), 17
+        )
         return (
-            f"{pass_name} {number}: joint {self.joint!r} {self.kind} {self.value:.4g} {unit} "
-            f"crosses its limit {self.limit:.4g} {unit} at sample {self.sample} "
+            f"{pass_name} {number}: joint {self.joint!r} {self.kind} {self.value:.{digits}g} "
+            f"{unit} crosses its limit {self.limit:.{digits}g} {unit} at sample {self.sample} "
             f"(t = {self.time:.4g} s)"
         )
 
