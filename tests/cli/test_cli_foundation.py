@@ -162,6 +162,17 @@ def test_demo_runs_the_seed000_pipeline(tmp_path):
     for law in summary["learning"].values():
         assert law["recovery_radius_cycles"] == 2
         assert 0 < law["recovery_radius_m"] < 0.01
+        # Learning keeps the design's 5 V bound at every sample of every cycle, the
+        # bound the cycle carries; the learned inputs are the bounded QP's or the
+        # projection's, exact to Clarabel's tolerance (1e-9 V here is rounding).
+        assert law["input_bound"] == [5.0, 5.0]
+        assert max(law["max_abs_input"]) <= 5.0 + 1e-9
+    # The model law within 1 mm at pick and place by cycle 10, judged on the window's max
+    # (the last cycles of its run), not on one cycle.
+    model = summary["learning"]["model"]
+    assert model["first_cycle_within_1mm_for_good"] <= 10
+    assert model["window"]["converged"] and model["window"]["max_m"] <= 1e-3
+    assert model["success"] is True
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is True and manifest["status"] == 0
     listed = {f["path"] for f in manifest["files"]}
