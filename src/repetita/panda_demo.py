@@ -125,7 +125,8 @@ def run_panda_demo(
     task = load_task(bundled_robot(TASK))
 
     say(
-        "design: minimise the spectral radius within the torque, joint and speed limits "
+        "design: minimise the spectral radius within the torque limits and "
+        f"{task.design.limit_fraction:g} of the joint and speed limits "
         f"(IPOPT, good enough at rho <= {task.design.stop_spectral_radius:g})"
     )
     design = optimize_cycle(task, progress=design_progress)
