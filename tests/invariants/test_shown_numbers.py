@@ -68,10 +68,15 @@ def test_learn_rc_sentences_equal_the_json(rc_run):
     assert_shown(m.group(1), radius["radius_m"], 1e3, "recovery radius (mm)")
     m = re.search(r"largest multiplier ([\d.]+)\)", text)
     assert_shown(m.group(1), radius["spectral_radius"], 1.0, "largest multiplier")
-    m = re.search(r"back within ([\d.]+) mm of the learned motion in (\d+) cycles", text)
+    m = re.search(r"back within ([\d.]+) mm of the learned orbit in (\d+) cycles", text)
     assert m, text
     assert_shown(m.group(1), ol["recover_tol_m"], 1e3, "recovery tolerance (mm)")
     assert int(m.group(2)) == ol["cycles_to_recover"]
+    # The recovery's reference, and that reference's own distance from the targets.
+    m = re.search(r"the learned orbit passes ([\d.]+) / ([\d.]+) mm from the pick / place", text)
+    assert m, text
+    assert_shown(m.group(1), ol["steady_pick_error_m"], 1e3, "orbit to pick target (mm)")
+    assert_shown(m.group(2), ol["steady_place_error_m"], 1e3, "orbit to place target (mm)")
 
 
 @pytest.fixture(scope="module")

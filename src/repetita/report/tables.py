@@ -337,8 +337,98 @@ def _repetitive(r: _Reader) -> list[Table]:
         ),
         (_t("result"), r.text("message"), _t("")),
     ]
+    # The recovery above is to the learned orbit; back to the targets is its own figure,
+    # n/a when the learned orbit itself passes farther than the tolerance from them.
+    rec[2:2] = [
+        (
+            _t("cycles back to 1 mm of the pick and place targets"),
+            r.num("open_loop.cycles_to_targets", "d"),
+            _t("—"),
+        ),
+    ]
+    rec[0] = (
+        _t("cycles back to 1 mm of the learned orbit after the knock"),
+        r.num("open_loop.cycles_to_recover", "d"),
+        _t("≈ 2"),
+    )
+    if isinstance(lookup(d, "open_loop.joint_limit_crossing"), dict):
+        rec.insert(-1, _crossing_row(r, "open_loop.joint_limit_crossing", "knocked run: "))
     recovery = Table("Open loop after the knock", ("quantity", "this run", "seed 000"), rec)
-    return [errors, recovery]
+    return [
+        errors,
+        *_judged(r, "cycle", "m", 1e3, "mm", "larger of pick and place error"),
+        recovery,
+    ]
+
+
+def _crossing_row(r: _Reader, path: str, lead: str = "") -> tuple:
+    """One row naming the first joint-limit crossing at ``path`` of the JSON."""
+    hit = lookup(r.data, path)
+    unit = "rad" if hit.get("kind") == "position" else "rad/s"
+    return (
+        _t(f"{lead}joint limit crossed: {hit.get('joint')} {hit.get('kind')}, limit"),
+        r.num(f"{path}.value", ".4g", 1.0, f" {unit}"),
+        r.num(f"{path}.limit", ".4g", 1.0, f" {unit}"),
+    )
+
+
+def _judged(
+    r: _Reader, pass_name: str, unit: str, scale: float, shown: str, what: str
+) -> list[Table]:
+    """The window's verdict, the input against its bound, and any joint-limit crossing.
+
+    ``unit`` is the suffix of the window's keys (``"m"`` or ``"ratio"``), shown as
+    ``shown`` after scaling by ``scale``; ``what`` names the judged figure. Empty for a
+    JSON written before these keys.
+    """
+    d = r.data
+    tables = []
+    if isinstance(d.get("window"), dict):
+        w = d["window"]
+        first, size = w.get("first"), w.get("window")
+        span = (
+            f"{pass_name}s {first}–{first + size - 1}"
+            if is_number(first) and is_number(size)
+            else ""
+        )
+        rows = [
+            (_t(f"{what}: median over {span}"), r.num(f"window.median_{unit}", ".3g", scale)),
+            (_t(f"{what}: max over {span}"), r.num(f"window.max_{unit}", ".3g", scale)),
+            (_t("target"), r.num(f"window.target_{unit}", ".3g", scale)),
+            (_t(f"trend per {pass_name}"), r.num(f"window.trend_{unit}_per_pass", ".2g", scale)),
+            (_t("bursting (a value above 3× the median)"), r.text("window.bursting")),
+            (_t("growing"), r.text("window.growing")),
+            (_t("converged"), r.text("window.converged")),
+            (_t("success"), r.text("success")),
+        ]
+        if w.get("reason"):
+            rows.append((_t("why not"), r.text("window.reason")))
+        column = f"this run ({shown})" if shown else "this run"
+        tables.append(Table(f"Judged over the last {pass_name}s", ("quantity", column), rows))
+    inp = d.get("input")
+    if isinstance(inp, dict) and isinstance(inp.get("max_abs_input"), list):
+        u = inp.get("unit", "")
+        rows = []
+        for j in range(len(inp["max_abs_input"])):
+            rows.append(
+                (
+                    _t(f"actuator {j + 1}"),
+                    r.num(f"input.max_abs_input.{j}", ".4g"),
+                    r.num(f"input.bound.{j}", ".4g"),
+                    r.num(f"input.active_s.{j}", ".3g"),
+                )
+            )
+        if isinstance(d.get("joint_limit_crossing"), dict):
+            hit = _crossing_row(r, "joint_limit_crossing")
+            rows.append((*hit, _t("")))
+        tables.append(
+            Table(
+                "Learned input against its bound",
+                ("", f"max |u| ({u})", f"bound ({u})", "time on the bound (s)"),
+                rows,
+            )
+        )
+    return tables
 
 
 def _ilc(r: _Reader) -> list[Table]:
@@ -374,7 +464,7 @@ def _ilc(r: _Reader) -> list[Table]:
         )
         info.append((_t("condition (10) at q0"), r.text("convergence.condition_10"), _t("met")))
     tables.append(Table("ILC: outcome", ("quantity", "this run", "seed 002"), info))
-    return tables
+    return tables + _judged(r, "trial", "ratio", 1.0, "", "RMS error over trial 1's")
 
 
 #: Words for the values of a design's ``parametrization`` and ``objective``.
