@@ -4,7 +4,9 @@ The SCARA of seed 000 picks a part at the first dwell and places it at the
 second (seed 000 §5.3 names the hybrid model as the next step). The pipeline:
 
 1. design the seed task's cycle (§3.3; the cycle is the arm's own, the
-   payload changes the input, not the joint motion);
+   payload changes the input, not the joint motion) within
+   :data:`DESIGN_INPUT_FRACTION` of the 5 V bound, the room the learning needs
+   for the part;
 2. the hybrid Floquet analysis across the pick and the place
    (:func:`~repetita.hybrid.hybrid_floquet`), at the nominal payload and at
    both mass bounds (exact in the mass, unlike the certificate's first-order Δ);
@@ -37,12 +39,17 @@ import numpy as np
 from repetita.errors import EXIT_DIVERGED, EXIT_UNSOUND
 from repetita.models.mjcf_export import Payload
 
-__all__ = ["DEMO_MASS_BOUNDS", "DEMO_PAYLOAD", "run_payload_demo"]
+__all__ = ["DEMO_MASS_BOUNDS", "DEMO_PAYLOAD", "DESIGN_INPUT_FRACTION", "run_payload_demo"]
 
 #: The demo's payload: 0.5 kg point mass at the gripper (module docstring).
 DEMO_PAYLOAD = Payload(0.5)
 #: Payload masses the demo certifies, kg.
 DEMO_MASS_BOUNDS = (0.0, 1.0)
+#: Fraction of the 5 V bound the demo's design uses (``[design] input_fraction``). With
+#: the whole bound the model law, learning within it, ends 1.80 / 1.60 mm from pick and
+#: place after 15 cycles; with 0.9, 1.26 mm and still falling; with 0.8 it is within
+#: 1 mm from cycle 8 (measured on the MuJoCo plant with the 0.5 kg part).
+DESIGN_INPUT_FRACTION = 0.8
 
 
 def run_payload_demo(
@@ -102,7 +109,13 @@ def run_payload_demo(
     out = Path(outdir)
     say = stage or (lambda text: None)
     started = time.perf_counter()
+    # The design keeps to 0.8 of the 5 V bound and leaves the rest to the learning: the
+    # part's mass needs more voltage in the moves than the design's model asks for, and
+    # learning within the bound cannot get it past the bound (docs/repetitive.md).
     task = default_task()
+    task = dataclasses.replace(
+        task, design=dataclasses.replace(task.design, input_fraction=DESIGN_INPUT_FRACTION)
+    )
     pu = PayloadUncertainty(payload, mass_bounds)
     task = dataclasses.replace(task, uncertainty=dataclasses.replace(task.uncertainty, payload=pu))
 

@@ -166,7 +166,8 @@ def test_demo_runs_the_seed000_pipeline(tmp_path):
         # bound the cycle carries; the learned inputs are the bounded QP's or the
         # projection's, exact to Clarabel's tolerance (1e-9 V here is rounding).
         assert law["input_bound"] == [5.0, 5.0]
-        assert max(law["max_abs_input"]) <= 5.0 + 1e-9
+        assert max(law["max_abs_input_learning"]) <= 5.0 + 1e-9
+        assert max(law["max_abs_input"]) <= max(law["max_abs_input_learning"])
     # The model law within 1 mm at pick and place by cycle 10, judged on the window's max
     # (the last cycles of its run), not on one cycle.
     model = summary["learning"]["model"]

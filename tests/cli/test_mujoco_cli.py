@@ -91,20 +91,20 @@ def test_demo_payload_runs_end_to_end(tmp_path):
     assert [p["name"] for p in cert["parameters"]][-1] == "payload_mass"
     lo, hi = s["certified_payload_mass_kg"]
     assert lo < 0.5 < hi
-    # The issue target was the model law within 1 mm at pick and place in ≤ 15 cycles
-    # on the MuJoCo plant with the default mismatch, friction and the payload
-    # (here one the law without the payload in its model does not learn).
+    # The model law within 1 mm at pick and place in ≤ 15 cycles on the MuJoCo plant with
+    # the default mismatch, friction and the payload (one the law without the payload in
+    # its model does not learn), judged on the window's max, and within the 5 V bound at
+    # every sample. The design keeps to 0.8 of the bound (input_fraction), and the cycle
+    # carries the whole bound for the learning: with the whole bound for the design the
+    # law ended at 1.80 / 1.60 mm (measured).
+    assert s["design"]["input_bound"] == [5.0, 5.0]
+    assert s["design"]["design_input_bound"] == [4.0, 4.0]
+    assert max(s["design"]["max_abs_input"]) <= 4.0 * (1 + 1e-9)
     rc = s["learning"]["model"]
-    # Learning now keeps the input within the task's 5 V bound (before, the MuJoCo
-    # plant's 24 V actuator range was the only limit). The learned input of this run
-    # presses on the bound (for 0.15 s and 0.25 s of the cycle on the two actuators), and
-    # within it the model law no longer meets the issue target: it ends at 1.80 mm
-    # (pick) and 1.60 mm (place) at cycle 15 and is never within 1 mm at both points
-    # (measured). The run is therefore not a success, and says so.
-    assert max(rc["max_abs_input"]) <= 5.0 + 1e-9
-    assert rc["success"] is False and "not converged" in rc["message"]
-    assert rc["first_cycle_within_1mm"] is None
-    assert max(rc["pick_error_m_last"], rc["place_error_m_last"]) < 2e-3
+    assert rc["input_bound"] == [5.0, 5.0] and max(rc["max_abs_input_learning"]) <= 5.0 + 1e-9
+    assert rc["success"] is True and rc["window_max_error_m"] <= 1e-3
+    assert rc["first_cycle_within_1mm"] is not None and rc["first_cycle_within_1mm"] <= 15
+    assert max(rc["pick_error_m_last"], rc["place_error_m_last"]) < 1e-3
     assert rc["open_loop_cycles_to_recover"] is not None
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is True and manifest["status"] == 0

@@ -213,7 +213,9 @@ def _summary(design, robustness, learning, elapsed) -> dict:
             ),
             "window": None if res.verdict is None else res.verdict.to_dict("m"),
             "first_cycle_within_1mm_for_good": _settled_from(res),
-            "max_abs_input": [float(v) for v in res.max_abs_input_learning],
+            # The learned input's, and the largest over every learning cycle (V).
+            "max_abs_input": [float(v) for v in res.max_abs_input],
+            "max_abs_input_learning": [float(v) for v in res.max_abs_input_learning],
             "input_bound": None if res.input_bound is None else list(res.input_bound),
             "success": res.success,
             "open_loop_steady_error_m": res.steady_error,
@@ -292,7 +294,7 @@ def _table(summary: dict) -> None:
         table.add_row(
             "",
             f"{law} law: max |u| over all cycles [V]",
-            ", ".join(f"{v:.3f}" for v in r["max_abs_input"]),
+            ", ".join(f"{v:.3f}" for v in r["max_abs_input_learning"]),
             "≤ 5",
         )
         rec = r["open_loop_cycles_to_recover"]

@@ -152,6 +152,8 @@ class DesignResult:
             "elapsed_s": float(self.elapsed_s),
             "objective": self.objective,
             "input_bound": list(self.task.input_bound),
+            # What the design kept to (input_fraction of the bound): room for learning.
+            "design_input_bound": list(self.task.within_input_fraction().input_bound),
             "rest_error": float(self.rest_error),
             "surrogate": float(self.surrogate),
             "iterations": int(self.iterations),
@@ -437,6 +439,12 @@ def _max_abs_input(par, theta, task: Task) -> np.ndarray:
     return np.max(np.abs(par.input_at(theta, _fine_grid(task))), axis=0)
 
 
+def _bound_words(task: Task) -> str:
+    """``the bound``, or ``0.8 of the bound`` when the design keeps to a fraction of it."""
+    f = task.design.input_fraction
+    return "the bound" if f == 1.0 else f"{f:g} of the bound"
+
+
 def _fraction_words(task: Task) -> str:
     """`` (limit_fraction f of the file's)`` when the design narrows the limits, else ''."""
     f = task.design.limit_fraction
@@ -578,6 +586,8 @@ def optimize_cycle(
         ``objective = "spectral_radius"``, ``eps_x = None``.
     """
     t_start = time.perf_counter()
+    # The design keeps to input_fraction of the bound; the cycle carries the whole bound.
+    full, task = task, task.within_input_fraction()
     opts = task.design
     name = parametrization or opts.parametrization
     n_starts = opts.starts if starts is None else int(starts)
@@ -621,15 +631,17 @@ def optimize_cycle(
         report(IterationReport("polish", 0, float("nan")))
         theta = par.polish(theta)
     report(IterationReport("evaluate", 0, float("nan")))
-    # The cycle carries the bound it was designed within: learning on it keeps to it.
-    cycle = dataclasses.replace(par.cycle(theta, dt=dt), input_bound=tuple(map(float, bound)))
+    # The cycle carries the task's bound (the actuator's): learning on it keeps to it.
+    cycle = dataclasses.replace(
+        par.cycle(theta, dt=dt), input_bound=tuple(map(float, full.input_bound))
+    )
     result = floquet(cycle)
     rest_error = _rest_error(task, cycle)
     within = bool(np.all(umax <= bound * (1 + _BOUND_RTOL)))
     _, outside = _limit_excess(task, cycle.q, cycle.qd)
     success = status in SOLVED and within and result.stable and outside is None
     if success:
-        message = f"{result.message}; |u| within the bound"
+        message = f"{result.message}; |u| within {_bound_words(full)}"
         limits = task.design_limits()
         if limits is not None and not np.all(np.isinf(np.concatenate(limits[1:]))):
             message += " and the joints within their limits"
@@ -642,7 +654,7 @@ def optimize_cycle(
     else:
         message = f"IPOPT: {status}"
     return DesignResult(
-        task=task,
+        task=full,
         parametrization=par.name,
         objective="spectral_radius",
         cycle=cycle,

@@ -346,6 +346,8 @@ def robust_design(
         raise InputError("robust design needs target_spectral_radius in the task")
     report = progress or (lambda r: None)
     t0 = time.perf_counter()
+    # The design keeps to input_fraction of the bound; the cycle carries the whole bound.
+    full, task = task, task.within_input_fraction()
     unc = task.uncertainty
     if unc.payload is not None and not unc.parameters:
         raise InputError(
@@ -356,7 +358,9 @@ def robust_design(
     # vertices are rebuilt along each round's cycle (module docstring).
     Delta_v = vertex_matrices(replace(task, uncertainty=replace(unc, payload=None)))
     if start is None or start.parametrization != "joint":
-        start = optimize_cycle(task, parametrization="joint", progress=progress)
+        # With the whole task: the ρ-optimal start keeps to the same fraction of the
+        # bound, and carries the whole bound as any designed cycle does.
+        start = optimize_cycle(full, parametrization="joint", progress=progress)
 
     def certify_full(cycle):
         return certify(cycle, unc, "optimized", run_audit=False)
@@ -453,14 +457,14 @@ def robust_design(
     elapsed = time.perf_counter() - t0
     cert, fl, cycle, theta, umax = (best[k] for k in ("cert", "floquet", "cycle", "theta", "umax"))
     # The cycle carries the bound it was designed within: learning on it keeps to it.
-    cycle = dataclasses.replace(cycle, input_bound=tuple(map(float, task.input_bound)))
+    cycle = dataclasses.replace(cycle, input_bound=tuple(map(float, full.input_bound)))
     if best["status"] != "start":
         message = (
             f"robust design: eps_x {cert.eps_x:.4g} (rho-optimal cycle: {cert0.eps_x:.4g}) "
             f"at spectral radius {fl.spectral_radius:.4g} <= {target:g}"
         )
         return DesignResult(
-            task=task,
+            task=full,
             parametrization="joint",
             objective="robust",
             cycle=cycle,

@@ -35,6 +35,7 @@ Unknown keys are errors.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Mapping
@@ -131,6 +132,11 @@ class DesignOptions:
         bound of the discretised ρ) at or below this value, and counts as solved.
         For stiff, damped arms whose ρ keeps falling below 0.01 while the stand-in
         crawls; ``None`` runs IPOPT to convergence.
+    input_fraction : float
+        Fraction of ``Task.input_bound`` that the designed input may use: the design
+        keeps ``|u| ≤ input_fraction · ū`` and the cycle carries the whole ``ū``, the
+        actuator's bound that learning keeps to. Below 1 it leaves the learning room for
+        what the model lacks (a payload, friction), which it cannot get past the bound.
     limit_fraction : float
         Fraction of each joint's limits of the model file that the designed motion may
         use (``"joint"``): the speed limit times this, and the position range narrowed
@@ -149,6 +155,7 @@ class DesignOptions:
     max_iter: int = 300
     steps_per_move: int = 30
     stop_spectral_radius: float | None = None
+    input_fraction: float = 1.0
     limit_fraction: float = 1.0
 
     def __post_init__(self):
@@ -176,9 +183,10 @@ class DesignOptions:
             isinstance(stop, bool) or not isinstance(stop, (int, float)) or not 0.0 < stop < 1.0
         ):
             raise ValueError(f"stop_spectral_radius must be a number in (0, 1), got {stop!r}")
-        frac = self.limit_fraction
-        if isinstance(frac, bool) or not isinstance(frac, (int, float)) or not 0.0 < frac <= 1.0:
-            raise ValueError(f"limit_fraction must be a number in (0, 1], got {frac!r}")
+        for name in ("input_fraction", "limit_fraction"):
+            frac = getattr(self, name)
+            if isinstance(frac, bool) or not isinstance(frac, (int, float)) or not 0 < frac <= 1:
+                raise ValueError(f"{name} must be a number in (0, 1], got {frac!r}")
 
 
 def decimal_sum(values) -> float:
@@ -308,6 +316,20 @@ class Task:
             t0 = decimal_sum([t0, w.move])
         return out
 
+    def within_input_fraction(self) -> Task:
+        """This task with the input bound the design keeps to: ``input_fraction · ū``.
+
+        The returned task has ``input_fraction`` 1, so that it is not narrowed twice.
+        """
+        frac = float(self.design.input_fraction)
+        if frac == 1.0:
+            return self
+        return dataclasses.replace(
+            self,
+            input_bound=tuple(frac * float(b) for b in self.input_bound),
+            design=dataclasses.replace(self.design, input_fraction=1.0),
+        )
+
     def design_limits(self):
         """The joint limits the designed motion keeps to, or None when the model has none.
 
@@ -359,8 +381,9 @@ class Task:
         }
         if self.design.stop_spectral_radius is not None:
             out["design"]["stop_spectral_radius"] = self.design.stop_spectral_radius
-        if self.design.limit_fraction != 1.0:
-            out["design"]["limit_fraction"] = self.design.limit_fraction
+        for name in ("input_fraction", "limit_fraction"):
+            if getattr(self.design, name) != 1.0:
+                out["design"][name] = getattr(self.design, name)
         if self.target_spectral_radius is not None:
             out["target_spectral_radius"] = self.target_spectral_radius
         if self.uncertainty is not None:
@@ -480,6 +503,7 @@ def _design_options(data, where: str) -> DesignOptions:
         "max_iter",
         "steps_per_move",
         "stop_spectral_radius",
+        "input_fraction",
         "limit_fraction",
     }
     check_keys(data, names, f"{where}: design")

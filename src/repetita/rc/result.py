@@ -201,8 +201,10 @@ class RepetitiveResult:
             ``law``, ``cycles``, the last cycle's ``pick_error_m_last`` and
             ``place_error_m_last``, ``first_cycle_within_1mm`` (1-based, None if
             never), the open-loop ``open_loop_cycles_to_recover`` and its
-            prediction, ``prediction_model``, the steady open-loop errors,
-            ``success`` and ``message``.
+            prediction, ``prediction_model``, the steady open-loop errors, the
+            window's max and median, ``max_abs_input`` of the learned input and
+            ``max_abs_input_learning`` over all cycles with the ``input_bound`` and
+            its unit, ``success`` and ``message``.
         """
         worst = np.maximum(self.pick_error, self.place_error)
         within = np.nonzero(worst <= tol)[0]
@@ -220,6 +222,8 @@ class RepetitiveResult:
             "window_max_error_m": None if self.verdict is None else self.verdict.max,
             "window_median_error_m": None if self.verdict is None else self.verdict.median,
             "max_abs_input": [float(v) for v in self.max_abs_input],
+            "max_abs_input_learning": [float(v) for v in self.max_abs_input_learning],
+            "input_bound": None if self.input_bound is None else list(map(float, self.input_bound)),
             "input_unit": self.input_unit,
             "success": bool(self.success),
             "message": self.message,

@@ -414,17 +414,24 @@ def _judged(
                 (
                     _t(f"actuator {j + 1}"),
                     r.num(f"input.max_abs_input.{j}", ".4g"),
+                    r.num(f"input.max_abs_input_learning.{j}", ".4g"),
                     r.num(f"input.bound.{j}", ".4g"),
                     r.num(f"input.active_s.{j}", ".3g"),
                 )
             )
         if isinstance(d.get("joint_limit_crossing"), dict):
             hit = _crossing_row(r, "joint_limit_crossing")
-            rows.append((*hit, _t("")))
+            rows.append((*hit, _t(""), _t("")))
         tables.append(
             Table(
                 "Learned input against its bound",
-                ("", f"max |u| ({u})", f"bound ({u})", "time on the bound (s)"),
+                (
+                    "",
+                    f"learned, max |u| ({u})",
+                    f"while learning, max |u| ({u})",
+                    f"bound ({u})",
+                    "learned, time on the bound (s)",
+                ),
                 rows,
             )
         )
