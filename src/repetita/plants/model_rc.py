@@ -43,9 +43,8 @@ import numpy as np
 from repetita.cycles import Cycle
 from repetita.models.arm import Arm, ArmParams, Link
 from repetita.plants.mismatch import mismatched_params
-from repetita.plants.protocol import Trial
 from repetita.plants.rc_params import _PER_JOINT, ScaraPlantParams
-from repetita.plants.sampled import _SampledCyclePlant, cycle_trial
+from repetita.plants.sampled import _SampledCyclePlant
 from repetita.plants.sensors import SensorModel
 from repetita.plants.steps import mode_substeps
 
@@ -294,15 +293,15 @@ class ScaraPlant(_SampledCyclePlant):
         The desired cycle, for the nominal model (``cycle.arm``).
     params : ScaraPlantParams
         Mismatch and sensors.
-    x0 : ndarray, shape (4,), optional
-        Initial ``(q1, q2, q̇1, q̇2)`` of the motor-side joints (rad, rad/s);
+    x0 : ndarray, shape (2n,), optional
+        Initial ``(q, q̇)`` of the n motor-side joints (rad, rad/s);
         default: the cycle's state at t = 0 (the arm placed at the start).
 
     Attributes
     ----------
     resets : bool
         False: no reset between cycles.
-    reference : ndarray, shape (N, 4)
+    reference : ndarray, shape (N, 2n)
         Desired ``(q, q̇)`` at the samples.
     pick_index, place_index : int
         Samples of the pick and the place (:func:`pick_place_indices`).
@@ -341,13 +340,13 @@ class ScaraPlant(_SampledCyclePlant):
         return self._x.copy()
 
     def joint_state(self, q, qd) -> np.ndarray:
-        """Plant state from motor-side ``q``, ``q̇`` (2,), a flexible link undeflected.
+        """Plant state from motor-side ``q``, ``q̇`` (n,), a flexible link undeflected.
 
         Parameters
         ----------
-        q : array_like, shape (2,)
+        q : array_like, shape (n,)
             Motor-side joint angles, rad.
-        qd : array_like, shape (2,)
+        qd : array_like, shape (n,)
             Joint velocities, rad/s.
 
         Returns
@@ -361,13 +360,13 @@ class ScaraPlant(_SampledCyclePlant):
         return self.model.arm.state(q, qd)
 
     def reset(self, x0=None) -> None:
-        """Place the arm at ``x0 = (q1, q2, q̇1, q̇2)`` (default: the cycle's start).
+        """Place the arm at ``x0 = (q, q̇)`` (default: the cycle's start).
 
         The sensors are reset to the same state and the clock to 0.
 
         Parameters
         ----------
-        x0 : array_like, shape (4,), optional
+        x0 : array_like, shape (2n,), optional
             rad and rad/s.
         """
         x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
@@ -377,23 +376,6 @@ class ScaraPlant(_SampledCyclePlant):
         self._x = self.joint_state(x0[:n], x0[n:])
         self.sensor.reset(x0[:n], x0[n:])
         self._time = 0.0
-
-    def simulate(self, feedforward: np.ndarray) -> np.ndarray:
-        """States at the N+1 instants of one cycle from the current state, which is kept.
-
-        Parameters
-        ----------
-        feedforward : ndarray, shape (N, 2)
-            Motor voltages, V, held over each sample.
-
-        Returns
-        -------
-        ndarray, shape (N+1, 2n)
-            Plant states ``(q, p)``, the current one first.
-        """
-        u = self._check(feedforward)
-        X, _ = self._cycle(u)
-        return X
 
     def _cycle(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         x0 = np.array(self._x, float)
@@ -412,30 +394,11 @@ class ScaraPlant(_SampledCyclePlant):
         evaluate()
         return X, ee
 
-    def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
-        """Run one cycle from the current state; see :class:`~repetita.plants.protocol.Trial`.
-
-        ``y`` is the measured ``(q, q̇)`` (N, 4) and ``y_ref`` the desired one.
-        ``extras`` holds the true motor-side ``q`` (N, 2), the true
-        ``end_effector`` (N, 2), the applied (saturated) input ``u`` (N, 2) and
-        ``pick_place_error`` (2,): the end-effector distance from the desired
-        one at the pick and the place, m.
-
-        Parameters
-        ----------
-        feedforward : ndarray, shape (N, 2)
-            Motor voltages, V, held over each sample (saturated at the limit).
-        index : int
-            Cycle number, 0-based.
-
-        Returns
-        -------
-        Trial
-        """
-        u = self._check(feedforward)
+    def _advance(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """One cycle on; see :class:`~repetita.plants.sampled._SampledCyclePlant`."""
         X, ee = self._cycle(u)
         self._x = X[-1].copy()
         self._time += self.N * self.dt
         x = X[:-1]
         qd = self.model.arm.split(x)[1][:, : self.n] if self._limited else None
-        return cycle_trial(self, index, u, x, x[:, : self.n], ee, qd)
+        return x, ee, qd

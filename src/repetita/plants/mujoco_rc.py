@@ -45,9 +45,8 @@ from repetita.models.mjcf_export import coordinate_matrix, to_mjcf
 from repetita.plants.mjcf_chain import actuator_note, chain_mjcf
 from repetita.plants.model_rc import _mismatched_chain
 from repetita.plants.mujoco_engine import DEFAULT_INTEGRATOR, require_mujoco
-from repetita.plants.protocol import Trial
 from repetita.plants.rc_params import ScaraPlantParams
-from repetita.plants.sampled import _SampledCyclePlant, cycle_trial
+from repetita.plants.sampled import _SampledCyclePlant
 from repetita.plants.sensors import SensorModel
 from repetita.plants.steps import mode_substeps
 
@@ -104,15 +103,15 @@ class MujocoScaraPlant(_SampledCyclePlant):
         The desired cycle, for the nominal model (``cycle.arm``).
     params : ScaraPlantParams
         Mismatch, friction, payload and sensors; ``engine`` is not read here.
-    x0 : ndarray, shape (4,), optional
-        Initial ``(q1, q2, q̇1, q̇2)`` (rad, rad/s); default the cycle's state
+    x0 : ndarray, shape (2n,), optional
+        Initial ``(q, q̇)`` of the n joints (rad, rad/s); default the cycle's state
         at t = 0.
 
     Attributes
     ----------
     resets : bool
         False: no reset between cycles.
-    reference : ndarray, shape (N, 4)
+    reference : ndarray, shape (N, 2n)
         Desired ``(q, q̇)`` at the samples.
     pick_index, place_index : int
         Samples of the pick and the place.
@@ -193,17 +192,17 @@ class MujocoScaraPlant(_SampledCyclePlant):
     # -- the protocol --------------------------------------------------------------------
     @property
     def state(self) -> np.ndarray:
-        """The current ``(q, q̇)`` in the arm's coordinates, shape (4,)."""
+        """The current ``(q, q̇)`` in the arm's coordinates, shape (2n,)."""
         return self._x.copy()
 
     def reset(self, x0=None) -> None:
-        """Place the arm at ``x0 = (q1, q2, q̇1, q̇2)`` (default: the cycle's start).
+        """Place the arm at ``x0 = (q, q̇)`` (default: the cycle's start).
 
         The sensors are reset to the same state.
 
         Parameters
         ----------
-        x0 : array_like, shape (4,), optional
+        x0 : array_like, shape (2n,), optional
             rad and rad/s.
         """
         x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
@@ -214,46 +213,16 @@ class MujocoScaraPlant(_SampledCyclePlant):
         self._warm = np.zeros(self.model.nv)
         self.sensor.reset(x0[:n], x0[n:])
 
-    def simulate(self, feedforward: np.ndarray) -> np.ndarray:
-        """``(q, q̇)`` at the N+1 instants of one cycle from the current state, which is kept.
+    def _advance(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, None]:
+        """One cycle on; see :class:`~repetita.plants.sampled._SampledCyclePlant`.
 
-        Parameters
-        ----------
-        feedforward : ndarray, shape (N, 2)
-            Motor voltages, V, held over each sample.
-
-        Returns
-        -------
-        ndarray, shape (N+1, 4)
-            rad and rad/s, the current state first.
+        MuJoCo's own solver keeps its warm start from the cycle's end; the
+        gripper path is the nominal arm's forward kinematics of the true ``q``.
         """
-        u = self._check(feedforward)
-        return self._cycle(u)[0]
-
-    def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
-        """Run one cycle from the current state (as :meth:`ScaraPlant.run`).
-
-        ``y`` is the measured ``(q, q̇)`` (N, 4), ``x`` the true ``(q, q̇)``;
-        ``extras`` hold the true ``q``, ``end_effector``, the applied
-        (saturated) ``u`` and ``pick_place_error`` (2,), m.
-
-        Parameters
-        ----------
-        feedforward : ndarray, shape (N, 2)
-            Motor voltages, V, held over each sample (saturated at the limit).
-        index : int
-            Cycle number, 0-based.
-
-        Returns
-        -------
-        Trial
-        """
-        u = self._check(feedforward)
-        X, warm = self._cycle(u)
-        self._x, self._warm = X[-1].copy(), warm
+        X, self._warm = self._cycle(u)
+        self._x = X[-1].copy()
         x = X[:-1]
-        q = x[:, : self.n]
-        return cycle_trial(self, index, u, x, q, self.cycle.arm.end_effector(q))
+        return x, self.cycle.arm.end_effector(x[:, : self.n]), None
 
     # -- simulation ------------------------------------------------------------------------
     def _phases(self) -> list[tuple[int, int, bool]]:

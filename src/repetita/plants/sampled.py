@@ -19,7 +19,14 @@ class _SampledCyclePlant:
     Sets ``dt``, ``N``, the sample times and reference ``(q, q̇)`` of
     :func:`~repetita.cycle_samples.cycle_reference`, the reference
     gripper path and the pick and place samples; gives :attr:`t`,
-    :meth:`initial_feedforward` and the feedforward's shape check.
+    :meth:`initial_feedforward`, the feedforward's shape check and the
+    protocol's :meth:`run` and :meth:`simulate`.
+
+    An engine sets ``n`` (the nominal arm's joints) and gives ``_cycle(u)``,
+    the states at the N+1 instants of one cycle from the current state first
+    in a tuple, and ``_advance(u)``, which runs that cycle, keeps its end
+    state and returns the states at the N samples (N, nx), the true gripper
+    positions (N, d) and the true joint velocities (N, n) or None.
     """
 
     resets = False
@@ -38,7 +45,7 @@ class _SampledCyclePlant:
         return self._t
 
     def initial_feedforward(self) -> np.ndarray:
-        """The nominal model's input, held over each sample: its value mid-sample, (N, 2).
+        """The nominal model's input, held over each sample: its value mid-sample, (N, m).
 
         Taking the inverse-dynamics input at the middle of each hold interval
         makes the zero-order hold second-order accurate in ``dt``.
@@ -51,6 +58,54 @@ class _SampledCyclePlant:
         if u.shape != (self.N, m):
             raise ValueError(f"feedforward must have shape ({self.N}, {m}), got {u.shape}")
         return u
+
+    def simulate(self, feedforward: np.ndarray) -> np.ndarray:
+        """States at the N+1 instants of one cycle from the current state, which is kept.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, m)
+            The input of the m actuated joints held over each sample: V on a
+            voltage-driven arm, N m on a torque-driven one (N on a prismatic
+            joint); see ``cycle.arm.params.input_kind``.
+
+        Returns
+        -------
+        ndarray, shape (N+1, nx)
+            The plant's states in the coordinates of :attr:`state`, the current
+            one first.
+        """
+        return self._cycle(self._check(feedforward))[0]
+
+    def run(self, feedforward: np.ndarray, index: int = 0) -> Trial:
+        """Run one cycle from the current state; see :class:`~repetita.plants.protocol.Trial`.
+
+        The cycle ends where the next one starts. ``y`` is the measured
+        ``(q, q̇)`` (N, 2n) and ``y_ref`` the desired one; ``x`` the true
+        states in the coordinates of :attr:`state` (N, nx). ``extras`` holds
+        the true joint coordinates ``q`` (N, n), rad, the true gripper
+        positions ``end_effector`` (N, d), m, the applied (saturated) input
+        ``u`` (N, m), ``pick_place_error`` (2,): the gripper's distance from
+        the desired one at the pick and the place, m, and, where the engine
+        gives them, the true joint velocities ``qd`` (N, n), rad/s.
+
+        Parameters
+        ----------
+        feedforward : ndarray, shape (N, m)
+            The input of the m actuated joints held over each sample, saturated
+            at ``params.voltage_limit``: V on a voltage-driven arm, N m on a
+            torque-driven one (N on a prismatic joint); see
+            ``cycle.arm.params.input_kind``.
+        index : int
+            Cycle number, 0-based.
+
+        Returns
+        -------
+        Trial
+        """
+        u = self._check(feedforward)
+        x, ee, qd = self._advance(u)
+        return cycle_trial(self, index, u, x, x[:, : self.n], ee, qd)
 
 
 def cycle_trial(plant, index: int, u, x, q, ee, qd=None) -> Trial:
@@ -68,7 +123,7 @@ def cycle_trial(plant, index: int, u, x, q, ee, qd=None) -> Trial:
     index : int
         Cycle number, 0-based.
     u : ndarray, shape (N, m)
-        The feedforward as given (before saturation), V or Nm.
+        The feedforward as given (before saturation), V or N m by the arm's input kind.
     x : ndarray, shape (N, 2n)
         The true states at the samples.
     q : ndarray, shape (N, n)
