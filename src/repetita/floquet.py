@@ -410,17 +410,16 @@ class FloquetResult:
 
     def _repr_html_(self) -> str:
         """A short table and the multipliers in the unit circle, for notebooks."""
-        from repetita.report.notebook import result_html
+        from repetita.report.notebook import notebook_html
 
-        return result_html(
+        return notebook_html(
+            self,
             "Floquet analysis",
             [
                 ("spectral radius ρ", f"{self.spectral_radius:.6g}"),
                 ("open-loop stable", "yes" if self.stable else "no"),
                 ("multipliers", ", ".join(f"{m:.4g}" for m in self.multipliers)),
-                ("message", self.message),
             ],
-            self.plot(),
         )
 
     def plot(self, ax=None):

@@ -66,19 +66,18 @@ class LearningHistory:
 
     def _repr_html_(self) -> str:
         """A short table and the RMS error per trial, for notebooks."""
-        from repetita.report.notebook import result_html
+        from repetita.report.notebook import notebook_html
 
         rms = self.rms_error
-        return result_html(
+        return notebook_html(
+            self,
             "Learning history",
             [
                 ("trials", len(self.trials)),
                 ("RMS error, first trial", f"{rms[0]:.4g}" if rms.size else "—"),
                 ("RMS error, last trial", f"{rms[-1]:.4g}" if rms.size else "—"),
                 ("success", "yes" if self.success else "no"),
-                ("message", self.message),
             ],
-            self.plot(),
         )
 
     def plot(self, ax=None):

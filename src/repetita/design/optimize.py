@@ -164,18 +164,17 @@ class DesignResult:
 
     def _repr_html_(self) -> str:
         """A short table and the main figure of :meth:`plot`, for notebooks."""
-        from repetita.report.notebook import result_html
+        from repetita.report.notebook import notebook_html
 
-        return result_html(
+        return notebook_html(
+            self,
             f"Designed cycle ({self.parametrization}, {self.objective})",
             [
                 ("spectral radius ρ", f"{self.spectral_radius:.6g}"),
                 ("max |u|", ", ".join(f"{v:.4g}" for v in self.max_abs_input)),
                 ("certified ε_x", "—" if self.eps_x is None else f"{self.eps_x:.4g}"),
                 ("success", "yes" if self.success else "no"),
-                ("message", self.message),
             ],
-            self.plot(),
         )
 
     def plot(self, ax=None):

@@ -269,10 +269,11 @@ class RepetitiveResult:
 
     def _repr_html_(self) -> str:
         """A short table and the error per cycle, for notebooks."""
-        from repetita.report.notebook import result_html
+        from repetita.report.notebook import notebook_html
 
         rec = self.cycles_to_recover
-        return result_html(
+        return notebook_html(
+            self,
             f"Repetitive control, {self.law} law",
             [
                 ("learning cycles", len(self.pick_error)),
@@ -284,9 +285,7 @@ class RepetitiveResult:
                     "open loop: cycles back to tolerance",
                     "not within the run" if rec is None else rec,
                 ),
-                ("message", self.message),
             ],
-            self.plot(),
         )
 
     def plot(self, ax=None):

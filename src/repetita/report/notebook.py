@@ -11,7 +11,7 @@ import base64
 import html
 import io
 
-__all__ = ["figure_data", "result_html"]
+__all__ = ["figure_data", "notebook_html", "result_html"]
 
 
 def figure_data(fig) -> str:
@@ -66,3 +66,25 @@ def result_html(title: str, rows, fig=None) -> str:
     if fig is not None:
         out += f'<div style="max-width:720px">{figure_data(fig)}</div>'
     return out + "</div>"
+
+
+def notebook_html(result, title: str, rows) -> str:
+    """The ``_repr_html_`` of a result object: its key numbers, its message and its plot.
+
+    One place for what every result shows in a notebook: the rows it names,
+    then its ``message`` and the figure of its ``plot()``.
+
+    Parameters
+    ----------
+    result : object
+        Has ``message`` (str) and ``plot()`` (returns a matplotlib figure).
+    title : str
+        Plain text.
+    rows : sequence of (str, object)
+        Quantity and value, shown above the message.
+
+    Returns
+    -------
+    str
+    """
+    return result_html(title, [*rows, ("message", result.message)], result.plot())

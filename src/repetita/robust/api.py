@@ -131,19 +131,18 @@ class RobustnessResult:
 
     def _repr_html_(self) -> str:
         """A short table and ε̄(t) with the audit, for notebooks."""
-        from repetita.report.notebook import result_html
+        from repetita.report.notebook import notebook_html
 
         eu = None if self.audit is None else self.audit.eps_unstable
-        return result_html(
+        return notebook_html(
+            self,
             f"Robustness certificate ({self.method})",
             [
                 ("certified ε_x", f"{self.eps_x:.6g}"),
                 ("audit: first unstable ε", "none found" if eu is None else f"{eu:.6g}"),
                 ("sound", {True: "yes", False: "NO", None: "not audited"}[self.sound]),
                 ("spectral radius ρ", f"{self.spectral_radius:.6g}"),
-                ("message", self.message),
             ],
-            self.plot(),
         )
 
     def plot(self, ax=None):

@@ -86,16 +86,15 @@ class Certificate:
 
     def _repr_html_(self) -> str:
         """A short table and ε̄(t), for notebooks."""
-        from repetita.report.notebook import result_html
+        from repetita.report.notebook import notebook_html
 
-        return result_html(
+        return notebook_html(
+            self,
             f"Certificate ({self.method})",
             [
                 ("certified ε_x", f"{self.eps_x:.6g}"),
                 ("smallest at t (s)", f"{self.t_min:.4g}"),
-                ("message", self.message),
             ],
-            self.plot(),
         )
 
     def plot(self, ax=None):
