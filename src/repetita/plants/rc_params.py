@@ -5,8 +5,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-import numpy as np
-
+from repetita.config import require_finite
 from repetita.models.mjcf_export import Payload
 from repetita.plants.mismatch import for_joints, one_value_lists, per_joint_values
 from repetita.plants.sensors import SensorParams, pop_sensor_table
@@ -60,11 +59,6 @@ _PER_JOINT = (
     "inertia_scale",
     "armature",
 )
-
-
-def _finite_positive(value) -> bool:
-    """``0 < value < inf`` (False for nan)."""
-    return bool(np.isfinite(value) and value > 0)
 
 
 #: Simulators of the plant (:attr:`ScaraPlantParams.engine`).
@@ -171,10 +165,15 @@ class ScaraPlantParams:
             )
         if min(self.damping_scale) <= 0 or min(self.gain_scale) <= 0:
             raise ValueError("damping_scale and gain_scale must be positive")
-        # Written as "not > 0" and with isfinite, so that nan and inf are refused too.
-        if min(self.coulomb) < 0 or not _finite_positive(self.coulomb_velocity):
+        # require_finite refuses nan and ±inf by the field's name; the checks here the rest.
+        velocity = require_finite(self.coulomb_velocity, "coulomb_velocity")
+        if min(self.coulomb) < 0 or velocity <= 0:
             raise ValueError("coulomb must be non-negative and coulomb_velocity positive")
-        positive = _finite_positive(self.voltage_limit) and _finite_positive(self.dt)
+        limit, dt = (
+            require_finite(self.voltage_limit, "voltage_limit"),
+            require_finite(self.dt, "dt"),
+        )
+        positive = limit > 0 and dt > 0
         substeps_ok = self.substeps is None or (
             not isinstance(self.substeps, bool)
             and self.substeps >= 1
