@@ -271,14 +271,14 @@ def robustness_proxy(steps, Delta_v: np.ndarray, power: int = 8, Q=None):
 def certificate_Q(certificate, t: np.ndarray, period: float) -> np.ndarray | None:
     """``Q(t)`` of an optimised certificate of :mod:`repetita.robust` at times ``t``.
 
-    Rebuilt from the certificate's parameters (hat functions in time times a
-    symmetric basis, :mod:`repetita.robust.optimize`); None when it has none.
+    The periodic piecewise-linear interpolation of the certificate's node
+    matrices (:func:`repetita.robust.optimize.q_at`); None when it has none.
 
     Parameters
     ----------
     certificate : Certificate
         From :func:`repetita.robust.optimized_certificate` (``info`` holds
-        ``theta`` and ``segments``).
+        ``Q_nodes``).
     t : ndarray, shape (K,)
         Times, s.
     period : float
@@ -290,16 +290,13 @@ def certificate_Q(certificate, t: np.ndarray, period: float) -> np.ndarray | Non
         ``Q(t)`` symmetrised; None also when it is not positive definite at
         every ``t``.
     """
-    from repetita.robust.optimize import hat_basis, symmetric_basis
+    from repetita.robust.optimize import q_at
 
-    info = certificate.info
-    if "theta" not in info or "segments" not in info:
+    nodes = certificate.info.get("Q_nodes")
+    if nodes is None:
         return None
-    segments = int(info["segments"])
-    n = certificate.M.shape[-1]
-    E = symmetric_basis(n)
-    nodes = np.tensordot(np.asarray(info["theta"]).reshape(segments, len(E)), E, axes=1)
-    Q = np.tensordot(hat_basis(t, period, segments).T, nodes, axes=1)
+    Q = q_at(nodes, t, period)
+    # The nodes are symmetric; the interpolation's rounding is taken out before eigvalsh.
     Q = 0.5 * (Q + np.swapaxes(Q, -1, -2))
     if np.any(np.linalg.eigvalsh(Q)[:, 0] <= 0):
         return None
