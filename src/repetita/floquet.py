@@ -316,19 +316,38 @@ def step_matrices(system: PeriodicSystem, t: np.ndarray, constant: np.ndarray) -
     ndarray, shape (K, n, n)
         ``Φ(t_{k+1}, t_k)``.
     """
-    h = np.diff(t)
-    t0 = t[:-1]
-    ga = t0 + h * (0.5 - _SQ3 / 6)
-    gb = t0 + h * (0.5 + _SQ3 / 6)
-    A = system.A(np.concatenate([ga, gb]))
-    A1, A2 = A[: len(h)], A[len(h) :]
-    hh = h[:, None, None]
-    omega = magnus4_exponent(A1, A2, hh)
-    # On rest intervals A is constant: one exact exponential per interval.
-    if np.any(constant):
-        Am = system.A(0.5 * (t0[constant] + t[1:][constant]))
-        omega[constant] = Am * hh[constant]
-    return expm_batch(omega)
+    return _with_rest_steps(system, t, constant, _rest_steps(system, t, constant))
+
+
+def _rest_steps(system: PeriodicSystem, t: np.ndarray, constant: np.ndarray) -> np.ndarray:
+    """``exp(h A)`` of the rest steps of a grid, shape (R, n, n)."""
+    t0, t1 = t[:-1][constant], t[1:][constant]
+    if not t0.size:
+        return np.empty((0, system.n, system.n))
+    return expm_batch(system.A(0.5 * (t0 + t1)) * (t1 - t0)[:, None, None])
+
+
+def _with_rest_steps(system, t, constant, rest: np.ndarray) -> np.ndarray:
+    """The step matrices of a grid, its rest steps' ``rest`` given (R, n, n)."""
+    out = np.empty((len(constant), system.n, system.n))
+    t0, h = t[:-1][~constant], np.diff(t)[~constant]
+    if h.size:
+        A = system.A(np.concatenate([t0 + h * (0.5 - _SQ3 / 6), t0 + h * (0.5 + _SQ3 / 6)]))
+        # Apart from the rest steps: a long dwell's ‖hA‖ would set the scaling and
+        # squaring of every short Magnus step of one stack (5 squarings on the seed cycle).
+        out[~constant] = expm_batch(magnus4_exponent(A[: h.size], A[h.size :], h[:, None, None]))
+    out[constant] = rest
+    return out
+
+
+def _transitions(steps: np.ndarray) -> np.ndarray:
+    """``Φ(t_k)`` from the step matrices (K, n, n): shape (K+1, n, n), ``Φ(t_0) = I``."""
+    n = steps.shape[-1]
+    Phi = np.empty((len(steps) + 1, n, n))
+    Phi[0] = np.eye(n)
+    for k, S in enumerate(steps):
+        Phi[k + 1] = S @ Phi[k]
+    return Phi
 
 
 def transition_matrices(system: PeriodicSystem, max_step: float | None = None):
@@ -351,12 +370,7 @@ def transition_matrices(system: PeriodicSystem, max_step: float | None = None):
         ``Φ(t_k)``, with ``Phi[0] = I`` and ``Phi[-1]`` the monodromy.
     """
     t, constant = time_grid(system, max_step)
-    steps = step_matrices(system, t, constant)
-    Phi = np.empty((len(t), system.n, system.n))
-    Phi[0] = np.eye(system.n)
-    for k, S in enumerate(steps):
-        Phi[k + 1] = S @ Phi[k]
-    return t, Phi
+    return t, _transitions(step_matrices(system, t, constant))
 
 
 @dataclass(frozen=True, eq=False)
@@ -460,19 +474,64 @@ def format_near_one(rho: float) -> str:
     return text
 
 
-def _analyse(system: PeriodicSystem, max_step: float | None):
-    # An overflow is reported by the result (finite, message), not as warning text.
-    with np.errstate(over="ignore", invalid="ignore"):
-        t, Phi = transition_matrices(system, max_step)
-    mono = Phi[-1]
+def _multipliers(mono: np.ndarray) -> np.ndarray:
+    """Eigenvalues of a monodromy (n, n), largest modulus first; inf when it overflowed."""
     if np.all(np.isfinite(mono)):
         mu = np.linalg.eigvals(mono)
-        mu = mu[np.argsort(-np.abs(mu), kind="stable")]
-    else:
-        # Overflowed (an unstable A over a long period): no eigenvalues to take,
-        # LAPACK refuses inf; the growth is beyond any float.
-        mu = np.full(mono.shape[0], np.inf, complex)
-    return t, Phi, mu
+        return mu[np.argsort(-np.abs(mu), kind="stable")]
+    # Overflowed (an unstable A over a long period): no eigenvalues to take,
+    # LAPACK refuses inf; the growth is beyond any float.
+    return np.full(mono.shape[0], np.inf, complex)
+
+
+def _pairwise_product(steps: np.ndarray) -> np.ndarray:
+    """``S_{K-1} ⋯ S_1 S_0`` of a stack (K, n, n) by log₂ K batched products of neighbours.
+
+    For a grid whose ρ only feeds the error estimate: the Python loop of
+    :func:`_transitions` costs more than the whole stack of products here.
+    """
+    M = steps
+    while len(M) > 1:
+        if len(M) % 2:  # the odd last step joins its neighbour first
+            M = np.concatenate([M[:-2], (M[-1] @ M[-2])[None]])
+        M = M[1::2] @ M[0::2]
+    return M[0]
+
+
+def _refined_grid(system: PeriodicSystem, rtol: float, atol: float):
+    """The default grid of :func:`floquet`: ``(t (K+1,), Φ (K+1, n, n), estimate, note)``.
+
+    Each halving of the step needs the whole product again: a Magnus-4 step over
+    ``2h`` is not the product of the two over ``h`` (their difference is the local
+    error that the estimate measures), and the Gauss points of the halves are not
+    those of the whole. What every grid shares is reused: the exact rest steps,
+    the same intervals at any step (:func:`time_grid`).
+    """
+    h = _default_max_step(system.period)
+    t, constant = time_grid(system, h)
+    rest = _rest_steps(system, t, constant)
+    steps = _with_rest_steps(system, t, constant, rest)
+    rho = float(np.abs(_multipliers(_pairwise_product(steps))[0]))
+    estimate, note = None, ""
+    while True:
+        h /= 2.0
+        t2, constant2 = time_grid(system, h)
+        if np.count_nonzero(~constant2) > MAX_REFINED_STEPS:
+            note = (
+                f"; the grid stopped at {len(t) - 1} steps with ρ accurate to about "
+                f"{estimate if estimate is not None else float('nan'):.2g}"
+            )
+            break
+        steps2 = _with_rest_steps(system, t2, constant2, rest)
+        rho2 = float(np.abs(_multipliers(_pairwise_product(steps2))[0]))
+        rho1, rho = rho, rho2
+        t, steps = t2, steps2
+        if not (np.isfinite(rho1) and np.isfinite(rho2)):
+            break
+        estimate = abs(rho1 - rho2) / 15.0
+        if estimate <= rtol * rho2 + atol:
+            break
+    return t, _transitions(steps), estimate, note
 
 
 def floquet(
@@ -504,30 +563,14 @@ def floquet(
         fixed grid).
     """
     system = obj if isinstance(obj, PeriodicSystem) else PeriodicSystem.from_cycle(obj)
-    estimate = None
-    note = ""
-    if max_step is not None:
-        t, Phi, mu = _analyse(system, max_step)
-    else:
-        h = _default_max_step(system.period)
-        t, Phi, mu = _analyse(system, h)
-        while True:
-            h /= 2.0
-            moving = int(np.sum(~time_grid(system, h)[1]))
-            if moving > MAX_REFINED_STEPS:
-                note = (
-                    f"; the grid stopped at {len(t) - 1} steps with ρ accurate to about "
-                    f"{estimate if estimate is not None else float('nan'):.2g}"
-                )
-                break
-            t2, Phi2, mu2 = _analyse(system, h)
-            rho1, rho2 = float(np.abs(mu[0])), float(np.abs(mu2[0]))
-            t, Phi, mu = t2, Phi2, mu2
-            if not (np.isfinite(rho1) and np.isfinite(rho2)):
-                break
-            estimate = abs(rho1 - rho2) / 15.0
-            if estimate <= rtol * rho2 + atol:
-                break
+    # An overflow is reported by the result (finite, message), not as warning text.
+    with np.errstate(over="ignore", invalid="ignore"):
+        if max_step is not None:
+            t, Phi = transition_matrices(system, max_step)
+            estimate, note = None, ""
+        else:
+            t, Phi, estimate, note = _refined_grid(system, rtol, atol)
+    mu = _multipliers(Phi[-1])
     mono = Phi[-1]
     finite = bool(np.all(np.isfinite(mono)))
     rho = float(np.abs(mu[0]))

@@ -176,3 +176,33 @@ def test_multipliers_sorted_and_plot(seed_cycle):
     fig = result.plot()
     assert len(fig.axes[0].lines) >= 3
     np.testing.assert_allclose(np.exp(result.exponents[:3] * result.period), result.multipliers[:3])
+
+
+def _sampled_with_a_dwell():
+    """The Mathieu ``A`` sampled, held constant over samples 10 to 19: a rest run with
+    breakpoints inside it, so that it is several constant steps on every grid."""
+    system, _ = _mathieu()
+    t = np.linspace(0, system.period, 40, endpoint=False)
+    A = system.A(t)
+    A[10:20] = A[10]
+    return PeriodicSystem.from_samples(t, A, system.period)
+
+
+@pytest.mark.parametrize("which", ["seed cycle", "sampled with a dwell"])
+def test_refined_grid_is_the_fixed_grid_of_its_last_step(which, seed_cycle):
+    """The refinement reuses the rest steps of its first grid on every finer one and
+    takes ρ of the grids it refines past from a product in another order: the grid it
+    keeps must still be the fixed grid of that step, to the last bit."""
+    system = (
+        PeriodicSystem.from_cycle(seed_cycle) if which == "seed cycle" else _sampled_with_a_dwell()
+    )
+    assert any(b > a for a, b in system.rest)
+    refined = floquet(system)
+    h = system.period / 500.0
+    while len(transition_matrices(system, h)[0]) < len(refined.t):
+        h /= 2.0
+    fixed = floquet(system, max_step=h)
+    assert refined.error_estimate is not None and len(refined.t) > 501  # it did refine
+    np.testing.assert_array_equal(refined.t, fixed.t)
+    np.testing.assert_array_equal(refined.Phi, fixed.Phi)
+    np.testing.assert_array_equal(refined.multipliers, fixed.multipliers)
