@@ -359,22 +359,9 @@ class ScaraPlant(_SampledCyclePlant):
             q, qd = np.append(q, q[1]), np.append(qd, qd[1])
         return self.model.arm.state(q, qd)
 
-    def reset(self, x0=None) -> None:
-        """Place the arm at ``x0 = (q, q̇)`` (default: the cycle's start).
-
-        The sensors are reset to the same state and the clock to 0.
-
-        Parameters
-        ----------
-        x0 : array_like, shape (2n,), optional
-            rad and rad/s.
-        """
-        x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
-        n = self.n
-        if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
-            raise ValueError(f"x0 must be {2 * n} finite numbers (q, qd) of the {n} joints")
-        self._x = self.joint_state(x0[:n], x0[n:])
-        self.sensor.reset(x0[:n], x0[n:])
+    def _place(self, x0: np.ndarray) -> None:
+        """The plant's state at ``(q, q̇)`` (2n,), the flexible link undeflected; clock at 0."""
+        self._x = self.joint_state(x0[: self.n], x0[self.n :])
         self._time = 0.0
 
     def _cycle(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

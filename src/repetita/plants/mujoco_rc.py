@@ -195,23 +195,10 @@ class MujocoScaraPlant(_SampledCyclePlant):
         """The current ``(q, q̇)`` in the arm's coordinates, shape (2n,)."""
         return self._x.copy()
 
-    def reset(self, x0=None) -> None:
-        """Place the arm at ``x0 = (q, q̇)`` (default: the cycle's start).
-
-        The sensors are reset to the same state.
-
-        Parameters
-        ----------
-        x0 : array_like, shape (2n,), optional
-            rad and rad/s.
-        """
-        x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
-        n = self.n
-        if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
-            raise ValueError(f"x0 must be {2 * n} finite numbers (q, qd) of the {n} joints")
+    def _place(self, x0: np.ndarray) -> None:
+        """The state at ``(q, q̇)`` (2n,); MuJoCo's warm start cleared."""
         self._x = x0.copy()
         self._warm = np.zeros(self.model.nv)
-        self.sensor.reset(x0[:n], x0[n:])
 
     def _advance(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, None]:
         """One cycle on; see :class:`~repetita.plants.sampled._SampledCyclePlant`.

@@ -19,10 +19,11 @@ class _SampledCyclePlant:
     Sets ``dt``, ``N``, the sample times and reference ``(q, q̇)`` of
     :func:`~repetita.cycle_samples.cycle_reference`, the reference
     gripper path and the pick and place samples; gives :attr:`t`,
-    :meth:`initial_feedforward`, the feedforward's shape check and the
-    protocol's :meth:`run` and :meth:`simulate`.
+    :meth:`initial_feedforward`, the feedforward's shape check,
+    :meth:`reset` and the protocol's :meth:`run` and :meth:`simulate`.
 
-    An engine sets ``n`` (the nominal arm's joints) and gives ``_cycle(u)``,
+    An engine sets ``n`` (the nominal arm's joints) and ``sensor``, and gives
+    ``_place(x0)``, which sets its state to the checked ``(q, q̇)`` (2n,), ``_cycle(u)``,
     the states at the N+1 instants of one cycle from the current state first
     in a tuple, and ``_advance(u)``, which runs that cycle, keeps its end
     state and returns the states at the N samples (N, nx), the true gripper
@@ -58,6 +59,24 @@ class _SampledCyclePlant:
         if u.shape != (self.N, m):
             raise ValueError(f"feedforward must have shape ({self.N}, {m}), got {u.shape}")
         return u
+
+    def reset(self, x0=None) -> None:
+        """Place the arm at ``x0 = (q, q̇)`` (default: the cycle's start).
+
+        The sensors are reset to the same state (and the compiled plant's
+        clock to 0).
+
+        Parameters
+        ----------
+        x0 : array_like, shape (2n,), optional
+            rad and rad/s.
+        """
+        x0 = self.reference[0] if x0 is None else np.asarray(x0, float)
+        n = self.n
+        if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"x0 must be {2 * n} finite numbers (q, qd) of the {n} joints")
+        self._place(x0)
+        self.sensor.reset(x0[:n], x0[n:])
 
     def simulate(self, feedforward: np.ndarray) -> np.ndarray:
         """States at the N+1 instants of one cycle from the current state, which is kept.
