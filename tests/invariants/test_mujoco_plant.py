@@ -138,3 +138,28 @@ def test_missing_mujoco_says_how_to_install(monkeypatch):
         require_mujoco()
     assert str(info.value) == INSTALL_HINT
     assert 'pip install "repetita[mujoco]"' in INSTALL_HINT
+
+
+def test_both_engines_give_the_speed_limit_check_the_true_joint_velocities(seed_cycle):
+    """A trial's ``extras["qd"]`` (what the joint-limit check reads) is the true q̇ on
+    both engines: the compiled plant's from its momenta, MuJoCo's from its states. The
+    same ODE, so they agree to the integration error (< 1e-9 rad/s, the test above), and
+    a speed limit below the cycle's peak speed is found crossed on both."""
+    from repetita.plants.joint_limits import JointLimits, trial_crossing
+
+    params = ScaraPlantParams.nominal(substeps=4)
+    compiled = ScaraPlant(seed_cycle, params)
+    compiled._limited = True  # the SCARA preset states no limits; ask for q̇ all the same
+    mj = MujocoScaraPlant(
+        seed_cycle, dataclasses.replace(params, engine="mujoco", integrator="RK4")
+    )
+    ff = compiled.initial_feedforward()
+    a, b = compiled.run(ff, 0), mj.run(ff, 0)
+    assert np.abs(a.extras["qd"] - b.extras["qd"]).max() < 1e-9
+    peak = np.abs(b.extras["qd"]).max(axis=0)
+    limits = JointLimits(
+        ("j1", "j2"), np.eye(2), np.full(2, -np.inf), np.full(2, np.inf), 0.9 * peak
+    )
+    hits = [trial_crossing(limits, tr) for tr in (a, b)]
+    assert all(h is not None and h.kind == "speed" for h in hits)
+    assert hits[0].sample == hits[1].sample and hits[0].joint == hits[1].joint

@@ -200,16 +200,18 @@ class MujocoScaraPlant(_SampledCyclePlant):
         self._x = x0.copy()
         self._warm = np.zeros(self.model.nv)
 
-    def _advance(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, None]:
+    def _advance(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One cycle on; see :class:`~repetita.plants.sampled._SampledCyclePlant`.
 
         MuJoCo's own solver keeps its warm start from the cycle's end; the
-        gripper path is the nominal arm's forward kinematics of the true ``q``.
+        gripper path is the nominal arm's forward kinematics of the true ``q``. The
+        states are ``(q, q̇)``, so the joint velocities for the speed-limit check
+        are their second half.
         """
         X, self._warm = self._cycle(u)
         self._x = X[-1].copy()
         x = X[:-1]
-        return x, self.cycle.arm.end_effector(x[:, : self.n]), None
+        return x, self.cycle.arm.end_effector(x[:, : self.n]), x[:, self.n :]
 
     # -- simulation ------------------------------------------------------------------------
     def _phases(self) -> list[tuple[int, int, bool]]:
