@@ -77,6 +77,41 @@ class ILCResult:
         ex = self.history.trials[-1].extras
         return np.max(np.abs(ex.get("torques", ex.get("u"))), axis=0)
 
+    @property
+    def max_abs_input_learning(self) -> np.ndarray:
+        """Largest joint torque ``|τ_j|`` per joint over every trial, shape (n,), Nm."""
+        return np.max(
+            [np.max(np.abs(tr.extras.get("torques", tr.extras.get("u"))), axis=0)
+             for tr in self.history.trials],
+            axis=0,
+        )  # fmt: skip
+
+    def input_dict(self) -> dict:
+        """The joint torques against the plant's limit: the JSON's ``input``.
+
+        ``max_abs_input`` of the last trial and ``max_abs_input_learning`` over all,
+        N m; the ``bound`` (None without a limit); ``active``, the runs of samples of the
+        last trial on the limit (first and last sample, duration, side), and
+        ``active_s`` per joint; ``projected_trials``, the 1-based trials whose update
+        the limit changed (:mod:`repetita.ilc.bounded`).
+        """
+        from repetita.signals.bounded import active_intervals
+
+        bound = getattr(self.plant, "torque_limit", None)
+        last = self.history.trials[-1]
+        tau = last.extras.get("torques", last.extras.get("u"))
+        runs = active_intervals(tau, bound, float(self.plant.dt))
+        n = tau.shape[1]
+        return {
+            "unit": "Nm",
+            "max_abs_input": self.max_abs_input,
+            "max_abs_input_learning": self.max_abs_input_learning,
+            "bound": None if bound is None else [float(b) for b in bound],
+            "active": [r.to_dict() for r in runs],
+            "active_s": [sum(r.duration for r in runs if r.actuator == j) for j in range(n)],
+            "projected_trials": [k + 1 for k in getattr(self.learner, "projected", [])],
+        }
+
     def convergence(self) -> dict | None:
         """Eqs. 10–11 for a :class:`~repetita.ilc.laws.DeLucaLearner` run, else None.
 
@@ -86,16 +121,18 @@ class ILCResult:
         """
         from repetita.ilc.laws import DeLucaLearner
 
-        if not isinstance(self.learner, DeLucaLearner):
+        # The law itself, also when it ran within a torque limit (ilc.bounded).
+        law = getattr(self.learner, "learner", self.learner)
+        if not isinstance(law, DeLucaLearner):
             return None
         pl = self.plant
         start = linearised_loop(pl.arm, pl.gains, pl.q0, pl.phi_ref[0])
         names = task_names(pl.task_dim, pl.gains.rotate)
-        analysis = convergence_analysis(start, self.learner, pl.dt, names=names)
+        analysis = convergence_analysis(start, law, pl.dt, names=names)
         mid = (pl.t.size - 1) // 2
         q_mid = self.history.trials[-1].extras["q"][mid]
         e = predicted_limit_error(
-            linearised_loop(pl.arm, pl.gains, q_mid, pl.phi_ref[mid]), self.learner, pl.t, pl.p_ref
+            linearised_loop(pl.arm, pl.gains, q_mid, pl.phi_ref[mid]), law, pl.t, pl.p_ref
         )
         return {
             "analysis": analysis,
@@ -160,7 +197,7 @@ class ILCResult:
         extra = {"final_over_initial": self.final_over_initial}
         if self.verdict is not None:
             extra["window"] = self.verdict.to_dict("ratio")
-        extra["input"] = {"unit": "Nm", "max_abs_input": self.max_abs_input, "bound": None}
+        extra["input"] = self.input_dict()
         crossing = self.history.crossing
         extra["joint_limit_crossing"] = None if crossing is None else vars(crossing)
         return out | extra

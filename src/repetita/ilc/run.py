@@ -155,6 +155,11 @@ def run_ilc(
         # run_ilc(plant, learner, trials): any law with update(trial) -> feedforward.
         learner, method = method, type(method).__name__
     learner = learner if learner is not None else make_learner(method, plant)
+    if getattr(plant, "torque_limit", None) is not None:
+        from repetita.ilc.bounded import WithinTorqueLimit
+
+        # Every update within the actuators' limit, whatever the law (module ilc.bounded).
+        learner = WithinTorqueLimit(learner, plant)
     hist = run_learning(
         plant,
         learner,

@@ -56,7 +56,8 @@ def make_ilc_plant(
     substeps = params.substeps or 8
     arm = Arm(plant_arm(model.params, params))
     opts = {"dt": dt, "substeps": substeps, "avoidance": avoidance}
-    plant = RedundantArmPlant(arm, path, gains, q0, **opts)
+    # The actuators' limit is the plant's; the model the laws linearise has none.
+    plant = RedundantArmPlant(arm, path, gains, q0, torque_limit=params.torque_limit, **opts)
     plant.model_plant = RedundantArmPlant(model, path, gains, q0, **opts)
     return plant
 

@@ -94,6 +94,11 @@ class ILCPlantParams:
         the start posture (:func:`~repetita.plants.cartesian.arm_gains`).
     bandwidth, damping_ratio : float or None
         ω, rad/s, and ζ of ``gains = "arm"``; None: 10 rad/s and 1.
+    torque_limit : tuple of float
+        The actuators' limit on each joint torque (the motor joints θ of a planar arm,
+        a chain's joints), N m; default ``()``: none. The plant saturates the torque
+        there, and learning keeps its prediction of the next trial's torque within it
+        (:mod:`repetita.ilc.bounded`).
     """
 
     engine: str = "compiled"
@@ -109,14 +114,17 @@ class ILCPlantParams:
     gains: str | None = None
     bandwidth: float | None = None
     damping_ratio: float | None = None
+    torque_limit: tuple[float, ...] = ()
 
     def __post_init__(self):
-        for name in (*_PER_JOINT, "coulomb", "armature"):
+        for name in (*_PER_JOINT, "coulomb", "armature", "torque_limit"):
             object.__setattr__(self, name, per_joint_values(getattr(self, name), name))
         if min(self.mass_scale + self.inertia_scale + self.damping_scale, default=1.0) <= 0:
             raise ValueError("mass_scale, inertia_scale and damping_scale must be positive")
         if min(self.coulomb, default=0.0) < 0 or min(self.armature, default=0.0) < 0:
             raise ValueError("coulomb and armature must be non-negative")
+        if min(self.torque_limit, default=1.0) <= 0:
+            raise ValueError("torque_limit must be positive (N m)")
         if self.engine not in ENGINES:
             raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {self.engine!r}")
         if self.integrator not in (None, "RK4", "implicitfast"):
@@ -196,6 +204,6 @@ def ilc_plant_params_from_mapping(mapping, where: str = "plant") -> ILCPlantPara
     """
     from repetita.config import dataclass_from_mapping
 
-    data = one_value_lists(dict(mapping), _PER_JOINT)
+    data = one_value_lists(dict(mapping), (*_PER_JOINT, "torque_limit"))
     overrides = pop_sensor_table(data, where)
     return dataclass_from_mapping(ILCPlantParams, data, where, **overrides)

@@ -49,6 +49,10 @@ class RedundantArmPlant:
         RK4 steps per sample interval.
     avoidance : SingularityAvoidance, optional
         Add the term of eqs. 33–34.
+    torque_limit : array_like, shape (n,), or float, optional
+        The actuators' limit on each joint torque, N m (the motor joints θ of a planar
+        arm in absolute angles, eq. 20; a chain's joints): the law's torque saturates
+        there, as an amplifier does. None: no limit.
 
     Attributes
     ----------
@@ -85,6 +89,7 @@ class RedundantArmPlant:
         dt: float = 0.025,
         substeps: int = 8,
         avoidance: SingularityAvoidance | None = None,
+        torque_limit=None,
     ):
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError("dt must be positive")
@@ -97,6 +102,15 @@ class RedundantArmPlant:
             raise ValueError(f"the path has {path.dim} coordinates, the arm's tip {d}")
         self.gains = gains or CartesianGains()
         self.avoidance = avoidance
+        if torque_limit is not None and np.size(torque_limit) == 0:
+            torque_limit = None
+        self.torque_limit = (
+            None
+            if torque_limit is None
+            else np.broadcast_to(np.asarray(torque_limit, float), (arm.n,)).copy()
+        )
+        if self.torque_limit is not None and not np.all(self.torque_limit > 0):
+            raise ValueError("torque_limit must be positive (N m)")
         self.dt = float(dt)
         self.substeps = int(substeps)
         n_int = round(path.duration / dt)
@@ -191,8 +205,75 @@ class RedundantArmPlant:
         return np.vstack([self.x0, X])
 
     @cached_property
-    def _law(self) -> cs.Function:
+    def _free_law(self) -> cs.Function:
+        """Eq. 18 (+ eq. 33) without the actuators' limit."""
         return feedback_function(self.arm, self.gains, self.avoidance)
+
+    @cached_property
+    def _law(self) -> cs.Function:
+        """The law the plant runs: :attr:`_free_law` with each joint torque saturated at
+        :attr:`torque_limit` (``u = M⁻¹ sat(M u)``, ``M`` :attr:`torque_map`)."""
+        free = self._free_law
+        if self.torque_limit is None:
+            return free
+        ins = [cs.SX.sym(f"i{i}", *free.size_in(i)) for i in range(free.n_in())]
+        outs = free(*ins)
+        M = self.torque_map
+        lim = cs.DM(self.torque_limit)
+        tau = cs.fmin(cs.fmax(cs.DM(M) @ outs[0], -lim), lim)
+        return cs.Function("saturated_feedback", ins, [cs.DM(np.linalg.inv(M)) @ tau, *outs[1:]])
+
+    @cached_property
+    def torque_map(self) -> np.ndarray:
+        """``M`` (n, n) with joint torques ``τ = M u`` of the generalised forces ``u``
+        (:meth:`_joint_torques`: ``S⁻ᵀ`` of a chain's coordinate map, ``Tᵀ`` on a planar
+        arm in absolute angles, eq. 20, else the identity)."""
+        return self._joint_torques(np.eye(self.arm.n)).T
+
+    @cached_property
+    def _free_law_sensitivity(self) -> cs.Function:
+        """``(x, pd, pd_dot, phi, v) -> (u, ∂u/∂v)`` of the free law, mapped over the samples."""
+        free = self._free_law
+        ins = [cs.SX.sym(f"i{i}", *free.size_in(i)) for i in range(free.n_in())]
+        u = free(*ins)[0]
+        f = cs.Function("free_u", ins, [u, cs.reshape(cs.jacobian(u, ins[4]), -1, 1)])
+        return f.map(self.t.size)
+
+    def torque_sensitivity(self, trial: Trial) -> tuple[np.ndarray, np.ndarray]:
+        """The free law's joint torques along ``trial`` and their sensitivity to the feedforward.
+
+        The law is linear in the feedforward ``v`` (``u = Jᵀ Rᵀ (u′ + v) − …``, eq. 18),
+        so along the same states ``τ(v′) = τ + A (v′ − v)`` exactly: the prediction the
+        learning keeps within :attr:`torque_limit` (:mod:`repetita.ilc.bounded`).
+
+        Parameters
+        ----------
+        trial : Trial
+            A trial of this plant (its states ``x`` and feedforward).
+
+        Returns
+        -------
+        tau : ndarray, shape (N, n)
+            Joint torques of the free law, N m.
+        A : ndarray, shape (N, n, d)
+            ``∂τ/∂v`` at each sample, N m per N.
+        """
+        n, d, N = self.arm.n, self.task_dim, self.t.size
+        u, du = (
+            np.asarray(o.full())
+            for o in self._free_law_sensitivity(
+                np.asarray(trial.x).T,
+                self.p_ref.T,
+                self.v_ref.T,
+                self._frame_ref,
+                np.asarray(trial.feedforward, float).T,
+            )
+        )
+        M = self.torque_map
+        tau = u.T @ M.T
+        # CasADi's column-major jacobian (n, d) per sample, flattened to n·d rows.
+        dudv = du.T.reshape(N, d, n).transpose(0, 2, 1)
+        return tau, np.einsum("ij,kjl->kil", M, dudv)
 
     @cached_property
     def _trial_function(self) -> cs.Function:

@@ -103,7 +103,16 @@ class MujocoRedundantPlant(RedundantArmPlant):
         substeps = p.substeps or max(
             DEFAULT_SUBSTEPS, loop_substeps(Arm(arm_params), self.model_plant, dt)
         )
-        super().__init__(model, path, gains, q0, dt=dt, substeps=substeps, avoidance=avoidance)
+        super().__init__(
+            model,
+            path,
+            gains,
+            q0,
+            dt=dt,
+            substeps=substeps,
+            avoidance=avoidance,
+            torque_limit=p.torque_limit,
+        )
         h = self.dt / substeps
         integrator = p.integrator or DEFAULT_INTEGRATOR
         if hasattr(arm_params, "links"):

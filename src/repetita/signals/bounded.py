@@ -18,7 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ActiveInterval", "active_intervals", "bounded_step", "input_bound_vector", "project"]
+__all__ = [
+    "ActiveInterval",
+    "active_intervals",
+    "bounded_step",
+    "box_qp",
+    "input_bound_vector",
+    "project",
+]
 
 #: Relative margin by which a sample counts as on the bound: the QP solver returns values
 #: within its own tolerance (1e-8 relative) of the bound, never exactly on it.
@@ -107,24 +114,53 @@ def bounded_step(
         When the solver reports no solution (``u`` infeasible far beyond any step, or a
         numerical failure).
     """
+    u0 = np.asarray(u, float).reshape(-1)
+    ub = np.tile(np.asarray(bound, float), len(u0) // len(bound))
+    return box_qp(hessian, gradient, basis, -ub - u0, ub - u0)
+
+
+def box_qp(hessian, gradient, rows, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """``z`` minimising ``½ zᵀ H z + gᵀ z`` subject to ``lower ≤ C z ≤ upper``, by Clarabel.
+
+    The one QP of the bounded learning steps (:func:`bounded_step`, and the joint-torque
+    projection of ILC, :mod:`repetita.ilc.bounded`).
+
+    Parameters
+    ----------
+    hessian : ndarray or scipy.sparse matrix, shape (k, k)
+        ``H``, symmetric positive definite.
+    gradient : ndarray, shape (k,)
+        ``g``.
+    rows : ndarray or scipy.sparse matrix, shape (r, k)
+        ``C``.
+    lower, upper : ndarray, shape (r,)
+        With ``lower ≤ upper``; the problem must be feasible.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+
+    Raises
+    ------
+    RuntimeError
+        When the solver reports no solution.
+    """
     import clarabel
     import scipy.sparse as sp
 
-    H = np.asarray(hessian, float)
-    H = 0.5 * (H + H.T)
+    H = sp.csc_matrix(hessian)
+    H = (0.5 * (H + H.T)).tocsc()
     g = np.asarray(gradient, float)
-    B = sp.csc_matrix(basis)
-    u0 = np.asarray(u, float).reshape(-1)
-    ub = np.tile(np.asarray(bound, float), len(u0) // len(bound))
+    B = sp.csc_matrix(rows)
     # Clarabel's own form: min ½ zᵀPz + qᵀz with A z + s = b, s ≥ 0 (P upper triangular);
-    # here A = [B; −B], b = [ū − u; ū + u]. Called directly rather than through cvxpy,
+    # here A = [C; −C], b = [upper; −lower]. Called directly rather than through cvxpy,
     # whose set-up of the 2 N m rows took longer than the solve.
     A = sp.vstack([B, -B]).tocsc()
-    b = np.concatenate([ub - u0, ub + u0])
+    b = np.concatenate([np.asarray(upper, float), -np.asarray(lower, float)])
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     solver = clarabel.DefaultSolver(
-        sp.triu(sp.csc_matrix(H)).tocsc(), g, A, b, [clarabel.NonnegativeConeT(len(b))], settings
+        sp.triu(H).tocsc(), g, A, b, [clarabel.NonnegativeConeT(len(b))], settings
     )
     sol = solver.solve()
     status = str(sol.status)
