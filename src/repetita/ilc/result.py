@@ -253,7 +253,11 @@ class ILCResult:
             "feedback_normal": P.force_plot(h, "feedback", 1, names=names),
             "learned_tangential": P.force_plot(h, "feedforward", 0, names=names),
             "learned_normal": P.force_plot(h, "feedforward", 1, names=names),
-            "torques": P.joint_torque_plot(last),
+            "torques": P.joint_torque_plot(
+                last,
+                limit=getattr(self.plant, "torque_limit", None),
+                active=self.input_dict()["active"],
+            ),
         }
         if d == 3:
             figs["feedback_binormal"] = P.force_plot(h, "feedback", 2, names=names)

@@ -174,8 +174,8 @@ def force_plot(
     return fig
 
 
-def joint_torque_plot(trial, ax=None):
-    """Motor torques ``u_θ = Tᵀ u`` of one trial (Fig. 13).
+def joint_torque_plot(trial, ax=None, limit=None, active=()):
+    """Motor torques ``u_θ = Tᵀ u`` of one trial (Fig. 13), with the actuators' limit.
 
     Parameters
     ----------
@@ -183,6 +183,11 @@ def joint_torque_plot(trial, ax=None):
         A trial with ``extras["torques"]`` (N, n), N m.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on; default a new figure.
+    limit : ndarray, shape (n,), optional
+        The plant's torque limit, N m: drawn dashed in each joint's colour.
+    active : sequence of dict
+        The runs of samples on the limit (``ILCResult.input_dict()["active"]``: 1-based
+        ``actuator``, ``first_sample``, ``last_sample``), marked on the curves.
 
     Returns
     -------
@@ -191,7 +196,19 @@ def joint_torque_plot(trial, ax=None):
     fig, ax = figure_axes(ax, figsize=(7.5, 4.2))
     tau = trial.extras["torques"]
     for j in range(tau.shape[1]):
-        ax.plot(trial.t, tau[:, j], label=f"joint {j + 1}")
+        (line,) = ax.plot(trial.t, tau[:, j], label=f"joint {j + 1}")
+        if limit is None:
+            continue
+        c = line.get_color()
+        for sign in (1, -1):
+            ax.axhline(sign * limit[j], color=c, ls="--", lw=0.8)
+        for run in active:
+            if run["actuator"] == j + 1:
+                k = slice(run["first_sample"], run["last_sample"] + 1)
+                ax.plot(trial.t[k], tau[k, j], "o", color=c, ms=3)
+    if limit is not None:
+        ax.plot([], [], "k--", lw=0.8, label="torque limit")
+        ax.plot([], [], "ko", ms=3, label="on the limit")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("motor torque (N m)")
     ax.grid(True, alpha=0.3)
