@@ -636,7 +636,12 @@ def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
     the branch. A spatial chain (3-D ``point``) takes instead the posture
     nearest ``guess`` within its joint limits
     (:func:`repetita.models.ik.inverse_kinematics`; default guess: the middle
-    of the limits).
+    of the limits), and from there the posture it rests in with its tip held at
+    ``point`` (:func:`repetita.models.ik.held_rest`: least potential energy), so
+    that its springs and gravity do not drive the self-motion that the Cartesian
+    feedback leaves free. Without that, the Panda's wrist, 0.785 rad from its
+    spring's rest at the middle of its limits, starts the trial under 15.7 N m
+    that only the joint damping resists (docs/ilc.md).
 
     Parameters
     ----------
@@ -660,9 +665,10 @@ def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
     """
     point = np.asarray(point, float)
     if point.size == 3:
-        from repetita.models.ik import inverse_kinematics
+        from repetita.models.ik import held_rest, inverse_kinematics
 
-        return inverse_kinematics(arm, point, guess, where="the path's first point")
+        near = inverse_kinematics(arm, point, guess, where="the path's first point")
+        return held_rest(arm, point, near)
     q = cs.SX.sym("q", arm.n)
     J = arm.cs_task_jacobian(q)
     if guess is None:

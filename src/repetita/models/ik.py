@@ -8,6 +8,11 @@ so that a redundant arm takes the solution nearest a reference posture and no
 joint leaves its limits (read from the URDF/MJCF file; ``θ = S q``). A point
 that no posture within the limits reaches is bad input: a second problem
 finds the closest reachable point, and the error names the distance.
+
+:func:`held_rest` then lets such a posture settle with its tip held: the least potential
+energy (springs and gravity) on the postures that reach the point, so that what the
+springs and gravity push is a force at the tip, which a Cartesian law holds, and nothing
+is left in the self-motion that only the joint damping resists.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import numpy as np
 
 from repetita.errors import InputError
 
-__all__ = ["cartesian_waypoints", "inverse_kinematics"]
+__all__ = ["cartesian_waypoints", "held_rest", "inverse_kinematics"]
 
 _OPTS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-12}
 
@@ -129,6 +134,63 @@ def inverse_kinematics(arm, point, q_ref=None, *, where: str = "point") -> np.nd
         f"{where} {tuple(round(float(c), 6) for c in point)} is out of reach of "
         f"'{arm.params.name}' within its joint limits (closest {1e3 * gap:.1f} mm away)"
     )
+
+
+def held_rest(arm, point, q_start) -> np.ndarray:
+    """The posture in which ``arm`` comes to rest from ``q_start`` with its tip held at ``point``.
+
+    Solves, with IPOPT from ``q_start``,
+
+        min V(q)   subject to   tip(q) = point,   lower ≤ θ(q) ≤ upper,
+
+    with ``V`` the arm's potential energy (its springs and gravity). At the solution
+    ``∇V = Jᵀ λ`` away from the limits: the springs and gravity push only along the task
+    directions, a tip force ``λ`` that the Cartesian feedback of eq. 18 holds with a
+    small error. Elsewhere on the same postures the push has a part in the null space of
+    ``Jᵀ`` (the self-motion of a redundant arm, e.g. a wrist joint that does not move
+    the tip): eq. 18 does not act there, only the joint damping does, and the arm starts
+    the trial with that part unopposed. The minimum is local, in the branch of
+    ``q_start``; an arm without springs or gravity keeps ``q_start``.
+
+    Parameters
+    ----------
+    arm : Arm
+        A spatial chain or a planar arm.
+    point : array_like, shape (2,) or (3,)
+        Tip position in the world, m; ``q_start`` reaches it.
+    q_start : array_like, shape (n,)
+        A posture with its tip at ``point`` within the limits (e.g. from
+        :func:`inverse_kinematics`), model coordinates, rad.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Model coordinates, rad (m for prismatic joints): the solution, or ``q_start``
+        when IPOPT does not return a posture that reaches the point within the limits
+        with no more potential energy than ``q_start``'s.
+    """
+    point = np.asarray(point, float).reshape(-1)
+    q_start = np.asarray(q_start, float).reshape(-1)
+    n = arm.n
+    q = cs.SX.sym("q", n)
+    # At rest (momentum zero) the Hamiltonian is the potential energy.
+    V = arm.cs_energy(cs.vertcat(q, cs.SX.zeros(n)))
+    S, lower, upper = _limits(arm)
+    g, lbg, ubg = [arm.cs_end_effector(q) - point], [np.zeros(point.size)], [np.zeros(point.size)]
+    if S is not None:
+        g.append(cs.mtimes(cs.DM(S), q))
+        lbg.append(lower)
+        ubg.append(upper)
+    solver = cs.nlpsol("rest", "ipopt", {"x": q, "f": V, "g": cs.vertcat(*g)}, _OPTS)
+    qs = np.array(solver(x0=q_start, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg))["x"])
+    qs = qs.ravel()
+    energy = cs.Function("V", [q], [V])
+    reached = float(np.linalg.norm(arm.end_effector(qs) - point)) <= 1e-9
+    inside = S is None or bool(np.all(S @ qs >= lower - 1e-9) and np.all(S @ qs <= upper + 1e-9))
+    lower_energy = float(energy(qs)) <= float(energy(q_start))
+    if solver.stats()["success"] and reached and inside and lower_energy:
+        return qs
+    return q_start
 
 
 def cartesian_waypoints(arm, points: Sequence, q_ref=None) -> np.ndarray:
