@@ -185,3 +185,67 @@ def test_turntable_arm_fold_from_the_command_line(tmp_path, avoidance):
     else:
         assert min(h) > 0.3 * h0 and max(w) < 2 * np.pi**2 / 4.0
     assert res["rms_error_m"][-1] < 0.2 * res["rms_error_m"][0]  # learned in both
+
+
+#: Lower limit put on the turntable arm's pitch2 for the joint-limit tests, rad. From
+#: TURNTABLE_Q0 on the fold circle (the seed's law, default gains) pitch2 reaches
+#: -0.2407 rad in trial 1 and -0.2994 rad in trial 2 (first below -0.27 at sample 157,
+#: t = 3.925 s, measured): the limit lets trial 1 through and stops trial 2.
+PITCH2_LOWER = -0.27
+
+
+def _limited_turntable(tmp_path, lower: float) -> Path:
+    """tests/data/turntable3r.xml with pitch2 limited to [lower, 2] rad."""
+    xml = (DATA / "turntable3r.xml").read_text()
+    joint = '<joint name="pitch2" type="hinge" axis="0 -1 0"/>'
+    assert xml.count(joint) == 1
+    limited = f'<joint name="pitch2" type="hinge" axis="0 -1 0" range="{lower} 2.0"/>'
+    out = tmp_path / "turntable3r_limited.xml"
+    out.write_text(xml.replace(joint, limited))
+    return out
+
+
+def _run_limited(tmp_path, lower: float, *args):
+    """``learn ilc --json`` on the fold circle of the turntable arm with pitch2 limited."""
+    return _run(
+        "--model", str(_limited_turntable(tmp_path, lower)),
+        "--path", str(DATA / "turntable3r_fold.csv"), "--q0", TURNTABLE_Q0, "--json", *args,
+    )  # fmt: skip
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("pinocchio") is None, reason="reading MJCF needs Pinocchio"
+)
+@pytest.mark.parametrize("soft", [False, True])
+def test_a_learning_transient_across_a_joint_limit_stops_the_run(tmp_path, soft):
+    r = _run_limited(
+        tmp_path, PITCH2_LOWER, "--trials", "3", *(["--soft-joint-limits"] if soft else [])
+    )
+    # Three trials are far from the 0.1 target, so a soft run exits 4 as well; what
+    # tells the two apart is where the run stopped.
+    assert r.returncode == 4, r.stderr
+    out = json.loads(r.stdout)
+    hit = out["joint_limit_crossing"]
+    assert hit["joint"] == "pitch2" and hit["kind"] == "position" and hit["limit"] == PITCH2_LOWER
+    assert hit["value"] < PITCH2_LOWER and hit["sample"] > 0
+    assert "trial 2: joint 'pitch2' position" in out["message"]
+    if soft:
+        assert out["stopped_at"] is None and len(out["rms_error_m"]) == 3
+        assert "joint limits soft" in out["message"]
+    else:
+        # Trial 2 is not kept: nothing past the crossing is reported as valid.
+        assert out["stopped_at"] == 2 and len(out["rms_error_m"]) == 1
+        assert out["success"] is False and "stopped there" in out["message"]
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("pinocchio") is None, reason="reading MJCF needs Pinocchio"
+)
+def test_a_crossing_in_trial_one_stops_with_one_line_and_exit_4(tmp_path):
+    # -0.2 rad is above trial 1's -0.2407 (PITCH2_LOWER's comment): no trial is valid,
+    # so there is no result to print, only the crossing.
+    r = _run_limited(tmp_path, -0.2, "--trials", "2")
+    assert r.returncode == 4 and r.stdout == ""
+    last = r.stderr.strip().splitlines()[-1]
+    assert "diverged: trial 1: joint 'pitch2' position" in last
+    assert "crosses its limit -0.2 rad" in last

@@ -53,8 +53,9 @@ def register(laws) -> None:
         "--q0",
         metavar="Q1,Q2,...",
         help="start configuration at rest, one angle per joint in rad (default: the seed's, or "
-        "at the path's first point the most manipulable configuration (planar) or the one "
-        "nearest the middle of the joint limits (spatial))",
+        "at the path's first point the most manipulable configuration (planar) or, from the "
+        "one nearest the middle of the joint limits, the one it rests in with the tip held "
+        "there (spatial))",
     )
     # None marks "not given", so that --log can reject it.
     p.add_argument("--trials", type=int, default=None, help="number of trials (default 10)")
@@ -143,10 +144,10 @@ def register(laws) -> None:
         "(default 10, at most the second half of the run)",
     )
     p.add_argument(
-        "--hard-joint-limits",
+        "--soft-joint-limits",
         action="store_true",
-        help="stop the run at a crossing of the model file's joint limits, exit 4 "
-        "(default: the crossing is noted in the message and the JSON, and the run goes on)",
+        help="note a crossing of the model file's joint limits and go on, for studies "
+        "(default: a crossing stops the run, exit 4)",
     )
     p.add_argument(
         "--log",
@@ -472,8 +473,8 @@ def _judgement(args) -> dict:
     w = DEFAULT_WINDOW if args.window is None else args.window
     if w < 1:
         raise InputError(f"--window must be at least 1, got {w}")
-    soft = "hard" if args.hard_joint_limits else "soft"
-    return {"reduction": r, "window": w, "joint_limits": soft}
+    limits = "soft" if args.soft_joint_limits else "hard"
+    return {"reduction": r, "window": w, "joint_limits": limits}
 
 
 def _run_logged(args) -> int:
@@ -499,7 +500,7 @@ def _run_logged(args) -> int:
             "--plant": args.plant,
             "--target-reduction": args.target_reduction,
             "--window": args.window,
-            "--hard-joint-limits": args.hard_joint_limits or None,
+            "--soft-joint-limits": args.soft_joint_limits or None,
         },
     )
     if args.method == "pd":

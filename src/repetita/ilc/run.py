@@ -113,7 +113,7 @@ def run_ilc(
     name: str | None = None,
     reduction: float = DEFAULT_REDUCTION,
     window: int = DEFAULT_WINDOW,
-    joint_limits: str = "soft",
+    joint_limits: str = "hard",
 ) -> ILCResult:
     """Run ``trials`` trials of Cartesian ILC on ``plant``.
 
@@ -139,15 +139,20 @@ def run_ilc(
         the window's max within ``reduction``, no burst, no growth, else ``success``
         is False.
     joint_limits : {"hard", "soft"}
-        A crossing of the model file's joint limits stops the run or is only noted
-        (:func:`~repetita.trials.run_learning`). Default ``"soft"`` for now: the Panda's
-        trials on ``circle3d`` cross joint 7's speed limit (3.51 against 2.61 rad/s at
-        t = 0.025 s, the inner Cartesian loop's start), which is the Cartesian gains' to
-        fix, not the learning's (docs/ilc.md).
+        A crossing of the model file's joint position or speed limits stops the run
+        (``"hard"``, default, as a real arm stops: the crossing trial is not kept, and
+        ``success`` is False) or is only noted in the message and
+        ``history.crossing`` (``"soft"``, for studies); see
+        :func:`~repetita.trials.run_learning`.
 
     Returns
     -------
     ILCResult
+
+    Raises
+    ------
+    JointLimitCrossed
+        With hard limits, when trial 1 already crosses: no trial is valid (exit 4).
     """
     from repetita.trials import run_learning
 
