@@ -40,9 +40,10 @@ WRIST = 3  # joints at the end of the chain with the light damping
 
 def overlay(name: str, folder: Path) -> Path:
     """Write the overlay of ``name`` by the recipe of the module docstring; its path."""
+    from repetita.models.ik import inverse_kinematics
     from repetita.models.loader import load_arm
     from repetita.models.robot_data import example_robot_dir
-    from repetita.paths import circle3d_path, rest_configuration
+    from repetita.paths import circle3d_path
 
     rel, tip, locks = ARMS[name]
     head = [f'urdf = "{example_robot_dir() / rel}"', f'tip = "{tip}"', f'name = "{name}"']
@@ -52,7 +53,9 @@ def overlay(name: str, folder: Path) -> Path:
     bare.write_text("\n".join(head) + "\n")
     arm = load_arm(str(bare))
     n = arm.n
-    q = rest_configuration(arm, circle3d_path().position([0.0])[0])
+    # The posture the springs are made to hold; at an equilibrium, the command's start
+    # (paths.rest_configuration: least potential with the tip held) stays there.
+    q = inverse_kinematics(arm, circle3d_path().position([0.0])[0])
     x = np.concatenate([q, np.zeros(n)])
     grad = -np.asarray(arm.dynamics(x, np.zeros(arm.G.shape[1])))[n:]  # ∂V/∂q at rest
     k = np.maximum(5.0, 2 * np.abs(np.diag(-arm.jacobian(x)[n:, :n])))
