@@ -38,6 +38,7 @@ __all__ = [
     "parabola_path",
     "rest_configuration",
     "singular_path",
+    "start_configuration",
     "straight_line",
     "straight_path",
     "task_rotation",
@@ -621,6 +622,29 @@ def example_path(name: str) -> CartesianPath:
         return EXAMPLES[name]()
     except KeyError:
         raise InputError(f"unknown example {name!r} (known: {', '.join(EXAMPLES)})") from None
+
+
+def start_configuration(arm: Arm, path: CartesianPath) -> np.ndarray:
+    """The start posture of an ILC trial on ``path`` when none is given.
+
+    The path's own ``q0`` (the seed's, for its examples), else
+    :func:`rest_configuration` of its first point. A plant that differs from its
+    model starts from the model's posture: the one the operator can compute.
+
+    Parameters
+    ----------
+    arm : Arm
+        The model arm.
+    path : CartesianPath
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Model coordinates, rad.
+    """
+    if path.q0 is not None:
+        return np.asarray(path.q0, float)
+    return np.asarray(rest_configuration(arm, path.position(np.array([0.0]))[0]), float)
 
 
 def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:

@@ -68,3 +68,25 @@ def test_an_arm_without_springs_or_gravity_keeps_its_start():
     arm = deluca3r()
     q = np.array([0.3, 1.2, 2.0])
     assert np.array_equal(held_rest(arm, arm.end_effector(q), q), q)
+
+
+@needs_panda
+def test_a_plant_unlike_its_model_starts_from_the_models_rest(panda):
+    # tests/data/panda_ilc_plant.toml changes the springs (±6 N m/rad) and the masses: the
+    # plant arm's own held rest is another posture, but the operator can only compute the
+    # model's, and the model-based laws linearise from there.
+    from pathlib import Path
+
+    from repetita.config import load_toml
+    from repetita.plants.factory import make_ilc_plant
+    from repetita.plants.ilc_params import ilc_plant_params_from_mapping
+
+    file = Path(__file__).resolve().parents[1] / "data" / "panda_ilc_plant.toml"
+    params = ilc_plant_params_from_mapping(load_toml(file), str(file))
+    path = example_path("circle3d")
+    plant = make_ilc_plant(panda, path, default_gains(panda), params=params)
+    point = path.position(np.array([0.0]))[0]
+    own = rest_configuration(plant.arm, point)
+    assert np.max(np.abs(own - plant.model_plant.q0)) > 1e-3  # the two rests differ
+    assert np.array_equal(plant.q0, plant.model_plant.q0)
+    assert np.array_equal(plant.q0, rest_configuration(panda, point))

@@ -274,9 +274,8 @@ def _plant(args):
 
 def _gains(args, arm, path, params, q0):
     """The feedback gains of ``--gains`` (else the plant file's), and the start posture."""
-    import numpy as np
 
-    from repetita.paths import rest_configuration
+    from repetita.paths import start_configuration
     from repetita.plants.cartesian import select_gains
 
     rule = args.gains or (params.gains if params is not None else None) or "published"
@@ -298,8 +297,7 @@ def _gains(args, arm, path, params, q0):
     )
     if rule == "arm" and q0 is None:
         # The posture the plant would start from (RedundantArmPlant's default).
-        q0 = path.q0 if path.q0 is not None else rest_configuration(arm, path.position([0.0])[0])
-        q0 = np.asarray(q0, float)
+        q0 = start_configuration(arm, path)
     gains = select_gains(
         arm, q0, rule, bandwidth=bandwidth, damping_ratio=ratio, rotate=not args.no_rotation
     )

@@ -24,7 +24,8 @@ def make_ilc_plant(
         Desired end-effector path.
     gains : CartesianGains, optional
     q0 : array_like, shape (n,), optional
-        Start configuration at rest.
+        Start configuration at rest; default
+        :func:`~repetita.paths.start_configuration` of ``model``, for the plant too.
     params : ILCPlantParams, optional
         Default: no mismatch, compiled engine (the model itself).
     dt : float
@@ -38,6 +39,7 @@ def make_ilc_plant(
         With the nominal model's plant as ``model_plant``: the one the
         model-based laws linearise.
     """
+    from repetita.paths import start_configuration
     from repetita.plants.model_ilc import RedundantArmPlant
 
     planar = hasattr(model.params, "links")
@@ -55,6 +57,9 @@ def make_ilc_plant(
         )
     substeps = params.substeps or 8
     arm = Arm(plant_arm(model.params, params))
+    if q0 is None:
+        # The model's start, not the plant arm's rest: both trials start alike.
+        q0 = start_configuration(model, path)
     opts = {"dt": dt, "substeps": substeps, "avoidance": avoidance}
     plant = RedundantArmPlant(arm, path, gains, q0, **opts)
     plant.model_plant = RedundantArmPlant(model, path, gains, q0, **opts)

@@ -11,7 +11,7 @@ import casadi as cs
 import numpy as np
 
 from repetita.models import Arm, motor_torques
-from repetita.paths import CartesianPath, rest_configuration
+from repetita.paths import CartesianPath, start_configuration
 from repetita.plants.cartesian import (
     CartesianGains,
     SingularityAvoidance,
@@ -41,7 +41,8 @@ class RedundantArmPlant:
     gains : CartesianGains
         Feedback gains (eq. 29 by default) and the task rotation switch.
     q0 : array_like, shape (n,), optional
-        Start configuration, at rest. Default ``path.q0``, else
+        Start configuration, at rest. Default
+        :func:`~repetita.paths.start_configuration`: ``path.q0``, else
         :func:`~repetita.paths.rest_configuration` of the first point.
     dt : float
         Learning sample time T_c, s (seed: 0.025).
@@ -104,11 +105,7 @@ class RedundantArmPlant:
             raise ValueError(
                 f"the trial length {path.duration:g} s must be a multiple (≥ 2) of dt = {dt:g} s"
             )
-        if q0 is None:
-            q0 = (
-                path.q0 if path.q0 is not None else rest_configuration(arm, path.position([0.0])[0])
-            )
-        self.q0 = np.asarray(q0, float)
+        self.q0 = np.asarray(start_configuration(arm, path) if q0 is None else q0, float)
         if self.q0.shape != (arm.n,):
             raise ValueError(f"q0 needs {arm.n} angles")
         t = np.arange(n_int + 1) * self.dt

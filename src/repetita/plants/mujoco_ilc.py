@@ -103,6 +103,7 @@ class MujocoRedundantPlant(RedundantArmPlant):
         substeps = p.substeps or max(
             DEFAULT_SUBSTEPS, loop_substeps(Arm(arm_params), self.model_plant, dt)
         )
+        q0 = self.model_plant.q0  # the model's start, computed once
         super().__init__(model, path, gains, q0, dt=dt, substeps=substeps, avoidance=avoidance)
         h = self.dt / substeps
         integrator = p.integrator or DEFAULT_INTEGRATOR
