@@ -140,7 +140,11 @@ def ilc() -> None:
             plant = make_ilc_plant(arm, circle3d_path(), default_gains(arm), params=params)
             res = run_ilc(plant, method, 15)
             ratio = res.summary()["final_over_initial"]
-            print(f"{name:6s} {method:16s} last/first RMS error after 15 trials: {ratio:.4f}")
+            # A joint-limit crossing stops the run (run_ilc's default): say where.
+            k = len(res.rms_error)
+            stop = "" if res.history.crossing is None else f" ({res.message})"
+            head = f"{name:6s} {method:16s} last/first RMS error after {k} trials"
+            print(f"{head}: {ratio:.4f}{stop}")
 
 
 if __name__ == "__main__":
