@@ -38,6 +38,7 @@ __all__ = [
     "parabola_path",
     "rest_configuration",
     "singular_path",
+    "start_configuration",
     "straight_line",
     "straight_path",
     "task_rotation",
@@ -623,6 +624,29 @@ def example_path(name: str) -> CartesianPath:
         raise InputError(f"unknown example {name!r} (known: {', '.join(EXAMPLES)})") from None
 
 
+def start_configuration(arm: Arm, path: CartesianPath) -> np.ndarray:
+    """The start posture of an ILC trial on ``path`` when none is given.
+
+    The path's own ``q0`` (the seed's, for its examples), else
+    :func:`rest_configuration` of its first point. A plant that differs from its
+    model starts from the model's posture: the one the operator can compute.
+
+    Parameters
+    ----------
+    arm : Arm
+        The model arm.
+    path : CartesianPath
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Model coordinates, rad.
+    """
+    if path.q0 is not None:
+        return np.asarray(path.q0, float)
+    return np.asarray(rest_configuration(arm, path.position(np.array([0.0]))[0]), float)
+
+
 def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
     """The documented inverse-kinematics choice for a path's first point.
 
@@ -636,7 +660,12 @@ def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
     the branch. A spatial chain (3-D ``point``) takes instead the posture
     nearest ``guess`` within its joint limits
     (:func:`repetita.models.ik.inverse_kinematics`; default guess: the middle
-    of the limits).
+    of the limits), and from there the posture it rests in with its tip held at
+    ``point`` (:func:`repetita.models.ik.held_rest`: least potential energy), so
+    that its springs and gravity do not drive the self-motion that the Cartesian
+    feedback leaves free. Without that, the Panda's wrist, 0.785 rad from its
+    spring's rest at the middle of its limits, starts the trial under 15.7 N m
+    that only the joint damping resists (docs/ilc.md).
 
     Parameters
     ----------
@@ -660,9 +689,10 @@ def rest_configuration(arm: Arm, point, guess=None) -> np.ndarray:
     """
     point = np.asarray(point, float)
     if point.size == 3:
-        from repetita.models.ik import inverse_kinematics
+        from repetita.models.ik import held_rest, inverse_kinematics
 
-        return inverse_kinematics(arm, point, guess, where="the path's first point")
+        near = inverse_kinematics(arm, point, guess, where="the path's first point")
+        return held_rest(arm, point, near)
     q = cs.SX.sym("q", arm.n)
     J = arm.cs_task_jacobian(q)
     if guess is None:
