@@ -105,7 +105,8 @@ def reports(tmp_path_factory):
     write_json(red / "summary.json", summary)
     write_reports(red)
     _run("demo", "payload", "--outdir", base / "payload")
-    _run("demo", "panda", "--cycles", "2", "--outdir", base / "panda")
+    # Two learning cycles are judged not converged (exit 4); the folder is complete.
+    _run("demo", "panda", "--cycles", "2", "--outdir", base / "panda", status=4)
     ur5 = example_robot_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"
     _run(
         "learn",
