@@ -81,20 +81,22 @@ def test_the_torque_sensitivity_is_the_laws_own(straight):
         np.testing.assert_allclose(A[k][:, j], fd, rtol=1e-9, atol=1e-9)
 
 
-def test_learning_stays_within_the_torque_limit_and_still_converges(straight):
+@pytest.mark.parametrize("method", ["deluca-designed", "norm-optimal"])
+def test_learning_stays_within_the_torque_limit_and_still_converges(straight, method):
     """Seed 002's example 1 with the limit at 0.8 of the free run's largest torques.
 
-    Measured: the free run's torques peak at 29.2 / 27.2 / 8.62 N m over 10 trials
-    (deluca-designed); within 0.8 of them every update is projected, joint 1 sits on its
-    limit for 0.175 s of the last trial, and the RMS error still falls to 0.0097 of
-    trial 1 (0.0009 free): within the default target 0.1.
+    Measured over 10 trials: deluca-designed's free torques peak at 29.2 / 27.2 / 8.62
+    N m; within 0.8 of them every update is projected, joint 1 sits on its limit for
+    0.175 s of the last trial, and the RMS error still falls to 0.0097 of trial 1 (0.0009
+    free). norm-optimal (29.9 / 24.3 / 4.51 N m free) takes its bounded step every trial
+    and reaches 0.013 (0.0009 free). Both within the default target 0.1.
     """
     arm, path = straight
-    free = run_ilc(make_ilc_plant(arm, path), "deluca-designed", 10)
+    free = run_ilc(make_ilc_plant(arm, path), method, 10)
     limit = 0.8 * free.max_abs_input_learning
     res = run_ilc(
         make_ilc_plant(arm, path, params=ILCPlantParams(torque_limit=tuple(limit))),
-        "deluca-designed",
+        method,
         10,
     )
     # The plant saturates: no torque beyond the limit at any sample of any trial (the
@@ -114,3 +116,59 @@ def test_a_plant_file_gives_the_torque_limit_one_value_or_one_per_joint():
     assert p.torque_limit == (20.0, 20.0, 5.0)
     with pytest.raises(ValueError, match="torque_limit must be positive"):
         ILCPlantParams(torque_limit=(20.0, 0.0, 5.0))
+
+
+def _random_map(rng, N=8, d=2, nx=3):
+    from repetita.ilc.lifted import LiftedTrialMap
+
+    return LiftedTrialMap(
+        A=0.5 * rng.normal(size=(N - 1, nx, nx)),
+        B0=rng.normal(size=(N - 1, nx, d)),
+        B1=rng.normal(size=(N - 1, nx, d)),
+        C=rng.normal(size=(N, d, nx)),
+    )
+
+
+def _dense(G):
+    cols = [G.apply(np.eye(G.size)[i]).ravel() for i in range(G.size)]
+    return np.array(cols).T
+
+
+def test_the_bounded_norm_optimal_step_is_the_free_step_where_the_limit_is_slack():
+    """Without an active limit the sparse QP (states as unknowns) gives the Riccati
+    sweep's free step: two algorithms for the same minimiser (Clarabel's 1e-8)."""
+    from repetita.ilc.bounded import bounded_norm_optimal_step
+    from repetita.ilc.laws import NormOptimalLearner
+
+    rng = np.random.default_rng(5)
+    G = _random_map(rng)
+    N, d, n = G.samples, G.inputs, 3
+    e = rng.normal(size=(N, d))
+    law = NormOptimalLearner(G, weight=1.0, effort=0.1)
+    free = np.reshape(law._solve(e), (N, d))
+    A = rng.normal(size=(N, n, d))
+    tau = np.zeros((N, n))
+    step = bounded_norm_optimal_step(G, 1.0, 0.1, e, tau, A, np.full(n, 1e6))
+    np.testing.assert_allclose(step, free, atol=1e-6)
+
+
+def test_the_bounded_norm_optimal_step_in_state_space_equals_the_dense_one():
+    """With the limit active: the sparse form against the dense QP in δv alone, and the
+    predicted torque within the limit (to Clarabel's tolerance)."""
+    from repetita.ilc.bounded import bounded_norm_optimal_step
+
+    rng = np.random.default_rng(6)
+    G = _random_map(rng)
+    N, d, n = G.samples, G.inputs, 3
+    e = 3.0 * rng.normal(size=(N, d))
+    A = rng.normal(size=(N, n, d))
+    tau = rng.uniform(-0.5, 0.5, size=(N, n))
+    limit = np.full(n, 1.0)
+    sparse = bounded_norm_optimal_step(G, 1.0, 0.01, e, tau, A, limit)
+    dense = bounded_norm_optimal_step(_dense(G), 1.0, 0.01, e, tau, A, limit)
+    np.testing.assert_allclose(sparse, dense, atol=1e-6)
+    pred = tau + np.einsum("kij,kj->ki", A, sparse)
+    assert np.all(np.abs(pred) <= limit + 1e-7)
+    # The limit is active: the free step would have left it.
+    free = bounded_norm_optimal_step(G, 1.0, 0.01, e, tau, A, np.full(n, 1e6))
+    assert np.abs(tau + np.einsum("kij,kj->ki", A, free)).max() > 1.5

@@ -119,11 +119,13 @@ def bounded_step(
     return box_qp(hessian, gradient, basis, -ub - u0, ub - u0)
 
 
-def box_qp(hessian, gradient, rows, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+def box_qp(
+    hessian, gradient, rows, lower: np.ndarray, upper: np.ndarray, equality=None
+) -> np.ndarray:
     """``z`` minimising ``½ zᵀ H z + gᵀ z`` subject to ``lower ≤ C z ≤ upper``, by Clarabel.
 
     The one QP of the bounded learning steps (:func:`bounded_step`, and the joint-torque
-    projection of ILC, :mod:`repetita.ilc.bounded`).
+    projection and the bounded norm-optimal step of ILC, :mod:`repetita.ilc.bounded`).
 
     Parameters
     ----------
@@ -135,6 +137,8 @@ def box_qp(hessian, gradient, rows, lower: np.ndarray, upper: np.ndarray) -> np.
         ``C``.
     lower, upper : ndarray, shape (r,)
         With ``lower ≤ upper``; the problem must be feasible.
+    equality : (matrix, ndarray), optional
+        ``(E, f)``: also ``E z = f`` (a sparse system's dynamics).
 
     Returns
     -------
@@ -157,11 +161,15 @@ def box_qp(hessian, gradient, rows, lower: np.ndarray, upper: np.ndarray) -> np.
     # whose set-up of the 2 N m rows took longer than the solve.
     A = sp.vstack([B, -B]).tocsc()
     b = np.concatenate([np.asarray(upper, float), -np.asarray(lower, float)])
+    cones = [clarabel.NonnegativeConeT(len(b))]
+    if equality is not None:
+        E, f = sp.csc_matrix(equality[0]), np.asarray(equality[1], float)
+        A = sp.vstack([E, A]).tocsc()
+        b = np.concatenate([f, b])
+        cones.insert(0, clarabel.ZeroConeT(len(f)))
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    solver = clarabel.DefaultSolver(
-        sp.triu(H).tocsc(), g, A, b, [clarabel.NonnegativeConeT(len(b))], settings
-    )
+    solver = clarabel.DefaultSolver(sp.triu(H).tocsc(), g, A, b, cones, settings)
     sol = solver.solve()
     status = str(sol.status)
     if "Solved" not in status:
