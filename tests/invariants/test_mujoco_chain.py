@@ -118,6 +118,13 @@ def test_substeps_follow_the_fastest_mode():
         lam = np.sqrt(k / J)
         expect = max(MIN_SUBSTEPS, int(np.ceil(dt * lam / STEP_FACTOR)))
         assert mode_substeps(_spring_joint(k, J), np.zeros(2), dt) == expect
+        # At 1 kHz control the step is capped at MAX_STEP, not doubled: one step per
+        # sample where the fastest mode allows it (10 N m/rad on 1 kg m²: |λ| = 3.2/s).
+        one_khz = max(1, int(np.ceil(1e-3 * lam / STEP_FACTOR)))
+        assert mode_substeps(_spring_joint(k, J), np.zeros(2), 1e-3) == one_khz
+    assert mode_substeps(_spring_joint(10.0, 1.0), np.zeros(2), 1e-3) == 1
+    # and a 5 ms sample takes five steps of MAX_STEP at least
+    assert mode_substeps(_spring_joint(10.0, 1.0), np.zeros(2), 5e-3) == 5
     # a stiff wrist needs many more steps than the seed's two
     assert mode_substeps(_spring_joint(500.0, 1e-5), np.zeros(2), dt) > 10 * MIN_SUBSTEPS
 

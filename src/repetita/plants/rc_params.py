@@ -106,7 +106,8 @@ class ScaraPlantParams:
     substeps : int, optional
         Physics steps per sample (RK4 on the compiled engine, MuJoCo's
         integrator on MuJoCo). Default None: from the plant arm's fastest mode
-        (:func:`repetita.plants.steps.mode_substeps`), at least 2.
+        (:func:`repetita.plants.steps.mode_substeps`), with steps of at most 1 ms
+        (2 per sample of the default 2 ms).
     sensor : SensorParams
         Encoder, velocity filter and delay.
     engine : {"compiled", "mujoco"}

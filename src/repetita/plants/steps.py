@@ -5,11 +5,12 @@ unstable on the next: a light wrist on a stiff spring, or a large armature
 left out, moves the fastest mode by orders of magnitude. So unless the plant
 file states ``substeps``, a plant takes
 
-    substeps = max(MIN_SUBSTEPS, ⌈dt · |λ|max / STEP_FACTOR⌉),
+    substeps = max(⌈dt / MAX_STEP⌉, ⌈dt · |λ|max / STEP_FACTOR⌉),
 
 with ``|λ|max`` the largest magnitude of the eigenvalues of ``∂f/∂x`` of the
 plant's arm (its springs, dampers, gravity and mass matrix, seed 000 eq. 4) at
-the start of the cycle, so that every step has ``h |λ|max ≤ STEP_FACTOR``.
+the start of the cycle, so that every step has ``h |λ|max ≤ STEP_FACTOR`` and is
+no longer than :data:`MAX_STEP`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,14 @@ import math
 
 import numpy as np
 
-__all__ = ["MIN_SUBSTEPS", "STEP_FACTOR", "fastest_mode", "loop_substeps", "mode_substeps"]
+__all__ = [
+    "MAX_STEP",
+    "MIN_SUBSTEPS",
+    "STEP_FACTOR",
+    "fastest_mode",
+    "loop_substeps",
+    "mode_substeps",
+]
 
 #: ``h |λ|max`` allowed per physics step. 0.5 is a quarter of the stability
 #: limit of the semi-implicit Euler of MuJoCo's ``implicitfast`` on an undamped
@@ -26,8 +34,13 @@ __all__ = ["MIN_SUBSTEPS", "STEP_FACTOR", "fastest_mode", "loop_substeps", "mode
 #: the fastest mode below 1 % per period for both.
 STEP_FACTOR = 0.5
 
-#: Fewest physics steps per control sample: the seed plant's two RK4 steps per
-#: 2 ms sample (docs/repetitive.md), kept so that the seed arms' runs are unchanged.
+#: Longest physics step, s, whatever the arm's modes: the seed plant's step, two RK4
+#: steps per 2 ms sample (docs/repetitive.md), at which its figures were validated. A
+#: step length rather than a count of steps: at 1 kHz control one step per sample is
+#: that step already, where a fixed two steps per sample would halve it for nothing.
+MAX_STEP = 1e-3
+
+#: The seed plant's steps per 2 ms sample, which :data:`MAX_STEP` keeps.
 MIN_SUBSTEPS = 2
 
 
@@ -71,7 +84,8 @@ def mode_substeps(arm, x0, dt: float) -> int:
     n = arm.n
     x0 = np.asarray(x0, float)
     lam = fastest_mode(arm, x0[:n], x0[n:])
-    return max(MIN_SUBSTEPS, math.ceil(dt * lam / STEP_FACTOR))
+    # 1e-9: a sample that is a whole number of MAX_STEP (2 ms / 1 ms) is not rounded up.
+    return max(1, math.ceil(dt / MAX_STEP - 1e-9), math.ceil(dt * lam / STEP_FACTOR))
 
 
 def loop_substeps(plant_arm, loop, dt: float) -> int:
