@@ -1,4 +1,4 @@
-"""The model law stays converged within the input bound over a window of cycles: the smallest case."""
+"""The model law stays converged within the input bound over a window: the smallest case."""
 
 import numpy as np
 
