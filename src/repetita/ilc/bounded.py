@@ -175,7 +175,21 @@ class WithinTorqueLimit:
         return getattr(self.learner, name)
 
     def update(self, trial) -> np.ndarray:
-        """The wrapped law's update, projected (:func:`project_feedforward`)."""
+        """The wrapped law's update within the limit.
+
+        Norm-optimal ILC takes its bounded step (:func:`bounded_norm_optimal_step`); any
+        other law has its update projected (:func:`project_feedforward`).
+
+        Parameters
+        ----------
+        trial : Trial
+            The last trial of :attr:`plant`.
+
+        Returns
+        -------
+        ndarray, shape (N, d)
+            The next feedforward, N.
+        """
         from repetita.ilc.laws import NormOptimalLearner, task_error
 
         v_new = np.asarray(self.learner.update(trial), float)
