@@ -1,0 +1,185 @@
+"""Learning that stays converged: the ILC laws for 200 trials on three plants.
+
+Seed 002's examples ``straight`` (eq. 31) and ``parabola`` (eq. 32) on the 3R arm
+(data 28–29), learned with each law on
+
+* ``nominal``: the plant is the model (``repetita learn ilc`` without ``--plant``);
+* ``mismatched``: ``benchmarks/data/deluca3r_ilc_plant.toml``, link masses and inertias
+  ±10 % (the model-based laws keep linearising the nominal arm);
+* ``noisy``: ``benchmarks/data/deluca3r_ilc_noisy.toml``, the mismatched arm on MuJoCo with
+  a 1 kHz digital feedback that reads quantised encoders with white noise of 1e-4 rad
+  (drawn anew every trial), a filtered differenced velocity and one step of delay.
+
+Per run it prints the RMS error over trial 1's at trials 10, 50 and the last, the smallest
+ratio and its trial, the window's figures (last ``--window`` trials: median, max, trend per
+trial, burst, growth; :func:`repetita.settled.judge_window` as ``run_ilc`` applies it), the
+verdict, and the largest joint torque |τ| over all trials and over the last one. The laws
+are the two that docs/ilc.md recommends, ``norm-optimal`` and ``deluca-designed``, and the
+seed's ``deluca`` (eq. 19, data 30) for comparison.
+
+Run: ``python benchmarks/bench_ilc_long.py [--trials 200] [--laws deluca,deluca-designed,
+norm-optimal] [--plants nominal,mismatched,noisy] [--examples straight,parabola]
+[--json OUT.json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from repetita.config import load_toml
+from repetita.errors import InputError
+from repetita.ilc.run import METHODS, run_ilc
+from repetita.models import deluca3r
+from repetita.paths import example_path
+from repetita.plants.factory import make_ilc_plant
+from repetita.plants.ilc_params import ILCPlantParams, ilc_plant_params_from_mapping
+from repetita.settled import DEFAULT_WINDOW
+
+DATA = Path(__file__).resolve().parent / "data"
+
+#: The plant files of the long runs; ``None`` is the model itself.
+PLANT_FILES = {
+    "nominal": None,
+    "mismatched": DATA / "deluca3r_ilc_plant.toml",
+    "noisy": DATA / "deluca3r_ilc_noisy.toml",
+}
+
+#: Trials at which the RMS ratio is printed (and the last one).
+MILESTONES = (10, 50)
+
+
+def plant_params(name: str) -> ILCPlantParams | None:
+    """The settings of plant ``name`` (:data:`PLANT_FILES`), read as ``--plant`` reads them."""
+    path = PLANT_FILES[name]
+    return None if path is None else ilc_plant_params_from_mapping(load_toml(path), str(path))
+
+
+def long_run(example: str, plant: str, law: str, trials: int, window: int) -> dict:
+    """One run of ``law`` for ``trials`` trials, and its figures.
+
+    Parameters
+    ----------
+    example : {"straight", "parabola"}
+        Seed 002's example path.
+    plant : str
+        A key of :data:`PLANT_FILES`.
+    law : str
+        A method of :data:`repetita.ilc.run.METHODS`.
+    trials, window : int
+        Trials run, and the last ones judged.
+
+    Returns
+    -------
+    dict
+        ``ratio`` (RMS error over trial 1's per trial, shape (trials,)), ``tangential`` and
+        ``normal`` (the same per task component), ``rms_first_m``, ``window`` (the verdict's
+        dict), ``max_abs_torque_nm`` (per joint, over all trials) and
+        ``max_abs_torque_last_nm`` (last trial), ``wall_s`` (building the law included).
+    """
+    t0 = time.perf_counter()
+    p = make_ilc_plant(deluca3r(), example_path(example), params=plant_params(plant))
+    r = run_ilc(p, law, trials, window=window)
+    wall = time.perf_counter() - t0
+    first = float(r.rms_error[0])
+    peak = np.max([np.max(np.abs(tr.extras["torques"]), axis=0) for tr in r.history.trials], 0)
+    return {
+        "example": example,
+        "plant": plant,
+        "law": law,
+        "trials": len(r.rms_error),
+        "rms_first_m": first,
+        "ratio": (r.rms_error / first).tolist(),
+        "tangential": (r.rms_tangential / first).tolist(),
+        "normal": (r.rms_normal / first).tolist(),
+        "window": r.verdict.to_dict("ratio"),
+        "success": bool(r.success),
+        "message": r.message,
+        "max_abs_torque_nm": peak.tolist(),
+        "max_abs_torque_last_nm": r.max_abs_input.tolist(),
+        "wall_s": wall,
+    }
+
+
+def row(run: dict) -> str:
+    """One line of the table: milestones, smallest ratio, window, verdict, torques."""
+    ratio = np.asarray(run["ratio"])
+    n = ratio.size
+    at = " ".join(f"{ratio[k - 1]:8.1e}" if k <= n else f"{'-':>8}" for k in (*MILESTONES, n))
+    best = int(np.argmin(ratio))
+    w = run["window"]
+    state = (
+        "bursting" if w["bursting"] else "growing" if w["growing"] else
+        "converged" if w["converged"] else "not within"
+    )  # fmt: skip
+    torque = "/".join(f"{v:.1f}" for v in run["max_abs_torque_nm"])
+    last = "/".join(f"{v:.1f}" for v in run["max_abs_torque_last_nm"])
+    return (
+        f"{run['example']:9s} {run['plant']:10s} {run['law']:15s} {at} "
+        f"{ratio[best]:8.1e} @{best + 1:<4d} {w['median_ratio']:8.1e} {w['max_ratio']:8.1e} "
+        f"{w['trend_ratio_per_pass']:+9.1e} {state:10s} {torque:16s} {last:16s} "
+        f"{run['wall_s']:6.1f}"
+    )
+
+
+def header(trials: int) -> str:
+    """The table's column names."""
+    cols = " ".join(f"{'t' + str(k):>8}" for k in (*MILESTONES, trials))
+    return (
+        f"{'example':9s} {'plant':10s} {'law':15s} {cols} {'smallest':>8} {'@':5s} "
+        f"{'w median':>8} {'w max':>8} {'w trend':>9} {'verdict':10s} "
+        f"{'max|tau| all Nm':16s} {'max|tau| last Nm':16s} {'wall s':>6}"
+    )
+
+
+def _names(text: str, known, what: str) -> list[str]:
+    """The comma-separated ``text`` as a list, each one of ``known``; else InputError."""
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    bad = [s for s in names if s not in known]
+    if bad or not names:
+        raise InputError(f"unknown {what} {', '.join(bad) or '(none)'} (known: {', '.join(known)})")
+    return names
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=200)
+    ap.add_argument("--window", type=int, default=DEFAULT_WINDOW)
+    ap.add_argument("--laws", default="deluca,deluca-designed,norm-optimal")
+    ap.add_argument("--plants", default="nominal,mismatched,noisy")
+    ap.add_argument("--examples", default="straight,parabola")
+    ap.add_argument("--json", type=Path, help="write every run's figures per trial here")
+    args = ap.parse_args(argv)
+    if args.trials < 2 or args.window < 1:
+        print("error: --trials must be at least 2 and --window at least 1", file=sys.stderr)
+        return 2
+    try:
+        laws = _names(args.laws, METHODS, "law")
+        plants = _names(args.plants, tuple(PLANT_FILES), "plant")
+        examples = _names(args.examples, ("straight", "parabola"), "example")
+        for name in plants:
+            plant_params(name)  # a bad plant file stops here, before any run
+    except InputError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    print(header(args.trials))
+    runs = []
+    for example in examples:
+        for plant in plants:
+            for law in laws:
+                runs.append(long_run(example, plant, law, args.trials, args.window))
+                print(row(runs[-1]), flush=True)
+    print(f"total wall {time.perf_counter() - t0:.0f} s")
+    if args.json is not None:
+        args.json.write_text(json.dumps(runs, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
