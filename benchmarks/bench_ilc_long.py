@@ -10,12 +10,18 @@ Seed 002's examples ``straight`` (eq. 31) and ``parabola`` (eq. 32) on the 3R ar
   a 1 kHz digital feedback that reads quantised encoders with white noise of 1e-4 rad
   (drawn anew every trial), a filtered differenced velocity and one step of delay.
 
+Two more plants take the noisy one apart (not run by default): ``mujoco``, the mismatched
+arm on MuJoCo with the feedback reading the true state, and ``encoders``, the same with the
+quantised, delayed encoders but no white noise.
+
 Per run it prints the RMS error over trial 1's at trials 10, 50 and the last, the smallest
-ratio and its trial, the window's figures (last ``--window`` trials: median, max, trend per
-trial, burst, growth; :func:`repetita.settled.judge_window` as ``run_ilc`` applies it), the
-verdict, and the largest joint torque |τ| over all trials and over the last one. The laws
-are the two that docs/ilc.md recommends, ``norm-optimal`` and ``deluca-designed``, and the
-seed's ``deluca`` (eq. 19, data 30) for comparison.
+ratio and its trial, the non-repeatable part of the error (the learned feedforward replayed
+``--repeats`` times: RMS of each trial's path error about their mean, over trial 1's RMS;
+0 on a deterministic plant), the window's figures (last ``--window`` trials: median, max,
+trend per trial, burst, growth; :func:`repetita.settled.judge_window` as ``run_ilc``
+applies it), the verdict, and the largest joint torque |τ| over all trials and over the
+last one. The laws are the two that docs/ilc.md recommends, ``norm-optimal`` and
+``deluca-designed``, and the seed's ``deluca`` (eq. 19, data 30) for comparison.
 
 Run: ``python benchmarks/bench_ilc_long.py [--trials 200] [--laws deluca,deluca-designed,
 norm-optimal] [--plants nominal,mismatched,noisy] [--examples straight,parabola]
@@ -25,6 +31,7 @@ norm-optimal] [--plants nominal,mismatched,noisy] [--examples straight,parabola]
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -50,17 +57,51 @@ PLANT_FILES = {
     "noisy": DATA / "deluca3r_ilc_noisy.toml",
 }
 
+#: Plants that take ``noisy`` apart: what it is without the noise, and without the sensor.
+DIAGNOSTIC = ("mujoco", "encoders")
+
 #: Trials at which the RMS ratio is printed (and the last one).
 MILESTONES = (10, 50)
 
 
 def plant_params(name: str) -> ILCPlantParams | None:
-    """The settings of plant ``name`` (:data:`PLANT_FILES`), read as ``--plant`` reads them."""
+    """The settings of plant ``name`` (:data:`PLANT_FILES`, :data:`DIAGNOSTIC`).
+
+    The files are read as ``repetita learn ilc --plant`` reads them; the diagnostic plants
+    are the noisy one with its sensor changed.
+    """
+    if name in DIAGNOSTIC:
+        noisy = plant_params("noisy")
+        sensor = None if name == "mujoco" else dataclasses.replace(noisy.sensor, position_noise=0)
+        return dataclasses.replace(noisy, sensor=sensor)
     path = PLANT_FILES[name]
     return None if path is None else ilc_plant_params_from_mapping(load_toml(path), str(path))
 
 
-def long_run(example: str, plant: str, law: str, trials: int, window: int) -> dict:
+def non_repeatable(plant, feedforward: np.ndarray, repeats: int) -> float:
+    """RMS of the path error about its mean over ``repeats`` trials of one feedforward, m.
+
+    Parameters
+    ----------
+    plant : RedundantArmPlant or MujocoRedundantPlant
+        A plant with a noisy sensor draws new noise every trial; any other repeats itself.
+    feedforward : ndarray, shape (N, 2)
+        Task-frame feedforward force, N.
+    repeats : int
+        Trials run, at least 2.
+
+    Returns
+    -------
+    float
+        The part of the error that no learning from past trials can remove.
+    """
+    errs = np.array([plant.run(feedforward, index=k).extras["path_error"] for k in range(repeats)])
+    return float(np.sqrt(np.mean(np.sum((errs - errs.mean(axis=0)) ** 2, axis=2))))
+
+
+def long_run(
+    example: str, plant: str, law: str, trials: int, window: int, repeats: int = 10
+) -> dict:
     """One run of ``law`` for ``trials`` trials, and its figures.
 
     Parameters
@@ -73,6 +114,8 @@ def long_run(example: str, plant: str, law: str, trials: int, window: int) -> di
         A method of :data:`repetita.ilc.run.METHODS`.
     trials, window : int
         Trials run, and the last ones judged.
+    repeats : int
+        Replays of the learned feedforward for :func:`non_repeatable` (after the run).
 
     Returns
     -------
@@ -80,13 +123,15 @@ def long_run(example: str, plant: str, law: str, trials: int, window: int) -> di
         ``ratio`` (RMS error over trial 1's per trial, shape (trials,)), ``tangential`` and
         ``normal`` (the same per task component), ``rms_first_m``, ``window`` (the verdict's
         dict), ``max_abs_torque_nm`` (per joint, over all trials) and
-        ``max_abs_torque_last_nm`` (last trial), ``wall_s`` (building the law included).
+        ``max_abs_torque_last_nm`` (last trial), ``non_repeatable`` (over trial 1's RMS),
+        ``wall_s`` (building the law and the run, not the replays).
     """
     t0 = time.perf_counter()
     p = make_ilc_plant(deluca3r(), example_path(example), params=plant_params(plant))
     r = run_ilc(p, law, trials, window=window)
     wall = time.perf_counter() - t0
     first = float(r.rms_error[0])
+    spread = non_repeatable(p, r.history.feedforward, repeats)
     peak = np.max([np.max(np.abs(tr.extras["torques"]), axis=0) for tr in r.history.trials], 0)
     return {
         "example": example,
@@ -102,6 +147,7 @@ def long_run(example: str, plant: str, law: str, trials: int, window: int) -> di
         "message": r.message,
         "max_abs_torque_nm": peak.tolist(),
         "max_abs_torque_last_nm": r.max_abs_input.tolist(),
+        "non_repeatable": spread / first,
         "wall_s": wall,
     }
 
@@ -121,7 +167,8 @@ def row(run: dict) -> str:
     last = "/".join(f"{v:.1f}" for v in run["max_abs_torque_last_nm"])
     return (
         f"{run['example']:9s} {run['plant']:10s} {run['law']:15s} {at} "
-        f"{ratio[best]:8.1e} @{best + 1:<4d} {w['median_ratio']:8.1e} {w['max_ratio']:8.1e} "
+        f"{ratio[best]:8.1e} @{best + 1:<4d} {run['non_repeatable']:8.1e} "
+        f"{w['median_ratio']:8.1e} {w['max_ratio']:8.1e} "
         f"{w['trend_ratio_per_pass']:+9.1e} {state:10s} {torque:16s} {last:16s} "
         f"{run['wall_s']:6.1f}"
     )
@@ -131,7 +178,7 @@ def header(trials: int) -> str:
     """The table's column names."""
     cols = " ".join(f"{'t' + str(k):>8}" for k in (*MILESTONES, trials))
     return (
-        f"{'example':9s} {'plant':10s} {'law':15s} {cols} {'smallest':>8} {'@':5s} "
+        f"{'example':9s} {'plant':10s} {'law':15s} {cols} {'smallest':>8} {'@':5s} {'non-rep':>8} "
         f"{'w median':>8} {'w max':>8} {'w trend':>9} {'verdict':10s} "
         f"{'max|tau| all Nm':16s} {'max|tau| last Nm':16s} {'wall s':>6}"
     )
@@ -153,14 +200,17 @@ def main(argv=None) -> int:
     ap.add_argument("--laws", default="deluca,deluca-designed,norm-optimal")
     ap.add_argument("--plants", default="nominal,mismatched,noisy")
     ap.add_argument("--examples", default="straight,parabola")
+    ap.add_argument("--repeats", type=int, default=10, help="replays for the non-repeatable part")
     ap.add_argument("--json", type=Path, help="write every run's figures per trial here")
     args = ap.parse_args(argv)
-    if args.trials < 2 or args.window < 1:
-        print("error: --trials must be at least 2 and --window at least 1", file=sys.stderr)
+    if args.trials < 2 or args.window < 1 or args.repeats < 2:
+        print(
+            "error: --trials and --repeats must be at least 2, --window at least 1", file=sys.stderr
+        )
         return 2
     try:
         laws = _names(args.laws, METHODS, "law")
-        plants = _names(args.plants, tuple(PLANT_FILES), "plant")
+        plants = _names(args.plants, (*PLANT_FILES, *DIAGNOSTIC), "plant")
         examples = _names(args.examples, ("straight", "parabola"), "example")
         for name in plants:
             plant_params(name)  # a bad plant file stops here, before any run
@@ -173,7 +223,7 @@ def main(argv=None) -> int:
     for example in examples:
         for plant in plants:
             for law in laws:
-                runs.append(long_run(example, plant, law, args.trials, args.window))
+                runs.append(long_run(example, plant, law, args.trials, args.window, args.repeats))
                 print(row(runs[-1]), flush=True)
     print(f"total wall {time.perf_counter() - t0:.0f} s")
     if args.json is not None:
