@@ -19,13 +19,23 @@ ratio and its trial, the non-repeatable part of the error (the learned feedforwa
 ``--repeats`` times: RMS of each trial's path error about their mean, over trial 1's RMS;
 0 on a deterministic plant), the window's figures (last ``--window`` trials: median, max,
 trend per trial, burst, growth; :func:`repetita.settled.judge_window` as ``run_ilc``
-applies it), the verdict, and the largest joint torque |τ| over all trials and over the
-last one. The laws are the two that docs/ilc.md recommends, ``norm-optimal`` and
-``deluca-designed``, and the seed's ``deluca`` (eq. 19, data 30) for comparison.
+applies it), the verdict, how many of all the windows of the run (each full window from
+trials 11–20 on, judged the same way) burst and grow, the band of the ratio after trial
+20, and the largest joint torque |τ| over all trials and over the last one. The laws are
+the two that docs/ilc.md recommends, ``norm-optimal`` and ``deluca-designed``, and the
+seed's ``deluca`` (eq. 19, data 30) for comparison.
+
+``--diagnose`` takes the noisy plant's floor apart instead (docs/ilc.md, "Over 200 trials"):
+how much a small constant change of the feedforward moves a trial with and without the
+encoders; over trials 51–80 of each recommended law on the encoder plant, the part of the
+error that repeats and the part that changes from trial to trial, with the share of the
+latter's power below 2 Hz and the time where it is largest; and the gain with which
+``deluca-designed`` passes a disturbance that is new every trial, on the loop of eq. 26 at
+q0.
 
 Run: ``python benchmarks/bench_ilc_long.py [--trials 200] [--laws deluca,deluca-designed,
 norm-optimal] [--plants nominal,mismatched,noisy] [--examples straight,parabola]
-[--json OUT.json]``
+[--json OUT.json] [--diagnose]``
 """
 
 from __future__ import annotations
@@ -46,7 +56,7 @@ from repetita.models import deluca3r
 from repetita.paths import example_path
 from repetita.plants.factory import make_ilc_plant
 from repetita.plants.ilc_params import ILCPlantParams, ilc_plant_params_from_mapping
-from repetita.settled import DEFAULT_WINDOW
+from repetita.settled import DEFAULT_WINDOW, judge_window
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -122,8 +132,11 @@ def long_run(
     dict
         ``ratio`` (RMS error over trial 1's per trial, shape (trials,)), ``tangential`` and
         ``normal`` (the same per task component), ``rms_first_m``, ``window`` (the verdict's
-        dict), ``max_abs_torque_nm`` (per joint, over all trials) and
-        ``max_abs_torque_last_nm`` (last trial), ``non_repeatable`` (over trial 1's RMS),
+        dict), ``windows_judged`` / ``windows_bursting`` / ``windows_growing`` (every
+        window of ``window`` trials from trials ``window + 1``–``2 window`` on, counted),
+        ``band`` (smallest and largest ratio after trial ``2 window``),
+        ``max_abs_torque_nm`` (per joint, over all trials) and ``max_abs_torque_last_nm``
+        (last trial), ``non_repeatable`` (over trial 1's RMS),
         ``wall_s`` (building the law and the run, not the replays).
     """
     t0 = time.perf_counter()
@@ -132,6 +145,9 @@ def long_run(
     wall = time.perf_counter() - t0
     first = float(r.rms_error[0])
     spread = non_repeatable(p, r.history.feedforward, repeats)
+    ratio = r.rms_error / first
+    # Every full window from trials w+1..2w on, judged as run_ilc judges the last one.
+    cuts = [judge_window(ratio[:k], window=window) for k in range(2 * window, ratio.size + 1)]
     peak = np.max([np.max(np.abs(tr.extras["torques"]), axis=0) for tr in r.history.trials], 0)
     return {
         "example": example,
@@ -139,7 +155,13 @@ def long_run(
         "law": law,
         "trials": len(r.rms_error),
         "rms_first_m": first,
-        "ratio": (r.rms_error / first).tolist(),
+        "ratio": ratio.tolist(),
+        "windows_judged": len(cuts),
+        "windows_bursting": sum(v.bursting for v in cuts),
+        "windows_growing": sum(v.growing for v in cuts),
+        "band": [float(ratio[2 * window :].min()), float(ratio[2 * window :].max())]
+        if ratio.size > 2 * window
+        else None,
         "tangential": (r.rms_tangential / first).tolist(),
         "normal": (r.rms_normal / first).tolist(),
         "window": r.verdict.to_dict("ratio"),
@@ -150,6 +172,113 @@ def long_run(
         "non_repeatable": spread / first,
         "wall_s": wall,
     }
+
+
+def sensitivity(plant, dv: float) -> float:
+    """RMS change of a trial without learning when the feedforward moves by ``dv``, m.
+
+    Parameters
+    ----------
+    plant : RedundantArmPlant or MujocoRedundantPlant
+    dv : float
+        Constant added to every sample and direction of the zero feedforward, N.
+
+    Returns
+    -------
+    float
+    """
+    ff = plant.initial_feedforward()
+    e0 = plant.run(ff).extras["path_error"]
+    e1 = plant.run(ff + dv).extras["path_error"]
+    return float(np.sqrt(np.mean(np.sum((e1 - e0) ** 2, axis=1))))
+
+
+def spread(example: str, plant: str, law: str, trials: int = 80, last: int = 30) -> dict:
+    """The repeating and the changing part of the error over the last ``last`` trials.
+
+    Parameters
+    ----------
+    example, plant, law : str
+        As for :func:`long_run`.
+    trials, last : int
+        Trials run, and the last ones looked at.
+
+    Returns
+    -------
+    dict
+        ``repeatable`` (RMS of the mean error over the ``last`` trials) and ``changing``
+        (RMS about that mean), both over trial 1's RMS; ``low`` (share of the changing part's
+        power below 2 Hz, per task direction); ``t_max`` (s, where its spread is largest).
+    """
+    p = make_ilc_plant(deluca3r(), example_path(example), params=plant_params(plant))
+    r = run_ilc(p, law, trials)
+    e = np.array([tr.extras["path_error"] for tr in r.history.trials[-last:]])
+    mean = e.mean(axis=0)
+    dev = e - mean
+    power = (np.abs(np.fft.rfft(dev, axis=1)) ** 2).mean(axis=0)
+    low = np.fft.rfftfreq(e.shape[1], p.dt) < 2.0
+    per_sample = np.sqrt(np.sum(dev**2, axis=2)).mean(axis=0)
+    first = r.rms_error[0]
+    return {
+        "repeatable": float(np.sqrt(np.mean(np.sum(mean**2, axis=1))) / first),
+        "changing": float(np.sqrt(np.mean(np.sum(dev**2, axis=2))) / first),
+        "low": (power[low].sum(axis=0) / power.sum(axis=0)).tolist(),
+        "t_max": float(p.t[np.argmax(per_sample)]),
+    }
+
+
+def noise_gain(example: str) -> tuple[np.ndarray, np.ndarray]:
+    """Gain of ``deluca-designed`` on a disturbance new every trial, per frequency.
+
+    On the loop of eq. 26 at q0 (the nominal model), with T = W⁽ⁿ⁾(β̂ − α̂w) the per-trial
+    factor and W⁽ⁿ⁾α̂w what the learning feeds back of the disturbance, a disturbance
+    white from trial to trial reaches the learned signal with the gain
+    (1 + |W⁽ⁿ⁾α̂w|² / (1 − |T|²))^½.
+
+    Parameters
+    ----------
+    example : str
+        Seed 002's example path.
+
+    Returns
+    -------
+    omega : ndarray, shape (K,)
+        rad/s, up to Nyquist.
+    gain : ndarray, shape (K, 2)
+        Per task direction (tangential, normal).
+    """
+    from repetita.ilc.convergence import convergence_analysis
+    from repetita.ilc.loop import linearised_loop
+    from repetita.ilc.run import make_learner
+
+    p = make_ilc_plant(deluca3r(), example_path(example))
+    loop = linearised_loop(p.arm, p.gains, p.q0, p.phi_ref[0])
+    ca = convergence_analysis(loop, make_learner("deluca-designed", p), p.dt)
+    fed = ca.smoothing[:, None] * ca.alpha * ca.w
+    return ca.omega, np.sqrt(1 + np.abs(fed) ** 2 / (1 - np.abs(ca.filtered) ** 2))
+
+
+def diagnose(examples) -> None:
+    """Print the figures that take the noisy plant's floor apart (see the module doc)."""
+    for name in ("mujoco", "encoders"):
+        p = make_ilc_plant(deluca3r(), example_path(examples[0]), params=plant_params(name))
+        moved = ", ".join(f"{dv:g} N: {sensitivity(p, dv):.2e} m" for dv in (1e-6, 1e-4, 1e-2))
+        print(f"{examples[0]}, {name}: a constant change of v moves the trial by {moved}")
+    for law in ("deluca-designed", "norm-optimal"):
+        s = spread(examples[0], "encoders", law)
+        low = "/".join(f"{v:.2f}" for v in s["low"])
+        print(
+            f"{examples[0]}, encoders, {law}, trials 51-80: repeatable {s['repeatable']:.1e}, "
+            f"changing {s['changing']:.1e} of trial 1; below 2 Hz {low} (tangential/normal) "
+            f"of the changing part's power; largest at t = {s['t_max']:.3f} s"
+        )
+    for example in examples:
+        omega, gain = noise_gain(example)
+        k = gain.argmax(axis=0)
+        print(
+            f"{example}: deluca-designed passes a new disturbance with gain at most "
+            f"{gain.max(axis=0).round(2)} at {omega[k].round(1)} rad/s (tangential, normal)"
+        )
 
 
 def row(run: dict) -> str:
@@ -163,13 +292,16 @@ def row(run: dict) -> str:
         "bursting" if w["bursting"] else "growing" if w["growing"] else
         "converged" if w["converged"] else "not within"
     )  # fmt: skip
+    band = "-" if run["band"] is None else "{:.1e}-{:.1e}".format(*run["band"])
+    counts = f"{run['windows_bursting']}/{run['windows_growing']}/{run['windows_judged']}"
     torque = "/".join(f"{v:.1f}" for v in run["max_abs_torque_nm"])
     last = "/".join(f"{v:.1f}" for v in run["max_abs_torque_last_nm"])
     return (
         f"{run['example']:9s} {run['plant']:10s} {run['law']:15s} {at} "
         f"{ratio[best]:8.1e} @{best + 1:<4d} {run['non_repeatable']:8.1e} "
         f"{w['median_ratio']:8.1e} {w['max_ratio']:8.1e} "
-        f"{w['trend_ratio_per_pass']:+9.1e} {state:10s} {torque:16s} {last:16s} "
+        f"{w['trend_ratio_per_pass']:+9.1e} {state:10s} {counts:>11s} {band:15s} "
+        f"{torque:16s} {last:16s} "
         f"{run['wall_s']:6.1f}"
     )
 
@@ -179,7 +311,8 @@ def header(trials: int) -> str:
     cols = " ".join(f"{'t' + str(k):>8}" for k in (*MILESTONES, trials))
     return (
         f"{'example':9s} {'plant':10s} {'law':15s} {cols} {'smallest':>8} {'@':5s} {'non-rep':>8} "
-        f"{'w median':>8} {'w max':>8} {'w trend':>9} {'verdict':10s} "
+        f"{'w median':>8} {'w max':>8} {'w trend':>9} {'verdict':10s} {'burst/grow':>11s} "
+        f"{'band':15s} "
         f"{'max|tau| all Nm':16s} {'max|tau| last Nm':16s} {'wall s':>6}"
     )
 
@@ -202,6 +335,7 @@ def main(argv=None) -> int:
     ap.add_argument("--examples", default="straight,parabola")
     ap.add_argument("--repeats", type=int, default=10, help="replays for the non-repeatable part")
     ap.add_argument("--json", type=Path, help="write every run's figures per trial here")
+    ap.add_argument("--diagnose", action="store_true", help="take the noisy plant's floor apart")
     args = ap.parse_args(argv)
     if args.trials < 2 or args.window < 1 or args.repeats < 2:
         print(
@@ -218,6 +352,10 @@ def main(argv=None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
+    if args.diagnose:
+        diagnose(examples)
+        print(f"total wall {time.perf_counter() - t0:.0f} s")
+        return 0
     print(header(args.trials))
     runs = []
     for example in examples:
