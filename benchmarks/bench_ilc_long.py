@@ -29,7 +29,9 @@ seed's ``deluca`` (eq. 19, data 30) for comparison.
 how much a small constant change of the feedforward moves a trial with and without the
 encoders; over trials 51–80 of each recommended law on the encoder plant, the part of the
 error that repeats and the part that changes from trial to trial, with the share of the
-latter's power below 2 Hz and the time where it is largest; and the gain with which
+latter's power below 2 Hz and the time where it is largest; the same for
+``deluca-designed`` with the encoders changed one part at a time (no quantisation, ten times
+finer, no delay); and the gain with which
 ``deluca-designed`` passes a disturbance that is new every trial, on the loop of eq. 26 at
 q0.
 
@@ -193,13 +195,17 @@ def sensitivity(plant, dv: float) -> float:
     return float(np.sqrt(np.mean(np.sum((e1 - e0) ** 2, axis=1))))
 
 
-def spread(example: str, plant: str, law: str, trials: int = 80, last: int = 30) -> dict:
+def spread(
+    example: str, plant: str | ILCPlantParams, law: str, trials: int = 80, last: int = 30
+) -> dict:
     """The repeating and the changing part of the error over the last ``last`` trials.
 
     Parameters
     ----------
-    example, plant, law : str
+    example, law : str
         As for :func:`long_run`.
+    plant : str or ILCPlantParams
+        A plant's name, as for :func:`long_run`, or its settings.
     trials, last : int
         Trials run, and the last ones looked at.
 
@@ -210,7 +216,8 @@ def spread(example: str, plant: str, law: str, trials: int = 80, last: int = 30)
         (RMS about that mean), both over trial 1's RMS; ``low`` (share of the changing part's
         power below 2 Hz, per task direction); ``t_max`` (s, where its spread is largest).
     """
-    p = make_ilc_plant(deluca3r(), example_path(example), params=plant_params(plant))
+    params = plant_params(plant) if isinstance(plant, str) else plant
+    p = make_ilc_plant(deluca3r(), example_path(example), params=params)
     r = run_ilc(p, law, trials)
     e = np.array([tr.extras["path_error"] for tr in r.history.trials[-last:]])
     mean = e.mean(axis=0)
@@ -271,6 +278,19 @@ def diagnose(examples) -> None:
             f"{examples[0]}, encoders, {law}, trials 51-80: repeatable {s['repeatable']:.1e}, "
             f"changing {s['changing']:.1e} of trial 1; below 2 Hz {low} (tangential/normal) "
             f"of the changing part's power; largest at t = {s['t_max']:.3f} s"
+        )
+    # Which part of the sensor: no quantisation, ten times finer, no delay.
+    enc = plant_params("encoders")
+    for label, change in (
+        ("encoders without quantisation", {"counts_per_rev": 0}),
+        ("encoders of 20000 counts", {"counts_per_rev": 20000}),
+        ("encoders without delay", {"delay": 0}),
+    ):
+        sensor = dataclasses.replace(enc.sensor, **change)
+        s = spread(examples[0], dataclasses.replace(enc, sensor=sensor), "deluca-designed")
+        print(
+            f"{examples[0]}, {label}, deluca-designed, trials 51-80: repeatable "
+            f"{s['repeatable']:.1e}, changing {s['changing']:.1e} of trial 1"
         )
     for example in examples:
         omega, gain = noise_gain(example)
