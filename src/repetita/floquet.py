@@ -461,6 +461,23 @@ def format_near_one(rho: float) -> str:
     return text
 
 
+#: Round-off of a monodromy as a multiple of ``eps Σ‖A(t_k)‖ h_k`` over its grid:
+#: each step's exponential and product carries a relative error of order eps
+#: times its ``‖A‖ h``. Measured 0.37 of it on ``A = [[0, 1], [-1, 0]]`` over
+#: 1e6 s (|μ| = 1 − 8.3e-11 for an exact 1); four times that covers the
+#: products of non-normal steps, whose errors add less favourably.
+ROUNDOFF_FACTOR = 4.0
+
+
+def _roundoff(system: PeriodicSystem, t: np.ndarray) -> float:
+    """An estimate of the round-off in ρ over the grid ``t``: :data:`ROUNDOFF_FACTOR` eps Σ‖A‖h."""
+    h = np.diff(t)
+    A = system.A(0.5 * (t[:-1] + t[1:]))
+    with np.errstate(over="ignore", invalid="ignore"):
+        amount = float(np.sum(np.linalg.norm(A, 2, axis=(1, 2)) * h))
+    return ROUNDOFF_FACTOR * float(np.finfo(float).eps) * max(amount, 1.0)
+
+
 def _analyse(system: PeriodicSystem, max_step: float | None):
     # An overflow is reported by the result (finite, message), not as warning text.
     with np.errstate(over="ignore", invalid="ignore"):
@@ -501,8 +518,11 @@ def floquet(
     Returns
     -------
     FloquetResult
-        Its ``error_estimate`` is the estimate of ``|ρ − ρ_exact|`` (None on a
-        fixed grid).
+        Its ``error_estimate`` is the estimate of ``|ρ − ρ_exact|``: the
+        Richardson estimate, at least the round-off of the products
+        (:data:`ROUNDOFF_FACTOR`); None on a fixed grid. A ρ within that
+        accuracy of 1 (or of the round-off alone on a fixed grid) is not
+        counted as stable: the message says "undecided".
     """
     system = obj if isinstance(obj, PeriodicSystem) else PeriodicSystem.from_cycle(obj)
     estimate = None
@@ -534,9 +554,21 @@ def floquet(
     rho = float(np.abs(mu[0]))
     with np.errstate(divide="ignore", invalid="ignore"):
         exps = np.log(mu.astype(complex)) / system.period
-    stable = finite and rho < 1.0
+    accuracy = max(estimate or 0.0, _roundoff(system, t)) if finite else np.inf
+    if estimate is not None and finite:
+        # The grid's error estimate cannot be below the round-off of the products.
+        estimate = accuracy
+    # Within its accuracy of 1 the verdict is the round-off's: a neutral
+    # oscillator over 1e6 s came out as "1 - 8.3e-11 < 1".
+    undecided = finite and abs(rho - 1.0) <= accuracy
+    stable = finite and rho < 1.0 and not undecided
     if not finite:
         msg = "the transition matrix overflowed"
+    elif undecided:
+        msg = (
+            f"undecided: spectral radius {format_near_one(rho)} is within its accuracy "
+            f"{accuracy:.2g} of 1; not counted as open-loop stable"
+        )
     elif stable:
         msg = f"open-loop stable: spectral radius {format_near_one(rho)} < 1"
     else:

@@ -29,12 +29,44 @@ __all__ = [
     "csv_cell",
     "csv_lines",
     "csv_number",
+    "input_file",
     "read_input_text",
     "save_figure",
     "staged",
     "to_jsonable",
     "write_json",
 ]
+
+
+def input_file(path: str | os.PathLike) -> Path:
+    """``path`` as a :class:`~pathlib.Path` when it is a file one can open for reading.
+
+    For the readers that hand the path to a library (Pinocchio, MuJoCo) rather
+    than read it with :func:`read_input_text`: their own messages would say
+    "no such file" of a folder.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file a user named.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    InputError
+        When nothing is there, or a folder or another non-file is.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder, not a file")
+    if not path.exists():
+        raise InputError(f"{path}: file not found")
+    if not path.is_file():
+        raise InputError(f"{path}: not a regular file")
+    return path
 
 
 def read_input_text(path: str | os.PathLike) -> str:

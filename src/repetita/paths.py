@@ -502,6 +502,11 @@ def circle3d_path(
 #: nearest faster or bending sample, the limit the path's own frame tends to.
 SPLINE_REST_RTOL = 1e-2
 
+#: A CSV path whose points all lie within this distance of the first, m, does
+#: not move: 1 nm, far below any arm's repeatability and far above the
+#: round-off of coordinates of order 1 m (2e-16 m).
+STILL_PATH_M = 1e-9
+
 
 def csv_path(path: str | os.PathLike) -> CartesianPath:
     """A path read from a CSV file with header ``t,x,y`` (s, m, m) or ``t,x,y,z``.
@@ -527,7 +532,8 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
     Raises
     ------
     InputError
-        For a missing file or column, a non-number, too few rows or bad times.
+        For a missing file or column, a non-number, too few rows, bad times
+        or a path that does not move.
     """
     path = Path(path)
     rows, _ = csv_lines(read_input_text(path), str(path))
@@ -561,6 +567,14 @@ def csv_path(path: str | os.PathLike) -> CartesianPath:
         k = int(np.flatnonzero(short)[0]) + 1
         raise InputError(
             f"{path}: line {lines[k]}: t must increase strictly, by more than 1e-9 of the duration"
+        )
+    # A path that stays at its first point has no tangent for the task frame and
+    # nothing to learn: its errors are round-off, and their ratio to trial 1's
+    # would judge the learning on noise. As for a straight line of one point.
+    if np.max(np.abs(xy - xy[0])) <= STILL_PATH_M:
+        raise InputError(
+            f"{path}: the path does not move (every point within {STILL_PATH_M:g} m of the "
+            "first); give a path that moves"
         )
     from scipy.interpolate import CubicSpline  # imported here: slow, and only CSV paths need it
 

@@ -178,9 +178,16 @@ def run_learning(
             rms = trial.rms_error
             if not np.isfinite(rms) or rms > divergence_factor * best_rms:
                 success = False
+                # A first pass has no best to compare with, and "nan is more than
+                # 10x the best inf" would be the message of a blown-up one.
+                why = (
+                    "the simulation blew up (the RMS error is not finite)"
+                    if not np.isfinite(rms)
+                    else f"RMS error {rms:.3g} is more than {divergence_factor:g}x "
+                    f"the best {best_rms:.3g}"
+                )
                 message = (
-                    f"learning diverged at {pass_name} {k + 1}: RMS error {rms:.3g} is more than "
-                    f"{divergence_factor:g}x the best {best_rms:.3g}; kept the best feedforward"
+                    f"learning diverged at {pass_name} {k + 1}: {why}; kept the best feedforward"
                 )
                 ff, stopped_at = best_ff, k + 1
                 break

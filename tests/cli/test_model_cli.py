@@ -100,7 +100,7 @@ def test_bad_robot_inputs(tmp_path):
     both = _overlay(tmp_path, 'urdf = "a.urdf"\nmjcf = "b.xml"\n')
     assert_bad_input(run_cli("model", both), "exactly one of 'urdf' or 'mjcf'")
     missing = _overlay(tmp_path, 'urdf = "nowhere.urdf"\n')
-    assert_bad_input(run_cli("model", missing), "no such file")
+    assert_bad_input(run_cli("model", missing), "file not found")
     # A robot file that is not there is named as such, not as an unknown preset.
     assert_bad_input(run_cli("model", tmp_path / "gone.urdf"), "gone.urdf: file not found")
     bad_key = _overlay(tmp_path, f'urdf = "{ROBOTS / "scara.urdf"}"\n[joints.joint1]\nspring = 1\n')

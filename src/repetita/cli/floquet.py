@@ -128,7 +128,7 @@ def run(args) -> int:
     if result.error_estimate is not None:
         out.print(
             f"grid of {len(result.t) - 1} steps; ρ accurate to about {result.error_estimate:.2g}"
-            " (Richardson estimate)"
+            " (Richardson estimate, at least the round-off of the products)"
         )
     if radius is not None:
         out.print(

@@ -68,7 +68,11 @@ def inverse_kinematics(arm, point, q_ref=None, *, where: str = "point") -> np.nd
     if q_ref is None:
         q_ref = np.zeros(n)
         if S is not None:
-            mid = np.where(np.isfinite(lower) & np.isfinite(upper), 0.5 * (lower + upper), 0.0)
+            bounded = np.isfinite(lower) & np.isfinite(upper)
+            # Only the bounded coordinates are averaged: -inf + inf of a continuous
+            # joint would be NaN, and numpy's warning text would reach the terminal.
+            mid = np.zeros_like(lower)
+            mid[bounded] = 0.5 * (lower[bounded] + upper[bounded])
             q_ref = np.linalg.solve(S, mid)
     q_ref = np.asarray(q_ref, float).reshape(n)
     g = [tip - point]

@@ -47,6 +47,7 @@ import numpy as np
 
 from repetita.config import check_keys, dataclass_from_mapping, load_toml, require_finite
 from repetita.errors import InputError, needs_extra
+from repetita.io import input_file
 from repetita.models.arm import Motor
 from repetita.models.chain import Body, ChainJoint, ChainParams, absolute_map
 from repetita.models.robot_xml import check_inertia, read_notes
@@ -111,8 +112,7 @@ def parse_robot_file(path: str | os.PathLike, fmt: str | None = None):
 
 def _file_format(path: Path, fmt: str | None) -> str:
     """The format of a robot file, after the checks that it is one."""
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
+    input_file(path)
     suffix = path.suffix.lower()
     if fmt is None:
         if suffix in _MESH_SUFFIXES:

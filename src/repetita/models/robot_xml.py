@@ -173,6 +173,8 @@ def _mjcf_includes(root: ET.Element, folder: Path, where: str, seen: set[Path]) 
     for inc in root.iter("include"):
         name = inc.get("file")
         path = (folder / name).resolve() if name else None
+        if path is not None and path.is_dir():
+            raise InputError(f"{where}: <include file='{name}'> names a folder, not a file")
         if path is None or not path.is_file():
             raise InputError(f"{where}: <include file='{name}'> names a file that is not there")
         if path in seen:

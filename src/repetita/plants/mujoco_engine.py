@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from repetita.errors import InputError, needs_extra
 
-__all__ = ["require_mujoco"]
+__all__ = ["require_mujoco", "went_unstable"]
 
 
 #: MuJoCo's integrator when the settings name none.
@@ -32,4 +32,38 @@ def require_mujoco():
         import mujoco.rollout  # the plants call the submodule
     except ImportError:
         raise InputError(INSTALL_HINT) from None
+    # MuJoCo's own handler prints every warning ("Nan, Inf or huge value in
+    # QACC ...") and appends it to MUJOCO_LOG.TXT in the current folder. The
+    # plants read the warning counters of their data instead (went_unstable)
+    # and report an unstable simulation in their own words.
+    mujoco.set_mju_user_warning(_drop_warning)
     return mujoco
+
+
+def _drop_warning(message: str) -> None:
+    """MuJoCo's warning callback: nothing printed, nothing logged to a file."""
+
+
+#: The warnings of a simulation that MuJoCo restarted from the model's rest
+#: state: its later states are not the arm's.
+_UNSTABLE = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+
+
+def went_unstable(data) -> bool:
+    """Whether MuJoCo found a non-finite or huge state in ``data`` since its last reset.
+
+    MuJoCo then resets the state to the model's rest and goes on, so the
+    recorded states look finite but are not a continuation of the motion.
+
+    Parameters
+    ----------
+    data : mujoco.MjData
+        The data a simulation ran on.
+
+    Returns
+    -------
+    bool
+    """
+    import mujoco
+
+    return any(data.warning[getattr(mujoco.mjtWarning, w)].number > 0 for w in _UNSTABLE)

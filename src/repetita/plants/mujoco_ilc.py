@@ -44,7 +44,7 @@ from repetita.plants.ilc_params import ILCPlantParams, plant_arm
 from repetita.plants.mismatch import for_joints
 from repetita.plants.mjcf_chain import actuator_note, chain_mjcf
 from repetita.plants.model_ilc import RedundantArmPlant
-from repetita.plants.mujoco_engine import DEFAULT_INTEGRATOR, require_mujoco
+from repetita.plants.mujoco_engine import DEFAULT_INTEGRATOR, require_mujoco, went_unstable
 from repetita.plants.sensors import SensorModel
 from repetita.plants.steps import loop_substeps
 
@@ -196,7 +196,9 @@ class MujocoRedundantPlant(RedundantArmPlant):
             if (i + 1) % S == 0:
                 j = (i + 1) // S
                 qs[j], qds[j] = T @ d.qpos, T @ d.qvel
-        if not (np.all(np.isfinite(qs)) and np.all(np.isfinite(qds))):
+        # MuJoCo restarts an unstable simulation from rest: the states after it
+        # are finite but not the arm's, so the trial is reported as blown up.
+        if went_unstable(d) or not (np.all(np.isfinite(qs)) and np.all(np.isfinite(qds))):
             return np.full((N, 2 * n), np.nan)
         return np.hstack([qs, self.arm.momentum(qs, qds)])
 

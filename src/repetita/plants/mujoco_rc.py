@@ -44,7 +44,7 @@ from repetita.models.arm import Arm, ArmParams
 from repetita.models.mjcf_export import coordinate_matrix, to_mjcf
 from repetita.plants.mjcf_chain import actuator_note, chain_mjcf
 from repetita.plants.model_rc import _mismatched_chain
-from repetita.plants.mujoco_engine import DEFAULT_INTEGRATOR, require_mujoco
+from repetita.plants.mujoco_engine import DEFAULT_INTEGRATOR, require_mujoco, went_unstable
 from repetita.plants.protocol import Trial
 from repetita.plants.rc_params import ScaraPlantParams
 from repetita.plants.sampled import _SampledCyclePlant, cycle_trial
@@ -283,6 +283,7 @@ class MujocoScaraPlant(_SampledCyclePlant):
         mj.mj_getState(self.model, d, state, self._spec)
         out = [self._x[None]]
         warm = self._warm
+        unstable = False
         for start, stop, held in self._phases():
             if self._payload_id is not None:
                 self._set_payload(held)
@@ -301,4 +302,10 @@ class MujocoScaraPlant(_SampledCyclePlant):
             )
             state = states[-1]
             warm = d.qacc_warmstart.copy()
-        return np.vstack(out), warm
+            unstable = unstable or went_unstable(d)
+        X = np.vstack(out)
+        if unstable:
+            # MuJoCo restarted the unstable simulation from rest: the states
+            # after it are finite but not the arm's; the cycle blew up.
+            X[1:] = np.nan
+        return X, warm

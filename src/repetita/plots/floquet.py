@@ -31,7 +31,10 @@ def multipliers_plot(result, ax=None, label="multipliers", color="C0"):
     th = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(th), np.sin(th), "k-", lw=0.8, label="unit circle")
     rho = result.spectral_radius
-    ax.plot(rho * np.cos(th), rho * np.sin(th), ":", color="0.5", lw=0.8, label=f"ρ = {rho:.3f}")
+    if np.isfinite(rho):  # an overflowed monodromy has no circle to draw
+        ax.plot(
+            rho * np.cos(th), rho * np.sin(th), ":", color="0.5", lw=0.8, label=f"ρ = {rho:.3f}"
+        )
     mu = result.multipliers
     ax.plot(mu.real, mu.imag, "x", color=color, ms=9, mew=2, label=label)
     ax.axhline(0, color="0.8", lw=0.5)
