@@ -16,18 +16,28 @@ This module records each SIGINT instead, so that:
   SIGINT was seen, so nothing is written after a Ctrl-C whatever path the
   exception took.
 
+A SIGINT that arrives while the main thread is inside one long C call
+(CasADi's code generator takes seconds on a 40-joint chain) reaches Python's
+handler only when the call returns. For the command line a watchdog thread
+learns of it at once, through the wake-up file descriptor that the C-level
+handler writes to, and ends the process after :data:`STUCK_S` unless a layer
+has taken the interrupt by then (:func:`watch`'s ``stuck``).
+
 Standard library only: the command line installs the handler before it
 imports any numerics.
 """
 
 from __future__ import annotations
 
+import os
 import signal
-from collections.abc import Iterator
+import threading
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 __all__ = [
     "REPEAT_S",
+    "STUCK_S",
     "deferred",
     "pending",
     "raise_if_seen",
@@ -40,6 +50,14 @@ __all__ = [
 #: Seconds between two KeyboardInterrupts of a command whose first one was
 #: swallowed (by C code that catches it and goes on), until it is taken.
 REPEAT_S = 0.2
+
+#: Seconds a command may stay in C code after a Ctrl-C before the watchdog
+#: ends it: the target is an exit within 1 s, and the exit itself takes a
+#: few tens of milliseconds.
+STUCK_S = 0.6
+
+#: The watchdog of :func:`watch`: its thread, its pipe and the event "taken".
+_WATCHDOG: dict = {}
 
 #: The SIGINTs noted by :func:`_note` (a list: appended from the handler, no ``global``).
 _SEEN: list[int] = []
@@ -76,6 +94,8 @@ def taken() -> None:
     clean-up after it runs undisturbed.
     """
     _STATE["taken"] = True
+    if "taken" in _WATCHDOG:
+        _WATCHDOG["taken"].set()
     if hasattr(signal, "setitimer"):
         try:
             signal.setitimer(signal.ITIMER_REAL, 0)
@@ -94,16 +114,76 @@ def _install() -> bool:
     return False
 
 
-def watch() -> None:
+def watch(stuck: Callable[[], None] | None = None) -> None:
     """Record every SIGINT of this process from now on (the command line calls it first).
 
     A SIGINT then still raises :class:`KeyboardInterrupt` at once, as Python's
     own handler does, except inside :func:`deferred`. A SIGINT that the user
     set to be ignored (a background job of a non-interactive shell) stays
     ignored.
+
+    Parameters
+    ----------
+    stuck : callable, optional
+        Called from a watchdog thread when a SIGINT has not been taken
+        (:func:`taken`) within :data:`STUCK_S`: the main thread is inside C
+        code that does not return. It is expected to end the process
+        (``os._exit``). Default: no watchdog (a caller that goes on).
     """
     _STATE["command"] = True
-    _install()
+    if _install() and stuck is not None:
+        _start_watchdog(stuck)
+
+
+def _start_watchdog(stuck: Callable[[], None]) -> None:
+    """The thread that learns of a SIGINT from the C-level handler's wake-up byte."""
+    read_fd, write_fd = os.pipe()
+    os.set_blocking(write_fd, False)  # the C handler must never block on it
+    try:
+        signal.set_wakeup_fd(write_fd, warn_on_full_buffer=False)
+    except (ValueError, OSError):
+        os.close(read_fd)
+        os.close(write_fd)
+        return  # not the main thread, or no wake-up fd here: no watchdog
+    taken_event = threading.Event()
+
+    def run():
+        while True:
+            try:
+                data = os.read(read_fd, 64)
+            except OSError:
+                return
+            if not data or _WATCHDOG.get("stop"):
+                return
+            # The byte is the signal's number; SIGALRM of REPEAT_S writes too.
+            if signal.SIGINT in data and not taken_event.wait(STUCK_S):
+                if not _WATCHDOG.get("stop"):
+                    stuck()
+                return
+
+    thread = threading.Thread(target=run, name="repetita-interrupt", daemon=True)
+    _WATCHDOG.update(thread=thread, fds=(read_fd, write_fd), taken=taken_event, stop=False)
+    thread.start()
+
+
+def _stop_watchdog() -> None:
+    if "fds" not in _WATCHDOG:
+        return
+    _WATCHDOG["stop"] = True
+    _WATCHDOG["taken"].set()
+    read_fd, write_fd = _WATCHDOG["fds"]
+    try:
+        signal.set_wakeup_fd(-1)
+    except ValueError:
+        pass  # not the main thread
+    try:
+        os.write(write_fd, b"\0")  # wakes the thread, which sees "stop"
+    except OSError:
+        pass
+    _WATCHDOG["thread"].join(timeout=1.0)
+    for fd in (read_fd, write_fd):
+        os.close(fd)
+    _WATCHDOG.clear()
 
 
 def unwatch() -> None:
@@ -113,6 +193,7 @@ def unwatch() -> None:
     no repeated interrupt is pending.
     """
     taken()
+    _stop_watchdog()
     _STATE.update(command=False, taken=False)
     _SEEN.clear()
     try:

@@ -150,12 +150,18 @@ def _chain_urdf(path, n):
     return path
 
 
-@pytest.mark.parametrize("after_s", [1.0, 4.0])
-def test_model_is_interrupted_within_a_second(tmp_path, monkeypatch, after_s):
-    # A fresh cache: the check builds and compiles the 12-joint model's functions.
+@pytest.mark.parametrize(
+    ("joints", "after_s"),
+    # 40 joints: from about 2 s on the check is inside single C calls of CasADi
+    # (code generation 4.4 s, a substitution 1.1 s, measured on a loaded 2-core
+    # machine) that Python's SIGINT handler waits for.
+    [(12, 1.0), (12, 4.0), (40, 2.0), (40, 5.0)],
+)
+def test_model_is_interrupted_within_a_second(tmp_path, monkeypatch, joints, after_s):
+    # A fresh cache: the check builds and compiles the model's functions.
     pytest.importorskip("pinocchio")
     monkeypatch.setenv("REPETITA_CACHE", str(tmp_path / "cache"))
-    urdf = _chain_urdf(tmp_path / "chain.urdf", 12)
+    urdf = _chain_urdf(tmp_path / "chain.urdf", joints)
     proc, err, took = _interrupt(["model", urdf], lambda: True, after_s)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and took <= EXIT_WITHIN_S, (took, err)

@@ -252,7 +252,7 @@ def test_sentences_change_with_the_results(tmp_path):
         text[name] = _sentences(tmp_path / name)
     a, b = text["a"], text["b"]
     assert "ρ = 0.5249 < 1" in a and "ρ = 0.8123 < 1" in b
-    assert "shrinks to about 52 %" in a and "shrinks to about 81 %" in b
+    assert "shrinks to about 52.5 %" in a and "shrinks to about 81.2 %" in b
     assert "lower than the seed's 0.70" in a and "higher than the seed's 0.70" in b
     assert "the margin is sound" in a and "UNSOUND" in b and "UNSOUND" not in a
     assert "between 0.2352 and 0.4201" in a and "0.4201" not in b

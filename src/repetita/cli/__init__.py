@@ -108,7 +108,9 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     from repetita import interrupt
 
-    interrupt.watch()
+    # The program itself (not main(argv) from Python): a Ctrl-C inside a long
+    # C call still ends it within a second.
+    interrupt.watch(stuck=_stuck_in_c if argv is None else None)
     try:
         parser = build_parser()
         given = list(sys.argv[1:] if argv is None else argv)
@@ -186,6 +188,17 @@ def _interrupted() -> int:
         signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     sys.stderr.write(f"repetita: {interrupted_message()}\n")
     return 130
+
+
+def _stuck_in_c() -> None:
+    """End the program from the watchdog: a Ctrl-C the main thread cannot take in C code.
+
+    The atomic writers replace nothing after the SIGINT, and a results folder's
+    manifest still says ``"complete": false`` from its start.
+    """
+    sys.stderr.write(f"repetita: {interrupted_message()}\n")
+    sys.stderr.flush()
+    os._exit(130)
 
 
 def interrupted_message() -> str:

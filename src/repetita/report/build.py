@@ -149,10 +149,27 @@ def _model_lines(folder, kinds, run: _Run) -> list[tuple[str, str]]:
 
 
 def _rho_sentence(rho, what="the cycle") -> str:
+    import math
+
+    from repetita.floquet import format_near_one
+
+    if not (math.isfinite(rho) and rho >= 0):
+        # A spectral radius is a modulus: NaN, inf or a negative value in the
+        # JSON is no answer, and "shrinks to about nan %" would be the sentence.
+        return f"Is {what} stable? The results give no valid spectral radius (ρ = {rho:g})."
+    stable = rho < 1
+    percent = f"{100 * rho:.3g}"
+    if not stable:
+        change = "does not shrink."
+    elif percent == "100":
+        # Within 0.05 % of 1, a rounded percentage would read "100 %".
+        change = f"shrinks by only {1 - rho:.2g} of itself in every period."
+    else:
+        change = f"shrinks to about {percent} % in every period."
     return (
-        f"Is {what} stable? {'Yes' if rho < 1 else 'No'}: its largest Floquet multiplier is "
-        f"ρ = {rho:.4g} {'<' if rho < 1 else '≥'} 1, so with no feedback a deviation "
-        + (f"shrinks to about {100 * rho:.0f} % in every period." if rho < 1 else "grows.")
+        f"Is {what} stable? {'Yes' if stable else 'No'}: its largest Floquet multiplier is "
+        f"ρ = {format_near_one(rho)} {'<' if stable else '≥'} 1, so with no feedback a "
+        f"deviation {change}"
     )
 
 
