@@ -88,7 +88,7 @@ def check_basin_arguments(args) -> None:
     if off is not None and not (0 < off <= 2 * math.pi):
         raise InputError(f"--basin-max-offset must be in (0, 2 pi] rad, got {off:g}")
     if args.basin_plot:
-        check_plot_file(args.basin_plot)
+        check_plot_file(args.basin_plot, "--basin-plot")
 
 
 def _load(path, model, period):

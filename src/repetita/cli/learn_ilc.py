@@ -286,6 +286,12 @@ def _gains(args, arm, path, params, q0):
         ):
             if value is not None:
                 raise InputError(f"{flag} applies to --gains arm only")
+    from repetita.plants.ilc_params import loop_setting_problem
+
+    for flag, value in (("--bandwidth", args.bandwidth), ("--damping-ratio", args.damping_ratio)):
+        problem = None if value is None else loop_setting_problem(flag[2:].replace("-", "_"), value)
+        if problem is not None:
+            raise InputError(f"{flag} {problem}")
     from_file = params is not None and params.gains == "arm" and args.gains in (None, "arm")
     bandwidth = (
         args.bandwidth if args.bandwidth is not None else (params.bandwidth if from_file else None)

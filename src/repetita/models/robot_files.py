@@ -235,6 +235,28 @@ def _motion_axis(pin, model, i: int):
     return "prismatic", lin
 
 
+#: Largest locked angle, rad: a turn either way holds every posture; beyond it
+#: a value is a unit error (degrees) or a typo, and 1e300 rad has no posture.
+LOCK_ANGLE_BOUND = 2 * np.pi
+
+#: Largest locked slide of a joint without limits, m: no arm's linear axis is
+#: longer; beyond it a value is a unit error (mm).
+LOCK_SLIDE_BOUND = 100.0
+
+
+def _check_lock(jm, value: float, name: str, where: str) -> None:
+    """Refuse a locked value (``lock_off_path`` or ``joints.NAME.lock``) no posture has."""
+    kind = jm.shortname()
+    # Pinocchio's rotational joints: JointModelR{X,Y,Z}, RevoluteUnaligned, RUB* (continuous).
+    rotational = "Revolute" in kind or kind.startswith("JointModelR")
+    bound, unit = (LOCK_ANGLE_BOUND, "rad") if rotational else (LOCK_SLIDE_BOUND, "m")
+    if abs(value) > bound:
+        raise InputError(
+            f"{where}: joint '{name}' locked at {value:g} {unit}, beyond ±{bound:.4g} {unit} "
+            f"({'a turn either way' if rotational else 'longer than any linear axis'})"
+        )
+
+
 def _joint_q(pin, model, values: Mapping[int, float]):
     """A configuration of ``model`` with the given joint coordinates (neutral elsewhere)."""
     q = pin.neutral(model)
@@ -366,6 +388,7 @@ def chain_from_file(
     for i in off_path:
         jm = model.joints[i]
         value = float(lock_off_path)
+        _check_lock(jm, value, names[i], where)  # as given: a clamp would hide a typo
         if jm.nq == 1 and jm.hasConfigurationLimit[0]:
             lo = float(model.lowerPositionLimit[jm.idx_q])
             hi = float(model.upperPositionLimit[jm.idx_q])
@@ -373,6 +396,8 @@ def chain_from_file(
                 # The stated posture, moved into the joint's range (a finger's 0..0.04 m).
                 value = float(np.clip(value, lo, hi))
         lock[i] = value
+    for i in lock.keys() - set(off_path):
+        _check_lock(model.joints[i], lock[i], names[i], where)
     locked = tuple((names[i], float(v)) for i, v in sorted(lock.items()))
     if lock:
         model = pin.buildReducedModel(model, sorted(lock), _joint_q(pin, model, lock))

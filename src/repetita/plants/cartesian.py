@@ -292,12 +292,16 @@ def arm_gains(
     Raises
     ------
     ValueError
-        For a bandwidth or damping ratio that is not positive and finite, or a
+        For a bandwidth or damping ratio that is not positive and finite or
+        over its limit (:data:`~repetita.plants.ilc_params.LOOP_SETTINGS`), or a
         posture where the task Jacobian loses rank.
     """
-    for name, value in (("bandwidth", bandwidth), ("damping ratio", damping_ratio)):
-        if not (np.isfinite(value) and value > 0):
-            raise ValueError(f"the {name} must be positive and finite, got {value}")
+    from repetita.plants.ilc_params import loop_setting_problem
+
+    for name, value in (("bandwidth", bandwidth), ("damping_ratio", damping_ratio)):
+        problem = loop_setting_problem(name, float(value))
+        if problem is not None:
+            raise ValueError(f"the {name.replace('_', ' ')} {problem}")
     q = np.asarray(q0, float)
     n = arm.n
     Minv = np.linalg.inv(arm.mass_matrix(q))

@@ -17,6 +17,7 @@ with ``model=``).
 from __future__ import annotations
 
 import dataclasses
+import decimal
 import math
 from dataclasses import dataclass
 
@@ -29,7 +30,58 @@ from repetita.plants.mismatch import (
 from repetita.plants.rc_params import ENGINES
 from repetita.plants.sensors import SensorParams, pop_sensor_table
 
-__all__ = ["ILCPlantParams", "ilc_plant_params_from_mapping", "plant_arm"]
+__all__ = [
+    "LOOP_SETTINGS",
+    "ILCPlantParams",
+    "ilc_plant_params_from_mapping",
+    "loop_setting_problem",
+    "plant_arm",
+]
+
+
+#: The accepted range of the gain rule "arm"'s settings: largest value, unit, why.
+LOOP_SETTINGS = {
+    # The Nyquist frequency π/dt of the ILC plants' 25 ms sample: a faster loop
+    # is not followed by its own samples. Above about 100 rad/s the simulated
+    # loop already blows up (a run ends with exit status 4).
+    "bandwidth": (math.pi / 0.025, "rad/s", "the Nyquist frequency of the 25 ms sample"),
+    # Beyond it the slow closed-loop pole, about ω/(2ζ), is 200 times slower
+    # than the bandwidth: the loop no longer settles within a trial.
+    "damping_ratio": (100.0, "", "its slow pole would be 200 times slower than the bandwidth"),
+}
+
+
+def loop_setting_problem(name: str, value) -> str | None:
+    """What is wrong with a bandwidth or damping ratio, or None when it is accepted.
+
+    The one check of these settings, for the command line's options and the
+    plant file's keys alike.
+
+    Parameters
+    ----------
+    name : {"bandwidth", "damping_ratio"}
+        A key of :data:`LOOP_SETTINGS`.
+    value : object
+        The value given.
+
+    Returns
+    -------
+    str or None
+        The problem in a few words (``"must be positive, got -1"``).
+    """
+    largest, unit, why = LOOP_SETTINGS[name]
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return f"must be a number, got {value!r}"
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"must be finite, got {value!r}"
+    # Compared as given: an integer past the float range still compares exactly.
+    big = isinstance(value, int) and abs(value) > 1e300  # {:g} would overflow past 1.8e308
+    shown = format(decimal.Decimal(value), ".3e") if big else f"{value:g}"
+    if not value > 0:
+        return f"must be positive, got {shown}"
+    if value > largest:
+        return f"{shown} is over the limit of {largest:.4g}{' ' + unit if unit else ''} ({why})"
+    return None
 
 
 #: The per-joint mismatch of :class:`ILCPlantParams`, with the value that means "none".
@@ -139,10 +191,9 @@ class ILCPlantParams:
                 continue
             if self.gains != "arm":
                 raise ValueError(f'{name} applies to gains = "arm" only')
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-                raise ValueError(f"{name} must be a positive number, not {value!r}")
-            if not math.isfinite(value):
-                raise ValueError(f"{name} must be finite, not {value!r}")
+            problem = loop_setting_problem(name, value)
+            if problem is not None:
+                raise ValueError(f"{name} {problem}")
 
 
 def plant_arm(nominal, params: ILCPlantParams):
