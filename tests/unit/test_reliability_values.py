@@ -46,7 +46,7 @@ def test_a_report_sentence_on_the_spectral_radius_never_prints_nonsense(rho):
     assert "nan" not in text and "inf" not in text
     # A percentage that reads 100 % while the sentence says it shrinks is the
     # rounding the sentence must avoid; so is "1 < 1".
-    assert not ("shrinks to about 100 %" in text)
+    assert "shrinks to about 100 %" not in text
     assert "ρ = 1 < 1" not in text
     assert ("Yes" in text) == (rho < 1)
 
