@@ -254,6 +254,11 @@ def predict_recovery(
     )
 
 
+#: Largest joint offset, rad, that the recovery radius reports as a number: half
+#: a turn, past which an offset is no perturbation of the cycle to first order.
+LINEAR_RANGE_RAD = float(np.pi)
+
+
 @dataclass(frozen=True, eq=False)
 class RecoveryRadius:
     """How large a knock a cycle takes back within a tolerance in a given number of cycles.
@@ -290,18 +295,37 @@ class RecoveryRadius:
             "recover_tol_m": self.tol,
             "radius_m": self.radius,
             "joint_radius_rad": self.joint_radius,
+            "within_linear_range": self.within_linear_range,
             "worst_direction": self.direction,
             "spectral_radius": self.spectral_radius,
         }
+
+    @property
+    def within_linear_range(self) -> bool:
+        """Whether the bound is an offset the linearisation can speak for.
+
+        A joint offset of more than :data:`LINEAR_RANGE_RAD` is no small
+        perturbation of the cycle: a bound beyond it (1e+79 rad after 400
+        cycles of a strongly contracting cycle, or inf once ``Mᴺ`` is below the
+        smallest float) says only that the linear model limits nothing there.
+        """
+        return bool(self.joint_radius <= LINEAR_RANGE_RAD)
 
     @property
     def message(self) -> str:
         """The radius in plain words, in mm.
 
         For example "a start at rest up to 1.3 mm off at the gripper comes
-        back within 1 mm in 2 cycles".
+        back within 1 mm in 2 cycles". Beyond the linear range
+        (:attr:`within_linear_range`) it says so instead of a number.
         """
         cycles = f"{self.cycles} cycle" + ("" if self.cycles == 1 else "s")
+        if not self.within_linear_range:
+            return (
+                f"to first order every start at rest comes back within {1e3 * self.tol:g} mm "
+                f"in {cycles}: the linear bound is beyond half a turn in the joints, where "
+                "the linearisation no longer holds (the basin, --basin, tells how far)"
+            )
         return (
             f"a start at rest up to {1e3 * self.radius:.3g} mm off at the gripper comes back "
             f"within {1e3 * self.tol:g} mm in {cycles}"

@@ -132,3 +132,21 @@ def test_an_overflowed_system_plots_without_warning_text(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stderr == "", proc.stderr
     assert (tmp_path / "m.png").stat().st_size > 0
+
+
+def test_a_recovery_bound_beyond_the_linear_range_prints_no_number(tmp_path, seed_cycle):
+    # Before: "up to 9.3e+81 mm off at the gripper comes back within 1 mm in 400
+    # cycles ... (4.1e+79 rad in the joints)", and inf mm once M^N underflowed.
+    import json
+
+    from repetita.formats import write_cycle_csv
+
+    cycle = write_cycle_csv(tmp_path / "c.csv", seed_cycle)
+    proc = run_cli("floquet", cycle, "--recovery", "400")
+    assert proc.returncode == 0, proc.stderr
+    text = " ".join(proc.stdout.split())
+    assert "beyond half a turn in the joints" in text
+    assert "e+" not in text.split("Richardson")[-1] and "inf" not in text
+    short = json.loads(run_cli("floquet", cycle, "--recovery", "2", "--json").stdout)
+    assert short["recovery"]["within_linear_range"] is True
+    assert short["recovery"]["joint_radius_rad"] <= np.pi

@@ -130,11 +130,13 @@ def run(args) -> int:
             f"grid of {len(result.t) - 1} steps; ρ accurate to about {result.error_estimate:.2g}"
             " (Richardson estimate, at least the round-off of the products)"
         )
-    if radius is not None:
+    if radius is not None and radius.within_linear_range:
         out.print(
             f"{radius.message} at the pick and place, with no feedback, whatever its direction "
             f"({radius.joint_radius:.3g} rad in the joints)"
         )
+    elif radius is not None:
+        out.print(f"{radius.message}; checked at the pick and place, with no feedback")
     if basin is not None:
         out.print(basin.message)
     return 0
