@@ -69,3 +69,37 @@ def test_optimize_writes_the_animation(tmp_path):
     assert 'class="anim"' in (out / "report.html").read_text()
     listed = {f["path"] for f in json.loads((out / "manifest.json").read_text())["files"]}
     assert {"report.html", "cycle.animation.html", "cycle.csv"} <= listed
+
+
+def test_a_folder_without_results_gets_no_page(tmp_path):
+    # Before: an empty or unrelated folder got a report.html about nothing, exit 0.
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("not a result\n")
+    for folder in (empty, other):
+        assert_bad_input(run_cli("report", folder), f"{folder.name}: holds no results")
+        assert not (folder / "report.html").exists()
+
+
+def test_damaged_files_and_changed_results_are_named_on_the_terminal(tmp_path):
+    # Before: garbage JSON or PNG was left out in silence, the manifest's SHA-256
+    # sums were not checked, and a manifest of [1, 2, 3] read as "no manifest".
+    out = tmp_path / "ilc"
+    proc = run_cli("learn", "ilc", "--example", "straight", "--trials", "2", "--outdir", out)
+    assert proc.returncode == 4, proc.stderr  # two trials: not converged, folder written
+    assert run_cli("report", out).stderr.count("note:") == 0  # an untouched folder: no note
+    figure = sorted(out.glob("*.png"))[0]
+    figure.write_bytes(b"not an image")
+    (out / "result.json").write_text(json.dumps({"edited": True}))
+    (out / "extra.json").write_text("{not json")
+    proc = run_cli("report", out)
+    assert proc.returncode == 0, proc.stderr
+    notes = [ln for ln in proc.stderr.splitlines() if ln.startswith("note:")]
+    assert len(notes) == 2, proc.stderr
+    assert f"{figure.name} (not a PNG image)" in notes[0] and "extra.json" in notes[0]
+    assert "result.json" in notes[1] and figure.name in notes[1]
+    (out / "manifest.json").write_text("[1, 2, 3]")
+    proc = run_cli("report", out)
+    assert "manifest.json (not a JSON object)" in proc.stderr

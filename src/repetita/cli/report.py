@@ -49,9 +49,23 @@ def run(args) -> int:
     if not os.access(folder, os.W_OK):
         raise InputError(f"{folder}: folder is not writable")
     from repetita.report import write_reports
+    from repetita.report.folder import changed_files, has_results, read_folder
 
+    if not has_results(folder):
+        # An empty or unrelated folder would get a page about nothing.
+        raise InputError(
+            f"{folder}: holds no results (no JSON or figure files); give a folder that a "
+            "repetita command wrote with --outdir"
+        )
+    top = read_folder(folder)
+    notes = [f"unreadable, left out: {', '.join(top.unreadable)}"] if top.unreadable else []
+    changed = changed_files(top)
+    if changed:
+        notes.append(f"changed since the run (SHA-256 not the manifest's): {', '.join(changed)}")
     written = write_reports(folder)
     import sys
 
+    for note in notes:
+        sys.stderr.write(f"note: {folder}: {note}\n")
     sys.stderr.write(f"wrote {len(written)} report(s); open {written[-1]}\n")
     return 0

@@ -505,8 +505,7 @@ def _page(folder, title: str | None) -> str:
     body.append(manifest_html(run.manifest, lines, stage))
     if folder.unreadable:
         body.append(
-            f'<p class="note">Unreadable JSON files, left out: '
-            f"{e(', '.join(folder.unreadable))}.</p>"
+            f'<p class="note">Unreadable files, left out: {e(", ".join(folder.unreadable))}.</p>'
         )
     if sweep:
         body += sweep_body(folder, folder.data["summary.json"])

@@ -69,6 +69,63 @@ class ResultsFolder:
     unreadable: list = field(default_factory=list)
 
 
+#: The first bytes of every PNG file (its signature).
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _is_png(path: Path) -> bool:
+    try:
+        with path.open("rb") as f:
+            return f.read(len(_PNG_SIGNATURE)) == _PNG_SIGNATURE
+    except OSError:
+        return False
+
+
+def changed_files(folder: ResultsFolder) -> list[str]:
+    """Files the manifest lists whose SHA-256 differs from the file's now, or that are gone.
+
+    The report pages themselves are left out: rebuilding them is the point.
+
+    Parameters
+    ----------
+    folder : ResultsFolder
+
+    Returns
+    -------
+    list of str
+        Paths relative to the folder, as the manifest lists them.
+    """
+    from repetita.manifest import file_entry
+
+    listed = (folder.manifest or {}).get("files")
+    out = []
+    for entry in listed if isinstance(listed, list) else []:
+        if not (isinstance(entry, dict) and isinstance(entry.get("path"), str)):
+            continue
+        if Path(entry["path"]).name == REPORT_NAME:
+            continue  # the pages are what `repetita report` writes again, not results
+        path = folder.path / entry["path"]
+        if not path.is_file():
+            out.append(f"{entry['path']} (gone)")
+        elif file_entry(path)["sha256"] != entry.get("sha256"):
+            out.append(entry["path"])
+    return out
+
+
+def has_results(folder: Path) -> bool:
+    """Whether ``folder`` or a sub-folder holds a result (JSON or figure), not only a report.
+
+    Parameters
+    ----------
+    folder : Path
+
+    Returns
+    -------
+    bool
+    """
+    return _has_results(folder)
+
+
 def _has_results(folder: Path) -> bool:
     return any(
         p.suffix in (".json", ".png", ".svg") and not p.name.startswith(".")
@@ -111,9 +168,15 @@ def read_folder(path) -> ResultsFolder:
                 unreadable.append(p.name)
                 continue
             if p.name == "manifest.json":
-                manifest = obj if isinstance(obj, dict) else None
+                if isinstance(obj, dict):
+                    manifest = obj
+                else:
+                    # [1, 2, 3] is no manifest, and not the absence of one either.
+                    unreadable.append(f"{p.name} (not a JSON object)")
             else:
                 data[p.name] = obj
+        elif p.suffix == ".png" and not _is_png(p):
+            unreadable.append(f"{p.name} (not a PNG image)")
         elif p.suffix in (".png", ".svg"):
             by_stem.setdefault(p.stem, []).append(p)
     # The smaller file is embedded; an SVG's text is embedded as is, a PNG in base64 (4/3).
