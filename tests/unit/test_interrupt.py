@@ -147,3 +147,80 @@ def test_ipopt_stops_at_the_iteration_after_a_sigint(scara_arm):
     with pytest.raises(KeyboardInterrupt):
         optimize_cycle(default_task(), progress=progress)
     assert seen[-1] <= 4, seen
+
+
+_STUCK_SCRIPT = """
+import os, sys, time
+import numpy as np
+from repetita import interrupt
+
+def stuck():
+    sys.stderr.write("watchdog\\n")
+    sys.stderr.flush()
+    os._exit(130)
+
+interrupt.watch(stuck=stuck)
+a = np.random.default_rng(0).standard_normal((1500, 1500))
+sys.stdout.write("ready\\n")
+sys.stdout.flush()
+# One C call of seconds: Python's own handler runs only after it returns.
+for _ in range(20):
+    np.linalg.eigvals(a)
+sys.stderr.write("returned\\n")
+"""
+
+
+def test_a_sigint_inside_a_long_c_call_ends_the_command_through_the_watchdog():
+    import subprocess
+    import sys
+
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _STUCK_SCRIPT],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(0.3)  # inside the first eigvals, which takes seconds
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=60)
+        took = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    err = proc.stderr.read()
+    assert proc.returncode == 130, err
+    assert "watchdog" in err and "returned" not in err, err
+    # STUCK_S and the exit; the 1 s of the interrupt guarantee (docs/cli.md).
+    assert took <= 1.0, took
+
+
+def test_the_watchdog_does_not_fire_when_the_interrupt_is_taken():
+    # A command that handles its KeyboardInterrupt (taken()) finishes its own exit.
+    import subprocess
+    import sys
+
+    script = (
+        "import os, sys, time\n"
+        "from repetita import interrupt\n"
+        "interrupt.watch(stuck=lambda: os._exit(99))\n"
+        "print('ready', flush=True)\n"
+        "try:\n"
+        "    time.sleep(30)\n"
+        "except KeyboardInterrupt:\n"
+        "    interrupt.taken()\n"
+        "    time.sleep(1.0)  # longer than STUCK_S: a slow but orderly clean-up\n"
+        "    sys.exit(130)\n"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(0.3)  # inside the try block's sleep, not before it
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=30) == 130, proc.stderr.read()
