@@ -71,7 +71,7 @@ def test_plant_file_keys():
     for bad, needle in (
         ({"gains": "fast"}, "gains must be"),
         ({"bandwidth": 5.0}, 'applies to gains = "arm"'),
-        ({"gains": "arm", "damping_ratio": -1.0}, "positive number"),
+        ({"gains": "arm", "damping_ratio": -1.0}, "damping_ratio must be positive, got -1"),
         ({"gains": "arm", "bandwidth": True}, "expected a number, got True"),
     ):
         with pytest.raises(InputError, match=needle):
