@@ -126,6 +126,8 @@ def read_log_info(folder: str | os.PathLike) -> LogInfo:
     from repetita.config import check_keys, load_toml
 
     folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"{folder}: is a file, not a log folder")
     if not folder.is_dir():
         raise InputError(f"{folder}: log folder not found")
     path = folder / "plant.toml"

@@ -38,6 +38,14 @@ def test_a_folder_where_a_file_belongs_is_named_a_folder(tmp_path, args, folder)
     assert_bad_input(proc, f"{folder}: is a folder, not a file")
 
 
+def test_a_file_where_the_log_folder_belongs_is_named_a_file(tmp_path):
+    # Before: "log folder not found" of a file that is there.
+    log = tmp_path / "log.csv"
+    log.write_text("t,x\n")
+    proc = run_cli("learn", "ilc", "--example", "straight", "--log", log, "-o", tmp_path / "n.csv")
+    assert_bad_input(proc, "log.csv: is a file, not a log folder")
+
+
 @pytest.mark.parametrize("columns", ["t,x,y", "t,x,y,z"])
 def test_a_path_that_does_not_move_is_refused(tmp_path, columns):
     # Before: a planar run judged round-off (1e-13 mm) "not converged", exit 4;
