@@ -158,3 +158,33 @@ def test_a_recovery_bound_beyond_the_linear_range_prints_no_number(tmp_path, see
     short = json.loads(run_cli("floquet", cycle, "--recovery", "2", "--json").stdout)
     assert short["recovery"]["within_linear_range"] is True
     assert short["recovery"]["joint_radius_rad"] <= np.pi
+
+
+@pytest.mark.parametrize(
+    ("inertial", "fragment"),
+    [
+        (
+            '<mass value="1e30"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/>',
+            "link 'b' (moved by joint 'j1'): mass 1e+30 kg is beyond",
+        ),
+        (
+            '<mass value="1"/><inertia ixx="1e9" iyy="1e9" izz="1e9" ixy="0" ixz="0" iyz="0"/>',
+            "link 'b' (moved by joint 'j1'): inertia 1e+09 kg m² is beyond",
+        ),
+    ],
+)
+def test_a_body_beyond_any_arm_is_refused_naming_its_link(tmp_path, inertial, fragment):
+    # Before: 1e30 kg on the first link blamed joint j2, then passed the check.
+    pytest.importorskip("pinocchio")
+    unit = '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/>'
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(
+        '<robot name="arm"><link name="a"/>'
+        f'<link name="b"><inertial>{inertial}</inertial></link>'
+        f'<link name="c"><inertial><mass value="1"/>{unit}</inertial></link>'
+        '<joint name="j1" type="continuous"><parent link="a"/><child link="b"/>'
+        '<axis xyz="0 0 1"/></joint>'
+        '<joint name="j2" type="continuous"><parent link="b"/><child link="c"/>'
+        '<origin xyz="1 0 0"/><axis xyz="0 0 1"/></joint></robot>'
+    )
+    assert_bad_input(run_cli("model", urdf), fragment)

@@ -51,6 +51,12 @@ class FileNotes:
     mimic: tuple[tuple[str, str], ...] = ()
 
 
+#: Largest mass (kg) and inertia entry (kg m²) of a body: a thousand tonnes, far
+#: beyond any arm's link, as the bound on a CSV's numbers (repetita.io.VALUE_BOUND).
+#: A body of 1e30 kg passed the conformance check and made every other result noise.
+BODY_BOUND = 1e6
+
+
 def check_inertia(mass: float, inertia, what: str) -> None:
     """Refuse a mass or rotational inertia that no rigid body has.
 
@@ -66,15 +72,23 @@ def check_inertia(mass: float, inertia, what: str) -> None:
     Raises
     ------
     InputError
-        A negative or non-finite mass, an inertia that is not positive
-        semi-definite, or principal moments ``I₁ > I₂ + I₃`` (no mass
-        distribution has them: ``I₂ + I₃ − I₁ = 2 ∫ x₁² dm ≥ 0``).
+        A negative, non-finite or over :data:`BODY_BOUND` mass or inertia
+        entry, an inertia that is not positive semi-definite, or principal
+        moments ``I₁ > I₂ + I₃`` (no mass distribution has them:
+        ``I₂ + I₃ − I₁ = 2 ∫ x₁² dm ≥ 0``).
     """
     if not (np.isfinite(mass) and mass >= 0.0):
         raise InputError(f"{what}: mass {mass:g} kg must be a non-negative number")
+    if mass > BODY_BOUND:
+        raise InputError(f"{what}: mass {mass:g} kg is beyond {BODY_BOUND:g} kg (a typo or a unit)")
     a = np.asarray(inertia, float)
     if not np.all(np.isfinite(a)):
         raise InputError(f"{what}: inertia must be finite")
+    if np.max(np.abs(a)) > BODY_BOUND:
+        raise InputError(
+            f"{what}: inertia {np.max(np.abs(a)):g} kg m² is beyond {BODY_BOUND:g} kg m² "
+            "(a typo or a unit)"
+        )
     a = 0.5 * (a + a.T)
     moments = np.linalg.eigvalsh(a)
     slack = _INERTIA_SLACK * max(float(np.max(np.abs(moments))), 1e-300)
