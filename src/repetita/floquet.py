@@ -469,6 +469,10 @@ def format_near_one(rho: float) -> str:
 ROUNDOFF_FACTOR = 4.0
 
 
+#: Distance of ρ from 1 within which a fixed-grid analysis checks the round-off.
+_NEAR_ONE = 1e-3
+
+
 def _roundoff(system: PeriodicSystem, t: np.ndarray) -> float:
     """An estimate of the round-off in ρ over the grid ``t``: :data:`ROUNDOFF_FACTOR` eps Σ‖A‖h."""
     h = np.diff(t)
@@ -554,7 +558,12 @@ def floquet(
     rho = float(np.abs(mu[0]))
     with np.errstate(divide="ignore", invalid="ignore"):
         exps = np.log(mu.astype(complex)) / system.period
-    accuracy = max(estimate or 0.0, _roundoff(system, t)) if finite else np.inf
+    # The round-off costs an evaluation of A on the grid (half of a fixed-grid
+    # analysis): on a given grid, as the audits call it many times, only where
+    # it can decide the verdict. It exceeds 1e-3 only for Σ‖A‖h beyond 1e12.
+    needed = finite and (max_step is None or abs(rho - 1.0) <= _NEAR_ONE)
+    accuracy = max(estimate or 0.0, _roundoff(system, t) if needed else 0.0)
+    accuracy = accuracy if finite else np.inf
     if estimate is not None and finite:
         # The grid's error estimate cannot be below the round-off of the products.
         estimate = accuracy
