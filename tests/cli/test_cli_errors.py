@@ -170,7 +170,8 @@ def test_option_values_out_of_range(files, args, fragment):
 
 def test_messages_print_plain_numbers(tmp_path):
     far = tmp_path / "far.csv"
-    far.write_text("t,x,y\n0,5,0\n0.1,5,0\n0.2,5,0\n0.3,5,0\n")
+    # Moving a little: a path that stays at one point is refused before its reach.
+    far.write_text("t,x,y\n0,5,0\n0.1,5,0.01\n0.2,5,0.02\n0.3,5,0.03\n")
     proc = run_cli("learn", "ilc", "--path", far, "--trials", "1")
     assert_bad_input(proc, "the path's first point (5, 0) m (reach 1.5 m)")
     assert "np.float64" not in proc.stderr

@@ -81,8 +81,9 @@ def test_the_check_table_reads_value_bound_and_whether_it_holds(tmp_path):
         # Izz > Ixx + Iyy: no mass distribution has these principal moments.
         (_link("l1", izz=0.05), None, "violates the triangle inequality"),
         (None, _joint("j1", "base", "l1", axis="0 0 0"), "joint 'j1' has axis '0 0 0'"),
-        # A mass typed 1e30 is blamed on the joint that carries it, not on its neighbour.
-        (_link("l1", mass=1e30), None, "near joint 'j1' is out of scale"),
+        # A mass typed 1e30 is blamed on its link and the joint that carries it, not on
+        # its neighbour: past the bound of any body (robot_xml.BODY_BOUND).
+        (_link("l1", mass=1e30), None, "link 'l1' (moved by joint 'j1'): mass 1e+30 kg is beyond"),
     ],
 )
 def test_impossible_bodies_and_axes_are_one_line_errors(tmp_path, l1, j1, fragment):
