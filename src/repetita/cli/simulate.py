@@ -135,5 +135,6 @@ def run(args) -> int:
     with stderr_progress(*columns, TimeElapsedColumn(), transient=True) as bar:
         task = bar.add_task("simulate", total=args.cycles)
         atomic_write(args.output, lambda tmp: write(tmp, bar, task))
-    console().print(f"wrote {args.output} ({written[0]} samples, {args.cycles} periods)")
+    periods = f"{args.cycles} period" + ("" if args.cycles == 1 else "s")
+    console().print(f"wrote {args.output} ({written[0]} samples, {periods})")
     return 0
