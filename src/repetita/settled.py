@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BURST_RATIO", "DEFAULT_WINDOW", "WindowVerdict", "judge_window"]
+__all__ = ["BURST_RATIO", "DEFAULT_WINDOW", "GROWTH_FLOOR", "WindowVerdict", "judge_window"]
 
 #: Cycles or trials over which convergence is judged (issue-level default).
 DEFAULT_WINDOW = 10
@@ -38,8 +38,9 @@ class WindowVerdict:
     trend : float
         Least-squares slope of the error over the window, unit per cycle; positive grows.
     growth : float
-        ``trend × (window − 1) / median``: how much the fitted line rises across the window,
-        relative to the median (0 when flat).
+        ``trend × (window − 1) / max(median, GROWTH_FLOOR × target)``: how much the fitted
+        line rises across the window, relative to the median or a tenth of the target,
+        whichever is larger (0 when flat).
     target : float or None
         The error the run must keep within over the whole window; None for none.
     within : bool
@@ -95,6 +96,15 @@ class WindowVerdict:
         }
 
 
+#: Fraction of the target below which an error's rise is measured against this much of the
+#: target rather than its own median. On a noisy floor the fitted line of 10 values wanders
+#: by a good part of the floor: over 200 ILC trials on an arm with quantised encoders at
+#: 5e-4 of trial 1's error (target 0.1), 14 of 181 windows rose by more than half their
+#: median; none rose by half of a tenth of the target. A divergence is still caught long
+#: before the target: from a tenth of it, within one window.
+GROWTH_FLOOR = 0.1
+
+
 def judge_window(
     errors,
     *,
@@ -111,7 +121,8 @@ def judge_window(
 
     Converged means: the window's max within ``target``, no burst (max ≤ ``burst_ratio`` ×
     median) and no growth (the least-squares line over the window rises by at most
-    ``growth_tol`` × median from its first to its last value). A non-finite value anywhere in
+    ``growth_tol`` × median from its first to its last value; × a tenth of the target where
+    that is larger). A non-finite value anywhere in
     the window is never converged.
 
     Two rules keep a run that is still falling from reading as a burst or as a short run
@@ -133,9 +144,10 @@ def judge_window(
     burst_ratio : float
         Max over median above which the window is bursting (:data:`BURST_RATIO`).
     growth_tol : float
-        Rise of the fitted line across the window, relative to the median, above which the
-        error is growing (default 0.5: half the median over the window; a converged run's
-        noise moves the line far less, a diverging one far more).
+        Rise of the fitted line across the window, relative to the median (or to
+        :data:`GROWTH_FLOOR` × ``target`` where that is larger), above which the error is
+        growing (default 0.5: half the median over the window; a converged run's noise
+        moves the line far less, a diverging one far more).
     what : str
         Name of the error in the reason, e.g. ``"pick/place error"``.
     scale, unit : float, str
@@ -162,7 +174,10 @@ def judge_window(
         )  # fmt: skip
     med, top = float(np.median(tail)), float(np.max(tail))
     slope = float(np.polyfit(np.arange(w), tail, 1)[0]) if w >= 3 else 0.0
-    rise = slope * (w - 1) / med if med > 0 else 0.0
+    # Growth on the scale of the error, or of a tenth of the target where that is larger:
+    # a floor far below its target does not grow by its own jitter (module GROWTH_FLOOR).
+    ref = max(med, GROWTH_FLOOR * target) if target is not None else med
+    rise = slope * (w - 1) / ref if ref > 0 else 0.0
     within = target is None or top <= target
     rises = np.flatnonzero(np.diff(tail) > 0)
     # From the sample before the first rise on: what the error does once it stops falling.

@@ -65,3 +65,17 @@ def test_bad_arguments():
         judge_window([1.0], window=0)
     with pytest.raises(ValueError, match="no errors"):
         judge_window([])
+
+
+def test_a_floor_far_below_its_target_does_not_grow_by_its_jitter():
+    """Growth is measured against a tenth of the target where the floor is lower."""
+    # A floor at 5e-4 whose last ten values climb by 60 % of it (the size of the wander
+    # measured over 200 ILC trials with quantised encoders), against the target 0.1.
+    e = np.r_[np.full(20, 5e-4), 5e-4 * np.linspace(0.8, 1.4, 10)]
+    assert judge_window(e).growing  # on its own scale it rises by 0.63 of its median
+    v = judge_window(e, target=0.1)
+    assert not v.growing and v.converged
+    assert v.growth == pytest.approx(v.trend * 9 / 0.01, rel=1e-12)
+    # A divergence from a tenth of the target is still caught within one window.
+    e = np.r_[np.full(20, 0.01), 0.01 * 1.1 ** np.arange(10)]
+    assert judge_window(e, target=0.1).growing
