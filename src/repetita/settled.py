@@ -50,9 +50,13 @@ class WindowVerdict:
     growing : bool
         The fitted line rises by more than ``growth_tol`` of the median across the window.
     converged : bool
-        Within, not bursting and not growing.
+        Within, not bursting, not growing and not worse than the start.
     reason : str
         Why not converged, in words ("" when converged).
+    worse : bool
+        The run ends worse than it started: the window's median above the first value (and
+        above :data:`GROWTH_FLOOR` × ``target``, so that a run that starts within a tenth of
+        its target is not judged on the jitter below it).
     """
 
     window: int
@@ -67,6 +71,7 @@ class WindowVerdict:
     growing: bool
     converged: bool
     reason: str
+    worse: bool = False
 
     def to_dict(self, unit: str) -> dict:
         """The JSON keys, the unit in the names (``median_m``, ``max_m``, ``trend_m_per_cycle``).
@@ -92,6 +97,7 @@ class WindowVerdict:
             "bursting": self.bursting,
             "growing": self.growing,
             "converged": self.converged,
+            "worse_than_start": self.worse,
             "reason": self.reason,
         }
 
@@ -119,7 +125,8 @@ def judge_window(
 ) -> WindowVerdict:
     """Judge the last ``window`` values of an error sequence.
 
-    Converged means: the window's max within ``target``, no burst (max ≤ ``burst_ratio`` ×
+    Converged means: not worse than the start (the window's median above the first value),
+    the window's max within ``target``, no burst (max ≤ ``burst_ratio`` ×
     median) and no growth (the least-squares line over the window rises by at most
     ``growth_tol`` × median from its first to its last value; × a tenth of the target where
     that is larger). A non-finite value anywhere in
@@ -185,6 +192,9 @@ def judge_window(
     peak = float(np.max(after))
     bursting = w >= 3 and peak > burst_ratio * med
     growing = w >= 3 and rise > growth_tol
+    # Never a success, whatever the target: a run that ends worse than it started.
+    start = float(e[0])
+    worse = e.size > 1 and med > max(start, GROWTH_FLOOR * target if target is not None else 0.0)
     words = []
 
     def fmt(v):
@@ -202,8 +212,13 @@ def judge_window(
             f"{what} grows over {span} by {fmt(slope)} per {pass_name} "
             f"({100 * rise:.0f} % of the median)"
         )
-    converged = within and not bursting and not growing
+    if worse:
+        words.append(
+            f"{what} ends worse than it started: median {fmt(med)} over {span}, "
+            f"{fmt(start)} in {pass_name} 1"
+        )
+    converged = within and not bursting and not growing and not worse
     return WindowVerdict(
         w, first, med, top, slope, rise, target, within, bursting, growing, converged,
-        "; ".join(words),
+        "; ".join(words), worse,
     )  # fmt: skip

@@ -136,3 +136,21 @@ def test_rc_model_law_is_told_the_plant_payload(tmp_path):
     rate = measured[6] / measured[5]
     rate_pred = predicted[6] / predicted[5]
     np.testing.assert_allclose(rate_pred, rate, rtol=0.10)
+
+
+def test_a_run_that_ends_worse_than_it_started_is_no_success_whatever_the_target(tmp_path):
+    """A 1000 kg payload on the SCARA's MuJoCo plant: the model law, which does not know
+    it, takes the pick/place error from 752 mm at cycle 1 to a median of 1.21 m over
+    cycles 4–6 (measured). Against a target of 10 m the window is within it; the run is
+    still no success (exit 4), because it ends worse than it started."""
+    plant = tmp_path / "plant.toml"
+    plant.write_text('engine = "mujoco"\n[payload]\nmass = 1000.0\n')
+    proc = run_cli(
+        "learn", "rc", "--plant", plant, "--law", "model", "--cycles", "6",
+        "--open-loop-cycles", "1", "--tol", "10000", "--json",
+    )  # fmt: skip
+    assert proc.returncode == 4, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["success"] is False and out["window"]["within"] is True
+    assert out["window"]["worse_than_start"] is True
+    assert "ends worse than it started" in out["message"]

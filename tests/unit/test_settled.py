@@ -79,3 +79,19 @@ def test_a_floor_far_below_its_target_does_not_grow_by_its_jitter():
     # A divergence from a tenth of the target is still caught within one window.
     e = np.r_[np.full(20, 0.01), 0.01 * 1.1 ** np.arange(10)]
     assert judge_window(e, target=0.1).growing
+
+
+def test_a_run_that_ends_worse_than_it_started_is_never_converged():
+    """Whatever the target: 0.05 mm at cycle 1, then 1.28 m (a 1000 kg payload on the
+    SCARA's MuJoCo plant did this), judged against a target of 10 m."""
+    e = np.r_[5e-5, np.geomspace(1e-3, 1.279, 9), np.full(10, 1.279)]
+    v = judge_window(e, target=10.0, what="pick/place error", scale=1e3, unit="mm")
+    assert v.within and not v.growing  # the target alone would call it converged
+    assert v.worse and not v.converged
+    assert "ends worse than it started" in v.reason and "0.05 mm in cycle 1" in v.reason
+    assert v.to_dict("m")["worse_than_start"] is True
+    # A run that starts within a tenth of its target is not judged on the jitter below it.
+    e = np.r_[1e-6, np.full(19, 2e-5)]
+    assert not judge_window(e, target=1e-3).worse
+    # Without a target: any median above the start.
+    assert judge_window([1.0, 2.0, 2.0, 2.0]).worse
