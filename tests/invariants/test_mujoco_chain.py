@@ -17,7 +17,7 @@ from repetita.plants.mjcf_chain import chain_mjcf, joint_quaternion
 from repetita.plants.model_rc import ScaraPlant
 from repetita.plants.mujoco_rc import MujocoScaraPlant
 from repetita.plants.rc_params import ScaraPlantParams
-from repetita.plants.steps import MIN_SUBSTEPS, STEP_FACTOR, mode_substeps
+from repetita.plants.steps import MAX_STEP, STEP_FACTOR, mode_substeps
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -116,7 +116,8 @@ def test_substeps_follow_the_fastest_mode():
     dt = 0.002
     for k, J in ((10.0, 1.0), (20.0, 2e-4), (500.0, 1e-5)):
         lam = np.sqrt(k / J)
-        expect = max(MIN_SUBSTEPS, int(np.ceil(dt * lam / STEP_FACTOR)))
+        # The seed plant's two steps per 2 ms sample at the least (MAX_STEP, 1 ms).
+        expect = max(round(dt / MAX_STEP), int(np.ceil(dt * lam / STEP_FACTOR)))
         assert mode_substeps(_spring_joint(k, J), np.zeros(2), dt) == expect
         # At 1 kHz control the step is capped at MAX_STEP, not doubled: one step per
         # sample where the fastest mode allows it (10 N m/rad on 1 kg m²: |λ| = 3.2/s).
@@ -126,7 +127,7 @@ def test_substeps_follow_the_fastest_mode():
     # and a 5 ms sample takes five steps of MAX_STEP at least
     assert mode_substeps(_spring_joint(10.0, 1.0), np.zeros(2), 5e-3) == 5
     # a stiff wrist needs many more steps than the seed's two
-    assert mode_substeps(_spring_joint(500.0, 1e-5), np.zeros(2), dt) > 10 * MIN_SUBSTEPS
+    assert mode_substeps(_spring_joint(500.0, 1e-5), np.zeros(2), dt) > 10 * round(dt / MAX_STEP)
 
 
 def _nominal(n, **changes):

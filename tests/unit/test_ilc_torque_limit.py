@@ -172,3 +172,9 @@ def test_the_bounded_norm_optimal_step_in_state_space_equals_the_dense_one():
     # The limit is active: the free step would have left it.
     free = bounded_norm_optimal_step(G, 1.0, 0.01, e, tau, A, np.full(n, 1e6))
     assert np.abs(tau + np.einsum("kij,kj->ki", A, free)).max() > 1.5
+
+
+def test_a_torque_limit_of_another_length_than_the_joints_is_bad_input(straight):
+    arm, path = straight
+    with pytest.raises(ValueError, match="torque_limit needs 3 values, one per joint"):
+        make_ilc_plant(arm, path, params=ILCPlantParams(torque_limit=(20.0, 20.0)))

@@ -66,7 +66,7 @@ def project_feedforward(
     hi = np.maximum(limit, tau)
     lo = np.minimum(-limit, tau)
     predicted = tau + np.einsum("kij,kj->ki", A, v_new - v)
-    if np.all((predicted <= hi) & (predicted >= lo)):
+    if _fits(predicted, tau, limit):
         return v_new
     # Unknowns z = v′ − v_new, sample-major: min ½‖z‖² subject to
     # lo − τ − A (v_new − v) ≤ A z ≤ hi − τ − A (v_new − v).
@@ -79,6 +79,13 @@ def project_feedforward(
         (hi - predicted).ravel(),
     )
     return v_new + z.reshape(N, d)
+
+
+def _fits(predicted: np.ndarray, tau: np.ndarray, limit: np.ndarray) -> bool:
+    """The predicted torque within ``limit``, or within the last torque where that was beyond."""
+    return bool(
+        np.all((predicted <= np.maximum(limit, tau)) & (predicted >= np.minimum(-limit, tau)))
+    )
 
 
 def _torque_rows(A: np.ndarray):
@@ -196,8 +203,7 @@ class WithinTorqueLimit:
         tau, A = self.plant.torque_sensitivity(trial)
         limit = self.plant.torque_limit
         v = np.asarray(trial.feedforward, float)
-        out = project_feedforward(v_new, v, tau, A, limit)
-        if out is v_new:
+        if _fits(tau + np.einsum("kij,kj->ki", A, v_new - v), tau, limit):
             return v_new
         self.projected.append(int(trial.index))
         law = self.learner
@@ -205,4 +211,4 @@ class WithinTorqueLimit:
             # The law's own step with the limit as a constraint, not its projection.
             e = task_error(trial)
             return v + bounded_norm_optimal_step(law.G, law.weight, law.effort, e, tau, A, limit)
-        return out
+        return project_feedforward(v_new, v, tau, A, limit)

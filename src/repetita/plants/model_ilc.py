@@ -18,6 +18,7 @@ from repetita.plants.cartesian import (
     feedback_function,
     task_dimension,
 )
+from repetita.plants.mismatch import for_joints
 from repetita.plants.protocol import Trial
 
 __all__ = ["RedundantArmPlant"]
@@ -105,10 +106,11 @@ class RedundantArmPlant:
         self.avoidance = avoidance
         if torque_limit is not None and np.size(torque_limit) == 0:
             torque_limit = None
+        # One value for all joints or one each, as every per-joint plant setting.
         self.torque_limit = (
             None
             if torque_limit is None
-            else np.broadcast_to(np.asarray(torque_limit, float), (arm.n,)).copy()
+            else np.array(for_joints(np.atleast_1d(torque_limit), arm.n, "torque_limit"), float)
         )
         if self.torque_limit is not None and not np.all(self.torque_limit > 0):
             raise ValueError("torque_limit must be positive (N m)")

@@ -21,7 +21,6 @@ import numpy as np
 
 __all__ = [
     "MAX_STEP",
-    "MIN_SUBSTEPS",
     "STEP_FACTOR",
     "fastest_mode",
     "loop_substeps",
@@ -39,9 +38,6 @@ STEP_FACTOR = 0.5
 #: step length rather than a count of steps: at 1 kHz control one step per sample is
 #: that step already, where a fixed two steps per sample would halve it for nothing.
 MAX_STEP = 1e-3
-
-#: The seed plant's steps per 2 ms sample, which :data:`MAX_STEP` keeps.
-MIN_SUBSTEPS = 2
 
 
 def fastest_mode(arm, q, qd) -> float:
